@@ -30,8 +30,8 @@ quintic interpolation between states at the phase boundaries reproduces the prof
 Units are SI: metres (or radians) and seconds.
 """
 
-import math
 from dataclasses import dataclass
+import math
 from typing import NamedTuple, Sequence
 
 import numpy as np
