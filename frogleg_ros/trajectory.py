@@ -207,7 +207,7 @@ def plan_move(start: float, goal: float, limits: MotionLimits = RADIAL_LIMITS) -
     :param goal: final position (m or rad).
     :param limits: velocity, acceleration and jerk limits; defaults to Eq. 11.
     :returns: the move as a :class:`Profile1D`.
-    :raises ValueError: if ``start`` or ``goal`` is not finite or the limits are invalid.
+    :raises ValueError: if ``start`` or ``goal`` is not finite.
     :raises RuntimeError: if ruckig finds no trajectory.
     """
     for name, value in (('start', start), ('goal', goal)):
@@ -215,7 +215,6 @@ def plan_move(start: float, goal: float, limits: MotionLimits = RADIAL_LIMITS) -
             raise ValueError(
                 f'plan_move {name}={value!r} is not finite; pass positions in metres '
                 '(or radians) as finite floats')
-    limits.validate()
     start, goal = float(start), float(goal)
 
     inp = ruckig.InputParameter(1)
@@ -244,7 +243,7 @@ def plan_move(start: float, goal: float, limits: MotionLimits = RADIAL_LIMITS) -
     # Keep phase k if it has length and its jerk differs from the phase kept before it.
     keep: list[int] = []
     previous_end = 0.0
-    for k in range(7):
+    for k in range(len(profile.t)):
         if ends[k] > previous_end:
             if not keep or profile.j[k] != profile.j[keep[-1]]:
                 keep.append(k)

@@ -102,8 +102,9 @@ def test_vectorised_interpolation_matches_joint_trajectory_controller_arithmetic
     t = rng.uniform(KNOTS[0], KNOTS[-1], 200)
     got = interpolate(KNOTS, p, v, a, t_query=t)
     expected = np.array([jtc_sample(KNOTS, p, v, a, ti) for ti in t]).T
+    # Same polynomials, coefficients rounded differently: up to 4e-12 apart (acceleration).
     for values, reference in zip(got, expected):
-        np.testing.assert_allclose(values, reference, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(values, reference, rtol=0, atol=1e-10)
 
 
 @pytest.mark.parametrize('start, goal, limits', [
@@ -136,7 +137,7 @@ def test_interpolant_is_continuous_across_knots(method, continuous):
     right = interpolate(KNOTS, p, v, a, t_query=inner)
     given = (p, v, a)
     for k in range(continuous):
-        np.testing.assert_allclose(left[k], right[k], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(left[k], right[k], rtol=0, atol=1e-11)
         np.testing.assert_allclose(right[k], given[k][1:-1], rtol=0, atol=1e-12)
 
 
