@@ -118,7 +118,7 @@ class InertiaTable:
     own derivative is used for the Coriolis terms so the integrated system stays Lagrangian.
     """
 
-    def __init__(self, model: FrogLegModel, margin: float = 0.08, step: float = 2e-3) -> None:
+    def __init__(self, model: FrogLegModel, margin: float = 0.08, step: float = 1e-3) -> None:
         lo, hi = model.phi_range()
         self.phi0 = lo - margin
         self.h = step
