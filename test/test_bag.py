@@ -1,0 +1,378 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Tests for frogleg_ros.bag: rosbag2 (Jazzy) MCAP bags written and read without rosbag2.
+
+Bags are checked by ../shared/tools/check_bag.py and read back by independent readers (mcap's
+own reader and rosbags). The CDR payloads are the bytes rclpy puts on the wire, taken from a raw
+subscription: ``rclpy.serialization.serialize_message`` pads its output, which rosbags (and so
+check_bag.py) rejects as trailing bytes.
+"""
+
+from pathlib import Path
+import shutil
+import subprocess
+import sys
+import time
+
+from geometry_msgs.msg import PoseStamped
+from mcap.reader import make_reader
+from mcap.records import Message
+from mcap.stream_reader import StreamReader
+import pytest
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile
+from rclpy.serialization import deserialize_message
+from rosbags.rosbag2 import Reader as RosbagsReader
+from rosbags.typesys import get_types_from_msg, get_typestore, Stores
+from sensor_msgs.msg import JointState
+import yaml
+
+from frogleg_ros.bag import (BagError, BagReader, BagWriter, INFINITE_DURATION_NS,
+                             message_definition, normalize_qos_profiles, qos_profile_dict,
+                             type_description_hash)
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+CHECK_BAG = REPO_ROOT.parent / 'shared' / 'tools' / 'check_bag.py'
+N_MESSAGES = 50
+SPIN_TIMEOUT = 10.0  # s, upper bound of every wait on the ROS graph
+
+JOINT_STATES = '/joint_states'
+BLADE_POSE = '/blade_pose'
+JS_TYPE = 'sensor_msgs/msg/JointState'
+POSE_TYPE = 'geometry_msgs/msg/PoseStamped'
+
+
+def make_joint_state(i: int) -> JointState:
+    msg = JointState(name=['theta', 'r', 'phi'], position=[0.01 * i, 0.22 + 0.001 * i, -0.5],
+                     velocity=[0.1, 0.2, 0.3 * i])
+    msg.header.stamp.sec, msg.header.stamp.nanosec = 100 + i, 1000 * i
+    msg.header.frame_id = 'base'
+    return msg
+
+
+def make_pose(i: int) -> PoseStamped:
+    msg = PoseStamped()
+    msg.header.frame_id = 'blade' * (i % 3)  # varying length moves the CDR alignment
+    msg.pose.position.x = 0.3 + 1e-3 * i
+    msg.pose.orientation.z, msg.pose.orientation.w = 0.6, 0.8
+    return msg
+
+
+def wire_cdr(messages: list, topic: str) -> list[bytes]:
+    """Publish messages in a fresh context and return the CDR bytes a raw subscription gets."""
+    context = Context()
+    rclpy.init(context=context)
+    executor = SingleThreadedExecutor(context=context)
+    try:
+        node = rclpy.create_node('wire_cdr', context=context)
+        executor.add_node(node)
+        received: list[bytes] = []
+        qos = QoSProfile(depth=len(messages))
+        node.create_subscription(type(messages[0]), topic, received.append, qos, raw=True)
+        publisher = node.create_publisher(type(messages[0]), topic, qos)
+        deadline = time.monotonic() + SPIN_TIMEOUT
+        while publisher.get_subscription_count() == 0 and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.01)
+        assert publisher.get_subscription_count() == 1, 'loopback subscription never matched'
+        for msg in messages:
+            publisher.publish(msg)
+        while len(received) < len(messages) and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.01)
+        assert len(received) == len(messages)
+        return received
+    finally:
+        executor.shutdown()
+        rclpy.try_shutdown(context=context)
+
+
+@pytest.fixture(scope='module')
+def payloads() -> dict[str, list[bytes]]:
+    """Wire CDR of N_MESSAGES JointState and PoseStamped messages, per topic."""
+    return {JOINT_STATES: wire_cdr([make_joint_state(i) for i in range(N_MESSAGES)],
+                                   JOINT_STATES),
+            BLADE_POSE: wire_cdr([make_pose(i) for i in range(N_MESSAGES)], BLADE_POSE)}
+
+
+def run_check_bag(path: Path) -> subprocess.CompletedProcess:
+    assert CHECK_BAG.is_file(), f'{CHECK_BAG} missing: CI keeps ../shared beside the clone'
+    return subprocess.run([sys.executable, str(CHECK_BAG), str(path)], capture_output=True,
+                          text=True, timeout=120)
+
+
+def write_sample_bag(path: Path, payloads: dict[str, list[bytes]], **kwargs) -> BagWriter:
+    """Two topics, interleaved, 10 ms apart from t = 1000 s; returns the closed writer."""
+    t0 = 1000 * 10**9
+    with BagWriter(path, **kwargs) as bag:
+        bag.add_topic(JOINT_STATES, JS_TYPE, [qos_profile_dict(depth=100)])
+        bag.add_topic(BLADE_POSE, POSE_TYPE, [qos_profile_dict(reliability='best_effort')])
+        for i in range(N_MESSAGES):
+            bag.write(JOINT_STATES, t0 + 10_000_000 * i, payloads[JOINT_STATES][i])
+            bag.write(BLADE_POSE, t0 + 10_000_000 * i + 5_000_000, payloads[BLADE_POSE][i],
+                      publish_time_ns=t0 + 10_000_000 * i)
+    return bag
+
+
+def test_wire_cdr_decodes_to_the_published_messages(payloads):
+    for i, data in enumerate(payloads[JOINT_STATES]):
+        assert deserialize_message(data, JointState) == make_joint_state(i)
+    for i, data in enumerate(payloads[BLADE_POSE]):
+        assert deserialize_message(data, PoseStamped) == make_pose(i)
+
+
+def test_message_definition_is_msg_text_then_each_nested_type_once():
+    text = message_definition(POSE_TYPE)
+    parts = text.split('\n' + '=' * 80 + '\n')
+    assert parts[0].startswith('# A Pose with reference coordinate frame and timestamp')
+    # depth first, dependencies of one file in std::set order, each type once
+    assert [p.splitlines()[0] for p in parts[1:]] == [
+        'MSG: geometry_msgs/Pose', 'MSG: geometry_msgs/Point', 'MSG: geometry_msgs/Quaternion',
+        'MSG: std_msgs/Header', 'MSG: builtin_interfaces/Time']
+    assert message_definition('geometry_msgs/PoseStamped') == text  # short form, cached
+
+
+@pytest.mark.parametrize('type_name', [JS_TYPE, POSE_TYPE, 'sensor_msgs/msg/Imu',
+                                       'diagnostic_msgs/msg/DiagnosticArray',
+                                       'std_msgs/msg/String', 'rosgraph_msgs/msg/Clock'])
+def test_definition_hash_matches_installed_type_description(type_name):
+    # rosbags rebuilds the type from our text alone; its RIHS01 hash must be rosidl's
+    store = get_typestore(Stores.EMPTY)
+    store.register(get_types_from_msg(message_definition(type_name), type_name))
+    assert store.hash_rihs01(type_name) == type_description_hash(type_name)
+    assert type_description_hash(type_name).startswith('RIHS01_')
+
+
+def test_message_definition_of_unknown_type_says_what_to_do():
+    with pytest.raises(BagError, match='no message definition'):
+        message_definition('std_msgs/msg/NoSuchType')
+    with pytest.raises(BagError, match='install'):
+        message_definition('no_such_pkg/msg/Thing')
+    with pytest.raises(ValueError, match='pkg/msg/Type'):
+        message_definition('std_srvs/srv/Trigger')
+
+
+@pytest.mark.parametrize('compression', ['zstd', 'lz4', 'none'])
+def test_bag_passes_check_bag_and_reads_back_byte_identical(tmp_path, payloads, compression):
+    bag = write_sample_bag(tmp_path / 'bag', payloads, compression=compression,
+                           chunk_size=4096)  # several chunks
+    assert bag.mcap_path == tmp_path / 'bag' / 'bag_0.mcap'
+    result = run_check_bag(tmp_path / 'bag')
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert 'RESULT: OK (0 violations, 0 warnings)' in result.stdout
+
+    reader = BagReader(tmp_path / 'bag')
+    assert {name: (t.type, t.message_count) for name, t in reader.topics.items()} == {
+        JOINT_STATES: (JS_TYPE, N_MESSAGES), BLADE_POSE: (POSE_TYPE, N_MESSAGES)}
+    assert reader.topics[BLADE_POSE].offered_qos_profiles[0]['reliability'] == 'best_effort'
+    ours = list(reader.messages())
+    assert [m[0] for m in ours] == [JOINT_STATES, BLADE_POSE] * N_MESSAGES
+    times = [m[2] for m in ours]
+    assert times == sorted(times)
+    for topic in (JOINT_STATES, BLADE_POSE):
+        assert [m[3] for m in ours if m[0] == topic] == payloads[topic]
+    assert [m[3] for m in reader.messages([BLADE_POSE])] == payloads[BLADE_POSE]
+
+    # independent reader 1: mcap's own, straight from the file
+    with open(bag.mcap_path, 'rb') as stream:
+        mcap_reader = make_reader(stream)
+        assert mcap_reader.get_header().profile == 'ros2'
+        raw = [(c.topic, s.name, m.log_time, m.data) for s, c, m in mcap_reader.iter_messages()]
+    assert raw == ours
+
+    # independent reader 2: rosbags' rosbag2 reader, through metadata.yaml
+    with RosbagsReader(tmp_path / 'bag') as rosbags_reader:
+        assert rosbags_reader.message_count == 2 * N_MESSAGES
+        got = [(c.topic, c.msgtype, t, bytes(d)) for c, t, d in rosbags_reader.messages()]
+    assert sorted(got, key=lambda m: m[2]) == ours
+
+
+def test_metadata_yaml_is_rosbag2_version_9(tmp_path, payloads):
+    bag = write_sample_bag(tmp_path / 'run', payloads)
+    info = yaml.safe_load((tmp_path / 'run' / 'metadata.yaml').read_text())
+    info = info['rosbag2_bagfile_information']
+    assert info['version'] == 9
+    assert info['storage_identifier'] == 'mcap'
+    assert info['ros_distro'] == 'jazzy'
+    assert info['relative_file_paths'] == ['run_0.mcap']
+    assert info['message_count'] == 2 * N_MESSAGES
+    assert info['starting_time'] == {'nanoseconds_since_epoch': 1000 * 10**9}
+    last = 1000 * 10**9 + 10_000_000 * (N_MESSAGES - 1) + 5_000_000
+    assert info['duration'] == {'nanoseconds': last - 1000 * 10**9}
+    assert info['files'] == [{'path': 'run_0.mcap',
+                              'starting_time': {'nanoseconds_since_epoch': 1000 * 10**9},
+                              'duration': info['duration'], 'message_count': 2 * N_MESSAGES}]
+    assert info['compression_format'] == '' and info['compression_mode'] == ''
+    topics = {t['topic_metadata']['name']: t for t in info['topics_with_message_count']}
+    meta = topics[JOINT_STATES]['topic_metadata']
+    assert topics[JOINT_STATES]['message_count'] == N_MESSAGES
+    assert meta['type'] == JS_TYPE and meta['serialization_format'] == 'cdr'
+    assert meta['type_description_hash'] == type_description_hash(JS_TYPE)
+    assert meta['offered_qos_profiles'] == [qos_profile_dict(depth=100)]
+    assert meta['offered_qos_profiles'][0]['deadline'] == {'sec': 9223372036,
+                                                           'nsec': 854775807}
+    assert bag.metadata() == info
+    # the same metadata is in the MCAP file, as rosbag2_storage_mcap stores it
+    with open(bag.mcap_path, 'rb') as stream:
+        records = [r for r in make_reader(stream).iter_metadata() if r.name == 'rosbag2']
+    assert len(records) == 1
+    assert yaml.safe_load(records[0].metadata['serialized_metadata']) == info
+
+
+def test_channel_metadata_carries_qos_yaml_list_and_type_hash(tmp_path, payloads):
+    bag = write_sample_bag(tmp_path / 'bag', payloads)
+    with open(bag.mcap_path, 'rb') as stream:
+        summary = make_reader(stream).get_summary()
+    channels = {c.topic: c for c in summary.channels.values()}
+    qos = yaml.safe_load(channels[BLADE_POSE].metadata['offered_qos_profiles'])
+    assert qos == [qos_profile_dict(reliability='best_effort')]
+    assert channels[JOINT_STATES].metadata['topic_type_hash'] == type_description_hash(JS_TYPE)
+    schemas = {s.name: s for s in summary.schemas.values()}
+    assert schemas[JS_TYPE].encoding == 'ros2msg'
+    assert schemas[JS_TYPE].data.decode() == message_definition(JS_TYPE)
+    assert summary.statistics.message_count == 2 * N_MESSAGES
+
+
+def test_flush_makes_messages_readable_before_close(tmp_path, payloads):
+    bag = BagWriter(tmp_path / 'bag', chunk_size=10**9)  # only flush() ends a chunk
+    try:
+        bag.add_topic(JOINT_STATES, JS_TYPE, [qos_profile_dict()])
+
+        def messages_on_disk() -> list[bytes]:
+            found = []
+            with open(bag.mcap_path, 'rb') as stream:
+                try:
+                    for record in StreamReader(stream, skip_magic=False).records:
+                        if isinstance(record, Message):
+                            found.append(record.data)
+                except Exception:  # noqa: BLE001 (the unfinished file ends mid-stream)
+                    pass
+            return found
+
+        for i in range(20):
+            bag.write(JOINT_STATES, 1000 + i, payloads[JOINT_STATES][i])
+        assert messages_on_disk() == []  # still in the open chunk
+        bag.flush()
+        assert messages_on_disk() == payloads[JOINT_STATES][:20]
+        for i in range(20, 30):
+            bag.write(JOINT_STATES, 1000 + i, payloads[JOINT_STATES][i])
+        assert messages_on_disk() == payloads[JOINT_STATES][:20]  # a crash loses only these
+        bag.flush()
+        assert messages_on_disk() == payloads[JOINT_STATES][:30]
+
+        # what a crash leaves behind: refused by default, salvaged on request
+        crashed = tmp_path / 'crashed.mcap'
+        shutil.copy(bag.mcap_path, crashed)
+        with pytest.raises(BagError, match='not a finished MCAP file.*recover=True'):
+            BagReader(crashed)
+        with pytest.raises(BagError, match='no metadata.yaml'):
+            BagReader(tmp_path / 'bag')
+        salvaged = BagReader(crashed, recover=True)
+        assert salvaged.topics[JOINT_STATES].message_count == 30
+        assert [m[3] for m in salvaged.messages()] == payloads[JOINT_STATES][:30]
+    finally:
+        bag.close()
+    assert [m[3] for m in BagReader(tmp_path / 'bag').messages()] == payloads[JOINT_STATES][:30]
+
+
+def test_writer_refuses_non_empty_directory_and_accepts_empty_one(tmp_path):
+    (tmp_path / 'old').mkdir()
+    (tmp_path / 'old' / 'metadata.yaml').write_text('precious')
+    with pytest.raises(FileExistsError, match='not empty: choose a new directory'):
+        BagWriter(tmp_path / 'old')
+    assert (tmp_path / 'old' / 'metadata.yaml').read_text() == 'precious'
+    (tmp_path / 'file').write_text('x')
+    with pytest.raises(FileExistsError, match='not a directory'):
+        BagWriter(tmp_path / 'file')
+    (tmp_path / 'empty').mkdir()
+    with BagWriter(tmp_path / 'empty') as bag:
+        bag.add_topic(JOINT_STATES, JS_TYPE)
+    result = run_check_bag(tmp_path / 'empty')
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert BagReader(tmp_path / 'empty').topics[JOINT_STATES].message_count == 0
+
+
+def test_writer_misuse_errors_say_what_to_do(tmp_path, payloads):
+    with BagWriter(tmp_path / 'bag') as bag:
+        with pytest.raises(ValueError, match="not fully qualified.*'/joint_states'"):
+            bag.add_topic('joint_states', JS_TYPE)
+        bag.add_topic(JOINT_STATES, JS_TYPE)
+        bag.add_topic(JOINT_STATES, JS_TYPE)  # again, same type: nothing happens
+        with pytest.raises(ValueError, match='one type per topic'):
+            bag.add_topic(JOINT_STATES, POSE_TYPE)
+        with pytest.raises(KeyError, match='add_topic'):
+            bag.write(BLADE_POSE, 0, payloads[BLADE_POSE][0])
+        with pytest.raises(ValueError, match='negative'):
+            bag.write(JOINT_STATES, -1, payloads[JOINT_STATES][0])
+        with pytest.raises(ValueError, match='lacks'):
+            bag.add_topic(BLADE_POSE, POSE_TYPE, [{'history': 'keep_last'}])
+        with pytest.raises(ValueError, match="'zstd', 'lz4', 'none'"):
+            BagWriter(tmp_path / 'other', compression='bz2')
+    with pytest.raises(BagError, match='closed'):
+        bag.write(JOINT_STATES, 0, payloads[JOINT_STATES][0])
+    bag.close()  # idempotent
+
+
+def test_reader_returns_log_time_order_across_overlapping_chunks(tmp_path, payloads):
+    # file order differs from log-time order across topics (allowed by MCAP and check_bag)
+    with BagWriter(tmp_path / 'bag', chunk_size=256) as bag:
+        bag.add_topic(JOINT_STATES, JS_TYPE)
+        bag.add_topic(BLADE_POSE, POSE_TYPE)
+        for i in range(N_MESSAGES):
+            bag.write(JOINT_STATES, 2 * i, payloads[JOINT_STATES][i])
+        for i in range(N_MESSAGES):
+            bag.write(BLADE_POSE, 2 * i + 1, payloads[BLADE_POSE][i])
+    result = run_check_bag(tmp_path / 'bag')
+    assert result.returncode == 0, result.stdout + result.stderr
+    for path in (tmp_path / 'bag', bag.mcap_path):
+        messages = list(BagReader(path).messages())
+        assert [m[2] for m in messages] == list(range(2 * N_MESSAGES))
+        assert [m[3] for m in messages[1::2]] == payloads[BLADE_POSE]
+
+
+def test_reader_refuses_what_is_not_a_bag(tmp_path):
+    with pytest.raises(BagError, match='no bag at'):
+        BagReader(tmp_path / 'missing')
+    (tmp_path / 'junk.mcap').write_bytes(b'not an mcap file at all')
+    with pytest.raises(BagError, match='not an MCAP file'):
+        BagReader(tmp_path / 'junk.mcap')
+    (tmp_path / 'emptydir').mkdir()
+    with pytest.raises(BagError, match='neither metadata.yaml nor .mcap'):
+        BagReader(tmp_path / 'emptydir')
+    (tmp_path / 'sqlite').mkdir()
+    (tmp_path / 'sqlite' / 'metadata.yaml').write_text(yaml.safe_dump(
+        {'rosbag2_bagfile_information': {'storage_identifier': 'sqlite3',
+                                         'relative_file_paths': ['sqlite_0.db3']}}))
+    with pytest.raises(BagError, match='ros2 bag convert'):
+        BagReader(tmp_path / 'sqlite')
+
+
+def test_qos_profiles_normalize_from_yaml_and_version_8_integers():
+    v8 = ('- history: 1\n  depth: 5\n  reliability: 2\n  durability: 1\n'
+          '  deadline: {sec: 0, nsec: 0}\n  lifespan: {sec: 0, nsec: 0}\n  liveliness: 1\n'
+          '  liveliness_lease_duration: {sec: 0, nsec: 0}\n'
+          '  avoid_ros_namespace_conventions: false\n')
+    assert normalize_qos_profiles(v8) == [qos_profile_dict(
+        depth=5, reliability='best_effort', durability='transient_local', deadline_ns=0,
+        lifespan_ns=0, liveliness_lease_duration_ns=0)]
+    assert normalize_qos_profiles(None) == normalize_qos_profiles('') == []
+    one = qos_profile_dict(history='unknown', depth=0)
+    assert normalize_qos_profiles(one) == [one]
+    assert qos_profile_dict()['lifespan'] == {'sec': INFINITE_DURATION_NS // 10**9,
+                                              'nsec': INFINITE_DURATION_NS % 10**9}
+    with pytest.raises(ValueError, match='reliability'):
+        qos_profile_dict(reliability='sometimes')
+    with pytest.raises(ValueError, match='not a mapping'):
+        normalize_qos_profiles(['keep_last'])
