@@ -1,0 +1,48 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Shared pytest setup: keep ROS on this machine, in a domain of this run's own."""
+
+import os
+from pathlib import Path
+import sys
+
+import pytest
+
+# Before any test imports rclpy: discovery stays on loopback, and a run picks its own domain
+# (unless the caller chose one) so test runs side by side do not hear each other.
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+os.environ.setdefault('ROS_DOMAIN_ID', str(os.getpid() % 100 + 1))
+# ament_index finds this package's share/ (params, bags) and lib/ (executables) in the venv.
+if sys.prefix not in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
+    os.environ['AMENT_PREFIX_PATH'] = os.pathsep.join(
+        p for p in (os.environ.get('AMENT_PREFIX_PATH'), sys.prefix) if p)
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+
+
+def pytest_configure(config):
+    config.addinivalue_line('markers', 'slow: takes more than a few seconds (-m "not slow")')
+
+
+@pytest.fixture(scope='session')
+def repo_root() -> Path:
+    """The repository checkout the tests run from."""
+    return REPO_ROOT
+
+
+@pytest.fixture(scope='session')
+def config_path(repo_root) -> Path:
+    """The package's ROS 2 params file, config/frogleg.yaml."""
+    return repo_root / 'config' / 'frogleg.yaml'
