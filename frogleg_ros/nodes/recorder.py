@@ -1,0 +1,301 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Recorder node: a small ``ros2 bag record`` for the frogleg topics, writing rosbag2 MCAP.
+
+Each configured topic is resolved under the node namespace (so ``goal`` becomes
+``/robot1/goal`` under ``/robot1``), its type is taken from the ROS graph once a publisher
+appears, and it is subscribed raw with a QoS adapted to the publishers' offers, which are also
+stored as the topic's ``offered_qos_profiles``. The log time of a message is its receive time
+on the node clock (simulated time under ``use_sim_time``). The bag logic is
+:class:`frogleg_ros.bag.BagWriter`; this node only feeds it.
+
+Run::
+
+    python -m frogleg_ros.nodes.recorder --ros-args -p output:=bags/run1 \\
+        -p "topics:=[joint_states, blade_imu]"
+
+SIGINT and SIGTERM end the spin and the bag is closed cleanly; a crash loses at most the last
+``flush_period`` seconds.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+import time
+from typing import Any, Callable
+
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+
+from frogleg_ros.bag import BagError, BagWriter, qos_profile_dict
+
+__all__ = ['DEFAULT_TOPICS', 'Recorder', 'import_message_type', 'main', 'qos_profile_to_dict',
+           'subscription_qos']
+
+#: Topics recorded by default; relative names resolve under the node namespace.
+DEFAULT_TOPICS = ['goal', 'reference', 'command', 'joint_states', 'blade_pose', 'blade_imu',
+                  '/diagnostics']
+#: How often to look for publishers of topics not subscribed yet, s.
+DISCOVERY_PERIOD = 0.2
+#: Smallest subscription queue. The publisher's own depth (often 10) is too short when a 1 kHz
+#: stream meets a Python callback that is busy compressing and fsyncing a chunk.
+MIN_SUBSCRIPTION_DEPTH = 1000
+
+
+def import_message_type(type_name: str) -> type:
+    """Import the Python class of a message type.
+
+    :param type_name: ``pkg/msg/Type``.
+    :returns: the message class, e.g. :class:`sensor_msgs.msg.JointState`.
+    :raises ValueError: if the name is malformed.
+    :raises ImportError: if the interface package is not installed.
+    """
+    package, sep, name = type_name.partition('/msg/')
+    if not sep or not package or not name or '/' in name:
+        raise ValueError(f'{type_name!r} is not a message type of the form pkg/msg/Type')
+    try:
+        module = importlib.import_module(f'{package}.msg')
+        return getattr(module, name)
+    except (ImportError, AttributeError):
+        raise ImportError(f'message type {type_name} is not importable: install the interface '
+                          f'package {package} or source its setup file') from None
+
+
+def qos_profile_to_dict(qos: QoSProfile) -> dict[str, Any]:
+    """Turn an rclpy QoS profile into the mapping rosbag2 stores as ``offered_qos_profiles``.
+
+    :param qos: e.g. ``TopicEndpointInfo.qos_profile`` of a publisher.
+    :returns: see :func:`frogleg_ros.bag.qos_profile_dict`.
+    """
+    return qos_profile_dict(
+        history=qos.history.name.lower(),
+        depth=qos.depth,
+        reliability=qos.reliability.name.lower(),
+        durability=qos.durability.name.lower(),
+        deadline_ns=qos.deadline.nanoseconds,
+        lifespan_ns=qos.lifespan.nanoseconds,
+        liveliness=qos.liveliness.name.lower(),
+        liveliness_lease_duration_ns=qos.liveliness_lease_duration.nanoseconds,
+        avoid_ros_namespace_conventions=qos.avoid_ros_namespace_conventions,
+    )
+
+
+def subscription_qos(offers: list[QoSProfile]) -> QoSProfile:
+    """Choose a subscription QoS that matches every offering publisher.
+
+    As rosbag2's ``adapt_request_to_offers``: reliable only if all publishers are reliable,
+    transient-local only if all are; deadline and liveliness left unspecified (compatible with
+    any offer). Keep-last with the largest offered depth, at least
+    :data:`MIN_SUBSCRIPTION_DEPTH`.
+
+    :param offers: the publishers' QoS profiles (at least one).
+    :returns: the profile to subscribe with.
+    """
+    reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in offers)
+    latched = all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offers)
+    depth = max([q.depth for q in offers] + [MIN_SUBSCRIPTION_DEPTH])
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+    )
+
+
+class Recorder(Node):
+    """Record topics into a rosbag2 MCAP bag.
+
+    Parameters (read-only): ``topics`` (string array), ``output`` (bag directory),
+    ``flush_period`` (s). Keyword arguments go to :class:`rclpy.node.Node`.
+
+    :param node_name: the node name.
+    :raises FileExistsError: if ``output`` is an existing non-empty directory.
+    :raises ValueError: if a topic name is invalid.
+    """
+
+    def __init__(self, node_name: str = 'recorder', **kwargs: Any) -> None:
+        super().__init__(node_name, **kwargs)
+        try:
+            self._setup()
+        except BaseException:
+            bag = getattr(self, '_bag', None)
+            if bag is not None:
+                bag.close()
+            Node.destroy_node(self)
+            raise
+
+    def _setup(self) -> None:
+        topics = self.declare_parameter(
+            'topics', DEFAULT_TOPICS, ParameterDescriptor(
+                description='topics to record; relative names resolve under the node '
+                            'namespace, remaps apply', read_only=True)).value
+        output = self.declare_parameter(
+            'output', time.strftime('bags/frogleg_%Y_%m_%d-%H_%M_%S'), ParameterDescriptor(
+                description='bag directory to create (must not exist or be empty)',
+                read_only=True)).value
+        self._flush_period = self.declare_parameter(
+            'flush_period', 1.0, ParameterDescriptor(
+                description='longest time between flushes to disk, s (what a crash can lose)',
+                read_only=True,
+                floating_point_range=[FloatingPointRange(
+                    from_value=0.001, to_value=10.0, step=0.0)])).value
+        self._pending: dict[str, None] = {}
+        for name in topics:
+            try:
+                self._pending[self.resolve_topic_name(name)] = None
+            except Exception as exc:  # noqa: BLE001 (rclpy raises several name errors)
+                raise ValueError(f'topics: {name!r} is not a valid topic name ({exc})') from None
+        if not self._pending:
+            raise ValueError('topics is empty: list at least one topic to record')
+        self._bag = BagWriter(output)
+        self._ros_clock = self.get_clock()
+        self._dirty = False
+        self._subscribed: list[str] = []
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._discovery_timer = self.create_timer(DISCOVERY_PERIOD, self._discover,
+                                                  clock=steady)
+        self._flush_timer = self.create_timer(self._flush_period, self._flush, clock=steady)
+        self.get_logger().info(
+            f'recording {list(self._pending)} into {self._bag.path} '
+            f'(flush every {self._flush_period:g} s)')
+        self._discover()
+
+    # -- what tests and benchmarks look at ---------------------------------------------------
+
+    @property
+    def bag_path(self) -> str:
+        """The bag directory being written."""
+        return str(self._bag.path)
+
+    @property
+    def counts(self) -> dict[str, int]:
+        """Messages recorded so far per resolved topic name (0 until subscribed)."""
+        counts = dict.fromkeys(self._pending, 0)
+        counts.update(self._bag.counts)
+        return counts
+
+    @property
+    def subscribed_topics(self) -> list[str]:
+        """Topics whose publishers were found and which are being recorded."""
+        return list(self._subscribed)
+
+    @property
+    def pending_topics(self) -> list[str]:
+        """Topics still waiting for a publisher."""
+        return list(self._pending)
+
+    # -- work --------------------------------------------------------------------------------
+
+    def _discover(self) -> None:
+        """Subscribe to every pending topic that has a publisher by now."""
+        if not self._pending or self._bag.closed:
+            return
+        types_by_name = dict(self.get_topic_names_and_types())
+        for topic in list(self._pending):
+            types = types_by_name.get(topic)
+            publishers = self.get_publishers_info_by_topic(topic) if types else []
+            if not publishers:
+                continue
+            type_name = publishers[0].topic_type
+            if len(set(types)) > 1:
+                self.get_logger().warning(
+                    f'{topic} is published with several types {types}: recording {type_name}')
+            offers = [p.qos_profile for p in publishers if p.topic_type == type_name]
+            try:
+                msg_type = import_message_type(type_name)
+                type_hash = str(publishers[0].topic_type_hash)
+                self._bag.add_topic(topic, type_name, [qos_profile_to_dict(q) for q in offers],
+                                    type_hash=type_hash if type_hash.startswith('RIHS') else None)
+            except (ImportError, ValueError, BagError) as exc:
+                self.get_logger().error(f'not recording {topic}: {exc}')
+                del self._pending[topic]
+                continue
+            self.create_subscription(msg_type, topic, self._make_callback(topic),
+                                     subscription_qos(offers), raw=True)
+            del self._pending[topic]
+            self._subscribed.append(topic)
+            self.get_logger().info(f'subscribed to {topic} [{type_name}]')
+        if not self._pending:
+            self._discovery_timer.cancel()
+
+    def _make_callback(self, topic: str) -> Callable[[bytes, dict], None]:
+        bag = self._bag
+        clock = self._ros_clock
+
+        def on_message(data: bytes, info: dict) -> None:
+            if bag.closed:
+                return
+            bag.write(topic, clock.now().nanoseconds, data,
+                      publish_time_ns=info.get('source_timestamp'),
+                      sequence=info.get('publication_sequence_number') or 0)
+            self._dirty = True
+
+        return on_message
+
+    def _flush(self) -> None:
+        if self._dirty and not self._bag.closed:
+            self._dirty = False
+            self._bag.flush()
+
+    def close_bag(self) -> None:
+        """Finish the bag (idempotent); recording stops."""
+        if self._bag.closed:
+            return
+        self._bag.close()
+        self.get_logger().info(
+            f'closed {self._bag.path}: {self._bag.message_count} messages {self._bag.counts}')
+
+    def destroy_node(self) -> None:
+        """Close the bag, then destroy the node."""
+        try:
+            self.close_bag()
+        finally:
+            super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> None:
+    """Run the recorder until SIGINT or SIGTERM, then close the bag.
+
+    :param args: command line arguments for rclpy (``--ros-args ...``).
+    """
+    # ALL: SIGINT and SIGTERM both shut the context down, so spin() raises
+    # ExternalShutdownException and the finally clause closes the bag.
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.ALL)
+    node = None
+    failure = None
+    try:
+        node = Recorder()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (OSError, ValueError, BagError, ParameterException) as exc:
+        failure = f'recorder: {exc}'
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    if failure:
+        sys.exit(failure)
+
+
+if __name__ == '__main__':
+    main()
