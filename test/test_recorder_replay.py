@@ -1,0 +1,364 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Tests for the recorder and replay nodes, in-process and launch-free.
+
+Every test builds its nodes on a fresh rclpy Context with its own executor, spins in bounded
+``spin_once`` loops until the condition it waits for holds, and tears everything down in
+``finally``. The SIGTERM/SIGINT tests run the recorder as ``python -m`` in a subprocess.
+"""
+
+from __future__ import annotations
+
+from contextlib import contextmanager
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+from typing import Callable, Iterator
+
+from geometry_msgs.msg import PoseStamped
+from mcap.records import Message
+from mcap.stream_reader import StreamReader
+import pytest
+import rclpy
+from rclpy.context import Context
+from rclpy.exceptions import InvalidParameterValueException
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+
+from frogleg_ros.bag import BagError, BagReader, BagWriter
+from frogleg_ros.nodes.recorder import Recorder
+from frogleg_ros.nodes.replay import Replay
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+CHECK_BAG = REPO_ROOT.parent / 'shared' / 'tools' / 'check_bag.py'
+N_MESSAGES = 50
+TIMEOUT = 20.0  # s, upper bound of every wait; the waits end as soon as their condition holds
+QOS = QoSProfile(depth=100)
+
+
+@contextmanager
+def ros_graph() -> Iterator[tuple[Context, SingleThreadedExecutor]]:
+    """A fresh context and executor; every node added to the executor is destroyed after."""
+    context = Context()
+    rclpy.init(context=context)
+    executor = SingleThreadedExecutor(context=context)
+    try:
+        yield context, executor
+    finally:
+        for node in executor.get_nodes():
+            executor.remove_node(node)
+            node.destroy_node()
+        executor.shutdown()
+        rclpy.try_shutdown(context=context)
+
+
+def spin_until(executor: SingleThreadedExecutor, condition: Callable[[], bool],
+               what: str, timeout: float = TIMEOUT) -> None:
+    deadline = time.monotonic() + timeout
+    while not condition():
+        assert time.monotonic() < deadline, f'timed out after {timeout} s waiting for {what}'
+        executor.spin_once(timeout_sec=0.01)
+
+
+def run_check_bag(path: Path) -> None:
+    assert CHECK_BAG.is_file(), f'{CHECK_BAG} missing: CI keeps ../shared beside the clone'
+    result = subprocess.run([sys.executable, str(CHECK_BAG), str(path)], capture_output=True,
+                            text=True, timeout=120)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert 'RESULT: OK' in result.stdout
+
+
+def make_joint_state(i: int) -> JointState:
+    msg = JointState(name=['theta', 'r', 'phi'], position=[0.01 * i, 0.22 + 1e-3 * i, -0.5],
+                     effort=[float(i)])
+    msg.header.stamp.sec = i
+    return msg
+
+
+def make_pose(i: int) -> PoseStamped:
+    msg = PoseStamped()
+    msg.header.frame_id = 'blade' * (i % 4)
+    msg.pose.position.x, msg.pose.orientation.w = 0.3 + 1e-3 * i, 1.0
+    return msg
+
+
+class Talker(Node):
+    """Publishes JointState on ``joint_states`` and PoseStamped on ``blade_pose``."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__('talker', **kwargs)
+        self.joint_states = self.create_publisher(JointState, 'joint_states', QOS)
+        self.blade_pose = self.create_publisher(PoseStamped, 'blade_pose', QOS)
+
+
+def record_talker(tmp_path: Path, name: str) -> tuple[Path, dict[str, int]]:
+    """Record N_MESSAGES of each Talker topic; returns the bag and the recorder's counts."""
+    with ros_graph() as (context, executor):
+        talker = Talker(context=context)
+        recorder = Recorder(context=context, parameter_overrides=[
+            Parameter('topics', value=['joint_states', 'blade_pose']),
+            Parameter('output', value=str(tmp_path / name))])
+        executor.add_node(talker)
+        executor.add_node(recorder)
+        spin_until(executor, lambda: not recorder.pending_topics, 'the recorder to subscribe')
+        spin_until(executor, lambda: talker.joint_states.get_subscription_count() == 1
+                   and talker.blade_pose.get_subscription_count() == 1, 'the match')
+        for i in range(N_MESSAGES):
+            talker.joint_states.publish(make_joint_state(i))
+            talker.blade_pose.publish(make_pose(i))
+            spin_until(executor, lambda: min(recorder.counts.values()) == i + 1,
+                       f'message {i} to be recorded')
+        counts = recorder.counts
+    return tmp_path / name, counts
+
+
+def test_recorder_stores_every_published_message_with_its_qos(tmp_path):
+    bag, counts = record_talker(tmp_path, 'bag1')
+    assert counts == {'/joint_states': N_MESSAGES, '/blade_pose': N_MESSAGES}
+    run_check_bag(bag)  # destroy_node closed it
+    reader = BagReader(bag)
+    assert {t.name: t.type for t in reader.topics.values()} == {
+        '/joint_states': 'sensor_msgs/msg/JointState',
+        '/blade_pose': 'geometry_msgs/msg/PoseStamped'}
+    js = [deserialize_message(m[3], JointState) for m in reader.messages(['/joint_states'])]
+    assert js == [make_joint_state(i) for i in range(N_MESSAGES)]
+    poses = [deserialize_message(m[3], PoseStamped) for m in reader.messages(['/blade_pose'])]
+    assert poses == [make_pose(i) for i in range(N_MESSAGES)]
+    qos = reader.topics['/joint_states'].offered_qos_profiles
+    assert len(qos) == 1 and qos[0]['reliability'] == 'reliable'
+    assert qos[0]['durability'] == 'volatile'
+    assert reader.topics['/joint_states'].type_description_hash.startswith('RIHS01_')
+
+
+def test_record_replay_rerecord_round_trip_is_byte_identical(tmp_path):
+    first, _ = record_talker(tmp_path, 'first')
+    with ros_graph() as (context, executor):
+        recorder = Recorder(context=context, parameter_overrides=[
+            Parameter('topics', value=['/joint_states', '/blade_pose']),
+            Parameter('output', value=str(tmp_path / 'second'))])
+        replay = Replay(context=context, parameter_overrides=[
+            Parameter('bag', value=str(first)), Parameter('rate', value=2.0),
+            Parameter('wait_for_subscribers', value=True)])
+        executor.add_node(recorder)
+        executor.add_node(replay)
+        spin_until(executor, lambda: not recorder.pending_topics, 'the recorder to subscribe')
+        spin_until(executor, replay.finished.done, 'the replay to finish')
+        assert replay.finished.result() == 2 * N_MESSAGES
+        spin_until(executor, lambda: sum(recorder.counts.values()) == 2 * N_MESSAGES,
+                   'every replayed message to be recorded')
+    run_check_bag(tmp_path / 'second')
+    original, again = BagReader(first), BagReader(tmp_path / 'second')
+    for topic in ('/joint_states', '/blade_pose'):
+        assert again.topics[topic].message_count == original.topics[topic].message_count
+        assert again.topics[topic].type == original.topics[topic].type
+        assert [m[3] for m in again.messages([topic])] == [
+            m[3] for m in original.messages([topic])]
+
+
+def test_recorder_in_a_namespace_records_the_namespaced_topics(tmp_path):
+    with ros_graph() as (context, executor):
+        robot = Talker(context=context, namespace='/robot1')
+        other = Talker(context=context)  # /joint_states outside the namespace: not recorded
+        recorder = Recorder(context=context, namespace='/robot1', parameter_overrides=[
+            Parameter('topics', value=['joint_states', 'goal', '/diagnostics']),
+            Parameter('output', value=str(tmp_path / 'ns'))])
+        for node in (robot, other, recorder):
+            executor.add_node(node)
+        assert sorted(recorder.pending_topics + recorder.subscribed_topics) == [
+            '/diagnostics', '/robot1/goal', '/robot1/joint_states']
+        spin_until(executor, lambda: recorder.subscribed_topics == ['/robot1/joint_states'],
+                   'the namespaced subscription')
+        spin_until(executor, lambda: robot.joint_states.get_subscription_count() == 1, 'match')
+        for i in range(10):
+            other.joint_states.publish(make_joint_state(100 + i))
+            robot.joint_states.publish(make_joint_state(i))
+        spin_until(executor, lambda: recorder.counts['/robot1/joint_states'] == 10,
+                   'the namespaced messages')
+        assert recorder.counts == {'/robot1/joint_states': 10, '/robot1/goal': 0,
+                                   '/diagnostics': 0}
+    run_check_bag(tmp_path / 'ns')
+    reader = BagReader(tmp_path / 'ns')
+    assert list(reader.topics) == ['/robot1/joint_states']
+    assert [deserialize_message(m[3], JointState) for m in reader.messages()] == [
+        make_joint_state(i) for i in range(10)]
+
+
+def test_recorder_refuses_bad_configuration(tmp_path):
+    (tmp_path / 'taken').mkdir()
+    (tmp_path / 'taken' / 'x_0.mcap').write_bytes(b'')
+    with ros_graph() as (context, _):
+        with pytest.raises(FileExistsError, match='not empty'):
+            Recorder(context=context, parameter_overrides=[
+                Parameter('output', value=str(tmp_path / 'taken'))])
+        with pytest.raises(InvalidParameterValueException):
+            Recorder(context=context, parameter_overrides=[
+                Parameter('output', value=str(tmp_path / 'new')),
+                Parameter('flush_period', value=0.0)])
+        with pytest.raises(ValueError, match='not a valid topic name'):
+            Recorder(context=context, parameter_overrides=[
+                Parameter('output', value=str(tmp_path / 'new')),
+                Parameter('topics', value=['no spaces allowed'])])
+    assert not (tmp_path / 'new').exists()
+
+
+def write_timed_bag(path: Path, n: int, period_ns: int, t0_ns: int) -> None:
+    """Two String topics /a and /b, /b half a period after /a."""
+    with ros_graph() as (context, executor):
+        node = rclpy.create_node('wire', context=context)
+        executor.add_node(node)
+        wire: list[bytes] = []
+        node.create_subscription(String, 'wire', wire.append, QOS, raw=True)
+        publisher = node.create_publisher(String, 'wire', QOS)
+        spin_until(executor, lambda: publisher.get_subscription_count() == 1, 'loopback')
+        for i in range(2 * n):
+            publisher.publish(String(data=f'message {i}'))
+        spin_until(executor, lambda: len(wire) == 2 * n, 'loopback messages')
+    with BagWriter(path) as bag:
+        bag.add_topic('/a', 'std_msgs/msg/String')
+        bag.add_topic('/b', 'std_msgs/msg/String')
+        for i in range(n):
+            bag.write('/a', t0_ns + i * period_ns, wire[2 * i])
+            bag.write('/b', t0_ns + i * period_ns + period_ns // 2, wire[2 * i + 1])
+
+
+def test_replay_publishes_clock_from_bag_time_and_filters_topics(tmp_path):
+    t0, period, n = 1_000 * 10**9, 10_000_000, 40
+    write_timed_bag(tmp_path / 'timed', n, period, t0)
+    with ros_graph() as (context, executor):
+        listener = rclpy.create_node('listener', context=context)
+        got_a, got_b, clock = [], [], []
+        listener.create_subscription(String, '/a', got_a.append, QOS)
+        listener.create_subscription(String, '/b', got_b.append, QOS)
+        listener.create_subscription(
+            Clock, '/clock', lambda m: clock.append(m.clock.sec * 10**9 + m.clock.nanosec),
+            QoSProfile(depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT))
+        replay = Replay(context=context, parameter_overrides=[
+            Parameter('bag', value=str(tmp_path / 'timed')), Parameter('rate', value=4.0),
+            Parameter('topics', value=['a']), Parameter('clock', value=True),
+            Parameter('wait_for_subscribers', value=True)])
+        executor.add_node(listener)
+        executor.add_node(replay)
+        spin_until(executor, lambda: replay._clock_publisher.get_subscription_count() == 1,
+                   '/clock to match')
+        start = time.monotonic()
+        spin_until(executor, replay.finished.done, 'the replay to finish')
+        elapsed = time.monotonic() - start
+        spin_until(executor, lambda: len(got_a) == n, 'every /a message')
+        end = t0 + (n - 1) * period
+        spin_until(executor, lambda: clock and clock[-1] == end, '/clock at the last message')
+        assert replay.counts == {'/a': n}
+    assert got_b == []
+    assert [m.data for m in got_a] == [f'message {2 * i}' for i in range(n)]
+    # 0.39 s of bag time at rate 4 takes about 0.1 s; not less (the pacing works)
+    assert elapsed >= (n - 1) * period / 4 / 1e9 * 0.9
+    assert clock == sorted(clock) and len(set(clock)) == len(clock)
+    assert clock[0] >= t0
+
+
+def test_replay_loops_when_asked(tmp_path):
+    write_timed_bag(tmp_path / 'timed', 5, 1_000_000, 10**9)
+    with ros_graph() as (context, executor):
+        replay = Replay(context=context, parameter_overrides=[
+            Parameter('bag', value=str(tmp_path / 'timed')), Parameter('rate', value=10.0),
+            Parameter('loop', value=True)])
+        executor.add_node(replay)
+        spin_until(executor, lambda: replay.passes >= 3, 'three passes')
+        assert not replay.finished.done()
+        assert replay.counts['/a'] >= 15
+
+
+def test_replay_refuses_missing_unfinished_or_unset_bags(tmp_path):
+    bag = BagWriter(tmp_path / 'crashed')
+    bag.add_topic('/a', 'std_msgs/msg/String')
+    bag.flush()  # never closed: no footer, no metadata.yaml
+    try:
+        with ros_graph() as (context, _):
+            with pytest.raises(BagError, match='no bag at'):
+                Replay(context=context, parameter_overrides=[
+                    Parameter('bag', value=str(tmp_path / 'missing'))])
+            with pytest.raises(BagError, match='not a finished MCAP file'):
+                Replay(context=context, parameter_overrides=[
+                    Parameter('bag', value=str(bag.mcap_path))])
+            with pytest.raises(BagError, match='no metadata.yaml'):
+                Replay(context=context, parameter_overrides=[
+                    Parameter('bag', value=str(tmp_path / 'crashed'))])
+            with pytest.raises(ValueError, match="'bag' is empty"):
+                Replay(context=context)
+    finally:
+        bag.close()
+    with ros_graph() as (context, _):
+        with pytest.raises(ValueError, match=r"none of topics \['/nope'\]"):
+            Replay(context=context, parameter_overrides=[
+                Parameter('bag', value=str(tmp_path / 'crashed')),
+                Parameter('topics', value=['/nope'])])
+
+
+def messages_in(path: Path) -> int:
+    """Messages readable from a (possibly unfinished) MCAP file, as a crash would leave it."""
+    found = 0
+    if not path.is_file():
+        return 0
+    with path.open('rb') as stream:
+        try:
+            for record in StreamReader(stream, skip_magic=False).records:
+                found += isinstance(record, Message)
+        except Exception:  # noqa: BLE001 (an unfinished file ends mid-record)
+            pass
+    return found
+
+
+@pytest.mark.parametrize('signum', [signal.SIGTERM, signal.SIGINT], ids=['SIGTERM', 'SIGINT'])
+def test_signal_to_recorder_process_closes_a_valid_bag(tmp_path, signum):
+    output = tmp_path / 'bag'
+    env = dict(os.environ)
+    env['PYTHONPATH'] = os.pathsep.join(p for p in (str(REPO_ROOT), env.get('PYTHONPATH')) if p)
+    process = subprocess.Popen(
+        [sys.executable, '-m', 'frogleg_ros.nodes.recorder', '--ros-args',
+         '-p', f'output:={output}', '-p', 'topics:=[chatter]', '-p', 'flush_period:=0.05'],
+        env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        with ros_graph() as (context, executor):
+            node = rclpy.create_node('chatter', context=context)
+            executor.add_node(node)
+            publisher = node.create_publisher(String, 'chatter', QOS)
+            spin_until(executor, lambda: publisher.get_subscription_count() == 1,
+                       'the recorder process to subscribe')
+            for i in range(20):
+                publisher.publish(String(data=f'hello {i}'))
+            # the recorder flushes every 50 ms: wait until all 20 are on disk
+            spin_until(executor, lambda: messages_in(output / 'bag_0.mcap') == 20,
+                       'the recorder to flush')
+        process.send_signal(signum)
+        log, _ = process.communicate(timeout=TIMEOUT)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.communicate()
+    assert process.returncode == 0, log
+    assert 'closed' in log
+    run_check_bag(output)
+    reader = BagReader(output)
+    assert reader.topics['/chatter'].message_count == 20
+    assert [deserialize_message(m[3], String).data for m in reader.messages()] == [
+        f'hello {i}' for i in range(20)]
