@@ -261,8 +261,13 @@ class Recorder(Node):
         if self._bag.closed:
             return
         self._bag.close()
-        self.get_logger().info(
-            f'closed {self._bag.path}: {self._bag.message_count} messages {self._bag.counts}')
+        message = f'closed {self._bag.path}: {self._bag.message_count} messages {self._bag.counts}'
+        if self.context.ok():
+            self.get_logger().info(message)
+        else:
+            # after SIGINT/SIGTERM the context is gone and the node logger would complain that
+            # it cannot publish to /rosout; the console still gets the line
+            print(f'[INFO] [{self.get_logger().name}]: {message}', file=sys.stderr, flush=True)
 
     def destroy_node(self) -> None:
         """Close the bag, then destroy the node."""
