@@ -36,19 +36,22 @@ from mcap.stream_reader import StreamReader
 import pytest
 import rclpy
 from rclpy.context import Context
+from rclpy.duration import Duration
 from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from frogleg_ros.bag import BagError, BagReader, BagWriter
-from frogleg_ros.nodes.recorder import Recorder
-from frogleg_ros.nodes.replay import Replay
+from frogleg_ros.nodes.recorder import (DEFAULT_TOPICS, MIN_SUBSCRIPTION_DEPTH,
+                                        qos_profile_to_dict, Recorder, subscription_qos)
+from frogleg_ros.nodes.replay import (MIN_PUBLISHER_DEPTH, publisher_qos,
+                                      qos_profile_from_dict, Replay)
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 CHECK_BAG = REPO_ROOT.parent / 'shared' / 'tools' / 'check_bag.py'
@@ -220,6 +223,50 @@ def test_recorder_refuses_bad_configuration(tmp_path):
                 Parameter('output', value=str(tmp_path / 'new')),
                 Parameter('topics', value=['no spaces allowed'])])
     assert not (tmp_path / 'new').exists()
+
+
+def test_recorder_defaults_are_self_describing(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with ros_graph() as (context, executor):
+        recorder = Recorder(context=context)
+        executor.add_node(recorder)
+        assert recorder.bag_path.startswith('bags/frogleg_')
+        assert recorder.get_parameter('topics').value == DEFAULT_TOPICS
+        assert recorder.get_parameter('flush_period').value == 1.0
+        assert sorted(recorder.counts) == sorted(
+            '/' + t.lstrip('/') for t in DEFAULT_TOPICS)
+        for name in ('topics', 'output', 'flush_period'):
+            descriptor = recorder.describe_parameter(name)
+            assert descriptor.description and descriptor.read_only
+    run_check_bag(tmp_path / recorder.bag_path)  # nothing published: an empty, valid bag
+
+
+def test_qos_survives_recording_and_replay_policies():
+    offered = QoSProfile(depth=7, reliability=ReliabilityPolicy.BEST_EFFORT,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                         deadline=Duration(seconds=1, nanoseconds=500_000_000))
+    stored = qos_profile_to_dict(offered)
+    assert stored['history'] == 'keep_last' and stored['depth'] == 7
+    assert stored['reliability'] == 'best_effort'
+    assert stored['durability'] == 'transient_local'
+    assert stored['deadline'] == {'sec': 1, 'nsec': 500_000_000}
+    replayed = qos_profile_from_dict(stored)
+    assert replayed.depth == MIN_PUBLISHER_DEPTH  # room for a whole burst
+    assert (replayed.reliability, replayed.durability, replayed.deadline) == (
+        offered.reliability, offered.durability, offered.deadline)
+    assert publisher_qos([stored, stored]).reliability == ReliabilityPolicy.BEST_EFFORT
+    reliable = qos_profile_to_dict(QoSProfile(depth=10))
+    # publishers that disagree: rosbag2's fallback, reliable and volatile
+    mixed = publisher_qos([stored, reliable])
+    assert mixed.reliability == ReliabilityPolicy.RELIABLE
+    assert mixed.durability == DurabilityPolicy.VOLATILE
+    # subscribing: reliable / transient-local only if every publisher offers it
+    request = subscription_qos([offered, QoSProfile(depth=10)])
+    assert request.reliability == ReliabilityPolicy.BEST_EFFORT
+    assert request.durability == DurabilityPolicy.VOLATILE
+    assert request.depth == MIN_SUBSCRIPTION_DEPTH
+    request = subscription_qos([QoSProfile(depth=5000)])
+    assert request.reliability == ReliabilityPolicy.RELIABLE and request.depth == 5000
 
 
 def write_timed_bag(path: Path, n: int, period_ns: int, t0_ns: int) -> None:
