@@ -51,7 +51,6 @@ import sys
 import threading
 from typing import Any, Iterable, Iterator, Mapping, Sequence
 
-from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
@@ -675,9 +674,9 @@ class _McapFile:
         try:
             with path.open('rb') as stream:
                 summary = make_reader(stream).get_summary()
-        except (McapError, OSError, ValueError, EOFError) as exc:
-            raise BagError(f'{path}: corrupt MCAP summary ({exc}); repair it with '
-                           '`mcap recover` or read it with BagReader(path, recover=True)') from None
+        except Exception as exc:  # noqa: BLE001 (mcap, struct, zstd errors on bad data)
+            raise BagError(f'{path}: corrupt MCAP summary ({exc}); repair it with `mcap '
+                           'recover` or read it with BagReader(path, recover=True)') from None
         if summary is None:
             # finished but written without a summary: scan it like a salvage
             self._salvage()
@@ -730,7 +729,7 @@ class _McapFile:
                     None if topics is None else sorted(topics)):
                 yield (channel.topic, schema.name if schema else '', message.log_time,
                        message.data)
-        except (McapError, OSError, ValueError, EOFError) as exc:
+        except Exception as exc:  # noqa: BLE001 (mcap, zstd, struct errors on bad data)
             raise BagError(f'{self.path}: corrupt data ({exc}); repair it with `mcap recover` '
                            'or read it with BagReader(path, recover=True)') from None
 

@@ -359,6 +359,17 @@ def test_reader_refuses_what_is_not_a_bag(tmp_path):
         BagReader(tmp_path / 'sqlite')
 
 
+def test_reader_refuses_a_corrupt_summary(tmp_path, payloads):
+    bag = write_sample_bag(tmp_path / 'bag', payloads)
+    data = bytearray(bag.mcap_path.read_bytes())
+    # Footer = opcode, length, summary_start (u64), summary_offset_start, crc; then magic
+    footer = len(data) - 8 - 29
+    data[footer + 9:footer + 17] = (len(data) * 2).to_bytes(8, 'little')
+    bag.mcap_path.write_bytes(bytes(data))
+    with pytest.raises(BagError, match='corrupt MCAP summary.*mcap recover'):
+        BagReader(tmp_path / 'bag')
+
+
 def test_qos_profiles_normalize_from_yaml_and_version_8_integers():
     v8 = ('- history: 1\n  depth: 5\n  reliability: 2\n  durability: 1\n'
           '  deadline: {sec: 0, nsec: 0}\n  lifespan: {sec: 0, nsec: 0}\n  liveliness: 1\n'
