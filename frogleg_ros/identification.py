@@ -258,8 +258,8 @@ def identify_pose(model: FrogLegModel, r: float, run: Plant, settings: SweepSett
                        gain=drdphi if acc else 1.0)
     m_r = float(model.effective_inertia(r))
     f_guess = float(np.sqrt(model.radial_stiffness / m_r) / (2 * np.pi))
-    band = (max(settings.f_start * 1.5, 0.3 * f_guess), min(settings.f_stop * 0.9,
-                                                              3.0 * f_guess))
+    band = (max(settings.f_start * 1.5, 0.3 * f_guess),
+            min(settings.f_stop * 0.9, 3.0 * f_guess))
     f_pk, m_pk = peak(frf, band)
     k6, b6 = eq6(m_r, f_pk, m_pk)
     fit_band = (max(settings.f_start * 1.5, band_factors[0] * f_pk),

@@ -252,15 +252,31 @@ class FrogLegModel:
         return T @ np.diag([k1, k2]) @ T_INV
 
     # ------------------------------------------------------------------ decoupled dynamics
+    def _bar_diagonal(self, phi):
+        """(M_bar[0, 0], M_bar[1, 1]) at phi, directly.
+
+        ``M_bar = T M T^-1 = T T^T M_c = M_c / 2`` where M_c = sum_i Jbar_i^T D_i Jbar_i is the
+        kinetic-energy matrix in (phi, theta), because T T^T = I/2. So
+        ``M_r = (1/2) sum_i (m_i |dP_i/dphi|^2 + I_i (dbeta_i/dphi)^2)`` and
+        ``M_theta = (1/2) sum_i (m_i |P_i|^2 + I_i)``: a few array operations, fast enough to
+        evaluate at every sample of a trajectory.
+        """
+        m_r = 0.0
+        m_t = 0.0
+        for px, py, dpx, dpy, dbeta, m, inertia in self._bodies(phi):
+            m_r = m_r + m * (dpx * dpx + dpy * dpy) + inertia * dbeta * dbeta
+            m_t = m_t + m * (px * px + py * py) + inertia
+        return 0.5 * m_r, 0.5 * m_t
+
     def effective_inertia(self, r):
         """Eq. 5: M_r(r) = M_bar[0, 0] at blade position r [m] -> [kg m^2]."""
-        m = self.transformed_inertia(self.half_angle(r))
-        return m[..., 0, 0] if np.ndim(r) else float(m[0, 0])
+        m = self._bar_diagonal(np.asarray(self.half_angle(r), dtype=float))[0]
+        return m if np.ndim(r) else float(m)
 
     def theta_inertia(self, r):
         """The theta-direction counterpart of Eq. 5: M_theta(r) = M_bar[1, 1] [kg m^2]."""
-        m = self.transformed_inertia(self.half_angle(r))
-        return m[..., 1, 1] if np.ndim(r) else float(m[1, 1])
+        m = self._bar_diagonal(np.asarray(self.half_angle(r), dtype=float))[1]
+        return m if np.ndim(r) else float(m)
 
     def natural_frequency(self, r):
         """Undamped radial natural frequency sqrt(K_r / M_r(r)) / (2 pi) [Hz]."""

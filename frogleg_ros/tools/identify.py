@@ -29,7 +29,7 @@ import time
 
 import numpy as np
 
-from frogleg_ros.identification import (eq6_bias, FIG4_POSES, identify, IDENTIFICATION_POSES,
+from frogleg_ros.identification import (eq6_bias, FIG4_POSES, IDENTIFICATION_POSES, identify,
                                         simulated_sweep, SweepSettings, write_params)
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.robot_description import ConfigError, default_params_file, RobotDescription
