@@ -1,0 +1,150 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""``ros2 run frogleg_ros experiment``: the paper's Table 2 on the simulated robot.
+
+Identifies K_r and B_r on the simulated robot (three sine sweeps, as ``identify`` does) unless
+``--identification FILE`` is given, then runs the moves under each controller and prints the
+RMS residual vibration at the goal, the averages and LTV FBS's reduction against the others.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+import sys
+import time
+
+from frogleg_ros.compensation import ControllerSpec
+from frogleg_ros.experiment import (DEFAULT_CONTROLLERS, make_plant, PAPER_AVERAGES_UM,
+                                    PAPER_MOVES, parse_moves, run_experiment)
+from frogleg_ros.fbs import FBSSettings
+from frogleg_ros.identification import identify, simulated_sweep, SweepSettings
+from frogleg_ros.model import FrogLegModel
+from frogleg_ros.robot_description import ConfigError, default_params_file
+from frogleg_ros.simulated_robot import PlantParameters
+from frogleg_ros.trajectory import MotionLimits
+
+__all__ = ['main', 'build_parser']
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command-line interface."""
+    p = argparse.ArgumentParser(prog='experiment', description=__doc__.split('\n\n')[0])
+    p.add_argument('--params-file', default=None,
+                   help='robot description (default: the installed config/frogleg.yaml)')
+    p.add_argument('--identification', default=None, metavar='YAML',
+                   help='K_r, B_r from this file instead of identifying on the plant')
+    p.add_argument('--moves', default=None,
+                   help='moves as start:goal in m, e.g. 0.25:0.53,0.53:0.25 (default: the '
+                        "paper's eight)")
+    p.add_argument('--controllers', default=','.join(DEFAULT_CONTROLLERS),
+                   help='comma-separated: ltv, none, lti:<pose m> or lti<mm> '
+                        '(default: %(default)s)')
+    p.add_argument('--plant', choices=('default', 'ideal'), default='default',
+                   help='default: true robot with Coriolis terms, controlled with the '
+                        'identified model; ideal: truth equals the controller model')
+    p.add_argument('--json', action='store_true', help='print the results as JSON on stdout')
+    p.add_argument('--plot', default=None, metavar='DIR',
+                   help='write a Fig. 5-style PNG per move into DIR')
+    p.add_argument('--max-velocity', type=float, default=0.2, help='[m/s] (Eq. 11)')
+    p.add_argument('--max-acceleration', type=float, default=3.0, help='[m/s^2] (Eq. 11)')
+    p.add_argument('--max-jerk', type=float, default=100.0, help='[m/s^3] (Eq. 11)')
+    p.add_argument('--degree', type=int, default=FBSSettings.degree, help='B-spline degree')
+    p.add_argument('--knot-spacing', type=float, default=FBSSettings.knot_spacing,
+                   help='B-spline knot spacing [s] (default: %(default)s)')
+    p.add_argument('--discretization', choices=('zoh', 'foh'), default='zoh',
+                   help="Eq. 10 by zero-order hold (the paper's, default) or first-order hold")
+    p.add_argument('--quiet', '-q', action='store_true', help='no progress display')
+    return p
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point; returns the exit status."""
+    opts = build_parser().parse_args(args)
+    say = (lambda *a, **k: None) if opts.quiet else (
+        lambda *a, **k: print(*a, file=sys.stderr, flush=True, **k))
+    try:
+        params = opts.params_file or default_params_file()
+        base = FrogLegModel.from_params_file(params)
+        moves = parse_moves(opts.moves) if opts.moves else list(PAPER_MOVES)
+        specs = [ControllerSpec.parse(c) for c in opts.controllers.split(',') if c.strip()]
+        limits = MotionLimits(opts.max_velocity, opts.max_acceleration, opts.max_jerk)
+        settings = FBSSettings(degree=opts.degree, knot_spacing=opts.knot_spacing,
+                               discretization=opts.discretization)
+        true_plant = PlantParameters(description=base.description)
+        if opts.identification:
+            model = FrogLegModel.from_params_file(params, opts.identification)
+            say(f'experiment: K_r = {model.radial_stiffness:.3f} N m/rad, B_r = '
+                f'{model.radial_damping:.4f} N m s/rad from {opts.identification}')
+        else:
+            t0 = time.perf_counter()
+            sweep = SweepSettings()
+            ident = identify(base, simulated_sweep(true_plant, sweep), sweep)
+            model = base.with_coupling(ident.radial_stiffness, ident.radial_damping)
+            say(f'experiment: identified on the simulated robot in '
+                f'{time.perf_counter() - t0:.1f} s: K_r = {model.radial_stiffness:.3f} N m/rad, '
+                f'B_r = {model.radial_damping:.4f} N m s/rad (fit of Eq. 9 at 220/400/580 mm)')
+        plant = make_plant(opts.plant, model, true_plant)
+    except (ConfigError, ValueError) as exc:
+        print(f'experiment: error: {exc}', file=sys.stderr)
+        return 2
+    start = time.perf_counter()
+
+    def progress(i, n, what):
+        say(f'\rexperiment: {i + 1:3d}/{n} {what:<40}', end='')
+
+    try:
+        result = run_experiment(model, plant, moves, specs, limits, settings,
+                                plant_name=opts.plant, progress=progress)
+    except ValueError as exc:
+        say('')
+        print(f'experiment: error: {exc}', file=sys.stderr)
+        return 2
+    say(f'\rexperiment: {len(moves) * len(specs)} runs in {time.perf_counter() - start:.1f} s'
+        + ' ' * 40)
+    out = result.as_dict()
+    if opts.plot:
+        out['plots'] = write_plots(result, Path(opts.plot))
+    if opts.json:
+        print(json.dumps(out, indent=2))
+        return 0
+    print(result.table())
+    avg = result.averages_um()
+    if 'ltv' in avg:
+        print(f'\nPaper (hardware): LTV FBS {PAPER_AVERAGES_UM["ltv"]} um, uncompensated '
+              f'{PAPER_AVERAGES_UM["none"]} um on average; LTV 65-73 % below the LTI FBS.')
+    for path in out.get('plots', []):
+        print(f'plot: {path}')
+    return 0
+
+
+def write_plots(result, directory: Path) -> list[str]:
+    """One Fig. 5-style PNG per move."""
+    from frogleg_ros.plots import plot_fig5
+    paths = []
+    for m in result.moves:
+        cells = result.results[m]
+        curves = {c.label: {'t': cells[c.key].t, 'error': cells[c.key].error,
+                            'accel': cells[c.key].accel} for c in result.controllers}
+        first = cells[result.controllers[0].key]
+        name = f'fig5_{m[0] * 1e3:.0f}_{m[1] * 1e3:.0f}.png'
+        paths.append(str(plot_fig5(f'{m[0] * 1e3:.0f} -> {m[1] * 1e3:.0f} mm', curves,
+                                   first.motion_end, first.window, directory / name)))
+    return paths
+
+
+if __name__ == '__main__':
+    sys.exit(main())
