@@ -1,0 +1,169 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""ROS messages to and from arrays, with validation; message classes only, no rclpy.
+
+``trajectory_msgs/msg/JointTrajectory`` carries both the reference (joints ``blade_r`` [m] and
+``blade_theta`` [rad]) and the command (joints ``motor_1``, ``motor_2`` [rad]). Its points are
+read as joint_trajectory_controller reads them: ``header.stamp`` is when the trajectory starts
+(zero: on arrival) and each point's ``time_from_start`` is relative to it; between points the
+interpolation is quintic when positions, velocities and accelerations are all given, cubic with
+positions and velocities, linear with positions only (:mod:`frogleg_ros.interpolation`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+from typing import Sequence
+
+from builtin_interfaces.msg import Duration, Time
+import numpy as np
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+__all__ = ['REFERENCE_JOINTS', 'COMMAND_JOINTS', 'TrajectoryError', 'TrajectoryArrays',
+           'trajectory_to_arrays', 'arrays_to_trajectory', 'to_seconds', 'to_duration',
+           'to_time', 'MAX_POINTS']
+
+REFERENCE_JOINTS = ('blade_r', 'blade_theta')
+COMMAND_JOINTS = ('motor_1', 'motor_2')
+#: Longest trajectory accepted (points); a 60 s move at 1 kHz is 60,000.
+MAX_POINTS = 100_000
+
+
+class TrajectoryError(ValueError):
+    """A trajectory message is malformed; nothing is executed."""
+
+
+@dataclass
+class TrajectoryArrays:
+    """A JointTrajectory as arrays, joints in the requested order.
+
+    :ivar start: header stamp [s] (0: start on arrival).
+    :ivar t: (K,) time_from_start [s], strictly increasing.
+    :ivar p: (K, J) positions; :ivar v, a: (K, J) or None.
+    """
+
+    start: float
+    t: np.ndarray
+    p: np.ndarray
+    v: np.ndarray | None
+    a: np.ndarray | None
+    frame_id: str = ''
+
+
+def to_seconds(stamp) -> float:
+    """builtin_interfaces Time or Duration -> seconds."""
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def _split(seconds: float) -> tuple[int, int]:
+    ns = int(round(seconds * 1e9))
+    return ns // 1_000_000_000, ns % 1_000_000_000
+
+
+def to_duration(seconds: float) -> Duration:
+    """Seconds -> builtin_interfaces Duration."""
+    sec, nsec = _split(seconds)
+    return Duration(sec=sec, nanosec=nsec)
+
+
+def to_time(seconds: float) -> Time:
+    """Seconds -> builtin_interfaces Time."""
+    sec, nsec = _split(seconds)
+    return Time(sec=sec, nanosec=nsec)
+
+
+def trajectory_to_arrays(msg: JointTrajectory, joints: Sequence[str],
+                         max_points: int = MAX_POINTS) -> TrajectoryArrays:
+    """Validate a JointTrajectory and return its points as arrays.
+
+    :param joints: the expected joint names (any order in the message).
+    :raises TrajectoryError: wrong joints, no points, too many points, times not strictly
+        increasing, lengths that disagree, or non-finite values - with what to fix.
+    """
+    names = list(msg.joint_names)
+    if sorted(names) != sorted(joints) or len(set(names)) != len(names):
+        raise TrajectoryError(f'joint_names {names} must be exactly {list(joints)}')
+    order = [names.index(j) for j in joints]
+    n = len(msg.points)
+    if n == 0:
+        raise TrajectoryError('trajectory has no points')
+    if n > max_points:
+        raise TrajectoryError(f'trajectory has {n} points, more than the {max_points} allowed; '
+                              'send fewer points (e.g. only the phase boundaries)')
+    nj = len(joints)
+    t = np.empty(n)
+    p = np.empty((n, nj))
+    has_v = all(len(pt.velocities) for pt in msg.points)
+    has_a = has_v and all(len(pt.accelerations) for pt in msg.points)
+    v = np.empty((n, nj)) if has_v else None
+    a = np.empty((n, nj)) if has_a else None
+    for i, pt in enumerate(msg.points):
+        t[i] = to_seconds(pt.time_from_start)
+        if len(pt.positions) != nj:
+            raise TrajectoryError(f'point {i} has {len(pt.positions)} positions for {nj} '
+                                  'joints')
+        p[i] = [pt.positions[k] for k in order]
+        if has_v:
+            if len(pt.velocities) != nj:
+                raise TrajectoryError(f'point {i} has {len(pt.velocities)} velocities for {nj} '
+                                      'joints')
+            v[i] = [pt.velocities[k] for k in order]
+        if has_a:
+            if len(pt.accelerations) != nj:
+                raise TrajectoryError(f'point {i} has {len(pt.accelerations)} accelerations '
+                                      f'for {nj} joints')
+            a[i] = [pt.accelerations[k] for k in order]
+    for name, arr in (('time_from_start', t), ('positions', p), ('velocities', v),
+                      ('accelerations', a)):
+        if arr is not None and not np.all(np.isfinite(arr)):
+            raise TrajectoryError(f'trajectory has non-finite {name}')
+    if t[0] < 0 or (n > 1 and np.any(np.diff(t) <= 0)):
+        raise TrajectoryError('time_from_start must be >= 0 and strictly increasing')
+    start = to_seconds(msg.header.stamp)
+    if not math.isfinite(start):
+        raise TrajectoryError('header.stamp is not finite')
+    return TrajectoryArrays(start, t, p, v, a, msg.header.frame_id)
+
+
+def arrays_to_trajectory(start: float, joints: Sequence[str], t, p, v=None, a=None,
+                         frame_id: str = '') -> JointTrajectory:
+    """Build a JointTrajectory from arrays (K points, J joints).
+
+    :param start: header stamp [s]; :param t: (K,) time_from_start [s];
+    :param p, v, a: (K, J) positions, velocities, accelerations (v, a optional).
+    """
+    msg = JointTrajectory()
+    msg.header.stamp = to_time(start)
+    msg.header.frame_id = frame_id
+    msg.joint_names = list(joints)
+    t = np.asarray(t, dtype=float)
+    p = np.asarray(p, dtype=float).tolist()
+    v = None if v is None else np.asarray(v, dtype=float).tolist()
+    a = None if a is None else np.asarray(a, dtype=float).tolist()
+    ns = np.round(t * 1e9).astype(np.int64)
+    secs, nsecs = (ns // 1_000_000_000).tolist(), (ns % 1_000_000_000).tolist()
+    points = []
+    for i in range(len(p)):
+        pt = JointTrajectoryPoint()
+        pt.positions = p[i]
+        if v is not None:
+            pt.velocities = v[i]
+        if a is not None:
+            pt.accelerations = a[i]
+        pt.time_from_start = Duration(sec=secs[i], nanosec=nsecs[i])
+        points.append(pt)
+    msg.points = points
+    return msg

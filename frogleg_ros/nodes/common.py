@@ -1,0 +1,145 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""What every frogleg_ros node shares: typed parameters, the robot description, diagnostics,
+and a Jazzy-correct ``main``."""
+
+from __future__ import annotations
+
+import sys
+from typing import Any, Callable, Sequence
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
+import rclpy
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+
+from frogleg_ros.robot_description import ConfigError, PARAMETER_RANGES, RobotDescription
+
+__all__ = ['declare', 'declare_robot_description', 'Diagnostics', 'run', 'ChoiceValidator']
+
+
+def declare(node: Node, name: str, default: Any, description: str, *,
+            low: float | None = None, high: float | None = None, read_only: bool = False,
+            choices: Sequence[str] | None = None) -> Any:
+    """Declare a typed, self-describing parameter and return its value.
+
+    Numeric ranges are enforced by rclpy (``floating_point_range`` / ``integer_range``), at
+    start-up and at run time. ``choices`` are listed in the description and checked by
+    :class:`ChoiceValidator` (register it with ``add_on_set_parameters_callback``).
+    """
+    desc = ParameterDescriptor(description=description, read_only=read_only)
+    if choices:
+        desc.additional_constraints = f'one of: {", ".join(choices)}'
+    if low is not None and high is not None:
+        if isinstance(default, bool) or not isinstance(default, (int, float)):
+            raise TypeError(f'{name}: a range needs a numeric default')
+        if isinstance(default, int):
+            desc.integer_range = [IntegerRange(from_value=int(low), to_value=int(high), step=0)]
+        else:
+            desc.floating_point_range = [FloatingPointRange(from_value=float(low),
+                                                            to_value=float(high), step=0.0)]
+    value = node.declare_parameter(name, default, desc).value
+    if choices and value not in choices:
+        raise ParameterException(f'{name} = {value!r}; use one of {list(choices)}', [name])
+    return value
+
+
+class ChoiceValidator:
+    """An on-set-parameters callback refusing values outside a parameter's choices."""
+
+    def __init__(self, choices: dict[str, Sequence[str]]) -> None:
+        self.choices = choices
+
+    def __call__(self, params) -> SetParametersResult:
+        for p in params:
+            allowed = self.choices.get(p.name)
+            if allowed is not None and p.value not in allowed:
+                return SetParametersResult(
+                    successful=False, reason=f'{p.name} = {p.value!r}; use one of '
+                    f'{list(allowed)}')
+        return SetParametersResult(successful=True)
+
+
+def declare_robot_description(node: Node) -> RobotDescription:
+    """Declare the shared ``robot.*`` parameters (read-only, ranged) and build the description.
+
+    Their defaults are Table 1 and the default geometry; a params file's ``/**`` section sets
+    them for every node (``--ros-args --params-file config/frogleg.yaml``).
+
+    :raises ConfigError: if the values do not make a valid robot (unreachable workspace...).
+    """
+    values = {}
+    defaults = RobotDescription()
+    for key, (low, high, unit, what) in PARAMETER_RANGES.items():
+        values[key] = declare(node, f'robot.{key}', float(getattr(defaults, key)),
+                              f'{what} [{unit}]', low=low, high=high, read_only=True)
+    return RobotDescription.from_mapping(values)
+
+
+class Diagnostics:
+    """Publishes refusals and states on ``/diagnostics`` and logs them."""
+
+    def __init__(self, node: Node, name: str | None = None) -> None:
+        self.node = node
+        self.name = name or node.get_fully_qualified_name()
+        self.pub = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
+
+    def report(self, level: bytes, message: str, **values: Any) -> None:
+        """Publish one status (``DiagnosticStatus.OK``, ``WARN`` or ``ERROR``)."""
+        msg = DiagnosticArray()
+        msg.header.stamp = self.node.get_clock().now().to_msg()
+        st = DiagnosticStatus(level=level, name=self.name, message=message,
+                              hardware_id='frogleg_ros')
+        st.values = [KeyValue(key=str(k), value=str(v)) for k, v in values.items()]
+        msg.status = [st]
+        self.pub.publish(msg)
+
+    def refuse(self, what: str, reason: str, **values: Any) -> None:
+        """Log an error and publish an ERROR status: ``what`` was refused because ``reason``."""
+        text = f'refused {what}: {reason}'
+        self.node.get_logger().error(text)
+        self.report(DiagnosticStatus.ERROR, text, **values)
+
+    def ok(self, message: str, **values: Any) -> None:
+        """Publish an OK status."""
+        self.report(DiagnosticStatus.OK, message, **values)
+
+
+def run(factory: Callable[[], Node], args: list[str] | None = None,
+        spin: Callable[[Node], None] | None = None) -> None:
+    """Jazzy-correct main: init, spin until SIGINT/SIGTERM, destroy, shut down.
+
+    A configuration error exits with status 1 and a one-line message that says what to fix.
+    """
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.ALL)
+    node = None
+    failure = None
+    try:
+        node = factory()
+        (spin or rclpy.spin)(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ConfigError, ParameterException, ValueError, OSError) as exc:
+        failure = f'{getattr(node, "get_name", lambda: "frogleg_ros")()}: {exc}'
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    if failure:
+        sys.exit(failure)
