@@ -170,8 +170,8 @@ def test_predicted_resonance_without_damping_is_the_natural_frequency():
 # ---------------------------------------------------------------------- the identify tool
 def test_identify_tool_writes_a_params_file_the_model_loads(tmp_path, capsys):
     out = tmp_path / 'identified.yaml'
-    status = identify_main(['--params-file', str(CONFIG), '--no-fig4', '--json',
-                            '-o', str(out)])
+    status = identify_main(['--source', 'simulate', '--params-file', str(CONFIG), '--no-fig4',
+                            '--json', '-o', str(out)])
     assert status == 0
     result = json.loads(capsys.readouterr().out)
     model = FrogLegModel.from_params_file(CONFIG, identification=out)
@@ -190,8 +190,8 @@ def test_identify_tool_writes_a_params_file_the_model_loads(tmp_path, capsys):
 
 def test_identify_tool_rejects_a_pose_outside_the_workspace(tmp_path, capsys):
     out = tmp_path / 'identified.yaml'
-    status = identify_main(['--params-file', str(CONFIG), '--poses', '0.22,0.9,0.58',
-                            '--no-fig4', '-o', str(out)])
+    status = identify_main(['--source', 'simulate', '--params-file', str(CONFIG), '--poses',
+                            '0.22,0.9,0.58', '--no-fig4', '-o', str(out)])
     assert status == 2
     err = capsys.readouterr().err
     assert 'outside the workspace' in err and '0.9' in err

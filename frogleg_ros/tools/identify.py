@@ -14,7 +14,9 @@
 
 """``ros2 run frogleg_ros identify``: sine-sweep identification of K_r, B_r and Fig. 4.
 
-Sweeps the simulated robot at 220, 400 and 580 mm (the paper's Section 4.2), estimates K_r and
+Sweeps the robot at 220, 400 and 580 mm (the paper's Section 4.2): over ROS topics by default
+(``command`` out, ``joint_states`` and ``blade_imu`` in: the plant node or a real robot's
+driver), or, with ``--source simulate``, the simulated robot in-process. It estimates K_r and
 B_r with Eq. 6 and with the least-squares fit of Eq. 9, writes the chosen average to a params
 file that the compensator loads, and compares measured with predicted resonance at the 19
 poses 220:20:580 mm (Fig. 4) as a table and a PNG.
@@ -77,6 +79,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help='simulate the sinusoidal magnetic coupling law (16 pole pairs)')
     p.add_argument('--accel-noise', type=float, default=0.0, help='accelerometer noise [m/s^2]')
     p.add_argument('--seed', type=int, default=0, help='noise seed')
+    p.add_argument('--source', choices=('topics', 'simulate'), default='topics',
+                   help='topics: sweep the robot over ROS topics (default); simulate: the '
+                        'simulated robot in-process (the --plant-* options apply)')
+    p.add_argument('--sweep-duration', type=float, default=SweepSettings.duration,
+                   help='[s] (default: %(default)s)')
+    p.add_argument('--f-start', type=float, default=SweepSettings.f_start, help='[Hz]')
+    p.add_argument('--f-stop', type=float, default=SweepSettings.f_stop, help='[Hz]')
+    p.add_argument('--settle', type=float, default=SweepSettings.settle,
+                   help='rest after each sweep [s]')
+    p.add_argument('--timeout', type=float, default=60.0,
+                   help='topics: longest wait for the robot [s]')
     return p
 
 
@@ -91,8 +104,13 @@ def _pair(vals, name):
 
 
 def main(args: list[str] | None = None) -> int:
-    """Entry point; returns the exit status."""
-    opts = build_parser().parse_args(args)
+    """Entry point; returns the exit status. ROS arguments (``--ros-args ...``) go to rclpy."""
+    argv = list(sys.argv[1:] if args is None else args)
+    ros_args: list[str] = []
+    if '--ros-args' in argv:
+        i = argv.index('--ros-args')
+        argv, ros_args = argv[:i], argv[i:]
+    opts = build_parser().parse_args(argv)
     try:
         desc = RobotDescription.from_params_file(opts.params_file or default_params_file())
         for r in list(opts.poses) + ([] if opts.no_fig4 else list(opts.fig4_poses)):
@@ -100,7 +118,11 @@ def main(args: list[str] | None = None) -> int:
                 raise ConfigError(f'pose r = {r:g} m is outside the workspace '
                                   f'[{desc.r_min:g}, {desc.r_max:g}] m; give poses in metres')
         settings = SweepSettings(amplitude=opts.amplitude, averages=opts.averages,
-                                 response=opts.response)
+                                 response=opts.response, duration=opts.sweep_duration,
+                                 f_start=opts.f_start, f_stop=opts.f_stop, settle=opts.settle)
+        if opts.source == 'topics' and opts.response != 'accelerometer':
+            raise ConfigError('--response retainer needs --source simulate (over topics the '
+                              'response is the blade accelerometer)')
         plant = PlantParameters(description=desc,
                                 stiffness=_pair(opts.plant_stiffness, 'plant-stiffness'),
                                 damping=_pair(opts.plant_damping, 'plant-damping'),
@@ -117,11 +139,20 @@ def main(args: list[str] | None = None) -> int:
         print(f'\ridentify: sweep {i + 1:2d}/{n} at r = {r * 1e3:5.1f} mm '
               f'({time.perf_counter() - start:5.1f} s)', end='', file=sys.stderr, flush=True)
 
-    ident = identify(model, simulated_sweep(plant, settings), settings, poses=opts.poses,
-                     fig4_poses=fig4_poses, estimator=opts.estimator, progress=progress)
+    if opts.source == 'simulate':
+        ident = identify(model, simulated_sweep(plant, settings), settings, poses=opts.poses,
+                         fig4_poses=fig4_poses, estimator=opts.estimator, progress=progress)
+    else:
+        try:
+            ident = _identify_over_topics(model, settings, opts, fig4_poses, progress,
+                                          ros_args)
+        except (TimeoutError, RuntimeError) as exc:
+            print(f'\nidentify: error: {exc}', file=sys.stderr)
+            return 1
     print(f'\ridentify: {len(ident.poses)} sweeps done in {time.perf_counter() - start:.1f} s'
           + ' ' * 20, file=sys.stderr)
-    path = write_params(ident, opts.output, source='simulated robot')
+    path = write_params(ident, opts.output,
+                        source='simulated robot' if opts.source == 'simulate' else 'topics')
     result = ident.as_dict()
     result['output'] = str(path)
     k6_bias = [p.eq6_stiffness / p.fit_stiffness - 1 for p in ident.poses]
@@ -135,6 +166,25 @@ def main(args: list[str] | None = None) -> int:
         return 0
     _print_report(ident, model, result)
     return 0
+
+
+def _identify_over_topics(model, settings, opts, fig4_poses, progress, ros_args):
+    import rclpy
+    from rclpy.context import Context
+
+    from frogleg_ros.nodes.identify_client import IdentifyClient
+    ctx = Context()
+    rclpy.init(args=['identify'] + ros_args, context=ctx)
+    node = None
+    try:
+        node = IdentifyClient(model, dt=settings.dt, timeout=opts.timeout, context=ctx)
+        node.wait_for_robot()
+        return identify(model, node.sweep, settings, poses=opts.poses, fig4_poses=fig4_poses,
+                        estimator=opts.estimator, progress=progress)
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
 
 
 def _print_report(ident, model, result) -> None:

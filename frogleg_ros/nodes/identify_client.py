@@ -1,0 +1,157 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The identification experiment over ROS topics: sweeps on ``command``, responses from
+``joint_states`` and ``blade_imu``.
+
+So the same tool identifies the simulated plant node and a real robot whose driver speaks these
+topics. The maths (chirp, H1, Eq. 6, fit) is :mod:`frogleg_ros.identification`; this node only
+moves the arm, plays each sweep as a command with one point per control period (positions
+only: the motors move linearly between samples) and collects the accelerometer samples whose
+stamps fall on the sweep's samples.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import numpy as np
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import Imu, JointState
+from trajectory_msgs.msg import JointTrajectory
+
+from frogleg_ros.compensation import blade_coordinates, motor_angles
+from frogleg_ros.messages import arrays_to_trajectory, COMMAND_JOINTS
+from frogleg_ros.model import FrogLegModel
+from frogleg_ros.nodes.common import Diagnostics
+from frogleg_ros.trajectory import plan_move, RADIAL_LIMITS, sample
+
+__all__ = ['IdentifyClient']
+
+SENSOR_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+
+
+class IdentifyClient(Node):
+    """Drives sweeps through the robot's topics.
+
+    :param model: the robot model (kinematics, to move between poses and scale the FRF).
+    :param dt: control period [s]; :param timeout: longest wait for a response [s, wall].
+    """
+
+    def __init__(self, model: FrogLegModel, dt: float = 0.001, timeout: float = 60.0,
+                 **kwargs: Any) -> None:
+        super().__init__('identify', **kwargs)
+        self.model = model
+        self.dt = dt
+        self.dt_ns = int(round(dt * 1e9))
+        self.timeout = timeout
+        self._cmd = self.create_publisher(JointTrajectory, 'command', 10)
+        self._diag = Diagnostics(self)
+        self.create_subscription(JointState, 'joint_states', self._on_joints, SENSOR_QOS)
+        self.create_subscription(Imu, 'blade_imu', self._on_imu, SENSOR_QOS)
+        self._motor: tuple[float, float] | None = None
+        self._last_ns: int | None = None
+        self._window: tuple[int, int] | None = None
+        self._samples: dict[int, float] = {}
+        self._executor = None
+
+    # -- callbacks
+    def _on_joints(self, msg: JointState) -> None:
+        try:
+            i1, i2 = msg.name.index('motor_1'), msg.name.index('motor_2')
+        except ValueError:
+            return
+        self._motor = (msg.position[i1], msg.position[i2])
+        self._last_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+    def _on_imu(self, msg: Imu) -> None:
+        if self._window is None:
+            return
+        ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        if self._window[0] <= ns <= self._window[1]:
+            self._samples[ns] = msg.linear_acceleration.x
+
+    # -- spinning
+    def _spin_until(self, done, what: str, timeout: float) -> None:
+        if self._executor is None:
+            self._executor = SingleThreadedExecutor(context=self.context)
+            self._executor.add_node(self)
+        deadline = time.monotonic() + timeout
+        while not done():
+            if time.monotonic() > deadline:
+                raise TimeoutError(f'identify: no {what} within {timeout:.0f} s: is the plant '
+                                   '(or the robot driver) running and publishing joint_states '
+                                   'and blade_imu in this namespace and domain?')
+            self._executor.spin_once(timeout_sec=0.05)
+
+    def wait_for_robot(self) -> tuple[float, float]:
+        """Wait for joint_states; returns the current blade (r, theta)."""
+        self._spin_until(lambda: self._motor is not None, 'joint_states', self.timeout)
+        phi, theta = blade_coordinates(np.array(self._motor))
+        return float(self.model.radial_position(phi)), float(theta)
+
+    def _start_ns(self, lead: float = 0.2) -> int:
+        return self._last_ns + int(math.ceil(lead / self.dt)) * self.dt_ns
+
+    def _play(self, motor: np.ndarray, start_ns: int) -> None:
+        t = np.arange(motor.shape[0]) * self.dt
+        self._cmd.publish(arrays_to_trajectory(start_ns * 1e-9, COMMAND_JOINTS, t, motor))
+
+    def _wait_past(self, end_ns: int, wall: float) -> None:
+        self._spin_until(lambda: self._last_ns is not None and self._last_ns >= end_ns,
+                         'joint_states past the end of the command', wall)
+
+    def move_to(self, r: float, settle: float = 1.0) -> None:
+        """Move the blade to r (jerk-limited, Eq. 11 limits) and let it settle."""
+        r0, theta = self.wait_for_robot()
+        if abs(r0 - r) < 1e-6:
+            return
+        traj = sample(plan_move(r0, r, RADIAL_LIMITS), self.dt, settle)
+        motor = motor_angles(self.model.half_angle(traj.position), theta)
+        start = self._start_ns()
+        self._play(motor, start)
+        self._wait_past(start + (motor.shape[0] - 1) * self.dt_ns,
+                        self.timeout + traj.t[-1] * 20)
+
+    def sweep(self, r: float, dphi: np.ndarray) -> tuple[np.ndarray, float]:
+        """Play delta q_r,d = dphi about pose r; returns the radial acceleration per sample.
+
+        The runner signature of :func:`frogleg_ros.identification.identify`.
+        """
+        self.move_to(r)
+        r_now, theta = self.wait_for_robot()
+        phi0 = float(self.model.half_angle(r))
+        motor = motor_angles(phi0 + dphi, theta)
+        start = self._start_ns()
+        n = motor.shape[0]
+        end = start + (n - 1) * self.dt_ns
+        self._samples = {}
+        self._window = (start, end)
+        self._diag.ok('identification sweep', kind='sweep', r=f'{r:.6f}',
+                      start=f'{start * 1e-9:.9f}', samples=n)
+        self._play(motor, start)
+        self._wait_past(end, self.timeout + n * self.dt * 20)
+        self._spin_until(lambda: len(self._samples) >= n, 'blade_imu samples', 5.0)
+        self._window = None
+        stamps = start + self.dt_ns * np.arange(n)
+        missing = [s for s in stamps[:5] if int(s) not in self._samples]
+        if len(self._samples) < n or missing:
+            raise RuntimeError(f'identify: received {len(self._samples)} of {n} blade_imu '
+                               'samples of the sweep; the response cannot be estimated')
+        y = np.array([self._samples[int(s)] for s in stamps])
+        return y, float(self.model.radial_jacobian(phi0))
