@@ -43,7 +43,7 @@ from frogleg_ros.model import FrogLegModel
 __all__ = ['SweepSettings', 'FrequencyResponse', 'PoseIdentification', 'Identification',
            'chirp_command', 'estimate_frf', 'peak', 'eq6', 'fit_frf', 'eq9_response',
            'predicted_resonance', 'eq6_bias', 'identify_pose', 'identify', 'write_params',
-           'simulated_sweep',
+           'simulated_sweep', 'analyse_sweep', 'summarise',
            'IDENTIFICATION_POSES', 'FIG4_POSES']
 
 IDENTIFICATION_POSES = (0.22, 0.40, 0.58)
@@ -253,9 +253,22 @@ def identify_pose(model: FrogLegModel, r: float, run: Plant, settings: SweepSett
     one = chirp_command(settings)
     dphi = np.tile(one, int(settings.averages))
     y, drdphi = run(r, dphi)
+    return analyse_sweep(model, r, dphi, y, drdphi, settings, len(one), band_factors)
+
+
+def analyse_sweep(model: FrogLegModel, r: float, dphi: np.ndarray, y: np.ndarray,
+                  drdphi: float, settings: SweepSettings, segment: int | None = None,
+                  band_factors: tuple[float, float] = (0.4, 2.5)) -> PoseIdentification:
+    """FRF, peak and both estimators from a sweep's command deviation and response.
+
+    :param dphi: delta q_r,d per sample [rad]; :param y: the response per sample
+        (accelerometer [m/s^2] or retainer deviation [rad], as ``settings.response``);
+    :param drdphi: dr/dphi at the pose (scales the accelerometer); :param segment: samples
+        per sweep (default: all).
+    """
     acc = settings.response == 'accelerometer'
-    frf = estimate_frf(dphi, y, settings.dt, len(one), differentiate=2 if acc else 0,
-                       gain=drdphi if acc else 1.0)
+    frf = estimate_frf(dphi, y, settings.dt, segment or len(dphi),
+                       differentiate=2 if acc else 0, gain=drdphi if acc else 1.0)
     m_r = float(model.effective_inertia(r))
     f_guess = float(np.sqrt(model.radial_stiffness / m_r) / (2 * np.pi))
     band = (max(settings.f_start * 1.5, 0.3 * f_guess),
@@ -318,6 +331,21 @@ def identify(model: FrogLegModel, run: Plant, settings: SweepSettings | None = N
         if progress:
             progress(i, len(all_poses), r)
         results[r] = identify_pose(model, r, run, settings)
+    return summarise(results, poses, fig4_poses, estimator)
+
+
+def summarise(results: dict[float, PoseIdentification], poses: Sequence[float],
+              fig4_poses: Sequence[float] = (), estimator: str = 'fit') -> Identification:
+    """Average the identification poses' estimates and build the Fig. 4 rows.
+
+    :param results: per-pose results keyed by r [m], covering ``poses`` and ``fig4_poses``.
+    """
+    if estimator not in ('fit', 'eq6'):
+        raise ValueError(f"estimator = {estimator!r}; use 'fit' or 'eq6'")
+    missing = [p for p in list(poses) + list(fig4_poses) if float(p) not in results]
+    if missing:
+        raise ValueError(f'no sweep at r = {missing} m')
+    all_poses = list(results)
     ident = [results[float(p)] for p in poses]
     k6 = float(np.mean([p.eq6_stiffness for p in ident]))
     b6 = float(np.mean([p.eq6_damping for p in ident]))
