@@ -1,0 +1,402 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Tests for frogleg_ros.fbs: Eq. 9 discretised to Eq. 10, the filtered basis and Eqs. 7-8.
+
+References are independent of the module: ``scipy.signal.cont2discrete`` for the
+discretisation, ``scipy.signal.lfilter`` and a plain Python loop over Eq. 10 for the filter,
+dense matrix products for the structured normal equations.
+"""
+
+import numpy as np
+import pytest
+from scipy import signal
+
+from frogleg_ros.fbs import (basis_matrix, discretize, fbs, FBSSettings, filter_ltv,
+                             filtered_basis, FilteredBasis, foh_coefficients, knot_vector,
+                             predict, zoh_coefficients)
+from frogleg_ros.model import FrogLegModel
+from frogleg_ros.trajectory import chain, plan_move, sample
+
+DT = 0.001
+METHODS = ('zoh', 'foh')
+
+
+@pytest.fixture(scope='module')
+def model(repo_root) -> FrogLegModel:
+    """The controller's model: Table 1 geometry with the identified K_r, B_r."""
+    return FrogLegModel.from_params_file(repo_root / 'config' / 'frogleg.yaml',
+                                         repo_root / 'config' / 'identified.yaml')
+
+
+@pytest.fixture(scope='module')
+def full_move(model):
+    """The paper's 220 -> 580 mm extension: (reference, phi_d [rad], M_r(q_r,d) [kg m^2])."""
+    traj = sample(plan_move(0.22, 0.58), DT, 0.5)
+    return traj, model.half_angle(traj.position), model.effective_inertia(traj.position)
+
+
+def k_b(model):
+    return model.radial_stiffness, model.radial_damping
+
+
+def continuous_reference(m, k, b, method):
+    """Eq. 9 discretised by scipy: (b0, b1, b2), (1, a1, a2)."""
+    num, den, _ = signal.cont2discrete(([b, k], [m, b, k]), DT, method=method)
+    return np.ravel(num), np.ravel(den)
+
+
+# ------------------------------------------------------------------ Eq. 9 -> Eq. 10
+# M_r [kg m^2] with K_r = 152.94 N m/rad and B_r = 1.118 N m s/rad: the robot's range (damping
+# ratio 0.17-0.20), a light and a heavy arm, a heavily damped one (zeta = 0.83), the critically
+# damped value B^2/(4K) and over-damped ones (zeta = 4.5 and 32, where the complex w_d of the
+# closed form becomes real hyperbolic functions).
+INERTIAS = [
+    pytest.param(0.0535, id='M_r at 220 mm'),
+    pytest.param(0.0699, id='M_r near 400 mm'),
+    pytest.param(0.5, id='heavy, zeta 0.06'),
+    pytest.param(0.003, id='heavily damped, zeta 0.83'),
+    pytest.param('critical', id='critically damped'),
+    pytest.param(1e-4, id='over-damped, zeta 4.5'),
+    pytest.param(2e-6, id='over-damped, zeta 32'),
+]
+
+
+def _inertia(value, k, b):
+    return b * b / (4.0 * k) if value == 'critical' else value
+
+
+@pytest.mark.parametrize('m', INERTIAS)
+def test_zoh_coefficients_are_scipy_zero_order_hold_of_eq9(model, m):
+    k, b = k_b(model)
+    m = _inertia(m, k, b)
+    num, den = continuous_reference(m, k, b, 'zoh')
+    a1, a2, b1, b2 = zoh_coefficients(m, k, b, DT)
+    # the closed form loses a few digits to e^(-sigma h) cosh(w h) when over-damped
+    np.testing.assert_allclose([1.0, a1, a2], den, rtol=0, atol=1e-13)
+    np.testing.assert_allclose([0.0, b1, b2], num, rtol=0, atol=1e-13)
+
+
+@pytest.mark.parametrize('m', INERTIAS)
+def test_foh_coefficients_are_scipy_first_order_hold_of_eq9(model, m):
+    k, b = k_b(model)
+    m = _inertia(m, k, b)
+    num, den = continuous_reference(m, k, b, 'foh')
+    a1, a2, b0, b1, b2 = foh_coefficients(m, k, b, DT)
+    np.testing.assert_allclose([1.0, a1, a2], den, rtol=0, atol=1e-13)
+    np.testing.assert_allclose([b0, b1, b2], num, rtol=0, atol=1e-13)
+
+
+@pytest.mark.parametrize('method', METHODS)
+def test_vectorised_discretisation_equals_scipy_elementwise(model, method):
+    k, b = k_b(model)
+    m = np.array([0.0535, 0.0620, 0.0699, 0.003, 1e-4, 0.5])
+    a1, a2, b0, b1, b2 = discretize(m, k, b, DT, method)
+    assert a1.shape == m.shape
+    for i, mi in enumerate(m):
+        num, den = continuous_reference(mi, k, b, method)
+        np.testing.assert_allclose([1.0, a1[i], a2[i]], den, rtol=0, atol=1e-13)
+        np.testing.assert_allclose([b0[i], b1[i], b2[i]], num, rtol=0, atol=1e-13)
+
+
+@pytest.mark.parametrize('method', METHODS)
+@pytest.mark.parametrize('m', [0.0535, 0.0699, 0.003, 1e-4])
+def test_discrete_dc_gain_is_one_as_eq9_has_g_of_zero_one(model, method, m):
+    k, b = k_b(model)
+    a1, a2, b0, b1, b2 = discretize(m, k, b, DT, method)
+    np.testing.assert_allclose((b0 + b1 + b2) / (1.0 + a1 + a2), 1.0, rtol=1e-12)
+
+
+def test_zoh_step_response_is_the_sampled_continuous_step_response(model):
+    # A step is piecewise constant, so the zero-order hold is exact at the samples:
+    # y(t) = 1 - e^(-sigma t) (cos w_d t - sigma / w_d sin w_d t), sigma = B / 2M.
+    k, b = k_b(model)
+    m = 0.0620
+    a1, a2, b1, b2 = zoh_coefficients(m, k, b, DT)
+    n = 800
+    y = signal.lfilter([0.0, b1, b2], [1.0, a1, a2], np.ones(n))
+    t = np.arange(n) * DT
+    sigma = b / (2.0 * m)
+    wd = np.sqrt(k / m - sigma ** 2)
+    exact = 1.0 - np.exp(-sigma * t) * (np.cos(wd * t) - sigma / wd * np.sin(wd * t))
+    np.testing.assert_allclose(y, exact, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize('bad', [0.0, -0.06, np.nan, np.inf])
+def test_non_physical_inertia_is_rejected(model, bad):
+    k, b = k_b(model)
+    for method in METHODS:
+        with pytest.raises(ValueError, match='M_r'):
+            discretize(np.array([0.06, bad]), k, b, DT, method)
+
+
+def test_unknown_discretisation_is_rejected_by_name():
+    with pytest.raises(ValueError, match="'tustin'"):
+        discretize(0.06, 153.0, 1.12, DT, 'tustin')
+    with pytest.raises(ValueError, match='zoh'):
+        FBSSettings(discretization='tustin')
+
+
+# ------------------------------------------------------------------ Eq. 10 as a filter
+@pytest.mark.parametrize('method', METHODS)
+@pytest.mark.parametrize('m', [0.0535, 0.0699, 0.003])
+def test_constant_coefficient_filter_is_lfilter_on_random_inputs(model, method, m):
+    k, b = k_b(model)
+    a1, a2, b0, b1, b2 = discretize(m, k, b, DT, method)
+    u = np.random.default_rng(7).standard_normal((1500, 4))
+    expected = signal.lfilter([b0, b1, b2], [1.0, a1, a2], u, axis=0)
+    np.testing.assert_allclose(filter_ltv(u, a1, a2, b1, b2, b0), expected, rtol=0,
+                               atol=1e-12 * np.abs(expected).max())
+    np.testing.assert_allclose(filter_ltv(u[:, 0], a1, a2, b1, b2, b0), expected[:, 0],
+                               rtol=0, atol=1e-12 * np.abs(expected).max())
+
+
+def eq10_loop(u, a1, a2, b0, b1, b2):
+    """Eq. 10 one time step at a time with that step's coefficients, from rest."""
+    y = np.zeros_like(u)
+    for i in range(u.shape[0]):
+        y[i] = b0[i] * u[i]
+        if i >= 1:
+            y[i] += -a1[i] * y[i - 1] + b1[i] * u[i - 1]
+        if i >= 2:
+            y[i] += -a2[i] * y[i - 2] + b2[i] * u[i - 2]
+    return y
+
+
+@pytest.mark.parametrize('method', METHODS)
+def test_ltv_filter_is_eq10_stepped_with_each_rows_coefficients(model, full_move, method):
+    k, b = k_b(model)
+    _, _, m_r = full_move
+    m_r = m_r[:600:3]                       # M_r changing fast: every third sample of the move
+    coef = discretize(m_r, k, b, DT, method)
+    u = np.random.default_rng(3).standard_normal(m_r.size)
+    expected = eq10_loop(u, *coef)
+    a1, a2, b0, b1, b2 = coef
+    np.testing.assert_allclose(filter_ltv(u, a1, a2, b1, b2, b0), expected, rtol=0,
+                               atol=1e-12 * np.abs(expected).max())
+
+
+def move_basis(full_move, settings=FBSSettings()):
+    traj, _, _ = full_move
+    t = np.arange(traj.position.size) * DT
+    return basis_matrix(t, knot_vector(t[-1], settings), settings.degree)
+
+
+@pytest.mark.parametrize('method', METHODS)
+def test_filtered_bspline_basis_of_a_fixed_model_is_lfilter_of_each_column(
+        model, full_move, method):
+    k, b = k_b(model)
+    psi = move_basis(full_move)
+    n = psi.shape[0]
+    a1, a2, b0, b1, b2 = discretize(0.0620, k, b, DT, method)
+    expected = signal.lfilter([b0, b1, b2], [1.0, a1, a2], psi.toarray(), axis=0)
+    fb = FilteredBasis(psi, *(np.full(n, c) for c in (a1, a2, b1, b2, b0)))
+    assert fb._dense is None, 'expected the structured (support + rank-2 tail) form'
+    scale = np.abs(expected).max()
+    np.testing.assert_allclose(fb.dense(), expected, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(filter_ltv(psi.toarray(), a1, a2, b1, b2, b0), expected,
+                               rtol=0, atol=1e-12 * scale)
+
+
+@pytest.fixture(scope='module', params=METHODS)
+def ltv_basis(request, model, full_move):
+    """(structured Psi~, dense filter_ltv Psi~) for M_r along the 220 -> 580 mm move."""
+    k, b = k_b(model)
+    _, _, m_r = full_move
+    psi = move_basis(full_move)
+    a1, a2, b0, b1, b2 = discretize(m_r, k, b, DT, request.param)
+    fb = FilteredBasis(psi, a1, a2, b1, b2, b0)
+    assert fb._dense is None, 'expected the structured (support + rank-2 tail) form'
+    return fb, filter_ltv(psi.toarray(), a1, a2, b1, b2, b0)
+
+
+def test_structured_ltv_basis_densifies_to_the_filtered_dense_basis(ltv_basis):
+    fb, dense = ltv_basis
+    np.testing.assert_allclose(fb.dense(), dense, rtol=0, atol=1e-12 * np.abs(dense).max())
+
+
+def test_structured_gram_is_the_dense_normal_matrix(ltv_basis):
+    fb, dense = ltv_basis
+    expected = dense.T @ dense
+    # measured 1.1e-12 of the largest entry: suffix sums over 2,400 rows, as in the product
+    np.testing.assert_allclose(fb.gram(), expected, rtol=0,
+                               atol=3e-12 * np.abs(expected).max())
+
+
+def test_structured_products_are_the_dense_products(ltv_basis):
+    fb, dense = ltv_basis
+    rng = np.random.default_rng(11)
+    gamma = rng.standard_normal(dense.shape[1])
+    y = rng.standard_normal(dense.shape[0])
+    np.testing.assert_allclose(fb.dot(gamma), dense @ gamma, rtol=0,
+                               atol=1e-12 * np.abs(dense @ gamma).max())
+    np.testing.assert_allclose(fb.tdot(y), dense.T @ y, rtol=0,
+                               atol=1e-12 * np.abs(dense.T @ y).max())
+
+
+def test_filtered_basis_function_is_filter_ltv_of_the_dense_basis(model, full_move):
+    k, b = k_b(model)
+    _, _, m_r = full_move
+    psi = move_basis(full_move, FBSSettings(degree=3, knot_spacing=0.05))
+    a1, a2, b0, b1, b2 = discretize(m_r, k, b, DT, 'foh')
+    expected = filter_ltv(psi.toarray(), a1, a2, b1, b2, b0)
+    np.testing.assert_allclose(filtered_basis(psi, a1, a2, b1, b2, b0), expected, rtol=0,
+                               atol=1e-12 * np.abs(expected).max())
+
+
+# ------------------------------------------------------------------ Eqs. 7-8
+@pytest.fixture(scope='module', params=METHODS)
+def ltv_solution(request, model, full_move):
+    traj, phi, m_r = full_move
+    k, b = k_b(model)
+    settings = FBSSettings(discretization=request.param)
+    return fbs(phi, m_r, k, b, DT, settings), settings
+
+
+@pytest.mark.parametrize('method', METHODS)
+def test_lti_model_gives_the_same_command_by_the_ltv_and_lti_paths(model, full_move, method):
+    _, phi, m_r = full_move
+    k, b = k_b(model)
+    settings = FBSSettings(discretization=method)
+    m0 = float(m_r[0])
+    lti = fbs(phi, m0, k, b, DT, settings)
+    ltv = fbs(phi, np.full(phi.size, m0), k, b, DT, settings)
+    np.testing.assert_allclose(ltv.command, lti.command, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(ltv.prediction, lti.prediction, rtol=1e-12, atol=1e-12)
+
+
+def test_prediction_is_the_command_filtered_through_the_model(model, full_move, ltv_solution):
+    # Psi~ gamma is Psi gamma through Eq. 10: the command reproduces its own prediction.
+    _, _, m_r = full_move
+    result, settings = ltv_solution
+    k, b = k_b(model)
+    np.testing.assert_allclose(
+        predict(result.command, m_r, k, b, DT, settings.discretization), result.prediction,
+        rtol=0, atol=1e-10)
+
+
+def test_command_spline_samples_are_the_command(ltv_solution):
+    result, _ = ltv_solution
+    t = np.arange(result.command.size) * DT
+    np.testing.assert_allclose(result.spline()(t), result.command, rtol=0, atol=1e-12)
+
+
+def test_model_output_tracks_the_desired_half_angle(full_move, ltv_solution):
+    # Eq. 8 is a least-squares fit, not an exact inverse: measured with degree 5 and knots
+    # every 20 ms, |e| <= 4.2e-5 rad during the motion, 2.6e-6 rad in the first 0.1 s after
+    # it and 6.7e-9 rad in the last 0.1 s of the tail (the error decays with the plant).
+    traj, phi, _ = full_move
+    result, _ = ltv_solution
+    error = result.prediction - phi
+    end = int(round(traj.motion_end / DT))
+    assert np.max(np.abs(error[:end])) < 5e-5
+    assert np.max(np.abs(error[end:end + 100])) < 3e-6
+    assert np.max(np.abs(error[-100:])) < 1e-8
+    assert np.sqrt(np.mean(error ** 2)) < 4e-6
+
+
+def test_command_starts_and_ends_exactly_at_rest(full_move, ltv_solution):
+    _, phi, _ = full_move
+    result, settings = ltv_solution
+    assert result.command[0] == phi[0]
+    assert result.command[-1] == phi[-1]
+    assert result.prediction[0] == phi[0]
+    # the first and last degree // 2 + 1 coefficients are fixed: zero velocity and
+    # acceleration at both ends, so the motors neither step nor jerk into motion
+    spline = result.spline()
+    t_end = (result.command.size - 1) * DT
+    for order in (1, 2):
+        d = spline.derivative(order)
+        np.testing.assert_allclose([d(0.0), d(t_end)], [0.0, 0.0], rtol=0, atol=1e-9)
+
+
+# A chain of 30 back-and-forth full-range moves, 72 s: longer than the default window (6 s),
+# so it is solved in receding-horizon windows.
+@pytest.fixture(scope='module')
+def long_chain(model):
+    out, back = plan_move(0.22, 0.58), plan_move(0.58, 0.22)
+    traj = chain([out, back] * 15, DT, 0.5)
+    return traj, model.half_angle(traj.position), model.effective_inertia(traj.position)
+
+
+@pytest.mark.parametrize('method', METHODS)
+def test_windowed_solve_equals_the_single_window_least_squares(model, method):
+    # 12 moves (28.8 s, 5 windows), one Eq. 8 solve for the reference. Measured difference:
+    # 2.8e-11 rad (the same 6e-11 rad on the 30-move chain, whose single-window solve takes
+    # about 2 GB and 50 s because its free response underflows and Psi~ goes dense).
+    out, back = plan_move(0.22, 0.58), plan_move(0.58, 0.22)
+    traj = chain([out, back] * 6, DT, 0.5)
+    phi, m_r = model.half_angle(traj.position), model.effective_inertia(traj.position)
+    k, b = k_b(model)
+    windowed = fbs(phi, m_r, k, b, DT, FBSSettings(discretization=method))
+    single = fbs(phi, m_r, k, b, DT, FBSSettings(window=100.0, overlap=50.0,
+                                                 discretization=method))
+    np.testing.assert_allclose(windowed.command, single.command, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(windowed.prediction, single.prediction, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize('method', METHODS)
+def test_windowed_30_move_chain_tracks_as_well_as_one_move(model, long_chain, method):
+    traj, phi, m_r = long_chain
+    k, b = k_b(model)
+    settings = FBSSettings(discretization=method)
+    result = fbs(phi, m_r, k, b, DT, settings)
+    worst_single = 0.0
+    for start, goal in ((0.22, 0.58), (0.58, 0.22)):
+        one = sample(plan_move(start, goal), DT, 0.5)
+        phi_one = model.half_angle(one.position)
+        fit = fbs(phi_one, model.effective_inertia(one.position), k, b, DT, settings)
+        worst_single = max(worst_single, np.max(np.abs(fit.prediction - phi_one)))
+    error = result.prediction - phi
+    # measured: 4.218e-5 rad on the chain against 4.211e-5 rad on the single extension
+    assert np.max(np.abs(error)) <= 1.01 * worst_single
+    assert np.sqrt(np.mean(error ** 2)) < 4e-6
+    np.testing.assert_allclose(predict(result.command, m_r, k, b, DT, method),
+                               result.prediction, rtol=0, atol=1e-10)
+    assert result.command[0] == phi[0] and result.command[-1] == phi[-1]
+
+
+@pytest.mark.parametrize('degree, spacing', [(2, 0.02), (3, 0.01), (4, 0.03), (5, 0.05)])
+def test_command_ends_are_fixed_for_every_degree(model, full_move, degree, spacing):
+    _, phi, m_r = full_move
+    k, b = k_b(model)
+    result = fbs(phi, m_r, k, b, DT, FBSSettings(degree=degree, knot_spacing=spacing))
+    assert result.command[0] == phi[0] and result.command[-1] == phi[-1]
+    spline = result.spline()
+    t_end = (phi.size - 1) * DT
+    for order in range(1, degree // 2 + 1):
+        d = spline.derivative(order)
+        np.testing.assert_allclose([d(0.0), d(t_end)], [0.0, 0.0], rtol=0, atol=1e-9)
+
+
+def test_bad_desired_trajectories_are_rejected(model):
+    k, b = k_b(model)
+    with pytest.raises(ValueError, match='non-finite'):
+        fbs(np.array([0.0, np.nan, 1.0, 1.0]), 0.06, k, b, DT)
+    with pytest.raises(ValueError, match='at least 3 samples'):
+        fbs(np.array([0.0, 1.0]), 0.06, k, b, DT)
+    with pytest.raises(ValueError, match='finer knot spacing'):
+        fbs(np.linspace(0.0, 1.0, 20), 0.06, k, b, DT)
+
+
+@pytest.mark.parametrize('kwargs, match', [
+    (dict(degree=1), 'degree'),
+    (dict(degree=3.5), 'degree'),
+    (dict(knot_spacing=0.0), 'knot_spacing'),
+    (dict(knot_spacing=float('nan')), 'knot_spacing'),
+    (dict(window=2.0, overlap=2.0), 'overlap'),
+])
+def test_bad_settings_are_rejected_by_name(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        FBSSettings(**kwargs)
