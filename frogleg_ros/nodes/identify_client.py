@@ -54,7 +54,7 @@ class IdentifyClient(Node):
     """
 
     def __init__(self, model: FrogLegModel, dt: float = 0.001, timeout: float = 60.0,
-                 **kwargs: Any) -> None:
+                 command_subscribers: int = 1, **kwargs: Any) -> None:
         super().__init__('identify', **kwargs)
         self.model = model
         self.dt = dt
@@ -69,6 +69,8 @@ class IdentifyClient(Node):
         self._window: tuple[int, int] | None = None
         self._samples: dict[int, float] = {}
         self._executor = None
+        self._need_subscribers = command_subscribers
+        self.home: float | None = None
 
     # -- callbacks
     def _on_joints(self, msg: JointState) -> None:
@@ -100,10 +102,23 @@ class IdentifyClient(Node):
             self._executor.spin_once(timeout_sec=0.05)
 
     def wait_for_robot(self) -> tuple[float, float]:
-        """Wait for joint_states; returns the current blade (r, theta)."""
+        """Wait for joint_states (and the command subscribers); returns the blade (r, theta).
+
+        The first call remembers r as the pose to return to (:meth:`return_home`).
+        """
         self._spin_until(lambda: self._motor is not None, 'joint_states', self.timeout)
+        self._spin_until(lambda: self.count_subscribers('command') >= self._need_subscribers,
+                         f'{self._need_subscribers} subscriber(s) of command', self.timeout)
         phi, theta = blade_coordinates(np.array(self._motor))
-        return float(self.model.radial_position(phi)), float(theta)
+        r = float(self.model.radial_position(phi))
+        if self.home is None:
+            self.home = r
+        return r, float(theta)
+
+    def return_home(self) -> None:
+        """Move back to where the first sweep found the arm (the robot is left as found)."""
+        if self.home is not None:
+            self.move_to(self.home)
 
     def _start_ns(self, lead: float = 0.2) -> int:
         return self._last_ns + int(math.ceil(lead / self.dt)) * self.dt_ns

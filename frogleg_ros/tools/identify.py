@@ -90,6 +90,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help='rest after each sweep [s]')
     p.add_argument('--timeout', type=float, default=60.0,
                    help='topics: longest wait for the robot [s]')
+    p.add_argument('--command-subscribers', type=int, default=1,
+                   help='topics: wait for this many subscribers of command (e.g. 2: the robot '
+                        'and a recorder) before sweeping')
     return p
 
 
@@ -177,10 +180,13 @@ def _identify_over_topics(model, settings, opts, fig4_poses, progress, ros_args)
     rclpy.init(args=['identify'] + ros_args, context=ctx)
     node = None
     try:
-        node = IdentifyClient(model, dt=settings.dt, timeout=opts.timeout, context=ctx)
+        node = IdentifyClient(model, dt=settings.dt, timeout=opts.timeout,
+                              command_subscribers=opts.command_subscribers, context=ctx)
         node.wait_for_robot()
-        return identify(model, node.sweep, settings, poses=opts.poses, fig4_poses=fig4_poses,
-                        estimator=opts.estimator, progress=progress)
+        result = identify(model, node.sweep, settings, poses=opts.poses,
+                          fig4_poses=fig4_poses, estimator=opts.estimator, progress=progress)
+        node.return_home()
+        return result
     finally:
         if node is not None:
             node.destroy_node()

@@ -1,0 +1,130 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""``ros2 run frogleg_ros run_suite``: the paper's whole experiment through the node suite.
+
+Starts the plant (simulated robot, fast mode publishing /clock), the recorder, the trajectory
+generator and the compensator, each in its own process, talking over DDS on this machine.
+Identifies K_r and B_r by sine sweeps over the topics (3 poses, plus the 19 Fig. 4 poses),
+then, for each of the five controllers (set on the running compensator through its
+parameters), sends the paper's eight moves as goals. Everything is recorded into a bag under
+``bags/``, which is then read back to print Table 2 and write the Fig. 4 and Fig. 5 plots, as
+``report`` does for any bag.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+from frogleg_ros.experiment import DEFAULT_CONTROLLERS
+from frogleg_ros.robot_description import default_params_file
+
+__all__ = ['main', 'GOALS']
+
+#: Goals from 220 mm covering the paper's eight moves (220-400, 220-580, 400-580, 300-500 and
+#: back): every consecutive pair is a move; two extra moves (220->400 again, 400->300) position
+#: the arm.
+GOALS = (0.40, 0.22, 0.58, 0.22, 0.40, 0.58, 0.40, 0.30, 0.50, 0.30)
+NODES = ('plant', 'recorder', 'trajectory_generator', 'compensator')
+
+
+def _start(name: str, ros_args: list[str], logs: Path, env: dict) -> subprocess.Popen:
+    log = open(logs / f'{name}.log', 'w')
+    return subprocess.Popen([sys.executable, '-m', f'frogleg_ros.nodes.{name}', '--ros-args']
+                            + ros_args, stdout=log, stderr=subprocess.STDOUT, env=env,
+                            stdin=subprocess.DEVNULL)
+
+
+def _stop(procs: dict[str, subprocess.Popen], timeout: float = 15.0) -> None:
+    for p in procs.values():
+        if p.poll() is None:
+            p.send_signal(signal.SIGINT)
+    deadline = time.monotonic() + timeout
+    for name, p in procs.items():
+        try:
+            p.wait(max(0.1, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point; returns the exit status."""
+    ap = argparse.ArgumentParser(prog='run_suite', description=__doc__.split('\n\n')[0])
+    ap.add_argument('--out', default='bags', help='where the run directory goes')
+    ap.add_argument('--params-file', default=None, help='robot description and node params')
+    ap.add_argument('--controllers', default=','.join(DEFAULT_CONTROLLERS))
+    ap.add_argument('--real-time-factor', type=float, default=2.0,
+                    help='plant speed-up while executing (fast mode); the recorder must keep '
+                         'up with 4 topics at 1 kHz times this (default: %(default)s)')
+    ap.add_argument('--no-fig4', action='store_true', help='identify at 3 poses only')
+    ap.add_argument('--namespace', default='', help='run the suite under this namespace')
+    opts = ap.parse_args(args)
+    params = str(opts.params_file or default_params_file())
+    stamp = time.strftime('%Y_%m_%d-%H_%M_%S')
+    run_dir = Path(opts.out) / f'run_{stamp}'
+    logs = run_dir / 'logs'
+    logs.mkdir(parents=True, exist_ok=True)
+    bag = run_dir / 'bag'
+    env = dict(os.environ)
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    ns = ['-r', f'__ns:={opts.namespace}'] if opts.namespace else []
+    common = ['--params-file', params] + ns
+    sim = ['-p', 'use_sim_time:=true']
+    ident_file = run_dir / 'identified.yaml'
+    say = lambda *a: print('run_suite:', *a, file=sys.stderr, flush=True)  # noqa: E731
+    procs: dict[str, subprocess.Popen] = {}
+    t0 = time.monotonic()
+    try:
+        procs['plant'] = _start('plant', common + [
+            '-p', 'mode:=fast', '-p', f'real_time_factor:={opts.real_time_factor}'], logs, env)
+        procs['recorder'] = _start('recorder', common + sim + ['-p', f'output:={bag}'],
+                                   logs, env)
+        procs['trajectory_generator'] = _start('trajectory_generator', common + sim, logs,
+                                               env)
+        say(f'nodes started (logs in {logs}); identifying K_r, B_r over the topics')
+        from frogleg_ros.tools.identify import main as identify_main
+        ident_args = ['--params-file', params, '-o', str(ident_file), '--sweep-duration', '6',
+                      '--f-start', '3', '--f-stop', '15', '--settle', '1.5',
+                      '--command-subscribers', '2',
+                      '--plot', str(run_dir / 'plots' / 'fig4_identify.png')]
+        if opts.no_fig4:
+            ident_args.append('--no-fig4')
+        status = identify_main(ident_args + ['--ros-args'] + sim + ns)
+        if status != 0:
+            say('identification failed; see the logs')
+            return 1
+        procs['compensator'] = _start('compensator', common + sim + [
+            '-p', f'identification_file:={ident_file}'], logs, env)
+        from frogleg_ros.nodes.suite_client import run_goals
+        status = run_goals(GOALS, [c.strip() for c in opts.controllers.split(',')
+                                   if c.strip()], sim + ns, say)
+        if status != 0:
+            return status
+    finally:
+        _stop(procs)
+    say(f'experiment done in {time.monotonic() - t0:.0f} s; bag: {bag}')
+    from frogleg_ros.tools.report import main as report_main
+    return report_main([str(bag), '--params-file', params, '--plot', str(run_dir / 'plots')]
+                       + (['--namespace', opts.namespace] if opts.namespace else []))
+
+
+if __name__ == '__main__':
+    sys.exit(main())
