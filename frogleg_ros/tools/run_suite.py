@@ -76,6 +76,11 @@ def main(args: list[str] | None = None) -> int:
                          'up with 4 topics at 1 kHz times this (default: %(default)s)')
     ap.add_argument('--no-fig4', action='store_true', help='identify at 3 poses only')
     ap.add_argument('--namespace', default='', help='run the suite under this namespace')
+    ap.add_argument('--identification', default=None, metavar='YAML',
+                    help='skip the sweeps and use K_r, B_r from this file')
+    ap.add_argument('--goals', default=None,
+                    help='comma-separated goal radii in m from 0.22 (default: the paper\'s '
+                         'eight moves)')
     opts = ap.parse_args(args)
     params = str(opts.params_file or default_params_file())
     stamp = time.strftime('%Y_%m_%d-%H_%M_%S')
@@ -89,6 +94,14 @@ def main(args: list[str] | None = None) -> int:
     common = ['--params-file', params] + ns
     sim = ['-p', 'use_sim_time:=true']
     ident_file = run_dir / 'identified.yaml'
+    if opts.identification:
+        ident_file = Path(opts.identification).resolve()
+    try:
+        goals = [float(g) for g in opts.goals.split(',')] if opts.goals else list(GOALS)
+    except ValueError:
+        print('run_suite: error: --goals takes comma-separated radii in m, e.g. 0.58,0.22',
+              file=sys.stderr)
+        return 2
     say = lambda *a: print('run_suite:', *a, file=sys.stderr, flush=True)  # noqa: E731
     procs: dict[str, subprocess.Popen] = {}
     t0 = time.monotonic()
@@ -99,7 +112,7 @@ def main(args: list[str] | None = None) -> int:
                                    logs, env)
         procs['trajectory_generator'] = _start('trajectory_generator', common + sim, logs,
                                                env)
-        say(f'nodes started (logs in {logs}); identifying K_r, B_r over the topics')
+        say(f'nodes started (logs in {logs})')
         from frogleg_ros.tools.identify import main as identify_main
         ident_args = ['--params-file', params, '-o', str(ident_file), '--sweep-duration', '6',
                       '--f-start', '3', '--f-stop', '15', '--settle', '1.5',
@@ -107,14 +120,16 @@ def main(args: list[str] | None = None) -> int:
                       '--plot', str(run_dir / 'plots' / 'fig4_identify.png')]
         if opts.no_fig4:
             ident_args.append('--no-fig4')
-        status = identify_main(ident_args + ['--ros-args'] + sim + ns)
-        if status != 0:
-            say('identification failed; see the logs')
-            return 1
+        if not opts.identification:
+            say('identifying K_r, B_r by sine sweeps over the topics')
+            status = identify_main(ident_args + ['--ros-args'] + sim + ns)
+            if status != 0:
+                say('identification failed; see the logs')
+                return 1
         procs['compensator'] = _start('compensator', common + sim + [
             '-p', f'identification_file:={ident_file}'], logs, env)
         from frogleg_ros.nodes.suite_client import run_goals
-        status = run_goals(GOALS, [c.strip() for c in opts.controllers.split(',')
+        status = run_goals(goals, [c.strip() for c in opts.controllers.split(',')
                                    if c.strip()], sim + ns, say)
         if status != 0:
             return status
