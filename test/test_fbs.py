@@ -294,8 +294,9 @@ def test_command_spline_samples_are_the_command(ltv_solution):
 
 def test_model_output_tracks_the_desired_half_angle(full_move, ltv_solution):
     # Eq. 8 is a least-squares fit, not an exact inverse: measured with degree 5 and knots
-    # every 20 ms, |e| <= 4.2e-5 rad during the motion, 2.6e-6 rad in the first 0.1 s after
-    # it and 6.7e-9 rad in the last 0.1 s of the tail (the error decays with the plant).
+    # every 20 ms (zoh / foh), |e| <= 4.2e-5 / 3.5e-5 rad during the motion, 2.5e-6 / 2.0e-6
+    # rad in the first 0.1 s of the settle tail and 6.3e-9 / 5.1e-9 rad in its last 0.1 s
+    # (the residual decays by about 5x every 0.1 s). RMS over the move 3.4e-6 / 2.8e-6 rad.
     traj, phi, _ = full_move
     result, _ = ltv_solution
     error = result.prediction - phi
@@ -359,7 +360,8 @@ def test_windowed_30_move_chain_tracks_as_well_as_one_move(model, long_chain, me
         fit = fbs(phi_one, model.effective_inertia(one.position), k, b, DT, settings)
         worst_single = max(worst_single, np.max(np.abs(fit.prediction - phi_one)))
     error = result.prediction - phi
-    # measured: 4.218e-5 rad on the chain against 4.211e-5 rad on the single extension
+    # measured (zoh): max 4.218e-5 rad on the chain against 4.211e-5 rad on the single
+    # extension; RMS 1.9e-6 rad against 3.4e-6 rad (later moves start from the previous tail)
     assert np.max(np.abs(error)) <= 1.01 * worst_single
     assert np.sqrt(np.mean(error ** 2)) < 4e-6
     np.testing.assert_allclose(predict(result.command, m_r, k, b, DT, method),
