@@ -30,6 +30,7 @@ Prints numbers only, next to the targets; no asserts.
 """
 
 import os
+from pathlib import Path
 import statistics
 import time
 import tracemalloc
@@ -43,6 +44,7 @@ from frogleg_ros.trajectory import chain, plan_move, sample
 
 __all__ = ['main']
 
+CONFIG = Path(__file__).resolve().parent.parent / 'config'
 DT = 0.001
 SETTLE = 0.5
 WARMUP = 5
@@ -110,7 +112,7 @@ def main() -> None:
     """Print the benchmark results."""
     limiter, blas = _limit_blas_threads()
     print(blas)
-    model = FrogLegModel.from_params_file('config/frogleg.yaml', 'config/identified.yaml')
+    model = FrogLegModel.from_params_file(CONFIG / 'frogleg.yaml', CONFIG / 'identified.yaml')
     move = sample(plan_move(0.22, 0.58), DT, SETTLE)
     r = move.position
     length = move.t[-1] - move.t[0]

@@ -39,6 +39,7 @@ One BLAS thread (threadpoolctl, when installed) so the times compare with bench_
 """
 
 import argparse
+from pathlib import Path
 import statistics
 import time
 
@@ -52,6 +53,7 @@ from frogleg_ros.trajectory import plan_move, sample
 
 __all__ = ['main', 'study']
 
+CONFIG = Path(__file__).resolve().parent.parent / 'config'
 DEGREES = (3, 4, 5)
 SPACINGS = (0.01, 0.015, 0.02, 0.03, 0.04, 0.05)
 DT = 0.001
@@ -114,7 +116,7 @@ def main(args=None) -> None:
         limiter = threadpool_limits(1)
     except ImportError:
         pass
-    model = FrogLegModel.from_params_file('config/frogleg.yaml', 'config/identified.yaml')
+    model = FrogLegModel.from_params_file(CONFIG / 'frogleg.yaml', CONFIG / 'identified.yaml')
     default = FBSSettings()
     print(f'LTV FBS ({opts.discretization}), identified K_r = {model.radial_stiffness:.3f} '
           f'N m/rad, B_r = {model.radial_damping:.4f} N m s/rad; the paper\'s 8 moves; '
