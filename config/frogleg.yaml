@@ -34,3 +34,30 @@
       coupling_stiffness: 153.0     # [N m/rad]
       coupling_damping: 1.12        # [N m s/rad]
     control_period: 0.001           # [s]
+
+# Node sections (doc/interfaces.md, "Node parameters"). Run-time changes are validated.
+trajectory_generator:
+  ros__parameters:
+    max_velocity: 0.2               # blade r [m/s], Eq. 11
+    max_acceleration: 3.0           # [m/s^2], Eq. 11
+    max_jerk: 100.0                 # [m/s^3], Eq. 11
+    max_angular_velocity: 1.0       # blade theta [rad/s]
+    max_angular_acceleration: 5.0   # [rad/s^2]
+    max_angular_jerk: 100.0         # [rad/s^3]
+    settle_time: 0.5                # rest after each move, the reference's last point [s]
+    start_delay: 0.05               # a move starts this long after its goal arrives [s]
+    initial_r: 0.22                 # where the first move starts: the plant's initial_r [m]
+    initial_theta: 0.0              # ... and initial_theta [rad]
+    busy_policy: queue              # queue | refuse a goal while a reference executes
+
+compensator:
+  ros__parameters:
+    controller: ltv                 # ltv | lti (at lti_pose) | none
+    lti_pose: 0.40                  # [m]
+    identification_file: ''         # K_r, B_r; empty: the installed config/identified.yaml
+    degree: 5                       # B-spline degree, 3 to 5 (Eq. 7)
+    knot_spacing: 0.02              # [s], at least 2 control periods
+    discretization: zoh             # zoh (Eq. 10) | foh
+    max_points: 100000              # most reference points, and most control periods spanned
+    motor_max_velocity: 5.0         # [rad/s]
+    motor_max_acceleration: 200.0   # [rad/s^2]

@@ -1,0 +1,180 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""compensator node: blade references in, precompensated motor commands out.
+
+Subscribes ``reference`` (joints ``blade_r``, ``blade_theta``) and publishes ``command``
+(joints ``motor_1``, ``motor_2``), one message per reference with its ``header.stamp``, then an
+OK status on ``/diagnostics`` with ``controller``, ``reference_stamp``, ``compute_ms`` and
+``points`` (doc/interfaces.md). The controller is LTV FBS (the paper's Section 3), LTI FBS at
+``lti_pose``, or ``none``; the maths is :mod:`frogleg_ros.command`. K_r and B_r come from
+``identification_file``. A malformed reference, or a command beyond the motors' limits, is
+refused with an ERROR status and nothing is published.
+
+Run::
+
+    ros2 run frogleg_ros compensator --ros-args --params-file config/frogleg.yaml \\
+        -p controller:=lti -p lti_pose:=0.40
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from trajectory_msgs.msg import JointTrajectory
+
+from frogleg_ros.command import (check_motor_limits, command_points, compensator_settings,
+                                 CONTROLLERS, DEGREES, identified_model, MotorLimitError)
+from frogleg_ros.fbs import FBSSettings
+from frogleg_ros.messages import (arrays_to_trajectory, COMMAND_JOINTS, MAX_POINTS,
+                                  REFERENCE_JOINTS, trajectory_to_arrays, TrajectoryError)
+from frogleg_ros.nodes.common import (ChoiceValidator, declare, declare_robot_description,
+                                      Diagnostics, run)
+
+__all__ = ['Compensator', 'main', 'DISCRETIZATIONS']
+
+DISCRETIZATIONS = ('zoh', 'foh')
+#: Parameters that may change at run time; validated together by compensator_settings.
+_DYNAMIC = ('controller', 'lti_pose', 'degree', 'knot_spacing', 'discretization')
+
+
+class Compensator(Node):
+    """Turns each reference into a motor command with the configured controller.
+
+    Parameters: ``controller``, ``lti_pose``, ``degree``, ``knot_spacing``, ``discretization``
+    (changeable at run time, validated); ``identification_file``, ``max_points``,
+    ``motor_max_velocity``, ``motor_max_acceleration``, ``control_period`` and ``robot.*``
+    (read-only). Keyword arguments go to :class:`rclpy.node.Node`.
+
+    :raises ConfigError: if the identification file is missing or malformed.
+    :raises ValueError: if the parameters do not make a safe controller.
+    """
+
+    def __init__(self, node_name: str = 'compensator', **kwargs: Any) -> None:
+        super().__init__(node_name, **kwargs)
+        try:
+            self._setup()
+        except BaseException:
+            Node.destroy_node(self)     # not left half-configured in the graph
+            raise
+
+    def _setup(self) -> None:
+        d = declare_robot_description(self)
+        self._dt = declare(self, 'control_period', 0.001, 'period of the command samples the '
+                           'FBS fit uses (Eq. 10) [s]', low=1e-4, high=0.1, read_only=True)
+        declare(self, 'controller', 'ltv', 'ltv: LTV FBS (M_r at the desired pose, every '
+                'step); lti: LTI FBS at lti_pose; none: the reference itself',
+                choices=CONTROLLERS)
+        declare(self, 'lti_pose', 0.40, 'blade r whose dynamics the lti controller uses [m]',
+                low=d.r_min, high=d.r_max)
+        ident = declare(self, 'identification_file', '', 'params file with the identified '
+                        'K_r, B_r (model.radial_stiffness, model.radial_damping); empty: the '
+                        'installed config/identified.yaml', read_only=True)
+        declare(self, 'degree', FBSSettings.degree, 'B-spline degree of the command (Eq. 7); '
+                'its points reproduce it exactly for 3 to 5', low=DEGREES[0], high=DEGREES[1])
+        declare(self, 'knot_spacing', FBSSettings.knot_spacing, 'spacing of the B-spline '
+                'knots, also of the command points [s]; at least 2 control periods',
+                low=0.001, high=0.2)
+        declare(self, 'discretization', 'zoh', 'hold of Eq. 10: zoh (the paper) or foh '
+                '(exact for motors that move linearly between samples)',
+                choices=DISCRETIZATIONS)
+        self._max_points = declare(self, 'max_points', MAX_POINTS, 'most points of a reference, '
+                                   'and most control periods it may span', low=2,
+                                   high=10_000_000, read_only=True)
+        self._max_velocity = declare(self, 'motor_max_velocity', 5.0, 'largest motor speed a '
+                                     'command may need [rad/s]', low=0.001, high=1000.0,
+                                     read_only=True)
+        self._max_acceleration = declare(self, 'motor_max_acceleration', 200.0, 'largest motor '
+                                         'acceleration a command may need [rad/s^2]',
+                                         low=0.001, high=1e6, read_only=True)
+        self._model = identified_model(d, ident)
+        self._choices = ChoiceValidator({'controller': CONTROLLERS,
+                                         'discretization': DISCRETIZATIONS})
+        self._spec, self._settings = self._configure({})
+        self.add_on_set_parameters_callback(self._validate)
+        self.add_post_set_parameters_callback(self._apply)
+        self._diagnostics = Diagnostics(self)
+        self.command_pub = self.create_publisher(JointTrajectory, 'command', QoSProfile(depth=10))
+        self.create_subscription(JointTrajectory, 'reference', self._on_reference,
+                                 QoSProfile(depth=10))
+        self.get_logger().info(
+            f'controller {self._spec.key}, K_r = {self._model.radial_stiffness:g} N m/rad, '
+            f'B_r = {self._model.radial_damping:g} N m s/rad')
+
+    def _configure(self, changes: dict[str, Any]):
+        values = {name: self.get_parameter(name).value for name in _DYNAMIC}
+        values.update(changes)
+        return compensator_settings(self._model, dt=self._dt, **values)
+
+    def _validate(self, params) -> SetParametersResult:
+        result = self._choices(params)
+        if not result.successful:
+            return result
+        try:
+            self._configure({p.name: p.value for p in params if p.name in _DYNAMIC})
+        except ValueError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    def _apply(self, params) -> None:
+        if any(p.name in _DYNAMIC for p in params):
+            self._spec, self._settings = self._configure({})
+            self.get_logger().info(f'controller {self._spec.key}, degree '
+                                   f'{self._settings.degree}, knot_spacing '
+                                   f'{self._settings.knot_spacing:g} s, '
+                                   f'{self._settings.discretization}')
+
+    @property
+    def controller_key(self) -> str:
+        """The running controller: ``ltv``, ``lti400``, ``none``."""
+        return self._spec.key
+
+    def _on_reference(self, msg: JointTrajectory) -> None:
+        t0 = time.perf_counter()
+        stamp = f'{msg.header.stamp.sec}.{msg.header.stamp.nanosec:09d}'
+        spec = self._spec
+        try:
+            ref = trajectory_to_arrays(msg, REFERENCE_JOINTS, self._max_points)
+            points = command_points(self._model, ref, spec, self._settings, self._dt,
+                                    self._max_points)
+            check_motor_limits(points, self._max_velocity, self._max_acceleration)
+        except MotorLimitError as exc:
+            self._diagnostics.refuse('command', str(exc), controller=spec.key,
+                                     reference_stamp=stamp)
+            return
+        except (TrajectoryError, ValueError) as exc:
+            self._diagnostics.refuse('reference', str(exc), controller=spec.key,
+                                     reference_stamp=stamp)
+            return
+        cmd = arrays_to_trajectory(0.0, COMMAND_JOINTS, *points, frame_id=ref.frame_id)
+        cmd.header.stamp = msg.header.stamp
+        self.command_pub.publish(cmd)
+        compute_ms = (time.perf_counter() - t0) * 1e3
+        self.get_logger().debug(f'command for reference {stamp}: {spec.key}, '
+                                f'{len(cmd.points)} points in {compute_ms:.1f} ms')
+        self._diagnostics.ok('command published', controller=spec.key, reference_stamp=stamp,
+                             compute_ms=f'{compute_ms:.3f}', points=len(cmd.points))
+
+
+def main(args: list[str] | None = None) -> None:
+    """Run the compensator until SIGINT or SIGTERM."""
+    run(Compensator, args)
+
+
+if __name__ == '__main__':
+    main()
