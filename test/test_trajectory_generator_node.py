@@ -226,17 +226,18 @@ def test_busy_policy_queue_starts_the_next_goal_when_the_last_reference_ends(gra
 
 
 def test_busy_policy_refuse_refuses_a_goal_while_a_reference_executes(graph):
-    gen, probe = start(graph, busy_policy='refuse')
-    probe.send(0.58)
+    gen, probe = start(graph, busy_policy='refuse', settle_time=0.01, start_delay=0.0)
+    probe.send(0.23)                  # a 10 mm move: about 0.1 s with its tail
     probe.send(0.3)
-    graph.spin_until(lambda: probe.errors(), 'the refusal')
+    graph.spin_until(lambda: probe.references and probe.errors(), 'a reference and a refusal')
     assert 'busy_policy refuse' in probe.errors()[0]
-    # the generator is idle again once the reference has ended (here: pretend it has)
-    gen.end_time = gen.get_clock().now()
+    # once the reference has ended the next goal is taken, from where it ended
+    graph.spin_until(lambda: gen.get_clock().now() >= gen.end_time, 'the reference to end')
     probe.send(0.4)
     graph.spin_until(lambda: len(probe.references) == 2, 'the next reference')
-    np.testing.assert_allclose(arrays(probe.references[1]).p[[0, -1], 0], [0.58, 0.4],
+    np.testing.assert_allclose(arrays(probe.references[1]).p[[0, -1], 0], [0.23, 0.4],
                                atol=1e-12)
+    assert len(probe.errors()) == 1
 
 
 # ---------------------------------------------------------------------- run-time parameters
