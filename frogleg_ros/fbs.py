@@ -44,6 +44,7 @@ bounded by the window, not the trajectory, and time grows linearly with length.
 from __future__ import annotations
 
 from dataclasses import dataclass
+import functools
 import math
 
 import numpy as np
@@ -92,8 +93,13 @@ class FBSSettings:
 
     @property
     def fixed(self) -> int:
-        """Number of coefficients fixed at each end (value, velocity, acceleration at rest)."""
-        return self.degree // 2 + 1
+        """Number of coefficients fixed at each end.
+
+        At a clamped end the first k derivatives depend on the first k + 1 coefficients only,
+        so three equal coefficients give zero velocity and acceleration (any degree >= 2), and
+        ``degree // 2 + 1`` keeps higher degrees symmetric in how smoothly they start.
+        """
+        return max(3, self.degree // 2 + 1)
 
 
 @dataclass
@@ -116,6 +122,25 @@ class FBSResult:
         return BSpline(self.knots, self.coefficients, self.degree, extrapolate=False)
 
 
+def _poles(m: np.ndarray, k: float, b: float, dt: float):
+    """sigma, e^(-sigma h), cos(w_d h) and sin(w_d h)/w_d for Eq. 9's poles -sigma +- j w_d.
+
+    Real arithmetic when every M_r is under-damped (the robot's case); complex w_d otherwise
+    (cos and sin/w_d stay real for imaginary w_d), with the limit h at w_d = 0.
+    """
+    sigma = b / (2.0 * m)
+    wd2 = k / m - sigma * sigma
+    e = np.exp(-sigma * dt)
+    if np.all(wd2 > 0):
+        wd = np.sqrt(wd2)
+        return sigma, e, np.cos(wd * dt), np.sin(wd * dt) / wd
+    wd = np.sqrt(wd2.astype(complex))
+    with np.errstate(invalid='ignore', divide='ignore'):
+        sinc = np.where(np.abs(wd) > 1e-12, (np.sin(wd * dt) / np.where(wd == 0, 1, wd)).real,
+                        dt)
+    return sigma, e, np.cos(wd * dt).real, sinc
+
+
 def zoh_coefficients(m, k: float, b: float, dt: float):
     """Eq. 10 from Eq. 9 by zero-order hold: (a1, a2, b1, b2), vectorised over M_r.
 
@@ -131,14 +156,7 @@ def zoh_coefficients(m, k: float, b: float, dt: float):
     m = np.asarray(m, dtype=float)
     if np.any(~np.isfinite(m)) or np.any(m <= 0):
         raise ValueError('M_r must be finite and > 0')
-    sigma = b / (2.0 * m)
-    wd = np.sqrt((k / m - sigma * sigma).astype(complex))
-    e = np.exp(-sigma * dt)
-    c = np.cos(wd * dt).real
-    # sin(w_d h)/w_d, with its limit h at w_d = 0
-    with np.errstate(invalid='ignore', divide='ignore'):
-        sinc = np.where(np.abs(wd) > 1e-12, (np.sin(wd * dt) / np.where(wd == 0, 1, wd)).real,
-                        dt)
+    sigma, e, c, sinc = _poles(m, k, b, dt)
     a1 = -2.0 * e * c
     a2 = e * e
     beta = e * (c + sigma * sinc)
@@ -157,13 +175,8 @@ def foh_coefficients(m, k: float, b: float, dt: float):
     m = np.asarray(m, dtype=float)
     if np.any(~np.isfinite(m)) or np.any(m <= 0):
         raise ValueError('M_r must be finite and > 0')
-    sigma = b / (2.0 * m)
-    wd = np.sqrt((k / m - sigma * sigma).astype(complex))
-    e = np.exp(-sigma * dt)
-    with np.errstate(invalid='ignore', divide='ignore'):
-        sinc = np.where(np.abs(wd) > 1e-12, (np.sin(wd * dt) / np.where(wd == 0, 1, wd)).real,
-                        dt)
-    a1 = -2.0 * e * np.cos(wd * dt).real
+    sigma, e, c, sinc = _poles(m, k, b, dt)
+    a1 = -2.0 * e * c
     a2 = e * e
     kappa = e * sinc / dt
     return a1, a2, 1.0 - kappa, a1 + 2.0 * kappa, a2 - kappa
@@ -185,6 +198,14 @@ def knot_vector(duration: float, settings: FBSSettings) -> np.ndarray:
     n_int = max(1, int(math.ceil(duration / settings.knot_spacing - 1e-9)))
     inner = np.linspace(0.0, duration, n_int + 1)
     return np.concatenate([np.zeros(p), inner, np.full(p, duration)])
+
+
+@functools.lru_cache(maxsize=16)
+def _basis_cached(n: int, dt: float, duration: float, degree: int, spacing: float):
+    t = np.arange(n) * dt
+    knots = knot_vector(duration, FBSSettings(degree=degree, knot_spacing=spacing))
+    knots.setflags(write=False)
+    return BSpline.design_matrix(t, knots, degree).tocsc(), knots
 
 
 def basis_matrix(t: np.ndarray, knots: np.ndarray, degree: int):
@@ -428,14 +449,14 @@ def fbs(desired: np.ndarray, inertia, k: float, b: float, dt: float,
     dev = y_d - start
     t = np.arange(n_s) * dt
     duration = t[-1]
-    knots = knot_vector(duration, s)
     p = s.degree
-    n_c = len(knots) - p - 1
+    n_c = len(knot_vector(duration, s)) - p - 1
     fixed = s.fixed
     if n_c < 2 * fixed + 1:
         raise ValueError(f'trajectory of {duration:.4f} s is too short for degree {p} with '
                          f'knot spacing {s.knot_spacing} s: use a finer knot spacing')
-    psi = basis_matrix(t, knots, p).tocsc()
+    # The basis depends only on the trajectory's length: moves of equal duration share it.
+    psi, knots = _basis_cached(n_s, float(dt), float(duration), p, float(s.knot_spacing))
     gamma = np.zeros(n_c)
     gamma[n_c - fixed:] = dev[-1]
     # first sample of each basis function's support
@@ -480,7 +501,8 @@ def fbs(desired: np.ndarray, inertia, k: float, b: float, dt: float,
         nf = len(cols)
         if last:
             rhs = rhs[:nf] - gram[:nf, nf:] @ gamma[end_fixed]
-        sol = linalg.solve(gram[:nf, :nf], rhs[:nf], assume_a='pos')
+        sol = linalg.cho_solve(linalg.cho_factor(gram[:nf, :nf], check_finite=False),
+                               rhs[:nf], check_finite=False)
         if last:
             gamma[cols] = sol
             known[rows] += fb.dot(gamma[cols_all])

@@ -382,15 +382,7 @@ def test_command_ends_are_fixed_for_every_degree(model, full_move, degree, spaci
         np.testing.assert_allclose([d(0.0), d(t_end)], [0.0, 0.0], rtol=0, atol=1e-9)
 
 
-_ACCEL_STEP = ('FBSSettings.fixed = degree // 2 + 1 = 2 for degree 2 and 3: only the velocity '
-               'is zero at the ends, though fbs and FBSSettings.fixed document zero '
-               'acceleration too (measured phi_c\'\'(0) = -10 rad/s^2 for degree 3)')
-
-
-@pytest.mark.parametrize('degree', [
-    pytest.param(2, marks=pytest.mark.xfail(strict=True, reason=_ACCEL_STEP)),
-    pytest.param(3, marks=pytest.mark.xfail(strict=True, reason=_ACCEL_STEP)),
-    4, 5, 6])
+@pytest.mark.parametrize('degree', [2, 3, 4, 5, 6])
 def test_command_starts_and_ends_with_zero_acceleration_as_documented(model, full_move, degree):
     _, phi, m_r = full_move
     k, b = k_b(model)
