@@ -13,3 +13,14 @@
 # limitations under the License.
 
 """frogleg_ros: pose-dependent vibration compensation for frog-legged wafer robots."""
+
+import os as _os
+
+# The linear algebra here is small (normal equations of a few hundred unknowns). On a 2-core
+# machine a multithreaded BLAS spends more time waking and spinning threads than computing,
+# and under load a 160 x 160 Cholesky was measured stalling for ~100 ms instead of 0.3 ms.
+# One BLAS thread unless the user chose otherwise; this must run before numpy is imported,
+# which it does for every frogleg_ros executable and node process.
+for _var in ('OPENBLAS_NUM_THREADS', 'OMP_NUM_THREADS', 'MKL_NUM_THREADS'):
+    _os.environ.setdefault(_var, '1')
+del _os, _var

@@ -374,16 +374,18 @@ class FilteredBasis:
         g = np.zeros((n_cols, n_cols))
         padded = np.zeros((n_cols, 2 * lseg))
         padded[:, :lseg] = seg
-        lidx = np.arange(lseg)[None, :]
+        # windows of lseg samples starting anywhere in the padded rows (a view, no copy)
+        windows = np.lib.stride_tricks.sliding_window_view(padded.ravel(), lseg)
+        row0 = np.arange(n_cols) * (2 * lseg)
+        diag = np.arange(n_cols)
         for d in range(n_cols):
             shift = first[d:] - first[:n_cols - d]
             if shift.min() >= lseg:
                 break
-            i = np.arange(n_cols - d)
-            acc = np.einsum('ij,ij->i', padded[i[:, None], np.minimum(shift, lseg)[:, None]
-                                               + lidx], seg[d:])
-            g[i, i + d] = acc
-            g[i + d, i] = acc
+            acc = np.einsum('ij,ij->i', windows[row0[:n_cols - d] + np.minimum(shift, lseg)],
+                            seg[d:])
+            g[diag[:n_cols - d], diag[d:]] = acc
+            g[diag[d:], diag[:n_cols - d]] = acc
         # T^T T = c_i^T P(max(e_i, e_j)) c_j, P the suffix sums of h h^T
         p11, p12, p22 = (self._suffix(self.h1 * self.h1), self._suffix(self.h1 * self.h2),
                          self._suffix(self.h2 * self.h2))

@@ -18,6 +18,8 @@
 # (unless ROS_DOMAIN_ID is set) so runs side by side do not hear each other.
 _frogleg_venv=$(cd -- "$(dirname -- "${BASH_SOURCE[0]}")/../.venv" && pwd)
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+# one BLAS thread: the matrices are small and 2 cores are shared (frogleg_ros/__init__.py)
+export OPENBLAS_NUM_THREADS="${OPENBLAS_NUM_THREADS:-1}"
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$((RANDOM % 100 + 1))}"
 # ament_index (get_package_share_directory, ros2 run's lookup) searches AMENT_PREFIX_PATH.
 case ":${AMENT_PREFIX_PATH:-}:" in
