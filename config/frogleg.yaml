@@ -61,3 +61,19 @@ compensator:
     max_points: 100000              # most reference points, and most control periods spanned
     motor_max_velocity: 5.0         # [rad/s]
     motor_max_acceleration: 200.0   # [rad/s^2]
+
+plant:
+  ros__parameters:
+    mode: realtime                  # realtime (wall-clock pace) | fast (sim time on /clock)
+    real_time_factor: 0.0           # fast mode: largest speed-up while executing; 0 = unlimited
+    initial_r: 0.22                 # blade at rest here at start [m]
+    initial_theta: 0.0              # [rad]
+    # coupling_stiffness_1/2 and coupling_damping_1/2 default to robot.coupling_*; set them
+    # here for a true robot whose couplings differ from the description.
+    coriolis: true                  # simulate the Coriolis and centrifugal terms
+    magnetic_law: false             # (k/p) sin(p delta) coupling torque instead of k delta
+    position_noise: 0.0             # blade r noise std [m]
+    accel_noise: 0.0                # blade_imu noise std [m/s^2]
+    angle_noise: 0.0                # retainer angle noise std [rad]
+    seed: 0                         # noise seed
+    max_points: 100000              # most points a command may have

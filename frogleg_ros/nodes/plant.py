@@ -1,0 +1,540 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""plant node: the simulated robot behind the ``command`` / sensor topics.
+
+Subscribes ``command`` (joints ``motor_1``, ``motor_2``), executes it as
+joint_trajectory_controller would (:class:`frogleg_ros.command_executor.CommandExecutor`) on
+:class:`frogleg_ros.simulated_robot.SimulatedRobot`, and publishes for every control-period
+sample ``joint_states`` (commanded motor angles and the retainers), ``blade_pose`` and
+``blade_imu``, each stamped with the sample's time (doc/interfaces.md). A malformed command, or
+one whose half angle phi = (motor_1 - motor_2)/2 leaves the workspace widened by
+:data:`~frogleg_ros.command_executor.WORKSPACE_MARGIN` (0.02 m each side of [r_min, r_max]), is
+refused with an ERROR status and nothing is executed.
+
+Two clocks (parameter ``mode``):
+
+* ``realtime``: a steady-clock timer at the control period; sample k is due at ``t0 + k dt``
+  of wall time, and every callback simulates and publishes all samples due by then (so it
+  catches up after a late callback). Stamps are ``t0 + k dt`` on the node's ROS clock.
+* ``fast``: simulated time starts at 0 and every sample is also published on ``/clock``; the
+  other nodes run with ``use_sim_time:=true`` (the plant is the time source and refuses it).
+  While no command is active or pending the simulation advances at real-time pace, so timers
+  elsewhere keep running and goals can arrive; while one is, it runs up to
+  ``real_time_factor`` times real time (0: as fast as it can), in batches of at most
+  :data:`FAST_BATCH` samples so that commands and parameter requests are served in between.
+
+Each batch of due samples is simulated by one :meth:`SimulatedRobot.run` call on the motor
+angles that :meth:`CommandExecutor.motor_at` gives for all their times at once. On shutdown
+the node prints one summary line to stdout (samples, messages per topic, lag in realtime mode,
+speed-up in fast mode).
+
+Run::
+
+    ros2 run frogleg_ros plant --ros-args --params-file config/frogleg.yaml -p mode:=fast
+"""
+
+from __future__ import annotations
+
+from array import array
+import dataclasses
+import math
+import sys
+import time
+from typing import Any
+
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticStatus
+from geometry_msgs.msg import PoseStamped
+import numpy as np
+from rcl_interfaces.msg import SetParametersResult
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import Imu, JointState
+from trajectory_msgs.msg import JointTrajectory
+
+from frogleg_ros.command_executor import (CommandExecutor, WORKSPACE_MARGIN,
+                                          workspace_phi_limits, workspace_violation)
+from frogleg_ros.messages import COMMAND_JOINTS, MAX_POINTS, trajectory_to_arrays, TrajectoryError
+from frogleg_ros.model import FrogLegModel
+from frogleg_ros.nodes.common import (ChoiceValidator, declare, declare_robot_description,
+                                      Diagnostics, run)
+from frogleg_ros.robot_description import ConfigError, PARAMETER_RANGES
+from frogleg_ros.simulated_robot import PlantParameters, SimulatedRobot
+
+__all__ = ['Plant', 'main', 'MODES', 'FAST_BATCH', 'JOINT_NAMES', 'BASE_FRAME', 'BLADE_FRAME',
+           'MAX_START_AHEAD', 'JUMP_WARNING']
+
+MODES = ('realtime', 'fast')
+#: Most samples simulated per callback in fast mode before returning to the executor.
+FAST_BATCH = 20
+#: joint_states names: the commanded motor angles, then the outer magnet retainers.
+JOINT_NAMES = ['motor_1', 'motor_2', 'retainer_1', 'retainer_2']
+BASE_FRAME = 'frogleg_base'
+BLADE_FRAME = 'blade'
+#: A command starting further ahead than this [s] is refused: its sender's clock is not the
+#: plant's (e.g. wall-clock stamps sent to a fast-mode plant whose time starts at 0).
+MAX_START_AHEAD = 3600.0
+#: A command whose first point is this far [rad] from the motors' angles at its start makes
+#: the motors jump; it is executed, with a warning.
+JUMP_WARNING = 1e-3
+#: Sensor topics and /clock keep this many messages (doc/interfaces.md: 1000 at 1 kHz).
+SENSOR_DEPTH = 1000
+_NS = 1_000_000_000
+#: Lag histogram: 0.1 ms bins up to 100 ms.
+_LAG_BIN = 1e-4
+_LAG_BINS = 1001
+
+
+class Plant(Node):
+    """The simulated robot as a node.
+
+    Parameters (read-only unless noted): ``mode`` (realtime | fast), ``real_time_factor``
+    (changeable at run time), ``initial_r``, ``initial_theta``, ``coupling_stiffness_1/2``,
+    ``coupling_damping_1/2`` (default: the description's), ``coriolis``, ``magnetic_law``,
+    ``position_noise``, ``accel_noise``, ``angle_noise``, ``seed``, ``max_points``,
+    ``control_period`` and ``robot.*``. Keyword arguments go to :class:`rclpy.node.Node`.
+
+    :raises ParameterException: if a parameter is out of its range or choices.
+    :raises ConfigError: if ``use_sim_time`` is set (the plant is the time source).
+    """
+
+    def __init__(self, node_name: str = 'plant', **kwargs: Any) -> None:
+        super().__init__(node_name, **kwargs)
+        try:
+            self._setup()
+        except BaseException:
+            Node.destroy_node(self)     # not left half-configured in the graph
+            raise
+
+    # -- set-up ------------------------------------------------------------------------------
+
+    def _setup(self) -> None:
+        d = declare_robot_description(self)
+        dt = declare(self, 'control_period', 0.001, 'period of the simulated control loop '
+                     'and of the sensor samples [s]', low=1e-5, high=0.1, read_only=True)
+        self.mode = declare(self, 'mode', 'realtime', 'realtime: samples paced by the wall '
+                            'clock, stamped with the ROS clock; fast: simulated time from 0, '
+                            'published on /clock, faster than real time while a command runs',
+                            choices=MODES, read_only=True)
+        self._rtf = declare(self, 'real_time_factor', 0.0, 'fast mode: largest speed-up over '
+                            'real time while a command is active or pending (0: as fast as '
+                            'it can); idle, it runs at real-time pace', low=0.0, high=1e4)
+        r0 = declare(self, 'initial_r', 0.22, 'blade r at start, at rest [m]', low=d.r_min,
+                     high=d.r_max, read_only=True)
+        theta0 = declare(self, 'initial_theta', 0.0, 'blade theta at start [rad]',
+                         low=-2.0 * math.pi, high=2.0 * math.pi, read_only=True)
+        k_low, k_high = PARAMETER_RANGES['coupling_stiffness'][:2]
+        b_low, b_high = PARAMETER_RANGES['coupling_damping'][:2]
+        stiffness = tuple(declare(
+            self, f'coupling_stiffness_{i}', float(d.coupling_stiffness), f'true stiffness '
+            f'of coupling {i} [N m/rad] (default: robot.coupling_stiffness)', low=k_low,
+            high=k_high, read_only=True) for i in (1, 2))
+        damping = tuple(declare(
+            self, f'coupling_damping_{i}', float(d.coupling_damping), f'true damping of '
+            f'coupling {i} [N m s/rad] (default: robot.coupling_damping)', low=b_low,
+            high=b_high, read_only=True) for i in (1, 2))
+        coriolis = declare(self, 'coriolis', True, 'simulate the Coriolis and centrifugal '
+                           'terms', read_only=True)
+        magnetic = declare(self, 'magnetic_law', False, 'coupling torque (k/p) sin(p delta) '
+                           '(16 pole pairs) instead of k delta', read_only=True)
+        position_noise = declare(self, 'position_noise', 0.0, 'std of the noise on blade r '
+                                 '(blade_pose) [m]', low=0.0, high=0.01, read_only=True)
+        accel_noise = declare(self, 'accel_noise', 0.0, 'std of the noise on blade_imu '
+                              'linear_acceleration x, y [m/s^2]', low=0.0, high=100.0,
+                              read_only=True)
+        angle_noise = declare(self, 'angle_noise', 0.0, 'std of the noise on the retainer '
+                              'angles (joint_states) [rad]', low=0.0, high=0.1, read_only=True)
+        seed = declare(self, 'seed', 0, 'seed of the noise generator', low=0,
+                       high=2**31 - 1, read_only=True)
+        self._max_points = declare(self, 'max_points', MAX_POINTS, 'most points a command may '
+                                   'have', low=1, high=10_000_000, read_only=True)
+        if self.get_parameter('use_sim_time').value:
+            raise ConfigError('use_sim_time is true, but the plant is the time source: run it '
+                              'without use_sim_time (mode:=fast publishes /clock for the '
+                              'others)')
+        self._choices = ChoiceValidator({'mode': MODES})
+        self.add_on_set_parameters_callback(self._validate)
+        self.add_post_set_parameters_callback(self._apply)
+
+        params = PlantParameters(description=d, stiffness=stiffness, damping=damping,
+                                 coriolis=coriolis, magnetic_law=magnetic,
+                                 position_noise=position_noise, angle_noise=angle_noise,
+                                 accel_noise=accel_noise, seed=seed, dt=dt)
+        self.robot = SimulatedRobot(params, r=r0, theta=theta0)
+        self.model = FrogLegModel(d)
+        self.commands = CommandExecutor(self.robot.motor)
+        self._phi_limits = workspace_phi_limits(self.model, WORKSPACE_MARGIN)
+        self._dt = dt
+        self._dt_ns = int(round(dt * _NS))
+        self._fast = self.mode == 'fast'
+        self._diagnostics = Diagnostics(self)
+
+        sensor_qos = QoSProfile(depth=SENSOR_DEPTH)
+        self._pub_js = self.create_publisher(JointState, 'joint_states', sensor_qos)
+        self._pub_pose = self.create_publisher(PoseStamped, 'blade_pose', sensor_qos)
+        self._pub_imu = self.create_publisher(Imu, 'blade_imu', sensor_qos)
+        self._pub_clock = (self.create_publisher(ClockMsg, '/clock', sensor_qos)
+                           if self._fast else None)
+        self.create_subscription(JointTrajectory, 'command', self._on_command,
+                                 QoSProfile(depth=10))
+        self._build_messages(accel_noise)
+
+        #: samples simulated and published so far (sample k has time k * control_period)
+        self.samples = 0
+        self.published = {'joint_states': 0, 'blade_pose': 0, 'blade_imu': 0, 'clock': 0}
+        # the clock starts with the first timer callback (or command), so the time spent
+        # between construction and spinning is not a backlog to catch up
+        self._started = False
+        self._t0_ns = 0 if self._fast else self.get_clock().now().nanoseconds
+        self._steady0_ns = time.monotonic_ns()
+        self.max_lag = 0.0
+        self._lag_hist = np.zeros(_LAG_BINS, dtype=np.int64)
+        self._lag_sum = 0.0
+        self._lag_batches = 0
+        self.late_samples = 0
+        # fast-mode pacing: (busy, rate) and where it was anchored (wall ns, sample)
+        self._pace: tuple[bool, float] | None = None
+        self._anchor = (self._steady0_ns, 0)
+        self._pace_totals = {True: [0, 0], False: [0, 0]}   # busy -> [wall ns, samples]
+        self._faults = 0
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._timer = self.create_timer(dt, self._step_fast if self._fast else
+                                        self._step_realtime, clock=steady)
+        self.get_logger().info(
+            f'{self.mode} mode, control period {dt * 1e3:g} ms, blade at r = {r0:g} m, '
+            f'theta = {theta0:g} rad' + (f', real_time_factor {self._rtf:g}' if self._fast
+                                         else ''))
+
+    def _build_messages(self, accel_noise: float) -> None:
+        """Message objects reused for every sample (publish serializes them at once), all
+        sharing one stamp object, so a sample costs only the changing fields."""
+        self._stamp = Time()
+        self._js = JointState(name=list(JOINT_NAMES))
+        self._js.header.stamp = self._stamp
+        self._pose = PoseStamped()
+        self._pose.header.frame_id = BASE_FRAME
+        self._pose.header.stamp = self._stamp
+        self._imu = Imu()
+        self._imu.header.frame_id = BLADE_FRAME
+        self._imu.header.stamp = self._stamp
+        self._imu.orientation_covariance[0] = -1.0       # orientation unknown
+        self._imu.angular_velocity_covariance[0] = -1.0  # angular velocity unknown
+        var = float(accel_noise) ** 2
+        self._imu.linear_acceleration_covariance[0] = var
+        self._imu.linear_acceleration_covariance[4] = var
+        self._clock_msg = ClockMsg()
+        self._clock_msg.clock = self._stamp
+
+    def _validate(self, params) -> SetParametersResult:
+        result = self._choices(params)
+        if not result.successful:
+            return result
+        for p in params:
+            if p.name == 'use_sim_time' and p.value:
+                return SetParametersResult(successful=False, reason='use_sim_time must stay '
+                                           'false: the plant is the time source')
+        return SetParametersResult(successful=True)
+
+    def _apply(self, params) -> None:
+        for p in params:
+            if p.name == 'real_time_factor':
+                self._rtf = float(p.value)
+                self._pace = None    # re-anchor the pacing at the new speed
+                self.get_logger().info(f'real_time_factor {self._rtf:g}')
+
+    # -- what tests and benchmarks look at ---------------------------------------------------
+
+    @property
+    def sim_time(self) -> float:
+        """Time of the last published sample since the first sample time t0 [s]."""
+        return self.samples * self._dt_ns / _NS
+
+    @property
+    def stamp_ns(self) -> int:
+        """ROS time of the last published sample [ns] (t0 + k dt)."""
+        return self._t0_ns + self.samples * self._dt_ns
+
+    @property
+    def start_time_ns(self) -> int:
+        """t0 [ns]: the ROS time of sample 0 (0 in fast mode)."""
+        return self._t0_ns
+
+    def busy(self) -> bool:
+        """Whether a command is active or pending at the last published sample."""
+        return self.commands.busy(self.sim_time)
+
+    def lag_summary(self) -> dict[str, float]:
+        """Realtime mode: how late samples were published after their due wall time [s].
+
+        ``max``, ``mean`` (over batches, the batch's first sample), ``p99`` (over batches, to
+        0.1 ms), ``late_2ms`` (samples published more than 2 ms after they were due).
+        """
+        hist = self._lag_hist
+        total = int(hist.sum())
+        p99 = (float(np.searchsorted(np.cumsum(hist), 0.99 * total) * _LAG_BIN) if total
+               else 0.0)
+        return {'max': self.max_lag, 'mean': self._lag_sum / max(self._lag_batches, 1),
+                'p99': p99, 'late_2ms': float(self.late_samples)}
+
+    def speed_summary(self) -> dict[str, float]:
+        """Fast mode: simulated over wall time while busy and while idle."""
+        totals = {k: list(v) for k, v in self._pace_totals.items()}
+        if self._pace is not None:   # the phase in progress
+            wall0, k0 = self._anchor
+            now = totals[self._pace[0]]
+            now[0] += time.monotonic_ns() - wall0
+            now[1] += self.samples - k0
+        out = {}
+        for busy, name in ((True, 'busy'), (False, 'idle')):
+            wall_ns, samples = totals[busy]
+            out[f'{name}_sim'] = samples * self._dt_ns / _NS
+            out[f'{name}_wall'] = wall_ns / _NS
+            out[f'{name}_factor'] = samples * self._dt_ns / wall_ns if wall_ns else 0.0
+        return out
+
+    def summary(self) -> str:
+        """The one-line summary printed at shutdown."""
+        counts = ' '.join(f'{k}={v}' for k, v in self.published.items())
+        line = (f'plant summary: mode={self.mode} samples={self.samples} '
+                f'sim_time={self.sim_time:.3f}s {counts}')
+        if self._fast:
+            s = self.speed_summary()
+            line += (f' busy_real_time_factor={s["busy_factor"]:.2f} '
+                     f'(sim {s["busy_sim"]:.3f}s in {s["busy_wall"]:.3f}s) '
+                     f'idle_real_time_factor={s["idle_factor"]:.3f}')
+        else:
+            lag = self.lag_summary()
+            line += (f' max_lag_ms={lag["max"] * 1e3:.3f} mean_lag_ms={lag["mean"] * 1e3:.3f}'
+                     f' p99_lag_ms={lag["p99"] * 1e3:.1f} late_2ms={int(lag["late_2ms"])}')
+        return line + (f' faults={self._faults}' if self._faults else '')
+
+    # -- commands ----------------------------------------------------------------------------
+
+    def _on_command(self, msg: JointTrajectory) -> None:
+        stamp_ns = msg.header.stamp.sec * _NS + msg.header.stamp.nanosec
+        stamp = f'{msg.header.stamp.sec}.{msg.header.stamp.nanosec:09d}'
+        try:
+            traj = trajectory_to_arrays(msg, COMMAND_JOINTS, self._max_points)
+        except TrajectoryError as exc:
+            self._diagnostics.refuse('command', str(exc), command_stamp=stamp)
+            return
+        violation = workspace_violation(traj, self._phi_limits, self.model, self._dt)
+        if violation:
+            self._diagnostics.refuse('command', violation, command_stamp=stamp)
+            return
+        if not self._started:
+            self._start_clock()
+        now = self.sim_time
+        start = now if stamp_ns == 0 else (stamp_ns - self._t0_ns) / _NS
+        if start - now > MAX_START_AHEAD:
+            self._diagnostics.refuse(
+                'command', f'header.stamp {stamp} s is {start - now:.0f} s ahead of the '
+                f'plant clock ({self.stamp_ns / _NS:.3f} s): does the sender use the plant\'s '
+                'clock (use_sim_time:=true with a fast-mode plant)?', command_stamp=stamp)
+            return
+        scheduled = self.commands.add(dataclasses.replace(traj, start=start), now)
+        values = dict(command_stamp=stamp, start=f'{(self._t0_ns / _NS + scheduled.start):.9f}',
+                      points=len(msg.points), duration=f'{scheduled.duration:.6f}')
+        if scheduled.shifted:
+            text = (f'command stamped {stamp} s arrived {now - scheduled.requested_start:.4f} s '
+                    'after its start: executing it from now, shifted')
+            self.get_logger().warning(text)
+            self._diagnostics.report(DiagnosticStatus.WARN, text, **values)
+        elif scheduled.jump > JUMP_WARNING:
+            text = (f'command stamped {stamp} s starts {scheduled.jump:.4f} rad away from the '
+                    'motor angles: the motors jump')
+            self.get_logger().warning(text)
+            self._diagnostics.report(DiagnosticStatus.WARN, text, **values)
+        else:
+            self.get_logger().info(f'command stamped {stamp} s: {len(msg.points)} points, '
+                                   f'{scheduled.duration:.3f} s')
+            self._diagnostics.ok('command accepted', **values)
+
+    # -- the clocks --------------------------------------------------------------------------
+
+    def _start_clock(self) -> None:
+        self._started = True
+        self._steady0_ns = time.monotonic_ns()
+        self._anchor = (self._steady0_ns, 0)
+        if not self._fast:
+            self._t0_ns = self.get_clock().now().nanoseconds
+
+    def _step_realtime(self) -> None:
+        if not self._started:
+            self._start_clock()
+            return
+        due = (time.monotonic_ns() - self._steady0_ns) // self._dt_ns
+        n = due - self.samples
+        if n <= 0:
+            return
+        first_due_ns = self._steady0_ns + (self.samples + 1) * self._dt_ns
+        self._advance(n)
+        done_ns = time.monotonic_ns()
+        lag = (done_ns - first_due_ns) / _NS
+        self.max_lag = max(self.max_lag, lag)
+        self._lag_sum += lag
+        self._lag_batches += 1
+        self._lag_hist[min(int(lag / _LAG_BIN), _LAG_BINS - 1)] += 1
+        # samples due more than 2 ms before the batch was out
+        late = (done_ns - 2_000_000 - first_due_ns) // self._dt_ns + 1
+        if late > 0:
+            self.late_samples += min(late, n)
+
+    def _step_fast(self) -> None:
+        if not self._started:
+            self._start_clock()
+            return
+        now_ns = time.monotonic_ns()
+        t = self.sim_time
+        busy = self.commands.busy(t)
+        rate = (self._rtf or math.inf) if busy else 1.0
+        if self._pace != (busy, rate):
+            if self._pace is not None:   # close the phase that ends
+                wall0, k0 = self._anchor
+                total = self._pace_totals[self._pace[0]]
+                total[0] += now_ns - wall0
+                total[1] += self.samples - k0
+            self._pace = (busy, rate)
+            self._anchor = (now_ns, self.samples)
+        if rate == math.inf:
+            n = FAST_BATCH
+        else:
+            wall0, k0 = self._anchor
+            n = min(k0 + int((now_ns - wall0) * rate) // self._dt_ns - self.samples, FAST_BATCH)
+        if busy:   # do not run past the end at the busy pace
+            end = self.commands.end_time
+            n = min(n, max(1, math.ceil(end * _NS / self._dt_ns - 1e-6) - self.samples))
+        if n > 0:
+            self._advance(n)
+
+    # -- simulate and publish ----------------------------------------------------------------
+
+    def _advance(self, n: int) -> None:
+        """Simulate the next ``n`` samples and publish them."""
+        k0 = self.samples
+        rel_ns = np.arange(k0 + 1, k0 + n + 1, dtype=np.int64) * self._dt_ns
+        t = rel_ns / _NS
+        ex = self.commands
+        p, v, _ = ex.state_at(t)
+        try:
+            m = self.robot.run(p)
+        except FloatingPointError as exc:
+            m = self._fault(exc, t)
+            p, v, _ = ex.state_at(t)
+        try:
+            self._publish(rel_ns + self._t0_ns, p, v, m)
+        except Exception:
+            if self.context.ok():
+                raise
+            return   # SIGINT/SIGTERM shut the context down from the signal thread mid-batch
+        self.samples = k0 + n
+        ex.prune(float(t[-1]))
+
+    def _fault(self, exc: Exception, t: np.ndarray):
+        """The simulated arm left its modelled range: drop the commands, hold, go on."""
+        self._faults += 1
+        q = self.robot.state[:2]
+        phi = float(np.clip(0.5 * (q[0] - q[1]), *self._phi_limits))
+        d = self.model.description
+        r = float(np.clip(self.model.radial_position(phi), d.r_min, d.r_max))
+        self.robot.reset(r, 0.5 * float(q[0] + q[1]))
+        self.commands.clear(hold=self.robot.motor)
+        self._diagnostics.refuse('the running command', f'{exc}; the arm was stopped at '
+                                 f'r = {r:.4f} m and the commands dropped')
+        return self.robot.run(self.commands.motor_at(t))
+
+    def _publish(self, stamps_ns: np.ndarray, motor: np.ndarray, motor_velocity: np.ndarray,
+                 m) -> None:
+        n = stamps_ns.size
+        secs = (stamps_ns // _NS).tolist()
+        nsecs = (stamps_ns % _NS).tolist()
+        position = array('d', np.column_stack((motor, m.retainer)).tobytes())
+        velocity = array('d', np.column_stack((motor_velocity, m.velocity)).tobytes())
+        x = (m.r * np.cos(m.theta)).tolist()
+        y = (m.r * np.sin(m.theta)).tolist()
+        qz = np.sin(0.5 * m.theta).tolist()
+        qw = np.cos(0.5 * m.theta).tolist()
+        acc_r = m.accel_radial.tolist()
+        acc_t = m.accel_tangential.tolist()
+        stamp, js, pose, imu = self._stamp, self._js, self._pose, self._imu
+        position_msg, orientation = pose.pose.position, pose.pose.orientation
+        accel = imu.linear_acceleration
+        pub_js, pub_pose, pub_imu = (self._pub_js.publish, self._pub_pose.publish,
+                                     self._pub_imu.publish)
+        pub_clock, clock = ((self._pub_clock.publish, self._clock_msg) if self._pub_clock
+                            else (None, None))
+        for i in range(n):
+            stamp.sec = secs[i]
+            stamp.nanosec = nsecs[i]
+            if pub_clock is not None:
+                pub_clock(clock)
+            j = 4 * i
+            js.position = position[j:j + 4]
+            js.velocity = velocity[j:j + 4]
+            pub_js(js)
+            position_msg.x = x[i]
+            position_msg.y = y[i]
+            orientation.z = qz[i]
+            orientation.w = qw[i]
+            pub_pose(pose)
+            accel.x = acc_r[i]
+            accel.y = acc_t[i]
+            pub_imu(imu)
+        published = self.published
+        published['joint_states'] += n
+        published['blade_pose'] += n
+        published['blade_imu'] += n
+        if pub_clock is not None:
+            published['clock'] += n
+
+    def destroy_node(self) -> None:
+        """Print the summary line, then destroy the node."""
+        if getattr(self, '_timer', None) is not None:
+            print(self.summary(), file=sys.stdout, flush=True)
+        super().destroy_node()
+
+
+def _spin(node: Node) -> None:
+    """Spin with the events executor where rclpy has it (Jazzy: experimental): its 1 kHz
+    timer wakes within ~0.2 ms, where the wait-set executor's overhead makes a steady 1 kHz
+    timer miss periods (the catch-up still publishes every sample, but later).
+
+    ``spin_once`` with a timeout, in a loop: the events executor's untimed ``spin_once``
+    (what ``rclpy.spin`` calls) does not return when SIGINT/SIGTERM shut the context down.
+    """
+    try:
+        from rclpy.experimental import EventsExecutor
+    except ImportError:
+        rclpy.spin(node)
+        return
+    executor = EventsExecutor(context=node.context)
+    executor.add_node(node)
+    try:
+        while node.context.ok():
+            executor.spin_once(timeout_sec=0.1)
+    finally:
+        executor.remove_node(node)
+
+
+def main(args: list[str] | None = None) -> None:
+    """Run the plant until SIGINT or SIGTERM, then print its summary line."""
+    run(Plant, args, spin=_spin)
+
+
+if __name__ == '__main__':
+    main()
