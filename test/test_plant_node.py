@@ -39,6 +39,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
+from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import JointTrajectory
@@ -47,7 +48,7 @@ import yaml
 from frogleg_ros.interpolation import interpolate
 from frogleg_ros.messages import arrays_to_trajectory, COMMAND_JOINTS
 from frogleg_ros.model import FrogLegModel
-from frogleg_ros.nodes.plant import JOINT_NAMES, Plant
+from frogleg_ros.nodes.plant import JOINT_NAMES, Plant, RawLayout
 from frogleg_ros.robot_description import ConfigError
 from frogleg_ros.trajectory import plan_move
 
@@ -190,6 +191,33 @@ def arrays(listener: Listener):
     imu_t = np.array([m[0] for m in listener.imu])
     imu = np.array([m[2:5] for m in listener.imu])
     return js_t, pos, vel, pose_t, pose, imu_t, imu
+
+
+# ---------------------------------------------------------------------- raw messages
+def test_raw_layout_batches_deserialize_to_the_messages_they_stand_for():
+    prototype = JointState(name=['a', 'bb', 'ccc'])
+    prototype.header.frame_id = 'frame'
+    prototype.effort = [7.0]
+    layout = RawLayout(prototype, {'sec': ('header.stamp.sec', '<i4', 1),
+                                   'nanosec': ('header.stamp.nanosec', '<u4', 1),
+                                   'position': ('position', '<f8', 3)})
+    rng = np.random.default_rng(1)
+    batch = layout.batch(5)
+    batch['sec'] = np.arange(5) + 1_700_000_000
+    batch['nanosec'] = np.arange(5) * 123_456_789
+    batch['position'] = rng.normal(size=(5, 3))
+    for i, raw in enumerate(layout.messages(batch)):
+        msg = deserialize_message(raw, JointState)
+        assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (1_700_000_000 + i,
+                                                                    i * 123_456_789)
+        assert msg.header.frame_id == 'frame' and msg.name == ['a', 'bb', 'ccc']
+        assert list(msg.position) == batch['position'][i].tolist()
+        assert list(msg.velocity) == [] and list(msg.effort) == [7.0]
+
+
+def test_raw_layout_refuses_a_field_of_variable_size():
+    with pytest.raises(ValueError, match='fixed-size'):
+        RawLayout(JointState(), {'frame': ('header.frame_id', '<f8', 1)})
 
 
 # ---------------------------------------------------------------------- execution

@@ -47,14 +47,12 @@ Run::
 
 from __future__ import annotations
 
-from array import array
 import dataclasses
 import math
 import sys
 import time
 from typing import Any
 
-from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 import numpy as np
@@ -63,6 +61,7 @@ import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
+from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import JointTrajectory
@@ -77,7 +76,7 @@ from frogleg_ros.robot_description import ConfigError, PARAMETER_RANGES
 from frogleg_ros.simulated_robot import PlantParameters, SimulatedRobot
 
 __all__ = ['Plant', 'main', 'MODES', 'FAST_BATCH', 'JOINT_NAMES', 'BASE_FRAME', 'BLADE_FRAME',
-           'MAX_START_AHEAD', 'JUMP_WARNING']
+           'MAX_START_AHEAD', 'JUMP_WARNING', 'RawLayout']
 
 MODES = ('realtime', 'fast')
 #: Most samples simulated per callback in fast mode before returning to the executor.
@@ -98,6 +97,69 @@ _NS = 1_000_000_000
 #: Lag histogram: 0.1 ms bins up to 100 ms.
 _LAG_BIN = 1e-4
 _LAG_BINS = 1001
+
+
+class RawLayout:
+    """A message type serialized once, whose fixed-size fields are filled in per sample.
+
+    The prototype is serialized by rclpy with a distinct sentinel in every field named in
+    ``fields``; the sentinels' byte offsets give a numpy structured dtype over the serialized
+    bytes. A batch of N messages is then N copies of the prototype's bytes with those fields
+    assigned as columns, and each message is published raw: no Python-to-C message conversion
+    per sample, which is most of what publishing a message object costs. Only fields of fixed
+    size can vary (the prototype fixes every string and sequence length).
+
+    :param prototype: a message with the constant fields set (frame_id, names, covariances).
+    :param fields: name -> (attribute path, numpy type, count); a path to a sequence
+        attribute takes ``count`` elements, a scalar path count 1.
+    """
+
+    _SENTINEL_INT = 0x2BADC0DE
+
+    def __init__(self, prototype, fields: dict[str, tuple[str, str, int]]) -> None:
+        msg = deserialize_message(serialize_message(prototype), type(prototype))   # a copy
+        sentinels = {}
+        for i, (name, (path, kind, count)) in enumerate(fields.items()):
+            if kind.endswith('f8'):
+                values = [-12345.678 - 0.03125 * (8 * i + k) for k in range(count)]
+            else:
+                values = [self._SENTINEL_INT + 8 * i + k for k in range(count)]
+            *parents, leaf = path.split('.')
+            target = msg
+            for p in parents:
+                target = getattr(target, p)
+            if isinstance(getattr(target, leaf), str):
+                raise ValueError(f'{type(msg).__name__}.{path} is a string: only fixed-size '
+                                 'fields can vary')
+            setattr(target, leaf, values if count > 1 else values[0])
+            sentinels[name] = np.array(values, dtype=kind).tobytes()
+        data = serialize_message(msg)
+        names, formats, offsets = [], [], []
+        for name, (path, kind, count) in fields.items():
+            offset = data.find(sentinels[name])
+            if offset < 0 or data.count(sentinels[name]) != 1:
+                raise ValueError(f'{type(msg).__name__}.{path} not found once in its '
+                                 'serialization: only fixed-size fields can vary')
+            names.append(name)
+            formats.append(kind if count == 1 else (kind, (count,)))
+            offsets.append(offset)
+        self.size = len(data)
+        self.dtype = np.dtype({'names': names, 'formats': formats, 'offsets': offsets,
+                               'itemsize': self.size})
+        # every varying field is assigned in each batch, so the sentinels may stay in
+        self.template = np.frombuffer(data, dtype=np.uint8)
+
+    def batch(self, n: int) -> np.ndarray:
+        """N copies of the prototype, as a structured array whose fields can be assigned."""
+        out = np.empty(n, dtype=self.dtype)
+        out.view(np.uint8).reshape(n, self.size)[:] = self.template
+        return out
+
+    def messages(self, batch: np.ndarray) -> list[bytes]:
+        """The serialized messages of a filled batch, for ``publisher.publish``."""
+        data = batch.tobytes()
+        size = self.size
+        return [data[i:i + size] for i in range(0, len(data), size)]
 
 
 class Plant(Node):
@@ -221,24 +283,30 @@ class Plant(Node):
                                          else ''))
 
     def _build_messages(self, accel_noise: float) -> None:
-        """Message objects reused for every sample (publish serializes them at once), all
-        sharing one stamp object, so a sample costs only the changing fields."""
-        self._stamp = Time()
-        self._js = JointState(name=list(JOINT_NAMES))
-        self._js.header.stamp = self._stamp
-        self._pose = PoseStamped()
-        self._pose.header.frame_id = BASE_FRAME
-        self._pose.header.stamp = self._stamp
-        self._imu = Imu()
-        self._imu.header.frame_id = BLADE_FRAME
-        self._imu.header.stamp = self._stamp
-        self._imu.orientation_covariance[0] = -1.0       # orientation unknown
-        self._imu.angular_velocity_covariance[0] = -1.0  # angular velocity unknown
+        """Serialized layouts of the published messages: only stamps and values change."""
+        stamp = {'sec': ('header.stamp.sec', '<i4', 1),
+                 'nanosec': ('header.stamp.nanosec', '<u4', 1)}
+        js = JointState(name=list(JOINT_NAMES))
+        self._js = RawLayout(js, {**stamp, 'position': ('position', '<f8', 4),
+                                  'velocity': ('velocity', '<f8', 4)})
+        pose = PoseStamped()
+        pose.header.frame_id = BASE_FRAME
+        pose.pose.orientation.w = 1.0
+        self._pose = RawLayout(pose, {**stamp, 'x': ('pose.position.x', '<f8', 1),
+                                      'y': ('pose.position.y', '<f8', 1),
+                                      'qz': ('pose.orientation.z', '<f8', 1),
+                                      'qw': ('pose.orientation.w', '<f8', 1)})
+        imu = Imu()
+        imu.header.frame_id = BLADE_FRAME
+        imu.orientation_covariance[0] = -1.0       # orientation unknown
+        imu.angular_velocity_covariance[0] = -1.0  # angular velocity unknown
         var = float(accel_noise) ** 2
-        self._imu.linear_acceleration_covariance[0] = var
-        self._imu.linear_acceleration_covariance[4] = var
-        self._clock_msg = ClockMsg()
-        self._clock_msg.clock = self._stamp
+        imu.linear_acceleration_covariance[0] = var
+        imu.linear_acceleration_covariance[4] = var
+        self._imu = RawLayout(imu, {**stamp, 'ax': ('linear_acceleration.x', '<f8', 1),
+                                    'ay': ('linear_acceleration.y', '<f8', 1)})
+        self._clock_layout = RawLayout(ClockMsg(), {'sec': ('clock.sec', '<i4', 1),
+                                                    'nanosec': ('clock.nanosec', '<u4', 1)})
 
     def _validate(self, params) -> SetParametersResult:
         result = self._choices(params)
@@ -461,46 +529,43 @@ class Plant(Node):
     def _publish(self, stamps_ns: np.ndarray, motor: np.ndarray, motor_velocity: np.ndarray,
                  m) -> None:
         n = stamps_ns.size
-        secs = (stamps_ns // _NS).tolist()
-        nsecs = (stamps_ns % _NS).tolist()
-        position = array('d', np.column_stack((motor, m.retainer)).tobytes())
-        velocity = array('d', np.column_stack((motor_velocity, m.velocity)).tobytes())
-        x = (m.r * np.cos(m.theta)).tolist()
-        y = (m.r * np.sin(m.theta)).tolist()
-        qz = np.sin(0.5 * m.theta).tolist()
-        qw = np.cos(0.5 * m.theta).tolist()
-        acc_r = m.accel_radial.tolist()
-        acc_t = m.accel_tangential.tolist()
-        stamp, js, pose, imu = self._stamp, self._js, self._pose, self._imu
-        position_msg, orientation = pose.pose.position, pose.pose.orientation
-        accel = imu.linear_acceleration
+        sec, nsec = stamps_ns // _NS, stamps_ns % _NS
+        js = self._js.batch(n)
+        js['sec'], js['nanosec'] = sec, nsec
+        js['position'][:, :2], js['position'][:, 2:] = motor, m.retainer
+        js['velocity'][:, :2], js['velocity'][:, 2:] = motor_velocity, m.velocity
+        pose = self._pose.batch(n)
+        pose['sec'], pose['nanosec'] = sec, nsec
+        pose['x'], pose['y'] = m.r * np.cos(m.theta), m.r * np.sin(m.theta)
+        pose['qz'], pose['qw'] = np.sin(0.5 * m.theta), np.cos(0.5 * m.theta)
+        imu = self._imu.batch(n)
+        imu['sec'], imu['nanosec'] = sec, nsec
+        imu['ax'], imu['ay'] = m.accel_radial, m.accel_tangential
+        js_raw = self._js.messages(js)
+        pose_raw = self._pose.messages(pose)
+        imu_raw = self._imu.messages(imu)
         pub_js, pub_pose, pub_imu = (self._pub_js.publish, self._pub_pose.publish,
                                      self._pub_imu.publish)
-        pub_clock, clock = ((self._pub_clock.publish, self._clock_msg) if self._pub_clock
-                            else (None, None))
-        for i in range(n):
-            stamp.sec = secs[i]
-            stamp.nanosec = nsecs[i]
-            if pub_clock is not None:
-                pub_clock(clock)
-            j = 4 * i
-            js.position = position[j:j + 4]
-            js.velocity = velocity[j:j + 4]
-            pub_js(js)
-            position_msg.x = x[i]
-            position_msg.y = y[i]
-            orientation.z = qz[i]
-            orientation.w = qw[i]
-            pub_pose(pose)
-            accel.x = acc_r[i]
-            accel.y = acc_t[i]
-            pub_imu(imu)
         published = self.published
+        if self._pub_clock is not None:
+            clock = self._clock_layout.batch(n)
+            clock['sec'], clock['nanosec'] = sec, nsec
+            clock_raw = self._clock_layout.messages(clock)
+            pub_clock = self._pub_clock.publish
+            for i in range(n):
+                pub_clock(clock_raw[i])      # the time first, then what happened at it
+                pub_js(js_raw[i])
+                pub_pose(pose_raw[i])
+                pub_imu(imu_raw[i])
+            published['clock'] += n
+        else:
+            for i in range(n):
+                pub_js(js_raw[i])
+                pub_pose(pose_raw[i])
+                pub_imu(imu_raw[i])
         published['joint_states'] += n
         published['blade_pose'] += n
         published['blade_imu'] += n
-        if pub_clock is not None:
-            published['clock'] += n
 
     def destroy_node(self) -> None:
         """Print the summary line, then destroy the node."""
