@@ -28,6 +28,10 @@ mean, p99, samples later than 2 ms), the receive latency seen here (receive time
 lag plus the transport), samples published per topic against the expected duration / period,
 messages received and stamp gaps per topic, and the plant's CPU use. No asserts: the targets
 (lag within 2 ms, every sample published) are for the reader to compare.
+
+``--mode fast`` measures the fast mode instead: moves are sent back to back (each when the
+previous one's end has been received), and it prints the speed-up over real time while
+executing and while idle, and whether every sample reached the subscriber.
 """
 
 from __future__ import annotations
@@ -123,6 +127,11 @@ def parse_args(argv):
     p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     p.add_argument('--duration', type=float, default=60.0,
                    help='seconds to run from the first sample (default 60)')
+    p.add_argument('--mode', choices=('realtime', 'fast'), default='realtime',
+                   help='fast: measure the speed-up while executing instead (moves back to '
+                   'back, each sent when the previous one has ended)')
+    p.add_argument('--real-time-factor', type=float, default=0.0,
+                   help='fast mode: the plant\'s real_time_factor (default 0: unlimited)')
     return p.parse_args(argv)
 
 
@@ -145,7 +154,8 @@ def main(argv=None) -> None:
     os.environ.update(ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                       ROS_DOMAIN_ID=env['ROS_DOMAIN_ID'])
     plant = subprocess.Popen(
-        [sys.executable, '-m', 'frogleg_ros.nodes.plant', '--ros-args', '-p', 'mode:=realtime',
+        [sys.executable, '-m', 'frogleg_ros.nodes.plant', '--ros-args', '-p',
+         f'mode:={opts.mode}', '-p', f'real_time_factor:={opts.real_time_factor}',
          '-r', f'__ns:={ns}'], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
         stdin=subprocess.DEVNULL, text=True,
         # a shell that started this benchmark in the background ignores SIGINT, and the
@@ -175,12 +185,23 @@ def main(argv=None) -> None:
         t_start = time.monotonic()
         moves = 0
         goals = (0.58, 0.22)
+        fast = opts.mode == 'fast'
+        end_ns = 0    # fast mode: when the last command ends (simulated time)
         while (elapsed := time.monotonic() - t_start) < opts.duration:
-            if (elapsed >= 1.0 + moves * MOVE_PERIOD
-                    and elapsed < MOVING_FRACTION * opts.duration - MOVE_PERIOD + 1.0):
+            if fast:
+                due = (elapsed < MOVING_FRACTION * opts.duration
+                       and checkers['joint_states'].last >= end_ns)
+            else:
+                due = (elapsed >= 1.0 + moves * MOVE_PERIOD
+                       and elapsed < MOVING_FRACTION * opts.duration - MOVE_PERIOD + 1.0)
+            if due:
                 r0, r1 = goals[(moves + 1) % 2], goals[moves % 2]
-                start = node.get_clock().now().nanoseconds + 100 * DT_NS
-                command.publish(motor_command(model, r0, r1, start))
+                now_ns = (checkers['joint_states'].last if fast
+                          else node.get_clock().now().nanoseconds)
+                msg = motor_command(model, r0, r1, now_ns + 100 * DT_NS)
+                end_ns = now_ns + 100 * DT_NS + int(msg.points[-1].time_from_start.sec * 1e9
+                                                    + msg.points[-1].time_from_start.nanosec)
+                command.publish(msg)
                 moves += 1
             executor.spin_once(timeout_sec=0.05)
         plant.send_signal(signal.SIGINT)
@@ -196,20 +217,29 @@ def main(argv=None) -> None:
         node.destroy_node()
         rclpy.try_shutdown(context=context)
     usage = resource.getrusage(resource.RUSAGE_CHILDREN)
-    report(opts.duration, moves, checkers, diagnostics, output, usage)
+    report(opts, moves, checkers, diagnostics, output, usage)
 
 
-def report(duration, moves, checkers, diagnostics, output, usage) -> None:
+def report(opts, moves, checkers, diagnostics, output, usage) -> None:
+    duration = opts.duration
     stdout, stderr = output
     summary = next((line for line in stdout.splitlines() if line.startswith('plant summary')),
                    None)
     expected = int(round(duration * 1e9 / DT_NS))
-    print(f'plant realtime, 1 kHz, {duration:g} s ({expected} samples expected per topic), '
-          f'{moves} moves 220 <-> 580 mm in the first {MOVING_FRACTION:.0%}')
+    if opts.mode == 'fast':
+        print(f'plant fast mode, real_time_factor {opts.real_time_factor:g}, {duration:g} s '
+              f'of wall time, {moves} moves 220 <-> 580 mm back to back in the first '
+              f'{MOVING_FRACTION:.0%}')
+    else:
+        print(f'plant realtime, 1 kHz, {duration:g} s ({expected} samples expected per '
+              f'topic), {moves} moves 220 <-> 580 mm in the first {MOVING_FRACTION:.0%}')
     if summary is None:
         print('the plant printed no summary line; its stderr:\n' + stderr[-3000:])
         return
     fields = dict(re.findall(r'(\w+)=([-\d.]+)', summary))
+    if opts.mode == 'fast':
+        report_fast(fields, checkers, diagnostics, summary, usage)
+        return
     print(f'plant lag (published - due, wall): max {fields["max_lag_ms"]} ms, mean '
           f'{fields["mean_lag_ms"]} ms, p99 {fields["p99_lag_ms"]} ms, samples later than '
           f'2 ms: {fields["late_2ms"]}')
@@ -231,6 +261,20 @@ def report(duration, moves, checkers, diagnostics, output, usage) -> None:
     for s in diagnostics:
         counts[levels.get(s.level, s.level)] = counts.get(levels.get(s.level, s.level), 0) + 1
     print(f'plant diagnostics: {counts or "none"}')
+    print(summary)
+
+
+def report_fast(fields, checkers, diagnostics, summary, usage) -> None:
+    """Fast mode: the speed-up while busy, and whether the subscriber saw every sample."""
+    print(f'while executing: {fields["busy_real_time_factor"]} x real time; idle: '
+          f'{fields["idle_real_time_factor"]} x')
+    for name, checker in checkers.items():
+        span = ((checker.last - checker.first) // DT_NS + 1) if checker.count else 0
+        print(f'{name:12s}: published {fields.get(name)}; received {checker.count} of the '
+              f'{span} in the received span, stamp gaps {checker.gaps} ({checker.missing} '
+              'samples)')
+    cpu = usage.ru_utime + usage.ru_stime
+    print(f'plant CPU {cpu:.1f} s; diagnostics: {len(diagnostics)}')
     print(summary)
 
 

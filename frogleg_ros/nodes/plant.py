@@ -49,6 +49,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import sys
 import time
 from typing import Any
@@ -436,11 +437,18 @@ class Plant(Node):
     # -- the clocks --------------------------------------------------------------------------
 
     def _start_clock(self) -> None:
+        """Sample k is due at the timer's k-th nominal call from now on (so a callback on time
+        finds its sample due, instead of one period later); t0 is that call's ROS time."""
         self._started = True
-        self._steady0_ns = time.monotonic_ns()
+        now_ns = time.monotonic_ns()
+        ros_ns = self.get_clock().now().nanoseconds
+        until = self._timer.time_until_next_call()
+        # the timer's phase: it keeps calling at creation + k * period (steady clock)
+        late = self._dt_ns - until if until is not None and 0 <= until <= self._dt_ns else 0
+        self._steady0_ns = now_ns - late
         self._anchor = (self._steady0_ns, 0)
         if not self._fast:
-            self._t0_ns = self.get_clock().now().nanoseconds
+            self._t0_ns = ros_ns - late
 
     def _step_realtime(self) -> None:
         if not self._started:
@@ -597,7 +605,14 @@ def _spin(node: Node) -> None:
 
 
 def main(args: list[str] | None = None) -> None:
-    """Run the plant until SIGINT or SIGTERM, then print its summary line."""
+    """Run the plant until SIGINT or SIGTERM, then print its summary line.
+
+    With Fast DDS the plant's publishers send from the middleware's own thread
+    (``RMW_FASTRTPS_PUBLICATION_MODE=ASYNCHRONOUS`` unless the environment sets it): a
+    synchronous publish to a subscriber in another process blocks for ~80 us, which at 3-4
+    messages per sample is most of the 1 ms period; asynchronous, it costs ~15 us.
+    """
+    os.environ.setdefault('RMW_FASTRTPS_PUBLICATION_MODE', 'ASYNCHRONOUS')
     run(Plant, args, spin=_spin)
 
 
