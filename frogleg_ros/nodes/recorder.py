@@ -17,9 +17,18 @@
 Each configured topic is resolved under the node namespace (so ``goal`` becomes
 ``/robot1/goal`` under ``/robot1``), its type is taken from the ROS graph once a publisher
 appears, and it is subscribed raw with a QoS adapted to the publishers' offers, which are also
-stored as the topic's ``offered_qos_profiles``. The log time of a message is its receive time
-on the node clock (simulated time under ``use_sim_time``). The bag logic is
-:class:`frogleg_ros.bag.BagWriter`; this node only feeds it.
+stored as the topic's ``offered_qos_profiles``. The log time of a message is the time the
+recorder takes it (its batch, see below), on the node clock (simulated time under
+``use_sim_time``). The bag logic is :class:`frogleg_ros.bag.BagWriter`; this node only
+feeds it.
+
+Throughput: rclpy's executors cost far more per callback than writing a message does, so a
+callback also takes whatever else is waiting in its subscription's queue (up to
+:data:`MAX_BATCH` messages, stamped with one clock read), and :func:`main` spins with rclpy's
+``EventsExecutor`` where this rclpy has it (dispatch in C++), else a
+``SingleThreadedExecutor``. The node itself works with any executor. Queues hold at least
+:data:`MIN_SUBSCRIPTION_DEPTH` messages, so a stall of the Python thread (a chunk being
+compressed and fsynced, a busy CPU) is buffered rather than dropped.
 
 Run::
 
@@ -33,23 +42,28 @@ SIGINT and SIGTERM end the spin and the bag is closed cleanly; a crash loses at 
 from __future__ import annotations
 
 import importlib
+import inspect
 import sys
 import time
-from typing import Any, Callable
+from typing import Any
 
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 import rclpy
 from rclpy.clock import Clock, ClockType
+from rclpy.context import Context
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
+from rclpy.subscription import Subscription
+from rclpy.task import Future
 
 from frogleg_ros.bag import BagError, BagWriter, qos_profile_dict
 
-__all__ = ['DEFAULT_TOPICS', 'Recorder', 'import_message_type', 'main', 'qos_profile_to_dict',
-           'subscription_qos']
+__all__ = ['DEFAULT_TOPICS', 'MAX_BATCH', 'MIN_SUBSCRIPTION_DEPTH', 'Recorder',
+           'import_message_type', 'main', 'make_executor', 'qos_profile_to_dict',
+           'spin_until_shutdown', 'subscription_qos']
 
 #: Topics recorded by default; relative names resolve under the node namespace.
 DEFAULT_TOPICS = ['goal', 'reference', 'command', 'joint_states', 'blade_pose', 'blade_imu',
@@ -57,8 +71,14 @@ DEFAULT_TOPICS = ['goal', 'reference', 'command', 'joint_states', 'blade_pose', 
 #: How often to look for publishers of topics not subscribed yet, s.
 DISCOVERY_PERIOD = 0.2
 #: Smallest subscription queue. The publisher's own depth (often 10) is too short when a 1 kHz
-#: stream meets a Python callback that is busy compressing and fsyncing a chunk.
-MIN_SUBSCRIPTION_DEPTH = 1000
+#: stream meets a Python callback that is busy compressing and fsyncing a chunk; 5000 is 2.5 s
+#: of a 2 kHz topic.
+MIN_SUBSCRIPTION_DEPTH = 5000
+#: Most messages one callback takes from its queue after the one it was called with, so that
+#: under overload the timers (flush) and the other topics still get their turn (~10 ms of work).
+MAX_BATCH = 500
+#: Longest time :func:`main` spins before it looks whether the context was shut down, s.
+SPIN_SLICE = 0.25
 
 
 def import_message_type(type_name: str) -> type:
@@ -119,6 +139,63 @@ def subscription_qos(offers: list[QoSProfile]) -> QoSProfile:
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
     )
+
+
+class _TopicTap:
+    """Subscription callback of one topic: writes its message and the rest of the queue.
+
+    rclpy chooses how to call a subscription callback from its signature: with two parameters
+    it passes the message info too. rclpy's own executors then call ``tap(data, info)``; the
+    ``EventsExecutor`` of rclpy 7.1 calls ``tap((data, info))``. ``__call__`` takes both, so the
+    node works with either.
+
+    :param recorder: the node, whose ``_dirty`` flag is set after a write.
+    :param bag: the bag to write to.
+    :param clock: the node clock, read once per call for the log time.
+    :param topic: the resolved topic name.
+    :param msg_type: the message class (for taking raw messages).
+    """
+
+    __signature__ = inspect.Signature([
+        inspect.Parameter('data', inspect.Parameter.POSITIONAL_ONLY),
+        inspect.Parameter('info', inspect.Parameter.POSITIONAL_ONLY)])
+
+    def __init__(self, recorder: 'Recorder', bag: BagWriter, clock: Clock, topic: str,
+                 msg_type: type) -> None:
+        self._recorder = recorder
+        self._bag = bag
+        self._clock = clock
+        self._topic = topic
+        self._msg_type = msg_type
+        #: The subscription to drain; set once it exists.
+        self.subscription: Subscription | None = None
+
+    def __call__(self, *args: Any) -> None:
+        data, info = args if len(args) == 2 else args[0]
+        bag = self._bag
+        if bag.closed:
+            return
+        topic = self._topic
+        write = bag.write
+        # one clock read for the batch: the queued messages were taken within ~10 ms of it
+        now = self._clock.now().nanoseconds
+        write(topic, now, data, info.get('source_timestamp'),
+              info.get('publication_sequence_number') or 0)
+        subscription = self.subscription
+        if subscription is not None:
+            # take the rest of the queue now instead of paying an executor wake-up for each;
+            # the call and its (data, info) result are what rclpy's executors use
+            handle = subscription.handle
+            msg_type = self._msg_type
+            with handle:
+                for _ in range(MAX_BATCH):
+                    taken = handle.take_message(msg_type, True)
+                    if taken is None:
+                        break
+                    data, info = taken
+                    write(topic, now, data, info.get('source_timestamp'),
+                          info.get('publication_sequence_number') or 0)
+        self._recorder._dirty = True
 
 
 class Recorder(Node):
@@ -229,27 +306,14 @@ class Recorder(Node):
                 self.get_logger().error(f'not recording {topic}: {exc}')
                 del self._pending[topic]
                 continue
-            self.create_subscription(msg_type, topic, self._make_callback(topic),
-                                     subscription_qos(offers), raw=True)
+            tap = _TopicTap(self, self._bag, self._ros_clock, topic, msg_type)
+            tap.subscription = self.create_subscription(msg_type, topic, tap,
+                                                        subscription_qos(offers), raw=True)
             del self._pending[topic]
             self._subscribed.append(topic)
             self.get_logger().info(f'subscribed to {topic} [{type_name}]')
         if not self._pending:
             self._discovery_timer.cancel()
-
-    def _make_callback(self, topic: str) -> Callable[[bytes, dict], None]:
-        bag = self._bag
-        clock = self._ros_clock
-
-        def on_message(data: bytes, info: dict) -> None:
-            if bag.closed:
-                return
-            bag.write(topic, clock.now().nanoseconds, data,
-                      publish_time_ns=info.get('source_timestamp'),
-                      sequence=info.get('publication_sequence_number') or 0)
-            self._dirty = True
-
-        return on_message
 
     def _flush(self) -> None:
         if self._dirty and not self._bag.closed:
@@ -277,24 +341,62 @@ class Recorder(Node):
             super().destroy_node()
 
 
+def make_executor(context: Context | None = None) -> Executor:
+    """Return the executor :func:`main` spins the recorder with.
+
+    rclpy's ``EventsExecutor`` (C++ dispatch: about a third of the CPU time per message of
+    ``SingleThreadedExecutor``, see ``benchmarks/bench_recorder.py``) where this rclpy has it,
+    else a ``SingleThreadedExecutor``. Spin it with :func:`spin_until_shutdown`.
+
+    :param context: the context to serve; default the global one.
+    """
+    try:
+        from rclpy.experimental import EventsExecutor
+    except ImportError:
+        return SingleThreadedExecutor(context=context)
+    return EventsExecutor(context=context)
+
+
+def spin_until_shutdown(executor: Executor) -> None:
+    """Spin ``executor`` until its context is shut down (by SIGINT or SIGTERM, say).
+
+    Spins in slices of :data:`SPIN_SLICE` seconds. With the ``EventsExecutor`` of rclpy 7.1.6,
+    ``spin()`` and an untimed ``spin_once()`` never return (timers do not fire and SIGINT is
+    not handled), and ``spin_once(timeout_sec)`` serves one event per call; a timed
+    ``spin_until_future_complete`` on a future that never completes stays in C++ for the whole
+    slice (15-20 % less CPU than ``spin_once`` at 4-8 k messages/s).
+
+    :raises ExternalShutdownException: from rclpy's executors when the context shuts down.
+    """
+    while executor.context.ok():
+        executor.spin_until_future_complete(Future(), timeout_sec=SPIN_SLICE)
+
+
 def main(args: list[str] | None = None) -> None:
     """Run the recorder until SIGINT or SIGTERM, then close the bag.
 
     :param args: command line arguments for rclpy (``--ros-args ...``).
     """
-    # ALL: SIGINT and SIGTERM both shut the context down, so spin() raises
-    # ExternalShutdownException and the finally clause closes the bag.
+    # ALL: SIGINT and SIGTERM both shut the context down, so spinning ends (rclpy's executors
+    # raise ExternalShutdownException; the EventsExecutor handles the two signals itself and
+    # returns) and the finally clause closes the bag.
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.ALL)
     node = None
+    executor = None
     failure = None
     try:
         node = Recorder()
-        rclpy.spin(node)
+        executor = make_executor()
+        executor.add_node(node)
+        spin_until_shutdown(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (OSError, ValueError, BagError, ParameterException) as exc:
         failure = f'recorder: {exc}'
     finally:
+        if executor is not None:
+            # before destroy_node: the EventsExecutor holds the subscriptions' handles
+            executor.shutdown()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
