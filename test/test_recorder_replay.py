@@ -409,3 +409,110 @@ def test_signal_to_recorder_process_closes_a_valid_bag(tmp_path, signum):
     assert reader.topics['/chatter'].message_count == 20
     assert [deserialize_message(m[3], String).data for m in reader.messages()] == [
         f'hello {i}' for i in range(20)]
+
+
+# -- throughput: batches, executors -----------------------------------------------------------
+
+def executor_types() -> list:
+    """The executors a Recorder must work with: rclpy's own, and its EventsExecutor if any."""
+    from rclpy.executors import MultiThreadedExecutor
+    types = [pytest.param(SingleThreadedExecutor, id='SingleThreaded'),
+             pytest.param(MultiThreadedExecutor, id='MultiThreaded')]
+    try:
+        from rclpy.experimental import EventsExecutor
+    except ImportError:
+        types.append(pytest.param(None, id='Events', marks=pytest.mark.skip(
+            reason='this rclpy has no rclpy.experimental.EventsExecutor')))
+    else:
+        types.append(pytest.param(EventsExecutor, id='Events'))
+    return types
+
+
+@contextmanager
+def ros_graph_with(executor_type) -> Iterator[tuple[Context, object, list[Node]]]:
+    """As ros_graph, with an executor of the given type; restores the signal handlers after.
+
+    The EventsExecutor handles SIGINT/SIGTERM itself (and leaves SIG_DFL behind): put pytest's
+    handlers back so a later Ctrl-C still reaches pytest.
+    """
+    handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    context = Context()
+    rclpy.init(context=context)
+    executor = executor_type(context=context)
+    nodes = []
+    try:
+        yield context, executor, nodes
+    finally:
+        executor.shutdown()  # first: the EventsExecutor holds the nodes' handles
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown(context=context)
+        del executor
+        for signum, handler in handlers.items():
+            signal.signal(signum, handler)
+
+
+def mcap_messages(path: Path) -> list[Message]:
+    """Every Message record of a finished bag's MCAP file, in file order."""
+    with (path / f'{path.name}_0.mcap').open('rb') as stream:
+        return [r for r in StreamReader(stream).records if isinstance(r, Message)]
+
+
+@pytest.mark.parametrize('executor_type', executor_types())
+def test_recorder_keeps_publish_time_and_sequence_under_every_executor(tmp_path, executor_type):
+    with ros_graph_with(executor_type) as (context, executor, nodes):
+        talker = Talker(context=context)
+        recorder = Recorder(context=context, parameter_overrides=[
+            Parameter('topics', value=['joint_states']),
+            Parameter('output', value=str(tmp_path / 'bag'))])
+        nodes += [talker, recorder]
+        executor.add_node(talker)
+        executor.add_node(recorder)
+        spin_until(executor, lambda: talker.joint_states.get_subscription_count() == 1
+                   and not recorder.pending_topics, 'the recorder to subscribe')
+        before = time.time_ns()
+        for i in range(N_MESSAGES):
+            talker.joint_states.publish(make_joint_state(i))
+        spin_until(executor, lambda: recorder.counts['/joint_states'] == N_MESSAGES,
+                   'every message to be recorded')
+    run_check_bag(tmp_path / 'bag')
+    records = mcap_messages(tmp_path / 'bag')
+    assert [deserialize_message(r.data, JointState) for r in records] == [
+        make_joint_state(i) for i in range(N_MESSAGES)]
+    # the publisher's sequence numbers and send times, not defaults
+    assert [r.sequence for r in records] == list(range(1, N_MESSAGES + 1))
+    assert all(before <= r.publish_time <= r.log_time for r in records)
+
+
+def test_recorder_takes_a_burst_in_batches_of_at_most_max_batch(tmp_path):
+    from frogleg_ros.nodes.recorder import MAX_BATCH
+    n = 3 * MAX_BATCH
+    with ros_graph() as (context, executor):
+        talker = Talker(context=context)
+        recorder = Recorder(context=context, parameter_overrides=[
+            Parameter('topics', value=['joint_states']),
+            Parameter('output', value=str(tmp_path / 'burst'))])
+        executor.add_node(talker)
+        executor.add_node(recorder)
+        spin_until(executor, lambda: talker.joint_states.get_subscription_count() == 1
+                   and not recorder.pending_topics, 'the recorder to subscribe')
+        # far more than the publisher's depth of 100, all queued before the recorder runs
+        for i in range(n):
+            talker.joint_states.publish(make_joint_state(i))
+        spin_until(executor, lambda: recorder.counts['/joint_states'] == n,
+                   'the burst to be recorded')
+    records = mcap_messages(tmp_path / 'burst')
+    assert [r.sequence for r in records] == list(range(1, n + 1))
+    # a batch shares one log time: few wake-ups, none taking more than 1 + MAX_BATCH
+    batches: dict[int, int] = {}
+    for r in records:
+        batches[r.log_time] = batches.get(r.log_time, 0) + 1
+    assert len(batches) <= n // 10
+    assert max(batches.values()) <= 1 + MAX_BATCH
+    assert [r.log_time for r in records] == sorted(r.log_time for r in records)
+
+
+def test_subscription_depth_is_the_largest_offer_above_the_minimum():
+    offers = [QoSProfile(depth=10), QoSProfile(depth=MIN_SUBSCRIPTION_DEPTH + 1)]
+    assert subscription_qos(offers).depth == MIN_SUBSCRIPTION_DEPTH + 1
+    assert MIN_SUBSCRIPTION_DEPTH >= 2000  # a second of a 2 kHz topic
