@@ -215,6 +215,25 @@ def test_raw_layout_batches_deserialize_to_the_messages_they_stand_for():
         assert list(msg.velocity) == [] and list(msg.effort) == [7.0]
 
 
+def test_plant_messages_are_exactly_the_wire_cdr_that_strict_readers_accept():
+    # serialize_message pads the end to 8 bytes; a bag of such messages fails rosbags
+    typestore = pytest.importorskip('rosbags.typesys')
+    store = typestore.get_typestore(typestore.Stores.ROS2_JAZZY)
+    with ros_graph() as (context, executor):
+        plant = make_plant(context, 'fast')
+        for layout, type_name in ((plant._js, 'sensor_msgs/msg/JointState'),
+                                  (plant._pose, 'geometry_msgs/msg/PoseStamped'),
+                                  (plant._imu, 'sensor_msgs/msg/Imu'),
+                                  (plant._clock_layout, 'rosgraph_msgs/msg/Clock')):
+            batch = layout.batch(2)
+            for name in batch.dtype.names:
+                batch[name] = 3
+            for raw in layout.messages(batch):
+                decoded = store.deserialize_cdr(raw, type_name)
+                assert len(store.serialize_cdr(decoded, type_name)) == len(raw), type_name
+        executor.add_node(plant)
+
+
 def test_raw_layout_refuses_a_field_of_variable_size():
     with pytest.raises(ValueError, match='fixed-size'):
         RawLayout(JointState(), {'frame': ('header.frame_id', '<f8', 1)})
@@ -356,7 +375,11 @@ def test_command_stamped_in_the_past_starts_on_arrival_with_a_warning():
         spin_until(executor, lambda: plant.sim_time > 0.3, 'some simulated time')
         listener.command.publish(command_msg(plant.stamp_ns - 200 * DT_NS, t, p, v, a))
         spin_until(executor, lambda: listener.levels(DiagnosticStatus.WARN), 'the warning')
-        assert 'shifted' in listener.levels(DiagnosticStatus.WARN)[0].message
+        (warning,) = listener.levels(DiagnosticStatus.WARN)
+        assert 'shifted' in warning.message
+        values = {kv.key: kv.value for kv in warning.values}
+        assert float(values['shift']) >= 0.2 and float(values['start']) > float(
+            values['command_stamp'])
         (scheduled,) = plant.commands.trajectories
         assert scheduled.shifted and scheduled.start > scheduled.requested_start
         spin_until(executor, lambda: not plant.busy(), 'the end of the command')

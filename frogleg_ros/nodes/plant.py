@@ -134,7 +134,7 @@ class RawLayout:
                                  'fields can vary')
             setattr(target, leaf, values if count > 1 else values[0])
             sentinels[name] = np.array(values, dtype=kind).tobytes()
-        data = serialize_message(msg)
+        data = _without_end_padding(serialize_message(msg), msg)
         names, formats, offsets = [], [], []
         for name, (path, kind, count) in fields.items():
             offset = data.find(sentinels[name])
@@ -161,6 +161,21 @@ class RawLayout:
         data = batch.tobytes()
         size = self.size
         return [data[i:i + size] for i in range(0, len(data), size)]
+
+
+def _without_end_padding(data: bytes, msg) -> bytes:
+    """``serialize_message`` pads the end of the CDR data to 8 bytes, which a publish on the
+    wire does not and which strict readers refuse (rosbags: "CDR message size mismatch"): cut
+    it to the shortest prefix that still deserializes to ``msg`` (a truncated field fails)."""
+    size = len(data)
+    while size > 4:
+        try:
+            if deserialize_message(data[:size - 1], type(msg)) != msg:
+                break
+        except Exception:    # noqa: BLE001 (rclpy raises RMWError for data cut short)
+            break
+        size -= 1
+    return data[:size]
 
 
 class Plant(Node):
@@ -417,7 +432,10 @@ class Plant(Node):
                 'clock (use_sim_time:=true with a fast-mode plant)?', command_stamp=stamp)
             return
         scheduled = self.commands.add(dataclasses.replace(traj, start=start), now)
-        values = dict(command_stamp=stamp, start=f'{(self._t0_ns / _NS + scheduled.start):.9f}',
+        start_ns = self._t0_ns + int(round(scheduled.start * _NS))
+        # start: when it is executed (ROS time); shift: how much later than its stamp
+        values = dict(command_stamp=stamp, start=f'{start_ns // _NS}.{start_ns % _NS:09d}',
+                      shift=f'{scheduled.start - scheduled.requested_start:.9f}',
                       points=len(msg.points), duration=f'{scheduled.duration:.6f}')
         if scheduled.shifted:
             text = (f'command stamped {stamp} s arrived {now - scheduled.requested_start:.4f} s '
