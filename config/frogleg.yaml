@@ -45,7 +45,8 @@ trajectory_generator:
     max_angular_acceleration: 5.0   # [rad/s^2]
     max_angular_jerk: 100.0         # [rad/s^3]
     settle_time: 0.5                # rest after each move, the reference's last point [s]
-    start_delay: 0.05               # a move starts this long after its goal arrives [s]
+    start_delay: 0.2                # a move starts this long after its goal arrives [s]:
+                                    # time to compensate and deliver the command
     initial_r: 0.22                 # where the first move starts: the plant's initial_r [m]
     initial_theta: 0.0              # ... and initial_theta [rad]
     busy_policy: queue              # queue | refuse a goal while a reference executes

@@ -48,22 +48,23 @@ class RecordedMove:
 
     reference: TrajectoryArrays
     controller: str | None = None
+    shift: float = 0.0
 
     @property
     def start(self) -> float:
-        """Start time [s]."""
-        return self.reference.start
+        """Start time [s]: the reference's, plus the plant's shift if its command was late."""
+        return self.reference.start + self.shift
 
     @property
     def motion_end(self) -> float:
-        """Time the reference reaches the goal [s]."""
+        """Time the move reaches the goal [s]."""
         t = self.reference.t
-        return self.reference.start + (t[-2] if len(t) > 1 else t[-1])
+        return self.start + (t[-2] if len(t) > 1 else t[-1])
 
     @property
     def end(self) -> float:
         """End of the settle tail [s]."""
-        return self.reference.start + self.reference.t[-1]
+        return self.start + self.reference.t[-1]
 
     @property
     def r(self) -> tuple[float, float]:
@@ -92,15 +93,22 @@ class Recording:
 
 
 def cut_moves(rec: Recording) -> list[RecordedMove]:
-    """One :class:`RecordedMove` per reference, with its controller when recorded."""
-    by_stamp = {}
+    """One :class:`RecordedMove` per reference, with its controller when recorded.
+
+    A command that reached the plant after its start time is executed late, shifted (the
+    plant reports the shift); the move is then scored from when it was executed.
+    """
+    by_stamp, shifts = {}, {}
     for st in rec.statuses:
-        if 'controller' in st and 'reference_stamp' in st:
-            try:
+        try:
+            if 'controller' in st and 'reference_stamp' in st:
                 by_stamp[round(float(st['reference_stamp']), 6)] = st['controller']
-            except ValueError:
-                continue
-    return [RecordedMove(ref, by_stamp.get(round(ref.start, 6))) for ref in rec.references]
+            if 'command_stamp' in st and 'shift' in st:
+                shifts[round(float(st['command_stamp']), 6)] = float(st['shift'])
+        except ValueError:
+            continue
+    return [RecordedMove(ref, by_stamp.get(round(ref.start, 6)),
+                         shifts.get(round(ref.start, 6), 0.0)) for ref in rec.references]
 
 
 def score(rec: Recording, model: FrogLegModel, window: float = 0.5,
@@ -151,7 +159,7 @@ def _score_move(rec: Recording, mv: RecordedMove, window: float) -> MoveResult |
         return None
     ref = mv.reference
     r_ref = interpolate(ref.t, ref.p[:, 0], None if ref.v is None else ref.v[:, 0],
-                        None if ref.a is None else ref.a[:, 0], t_query=t - ref.start)[0]
+                        None if ref.a is None else ref.a[:, 0], t_query=t - mv.start)[0]
     r = rec.pose_r[sel]
     start, goal = mv.r
     win = (t >= mv.motion_end - 1e-9) & (t <= mv.motion_end + window + 1e-9)

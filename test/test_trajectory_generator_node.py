@@ -166,7 +166,7 @@ def test_params_file_sets_the_node_section(graph, config_path):
         '--ros-args', '--params-file', str(config_path)]))
     expected = dict(max_velocity=0.2, max_acceleration=3.0, max_jerk=100.0,
                     max_angular_velocity=1.0, max_angular_acceleration=5.0,
-                    max_angular_jerk=100.0, settle_time=0.5, start_delay=0.05, initial_r=0.22,
+                    max_angular_jerk=100.0, settle_time=0.5, start_delay=0.2, initial_r=0.22,
                     initial_theta=0.0, busy_policy='queue')
     assert {k: gen.get_parameter(k).value for k in expected} == expected
     assert gen.get_parameter('robot.r_max').value == 0.58

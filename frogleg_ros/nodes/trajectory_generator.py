@@ -82,7 +82,7 @@ class TrajectoryGenerator(Node):
             declare(self, name, default, what, low=low, high=high)
         declare(self, 'settle_time', 0.5, 'time at rest after each move, the last point of '
                 'every reference [s]', low=0.001, high=10.0)
-        declare(self, 'start_delay', 0.05, 'a move starts this long after its goal arrives '
+        declare(self, 'start_delay', 0.2, 'a move starts this long after its goal arrives '
                 '(or when the previous reference ends, if later) [s]', low=0.0, high=10.0)
         declare(self, 'busy_policy', 'queue', 'a goal arriving while a reference executes is '
                 'queued (planned from where the last reference ends) or refused',

@@ -1,0 +1,138 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""End to end: the node suite in separate processes over DDS (loopback), as run_suite runs it.
+
+plant (fast mode, /clock), recorder, trajectory_generator and compensator each in a process
+under a namespace of this test's own; the test sends goals, waits for the moves to end on the
+simulated clock, stops everything with SIGINT, checks the bag with the independent checker and
+reads Table 2 back from it with the report tool.
+"""
+
+import json
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+from geometry_msgs.msg import PoseStamped
+import pytest
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
+
+from frogleg_ros.messages import REFERENCE_JOINTS, to_seconds, trajectory_to_arrays
+from frogleg_ros.tools.report import main as report_main
+
+ROOT = Path(__file__).resolve().parent.parent
+CHECK_BAG = ROOT.parent / 'shared' / 'tools' / 'check_bag.py'
+CONFIG = ROOT / 'config' / 'frogleg.yaml'
+
+
+def _start(name, ns, extra, logs):
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get('PYTHONPATH', ''))
+    log = open(logs / f'{name}.log', 'w')
+    return subprocess.Popen([sys.executable, '-m', f'frogleg_ros.nodes.{name}', '--ros-args',
+                             '--params-file', str(CONFIG), '-r', f'__ns:={ns}'] + extra,
+                            env=env, stdout=log, stderr=subprocess.STDOUT,
+                            stdin=subprocess.DEVNULL)
+
+
+@pytest.mark.slow
+def test_goals_through_the_node_processes_are_recorded_and_reported(tmp_path, capsys):
+    ns = f'/e2e{os.getpid()}'
+    bag = tmp_path / 'bag'
+    sim = ['-p', 'use_sim_time:=true']
+    procs = {
+        'plant': _start('plant', ns, ['-p', 'mode:=fast', '-p', 'real_time_factor:=2.0'],
+                        tmp_path),
+        'recorder': _start('recorder', ns, sim + ['-p', f'output:={bag}'], tmp_path),
+        'trajectory_generator': _start('trajectory_generator', ns, sim, tmp_path),
+        'compensator': _start('compensator', ns, sim, tmp_path),
+    }
+    ctx = Context()
+    rclpy.init(context=ctx)
+    node = rclpy.create_node('e2e', namespace=ns, context=ctx,
+                             parameter_overrides=[Parameter('use_sim_time', value=True)])
+    refs, cmds, now = [], [], []
+    node.create_subscription(JointTrajectory, 'reference',
+                             lambda m: refs.append(trajectory_to_arrays(m, REFERENCE_JOINTS)),
+                             10)
+    node.create_subscription(JointTrajectory, 'command', lambda m: cmds.append(m), 10)
+    node.create_subscription(JointState, 'joint_states',
+                             lambda m: now.append(to_seconds(m.header.stamp)), 100)
+    goal_pub = node.create_publisher(PoseStamped, 'goal', 10)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+
+    def spin_until(cond, what, timeout=60.0):
+        deadline = time.monotonic() + timeout
+        while not cond():
+            dead = [n for n, p in procs.items() if p.poll() is not None]
+            assert not dead, f'{dead} exited: ' + ''.join(
+                (tmp_path / f'{n}.log').read_text()[-2000:] for n in dead)
+            assert time.monotonic() < deadline, (f'timed out waiting for {what} (references '
+                                                 f'{len(refs)}, commands {len(cmds)}, '
+                                                 f'joint_states {len(now)})')
+            ex.spin_once(timeout_sec=0.05)
+
+    try:
+        # every node up and matched: goal (generator + recorder), reference (compensator +
+        # recorder + this test), command (plant + recorder + this test), sensors (recorder)
+        spin_until(lambda: now and node.count_subscribers('goal') >= 2
+                   and node.count_subscribers('reference') >= 3
+                   and node.count_subscribers('command') >= 3
+                   and node.count_subscribers('blade_pose') >= 1
+                   and node.count_subscribers('blade_imu') >= 1, 'the nodes to come up', 120)
+        # This node's graph view is complete; give the other processes' endpoints time to
+        # match each other too (a command published before the plant matches is lost).
+        t_ready = time.monotonic() + 3.0
+        spin_until(lambda: time.monotonic() > t_ready, 'discovery to settle')
+        for r in (0.58, 0.40):
+            msg = PoseStamped()
+            msg.header.frame_id = 'frogleg_base'
+            msg.pose.position.x = r
+            msg.pose.orientation.w = 1.0
+            n = len(refs)
+            goal_pub.publish(msg)
+            spin_until(lambda: len(refs) > n and len(cmds) > n, f'reference+command for {r}')
+            end = refs[-1].start + refs[-1].t[-1] + 0.3
+            spin_until(lambda: now[-1] >= end, f'the move to {r} to end')
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+        for p in procs.values():
+            p.send_signal(signal.SIGINT)
+        for p in procs.values():
+            try:
+                p.wait(20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+    assert procs['recorder'].returncode == 0, (tmp_path / 'recorder.log').read_text()
+    assert len(refs) == 2 and len(cmds) == 2
+    if CHECK_BAG.is_file():
+        res = subprocess.run([sys.executable, str(CHECK_BAG), str(bag)], capture_output=True,
+                             text=True)
+        assert res.returncode == 0, res.stdout + res.stderr
+    capsys.readouterr()
+    assert report_main([str(bag), '--json']) == 0
+    out = json.loads(capsys.readouterr().out)
+    rms = {(m['start_m'], m['goal_m']): m['rms_um']['ltv'] for m in out['table2']['moves']}
+    assert set(rms) == {(0.22, 0.58), (0.58, 0.40)}
+    assert all(v < 5.0 for v in rms.values()), rms
