@@ -130,9 +130,20 @@ def parse_args(argv):
     p.add_argument('--mode', choices=('realtime', 'fast'), default='realtime',
                    help='fast: measure the speed-up while executing instead (moves back to '
                    'back, each sent when the previous one has ended)')
+    p.add_argument('--nice', type=int, default=0,
+                   help='niceness increment of the plant process (negative, as root: more '
+                   'priority than the other load on the machine; default 0)')
     p.add_argument('--real-time-factor', type=float, default=0.0,
                    help='fast mode: the plant\'s real_time_factor (default 0: unlimited)')
     return p.parse_args(argv)
+
+
+def _child_setup(nice: int) -> None:
+    # a shell that started this benchmark in the background ignores SIGINT, and the child
+    # would inherit that
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    if nice:
+        os.nice(nice)
 
 
 def _executor(context):
@@ -158,9 +169,7 @@ def main(argv=None) -> None:
          f'mode:={opts.mode}', '-p', f'real_time_factor:={opts.real_time_factor}',
          '-r', f'__ns:={ns}'], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
         stdin=subprocess.DEVNULL, text=True,
-        # a shell that started this benchmark in the background ignores SIGINT, and the
-        # child would inherit that
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+        preexec_fn=lambda: _child_setup(opts.nice))
     context = Context()
     rclpy.init(context=context)
     node = rclpy.create_node('bench_plant_realtime', namespace=ns, context=context)
@@ -232,7 +241,10 @@ def report(opts, moves, checkers, diagnostics, output, usage) -> None:
               f'{MOVING_FRACTION:.0%}')
     else:
         print(f'plant realtime, 1 kHz, {duration:g} s ({expected} samples expected per '
-              f'topic), {moves} moves 220 <-> 580 mm in the first {MOVING_FRACTION:.0%}')
+              f'topic), {moves} moves 220 <-> 580 mm in the first {MOVING_FRACTION:.0%}'
+              + (f', plant niceness {opts.nice:+d}' if opts.nice else ''))
+    print(f'load average at the end: {os.getloadavg()[0]:.2f} (1 min) on {os.cpu_count()} '
+          'CPUs')
     if summary is None:
         print('the plant printed no summary line; its stderr:\n' + stderr[-3000:])
         return
