@@ -442,6 +442,33 @@ def test_command_with_the_fast_plant_stamped_by_the_wall_clock_is_refused():
         assert not plant.busy()
 
 
+def test_arm_leaving_its_modelled_range_stops_it_with_an_error_and_publishing_goes_on():
+    t, p, v, a = motor_move(0.22, 0.30, settle=0.1)
+    with ros_graph() as (context, executor):
+        plant = make_plant(context, 'fast', real_time_factor=1.0)
+        listener = Listener(context=context)
+        start(executor, plant, listener)
+        run = plant.robot.run
+        calls = []
+
+        def failing_run(motor):
+            calls.append(len(motor))
+            if len(calls) == 1:
+                raise FloatingPointError('phi = 1.7 rad left the arm\'s modelled range')
+            return run(motor)
+
+        listener.command.publish(command_msg(plant.stamp_ns + 20 * DT_NS, t, p, v, a))
+        spin_until(executor, plant.busy, 'the command')
+        plant.robot.run = failing_run
+        spin_until(executor, lambda: listener.levels(DiagnosticStatus.ERROR), 'the error')
+        assert 'modelled range' in listener.levels(DiagnosticStatus.ERROR)[0].message
+        assert not plant.busy() and not plant.commands.trajectories
+        n = plant.samples
+        spin_until(executor, lambda: plant.samples > n + 50, 'more samples')
+        js_t = [m[0] for m in listener.js]
+    assert np.all(np.diff(js_t) == DT_NS)   # no sample lost to the fault
+
+
 # ---------------------------------------------------------------------- namespaces
 def test_namespaced_plant_publishes_and_listens_under_its_namespace():
     t, p, v, a = motor_move(0.22, 0.25, settle=0.1)
