@@ -43,7 +43,12 @@ from frogleg_ros.trajectory import plan_move, RADIAL_LIMITS, sample
 
 __all__ = ['IdentifyClient']
 
-SENSOR_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+SENSOR_QOS = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
+#: joint_states: only the latest matters (where the arm is, what time it is)
+STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+#: Most queued messages one callback takes after the one it was called with: an executor
+#: wake-up per 1 kHz sample costs more than the sample's work (see nodes/recorder.py).
+MAX_BATCH = 500
 
 
 class IdentifyClient(Node):
@@ -62,8 +67,9 @@ class IdentifyClient(Node):
         self.timeout = timeout
         self._cmd = self.create_publisher(JointTrajectory, 'command', 10)
         self._diag = Diagnostics(self)
-        self.create_subscription(JointState, 'joint_states', self._on_joints, SENSOR_QOS)
-        self.create_subscription(Imu, 'blade_imu', self._on_imu, SENSOR_QOS)
+        self._js_sub = self.create_subscription(JointState, 'joint_states', self._on_joints,
+                                                STATE_QOS)
+        self._imu_sub = self.create_subscription(Imu, 'blade_imu', self._on_imu, SENSOR_QOS)
         self._motor: tuple[float, float] | None = None
         self._last_ns: int | None = None
         self._window: tuple[int, int] | None = None
@@ -79,13 +85,25 @@ class IdentifyClient(Node):
         except ValueError:
             return
         self._motor = (msg.position[i1], msg.position[i2])
-        self._last_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        if self._last_ns is None or ns > self._last_ns:
+            self._last_ns = ns
 
     def _on_imu(self, msg: Imu) -> None:
-        if self._window is None:
-            return
+        self._take_imu(msg)
+        handle = self._imu_sub.handle
+        with handle:
+            for _ in range(MAX_BATCH):
+                taken = handle.take_message(Imu, False)
+                if taken is None:
+                    break
+                self._take_imu(taken[0])
+
+    def _take_imu(self, msg: Imu) -> None:
         ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        if self._window[0] <= ns <= self._window[1]:
+        if self._last_ns is None or ns > self._last_ns:
+            self._last_ns = ns
+        if self._window is not None and self._window[0] <= ns <= self._window[1]:
             self._samples[ns] = msg.linear_acceleration.x
 
     # -- spinning
@@ -120,7 +138,8 @@ class IdentifyClient(Node):
         if self.home is not None:
             self.move_to(self.home)
 
-    def _start_ns(self, lead: float = 0.2) -> int:
+    def _start_ns(self, lead: float = 1.0) -> int:
+        # long enough to build, send and parse a sweep of ~10^4 points before it starts
         return self._last_ns + int(math.ceil(lead / self.dt)) * self.dt_ns
 
     def _play(self, motor: np.ndarray, start_ns: int) -> None:

@@ -125,8 +125,14 @@ def run_goals(goals: Sequence[float], controllers: Sequence[str], ros_args: list
     try:
         node = SuiteClient(context=ctx)
         node.spin_until(lambda: node.now is not None, 'joint_states from the plant', 60.0)
-        node.spin_until(lambda: node.count_subscribers('reference') >= 2,
+        node.spin_until(lambda: node.count_subscribers('reference') >= 2
+                        and node.count_publishers('command') >= 1,
                         'the compensator to subscribe to reference', 60.0)
+        # This node sees the compensator; the compensator's command publisher and the plant's
+        # subscription must also have matched, or the first command is lost. Give discovery
+        # time to settle (measured: ~1-2 s for a freshly started process on a loaded machine).
+        settle = time.monotonic() + 3.0
+        node.spin_until(lambda: time.monotonic() > settle, 'discovery to settle', 10.0)
         for name in controllers:
             spec = ControllerSpec.parse(name)
             node.set_controller(spec)
