@@ -1,0 +1,62 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""identify over ROS topics: sweeps on command, responses from blade_imu, against the plant
+node in its own process (fast mode), as a real robot's driver would be."""
+
+import json
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+
+import pytest
+
+from frogleg_ros.model import FrogLegModel
+from frogleg_ros.tools.identify import main as identify_main
+
+ROOT = Path(__file__).resolve().parent.parent
+CONFIG = ROOT / 'config' / 'frogleg.yaml'
+
+
+@pytest.mark.slow
+def test_identify_over_topics_recovers_the_coupling_of_the_plant_node(tmp_path, capsys):
+    ns = f'/ident{os.getpid()}'
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get('PYTHONPATH', ''))
+    log = open(tmp_path / 'plant.log', 'w')
+    plant = subprocess.Popen(
+        [sys.executable, '-m', 'frogleg_ros.nodes.plant', '--ros-args', '--params-file',
+         str(CONFIG), '-r', f'__ns:={ns}', '-p', 'mode:=fast', '-p', 'real_time_factor:=0.0'],
+        env=env, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+    out = tmp_path / 'identified.yaml'
+    try:
+        status = identify_main(['--params-file', str(CONFIG), '--poses', '0.30',
+                                '--no-fig4', '--sweep-duration', '3', '--f-start', '4',
+                                '--f-stop', '14', '--settle', '1', '--json', '-o', str(out),
+                                '--timeout', '60', '--ros-args', '-r', f'__ns:={ns}',
+                                '-p', 'use_sim_time:=true'])
+    finally:
+        plant.send_signal(signal.SIGINT)
+        try:
+            plant.wait(20)
+        except subprocess.TimeoutExpired:
+            plant.kill()
+    assert status == 0, (tmp_path / 'plant.log').read_text()[-3000:]
+    result = json.loads(capsys.readouterr().out)
+    # the plant's couplings are Table 1's: 153 N m/rad, 1.12 N m s/rad
+    assert abs(result['fit']['radial_stiffness'] / 153.0 - 1) < 0.02
+    assert abs(result['fit']['radial_damping'] / 1.12 - 1) < 0.10
+    model = FrogLegModel.from_params_file(CONFIG, identification=out)
+    assert model.radial_stiffness == pytest.approx(result['radial_stiffness'])
