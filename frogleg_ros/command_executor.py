@@ -63,6 +63,9 @@ __all__ = ['CommandExecutor', 'ScheduledTrajectory', 'WORKSPACE_MARGIN', 'worksp
 #: phi beyond the workspace, about 0.03 m).
 WORKSPACE_MARGIN = 0.02
 
+#: Points per segment at which :func:`workspace_violation` checks a sparse trajectory.
+_SEGMENT_SAMPLES = 16
+
 _State = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
 
 
@@ -307,7 +310,10 @@ def workspace_violation(trajectory: TrajectoryArrays, phi_limits: tuple[float, f
     """Check that a motor command keeps phi = (m1 - m2)/2 within ``phi_limits``.
 
     The interpolated command is checked at its points and every ``dt`` in between (the
-    samples the plant applies), so an overshooting spline between in-range points is caught.
+    samples the plant applies), so an overshooting spline between in-range points is caught;
+    when that is more than :data:`_SEGMENT_SAMPLES` per segment (long, sparse trajectories),
+    at that many evenly spaced points of each segment instead, so the check costs no more than
+    the number of points warrants.
 
     :param trajectory: motor trajectory, joints (motor_1, motor_2).
     :param phi_limits: (low, high) [rad], from :func:`workspace_phi_limits`.
@@ -317,7 +323,12 @@ def workspace_violation(trajectory: TrajectoryArrays, phi_limits: tuple[float, f
     t = np.asarray(trajectory.t, dtype=np.float64)
     span = float(t[-1] - t[0])
     n = int(math.floor(span / dt)) + 1
-    samples = np.concatenate((t, t[0] + dt * np.arange(n)))
+    if n <= _SEGMENT_SAMPLES * max(t.size - 1, 1):
+        samples = np.concatenate((t, t[0] + dt * np.arange(n)))
+    else:
+        fractions = np.arange(1, _SEGMENT_SAMPLES + 1) / (_SEGMENT_SAMPLES + 1)
+        inner = t[:-1, None] + np.diff(t)[:, None] * fractions[None, :]
+        samples = np.concatenate((t, inner.ravel()))
     p, _, _ = interpolate(t, trajectory.p, trajectory.v, trajectory.a, t_query=samples)
     phi = 0.5 * (p[:, 0] - p[:, 1])
     low, high = phi_limits

@@ -237,3 +237,15 @@ def test_spline_overshooting_between_points_in_range_is_a_violation():
     v = np.array([[-10.0, 10.0], [-10.0, 10.0]])   # phi dips between the points: r overshoots
     traj = TrajectoryArrays(0.0, np.array([0.0, 0.2]), p, v, None)
     assert workspace_violation(traj, workspace_phi_limits(model), model) is not None
+
+
+def test_long_sparse_command_is_checked_per_segment_and_still_catches_overshoot():
+    model = FrogLegModel()
+    limits = workspace_phi_limits(model)
+    p = motor_points([0.56, 0.56, 0.56])
+    t = np.array([0.0, 50.0, 100.0])          # 100 s: 100,000 samples at 1 ms, 3 points
+    rest = TrajectoryArrays(0.0, t, p, np.zeros((3, 2)), np.zeros((3, 2)))
+    assert workspace_violation(rest, limits, model) is None
+    v = np.array([[-0.01, 0.01], [0.0, 0.0], [0.0, 0.0]])   # phi dips 0.1 rad in segment 1
+    assert workspace_violation(TrajectoryArrays(0.0, t, p, v, np.zeros((3, 2))), limits,
+                               model) is not None

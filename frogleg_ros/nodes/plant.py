@@ -52,6 +52,7 @@ Run::
 from __future__ import annotations
 
 import dataclasses
+import gc
 import math
 import os
 import sys
@@ -81,7 +82,7 @@ from frogleg_ros.robot_description import ConfigError, PARAMETER_RANGES
 from frogleg_ros.simulated_robot import PlantParameters, SimulatedRobot
 
 __all__ = ['Plant', 'main', 'MODES', 'FAST_BATCH', 'JOINT_NAMES', 'BASE_FRAME', 'BLADE_FRAME',
-           'MAX_START_AHEAD', 'JUMP_WARNING', 'RawLayout']
+           'MAX_START_AHEAD', 'JUMP_WARNING', 'MAX_START_JUMP', 'MAX_LEAD_IN_SPEED', 'RawLayout']
 
 MODES = ('realtime', 'fast')
 #: Most samples simulated per callback in fast mode before returning to the executor.
@@ -96,6 +97,11 @@ MAX_START_AHEAD = 3600.0
 #: A command whose first point is this far [rad] from the motors' angles at its start makes
 #: the motors jump; it is executed, with a warning.
 JUMP_WARNING = 1e-3
+#: ... and one this far away, or whose lead-in to its first point would need the motors to
+#: move faster than MAX_LEAD_IN_SPEED [rad/s], is refused: it was planned for an arm that is
+#: somewhere else (joint_trajectory_controller's start-state tolerance plays this role).
+MAX_START_JUMP = 0.01
+MAX_LEAD_IN_SPEED = 5.0
 #: Sensor topics and /clock keep this many messages (doc/interfaces.md: 1000 at 1 kHz).
 SENSOR_DEPTH = 1000
 _NS = 1_000_000_000
@@ -435,6 +441,15 @@ class Plant(Node):
                 f'plant clock ({self.stamp_ns / _NS:.3f} s): does the sender use the plant\'s '
                 'clock (use_sim_time:=true with a fast-mode plant)?', command_stamp=stamp)
             return
+        held = self.commands.motor_at(np.array([max(start, now)]))[0]
+        gap = float(np.max(np.abs(traj.p[0] - held)))
+        if gap > MAX_START_JUMP and (traj.t[0] <= 0.0 or gap / traj.t[0] > MAX_LEAD_IN_SPEED):
+            self._diagnostics.refuse(
+                'command', f'its first point is {gap:.4f} rad from the motor angles at its start '
+                f'(at most {MAX_START_JUMP:g} rad, or a lead-in slower than '
+                f'{MAX_LEAD_IN_SPEED:g} rad/s): it was planned for an arm that is elsewhere; '
+                'plan from where the arm is', command_stamp=stamp)
+            return
         scheduled = self.commands.add(dataclasses.replace(traj, start=start), now)
         start_ns = self._t0_ns + int(round(scheduled.start * _NS))
         # start: when it is executed (ROS time); shift: how much later than its stamp
@@ -612,6 +627,10 @@ def _spin(node: Node) -> None:
     ``spin_once`` with a timeout, in a loop: the events executor's untimed ``spin_once``
     (what ``rclpy.spin`` calls) does not return when SIGINT/SIGTERM shut the context down.
     """
+    # everything built so far lives as long as the process: keep it out of the cyclic
+    # collector, whose full passes over it took ~10 ms (a late sample each time)
+    gc.collect()
+    gc.freeze()
     try:
         from rclpy.experimental import EventsExecutor
     except ImportError:
