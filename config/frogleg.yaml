@@ -2,8 +2,9 @@
 # SPDX-License-Identifier: Apache-2.0
 #
 # frogleg_ros parameters. A ROS 2 params file: `/**` holds the robot description that every node
-# shares; node-specific sections are keyed by node name. SI units throughout (m, rad, s, kg,
-# kg m^2, N m/rad, N m s/rad).
+# shares; node sections are keyed `/**/<node name>` so that they apply in any namespace (and a
+# command-line `-p` still overrides them). SI units throughout (m, rad, s, kg, kg m^2, N m/rad,
+# N m s/rad).
 #
 # Link masses and inertias and the coupling stiffness and damping are the paper's Table 1. The
 # paper gives no link lengths; the geometry below reproduces the shape of its Fig. 4 (similar
@@ -36,7 +37,7 @@
     control_period: 0.001           # [s]
 
 # Node sections (doc/interfaces.md, "Node parameters"). Run-time changes are validated.
-trajectory_generator:
+/**/trajectory_generator:
   ros__parameters:
     max_velocity: 0.2               # blade r [m/s], Eq. 11
     max_acceleration: 3.0           # [m/s^2], Eq. 11
@@ -51,7 +52,7 @@ trajectory_generator:
     initial_theta: 0.0              # ... and initial_theta [rad]
     busy_policy: queue              # queue | refuse a goal while a reference executes
 
-compensator:
+/**/compensator:
   ros__parameters:
     controller: ltv                 # ltv | lti (at lti_pose) | none
     lti_pose: 0.40                  # [m]
@@ -63,7 +64,7 @@ compensator:
     motor_max_velocity: 5.0         # [rad/s]
     motor_max_acceleration: 200.0   # [rad/s^2]
 
-plant:
+/**/plant:
   ros__parameters:
     mode: realtime                  # realtime (wall-clock pace) | fast (sim time on /clock)
     real_time_factor: 0.0           # fast mode: largest speed-up while executing; 0 = unlimited

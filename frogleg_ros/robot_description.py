@@ -214,7 +214,8 @@ def load_params_file(path: str | Path, node_name: str | None = None) -> dict[str
     if not isinstance(doc, dict):
         raise ConfigError(f'{path}: expected a ROS 2 params file (a mapping of node names)')
     merged: dict[str, Any] = {}
-    for key in ['/**'] + ([node_name, '/' + node_name] if node_name else []):
+    # node sections as a params file keys them: '/**/name' (any namespace), 'name', '/name'
+    for key in ['/**'] + (['/**/' + node_name, node_name, '/' + node_name] if node_name else []):
         section = doc.get(key)
         if section is None:
             continue

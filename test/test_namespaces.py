@@ -76,9 +76,10 @@ def test_two_namespaced_suites_in_one_domain_do_not_hear_each_other():
             msg.pose.orientation.w = 1.0
             pubs[ns].publish(msg)
         spin_until(lambda: all(len(seen[ns]['command']) == 1 for ns in seen), 'commands')
-        # each move lasts about 1.5 s (with its settle tail): let both finish
+        # each move lasts about 2 s with its start delay and settle tail: let both finish
         t_end = time.monotonic() + 2.5
-        spin_until(lambda: time.monotonic() > t_end, 'the moves', 10.0)
+        spin_until(lambda: time.monotonic() > t_end and all(
+            abs(seen[ns]['r'][-1] - r) < 50e-6 for ns, r in goals.items()), 'the moves', 15.0)
         for ns, r in goals.items():
             assert len(seen[ns]['reference']) == 1 and len(seen[ns]['command']) == 1
             ref = seen[ns]['reference'][0]

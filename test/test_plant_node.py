@@ -488,7 +488,7 @@ def test_namespaced_plant_publishes_and_listens_under_its_namespace():
 
 # ---------------------------------------------------------------------- parameters
 def test_params_file_configures_the_plant(config_path):
-    section = yaml.safe_load(config_path.read_text())['plant']['ros__parameters']
+    section = yaml.safe_load(config_path.read_text())['/**/plant']['ros__parameters']
     with ros_graph() as (context, executor):
         plant = Plant(context=context, cli_args=['--ros-args', '--params-file',
                                                  str(config_path)])
