@@ -400,10 +400,14 @@ BAD_COMMANDS = {
     'too many points': lambda t, p, v, a: dict(t=np.arange(51) * 0.01, p=np.tile(p[0], (51, 1)),
                                                v=None, a=None),
     'out of workspace': lambda t, p, v, a: dict(zip('tpva', _far(t, p, v, a))),
+    # planned for an arm at 0.30 m while it stands at 0.22 m: the motors would jump
+    'starts away from the motors': lambda t, p, v, a: dict(
+        zip('tpva', motor_move(0.30, 0.22, settle=0.1))),
 }
 REASONS = {'wrong joints': 'joint_names', 'times not increasing': 'strictly increasing',
            'NaN': 'non-finite', 'too many points': 'more than the 50 allowed',
-           'out of workspace': 'leaves the workspace'}
+           'out of workspace': 'leaves the workspace',
+           'starts away from the motors': 'planned for an arm that is elsewhere'}
 
 
 @pytest.mark.parametrize('case', sorted(BAD_COMMANDS))
