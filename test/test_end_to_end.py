@@ -39,17 +39,19 @@ from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros.messages import REFERENCE_JOINTS, to_seconds, trajectory_to_arrays
 from frogleg_ros.tools.report import main as report_main
+from frogleg_ros.tools.run_suite import write_overrides
 
 ROOT = Path(__file__).resolve().parent.parent
 CHECK_BAG = ROOT.parent / 'shared' / 'tools' / 'check_bag.py'
 CONFIG = ROOT / 'config' / 'frogleg.yaml'
 
 
-def _start(name, ns, extra, logs):
+def _start(name, ns, extra, logs, overrides):
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get('PYTHONPATH', ''))
     log = open(logs / f'{name}.log', 'w')
     return subprocess.Popen([sys.executable, '-m', f'frogleg_ros.nodes.{name}', '--ros-args',
-                             '--params-file', str(CONFIG), '-r', f'__ns:={ns}'] + extra,
+                             '--params-file', str(CONFIG), '--params-file', str(overrides),
+                             '-r', f'__ns:={ns}'] + extra,
                             env=env, stdout=log, stderr=subprocess.STDOUT,
                             stdin=subprocess.DEVNULL)
 
@@ -59,12 +61,14 @@ def test_goals_through_the_node_processes_are_recorded_and_reported(tmp_path, ca
     ns = f'/e2e{os.getpid()}'
     bag = tmp_path / 'bag'
     sim = ['-p', 'use_sim_time:=true']
+    # node sections of the params file beat a plain -p: override them with a second file
+    ov = write_overrides(tmp_path / 'overrides.yaml',
+                         {'plant': {'mode': 'fast', 'real_time_factor': 2.0}})
     procs = {
-        'plant': _start('plant', ns, ['-p', 'mode:=fast', '-p', 'real_time_factor:=2.0'],
-                        tmp_path),
-        'recorder': _start('recorder', ns, sim + ['-p', f'output:={bag}'], tmp_path),
-        'trajectory_generator': _start('trajectory_generator', ns, sim, tmp_path),
-        'compensator': _start('compensator', ns, sim, tmp_path),
+        'plant': _start('plant', ns, [], tmp_path, ov),
+        'recorder': _start('recorder', ns, sim + ['-p', f'output:={bag}'], tmp_path, ov),
+        'trajectory_generator': _start('trajectory_generator', ns, sim, tmp_path, ov),
+        'compensator': _start('compensator', ns, sim, tmp_path, ov),
     }
     ctx = Context()
     rclpy.init(context=ctx)

@@ -26,6 +26,7 @@ import pytest
 
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.tools.identify import main as identify_main
+from frogleg_ros.tools.run_suite import write_overrides
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / 'config' / 'frogleg.yaml'
@@ -36,9 +37,11 @@ def test_identify_over_topics_recovers_the_coupling_of_the_plant_node(tmp_path, 
     ns = f'/ident{os.getpid()}'
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get('PYTHONPATH', ''))
     log = open(tmp_path / 'plant.log', 'w')
+    ov = write_overrides(tmp_path / 'overrides.yaml',
+                         {'plant': {'mode': 'fast', 'real_time_factor': 0.0}})
     plant = subprocess.Popen(
         [sys.executable, '-m', 'frogleg_ros.nodes.plant', '--ros-args', '--params-file',
-         str(CONFIG), '-r', f'__ns:={ns}', '-p', 'mode:=fast', '-p', 'real_time_factor:=0.0'],
+         str(CONFIG), '--params-file', str(ov), '-r', f'__ns:={ns}'],
         env=env, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
     out = tmp_path / 'identified.yaml'
     try:

@@ -52,6 +52,19 @@ def _start(name: str, ros_args: list[str], logs: Path, env: dict) -> subprocess.
                             stdin=subprocess.DEVNULL)
 
 
+def write_overrides(path: Path, sections: dict[str, dict]) -> Path:
+    """A params file of node sections (``/**/<node>``) to pass after the main one.
+
+    In ROS 2 a node-specific section of a params file takes precedence over a plain ``-p``
+    (which applies to every node), so values that ``config/frogleg.yaml`` sets for a node are
+    overridden by a later params file with the same keys.
+    """
+    import yaml
+    doc = {f'/**/{node}': {'ros__parameters': values} for node, values in sections.items()}
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
+
+
 def _stop(procs: dict[str, subprocess.Popen], timeout: float = 15.0) -> None:
     for p in procs.values():
         if p.poll() is None:
@@ -91,7 +104,6 @@ def main(args: list[str] | None = None) -> int:
     env = dict(os.environ)
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     ns = ['-r', f'__ns:={opts.namespace}'] if opts.namespace else []
-    common = ['--params-file', params] + ns
     sim = ['-p', 'use_sim_time:=true']
     ident_file = run_dir / 'identified.yaml'
     if opts.identification:
@@ -102,12 +114,15 @@ def main(args: list[str] | None = None) -> int:
         print('run_suite: error: --goals takes comma-separated radii in m, e.g. 0.58,0.22',
               file=sys.stderr)
         return 2
+    overrides = write_overrides(run_dir / 'overrides.yaml', {
+        'plant': {'mode': 'fast', 'real_time_factor': float(opts.real_time_factor)},
+        'compensator': {'identification_file': str(ident_file)}})
+    common = ['--params-file', params, '--params-file', str(overrides)] + ns
     say = lambda *a: print('run_suite:', *a, file=sys.stderr, flush=True)  # noqa: E731
     procs: dict[str, subprocess.Popen] = {}
     t0 = time.monotonic()
     try:
-        procs['plant'] = _start('plant', common + [
-            '-p', 'mode:=fast', '-p', f'real_time_factor:={opts.real_time_factor}'], logs, env)
+        procs['plant'] = _start('plant', common, logs, env)
         procs['recorder'] = _start('recorder', common + sim + ['-p', f'output:={bag}'],
                                    logs, env)
         procs['trajectory_generator'] = _start('trajectory_generator', common + sim, logs,
@@ -126,8 +141,7 @@ def main(args: list[str] | None = None) -> int:
             if status != 0:
                 say('identification failed; see the logs')
                 return 1
-        procs['compensator'] = _start('compensator', common + sim + [
-            '-p', f'identification_file:={ident_file}'], logs, env)
+        procs['compensator'] = _start('compensator', common + sim, logs, env)
         from frogleg_ros.nodes.suite_client import run_goals
         status = run_goals(goals, [c.strip() for c in opts.controllers.split(',')
                                    if c.strip()], sim + ns, say)
