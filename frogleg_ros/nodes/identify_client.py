@@ -28,6 +28,7 @@ import math
 import time
 from typing import Any
 
+from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -70,6 +71,9 @@ class IdentifyClient(Node):
         self._js_sub = self.create_subscription(JointState, 'joint_states', self._on_joints,
                                                 STATE_QOS)
         self._imu_sub = self.create_subscription(Imu, 'blade_imu', self._on_imu, SENSOR_QOS)
+        # the plant reports when it executed each command (later than stamped if it was late)
+        self._executed: dict[str, int] = {}
+        self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 100)
         self._motor: tuple[float, float] | None = None
         self._last_ns: int | None = None
         self._window: tuple[int, int] | None = None
@@ -79,6 +83,14 @@ class IdentifyClient(Node):
         self.home: float | None = None
 
     # -- callbacks
+    def _on_diag(self, msg: DiagnosticArray) -> None:
+        for st in msg.status:
+            kv = {v.key: v.value for v in st.values}
+            if 'command_stamp' in kv and 'start' in kv:
+                sec, _, frac = kv['start'].partition('.')
+                self._executed[kv['command_stamp']] = (int(sec) * 1_000_000_000
+                                                       + int((frac + '000000000')[:9]))
+
     def _on_joints(self, msg: JointState) -> None:
         try:
             i1, i2 = msg.name.index('motor_1'), msg.name.index('motor_2')
@@ -138,13 +150,21 @@ class IdentifyClient(Node):
         if self.home is not None:
             self.move_to(self.home)
 
-    def _start_ns(self, lead: float = 1.0) -> int:
+    def _start_ns(self, lead: float = 2.0) -> int:
         # long enough to build, send and parse a sweep of ~10^4 points before it starts
         return self._last_ns + int(math.ceil(lead / self.dt)) * self.dt_ns
 
-    def _play(self, motor: np.ndarray, start_ns: int) -> None:
+    def _play(self, motor: np.ndarray, start_ns: int) -> int:
+        """Publish; returns when the robot executes it (the plant reports a late command's
+        shifted start; a driver that does not report: as stamped)."""
         t = np.arange(motor.shape[0]) * self.dt
         self._cmd.publish(arrays_to_trajectory(start_ns * 1e-9, COMMAND_JOINTS, t, motor))
+        key = f'{start_ns // 1_000_000_000}.{start_ns % 1_000_000_000:09d}'
+        try:
+            self._spin_until(lambda: key in self._executed, 'the plant\'s report', 3.0)
+            return self._executed[key]
+        except TimeoutError:
+            return start_ns
 
     def _wait_past(self, end_ns: int, wall: float) -> None:
         self._spin_until(lambda: self._last_ns is not None and self._last_ns >= end_ns,
@@ -157,8 +177,7 @@ class IdentifyClient(Node):
             return
         traj = sample(plan_move(r0, r, RADIAL_LIMITS), self.dt, settle)
         motor = motor_angles(self.model.half_angle(traj.position), theta)
-        start = self._start_ns()
-        self._play(motor, start)
+        start = self._play(motor, self._start_ns())
         self._wait_past(start + (motor.shape[0] - 1) * self.dt_ns,
                         self.timeout + traj.t[-1] * 20)
 
@@ -173,19 +192,21 @@ class IdentifyClient(Node):
         motor = motor_angles(phi0 + dphi, theta)
         start = self._start_ns()
         n = motor.shape[0]
-        end = start + (n - 1) * self.dt_ns
         self._samples = {}
-        self._window = (start, end)
+        # collect generously; the samples are picked once the plant says when it started
+        self._window = (start, start + (n - 1) * self.dt_ns + int(30e9))
         self._diag.ok('identification sweep', kind='sweep', r=f'{r:.6f}',
                       start=f'{start * 1e-9:.9f}', samples=n)
-        self._play(motor, start)
+        start = self._play(motor, start)
+        end = start + (n - 1) * self.dt_ns
         self._wait_past(end, self.timeout + n * self.dt * 20)
-        self._spin_until(lambda: len(self._samples) >= n, 'blade_imu samples', 5.0)
-        self._window = None
         stamps = start + self.dt_ns * np.arange(n)
-        missing = [s for s in stamps[:5] if int(s) not in self._samples]
-        if len(self._samples) < n or missing:
-            raise RuntimeError(f'identify: received {len(self._samples)} of {n} blade_imu '
-                               'samples of the sweep; the response cannot be estimated')
+        self._spin_until(lambda: all(int(s) in self._samples for s in stamps[-3:]),
+                         'blade_imu samples', 5.0)
+        self._window = None
+        missing = [s for s in stamps if int(s) not in self._samples]
+        if missing:
+            raise RuntimeError(f'identify: {len(missing)} of the sweep\'s {n} blade_imu samples '
+                               'did not arrive; the response cannot be estimated')
         y = np.array([self._samples[int(s)] for s in stamps])
         return y, float(self.model.radial_jacobian(phi0))

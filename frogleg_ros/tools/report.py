@@ -99,6 +99,10 @@ def sweeps_from_recording(rec: Recording, model: FrogLegModel, dt: float):
     """Per-pose identification results from the sweeps in a recording (r -> result)."""
     results = {}
     settings = SweepSettings(dt=dt)
+    executed = {}       # the plant's report of when it executed each command
+    for st in rec.statuses:
+        if 'command_stamp' in st and 'start' in st:
+            executed[round(float(st['command_stamp']), 6)] = float(st['start'])
     for st in rec.statuses:
         if st.get('kind') != 'sweep':
             continue
@@ -108,6 +112,7 @@ def sweeps_from_recording(rec: Recording, model: FrogLegModel, dt: float):
         cmd = rec.extras['commands'].get(start_ns)
         if cmd is None:
             continue
+        start_ns = int(round(executed.get(round(start_ns * 1e-9, 6), start_ns * 1e-9) * 1e9))
         arr = trajectory_to_arrays(cmd, COMMAND_JOINTS)
         phi = 0.5 * (arr.p[:, 0] - arr.p[:, 1])
         dt_ns = int(round(dt * 1e9))
