@@ -22,13 +22,12 @@ recorder takes it (its batch, see below), on the node clock (simulated time unde
 ``use_sim_time``). The bag logic is :class:`frogleg_ros.bag.BagWriter`; this node only
 feeds it.
 
-Throughput: rclpy's executors cost far more per callback than writing a message does, so a
+Throughput: an rclpy executor wake-up costs far more than writing a message does, so a
 callback also takes whatever else is waiting in its subscription's queue (up to
-:data:`MAX_BATCH` messages, stamped with one clock read), and :func:`main` spins with rclpy's
-``EventsExecutor`` where this rclpy has it (dispatch in C++), else a
-``SingleThreadedExecutor``. The node itself works with any executor. Queues hold at least
-:data:`MIN_SUBSCRIPTION_DEPTH` messages, so a stall of the Python thread (a chunk being
-compressed and fsynced, a busy CPU) is buffered rather than dropped.
+:data:`MAX_BATCH` messages, stamped with one clock read): the busier the topics, the more
+messages per wake-up. Queues hold at least :data:`MIN_SUBSCRIPTION_DEPTH` messages, so a stall
+of the Python thread (a chunk being compressed and fsynced, a busy CPU) is buffered rather
+than dropped. The node works with any executor; :func:`main` spins a ``SingleThreadedExecutor``.
 
 Run::
 
@@ -50,20 +49,17 @@ from typing import Any
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.context import Context
 from rclpy.exceptions import ParameterException
-from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.subscription import Subscription
-from rclpy.task import Future
 
 from frogleg_ros.bag import BagError, BagWriter, qos_profile_dict
 
 __all__ = ['DEFAULT_TOPICS', 'MAX_BATCH', 'MIN_SUBSCRIPTION_DEPTH', 'Recorder',
-           'import_message_type', 'main', 'make_executor', 'qos_profile_to_dict',
-           'spin_until_shutdown', 'subscription_qos']
+           'import_message_type', 'main', 'qos_profile_to_dict', 'subscription_qos']
 
 #: Topics recorded by default; relative names resolve under the node namespace.
 DEFAULT_TOPICS = ['goal', 'reference', 'command', 'joint_states', 'blade_pose', 'blade_imu',
@@ -77,8 +73,6 @@ MIN_SUBSCRIPTION_DEPTH = 5000
 #: Most messages one callback takes from its queue after the one it was called with, so that
 #: under overload the timers (flush) and the other topics still get their turn (~10 ms of work).
 MAX_BATCH = 500
-#: Longest time :func:`main` spins before it looks whether the context was shut down, s.
-SPIN_SLICE = 0.25
 
 
 def import_message_type(type_name: str) -> type:
@@ -341,62 +335,27 @@ class Recorder(Node):
             super().destroy_node()
 
 
-def make_executor(context: Context | None = None) -> Executor:
-    """Return the executor :func:`main` spins the recorder with.
-
-    rclpy's ``EventsExecutor`` (C++ dispatch: about a third of the CPU time per message of
-    ``SingleThreadedExecutor``, see ``benchmarks/bench_recorder.py``) where this rclpy has it,
-    else a ``SingleThreadedExecutor``. Spin it with :func:`spin_until_shutdown`.
-
-    :param context: the context to serve; default the global one.
-    """
-    try:
-        from rclpy.experimental import EventsExecutor
-    except ImportError:
-        return SingleThreadedExecutor(context=context)
-    return EventsExecutor(context=context)
-
-
-def spin_until_shutdown(executor: Executor) -> None:
-    """Spin ``executor`` until its context is shut down (by SIGINT or SIGTERM, say).
-
-    Spins in slices of :data:`SPIN_SLICE` seconds. With the ``EventsExecutor`` of rclpy 7.1.6,
-    ``spin()`` and an untimed ``spin_once()`` never return (timers do not fire and SIGINT is
-    not handled), and ``spin_once(timeout_sec)`` serves one event per call; a timed
-    ``spin_until_future_complete`` on a future that never completes stays in C++ for the whole
-    slice (15-20 % less CPU than ``spin_once`` at 4-8 k messages/s).
-
-    :raises ExternalShutdownException: from rclpy's executors when the context shuts down.
-    """
-    while executor.context.ok():
-        executor.spin_until_future_complete(Future(), timeout_sec=SPIN_SLICE)
-
-
 def main(args: list[str] | None = None) -> None:
     """Run the recorder until SIGINT or SIGTERM, then close the bag.
 
     :param args: command line arguments for rclpy (``--ros-args ...``).
     """
-    # ALL: SIGINT and SIGTERM both shut the context down, so spinning ends (rclpy's executors
-    # raise ExternalShutdownException; the EventsExecutor handles the two signals itself and
-    # returns) and the finally clause closes the bag.
+    # ALL: SIGINT and SIGTERM both shut the context down, so spin() raises
+    # ExternalShutdownException and the finally clause closes the bag. rclpy.spin uses a
+    # SingleThreadedExecutor: the EventsExecutor of rclpy 7.1.6 takes about a third of its CPU
+    # time per message, but twice in about 100 starts it never fired the node's timers (the
+    # recorder never subscribed), and its spin() never returns.
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.ALL)
     node = None
-    executor = None
     failure = None
     try:
         node = Recorder()
-        executor = make_executor()
-        executor.add_node(node)
-        spin_until_shutdown(executor)
+        rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (OSError, ValueError, BagError, ParameterException) as exc:
         failure = f'recorder: {exc}'
     finally:
-        if executor is not None:
-            # before destroy_node: the EventsExecutor holds the subscriptions' handles
-            executor.shutdown()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
