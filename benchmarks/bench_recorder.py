@@ -19,15 +19,20 @@ Run from the repository root with ``python -m benchmarks.bench_recorder``. For e
 
 * a publisher (this module with ``publish``) sending ``joint_states`` (JointState, 4 joints),
   ``blade_pose`` (PoseStamped), ``blade_imu`` (Imu) and ``/clock`` (Clock), each at R Hz, i.e.
-  4R messages/s, reliable with depth 10 as a plant node would, for ``--duration`` seconds once
-  the recorder has subscribed to all four; it prints what it published as one JSON line;
-* the recorder, ``python -m frogleg_ros.nodes.recorder`` on those four topics.
+  4R messages/s, reliable, for ``--duration`` seconds once the recorder has subscribed to all
+  four; it prints what it published as JSON lines. Its depth is 10 (``--depth``), harsher than
+  the plant node's 1000: a reliable writer drops what a starved reader has not acknowledged
+  once that many newer samples are queued;
+* the recorder, ``python -m frogleg_ros.nodes.recorder`` (or ``--module``) on those topics.
 
 When the publisher is done and the recorder has had a moment to drain, the recorder gets
 SIGINT; the bag is then read with :class:`frogleg_ros.bag.BagReader`. Printed per topic:
-published and recorded counts, and the recording rate; also the recorder's CPU use while the
-publisher ran (of one core). Nothing is asserted. ROS traffic stays on loopback
-(``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``) in ``ROS_DOMAIN_ID`` (default 73).
+published and recorded counts, and the recording rate; also the CPU use of the recorder and of
+the publisher while it published (of one core; over 100 % is more than one thread). ``--load N``
+runs N busy-looping processes alongside, stand-ins for a plant simulation competing for the
+CPUs. Nothing is asserted; the machine's other load shows in the figures, so compare runs made
+side by side. ROS traffic stays on loopback (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``) in
+``ROS_DOMAIN_ID`` (default 73).
 """
 
 from __future__ import annotations
@@ -53,8 +58,13 @@ DISCOVERY_TIMEOUT = 20.0
 DRAIN = 2.0
 
 
-def publish(rate: float, duration: float, discovery_timeout: float = DISCOVERY_TIMEOUT) -> None:
+def publish(rate: float, duration: float, depth: int = 10,
+            discovery_timeout: float = DISCOVERY_TIMEOUT) -> None:
     """Publish the four topics at ``rate`` Hz each for ``duration`` s; print the counts as JSON.
+
+    ``depth`` is the publishers' keep-last depth: a reliable writer drops what the reader has
+    not acknowledged once that many newer samples are queued (when the recorder's DDS threads
+    are kept off the CPU), whatever the recorder's own queue depth.
 
     Waits until every topic has a subscriber, then publishes on a deadline schedule (a late
     period is caught up at once, so the count is ``rate * duration`` unless this process is
@@ -69,7 +79,7 @@ def publish(rate: float, duration: float, discovery_timeout: float = DISCOVERY_T
 
     rclpy.init()
     node = rclpy.create_node('bench_plant_publisher')
-    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
     joint_states = JointState(name=JOINTS, position=[0.1, -0.1, 1.2, -1.2],
                               velocity=[0.0] * 4, effort=[0.0] * 4)
     pose = PoseStamped()
@@ -122,7 +132,8 @@ def _cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
-def run(rate: float, duration: float, workdir: Path, module: str, load: int = 0) -> None:
+def run(rate: float, duration: float, workdir: Path, module: str, load: int = 0,
+        depth: int = 10) -> None:
     """One publisher/recorder run at ``rate`` Hz per topic; print the figures.
 
     :param load: busy-looping processes to run alongside (stand-ins for a plant simulation
@@ -132,7 +143,7 @@ def run(rate: float, duration: float, workdir: Path, module: str, load: int = 0)
 
     env = dict(os.environ)
     env['PYTHONPATH'] = os.pathsep.join(p for p in (str(REPO_ROOT), env.get('PYTHONPATH')) if p)
-    output = workdir / f'bag_{int(rate)}_load{load}'
+    output = Path(tempfile.mkdtemp(prefix=f'bag_{int(rate)}_load{load}_', dir=workdir)) / 'bag'
     recorder = subprocess.Popen(
         [sys.executable, '-m', module, '--ros-args', '-p', f'output:={output}',
          '-p', f'topics:=[{", ".join(TOPICS)}]'],
@@ -140,7 +151,7 @@ def run(rate: float, duration: float, workdir: Path, module: str, load: int = 0)
     hogs = [subprocess.Popen([sys.executable, '-c', 'while True: pass']) for _ in range(load)]
     publisher = subprocess.Popen(
         [sys.executable, '-m', 'benchmarks.bench_recorder', 'publish', '--rate', str(rate),
-         '--duration', str(duration)],
+         '--duration', str(duration), '--depth', str(depth)],
         env=env, cwd=REPO_ROOT, stdout=subprocess.PIPE, text=True)
     try:
         # the publisher's two JSON lines mark the start and the end of publishing: CPU use is
@@ -182,8 +193,8 @@ def run(rate: float, duration: float, workdir: Path, module: str, load: int = 0)
     total_published = sum(published['counts'].values())
     total_recorded = 0
     print(f'R = {rate:g} Hz per topic, {total_published / elapsed:.0f} msg/s published for '
-          f'{elapsed:.2f} s, {load} busy process(es) alongside; CPU of one core: recorder '
-          f'{cpu[0]:.0%}, publisher {cpu[1]:.0%}')
+          f'{elapsed:.2f} s (publisher depth {depth}), {load} busy process(es) alongside; '
+          f'CPU of one core: recorder {cpu[0]:.0%}, publisher {cpu[1]:.0%}')
     print(f'  {"topic":<16}{"published":>10}{"recorded":>10}{"lost":>8}{"recorded/s":>12}')
     for topic, sent in published['counts'].items():
         info = reader.topics.get(topic)
@@ -203,20 +214,22 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument('--duration', type=float, default=10.0, help='publishing time, s')
     parser.add_argument('--module', default='frogleg_ros.nodes.recorder',
                         help='recorder module to run with -m')
+    parser.add_argument('--depth', type=int, default=10,
+                        help="the publishers' keep-last depth")
     parser.add_argument('--load', type=int, nargs='+', default=[0],
                         help='busy-looping processes competing for the CPUs (one run each)')
     args = parser.parse_args(argv)
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     os.environ.setdefault('ROS_DOMAIN_ID', '73')
     if args.mode == 'publish':
-        publish(args.rate[0], args.duration)
+        publish(args.rate[0], args.duration, args.depth)
         return
     print(f'{os.cpu_count()} CPUs; ROS_DOMAIN_ID={os.environ["ROS_DOMAIN_ID"]}, '
           f'recorder: python -m {args.module}')
     with tempfile.TemporaryDirectory(prefix='bench_recorder_') as tmp:
         for load in args.load:
             for rate in args.rate:
-                run(rate, args.duration, Path(tmp), args.module, load)
+                run(rate, args.duration, Path(tmp), args.module, load, args.depth)
 
 
 if __name__ == '__main__':
