@@ -54,7 +54,8 @@ def tree_data_files(source, destination):
     """Map every non-hidden file under `source` to the same relative place under `destination`."""
     entries = []
     for directory, subdirs, files in os.walk(source):
-        subdirs[:] = sorted(d for d in subdirs if not d.startswith('.'))
+        # bags/run_*: the main job's output, not part of the package
+        subdirs[:] = sorted(d for d in subdirs if not d.startswith(('.', 'run_')))
         files = sorted(os.path.join(directory, f) for f in files if not f.startswith('.'))
         if files:
             relative = os.path.relpath(directory, source)

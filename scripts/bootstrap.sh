@@ -38,7 +38,7 @@ fi
 
 # Everything an install copies or reads: setup files, this script, and the data_files.
 inputs=(setup.py setup.cfg package.xml scripts/bootstrap.sh resource wrappers config bags)
-stamp=$(cd "$root" && { find "${inputs[@]}" -type f ! -name '.*' -print0 2>/dev/null || true; } \
+stamp=$(cd "$root" && { find "${inputs[@]}" -path 'bags/run_*' -prune -o -type f ! -name '.*' -print0 2>/dev/null || true; } \
         | LC_ALL=C sort -z | xargs -0 sha256sum | sha256sum | cut -d ' ' -f 1)
 if [ "$(cat "$venv/.bootstrap.stamp" 2>/dev/null)" = "$stamp" ]; then
     exit 0

@@ -1,0 +1,80 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The example bag shipped in bags/example: a real run of the node suite (run_suite, LTV FBS
+and uncompensated, 220 -> 580 mm) that the checker, report and replay all take."""
+
+import json
+from pathlib import Path
+import subprocess
+import sys
+import time
+
+import pytest
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+
+from frogleg_ros.bag import BagReader
+from frogleg_ros.nodes.recorder import Recorder
+from frogleg_ros.nodes.replay import Replay
+from frogleg_ros.tools.report import main as report_main
+
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLE = ROOT / 'bags' / 'example'
+CHECK_BAG = ROOT.parent / 'shared' / 'tools' / 'check_bag.py'
+
+
+def test_example_bag_passes_the_independent_checker():
+    if not CHECK_BAG.is_file():
+        pytest.skip(f'{CHECK_BAG} is not here (it lives in ../shared beside the checkout)')
+    res = subprocess.run([sys.executable, str(CHECK_BAG), str(EXAMPLE)], capture_output=True,
+                         text=True)
+    assert res.returncode == 0, res.stdout + res.stderr
+
+
+def test_report_reads_table_2_from_the_example_bag(capsys):
+    assert report_main([str(EXAMPLE), '--json']) == 0
+    out = json.loads(capsys.readouterr().out)
+    (move,) = [m for m in out['table2']['moves'] if (m['start_m'], m['goal_m']) == (0.22, 0.58)]
+    assert move['rms_um']['ltv'] < 5.0 < 100.0 < move['rms_um']['none']
+
+
+def test_replay_of_the_example_bag_is_recorded_again_message_for_message(tmp_path):
+    topics = ['/goal', '/reference', '/command']
+    original = BagReader(EXAMPLE)
+    ctx = Context()
+    rclpy.init(context=ctx)
+    try:
+        recorder = Recorder(context=ctx, parameter_overrides=[
+            Parameter('topics', value=topics), Parameter('output', value=str(tmp_path / 'b'))])
+        replay = Replay(context=ctx, parameter_overrides=[
+            Parameter('bag', value=str(EXAMPLE)), Parameter('rate', value=50.0),
+            Parameter('topics', value=topics), Parameter('wait_for_subscribers', value=True)])
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(recorder)
+        ex.add_node(replay)
+        expected = sum(original.topics[t].message_count for t in topics)
+        deadline = time.monotonic() + 60
+        while not (replay.finished.done() and sum(recorder.counts.values()) >= expected):
+            assert time.monotonic() < deadline, 'replay did not finish'
+            ex.spin_once(timeout_sec=0.05)
+        recorder.destroy_node()
+        replay.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)
+    again = BagReader(tmp_path / 'b')
+    for t in topics:
+        assert [m[3] for m in again.messages([t])] == [m[3] for m in original.messages([t])]
