@@ -133,7 +133,7 @@ def _cpu_seconds(pid: int) -> float:
 
 
 def run(rate: float, duration: float, workdir: Path, module: str, load: int = 0,
-        depth: int = 10) -> None:
+        depth: int = 10, show_log: bool = False) -> None:
     """One publisher/recorder run at ``rate`` Hz per topic; print the figures.
 
     :param load: busy-looping processes to run alongside (stand-ins for a plant simulation
@@ -186,7 +186,7 @@ def run(rate: float, duration: float, workdir: Path, module: str, load: int = 0,
     if recorder.returncode != 0:
         print(f'R = {rate:g} Hz: recorder exited with {recorder.returncode}:\n{log}')
         return
-    if os.environ.get('BENCH_RECORDER_LOG'):
+    if show_log:
         print(log)
     reader = BagReader(output)
     elapsed = published['elapsed']
@@ -214,6 +214,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument('--duration', type=float, default=10.0, help='publishing time, s')
     parser.add_argument('--module', default='frogleg_ros.nodes.recorder',
                         help='recorder module to run with -m')
+    parser.add_argument('--log', action='store_true', help="print the recorder's log")
     parser.add_argument('--depth', type=int, default=10,
                         help="the publishers' keep-last depth")
     parser.add_argument('--load', type=int, nargs='+', default=[0],
@@ -229,7 +230,7 @@ def main(argv: list[str] | None = None) -> None:
     with tempfile.TemporaryDirectory(prefix='bench_recorder_') as tmp:
         for load in args.load:
             for rate in args.rate:
-                run(rate, args.duration, Path(tmp), args.module, load, args.depth)
+                run(rate, args.duration, Path(tmp), args.module, load, args.depth, args.log)
 
 
 if __name__ == '__main__':
