@@ -88,8 +88,10 @@ def read_recording(path: str | Path, namespace: str | None = None) -> Recording:
                 d = {kv.key: kv.value for kv in st.values}
                 d['_name'] = st.name
                 statuses.append(d)
-    rec = Recording(refs, statuses, np.array(pose_t) * 1e-9, np.array(pose_r),
-                    np.array(imu_t, dtype=np.int64), np.array(imu_a))
+    imu_ns = np.array(imu_t, dtype=np.int64)
+    rec = Recording(refs, statuses, np.array(pose_t) * 1e-9, np.array(pose_r), imu_ns * 1e-9,
+                    np.array(imu_a))
+    rec.extras['imu_ns'] = imu_ns       # exact stamps, to pick a sweep's samples
     rec.extras['commands'] = commands
     rec.extras['namespace'] = ns
     return rec
@@ -116,10 +118,11 @@ def sweeps_from_recording(rec: Recording, model: FrogLegModel, dt: float):
         arr = trajectory_to_arrays(cmd, COMMAND_JOINTS)
         phi = 0.5 * (arr.p[:, 0] - arr.p[:, 1])
         dt_ns = int(round(dt * 1e9))
-        idx = np.searchsorted(rec.imu_t, start_ns + dt_ns * np.arange(n))
-        if idx.size == 0 or idx[-1] >= rec.imu_t.size:
+        imu_ns = rec.extras['imu_ns']
+        idx = np.searchsorted(imu_ns, start_ns + dt_ns * np.arange(n))
+        if idx.size == 0 or idx[-1] >= imu_ns.size:
             continue
-        if not np.array_equal(rec.imu_t[idx], start_ns + dt_ns * np.arange(n)):
+        if not np.array_equal(imu_ns[idx], start_ns + dt_ns * np.arange(n)):
             continue
         y = rec.imu_a[idx]
         results[r] = analyse_sweep(model, r, phi[:n] - phi[0], y,
