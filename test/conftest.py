@@ -17,6 +17,7 @@
 import os
 from pathlib import Path
 import sys
+import zlib
 
 import pytest
 
@@ -30,6 +31,24 @@ if sys.prefix not in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
         p for p in (os.environ.get('AMENT_PREFIX_PATH'), sys.prefix) if p)
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
+
+
+_RUN_DOMAIN = int(os.environ['ROS_DOMAIN_ID'])
+
+
+@pytest.fixture(autouse=True, scope='module')
+def _a_ros_domain_per_test_module(request):
+    """Each test module in a domain of its own (derived from the run's).
+
+    A destroyed participant can stay in other participants' discovery caches for a moment, so a
+    node of one module (a plant publishing joint_states, say) was seen by the next module's
+    recorder test. rcl reads ROS_DOMAIN_ID when a context is initialised, and subprocesses
+    inherit it, so switching it per module isolates modules from each other.
+    """
+    offset = zlib.crc32(request.module.__name__.encode()) % 97
+    os.environ['ROS_DOMAIN_ID'] = str((_RUN_DOMAIN + offset) % 101 + 1)
+    yield
+    os.environ['ROS_DOMAIN_ID'] = str(_RUN_DOMAIN)
 
 
 def pytest_configure(config):
