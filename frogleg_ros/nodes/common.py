@@ -122,10 +122,14 @@ class Diagnostics:
 
 
 def run(factory: Callable[[], Node], args: list[str] | None = None,
-        spin: Callable[[Node], None] | None = None) -> None:
+        spin: Callable[[Node], None] | None = None, *, name: str | None = None,
+        errors: tuple[type[BaseException], ...] = ()) -> None:
     """Jazzy-correct main: init, spin until SIGINT/SIGTERM, destroy, shut down.
 
-    A configuration error exits with status 1 and a one-line message that says what to fix.
+    SIGINT and SIGTERM both shut the context down, so the spin ends with
+    ExternalShutdownException and the node is destroyed (a recorder closes its bag there).
+    A configuration error (or one of ``errors``) exits with status 1 and a one-line message,
+    prefixed with ``name``, that says what to fix.
     """
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.ALL)
     node = None
@@ -135,8 +139,8 @@ def run(factory: Callable[[], Node], args: list[str] | None = None,
         (spin or rclpy.spin)(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except (ConfigError, ParameterException, ValueError, OSError) as exc:
-        failure = f'{getattr(node, "get_name", lambda: "frogleg_ros")()}: {exc}'
+    except (ConfigError, ParameterException, ValueError, OSError, *errors) as exc:
+        failure = f'{name or (node.get_name() if node else "frogleg_ros")}: {exc}'
     finally:
         if node is not None:
             node.destroy_node()

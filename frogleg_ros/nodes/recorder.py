@@ -47,16 +47,13 @@ import time
 from typing import Any
 
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
-import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rclpy.subscription import Subscription
 
 from frogleg_ros.bag import BagError, BagWriter, qos_profile_dict
+from frogleg_ros.nodes.common import run
 
 __all__ = ['DEFAULT_TOPICS', 'MAX_BATCH', 'MIN_SUBSCRIPTION_DEPTH', 'Recorder',
            'import_message_type', 'main', 'qos_profile_to_dict', 'subscription_qos']
@@ -340,27 +337,10 @@ def main(args: list[str] | None = None) -> None:
 
     :param args: command line arguments for rclpy (``--ros-args ...``).
     """
-    # ALL: SIGINT and SIGTERM both shut the context down, so spin() raises
-    # ExternalShutdownException and the finally clause closes the bag. rclpy.spin uses a
-    # SingleThreadedExecutor: the EventsExecutor of rclpy 7.1.6 takes about a third of its CPU
-    # time per message, but twice in about 100 starts it never fired the node's timers (the
-    # recorder never subscribed), and its spin() never returns.
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.ALL)
-    node = None
-    failure = None
-    try:
-        node = Recorder()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (OSError, ValueError, BagError, ParameterException) as exc:
-        failure = f'recorder: {exc}'
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    if failure:
-        sys.exit(failure)
+    # rclpy.spin uses a SingleThreadedExecutor: the EventsExecutor of rclpy 7.1.6 takes about
+    # a third of its CPU time per message, but twice in about 100 starts it never fired the
+    # node's timers (the recorder never subscribed), and its spin() never returns.
+    run(Recorder, args, name='recorder', errors=(BagError,))
 
 
 if __name__ == '__main__':

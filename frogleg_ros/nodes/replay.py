@@ -30,25 +30,22 @@ unless ``loop`` is set.
 
 from __future__ import annotations
 
-import sys
 from typing import Any
 
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile,
                        ReliabilityPolicy)
-from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from frogleg_ros.bag import BagError, BagReader
+from frogleg_ros.nodes.common import run
 from frogleg_ros.nodes.recorder import import_message_type
 
 __all__ = ['Replay', 'main', 'publisher_qos', 'qos_profile_from_dict']
@@ -274,29 +271,18 @@ class Replay(Node):
         return all([p.wait_for_all_acked(timeout) for p in self._topic_publishers.values()])
 
 
+def _play(node: Replay) -> None:
+    rclpy.spin_until_future_complete(node, node.finished)
+    if node.finished.done():
+        node.wait_for_acks()
+
+
 def main(args: list[str] | None = None) -> None:
     """Play a bag once (or forever with ``loop``); SIGINT and SIGTERM stop it.
 
     :param args: command line arguments for rclpy (``--ros-args ...``).
     """
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.ALL)
-    node = None
-    failure = None
-    try:
-        node = Replay()
-        rclpy.spin_until_future_complete(node, node.finished)
-        if node.finished.done():
-            node.wait_for_acks()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (BagError, ImportError, OSError, ValueError, ParameterException) as exc:
-        failure = f'replay: {exc}'
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    if failure:
-        sys.exit(failure)
+    run(Replay, args, _play, name='replay', errors=(BagError, ImportError))
 
 
 if __name__ == '__main__':
