@@ -31,7 +31,25 @@ from rclpy.signals import SignalHandlerOptions
 
 from frogleg_ros.robot_description import ConfigError, PARAMETER_RANGES, RobotDescription
 
-__all__ = ['declare', 'declare_robot_description', 'Diagnostics', 'run', 'ChoiceValidator']
+__all__ = ['declare', 'declare_robot_description', 'Diagnostics', 'run', 'ChoiceValidator',
+           'ConfiguredNode']
+
+
+class ConfiguredNode(Node):
+    """A node that declares and checks its parameters in ``_setup`` and, if that fails, leaves
+    the graph before the error propagates (never half-configured). Keyword arguments go to
+    :class:`rclpy.node.Node`."""
+
+    def __init__(self, node_name: str, **kwargs: Any) -> None:
+        super().__init__(node_name, **kwargs)
+        try:
+            self._setup()
+        except BaseException:
+            Node.destroy_node(self)
+            raise
+
+    def _setup(self) -> None:
+        raise NotImplementedError
 
 
 def declare(node: Node, name: str, default: Any, description: str, *,

@@ -34,7 +34,6 @@ import time
 from typing import Any
 
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from trajectory_msgs.msg import JointTrajectory
 
@@ -43,8 +42,8 @@ from frogleg_ros.command import (check_motor_limits, command_points, compensator
 from frogleg_ros.fbs import FBSSettings
 from frogleg_ros.messages import (arrays_to_trajectory, COMMAND_JOINTS, MAX_POINTS,
                                   REFERENCE_JOINTS, trajectory_to_arrays, TrajectoryError)
-from frogleg_ros.nodes.common import (ChoiceValidator, declare, declare_robot_description,
-                                      Diagnostics, run)
+from frogleg_ros.nodes.common import (ChoiceValidator, ConfiguredNode, declare,
+                                      declare_robot_description, Diagnostics, run)
 
 __all__ = ['Compensator', 'main', 'DISCRETIZATIONS']
 
@@ -53,7 +52,7 @@ DISCRETIZATIONS = ('zoh', 'foh')
 _DYNAMIC = ('controller', 'lti_pose', 'degree', 'knot_spacing', 'discretization')
 
 
-class Compensator(Node):
+class Compensator(ConfiguredNode):
     """Turns each reference into a motor command with the configured controller.
 
     Parameters: ``controller``, ``lti_pose``, ``degree``, ``knot_spacing``, ``discretization``
@@ -67,11 +66,6 @@ class Compensator(Node):
 
     def __init__(self, node_name: str = 'compensator', **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
-        try:
-            self._setup()
-        except BaseException:
-            Node.destroy_node(self)     # not left half-configured in the graph
-            raise
 
     def _setup(self) -> None:
         d = declare_robot_description(self)

@@ -76,8 +76,8 @@ from frogleg_ros.command_executor import (CommandExecutor, WORKSPACE_MARGIN,
                                           workspace_phi_limits, workspace_violation)
 from frogleg_ros.messages import COMMAND_JOINTS, MAX_POINTS, trajectory_to_arrays, TrajectoryError
 from frogleg_ros.model import FrogLegModel
-from frogleg_ros.nodes.common import (ChoiceValidator, declare, declare_robot_description,
-                                      Diagnostics, run)
+from frogleg_ros.nodes.common import (ChoiceValidator, ConfiguredNode, declare,
+                                      declare_robot_description, Diagnostics, run)
 from frogleg_ros.robot_description import ConfigError, PARAMETER_RANGES
 from frogleg_ros.simulated_robot import PlantParameters, SimulatedRobot
 
@@ -188,7 +188,7 @@ def _without_end_padding(data: bytes, msg) -> bytes:
     return data[:size]
 
 
-class Plant(Node):
+class Plant(ConfiguredNode):
     """The simulated robot as a node.
 
     Parameters (read-only unless noted): ``mode`` (realtime | fast), ``real_time_factor``
@@ -203,11 +203,6 @@ class Plant(Node):
 
     def __init__(self, node_name: str = 'plant', **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
-        try:
-            self._setup()
-        except BaseException:
-            Node.destroy_node(self)     # not left half-configured in the graph
-            raise
 
     # -- set-up ------------------------------------------------------------------------------
 

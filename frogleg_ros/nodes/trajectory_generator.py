@@ -34,15 +34,14 @@ from typing import Any
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.duration import Duration
-from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.time import Time
 from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros.command import goal_to_polar, plan_goal, reference_points
 from frogleg_ros.messages import arrays_to_trajectory, REFERENCE_JOINTS
-from frogleg_ros.nodes.common import (ChoiceValidator, declare, declare_robot_description,
-                                      Diagnostics, run)
+from frogleg_ros.nodes.common import (ChoiceValidator, ConfiguredNode, declare,
+                                      declare_robot_description, Diagnostics, run)
 from frogleg_ros.trajectory import MotionLimits
 
 __all__ = ['TrajectoryGenerator', 'main', 'BUSY_POLICIES']
@@ -60,7 +59,7 @@ _LIMITS = {
 }
 
 
-class TrajectoryGenerator(Node):
+class TrajectoryGenerator(ConfiguredNode):
     """Plans each goal from where the last reference ends and publishes its moves.
 
     Parameters: the limits in ``_LIMITS``, ``settle_time``, ``start_delay`` and
@@ -70,11 +69,6 @@ class TrajectoryGenerator(Node):
 
     def __init__(self, node_name: str = 'trajectory_generator', **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
-        try:
-            self._setup()
-        except BaseException:
-            Node.destroy_node(self)     # not left half-configured in the graph
-            raise
 
     def _setup(self) -> None:
         self._description = d = declare_robot_description(self)
