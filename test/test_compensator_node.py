@@ -25,18 +25,14 @@ from __future__ import annotations
 import math
 import re
 import time
-from types import SimpleNamespace
-from typing import Callable
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 import numpy as np
 import pytest
-import rclpy
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from ros_testing import graph_namespace
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 import yaml
 
@@ -87,30 +83,8 @@ class Probe(Node):
 @pytest.fixture
 def graph():
     """A fresh context and executor; ``graph.add(node)`` spins it and destroys it after."""
-    ctx = Context()
-    rclpy.init(context=ctx)
-    executor = SingleThreadedExecutor(context=ctx)
-    nodes = []
-
-    def add(node: Node) -> Node:
-        nodes.append(node)
-        executor.add_node(node)
-        return node
-
-    def spin_until(condition: Callable[[], bool], what: str, timeout: float = TIMEOUT) -> None:
-        deadline = time.monotonic() + timeout
-        while not condition():
-            assert time.monotonic() < deadline, f'timed out after {timeout} s waiting for {what}'
-            executor.spin_once(timeout_sec=0.05)
-
-    try:
-        yield SimpleNamespace(ctx=ctx, executor=executor, add=add, spin_until=spin_until)
-    finally:
-        for node in nodes:
-            executor.remove_node(node)
-            node.destroy_node()
-        executor.shutdown()
-        rclpy.shutdown(context=ctx)
+    with graph_namespace(TIMEOUT) as g:
+        yield g
 
 
 def start(graph, **params):

@@ -23,23 +23,22 @@ a bounded ``real_time_factor``; the speed test reads the plant's own counters.
 
 from __future__ import annotations
 
-from contextlib import contextmanager
 import math
 import time
-from typing import Callable, Iterator
+from typing import Callable
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 import numpy as np
 import pytest
-import rclpy
-from rclpy.context import Context
 from rclpy.exceptions import ParameterException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message
+import ros_testing
+from ros_testing import ros_graph
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import JointTrajectory
@@ -59,28 +58,9 @@ MODEL = FrogLegModel()
 PHI0 = MODEL.half_angle(0.22)
 
 
-@contextmanager
-def ros_graph() -> Iterator[tuple[Context, SingleThreadedExecutor]]:
-    """A fresh context and executor; every node added to the executor is destroyed after."""
-    context = Context()
-    rclpy.init(context=context)
-    executor = SingleThreadedExecutor(context=context)
-    try:
-        yield context, executor
-    finally:
-        for node in executor.get_nodes():
-            executor.remove_node(node)
-            node.destroy_node()
-        executor.shutdown()
-        rclpy.try_shutdown(context=context)
-
-
 def spin_until(executor: SingleThreadedExecutor, condition: Callable[[], bool], what: str,
                timeout: float = TIMEOUT) -> None:
-    deadline = time.monotonic() + timeout
-    while not condition():
-        assert time.monotonic() < deadline, f'timed out after {timeout} s waiting for {what}'
-        executor.spin_once(timeout_sec=0.01)
+    ros_testing.spin_until(executor, condition, what, timeout)
 
 
 def spin_for(executor: SingleThreadedExecutor, seconds: float) -> None:

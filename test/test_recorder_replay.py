@@ -43,6 +43,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
+import ros_testing
+from ros_testing import ros_graph
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
@@ -60,28 +62,9 @@ TIMEOUT = 20.0  # s, upper bound of every wait; the waits end as soon as their c
 QOS = QoSProfile(depth=100)
 
 
-@contextmanager
-def ros_graph() -> Iterator[tuple[Context, SingleThreadedExecutor]]:
-    """A fresh context and executor; every node added to the executor is destroyed after."""
-    context = Context()
-    rclpy.init(context=context)
-    executor = SingleThreadedExecutor(context=context)
-    try:
-        yield context, executor
-    finally:
-        for node in executor.get_nodes():
-            executor.remove_node(node)
-            node.destroy_node()
-        executor.shutdown()
-        rclpy.try_shutdown(context=context)
-
-
-def spin_until(executor: SingleThreadedExecutor, condition: Callable[[], bool],
-               what: str, timeout: float = TIMEOUT) -> None:
-    deadline = time.monotonic() + timeout
-    while not condition():
-        assert time.monotonic() < deadline, f'timed out after {timeout} s waiting for {what}'
-        executor.spin_once(timeout_sec=0.01)
+def spin_until(executor: SingleThreadedExecutor, condition: Callable[[], bool], what: str,
+               timeout: float = TIMEOUT) -> None:
+    ros_testing.spin_until(executor, condition, what, timeout)
 
 
 def run_check_bag(path: Path) -> None:
