@@ -122,23 +122,30 @@ class FBSResult:
         return BSpline(self.knots, self.coefficients, self.degree, extrapolate=False)
 
 
-def _poles(m: np.ndarray, k: float, b: float, dt: float):
-    """sigma, e^(-sigma h), cos(w_d h) and sin(w_d h)/w_d for Eq. 9's poles -sigma +- j w_d.
+def _poles(m, k: float, b: float, dt: float):
+    """sigma, e^(-sigma h), cos(w_d h), sin(w_d h)/w_d for Eq. 9's poles -sigma +- j w_d, and
+    the denominator of Eq. 10 they give (the same for both holds): a1 = -2 e^(-sigma h)
+    cos(w_d h), a2 = e^(-2 sigma h).
 
     Real arithmetic when every M_r is under-damped (the robot's case); complex w_d otherwise
     (cos and sin/w_d stay real for imaginary w_d), with the limit h at w_d = 0.
     """
+    m = np.asarray(m, dtype=float)
+    if np.any(~np.isfinite(m)) or np.any(m <= 0):
+        raise ValueError('M_r must be finite and > 0')
     sigma = b / (2.0 * m)
     wd2 = k / m - sigma * sigma
     e = np.exp(-sigma * dt)
     if np.all(wd2 > 0):
         wd = np.sqrt(wd2)
-        return sigma, e, np.cos(wd * dt), np.sin(wd * dt) / wd
-    wd = np.sqrt(wd2.astype(complex))
-    with np.errstate(invalid='ignore', divide='ignore'):
-        sinc = np.where(np.abs(wd) > 1e-12, (np.sin(wd * dt) / np.where(wd == 0, 1, wd)).real,
-                        dt)
-    return sigma, e, np.cos(wd * dt).real, sinc
+        c, sinc = np.cos(wd * dt), np.sin(wd * dt) / wd
+    else:
+        wd = np.sqrt(wd2.astype(complex))
+        with np.errstate(invalid='ignore', divide='ignore'):
+            sinc = np.where(np.abs(wd) > 1e-12,
+                            (np.sin(wd * dt) / np.where(wd == 0, 1, wd)).real, dt)
+        c = np.cos(wd * dt).real
+    return sigma, e, c, sinc, -2.0 * e * c, e * e
 
 
 def zoh_coefficients(m, k: float, b: float, dt: float):
@@ -153,12 +160,7 @@ def zoh_coefficients(m, k: float, b: float, dt: float):
 
     :param m: M_r [kg m^2] (scalar or array); :param k: K_r; :param b: B_r; :param dt: h [s].
     """
-    m = np.asarray(m, dtype=float)
-    if np.any(~np.isfinite(m)) or np.any(m <= 0):
-        raise ValueError('M_r must be finite and > 0')
-    sigma, e, c, sinc = _poles(m, k, b, dt)
-    a1 = -2.0 * e * c
-    a2 = e * e
+    sigma, e, c, sinc, a1, a2 = _poles(m, k, b, dt)
     beta = e * (c + sigma * sinc)
     return a1, a2, 1.0 + a1 + beta, a2 - beta
 
@@ -172,12 +174,7 @@ def foh_coefficients(m, k: float, b: float, dt: float):
     ``kappa = e^(-sigma h) sin(w_d h) / (w_d h)``: b0 = 1 - kappa, b1 = a1 + 2 kappa,
     b2 = a2 - kappa, and the same a1, a2 as the zero-order hold.
     """
-    m = np.asarray(m, dtype=float)
-    if np.any(~np.isfinite(m)) or np.any(m <= 0):
-        raise ValueError('M_r must be finite and > 0')
-    sigma, e, c, sinc = _poles(m, k, b, dt)
-    a1 = -2.0 * e * c
-    a2 = e * e
+    sigma, e, c, sinc, a1, a2 = _poles(m, k, b, dt)
     kappa = e * sinc / dt
     return a1, a2, 1.0 - kappa, a1 + 2.0 * kappa, a2 - kappa
 
