@@ -54,7 +54,7 @@ import numpy as np
 from scipy.interpolate import BSpline
 
 from frogleg_ros.compensation import Compensator, ControllerSpec, motor_angles
-from frogleg_ros.fbs import fbs, FBSSettings
+from frogleg_ros.fbs import FBSResult, FBSSettings
 from frogleg_ros.interpolation import interpolate
 from frogleg_ros.messages import COMMAND_JOINTS, MAX_POINTS, REFERENCE_JOINTS, TrajectoryArrays
 from frogleg_ros.model import FrogLegModel
@@ -245,10 +245,10 @@ def command_splines(model: FrogLegModel, r, theta, spec: ControllerSpec,
                     settings: FBSSettings, dt: float) -> tuple[BSpline | float, BSpline | float]:
     """The FBS command of each channel as a spline of time, or a constant.
 
-    The same computation as :meth:`frogleg_ros.compensation.Compensator.command` (which keeps
-    only the samples): q_r,d = phi_d = half_angle(r) and theta filtered with M_r(pose) and
-    M_theta(pose), pose = r at every step (``ltv``, Eq. 9) or ``spec.lti_pose`` (``lti``).
-    Evaluated at k dt the splines give its samples.
+    :meth:`frogleg_ros.compensation.Compensator.channels` as splines: q_r,d = half_angle(r)
+    and theta filtered with M_r(pose) and M_theta(pose), pose = r at every step (``ltv``,
+    Eq. 9) or ``spec.lti_pose`` (``lti``). Evaluated at k dt they give
+    :meth:`~frogleg_ros.compensation.Compensator.command`'s samples.
 
     :param r, theta: (N,) reference samples at k dt [m], [rad], from rest to rest.
     :param spec: an ``ltv`` or ``lti`` controller.
@@ -260,28 +260,23 @@ def command_splines(model: FrogLegModel, r, theta, spec: ControllerSpec,
     if spec.kind not in ('ltv', 'lti'):
         raise ValueError(f'command_splines needs an ltv or lti controller, not {spec.kind!r}')
     r = np.asarray(r, dtype=float)
-    theta = np.broadcast_to(np.asarray(theta, dtype=float), r.shape)
     if r.ndim != 1 or r.size < 3:
         raise ValueError(f'reference must be 1-D with >= 3 samples, got shape {r.shape}')
     _check_workspace(model, r)
-    if not np.all(np.isfinite(theta)):
-        raise ValueError('reference has non-finite samples; nothing was commanded')
-    phi_d = np.asarray(model.half_angle(r))
-    pose = r if spec.kind == 'ltv' else spec.lti_pose   # M_r at q_r,d, every step (Eq. 9)
+    try:
+        channels = Compensator(model, spec, settings, dt).channels(r, theta)
+    except np.linalg.LinAlgError as exc:
+        raise ValueError(f'the FBS fit (Eq. 8) failed: {exc}; use a coarser '
+                         'knot_spacing') from None
 
-    def channel(desired: np.ndarray, inertia) -> BSpline | float:
-        if np.ptp(desired) == 0.0:
-            return float(desired[0])
-        try:
-            spline = fbs(desired, inertia(pose), model.radial_stiffness, model.radial_damping,
-                         dt, settings).spline()
-        except np.linalg.LinAlgError as exc:
-            raise ValueError(f'the FBS fit (Eq. 8) failed: {exc}; use a coarser '
-                             'knot_spacing') from None
+    def as_spline(channel: FBSResult | np.ndarray) -> BSpline | float:
+        if not isinstance(channel, FBSResult):
+            return float(channel[0])     # a direction that does not move
+        spline = channel.spline()
         spline.extrapolate = True    # points at ns-rounded times may overshoot the end by 0.5 ns
         return spline
 
-    return channel(phi_d, model.effective_inertia), channel(theta, model.theta_inertia)
+    return as_spline(channels[0]), as_spline(channels[1])
 
 
 def _state(channel: BSpline | float, t: np.ndarray) -> tuple[np.ndarray, ...]:

@@ -39,7 +39,7 @@ import math
 
 import numpy as np
 
-from frogleg_ros.fbs import fbs, FBSSettings
+from frogleg_ros.fbs import fbs, FBSResult, FBSSettings
 from frogleg_ros.model import FrogLegModel
 
 __all__ = ['ControllerSpec', 'Compensator', 'motor_angles', 'blade_coordinates']
@@ -128,17 +128,14 @@ class Compensator:
             raise ValueError(f'lti_pose = {self.spec.lti_pose:g} m is outside the workspace '
                              f'[{d.r_min:g}, {d.r_max:g}] m')
 
-    def _channel(self, desired: np.ndarray, inertia) -> np.ndarray:
-        if self.spec.kind == 'none' or np.ptp(desired) == 0.0:
-            return desired.copy()
-        return fbs(desired, inertia, self.model.radial_stiffness, self.model.radial_damping,
-                   self.dt, self.settings).command
-
-    def command(self, r, theta) -> np.ndarray:
-        """Motor angles (N, 2) [rad] for a blade reference sampled every ``dt``.
+    def channels(self, r, theta) -> tuple[FBSResult | np.ndarray, FBSResult | np.ndarray]:
+        """Each direction's FBS solution (Eqs. 7-10), or its desired samples where there is
+        nothing to compensate (controller ``none``, or the direction does not move).
 
         :param r: (N,) radial position [m], starting and ending at rest.
         :param theta: (N,) direction [rad] (or a scalar).
+        :returns: (r channel in phi = q_r, theta channel): an :class:`FBSResult` (its
+            ``command`` and ``spline()``) or an (N,) array of q_r,d / q_theta,d.
         :raises ValueError: if r leaves the workspace or a sample is not finite.
         """
         r = np.asarray(r, dtype=float)
@@ -157,14 +154,23 @@ class Compensator:
             pose = r                         # M_r at q_r,d, every step (Eq. 9)
         else:
             pose = self.spec.lti_pose if self.spec.kind == 'lti' else float(r[0])
-        if np.ptp(phi_d) > 0 and self.spec.kind != 'none':
-            m_r = self.model.effective_inertia(pose)
-            phi_c = self._channel(phi_d, m_r)
-        else:
-            phi_c = phi_d.copy()
-        if np.ptp(theta) > 0 and self.spec.kind != 'none':
-            m_t = self.model.theta_inertia(pose)
-            theta_c = self._channel(theta, m_t)
-        else:
-            theta_c = theta
+
+        def channel(desired: np.ndarray, inertia) -> FBSResult | np.ndarray:
+            if self.spec.kind == 'none' or np.ptp(desired) == 0.0:
+                return desired
+            return fbs(desired, inertia(pose), self.model.radial_stiffness,
+                       self.model.radial_damping, self.dt, self.settings)
+
+        return (channel(phi_d, self.model.effective_inertia),
+                channel(theta, self.model.theta_inertia))
+
+    def command(self, r, theta) -> np.ndarray:
+        """Motor angles (N, 2) [rad] for a blade reference sampled every ``dt``.
+
+        :param r: (N,) radial position [m], starting and ending at rest.
+        :param theta: (N,) direction [rad] (or a scalar).
+        :raises ValueError: if r leaves the workspace or a sample is not finite.
+        """
+        phi_c, theta_c = (c.command if isinstance(c, FBSResult) else c
+                          for c in self.channels(r, theta))
         return motor_angles(phi_c, theta_c)
