@@ -51,7 +51,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from frogleg_ros.interpolation import interpolate
+from frogleg_ros.interpolation import interpolate, JointSpline
 from frogleg_ros.messages import TrajectoryArrays
 from frogleg_ros.model import FrogLegModel
 
@@ -106,22 +106,13 @@ class ScheduledTrajectory:
         """From the start to the last point [s]."""
         return float(self.t[-1])
 
-    def state(self, s: NDArray[np.float64]) -> _State:
-        """Interpolated (p, v, a) at times ``s`` from the start (``s >= 0``), shape (N, J).
+    def __post_init__(self) -> None:
+        # built once: every sample queries it
+        object.__setattr__(self, '_spline', JointSpline(self.t, self.p, self.v, self.a))
 
-        Only the knots around the queries are handed to the interpolation, so a query costs
-        the same for a long trajectory as for a short one; the result is identical to
-        interpolating over all knots (each segment's polynomial uses only its own two points).
-        """
-        t = self.t
-        k = t.size
-        lo = max(int(np.searchsorted(t, s.min(), side='right')) - 1, 0)
-        hi = min(int(np.searchsorted(t, s.max(), side='right')) + 1, k)
-        window = slice(lo, hi)
-        return interpolate(t[window], self.p[window],
-                           None if self.v is None else self.v[window],
-                           None if self.a is None else self.a[window],
-                           t_query=s)
+    def state(self, s: NDArray[np.float64]) -> _State:
+        """Interpolated (p, v, a) at times ``s`` from the start (``s >= 0``), shape (N, J)."""
+        return self._spline(s)
 
 
 class CommandExecutor:
@@ -238,6 +229,11 @@ class CommandExecutor:
         if not np.all(np.isfinite(t)):
             raise ValueError('sample times must be finite')
         n = t.size
+        if n == 1 and self._trajectories:   # the realtime plant's every sample: no masks
+            i = bisect.bisect_right(self._starts, float(t[0])) - 1
+            if i >= 0:
+                traj = self._trajectories[i]
+                return traj.state(t - traj.start)
         p = np.empty((n, self._joints))
         p[:] = self._hold
         v = np.zeros((n, self._joints))

@@ -40,8 +40,9 @@ from typing import Optional
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.interpolate import PPoly
 
-__all__ = ['cubic_hermite', 'interpolate', 'linear', 'quintic_hermite']
+__all__ = ['cubic_hermite', 'interpolate', 'JointSpline', 'linear', 'quintic_hermite']
 
 _State = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
 
@@ -84,37 +85,101 @@ def _as_points(t_knots: ArrayLike, p: ArrayLike, *derivatives: tuple[str, ArrayL
     return (t_knots, t_query, *arrays)
 
 
-def _locate(t_knots: NDArray[np.float64], t_query: NDArray[np.float64],
-            ) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64],
-                       NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]]:
-    """Find the segment of each query.
-
-    :returns: flat ``(start knot, end knot, time into the segment (s), its length (s), before
-        the first knot, at or after the last knot)``. Where a mask is set the segment is only a
-        valid placeholder whose result is overwritten; with a single knot it is that knot
-        twice, with length 1 s to keep the arithmetic finite.
-    """
-    tq = t_query.reshape(-1)
-    last = t_knots.size - 1
-    i = np.clip(np.searchsorted(t_knots, tq, side='right') - 1, 0, max(last - 1, 0))
-    j = np.minimum(i + 1, last)
-    h = np.where(j > i, t_knots[j] - t_knots[i], 1.0)
-    return i, j, tq - t_knots[i], h, tq < t_knots[0], tq >= t_knots[-1]
-
-
-def _finish(shape: tuple[int, ...], state: _State, first: _State,
-            last_position: NDArray[np.float64], before: NDArray[np.bool_],
-            after: NDArray[np.bool_]) -> _State:
-    """Apply the hold rules outside the knots and reshape the flat results to ``shape``."""
-    held_after = (last_position, np.zeros_like(last_position), np.zeros_like(last_position))
-    return tuple(
-        np.where(after[:, None], end, np.where(before[:, None], begin, values)).reshape(shape)
-        for values, begin, end in zip(state, first, held_after))
-
-
 def _columns(*arrays: NDArray[np.float64]) -> list[NDArray[np.float64]]:
     """View (K,) arrays as (K, 1) so one code path serves one joint and many."""
     return [a.reshape(a.shape[0], -1) for a in arrays]
+
+
+def _linear_coefficients(h, pk):
+    """Per segment, ascending powers of the time into it: (p0, slope)."""
+    return [pk[:-1], (pk[1:] - pk[:-1]) / h]
+
+
+def _cubic_coefficients(h, pk, vk):
+    p0, v0, p1, v1 = pk[:-1], vk[:-1], pk[1:], vk[1:]
+    # joint_trajectory_controller's coefficients, with p1 - p0 formed first.
+    dp = p1 - p0
+    c2 = (3.0 * dp - (2.0 * v0 + v1) * h) / h**2
+    c3 = (-2.0 * dp + (v0 + v1) * h) / h**3
+    return [p0, v0, c2, c3]
+
+
+def _quintic_coefficients(h, pk, vk, ak):
+    p0, v0, a0, p1, v1, a1 = pk[:-1], vk[:-1], ak[:-1], pk[1:], vk[1:], ak[1:]
+    # joint_trajectory_controller's coefficients, with p1 - p0 formed first.
+    dp = p1 - p0
+    c3 = (20.0 * dp - (12.0 * v0 + 8.0 * v1) * h - (3.0 * a0 - a1) * h**2) / (2.0 * h**3)
+    c4 = (-30.0 * dp + (16.0 * v0 + 14.0 * v1) * h + (3.0 * a0 - 2.0 * a1) * h**2) / (
+        2.0 * h**4)
+    c5 = (12.0 * dp - 6.0 * (v0 + v1) * h - (a0 - a1) * h**2) / (2.0 * h**5)
+    return [p0, v0, 0.5 * a0, c3, c4, c5]
+
+
+class JointSpline:
+    """The controller's spline through trajectory points, built once, evaluated often.
+
+    The segment polynomials (linear, cubic or quintic by what the points give, with the
+    controller's coefficients) are held as a :class:`scipy.interpolate.PPoly` with one more,
+    constant piece from the last knot on, so that a query costs a few microseconds whatever
+    the number of points, and the last position is held with zero velocity and acceleration.
+    Before the first knot the first point's state is returned (module docstring).
+
+    :param t_knots: strictly increasing knot times (s), shape (K,).
+    :param p: positions at the knots, shape (K,) or (K, J).
+    :param v: velocities at the knots, shape of ``p``, or None (linear).
+    :param a: accelerations at the knots, shape of ``p``, or None (needs ``v``).
+    :raises ValueError: if ``a`` is given without ``v``, or the inputs are invalid.
+    """
+
+    def __init__(self, t_knots: ArrayLike, p: ArrayLike, v: Optional[ArrayLike] = None,
+                 a: Optional[ArrayLike] = None) -> None:
+        if v is None and a is not None:
+            raise ValueError(
+                'accelerations were given without velocities; joint_trajectory_controller has '
+                'no such spline: give velocities too, or drop the accelerations')
+        derivatives = [(n, d) for n, d in (('v', v), ('a', a)) if d is not None]
+        t_knots, _, p_arr, *d_arrs = _as_points(t_knots, p, *derivatives, t_query=0.0)
+        columns = _columns(p_arr, *d_arrs)
+        pk = columns[0]
+        h = np.diff(t_knots)[:, None]
+        if len(columns) == 1:
+            coefficients = _linear_coefficients(h, pk)
+        elif len(columns) == 2:
+            coefficients = _cubic_coefficients(h, *columns)
+        else:
+            coefficients = _quintic_coefficients(h, *columns)
+        order = len(coefficients)
+        # PPoly wants descending powers, shape (order, segments, J); the hold piece is p[-1]
+        c = np.zeros((order, t_knots.size, pk.shape[1]))
+        c[::-1, :-1] = coefficients
+        c[-1, -1] = pk[-1]
+        x = np.append(t_knots, t_knots[-1] + 1.0)
+        self._poly = PPoly(c, x, extrapolate=True)
+        # before the first knot: the first point's p (linear), p, v (cubic) or p, v, a
+        self._first = tuple(col[0] for col in columns) + (np.zeros_like(pk[0]),) * (
+            3 - len(columns))
+        self._t0 = float(t_knots[0])
+        self._joint_shape = p_arr.shape[1:]
+
+    @property
+    def start(self) -> float:
+        """The first knot time (s)."""
+        return self._t0
+
+    def __call__(self, t_query: ArrayLike) -> _State:
+        """``(p, v, a)`` at the queries, each of shape ``t_query.shape + p.shape[1:]``."""
+        t_query = np.asarray(t_query, dtype=np.float64)
+        if np.isnan(t_query).any():
+            raise ValueError('t_query contains NaN; pass times in s')
+        flat = t_query.reshape(-1)
+        poly = self._poly
+        state = [poly(flat, nu) for nu in (0, 1, 2)]
+        before = flat < self._t0
+        if before.any():
+            for values, first in zip(state, self._first):
+                values[before] = first
+        shape = t_query.shape + self._joint_shape
+        return tuple(values.reshape(shape) for values in state)
 
 
 def linear(t_knots: ArrayLike, p: ArrayLike, t_query: ArrayLike) -> _State:
@@ -126,14 +191,7 @@ def linear(t_knots: ArrayLike, p: ArrayLike, t_query: ArrayLike) -> _State:
     :returns: ``(p, v, a)`` at the queries: v is the segment's slope, a is zero.
     :raises ValueError: if the knots are not finite and strictly increasing or shapes differ.
     """
-    t_knots, t_query, p_arr = _as_points(t_knots, p, t_query=t_query)
-    (pk,) = _columns(p_arr)
-    i, j, s, h, before, after = _locate(t_knots, t_query)
-    slope = (pk[j] - pk[i]) / h[:, None]
-    state = (pk[i] + s[:, None] * slope, slope, np.zeros_like(slope))
-    zeros = np.zeros_like(pk[0])
-    return _finish(t_query.shape + p_arr.shape[1:], state, (pk[0], zeros, zeros), pk[-1],
-                   before, after)
+    return JointSpline(t_knots, p)(t_query)
 
 
 def cubic_hermite(t_knots: ArrayLike, p: ArrayLike, v: ArrayLike, t_query: ArrayLike) -> _State:
@@ -146,20 +204,7 @@ def cubic_hermite(t_knots: ArrayLike, p: ArrayLike, v: ArrayLike, t_query: Array
     :returns: ``(p, v, a)`` at the queries.
     :raises ValueError: if the knots are not finite and strictly increasing or shapes differ.
     """
-    t_knots, t_query, p_arr, v_arr = _as_points(t_knots, p, ('v', v), t_query=t_query)
-    pk, vk = _columns(p_arr, v_arr)
-    i, j, s, h, before, after = _locate(t_knots, t_query)
-    s, h = s[:, None], h[:, None]
-    p0, v0, p1, v1 = pk[i], vk[i], pk[j], vk[j]
-    # joint_trajectory_controller's coefficients, with p1 - p0 formed first.
-    dp = p1 - p0
-    c2 = (3.0 * dp - (2.0 * v0 + v1) * h) / h**2
-    c3 = (-2.0 * dp + (v0 + v1) * h) / h**3
-    state = (p0 + s * (v0 + s * (c2 + s * c3)),
-             v0 + s * (2.0 * c2 + s * 3.0 * c3),
-             2.0 * c2 + s * 6.0 * c3)
-    return _finish(t_query.shape + p_arr.shape[1:], state, (pk[0], vk[0], np.zeros_like(pk[0])),
-                   pk[-1], before, after)
+    return JointSpline(t_knots, p, v)(t_query)
 
 
 def quintic_hermite(t_knots: ArrayLike, p: ArrayLike, v: ArrayLike, a: ArrayLike,
@@ -178,24 +223,7 @@ def quintic_hermite(t_knots: ArrayLike, p: ArrayLike, v: ArrayLike, a: ArrayLike
     :returns: ``(p, v, a)`` at the queries.
     :raises ValueError: if the knots are not finite and strictly increasing or shapes differ.
     """
-    t_knots, t_query, p_arr, v_arr, a_arr = _as_points(
-        t_knots, p, ('v', v), ('a', a), t_query=t_query)
-    pk, vk, ak = _columns(p_arr, v_arr, a_arr)
-    i, j, s, h, before, after = _locate(t_knots, t_query)
-    s, h = s[:, None], h[:, None]
-    p0, v0, a0, p1, v1, a1 = pk[i], vk[i], ak[i], pk[j], vk[j], ak[j]
-    # joint_trajectory_controller's coefficients, with p1 - p0 formed first.
-    dp = p1 - p0
-    c3 = (20.0 * dp - (12.0 * v0 + 8.0 * v1) * h - (3.0 * a0 - a1) * h**2) / (2.0 * h**3)
-    c4 = (-30.0 * dp + (16.0 * v0 + 14.0 * v1) * h + (3.0 * a0 - 2.0 * a1) * h**2) / (
-        2.0 * h**4)
-    c5 = (12.0 * dp - 6.0 * (v0 + v1) * h - (a0 - a1) * h**2) / (2.0 * h**5)
-    c2 = 0.5 * a0
-    state = (p0 + s * (v0 + s * (c2 + s * (c3 + s * (c4 + s * c5)))),
-             v0 + s * (2.0 * c2 + s * (3.0 * c3 + s * (4.0 * c4 + s * 5.0 * c5))),
-             2.0 * c2 + s * (6.0 * c3 + s * (12.0 * c4 + s * 20.0 * c5)))
-    return _finish(t_query.shape + p_arr.shape[1:], state, (pk[0], vk[0], ak[0]), pk[-1],
-                   before, after)
+    return JointSpline(t_knots, p, v, a)(t_query)
 
 
 def interpolate(t_knots: ArrayLike, p: ArrayLike, v: Optional[ArrayLike] = None,
@@ -203,7 +231,8 @@ def interpolate(t_knots: ArrayLike, p: ArrayLike, v: Optional[ArrayLike] = None,
     """Interpolate by what the points give, like joint_trajectory_controller.
 
     Positions only: :func:`linear`; with velocities: :func:`cubic_hermite`; with velocities
-    and accelerations: :func:`quintic_hermite`.
+    and accelerations: :func:`quintic_hermite`. To query the same points many times, build a
+    :class:`JointSpline` once.
 
     :param t_knots: strictly increasing knot times (s), shape (K,).
     :param p: positions at the knots, shape (K,) or (K, J).
@@ -213,12 +242,4 @@ def interpolate(t_knots: ArrayLike, p: ArrayLike, v: Optional[ArrayLike] = None,
     :returns: ``(p, v, a)`` at the queries.
     :raises ValueError: if ``a`` is given without ``v``, or the inputs are invalid.
     """
-    if v is None and a is not None:
-        raise ValueError(
-            'accelerations were given without velocities; joint_trajectory_controller has no '
-            'such spline: give velocities too, or drop the accelerations')
-    if v is None:
-        return linear(t_knots, p, t_query)
-    if a is None:
-        return cubic_hermite(t_knots, p, v, t_query)
-    return quintic_hermite(t_knots, p, v, a, t_query)
+    return JointSpline(t_knots, p, v, a)(t_query)

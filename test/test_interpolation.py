@@ -20,7 +20,8 @@ import numpy as np
 from numpy.polynomial import Polynomial
 import pytest
 
-from frogleg_ros.interpolation import cubic_hermite, interpolate, linear, quintic_hermite
+from frogleg_ros.interpolation import (cubic_hermite, interpolate, JointSpline, linear,
+                                       quintic_hermite)
 from frogleg_ros.trajectory import ANGULAR_LIMITS, breakpoint_states, plan_move, RADIAL_LIMITS
 
 KNOTS = np.array([0.0, 0.1, 0.35, 0.5, 0.9, 1.2])
@@ -217,3 +218,35 @@ def test_accelerations_without_velocities_are_rejected():
 def test_nan_query_is_rejected():
     with pytest.raises(ValueError, match='t_query contains NaN'):
         linear([0.0, 1.0], [0.0, 1.0], [0.5, math.nan])
+
+
+@pytest.mark.parametrize('kind', ['linear', 'cubic', 'quintic'])
+def test_a_spline_built_once_answers_single_queries_as_interpolate_does(kind):
+    rng = np.random.default_rng(11)
+    p, v, a = (rng.normal(size=(KNOTS.size, 2)) for _ in range(3))
+    v, a = {'linear': (None, None), 'cubic': (v, None), 'quintic': (v, a)}[kind]
+    spline = JointSpline(KNOTS, p, v, a)
+    queries = np.concatenate(([-0.5, KNOTS[0]], KNOTS, rng.uniform(-0.2, 1.5, 40), [7.0]))
+    want = interpolate(KNOTS, p, v, a, t_query=queries)
+    for i, tq in enumerate(queries):
+        got = spline(np.array([tq]))
+        for g, w in zip(got, want):
+            np.testing.assert_allclose(g[0], w[i], rtol=0, atol=1e-12)
+    assert spline.start == KNOTS[0]
+    # before the first knot: the first point's state; from the last on: its position, at rest
+    before, after = spline(np.array([-1.0])), spline(np.array([99.0]))
+    zero = np.zeros(2)
+    for got, first in zip(before, (p[0], zero if v is None else v[0],
+                                   zero if a is None else a[0])):
+        np.testing.assert_array_equal(got[0], first)
+    np.testing.assert_array_equal(after[0][0], p[-1])
+    np.testing.assert_array_equal(after[1][0], zero)
+    np.testing.assert_array_equal(after[2][0], zero)
+
+
+def test_a_single_point_spline_holds_it():
+    spline = JointSpline([0.5], [[1.0, -2.0]], [[0.3, 0.1]], [[0.0, 0.2]])
+    p, v, a = spline(np.array([0.0, 0.5, 3.0]))
+    np.testing.assert_array_equal(p, [[1.0, -2.0]] * 3)
+    np.testing.assert_array_equal(v, [[0.3, 0.1], [0.0, 0.0], [0.0, 0.0]])
+    np.testing.assert_array_equal(a, [[0.0, 0.2], [0.0, 0.0], [0.0, 0.0]])
