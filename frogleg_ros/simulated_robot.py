@@ -131,12 +131,18 @@ class InertiaTable:
         self.slopes = [(step * dm[:, 0, 0]).tolist(), (step * dm[:, 0, 1]).tolist(),
                        (step * dm[:, 1, 1]).tolist()]
         self.n = n
+        # per interval: (y0, y1, d0, d1) of m11, m12, m22 in one tuple, for one lookup a call
+        (v11, v12, v22), (s11, s12, s22) = self.values, self.slopes
+        self._rows = [(v11[i], v11[i + 1], s11[i], s11[i + 1], v12[i], v12[i + 1], s12[i],
+                       s12[i + 1], v22[i], v22[i + 1], s22[i], s22[i + 1])
+                      for i in range(n - 1)]
+        self._inv_h = 1.0 / step
 
     def __call__(self, phi: float) -> tuple[float, float, float, float, float, float]:
         """(m11, m12, m22, dm11, dm12, dm22) at phi (derivatives w.r.t. phi)."""
-        u = (phi - self.phi0) / self.h
+        u = (phi - self.phi0) * self._inv_h
         i = int(u)
-        if i < 0 or i >= self.n - 1:
+        if i < 0 or i >= self.n - 1 or u < 0.0:
             raise FloatingPointError(
                 f'phi = {phi:.4f} rad left the arm\'s modelled range [{self.phi0:.3f}, '
                 f'{self.phi_max:.3f}] rad: the simulated robot was driven out of its workspace')
@@ -145,14 +151,14 @@ class InertiaTable:
         s3 = s2 * s
         h00, h10, h01, h11 = 2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s, -2 * s3 + 3 * s2, s3 - s2
         g00, g10, g11 = 6 * s2 - 6 * s, 3 * s2 - 4 * s + 1, 3 * s2 - 2 * s
-        out = []
-        der = []
-        inv_h = 1.0 / self.h
-        for vals, slopes in zip(self.values, self.slopes):
-            y0, y1, d0, d1 = vals[i], vals[i + 1], slopes[i], slopes[i + 1]
-            out.append(h00 * y0 + h10 * d0 + h01 * y1 + h11 * d1)
-            der.append((g00 * (y0 - y1) + g10 * d0 + g11 * d1) * inv_h)
-        return out[0], out[1], out[2], der[0], der[1], der[2]
+        inv_h = self._inv_h
+        a0, a1, ad0, ad1, b0, b1, bd0, bd1, c0, c1, cd0, cd1 = self._rows[i]
+        return (h00 * a0 + h10 * ad0 + h01 * a1 + h11 * ad1,
+                h00 * b0 + h10 * bd0 + h01 * b1 + h11 * bd1,
+                h00 * c0 + h10 * cd0 + h01 * c1 + h11 * cd1,
+                (g00 * (a0 - a1) + g10 * ad0 + g11 * ad1) * inv_h,
+                (g00 * (b0 - b1) + g10 * bd0 + g11 * bd1) * inv_h,
+                (g00 * (c0 - c1) + g10 * cd0 + g11 * cd1) * inv_h)
 
 
 class _Coefficients:
@@ -330,14 +336,19 @@ class SimulatedRobot:
 
     def _measure(self, t, motor, q, v, a) -> Measurements:
         """Sensor readings from the states: kinematics of the blade reference point."""
-        phi, theta = 0.5 * (q[:, 0] - q[:, 1]), 0.5 * (q[:, 0] + q[:, 1])
-        phid, thetad = 0.5 * (v[:, 0] - v[:, 1]), 0.5 * (v[:, 0] + v[:, 1])
-        phidd, thetadd = 0.5 * (a[:, 0] - a[:, 1]), 0.5 * (a[:, 0] + a[:, 1])
-        kin = self.model._kin(phi)
-        r = kin.rw + self.params.description.blade_offset
-        # blade-frame acceleration of the point (r(phi), 0) rotating with theta
-        acc_r = kin.d2rw * phid ** 2 + kin.drw * phidd - r * thetad ** 2
-        acc_t = 2.0 * kin.drw * phid * thetad + r * thetadd
+        if t.size == 1:
+            # one sample (the realtime plant's every call): the same formulas on floats, which
+            # costs a tenth of numpy's per-call overhead on 1-element arrays
+            (q1, q2), (v1, v2), (a1, a2) = q[0].tolist(), v[0].tolist(), a[0].tolist()
+            theta = 0.5 * (q1 + q2)
+            r, acc_r, acc_t = self._blade(0.5 * (q1 - q2), 0.5 * (v1 - v2), 0.5 * (v1 + v2),
+                                          0.5 * (a1 - a2), 0.5 * (a1 + a2))
+            theta, r, acc_r, acc_t = (np.array([float(x)]) for x in (theta, r, acc_r, acc_t))
+        else:
+            theta = 0.5 * (q[:, 0] + q[:, 1])
+            r, acc_r, acc_t = self._blade(0.5 * (q[:, 0] - q[:, 1]), 0.5 * (v[:, 0] - v[:, 1]),
+                                          0.5 * (v[:, 0] + v[:, 1]), 0.5 * (a[:, 0] - a[:, 1]),
+                                          0.5 * (a[:, 0] + a[:, 1]))
         p = self.params
         if p.position_noise or p.angle_noise or p.accel_noise:
             rng = self._rng
@@ -347,3 +358,12 @@ class SimulatedRobot:
             acc_t = acc_t + p.accel_noise * rng.standard_normal(r.shape)
         return Measurements(t=t, motor=motor.copy(), retainer=q, velocity=v, r=r, theta=theta,
                             accel_radial=acc_r, accel_tangential=acc_t)
+
+    def _blade(self, phi, phid, thetad, phidd, thetadd):
+        """Blade r and its blade-frame (radial, tangential) acceleration, floats or arrays."""
+        kin = self.model._kin(phi)
+        r = kin.rw + self.params.description.blade_offset
+        # blade-frame acceleration of the point (r(phi), 0) rotating with theta
+        acc_r = kin.d2rw * phid ** 2 + kin.drw * phidd - r * thetad ** 2
+        acc_t = 2.0 * kin.drw * phid * thetad + r * thetadd
+        return r, acc_r, acc_t

@@ -350,3 +350,25 @@ def test_dynamics_is_time_invariant_and_in_equilibrium_at_rest():
 def test_nonphysical_plant_parameters_are_rejected(changes, match):
     with pytest.raises(ValueError, match=match):
         PlantParameters(**changes)
+
+
+def test_one_sample_at_a_time_reads_the_same_as_one_batch():
+    # the realtime plant runs one sample per call, on the float path of the measurements
+    rng = np.random.default_rng(8)
+    batch, single = SimulatedRobot(r=0.3), SimulatedRobot(r=0.3)
+    command = np.array(batch.motor) + np.cumsum(rng.normal(0.0, 1e-4, (300, 2)), axis=0)
+    want = batch.run(command)
+    got = [single.run(command[k:k + 1]) for k in range(len(command))]
+    # (t accumulates one period per call, so it differs in the last bits)
+    np.testing.assert_allclose(np.concatenate([m.t for m in got]), want.t, rtol=1e-12)
+    for name in ('motor', 'retainer', 'velocity', 'r', 'theta', 'accel_radial',
+                 'accel_tangential'):
+        np.testing.assert_array_equal(np.concatenate([getattr(m, name) for m in got]),
+                                      getattr(want, name), err_msg=name)
+
+
+def test_inertia_table_refuses_phi_just_below_its_range():
+    table = InertiaTable(FrogLegModel())
+    with pytest.raises(FloatingPointError, match='left the arm'):
+        table(table.phi0 - 0.5 * table.h)
+    table(table.phi0)   # its first node is inside
