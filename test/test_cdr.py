@@ -1,0 +1,136 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The Python CDR reader of JointTrajectory against rclpy's and rosbags' serializers."""
+
+from __future__ import annotations
+
+from builtin_interfaces.msg import Duration
+import numpy as np
+import pytest
+from rclpy.serialization import serialize_message
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from frogleg_ros.cdr import CdrError, read_joint_trajectory
+from frogleg_ros.messages import arrays_to_trajectory, COMMAND_JOINTS, trajectory_to_arrays
+
+FIELDS = ('positions', 'velocities', 'accelerations', 'effort')
+
+
+def random_trajectory(rng: np.random.Generator, letters: str = 'ab_é') -> JointTrajectory:
+    """Every field set, sequences of 0-3 values (so every alignment case occurs), strings of
+    ``letters`` (non-ASCII ones take two bytes in UTF-8)."""
+    msg = JointTrajectory()
+    msg.header.stamp.sec = int(rng.integers(-2**31, 2**31))
+    msg.header.stamp.nanosec = int(rng.integers(0, 10**9))
+    msg.header.frame_id = ''.join(rng.choice(list(letters), size=int(rng.integers(0, 9))))
+    msg.joint_names = [''.join(rng.choice(list(letters), size=int(rng.integers(0, 7))))
+                       for _ in range(int(rng.integers(0, 4)))]
+    points = []
+    for _ in range(int(rng.integers(0, 6))):
+        pt = JointTrajectoryPoint()
+        for name in FIELDS:
+            setattr(pt, name, rng.normal(size=int(rng.integers(0, 4))).tolist())
+        pt.time_from_start = Duration(sec=int(rng.integers(-5, 100)),
+                                      nanosec=int(rng.integers(0, 10**9)))
+        points.append(pt)
+    msg.points = points
+    return msg
+
+
+def assert_same(view, msg: JointTrajectory) -> None:
+    assert (view.header.stamp.sec, view.header.stamp.nanosec) == (msg.header.stamp.sec,
+                                                                  msg.header.stamp.nanosec)
+    assert view.header.frame_id == msg.header.frame_id
+    assert view.joint_names == list(msg.joint_names)
+    assert len(view.points) == len(msg.points)
+    for a, b in zip(view.points, msg.points):
+        for name in FIELDS:
+            assert list(getattr(a, name)) == list(getattr(b, name)), name
+        assert (a.time_from_start.sec, a.time_from_start.nanosec) == (
+            b.time_from_start.sec, b.time_from_start.nanosec)
+
+
+def test_reads_what_rclpy_serializes():
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        msg = random_trajectory(rng)
+        assert_same(read_joint_trajectory(serialize_message(msg)), msg)
+
+
+@pytest.mark.parametrize('little_endian', [True, False])
+def test_reads_both_byte_orders_as_rosbags_writes_them(little_endian):
+    typesys = pytest.importorskip('rosbags.typesys')
+    store = typesys.get_typestore(typesys.Stores.ROS2_JAZZY)
+    types = store.types
+    rng = np.random.default_rng(4)
+    for _ in range(50):
+        msg = random_trajectory(rng, 'ab_1')   # rosbags miscounts multi-byte characters
+        stamp = types['builtin_interfaces/msg/Time'](sec=msg.header.stamp.sec,
+                                                     nanosec=msg.header.stamp.nanosec)
+        header = types['std_msgs/msg/Header'](stamp=stamp, frame_id=msg.header.frame_id)
+        points = [types['trajectory_msgs/msg/JointTrajectoryPoint'](
+            **{name: np.array(getattr(pt, name), dtype=np.float64) for name in FIELDS},
+            time_from_start=types['builtin_interfaces/msg/Duration'](
+                sec=pt.time_from_start.sec, nanosec=pt.time_from_start.nanosec))
+            for pt in msg.points]
+        theirs = types['trajectory_msgs/msg/JointTrajectory'](
+            header=header, joint_names=list(msg.joint_names), points=points)
+        raw = bytes(store.serialize_cdr(theirs, 'trajectory_msgs/msg/JointTrajectory',
+                                        little_endian=little_endian))
+        assert raw[1] == (1 if little_endian else 0)
+        assert_same(read_joint_trajectory(raw), msg)
+
+
+def test_the_view_gives_the_same_arrays_as_the_message():
+    t = np.array([0.0, 0.01, 0.025, 1.5])
+    p = np.arange(8.0).reshape(4, 2)
+    msg = arrays_to_trajectory(12.5, COMMAND_JOINTS[::-1], t, p, 2 * p, 3 * p, 'frame')
+    got = trajectory_to_arrays(read_joint_trajectory(serialize_message(msg)), COMMAND_JOINTS)
+    want = trajectory_to_arrays(msg, COMMAND_JOINTS)
+    assert got.start == want.start and got.frame_id == want.frame_id == 'frame'
+    for name in 'tpva':
+        np.testing.assert_array_equal(getattr(got, name), getattr(want, name))
+
+
+@pytest.mark.parametrize('data, match', [
+    (b'', 'no encapsulation header'),
+    (b'\x01\x01\x00\x00' + bytes(16), 'no encapsulation header'),
+    (b'\x00\x0a\x00\x00' + bytes(16), 'not plain CDR'),
+    (b'\x00\x01\x00\x00' + bytes(6), 'cut short'),
+    (b'\x00\x01\x00\x00' + bytes(8) + b'\x05\x00\x00\x00ab', 'past the end'),
+    (b'\x00\x01\x00\x00' + bytes(8) + b'\x01\x00\x00\x00\x00\x00\x00\x00'
+     + b'\x00\x00\x00\x00' + b'\xff\xff\xff\x7f', 'cannot fit'),
+])
+def test_data_it_cannot_read_raises_cdr_error(data, match):
+    with pytest.raises(CdrError, match=match):
+        read_joint_trajectory(data)
+
+
+def test_a_message_cut_anywhere_raises_cdr_error():
+    rng = np.random.default_rng(5)
+    msg = random_trajectory(rng)
+    while not msg.points:
+        msg = random_trajectory(rng)
+    data = serialize_message(msg)
+    needed = len(data)
+    while needed > 4:   # rclpy pads the end; find where the message itself ends
+        try:
+            read_joint_trajectory(data[:needed - 1])
+        except CdrError:
+            break
+        needed -= 1
+    for cut in range(4, needed):
+        with pytest.raises(CdrError):
+            read_joint_trajectory(data[:cut])
