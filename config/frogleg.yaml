@@ -68,6 +68,8 @@
   ros__parameters:
     mode: realtime                  # realtime (wall-clock pace) | fast (sim time on /clock)
     real_time_factor: 0.0           # fast mode: largest speed-up while executing; 0 = unlimited
+    realtime_priority: 50           # realtime mode: SCHED_FIFO priority of the sampling thread
+                                    # (0: normal scheduling; refused, the plant warns)
     initial_r: 0.22                 # blade at rest here at start [m]
     initial_theta: 0.0              # [rad]
     # coupling_stiffness_1/2 and coupling_damping_1/2 default to robot.coupling_*; set them

@@ -24,6 +24,7 @@ a bounded ``real_time_factor``; the speed test reads the plant's own counters.
 from __future__ import annotations
 
 import math
+import os
 import time
 from typing import Callable
 
@@ -32,7 +33,7 @@ from geometry_msgs.msg import PoseStamped
 import numpy as np
 import pytest
 from rclpy.exceptions import ParameterException
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
@@ -193,6 +194,9 @@ def test_raw_layout_batches_deserialize_to_the_messages_they_stand_for():
         assert msg.header.frame_id == 'frame' and msg.name == ['a', 'bb', 'ccc']
         assert list(msg.position) == batch['position'][i].tolist()
         assert list(msg.velocity) == [] and list(msg.effort) == [7.0]
+        # one message packed field by field is the same bytes as the batch's
+        assert layout.message(int(batch['sec'][i]), int(batch['nanosec'][i]),
+                              *batch['position'][i].tolist()) == raw
 
 
 def test_plant_messages_are_exactly_the_wire_cdr_that_strict_readers_accept():
@@ -294,19 +298,24 @@ def test_realtime_mode_stamps_are_the_ros_clock_and_every_sample_is_published():
         spin_until(executor, lambda: listener.imu and listener.imu[-1][0] > end_ns,
                    'the move')
         now_ns = plant.get_clock().now().nanoseconds
-        executor.remove_node(plant)   # stop it, and let the listener drain its queues
+        plant.stop_sampling()   # let the listener drain its queues
         try:
-            counts, lag = dict(plant.published), plant.lag_summary()
-            spin_until(executor, lambda: len(listener.js) == len(listener.pose) == len(
-                listener.imu) == counts['joint_states'], 'the last samples')
+            counts, lag, last_ns = dict(plant.published), plant.lag_summary(), plant.stamp_ns
+            # the sampling thread publishes from construction on, so the listener hears
+            # every sample from the first one after it matched
+            spin_until(executor, lambda: all(m and m[-1][0] == last_ns for m in (
+                listener.js, listener.pose, listener.imu)), 'the last samples')
         finally:
             plant.destroy_node()
         js_t, pos, *_ = arrays(listener)
     assert counts['clock'] == 0
-    assert np.all(np.diff(js_t) == DT_NS) and js_t.size == counts['joint_states']
+    assert np.all(np.diff(js_t) == DT_NS)
+    assert len(listener.js) == len(listener.pose) == len(listener.imu) == js_t.size
+    first = (js_t[0] - plant.start_time_ns) // DT_NS
+    assert js_t[0] == plant.start_time_ns + first * DT_NS and first >= 1
+    assert js_t.size == counts['joint_states'] - first + 1
     # stamps follow the wall clock (the ROS clock is system time here)
     assert abs(now_ns - js_t[-1]) < 0.2e9
-    assert js_t[0] == plant.start_time_ns + DT_NS
     # loose: the listener shares the plant's executor and the CPU; the benchmark measures it
     assert lag['max'] < 1.0
     s = (js_t - cmd_start) / 1e9
@@ -531,3 +540,76 @@ def test_initial_pose_and_true_plant_parameters_are_applied():
         np.testing.assert_allclose(plant.commands.motor_at([0.0])[0], plant.robot.motor)
         assert math.isclose(MODEL.radial_position(0.5 * (plant.robot.motor[0]
                                                          - plant.robot.motor[1])), 0.40)
+
+
+# ---------------------------------------------------------------------- the sampling thread
+def _sampling_thread_id(plant: Plant, executor) -> int:
+    spin_until(executor, lambda: plant._thread is not None and plant._thread.native_id,
+               'the sampling thread to start')
+    return plant._thread.native_id
+
+
+@pytest.mark.parametrize('priority', [7, 0])
+def test_realtime_sampling_thread_runs_at_its_fifo_priority_or_says_why_not(priority):
+    with ros_graph() as (context, executor):
+        plant = make_plant(context, 'realtime', realtime_priority=priority)
+        executor.add_node(plant)
+        tid = _sampling_thread_id(plant, executor)
+        spin_until(executor, lambda: plant.samples > 10, 'samples')
+        try:
+            policy, value = os.sched_getscheduler(tid), os.sched_getparam(tid).sched_priority
+        finally:
+            plant.stop_sampling()
+            plant.stop_sampling()    # idempotent
+        assert not plant._thread.is_alive()
+        plant.destroy_node()
+    if priority == 0:   # 0 leaves the scheduling alone
+        assert policy == os.SCHED_OTHER and plant.priority_warning is None
+    elif plant.priority_warning is None:
+        assert (policy, value) == (os.SCHED_FIFO, priority)
+    else:   # no permission here (not root, no rtprio limit): normal scheduling
+        assert policy == os.SCHED_OTHER and 'realtime_priority:=0' in plant.priority_warning
+
+
+def test_refused_realtime_priority_is_a_warning_that_says_how_to_allow_it(monkeypatch):
+    def refuse(*args):
+        raise PermissionError(1, 'Operation not permitted')
+
+    monkeypatch.setattr(os, 'sched_setscheduler', refuse)
+    with ros_graph() as (context, executor):
+        plant = make_plant(context, 'realtime')
+        executor.add_node(plant)
+        spin_until(executor, lambda: plant.samples > 10, 'samples at normal priority')
+        plant.destroy_node()
+    assert 'Operation not permitted' in plant.priority_warning
+    assert 'limits.conf' in plant.priority_warning
+
+
+def test_a_failing_sampling_thread_stops_the_plant_and_keeps_its_error():
+    with ros_graph() as (context, executor):
+        plant = make_plant(context, 'realtime', realtime_priority=0)
+
+        def broken(motor):
+            raise RuntimeError('simulated fault')
+
+        plant.robot.run = broken
+        executor.add_node(plant)
+        end = time.monotonic() + TIMEOUT
+        with pytest.raises(ExternalShutdownException):   # spinning starts the thread
+            while time.monotonic() < end:
+                executor.spin_once(timeout_sec=0.01)
+        assert not context.ok(), 'the context was not shut down'
+        assert isinstance(plant.failure, RuntimeError)
+        plant.destroy_node()
+
+
+def test_command_data_that_cannot_be_read_is_refused():
+    with ros_graph() as (context, executor):
+        plant = make_plant(context, 'fast', real_time_factor=1.0)
+        listener = Listener(context=context)
+        start(executor, plant, listener)
+        listener.command.publish(b'\x00\x01\x00\x00' + b'\xff' * 6)   # cut short
+        spin_until(executor, lambda: listener.levels(DiagnosticStatus.ERROR), 'the refusal')
+        (error,) = listener.levels(DiagnosticStatus.ERROR)
+        assert not plant.commands.trajectories
+    assert 'could not be read' in error.message and 'JointTrajectory' in error.message

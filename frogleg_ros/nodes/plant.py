@@ -25,15 +25,28 @@ refused with an ERROR status and nothing is executed.
 
 Two clocks (parameter ``mode``):
 
-* ``realtime``: a steady-clock timer at the control period; sample k is due at ``t0 + k dt``
-  of wall time, and every callback simulates and publishes all samples due by then (so it
-  catches up after a late callback). Stamps are ``t0 + k dt`` on the node's ROS clock.
+* ``realtime``: a sampling thread of the node's own, apart from the executor (as
+  ros2_control runs its update loop), started when an executor first spins the node: sample
+  k is due at ``t0 + k dt`` of steady wall time, the thread sleeps until then and simulates
+  and publishes all samples due (so it catches up after a late wake-up). Stamps are
+  ``t0 + k dt`` on the node's ROS clock. Commands and parameter requests are served by
+  whatever executor spins the node, so parsing a long command does not hold up the samples.
+  The thread asks for ``SCHED_FIFO`` at ``realtime_priority`` (as ros2_control's
+  ``thread_priority``; 0: normal scheduling) and, refused, warns and runs at normal priority.
+  :meth:`Plant.stop_sampling` ends it.
 * ``fast``: simulated time starts at 0 and every sample is also published on ``/clock``; the
   other nodes run with ``use_sim_time:=true`` (the plant is the time source and refuses it).
   While no command is active or pending the simulation advances at real-time pace, so timers
   elsewhere keep running and goals can arrive; while one is, it runs up to
   ``real_time_factor`` times real time (0: as fast as it can), in batches of at most
   :data:`FAST_BATCH` samples so that commands and parameter requests are served in between.
+
+The executable (``main``) also shortens the interpreter's thread switch interval to
+:data:`SWITCH_INTERVAL`, so the sampling thread waits at most about that long for the GIL
+while a command callback runs, and in realtime mode puts the process's other threads (the
+middleware's and the executor's) at ``SCHED_FIFO`` one below ``realtime_priority``, so that
+no other process can preempt one of them while it holds a lock or the GIL the sampling thread
+waits for.
 
 Each batch of due samples is simulated by one :meth:`SimulatedRobot.run` call on the motor
 angles that :meth:`CommandExecutor.motor_at` gives for all their times at once, and published
@@ -55,7 +68,9 @@ import dataclasses
 import gc
 import math
 import os
+import struct
 import sys
+import threading
 import time
 from typing import Any
 
@@ -72,6 +87,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import JointTrajectory
 
+from frogleg_ros.cdr import CdrError, read_joint_trajectory
 from frogleg_ros.command_executor import (CommandExecutor, WORKSPACE_MARGIN,
                                           workspace_phi_limits, workspace_violation)
 from frogleg_ros.messages import COMMAND_JOINTS, MAX_POINTS, trajectory_to_arrays, TrajectoryError
@@ -82,7 +98,8 @@ from frogleg_ros.robot_description import ConfigError, PARAMETER_RANGES
 from frogleg_ros.simulated_robot import PlantParameters, SimulatedRobot
 
 __all__ = ['Plant', 'main', 'MODES', 'FAST_BATCH', 'JOINT_NAMES', 'BASE_FRAME', 'BLADE_FRAME',
-           'MAX_START_AHEAD', 'JUMP_WARNING', 'MAX_START_JUMP', 'MAX_LEAD_IN_SPEED', 'RawLayout']
+           'MAX_START_AHEAD', 'JUMP_WARNING', 'MAX_START_JUMP', 'MAX_LEAD_IN_SPEED', 'RawLayout',
+           'SWITCH_INTERVAL', 'DEFAULT_REALTIME_PRIORITY']
 
 MODES = ('realtime', 'fast')
 #: Most samples simulated per callback in fast mode before returning to the executor.
@@ -102,6 +119,11 @@ JUMP_WARNING = 1e-3
 #: somewhere else (joint_trajectory_controller's start-state tolerance plays this role).
 MAX_START_JUMP = 0.01
 MAX_LEAD_IN_SPEED = 5.0
+#: realtime mode: SCHED_FIFO priority of the sampling thread (ros2_control's default
+#: thread_priority).
+DEFAULT_REALTIME_PRIORITY = 50
+#: The executable's interpreter thread switch interval [s] (Python's default: 5 ms).
+SWITCH_INTERVAL = 2e-4
 #: Sensor topics and /clock keep this many messages (doc/interfaces.md: 1000 at 1 kHz).
 SENSOR_DEPTH = 1000
 _NS = 1_000_000_000
@@ -159,12 +181,26 @@ class RawLayout:
                                'itemsize': self.size})
         # every varying field is assigned in each batch, so the sentinels may stay in
         self.template = np.frombuffer(data, dtype=np.uint8)
+        # one message: the fields packed by struct in the order of ``fields``
+        self._data = data
+        self._packers = [(struct.Struct(f'<{count}{np.dtype(kind).char}'), offset, count)
+                         for (_, kind, count), offset in zip(fields.values(), offsets)]
 
     def batch(self, n: int) -> np.ndarray:
         """N copies of the prototype, as a structured array whose fields can be assigned."""
         out = np.empty(n, dtype=self.dtype)
         out.view(np.uint8).reshape(n, self.size)[:] = self.template
         return out
+
+    def message(self, *values) -> bytes:
+        """One serialized message, the varying fields given in the order of ``fields`` (a
+        sequence field as that many values): for one sample, cheaper than :meth:`batch`."""
+        buf = bytearray(self._data)
+        k = 0
+        for packer, offset, count in self._packers:
+            packer.pack_into(buf, offset, *values[k:k + count])
+            k += count
+        return bytes(buf)
 
     def messages(self, batch: np.ndarray) -> list[bytes]:
         """The serialized messages of a filled batch, for ``publisher.publish``."""
@@ -244,6 +280,11 @@ class Plant(ConfiguredNode):
                               'angles (joint_states) [rad]', low=0.0, high=0.1, read_only=True)
         seed = declare(self, 'seed', 0, 'seed of the noise generator', low=0,
                        high=2**31 - 1, read_only=True)
+        self._priority = declare(
+            self, 'realtime_priority', DEFAULT_REALTIME_PRIORITY, 'realtime mode: SCHED_FIFO '
+            'priority of the sampling thread, 1-99 (0: normal scheduling); without the '
+            'permission for it (root, CAP_SYS_NICE or an rtprio limit) the plant warns and '
+            'runs at normal priority', low=0, high=99, read_only=True)
         self._max_points = declare(self, 'max_points', MAX_POINTS, 'most points a command may '
                                    'have', low=1, high=10_000_000, read_only=True)
         if self.get_parameter('use_sim_time').value:
@@ -273,8 +314,10 @@ class Plant(ConfiguredNode):
         self._pub_imu = self.create_publisher(Imu, 'blade_imu', sensor_qos)
         self._pub_clock = (self.create_publisher(ClockMsg, '/clock', sensor_qos)
                            if self._fast else None)
+        # raw: read by frogleg_ros.cdr in Python, which lets the sampling thread run while it
+        # reads, where rclpy's conversion of a long message would hold the GIL for ms
         self.create_subscription(JointTrajectory, 'command', self._on_command,
-                                 QoSProfile(depth=10))
+                                 QoSProfile(depth=10), raw=True)
         self._build_messages(accel_noise)
 
         #: samples simulated and published so far (sample k has time k * control_period)
@@ -295,9 +338,24 @@ class Plant(ConfiguredNode):
         self._anchor = (self._steady0_ns, 0)
         self._pace_totals = {True: [0, 0], False: [0, 0]}   # busy -> [wall ns, samples]
         self._faults = 0
-        steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._timer = self.create_timer(dt, self._step_fast if self._fast else
-                                        self._step_realtime, clock=steady)
+        # commands arrive on the executor's thread, samples are simulated on the sampling
+        # thread (realtime mode): this guards the executor, the robot and the counters
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._timer = None
+        #: the exception that ended the sampling thread, if one did
+        self.failure: BaseException | None = None
+        #: why the sampling thread runs without its realtime priority, if it does
+        self.priority_warning: str | None = None
+        if self._fast:
+            steady = Clock(clock_type=ClockType.STEADY_TIME)
+            self._timer = self.create_timer(dt, self._step_fast, clock=steady)
+        else:
+            # the thread starts when an executor first spins the node, so that what the
+            # process does between construction and spinning (the executable's garbage
+            # collection, a test's other nodes) neither delays samples nor is a backlog
+            self._starter = self.create_timer(0.0, self._start_sampling)
         self.get_logger().info(
             f'{self.mode} mode, control period {dt * 1e3:g} ms, blade at r = {r0:g} m, '
             f'theta = {theta0:g} rad' + (f', real_time_factor {self._rtf:g}' if self._fast
@@ -347,6 +405,11 @@ class Plant(ConfiguredNode):
                 self.get_logger().info(f'real_time_factor {self._rtf:g}')
 
     # -- what tests and benchmarks look at ---------------------------------------------------
+
+    @property
+    def realtime_priority(self) -> int:
+        """The ``realtime_priority`` parameter (0: normal scheduling)."""
+        return self._priority
 
     @property
     def sim_time(self) -> float:
@@ -414,7 +477,16 @@ class Plant(ConfiguredNode):
 
     # -- commands ----------------------------------------------------------------------------
 
-    def _on_command(self, msg: JointTrajectory) -> None:
+    def _on_command(self, data: bytes) -> None:
+        try:
+            msg = read_joint_trajectory(data)
+        except CdrError as exc:   # an encoding frogleg_ros.cdr does not read: rclpy's
+            try:
+                msg = deserialize_message(data, JointTrajectory)
+            except Exception:   # noqa: BLE001 (rclpy raises several kinds for bad data)
+                self._diagnostics.refuse('command', f'its data could not be read ({exc}); '
+                                         'send a trajectory_msgs/msg/JointTrajectory')
+                return
         stamp_ns = msg.header.stamp.sec * _NS + msg.header.stamp.nanosec
         stamp = f'{msg.header.stamp.sec}.{msg.header.stamp.nanosec:09d}'
         try:
@@ -426,26 +498,11 @@ class Plant(ConfiguredNode):
         if violation:
             self._diagnostics.refuse('command', violation, command_stamp=stamp)
             return
-        if not self._started:
-            self._start_clock()
-        now = self.sim_time
-        start = now if stamp_ns == 0 else (stamp_ns - self._t0_ns) / _NS
-        if start - now > MAX_START_AHEAD:
-            self._diagnostics.refuse(
-                'command', f'header.stamp {stamp} s is {start - now:.0f} s ahead of the '
-                f'plant clock ({self.stamp_ns / _NS:.3f} s): does the sender use the plant\'s '
-                'clock (use_sim_time:=true with a fast-mode plant)?', command_stamp=stamp)
+        with self._lock:   # the sampling thread reads the executor between these lines
+            refusal, scheduled, now = self._schedule(traj, stamp_ns, stamp)
+        if refusal:
+            self._diagnostics.refuse('command', refusal, command_stamp=stamp)
             return
-        held = self.commands.motor_at(np.array([max(start, now)]))[0]
-        gap = float(np.max(np.abs(traj.p[0] - held)))
-        if gap > MAX_START_JUMP and (traj.t[0] <= 0.0 or gap / traj.t[0] > MAX_LEAD_IN_SPEED):
-            self._diagnostics.refuse(
-                'command', f'its first point is {gap:.4f} rad from the motor angles at its start '
-                f'(at most {MAX_START_JUMP:g} rad, or a lead-in slower than '
-                f'{MAX_LEAD_IN_SPEED:g} rad/s): it was planned for an arm that is elsewhere; '
-                'plan from where the arm is', command_stamp=stamp)
-            return
-        scheduled = self.commands.add(dataclasses.replace(traj, start=start), now)
         start_ns = self._t0_ns + int(round(scheduled.start * _NS))
         # start: when it is executed (ROS time); shift: how much later than its stamp
         values = dict(command_stamp=stamp, start=f'{start_ns // _NS}.{start_ns % _NS:09d}',
@@ -466,26 +523,98 @@ class Plant(ConfiguredNode):
                                    f'{scheduled.duration:.3f} s')
             self._diagnostics.ok('command accepted', **values)
 
+    def _schedule(self, traj, stamp_ns: int, stamp: str):
+        """Check a validated command against the plant's clock and motor angles and schedule
+        it (with the lock held): (refusal or None, scheduled or None, now)."""
+        if not self._started:
+            self._start_clock()
+        now = self.sim_time
+        start = now if stamp_ns == 0 else (stamp_ns - self._t0_ns) / _NS
+        if start - now > MAX_START_AHEAD:
+            return (f'header.stamp {stamp} s is {start - now:.0f} s ahead of the plant clock '
+                    f'({self.stamp_ns / _NS:.3f} s): does the sender use the plant\'s clock '
+                    '(use_sim_time:=true with a fast-mode plant)?', None, now)
+        held = self.commands.motor_at(np.array([max(start, now)]))[0]
+        gap = float(np.max(np.abs(traj.p[0] - held)))
+        if gap > MAX_START_JUMP and (traj.t[0] <= 0.0 or gap / traj.t[0] > MAX_LEAD_IN_SPEED):
+            return (f'its first point is {gap:.4f} rad from the motor angles at its start (at '
+                    f'most {MAX_START_JUMP:g} rad, or a lead-in slower than '
+                    f'{MAX_LEAD_IN_SPEED:g} rad/s): it was planned for an arm that is '
+                    'elsewhere; plan from where the arm is', None, now)
+        return None, self.commands.add(dataclasses.replace(traj, start=start), now), now
+
     # -- the clocks --------------------------------------------------------------------------
 
     def _start_clock(self) -> None:
-        """Sample k is due at the timer's k-th nominal call from now on (so a callback on time
-        finds its sample due, instead of one period later); t0 is that call's ROS time."""
+        """Sample k is due k periods from now (fast mode: from the timer's last nominal
+        call, so a callback on time finds its sample due); t0 is now on the ROS clock."""
         self._started = True
         now_ns = time.monotonic_ns()
         ros_ns = self.get_clock().now().nanoseconds
-        until = self._timer.time_until_next_call()
-        # the timer's phase: it keeps calling at creation + k * period (steady clock)
-        late = self._dt_ns - until if until is not None and 0 <= until <= self._dt_ns else 0
+        late = 0
+        if self._timer is not None:
+            until = self._timer.time_until_next_call()
+            # the timer's phase: it keeps calling at creation + k * period (steady clock)
+            late = self._dt_ns - until if until is not None and 0 <= until <= self._dt_ns else 0
         self._steady0_ns = now_ns - late
         self._anchor = (self._steady0_ns, 0)
         if not self._fast:
             self._t0_ns = ros_ns - late
 
-    def _step_realtime(self) -> None:
-        if not self._started:
-            self._start_clock()
+    def _start_sampling(self) -> None:
+        self.destroy_timer(self._starter)
+        if self._thread is None and not self._stop.is_set():
+            self._thread = threading.Thread(target=self._sample_realtime,
+                                            name=f'{self.get_name()}_sampling', daemon=True)
+            self._thread.start()
+
+    def _sample_realtime(self) -> None:
+        """The sampling thread: sleep until the next sample is due, simulate and publish
+        what is due, until :meth:`stop_sampling` or the context's shutdown."""
+        self._set_priority()
+        try:
+            while not self._stop.is_set() and self.context.ok():
+                with self._lock:
+                    if not self._started:
+                        self._start_clock()
+                    self._step_realtime()
+                    next_ns = self._steady0_ns + (self.samples + 1) * self._dt_ns
+                delay = next_ns - time.monotonic_ns()
+                if delay > 0:
+                    time.sleep(delay / _NS)
+        except BaseException as exc:   # noqa: BLE001 (reported, and it ends the node)
+            if not self.context.ok() or self._stop.is_set():
+                return   # shut down mid-batch
+            self.failure = exc
+            self.get_logger().fatal(f'the sampling thread failed, stopping the plant: '
+                                    f'{type(exc).__name__}: {exc}')
+            self.context.try_shutdown()
+
+    def _set_priority(self) -> None:
+        """SCHED_FIFO at ``realtime_priority`` for the calling thread, or a warning."""
+        if not self._priority:
             return
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self._priority))
+        except (OSError, AttributeError) as exc:
+            self.priority_warning = (
+                f'could not give the sampling thread SCHED_FIFO priority {self._priority} '
+                f'({exc}): samples may be published late while other processes load the '
+                'CPUs. Allow it (run as root, or add "<user> - rtprio 99" to '
+                '/etc/security/limits.conf and log in again), or set realtime_priority:=0 '
+                'to run at normal priority without this warning')
+            self.get_logger().warning(self.priority_warning)
+
+    def stop_sampling(self) -> None:
+        """Stop simulating and publishing (realtime mode: end the sampling thread; fast
+        mode: cancel the timer); the node stays in the graph. Idempotent."""
+        self._stop.set()
+        if self._thread is not None and self._thread is not threading.current_thread():
+            self._thread.join(timeout=5.0)
+        if self._timer is not None:
+            self._timer.cancel()
+
+    def _step_realtime(self) -> None:
         due = (time.monotonic_ns() - self._steady0_ns) // self._dt_ns
         n = due - self.samples
         if n <= 0:
@@ -504,6 +633,10 @@ class Plant(ConfiguredNode):
             self.late_samples += min(late, n)
 
     def _step_fast(self) -> None:
+        with self._lock:
+            self._step_fast_locked()
+
+    def _step_fast_locked(self) -> None:
         if not self._started:
             self._start_clock()
             return
@@ -569,6 +702,9 @@ class Plant(ConfiguredNode):
     def _publish(self, stamps_ns: np.ndarray, motor: np.ndarray, motor_velocity: np.ndarray,
                  m) -> None:
         n = stamps_ns.size
+        if n == 1 and self._pub_clock is None:
+            self._publish_one(int(stamps_ns[0]), motor, motor_velocity, m)
+            return
         sec, nsec = stamps_ns // _NS, stamps_ns % _NS
         js = self._js.batch(n)
         js['sec'], js['nanosec'] = sec, nsec
@@ -607,37 +743,85 @@ class Plant(ConfiguredNode):
         published['blade_pose'] += n
         published['blade_imu'] += n
 
+    def _publish_one(self, stamp_ns: int, motor: np.ndarray, motor_velocity: np.ndarray,
+                     m) -> None:
+        """One realtime sample: the messages of :meth:`_publish`, packed field by field."""
+        sec, nsec = divmod(stamp_ns, _NS)
+        r, theta = float(m.r[0]), float(m.theta[0])
+        half = 0.5 * theta
+        self._pub_js.publish(self._js.message(sec, nsec, *motor[0].tolist(),
+                                              *m.retainer[0].tolist(),
+                                              *motor_velocity[0].tolist(),
+                                              *m.velocity[0].tolist()))
+        self._pub_pose.publish(self._pose.message(sec, nsec, r * math.cos(theta),
+                                                  r * math.sin(theta), math.sin(half),
+                                                  math.cos(half)))
+        self._pub_imu.publish(self._imu.message(sec, nsec, float(m.accel_radial[0]),
+                                                float(m.accel_tangential[0])))
+        published = self.published
+        published['joint_states'] += 1
+        published['blade_pose'] += 1
+        published['blade_imu'] += 1
+
     def destroy_node(self) -> None:
-        """Print the summary line, then destroy the node."""
-        if getattr(self, '_timer', None) is not None:
+        """Stop sampling, print the summary line, then destroy the node."""
+        if getattr(self, '_stop', None) is not None:
+            self.stop_sampling()
             print(self.summary(), file=sys.stdout, flush=True)
         super().destroy_node()
 
 
 def _spin(node: Node) -> None:
-    """Spin with the events executor where rclpy has it (Jazzy: experimental): its 1 kHz
-    timer wakes within ~0.2 ms, where the wait-set executor's overhead makes a steady 1 kHz
-    timer miss periods (the catch-up still publishes every sample, but later).
+    """Spin with the events executor where rclpy has it (Jazzy: experimental): in fast mode
+    its 1 kHz timer wakes within ~0.2 ms, where the wait-set executor's overhead makes a
+    steady 1 kHz timer miss periods. In realtime mode the executor serves only commands and
+    parameters (the sampling thread does the rest).
 
     ``spin_once`` with a timeout, in a loop: the events executor's untimed ``spin_once``
     (what ``rclpy.spin`` calls) does not return when SIGINT/SIGTERM shut the context down.
+    A failure of the sampling thread is raised here.
     """
     # everything built so far lives as long as the process: keep it out of the cyclic
     # collector, whose full passes over it took ~10 ms (a late sample each time)
     gc.collect()
     gc.freeze()
+    sys.setswitchinterval(SWITCH_INTERVAL)
+    if node.mode == 'realtime':
+        _raise_other_threads(node.realtime_priority - 1)
     try:
         from rclpy.experimental import EventsExecutor
     except ImportError:
         rclpy.spin(node)
+    else:
+        executor = EventsExecutor(context=node.context)
+        executor.add_node(node)
+        try:
+            while node.context.ok():
+                executor.spin_once(timeout_sec=0.1)
+        finally:
+            executor.remove_node(node)
+    if node.failure is not None:
+        raise node.failure
+
+
+def _raise_other_threads(priority: int) -> None:
+    """The executable in realtime mode: SCHED_FIFO at ``priority`` for every thread of the
+    process so far (the middleware's, and the main thread, whose threads inherit it).
+
+    The sampling thread shares the GIL with the main thread and the middleware's locks with
+    its threads; one of them preempted by another process while it holds either would hold up
+    a sample for a scheduler slice (measured: 1.8k of 60k samples later than 2 ms with two CPU
+    hogs running, none with this). The plant's threads together use about half a core, so
+    they cannot starve the machine (and the kernel keeps 5 % for normal threads). Refused,
+    the sampling thread's warning says how to allow it.
+    """
+    if priority < 1:
         return
-    executor = EventsExecutor(context=node.context)
-    executor.add_node(node)
-    try:
-        while node.context.ok():
-            executor.spin_once(timeout_sec=0.1)
-    finally:
-        executor.remove_node(node)
+    for tid in os.listdir('/proc/self/task'):
+        try:
+            os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(priority))
+        except (OSError, AttributeError, ValueError):
+            return
 
 
 def main(args: list[str] | None = None) -> None:
