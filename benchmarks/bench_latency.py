@@ -75,6 +75,11 @@ def main() -> None:
             if time.monotonic() > deadline:
                 raise SystemExit('nodes did not come up')
             ex.spin_once(timeout_sec=0.05)
+        # matched here is not yet matched there: the compensator's command writer can take
+        # 1-2 s to discover this subscriber, and a command sent before that is lost
+        settle = time.monotonic() + 3.0
+        while time.monotonic() < settle:
+            ex.spin_once(timeout_sec=0.05)
         lat = []
         points = []
         for i in range(opts.goals + 2):
