@@ -45,7 +45,7 @@ workspace before it is accepted.
 from __future__ import annotations
 
 import bisect
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 import math
 
 import numpy as np
@@ -95,6 +95,8 @@ class ScheduledTrajectory:
     a: NDArray[np.float64] | None
     source: TrajectoryArrays
     jump: float = 0.0
+    #: the interpolation of (t, p, v, a), built on construction unless given
+    spline: JointSpline | None = field(default=None, repr=False)
 
     @property
     def end(self) -> float:
@@ -107,12 +109,12 @@ class ScheduledTrajectory:
         return float(self.t[-1])
 
     def __post_init__(self) -> None:
-        # built once: every sample queries it
-        object.__setattr__(self, '_spline', JointSpline(self.t, self.p, self.v, self.a))
+        if self.spline is None:   # built once: every sample queries it
+            object.__setattr__(self, 'spline', JointSpline(self.t, self.p, self.v, self.a))
 
     def state(self, s: NDArray[np.float64]) -> _State:
         """Interpolated (p, v, a) at times ``s`` from the start (``s >= 0``), shape (N, J)."""
-        return self._spline(s)
+        return self.spline(s)
 
 
 class CommandExecutor:
@@ -157,13 +159,17 @@ class CommandExecutor:
 
     # -- commands ----------------------------------------------------------------------------
 
-    def add(self, trajectory: TrajectoryArrays, now: float) -> ScheduledTrajectory:
+    def add(self, trajectory: TrajectoryArrays, now: float,
+            spline: JointSpline | None = None) -> ScheduledTrajectory:
         """Schedule a validated trajectory.
 
         :param trajectory: from :func:`frogleg_ros.messages.trajectory_to_arrays`, with
             ``start`` in this executor's time base [s].
         :param now: the arrival time [s]: a start before it is moved to it (flagged
             ``shifted``).
+        :param spline: ``JointSpline(t, p, v, a)`` of the trajectory's own points, if the
+            caller built it already (the plant does, before taking its lock): used as it is
+            when the trajectory needs no lead-in.
         :returns: the trajectory as scheduled.
         :raises ValueError: if the arrays do not fit this executor's joints or are not a
             valid trajectory.
@@ -179,8 +185,10 @@ class CommandExecutor:
             raise ValueError(f'start {trajectory.start!r} s and now {now!r} s must be finite')
         shifted = trajectory.start < now
         start = float(now if shifted else trajectory.start)
+        if spline is None:
+            spline = JointSpline(t, p, trajectory.v, trajectory.a)
         placeholder = ScheduledTrajectory(start, float(trajectory.start), shifted, t, p,
-                                          trajectory.v, trajectory.a, trajectory)
+                                          trajectory.v, trajectory.a, trajectory, spline=spline)
         i = bisect.bisect_left(self._starts, start)
         if i < len(self._starts) and self._starts[i] == start:
             del self._trajectories[i], self._starts[i]   # same start: the newer one wins
@@ -269,15 +277,17 @@ class CommandExecutor:
         a = None if src.a is None or v is None else np.asarray(src.a, dtype=np.float64)
         p0, v0, a0 = self._state_before(i, traj.start)
         jump = 0.0
+        spline = None
         if t[0] > 0.0:
             t = np.concatenate(([0.0], t))
             p = np.vstack((p0, p))
             v = None if v is None else np.vstack((v0, v))
             a = None if a is None else np.vstack((a0, a))
-        else:
+        else:   # its own points, so its own spline
             jump = float(np.max(np.abs(p[0] - p0)))
+            spline = traj.spline
         return ScheduledTrajectory(traj.start, traj.requested_start, traj.shifted, t, p, v, a,
-                                   src, jump)
+                                   src, jump, spline)
 
 
 def workspace_phi_limits(model: FrogLegModel, margin: float = WORKSPACE_MARGIN,

@@ -90,6 +90,7 @@ from trajectory_msgs.msg import JointTrajectory
 from frogleg_ros.cdr import CdrError, read_joint_trajectory
 from frogleg_ros.command_executor import (CommandExecutor, WORKSPACE_MARGIN,
                                           workspace_phi_limits, workspace_violation)
+from frogleg_ros.interpolation import JointSpline
 from frogleg_ros.messages import COMMAND_JOINTS, MAX_POINTS, trajectory_to_arrays, TrajectoryError
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.nodes.common import (ChoiceValidator, ConfiguredNode, declare,
@@ -498,8 +499,9 @@ class Plant(ConfiguredNode):
         if violation:
             self._diagnostics.refuse('command', violation, command_stamp=stamp)
             return
+        spline = JointSpline(traj.t, traj.p, traj.v, traj.a)   # the costly part, unlocked
         with self._lock:   # the sampling thread reads the executor between these lines
-            refusal, scheduled, now = self._schedule(traj, stamp_ns, stamp)
+            refusal, scheduled, now = self._schedule(traj, stamp_ns, stamp, spline)
         if refusal:
             self._diagnostics.refuse('command', refusal, command_stamp=stamp)
             return
@@ -523,7 +525,7 @@ class Plant(ConfiguredNode):
                                    f'{scheduled.duration:.3f} s')
             self._diagnostics.ok('command accepted', **values)
 
-    def _schedule(self, traj, stamp_ns: int, stamp: str):
+    def _schedule(self, traj, stamp_ns: int, stamp: str, spline: JointSpline):
         """Check a validated command against the plant's clock and motor angles and schedule
         it (with the lock held): (refusal or None, scheduled or None, now)."""
         if not self._started:
@@ -541,7 +543,8 @@ class Plant(ConfiguredNode):
                     f'most {MAX_START_JUMP:g} rad, or a lead-in slower than '
                     f'{MAX_LEAD_IN_SPEED:g} rad/s): it was planned for an arm that is '
                     'elsewhere; plan from where the arm is', None, now)
-        return None, self.commands.add(dataclasses.replace(traj, start=start), now), now
+        return (None, self.commands.add(dataclasses.replace(traj, start=start), now, spline),
+                now)
 
     # -- the clocks --------------------------------------------------------------------------
 
