@@ -613,3 +613,26 @@ def test_command_data_that_cannot_be_read_is_refused():
         (error,) = listener.levels(DiagnosticStatus.ERROR)
         assert not plant.commands.trajectories
     assert 'could not be read' in error.message and 'JointTrajectory' in error.message
+
+
+def test_a_plant_that_cannot_keep_up_still_publishes_every_sample_and_says_so():
+    with ros_graph() as (context, executor):
+        plant = make_plant(context, 'realtime', realtime_priority=0)
+        run = plant.robot.run
+
+        def slow(motor):   # 1.5 periods of work per call, whatever the batch
+            time.sleep(1.5 * DT)
+            return run(motor)
+
+        plant.robot.run = slow
+        listener = Listener(context=context)
+        start(executor, plant, listener)
+        spin_until(executor, lambda: plant.behind_warning is not None, 'the warning')
+        plant.stop_sampling()
+        last_ns = plant.stamp_ns
+        spin_until(executor, lambda: listener.js and listener.js[-1][0] == last_ns,
+                   'the last sample')
+        plant.destroy_node()
+    js_t = np.array([m[0] for m in listener.js])
+    assert np.all(np.diff(js_t) == DT_NS)   # late, in batches, but none missing
+    assert 'cannot keep up with control_period 1 ms' in plant.behind_warning

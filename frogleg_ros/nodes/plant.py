@@ -100,7 +100,7 @@ from frogleg_ros.simulated_robot import PlantParameters, SimulatedRobot
 
 __all__ = ['Plant', 'main', 'MODES', 'FAST_BATCH', 'JOINT_NAMES', 'BASE_FRAME', 'BLADE_FRAME',
            'MAX_START_AHEAD', 'JUMP_WARNING', 'MAX_START_JUMP', 'MAX_LEAD_IN_SPEED', 'RawLayout',
-           'SWITCH_INTERVAL', 'DEFAULT_REALTIME_PRIORITY']
+           'SWITCH_INTERVAL', 'DEFAULT_REALTIME_PRIORITY', 'MAX_BEHIND']
 
 MODES = ('realtime', 'fast')
 #: Most samples simulated per callback in fast mode before returning to the executor.
@@ -120,6 +120,10 @@ JUMP_WARNING = 1e-3
 #: somewhere else (joint_trajectory_controller's start-state tolerance plays this role).
 MAX_START_JUMP = 0.01
 MAX_LEAD_IN_SPEED = 5.0
+#: realtime mode: after this many samples in a row found due at once (the machine cannot
+#: keep up), the sampling thread sleeps one period anyway, so that at SCHED_FIFO it cannot
+#: take a CPU from every other thread.
+MAX_BEHIND = 100
 #: realtime mode: SCHED_FIFO priority of the sampling thread (ros2_control's default
 #: thread_priority).
 DEFAULT_REALTIME_PRIORITY = 50
@@ -349,6 +353,8 @@ class Plant(ConfiguredNode):
         self.failure: BaseException | None = None
         #: why the sampling thread runs without its realtime priority, if it does
         self.priority_warning: str | None = None
+        #: set once if the sampling thread could not keep up with the control period
+        self.behind_warning: str | None = None
         if self._fast:
             steady = Clock(clock_type=ClockType.STEADY_TIME)
             self._timer = self.create_timer(dt, self._step_fast, clock=steady)
@@ -575,6 +581,7 @@ class Plant(ConfiguredNode):
         """The sampling thread: sleep until the next sample is due, simulate and publish
         what is due, until :meth:`stop_sampling` or the context's shutdown."""
         self._set_priority()
+        behind = 0   # iterations in a row that found the next sample already due
         try:
             while not self._stop.is_set() and self.context.ok():
                 with self._lock:
@@ -584,7 +591,17 @@ class Plant(ConfiguredNode):
                     next_ns = self._steady0_ns + (self.samples + 1) * self._dt_ns
                 delay = next_ns - time.monotonic_ns()
                 if delay > 0:
+                    behind = 0
                     time.sleep(delay / _NS)
+                    continue
+                behind += 1
+                if behind >= MAX_BEHIND:
+                    # a machine too slow for the control period: give the CPU back for a
+                    # period (a SCHED_FIFO thread that never sleeps starves the others); the
+                    # next iteration catches up in one batch
+                    behind = 0
+                    self._warn_behind()
+                    time.sleep(self._dt_ns / _NS)
         except BaseException as exc:   # noqa: BLE001 (reported, and it ends the node)
             if not self.context.ok() or self._stop.is_set():
                 return   # shut down mid-batch
@@ -592,6 +609,15 @@ class Plant(ConfiguredNode):
             self.get_logger().fatal(f'the sampling thread failed, stopping the plant: '
                                     f'{type(exc).__name__}: {exc}')
             self.context.try_shutdown()
+
+    def _warn_behind(self) -> None:
+        if self.behind_warning is None:
+            self.behind_warning = (
+                f'the plant cannot keep up with control_period {self._dt_ns / 1e6:g} ms: '
+                f'{MAX_BEHIND} samples in a row were due before the previous one was out; '
+                'samples are published late, in batches. Use a longer control_period, or '
+                'mode:=fast')
+            self.get_logger().warning(self.behind_warning)
 
     def _set_priority(self) -> None:
         """SCHED_FIFO at ``realtime_priority`` for the calling thread, or a warning."""
