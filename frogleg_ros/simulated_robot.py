@@ -127,12 +127,11 @@ class InertiaTable:
         grid = self.phi0 + step * np.arange(n)
         m = model.inertia_matrix_phi(grid)
         dm = model.inertia_matrix_derivative(grid)
-        self.values = [m[:, 0, 0].tolist(), m[:, 0, 1].tolist(), m[:, 1, 1].tolist()]
-        self.slopes = [(step * dm[:, 0, 0]).tolist(), (step * dm[:, 0, 1]).tolist(),
-                       (step * dm[:, 1, 1]).tolist()]
         self.n = n
-        # per interval: (y0, y1, d0, d1) of m11, m12, m22 in one tuple, for one lookup a call
-        (v11, v12, v22), (s11, s12, s22) = self.values, self.slopes
+        # node values and slopes (per step) of m11, m12, m22; per interval, (y0, y1, d0, d1)
+        # of the three in one tuple, for one lookup a call
+        v11, v12, v22 = (m[:, i, j].tolist() for i, j in ((0, 0), (0, 1), (1, 1)))
+        s11, s12, s22 = ((step * dm[:, i, j]).tolist() for i, j in ((0, 0), (0, 1), (1, 1)))
         self._rows = [(v11[i], v11[i + 1], s11[i], s11[i + 1], v12[i], v12[i + 1], s12[i],
                        s12[i + 1], v22[i], v22[i + 1], s22[i], s22[i + 1])
                       for i in range(n - 1)]
