@@ -51,7 +51,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from frogleg_ros.interpolation import interpolate, JointSpline
+from frogleg_ros.interpolation import JointSpline
 from frogleg_ros.messages import TrajectoryArrays
 from frogleg_ros.model import FrogLegModel
 
@@ -312,7 +312,8 @@ def workspace_phi_limits(model: FrogLegModel, margin: float = WORKSPACE_MARGIN,
 
 
 def workspace_violation(trajectory: TrajectoryArrays, phi_limits: tuple[float, float],
-                        model: FrogLegModel | None = None, dt: float = 0.001) -> str | None:
+                        model: FrogLegModel | None = None, dt: float = 0.001,
+                        spline: JointSpline | None = None) -> str | None:
     """Check that a motor command keeps phi = (m1 - m2)/2 within ``phi_limits``.
 
     The interpolated command is checked at its points and every ``dt`` in between (the
@@ -324,6 +325,7 @@ def workspace_violation(trajectory: TrajectoryArrays, phi_limits: tuple[float, f
     :param trajectory: motor trajectory, joints (motor_1, motor_2).
     :param phi_limits: (low, high) [rad], from :func:`workspace_phi_limits`.
     :param model: to state the violation in blade radius r (optional).
+    :param spline: ``JointSpline(t, p, v, a)`` of the trajectory, if the caller has it.
     :returns: None if it stays inside, else what is wrong, for the refusal message.
     """
     t = np.asarray(trajectory.t, dtype=np.float64)
@@ -335,7 +337,9 @@ def workspace_violation(trajectory: TrajectoryArrays, phi_limits: tuple[float, f
         fractions = np.arange(1, _SEGMENT_SAMPLES + 1) / (_SEGMENT_SAMPLES + 1)
         inner = t[:-1, None] + np.diff(t)[:, None] * fractions[None, :]
         samples = np.concatenate((t, inner.ravel()))
-    p, _, _ = interpolate(t, trajectory.p, trajectory.v, trajectory.a, t_query=samples)
+    if spline is None:
+        spline = JointSpline(t, trajectory.p, trajectory.v, trajectory.a)
+    p, _, _ = spline(samples)
     phi = 0.5 * (p[:, 0] - p[:, 1])
     low, high = phi_limits
     bad = (phi < low) | (phi > high)

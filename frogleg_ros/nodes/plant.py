@@ -501,11 +501,12 @@ class Plant(ConfiguredNode):
         except TrajectoryError as exc:
             self._diagnostics.refuse('command', str(exc), command_stamp=stamp)
             return
-        violation = workspace_violation(traj, self._phi_limits, self.model, self._dt)
+        # the costly part, built once for the check and the executor, before the lock
+        spline = JointSpline(traj.t, traj.p, traj.v, traj.a)
+        violation = workspace_violation(traj, self._phi_limits, self.model, self._dt, spline)
         if violation:
             self._diagnostics.refuse('command', violation, command_stamp=stamp)
             return
-        spline = JointSpline(traj.t, traj.p, traj.v, traj.a)   # the costly part, unlocked
         with self._lock:   # the sampling thread reads the executor between these lines
             refusal, scheduled, now = self._schedule(traj, stamp_ns, stamp, spline)
         if refusal:
