@@ -742,8 +742,7 @@ class Plant(ConfiguredNode):
         js['velocity'][:, :2], js['velocity'][:, 2:] = motor_velocity, m.velocity
         pose = self._pose.batch(n)
         pose['sec'], pose['nanosec'] = sec, nsec
-        pose['x'], pose['y'] = m.r * np.cos(m.theta), m.r * np.sin(m.theta)
-        pose['qz'], pose['qw'] = np.sin(0.5 * m.theta), np.cos(0.5 * m.theta)
+        pose['x'], pose['y'], pose['qz'], pose['qw'] = _planar_pose(m.r, m.theta)
         imu = self._imu.batch(n)
         imu['sec'], imu['nanosec'] = sec, nsec
         imu['ax'], imu['ay'] = m.accel_radial, m.accel_tangential
@@ -777,15 +776,12 @@ class Plant(ConfiguredNode):
                      m) -> None:
         """One realtime sample: the messages of :meth:`_publish`, packed field by field."""
         sec, nsec = divmod(stamp_ns, _NS)
-        r, theta = float(m.r[0]), float(m.theta[0])
-        half = 0.5 * theta
         self._pub_js.publish(self._js.message(sec, nsec, *motor[0].tolist(),
                                               *m.retainer[0].tolist(),
                                               *motor_velocity[0].tolist(),
                                               *m.velocity[0].tolist()))
-        self._pub_pose.publish(self._pose.message(sec, nsec, r * math.cos(theta),
-                                                  r * math.sin(theta), math.sin(half),
-                                                  math.cos(half)))
+        self._pub_pose.publish(self._pose.message(
+            sec, nsec, *_planar_pose(float(m.r[0]), float(m.theta[0]))))
         self._pub_imu.publish(self._imu.message(sec, nsec, float(m.accel_radial[0]),
                                                 float(m.accel_tangential[0])))
         published = self.published
@@ -799,6 +795,13 @@ class Plant(ConfiguredNode):
             self.stop_sampling()
             print(self.summary(), file=sys.stdout, flush=True)
         super().destroy_node()
+
+
+def _planar_pose(r, theta):
+    """blade_pose's (x, y, qz, qw): the blade at radius r, direction theta (yaw), in
+    frogleg_base; floats or arrays."""
+    half = 0.5 * theta
+    return r * np.cos(theta), r * np.sin(theta), np.sin(half), np.cos(half)
 
 
 def _spin(node: Node) -> None:
