@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """In-process ROS graphs for the node tests: a fresh context and executor per test, bounded
-spinning, and teardown of every node (../shared/STYLE.md, item 10)."""
+spinning, and teardown of every node (README, Development)."""
 
 from contextlib import contextmanager
 import time

@@ -14,18 +14,18 @@
 
 """Tests for frogleg_ros.bag: rosbag2 (Jazzy) MCAP bags written and read without rosbag2.
 
-Bags are checked by ../shared/tools/check_bag.py and read back by independent readers (mcap's
-own reader and rosbags). The CDR payloads are the bytes rclpy puts on the wire, taken from a raw
+Bags are checked by bag_checks.check_bag and read back by independent readers (mcap's own
+reader and rosbags). The CDR payloads are the bytes rclpy puts on the wire, taken from a raw
 subscription: ``rclpy.serialization.serialize_message`` pads its output, which rosbags (and so
-check_bag.py) rejects as trailing bytes.
+check_bag) rejects as trailing bytes.
 """
 
 from pathlib import Path
+import re
 import shutil
-import subprocess
-import sys
 import time
 
+from bag_checks import check_bag, main as bag_checks_main, plain
 from geometry_msgs.msg import PoseStamped
 from mcap.reader import make_reader
 from mcap.records import Message
@@ -45,8 +45,6 @@ from frogleg_ros.bag import (BagError, BagReader, BagWriter, INFINITE_DURATION_N
                              message_definition, normalize_qos_profiles, qos_profile_dict,
                              type_description_hash)
 
-REPO_ROOT = Path(__file__).resolve().parent.parent
-CHECK_BAG = REPO_ROOT.parent / 'shared' / 'tools' / 'check_bag.py'
 N_MESSAGES = 50
 SPIN_TIMEOUT = 10.0  # s, upper bound of every wait on the ROS graph
 
@@ -107,12 +105,6 @@ def payloads() -> dict[str, list[bytes]]:
             BLADE_POSE: wire_cdr([make_pose(i) for i in range(N_MESSAGES)], BLADE_POSE)}
 
 
-def run_check_bag(path: Path) -> subprocess.CompletedProcess:
-    assert CHECK_BAG.is_file(), f'{CHECK_BAG} missing: CI keeps ../shared beside the clone'
-    return subprocess.run([sys.executable, str(CHECK_BAG), str(path)], capture_output=True,
-                          text=True, timeout=120)
-
-
 def write_sample_bag(path: Path, payloads: dict[str, list[bytes]], **kwargs) -> BagWriter:
     """Two topics, interleaved, 10 ms apart from t = 1000 s; returns the closed writer."""
     t0 = 1000 * 10**9
@@ -169,9 +161,18 @@ def test_bag_passes_check_bag_and_reads_back_byte_identical(tmp_path, payloads, 
     bag = write_sample_bag(tmp_path / 'bag', payloads, compression=compression,
                            chunk_size=4096)  # several chunks
     assert bag.mcap_path == tmp_path / 'bag' / 'bag_0.mcap'
-    result = run_check_bag(tmp_path / 'bag')
-    assert result.returncode == 0, result.stdout + result.stderr
-    assert 'RESULT: OK (0 violations, 0 warnings)' in result.stdout
+    checked = check_bag(tmp_path / 'bag')
+    assert {name: (t.type, t.message_count) for name, t in checked.topics.items()} == {
+        JOINT_STATES: (JS_TYPE, N_MESSAGES), BLADE_POSE: (POSE_TYPE, N_MESSAGES)}
+    # rosbags decodes the stored CDR back to the messages that were published
+    assert [plain(m) for m in checked.topics[JOINT_STATES].messages] == [
+        plain(make_joint_state(i)) for i in range(N_MESSAGES)]
+    assert [plain(m) for m in checked.topics[BLADE_POSE].messages] == [
+        plain(make_pose(i)) for i in range(N_MESSAGES)]
+    assert checked.topics[BLADE_POSE].offered_qos_profiles == [
+        qos_profile_dict(reliability='best_effort')]
+    assert (checked.start_ns, checked.end_ns) == (
+        1000 * 10**9, 1000 * 10**9 + 10_000_000 * (N_MESSAGES - 1) + 5_000_000)
 
     reader = BagReader(tmp_path / 'bag')
     assert {name: (t.type, t.message_count) for name, t in reader.topics.items()} == {
@@ -197,6 +198,82 @@ def test_bag_passes_check_bag_and_reads_back_byte_identical(tmp_path, payloads, 
         assert rosbags_reader.message_count == 2 * N_MESSAGES
         got = [(c.topic, c.msgtype, t, bytes(d)) for c, t, d in rosbags_reader.messages()]
     assert sorted(got, key=lambda m: m[2]) == ours
+
+
+def edit_metadata(bag: Path, edit) -> None:
+    """Apply ``edit`` to the rosbag2_bagfile_information of ``bag``'s metadata.yaml."""
+    path = bag / 'metadata.yaml'
+    info = yaml.safe_load(path.read_text())
+    edit(info['rosbag2_bagfile_information'])
+    path.write_text(yaml.safe_dump(info))
+
+
+def topic_entry(info: dict, topic: str) -> dict:
+    (entry,) = [t for t in info['topics_with_message_count']
+                if t['topic_metadata']['name'] == topic]
+    return entry
+
+
+BREAKAGES = {
+    'truncated': (lambda bag: (bag / 'bag_0.mcap').write_bytes(
+        (bag / 'bag_0.mcap').read_bytes()[:-100]), 'not finalized'),
+    'topic count': (lambda bag: edit_metadata(bag, lambda info: topic_entry(
+        info, BLADE_POSE).update(message_count=N_MESSAGES + 1)),
+        f'topic /blade_pose: message_count {N_MESSAGES + 1}, the files hold {N_MESSAGES}'),
+    'total count': (lambda bag: edit_metadata(bag, lambda info: info.update(message_count=3)),
+                    'message_count 3, the files hold 100'),
+    'missing topic': (lambda bag: edit_metadata(bag, lambda info: info.update(
+        topics_with_message_count=info['topics_with_message_count'][:1])), 'topics'),
+    'type': (lambda bag: edit_metadata(bag, lambda info: topic_entry(
+        info, JOINT_STATES)['topic_metadata'].update(type=POSE_TYPE)), 'type geometry_msgs'),
+    'qos': (lambda bag: edit_metadata(bag, lambda info: topic_entry(
+        info, JOINT_STATES)['topic_metadata']['offered_qos_profiles'][0].update(
+            reliability='best_effort')), 'offered_qos_profiles differ'),
+    'start': (lambda bag: edit_metadata(bag, lambda info: info['starting_time'].update(
+        nanoseconds_since_epoch=0)), 'starting_time is not the first log time'),
+    'duration': (lambda bag: edit_metadata(bag, lambda info: info['files'][0]['duration'].update(
+        nanoseconds=1)), 'bag_0.mcap duration'),
+    'files list': (lambda bag: edit_metadata(bag, lambda info: info.update(
+        relative_file_paths=['other_0.mcap'])), 'relative_file_paths'),
+    'no metadata': (lambda bag: (bag / 'metadata.yaml').unlink(), 'no metadata.yaml'),
+}
+
+
+@pytest.mark.parametrize('breakage', list(BREAKAGES))
+def test_check_bag_finds_a_bag_that_disagrees_with_its_metadata(tmp_path, payloads, breakage):
+    write_sample_bag(tmp_path / 'bag', payloads)
+    check_bag(tmp_path / 'bag')
+    damage, complaint = BREAKAGES[breakage]
+    damage(tmp_path / 'bag')
+    with pytest.raises(AssertionError, match=re.escape(complaint)):
+        check_bag(tmp_path / 'bag')
+
+
+def test_check_bag_finds_padded_cdr_and_time_going_back(tmp_path, payloads):
+    with BagWriter(tmp_path / 'padded') as bag:
+        bag.add_topic(JOINT_STATES, JS_TYPE)
+        bag.write(JOINT_STATES, 1, payloads[JOINT_STATES][0] + bytes(8))
+    with pytest.raises(AssertionError, match='does not decode as sensor_msgs/msg/JointState'):
+        check_bag(tmp_path / 'padded')
+    with BagWriter(tmp_path / 'back') as bag:
+        bag.add_topic(JOINT_STATES, JS_TYPE)
+        bag.write(JOINT_STATES, 2, payloads[JOINT_STATES][0])
+        bag.write(JOINT_STATES, 1, payloads[JOINT_STATES][1])
+    with pytest.raises(AssertionError, match='log time goes back from 2 to 1 ns'):
+        check_bag(tmp_path / 'back')
+
+
+def test_bag_checks_command_prints_each_topic_or_the_rule_broken(tmp_path, payloads, capsys):
+    write_sample_bag(tmp_path / 'bag', payloads)
+    assert bag_checks_main([str(tmp_path / 'bag')]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith(f'OK {tmp_path / "bag"}: {2 * N_MESSAGES} messages')
+    assert f'{BLADE_POSE} ' in out and f'{JS_TYPE} ' in out
+    (tmp_path / 'bag' / 'metadata.yaml').unlink()
+    assert bag_checks_main([str(tmp_path / 'bag')]) == 1
+    out = capsys.readouterr().out
+    assert out.startswith('FAIL ') and 'no metadata.yaml' in out
+    assert bag_checks_main([]) == 2
 
 
 def test_metadata_yaml_is_rosbag2_version_9(tmp_path, payloads):
@@ -299,8 +376,7 @@ def test_writer_refuses_non_empty_directory_and_accepts_empty_one(tmp_path):
     (tmp_path / 'empty').mkdir()
     with BagWriter(tmp_path / 'empty') as bag:
         bag.add_topic(JOINT_STATES, JS_TYPE)
-    result = run_check_bag(tmp_path / 'empty')
-    assert result.returncode == 0, result.stdout + result.stderr
+    assert check_bag(tmp_path / 'empty').topics[JOINT_STATES].message_count == 0
     assert BagReader(tmp_path / 'empty').topics[JOINT_STATES].message_count == 0
 
 
@@ -334,8 +410,8 @@ def test_reader_returns_log_time_order_across_overlapping_chunks(tmp_path, paylo
             bag.write(JOINT_STATES, 2 * i, payloads[JOINT_STATES][i])
         for i in range(N_MESSAGES):
             bag.write(BLADE_POSE, 2 * i + 1, payloads[BLADE_POSE][i])
-    result = run_check_bag(tmp_path / 'bag')
-    assert result.returncode == 0, result.stdout + result.stderr
+    checked = check_bag(tmp_path / 'bag')
+    assert checked.topics[BLADE_POSE].log_times == list(range(1, 2 * N_MESSAGES, 2))
     for path in (tmp_path / 'bag', bag.mcap_path):
         messages = list(BagReader(path).messages())
         assert [m[2] for m in messages] == list(range(2 * N_MESSAGES))

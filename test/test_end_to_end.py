@@ -16,8 +16,8 @@
 
 plant (fast mode, /clock), recorder, trajectory_generator and compensator each in a process
 under a namespace of this test's own; the test sends goals, waits for the moves to end on the
-simulated clock, stops everything with SIGINT, checks the bag with the independent checker and
-reads Table 2 back from it with the report tool.
+simulated clock, stops everything with SIGINT, checks the bag with the independent checker
+(bag_checks) and reads Table 2 back from it with the report tool.
 """
 
 import json
@@ -28,6 +28,7 @@ import subprocess
 import sys
 import time
 
+from bag_checks import check_bag
 from geometry_msgs.msg import PoseStamped
 import pytest
 import rclpy
@@ -42,7 +43,6 @@ from frogleg_ros.tools.report import main as report_main
 from frogleg_ros.tools.run_suite import write_overrides
 
 ROOT = Path(__file__).resolve().parent.parent
-CHECK_BAG = ROOT.parent / 'shared' / 'tools' / 'check_bag.py'
 CONFIG = ROOT / 'config' / 'frogleg.yaml'
 
 
@@ -130,10 +130,7 @@ def test_goals_through_the_node_processes_are_recorded_and_reported(tmp_path, ca
                 p.kill()
     assert procs['recorder'].returncode == 0, (tmp_path / 'recorder.log').read_text()
     assert len(refs) == 2 and len(cmds) == 2
-    if CHECK_BAG.is_file():
-        res = subprocess.run([sys.executable, str(CHECK_BAG), str(bag)], capture_output=True,
-                             text=True)
-        assert res.returncode == 0, res.stdout + res.stderr
+    check_bag(bag)
     capsys.readouterr()
     assert report_main([str(bag), '--json']) == 0
     out = json.loads(capsys.readouterr().out)

@@ -17,11 +17,9 @@ and uncompensated, 220 -> 580 mm) that the checker, report and replay all take."
 
 import json
 from pathlib import Path
-import subprocess
-import sys
 import time
 
-import pytest
+from bag_checks import check_bag
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
@@ -34,15 +32,13 @@ from frogleg_ros.tools.report import main as report_main
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / 'bags' / 'example'
-CHECK_BAG = ROOT.parent / 'shared' / 'tools' / 'check_bag.py'
 
 
 def test_example_bag_passes_the_independent_checker():
-    if not CHECK_BAG.is_file():
-        pytest.skip(f'{CHECK_BAG} is not here (it lives in ../shared beside the checkout)')
-    res = subprocess.run([sys.executable, str(CHECK_BAG), str(EXAMPLE)], capture_output=True,
-                         text=True)
-    assert res.returncode == 0, res.stdout + res.stderr
+    checked = check_bag(EXAMPLE)
+    assert {name: topic.message_count for name, topic in checked.topics.items()} == {
+        name: topic.message_count for name, topic in BagReader(EXAMPLE).topics.items()}
+    assert checked.topics['/goal'].message_count == 3
 
 
 def test_report_reads_table_2_from_the_example_bag(capsys):

@@ -30,6 +30,7 @@ import sys
 import time
 from typing import Callable, Iterator
 
+from bag_checks import check_bag, plain
 from geometry_msgs.msg import PoseStamped
 from mcap.records import Message
 from mcap.stream_reader import StreamReader
@@ -56,7 +57,6 @@ from frogleg_ros.nodes.replay import (MIN_PUBLISHER_DEPTH, publisher_qos,
                                       qos_profile_from_dict, Replay)
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
-CHECK_BAG = REPO_ROOT.parent / 'shared' / 'tools' / 'check_bag.py'
 N_MESSAGES = 50
 TIMEOUT = 20.0  # s, upper bound of every wait; the waits end as soon as their condition holds
 QOS = QoSProfile(depth=100)
@@ -67,12 +67,9 @@ def spin_until(executor: SingleThreadedExecutor, condition: Callable[[], bool], 
     ros_testing.spin_until(executor, condition, what, timeout)
 
 
-def run_check_bag(path: Path) -> None:
-    assert CHECK_BAG.is_file(), f'{CHECK_BAG} missing: CI keeps ../shared beside the clone'
-    result = subprocess.run([sys.executable, str(CHECK_BAG), str(path)], capture_output=True,
-                            text=True, timeout=120)
-    assert result.returncode == 0, result.stdout + result.stderr
-    assert 'RESULT: OK' in result.stdout
+def decoded(path: Path, topic: str) -> list:
+    """The messages on ``topic`` of the bag at ``path``, as rosbags decodes them (check_bag)."""
+    return [plain(m) for m in check_bag(path).topics[topic].messages]
 
 
 def make_joint_state(i: int) -> JointState:
@@ -122,7 +119,12 @@ def record_talker(tmp_path: Path, name: str) -> tuple[Path, dict[str, int]]:
 def test_recorder_stores_every_published_message_with_its_qos(tmp_path):
     bag, counts = record_talker(tmp_path, 'bag1')
     assert counts == {'/joint_states': N_MESSAGES, '/blade_pose': N_MESSAGES}
-    run_check_bag(bag)  # destroy_node closed it
+    checked = check_bag(bag)  # destroy_node closed it
+    assert [plain(m) for m in checked.topics['/joint_states'].messages] == [
+        plain(make_joint_state(i)) for i in range(N_MESSAGES)]
+    assert [plain(m) for m in checked.topics['/blade_pose'].messages] == [
+        plain(make_pose(i)) for i in range(N_MESSAGES)]
+    assert checked.topics['/joint_states'].offered_qos_profiles[0]['reliability'] == 'reliable'
     reader = BagReader(bag)
     assert {t.name: t.type for t in reader.topics.values()} == {
         '/joint_states': 'sensor_msgs/msg/JointState',
@@ -153,7 +155,8 @@ def test_record_replay_rerecord_round_trip_is_byte_identical(tmp_path):
         assert replay.finished.result() == 2 * N_MESSAGES
         spin_until(executor, lambda: sum(recorder.counts.values()) == 2 * N_MESSAGES,
                    'every replayed message to be recorded')
-    run_check_bag(tmp_path / 'second')
+    assert decoded(tmp_path / 'second', '/blade_pose') == [
+        plain(make_pose(i)) for i in range(N_MESSAGES)]
     original, again = BagReader(first), BagReader(tmp_path / 'second')
     for topic in ('/joint_states', '/blade_pose'):
         assert again.topics[topic].message_count == original.topics[topic].message_count
@@ -183,7 +186,8 @@ def test_recorder_in_a_namespace_records_the_namespaced_topics(tmp_path):
                    'the namespaced messages')
         assert recorder.counts == {'/robot1/joint_states': 10, '/robot1/goal': 0,
                                    '/diagnostics': 0}
-    run_check_bag(tmp_path / 'ns')
+    assert decoded(tmp_path / 'ns', '/robot1/joint_states') == [
+        plain(make_joint_state(i)) for i in range(10)]
     reader = BagReader(tmp_path / 'ns')
     assert list(reader.topics) == ['/robot1/joint_states']
     assert [deserialize_message(m[3], JointState) for m in reader.messages()] == [
@@ -221,7 +225,8 @@ def test_recorder_defaults_are_self_describing(tmp_path, monkeypatch):
         for name in ('topics', 'output', 'flush_period'):
             descriptor = recorder.describe_parameter(name)
             assert descriptor.description and descriptor.read_only
-    run_check_bag(tmp_path / recorder.bag_path)  # nothing published: an empty, valid bag
+    # nothing published: an empty, valid bag
+    assert check_bag(tmp_path / recorder.bag_path).message_count == 0
 
 
 def test_qos_survives_recording_and_replay_policies():
@@ -387,7 +392,7 @@ def test_signal_to_recorder_process_closes_a_valid_bag(tmp_path, signum):
             process.communicate()
     assert process.returncode == 0, log
     assert 'closed' in log
-    run_check_bag(output)
+    assert [m['data'] for m in decoded(output, '/chatter')] == [f'hello {i}' for i in range(20)]
     reader = BagReader(output)
     assert reader.topics['/chatter'].message_count == 20
     assert [deserialize_message(m[3], String).data for m in reader.messages()] == [
@@ -458,7 +463,8 @@ def test_recorder_keeps_publish_time_and_sequence_under_every_executor(tmp_path,
             talker.joint_states.publish(make_joint_state(i))
         spin_until(executor, lambda: recorder.counts['/joint_states'] == N_MESSAGES,
                    'every message to be recorded')
-    run_check_bag(tmp_path / 'bag')
+    assert decoded(tmp_path / 'bag', '/joint_states') == [
+        plain(make_joint_state(i)) for i in range(N_MESSAGES)]
     records = mcap_messages(tmp_path / 'bag')
     assert [deserialize_message(r.data, JointState) for r in records] == [
         make_joint_state(i) for i in range(N_MESSAGES)]
