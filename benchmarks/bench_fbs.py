@@ -22,7 +22,8 @@ installed the benchmark limits BLAS to one thread itself, so both agree).
    1 kHz (2,398 samples): the median compute time of LTV FBS, including M_r evaluated at every
    sample (``Compensator('ltv').command(r, 0.0)``), and of LTI FBS at 400 mm
    (``Compensator('lti400')``), measured in the same loop, their ratio and the real-time
-   factor, for the zero- and first-order hold.
+   factor, for the zero- and first-order hold; and of ``ltv_coriolis`` (LTV FBS that also
+   fits the velocity terms) against LTV.
 2. 30 back-and-forth full-range moves (about 72 s) compensated in one call with LTV FBS: the
    median time against one move's, and the peak memory of both (tracemalloc).
 
@@ -53,6 +54,7 @@ CHAIN_MOVES = 30
 CHAIN_RUNS = 5
 TARGET_LTV_MS = 5.0
 TARGET_RATIO = 2.0
+TARGET_CORIOLIS_RATIO = 1.5
 TARGET_CHAIN_RATIO = 40.0
 
 
@@ -125,10 +127,12 @@ def main() -> None:
         settings = FBSSettings(discretization=disc)
         ltv = Compensator(model, 'ltv', settings, DT)
         lti = Compensator(model, 'lti400', settings, DT)
-        fns = [lambda c=ltv: c.command(r, 0.0), lambda c=lti: c.command(r, 0.0)]
+        cor = Compensator(model, 'ltv_coriolis', settings, DT)
+        fns = [lambda c=ltv: c.command(r, 0.0), lambda c=lti: c.command(r, 0.0),
+               lambda c=cor: c.command(r, 0.0)]
         for fn in fns * WARMUP:
             fn()
-        t_ltv, t_lti = _interleaved_medians(fns, RUNS)
+        t_ltv, t_lti, t_cor = _interleaved_medians(fns, RUNS)
         single[disc] = t_ltv
         print(f'[{disc}] LTV FBS (M_r at every sample): {t_ltv * 1e3:6.2f} ms median of {RUNS} '
               f'(target <= {TARGET_LTV_MS:g} ms: {_check(t_ltv * 1e3, TARGET_LTV_MS)}), '
@@ -137,6 +141,9 @@ def main() -> None:
               f'real-time factor {length / t_lti:.0f}x')
         print(f'[{disc}] LTV / LTI: {t_ltv / t_lti:.2f} (target <= {TARGET_RATIO:g}: '
               f'{_check(t_ltv / t_lti, TARGET_RATIO)})')
+        print(f'[{disc}] LTV FBS + Coriolis (ltv_coriolis): {t_cor * 1e3:6.2f} ms median of '
+              f'{RUNS}, {t_cor / t_ltv:.2f}x LTV (target <= {TARGET_CORIOLIS_RATIO:g}x: '
+              f'{_check(t_cor / t_ltv, TARGET_CORIOLIS_RATIO)})')
 
     out, back = plan_move(0.22, 0.58), plan_move(0.58, 0.22)
     long = chain([out, back] * (CHAIN_MOVES // 2), DT, SETTLE)

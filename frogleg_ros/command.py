@@ -76,7 +76,7 @@ WORKSPACE_TOLERANCE = 1e-9
 #: Spacing of the ``none`` command's points between the reference's own points [s].
 NONE_POINT_SPACING = 0.01
 #: Controllers the compensator runs (``controller`` parameter).
-CONTROLLERS = ('ltv', 'lti', 'none')
+CONTROLLERS = ('ltv', 'ltv_coriolis', 'lti', 'none')
 #: B-spline degrees whose command points reproduce the spline exactly (C2, degree <= 5).
 DEGREES = (3, 5)
 # Relative slack on span / dt, so a span of a whole number of periods gains no sample.
@@ -257,8 +257,8 @@ def command_splines(model: FrogLegModel, r, theta, spec: ControllerSpec,
     :raises ValueError: if the reference leaves the workspace, is too short for the knots, or
         the controller is ``none``.
     """
-    if spec.kind not in ('ltv', 'lti'):
-        raise ValueError(f'command_splines needs an ltv or lti controller, not {spec.kind!r}')
+    if spec.kind not in ('ltv', 'ltv_coriolis', 'lti'):
+        raise ValueError(f'command_splines needs an FBS controller, not {spec.kind!r}')
     r = np.asarray(r, dtype=float)
     if r.ndim != 1 or r.size < 3:
         raise ValueError(f'reference must be 1-D with >= 3 samples, got shape {r.shape}')

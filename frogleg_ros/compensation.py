@@ -26,6 +26,8 @@ Controllers:
 * ``ltv``: LTV FBS, M_r evaluated at q_r,d at every step (the paper's Section 3). A theta move
   at constant r has constant theta dynamics, so it is LTI FBS at that r (beyond the paper,
   which compensates r only).
+* ``ltv_coriolis``: LTV FBS whose fit (Eq. 8) also accounts for the Coriolis and centrifugal
+  terms along the desired trajectory (beyond the paper; :mod:`frogleg_ros.coriolis_feedforward`).
 * ``lti`` at a pose: the same with M_r and M_theta fixed at that pose (the paper's baselines).
 * ``none``: the reference itself.
 
@@ -39,23 +41,27 @@ import math
 
 import numpy as np
 
+from frogleg_ros.coriolis_feedforward import coriolis_channels
 from frogleg_ros.fbs import fbs, FBSResult, FBSSettings
 from frogleg_ros.model import FrogLegModel
 
-__all__ = ['ControllerSpec', 'Compensator', 'motor_angles', 'blade_coordinates']
+__all__ = ['ControllerSpec', 'Compensator', 'motor_angles', 'blade_coordinates', 'KINDS']
+
+#: Controller kinds; ``lti`` needs a pose.
+KINDS = ('ltv', 'ltv_coriolis', 'lti', 'none')
 
 
 @dataclass(frozen=True)
 class ControllerSpec:
-    """Which feedforward controller: ``kind`` in ('ltv', 'lti', 'none'); ``lti_pose`` [m]."""
+    """Which feedforward controller: ``kind`` in :data:`KINDS`; ``lti_pose`` [m]."""
 
     kind: str = 'ltv'
     lti_pose: float | None = None
 
     def __post_init__(self) -> None:
-        if self.kind not in ('ltv', 'lti', 'none'):
-            raise ValueError(f"controller {self.kind!r} is unknown; use 'ltv', 'lti' (with a "
-                             "pose) or 'none'")
+        if self.kind not in KINDS:
+            raise ValueError(f"controller {self.kind!r} is unknown; use one of {list(KINDS)} "
+                             "(lti with a pose)")
         if self.kind == 'lti':
             if self.lti_pose is None or not math.isfinite(self.lti_pose):
                 raise ValueError('an lti controller needs lti_pose, the blade position [m] '
@@ -65,9 +71,9 @@ class ControllerSpec:
 
     @classmethod
     def parse(cls, text: str) -> ControllerSpec:
-        """``ltv``, ``none``, ``lti:0.40`` (metres) or ``lti400`` (millimetres)."""
+        """``ltv``, ``ltv_coriolis``, ``none``, ``lti:0.40`` (metres) or ``lti400`` (mm)."""
         t = text.strip().lower()
-        if t in ('ltv', 'none'):
+        if t in KINDS and t != 'lti':
             return cls(t)
         if t.startswith('lti'):
             rest = t[3:].lstrip(':@=_ ')
@@ -77,7 +83,8 @@ class ControllerSpec:
                 raise ValueError(f'controller {text!r}: give the LTI pose as lti:0.40 (m) or '
                                  'lti400 (mm)') from None
             return cls('lti', value / 1000.0 if value > 5 else value)
-        raise ValueError(f"controller {text!r} is unknown; use ltv, none or lti:<pose in m>")
+        raise ValueError(f"controller {text!r} is unknown; use ltv, ltv_coriolis, none or "
+                         "lti:<pose in m>")
 
     @property
     def key(self) -> str:
@@ -89,6 +96,8 @@ class ControllerSpec:
         """Name as in the paper's Table 2."""
         if self.kind == 'ltv':
             return 'LTV FBS'
+        if self.kind == 'ltv_coriolis':
+            return 'LTV FBS + Coriolis'
         if self.kind == 'lti':
             return f'LTI FBS ({self.lti_pose * 1e3:.0f} mm)'
         return 'uncompensated'
@@ -150,6 +159,8 @@ class Compensator:
             raise ValueError(f'reference r in [{r.min():.4f}, {r.max():.4f}] m leaves the '
                              f'workspace [{d.r_min:g}, {d.r_max:g}] m')
         phi_d = np.asarray(self.model.half_angle(r))
+        if self.spec.kind == 'ltv_coriolis':
+            return coriolis_channels(self.model, phi_d, theta, self.dt, self.settings)
         if self.spec.kind == 'ltv':
             pose = r                         # M_r at q_r,d, every step (Eq. 9)
         else:

@@ -22,7 +22,7 @@ settle window from the instant the reference reaches the goal to 0.5 s after.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 import time
 from typing import Callable, Sequence
 
@@ -35,7 +35,8 @@ from frogleg_ros.simulated_robot import PlantParameters, SimulatedRobot
 from frogleg_ros.trajectory import MotionLimits, plan_move, RADIAL_LIMITS, sample
 
 __all__ = ['PAPER_MOVES', 'DEFAULT_CONTROLLERS', 'PAPER_AVERAGES_UM', 'MoveResult',
-           'ExperimentResult', 'make_plant', 'run_move', 'run_experiment', 'parse_moves']
+           'ExperimentResult', 'make_plant', 'ideal_plant_for', 'run_move', 'run_experiment',
+           'parse_moves']
 
 #: The paper's eight moves [m]: extensions, then retractions.
 PAPER_MOVES = ((0.22, 0.40), (0.22, 0.58), (0.40, 0.58), (0.30, 0.50),
@@ -70,7 +71,8 @@ def make_plant(kind: str, model: FrogLegModel, base: PlantParameters | None = No
 
     :param kind: ``'default'``: the true robot (``base``, Coriolis terms on), controlled with
         the identified model; ``'ideal'``: a robot whose truth equals the controller's model
-        (couplings K_r, B_r, no Coriolis terms).
+        (couplings K_r, B_r, no Coriolis terms; :func:`ideal_plant_for` gives the velocity
+        terms back to a controller whose model has them).
     """
     if kind == 'default':
         return base if base is not None else PlantParameters(description=model.description)
@@ -79,6 +81,12 @@ def make_plant(kind: str, model: FrogLegModel, base: PlantParameters | None = No
                                stiffness=(model.radial_stiffness,) * 2,
                                damping=(model.radial_damping,) * 2, coriolis=False)
     raise ValueError(f"plant {kind!r} is unknown; use 'default' or 'ideal'")
+
+
+def ideal_plant_for(plant: PlantParameters, spec: ControllerSpec) -> PlantParameters:
+    """The ideal plant for one controller: truth equals *its* model, so ``ltv_coriolis``,
+    whose model has the Coriolis and centrifugal terms, runs on the ideal plant with them."""
+    return replace(plant, coriolis=True) if spec.kind == 'ltv_coriolis' else plant
 
 
 @dataclass
@@ -225,6 +233,7 @@ def run_experiment(model: FrogLegModel, plant: PlantParameters,
         for c in comps:
             if progress:
                 progress(i, n, f'{m[0] * 1e3:.0f}->{m[1] * 1e3:.0f} mm {c.spec.label}')
-            results[m][c.spec.key] = run_move(plant, c, m[0], m[1], limits, settle, window)
+            truth = ideal_plant_for(plant, c.spec) if plant_name == 'ideal' else plant
+            results[m][c.spec.key] = run_move(truth, c, m[0], m[1], limits, settle, window)
             i += 1
     return ExperimentResult(list(moves), specs, results, model, plant_name)

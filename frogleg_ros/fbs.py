@@ -52,7 +52,7 @@ from scipy import linalg
 from scipy.interpolate import BSpline
 
 __all__ = ['FBSSettings', 'FBSResult', 'zoh_coefficients', 'foh_coefficients', 'discretize',
-           'knot_vector', 'basis_matrix',
+           'force_coefficients', 'forced_response', 'knot_vector', 'basis_matrix',
            'filter_ltv', 'FilteredBasis', 'filtered_basis', 'fbs', 'predict']
 
 
@@ -187,6 +187,39 @@ def discretize(m, k: float, b: float, dt: float, method: str = 'zoh'):
     if method == 'foh':
         return foh_coefficients(m, k, b, dt)
     raise ValueError(f"discretization {method!r}; use 'zoh' or 'foh'")
+
+
+def force_coefficients(m, k: float, b: float, dt: float):
+    """Eq. 5's response to a generalised force by zero-order hold: (a1, a2, b1, b2).
+
+    ``H(s) = Q_r(s) / F(s) = 1 / (M_r s^2 + B_r s + K_r)``, the companion of Eq. 9 for a force
+    (not a command) on the retainer. Its step response is
+    ``(1/K_r) (1 - e^(-sigma t) (cos w_d t + sigma/w_d sin w_d t))`` (no zero, so the sign of
+    the sine term is the opposite of Eq. 9's), which gives the same a1, a2 as
+    :func:`zoh_coefficients` and, with ``beta = e^(-sigma h) (cos(w_d h) - sigma/w_d
+    sin(w_d h))``, ``b1 = (1 + a1 + beta) / K_r``, ``b2 = (a2 - beta) / K_r``.
+    """
+    sigma, e, c, sinc, a1, a2 = _poles(m, k, b, dt)
+    beta = e * (c - sigma * sinc)
+    return a1, a2, (1.0 + a1 + beta) / k, (a2 - beta) / k
+
+
+def forced_response(force: np.ndarray, m, k: float, b: float, dt: float) -> np.ndarray:
+    """The retainer's response q(t) [rad] from rest to a force f(t) [N m] on Eq. 5.
+
+    ``M_r(t) q'' + B_r q' + K_r q = f(t)`` by :func:`force_coefficients`, each step with that
+    step's M_r (as Eq. 10 does). The force is held over each period at the mean of its two
+    end samples, which makes the hold second-order accurate for a smooth force.
+
+    :param force: (N,) samples at k dt [N m]; :param m: M_r per sample or a scalar.
+    :returns: (N,) q at k dt, 0 at k = 0.
+    """
+    f = np.asarray(force, dtype=float)
+    a1, a2, b1, b2 = force_coefficients(np.broadcast_to(m, f.shape), k, b, dt)
+    held = np.empty_like(f)
+    held[:-1] = 0.5 * (f[:-1] + f[1:])
+    held[-1:] = f[-1:]
+    return filter_ltv(held, a1, a2, b1, b2)
 
 
 def knot_vector(duration: float, settings: FBSSettings) -> np.ndarray:
@@ -423,14 +456,20 @@ def predict(command: np.ndarray, inertia, k: float, b: float, dt: float,
 
 
 def fbs(desired: np.ndarray, inertia, k: float, b: float, dt: float,
-        settings: FBSSettings | None = None) -> FBSResult:
+        settings: FBSSettings | None = None,
+        known_response: np.ndarray | None = None) -> FBSResult:
     """FBS command for a desired output that starts at rest (Eqs. 7-10).
 
     :param desired: (N,) q_r,d samples at t = k dt [rad]; it must start and end at rest.
     :param inertia: M_r [kg m^2]: an (N,) array evaluated at q_r,d (LTV FBS) or a scalar
         (LTI FBS).
     :param k: K_r [N m/rad]; :param b: B_r [N m s/rad]; :param dt: period [s].
-    :returns: the command, its prediction through the model and the spline.
+    :param known_response: (N,) the model's output, from rest, to known inputs other than the
+        command (e.g. :func:`forced_response` of the velocity forces) [rad]; the output is
+        then ``Psi~ gamma + known_response`` and Eq. 8 fits
+        ``q_r,d - known_response`` instead of q_r,d. None: zero (the paper's Eq. 8).
+    :returns: the command, its prediction through the model (including ``known_response``)
+        and the spline.
     :raises ValueError: on non-finite or too short input.
     """
     s = settings or FBSSettings()
@@ -446,6 +485,13 @@ def fbs(desired: np.ndarray, inertia, k: float, b: float, dt: float,
                           for x in discretize(m, k, b, dt, s.discretization))
     start = y_d[0]
     dev = y_d - start
+    goal = dev[-1]          # the command ends at the goal, where the robot rests
+    if known_response is not None:
+        w = np.asarray(known_response, dtype=float)
+        if w.shape != y_d.shape or not np.all(np.isfinite(w)):
+            raise ValueError(f'known_response must be {y_d.shape} finite samples like the '
+                             f'desired trajectory, got shape {w.shape}')
+        dev = dev - w
     t = np.arange(n_s) * dt
     duration = t[-1]
     p = s.degree
@@ -457,7 +503,7 @@ def fbs(desired: np.ndarray, inertia, k: float, b: float, dt: float,
     # The basis depends only on the trajectory's length: moves of equal duration share it.
     psi, knots = _basis_cached(n_s, float(dt), float(duration), p, float(s.knot_spacing))
     gamma = np.zeros(n_c)
-    gamma[n_c - fixed:] = dev[-1]
+    gamma[n_c - fixed:] = goal
     # first sample of each basis function's support
     first_row = np.searchsorted(t, knots[:n_c], side='left')
     per_window = max(int(round(s.window / (duration / (n_c - p)))), 4 * fixed + 4) \
@@ -512,5 +558,7 @@ def fbs(desired: np.ndarray, inertia, k: float, b: float, dt: float,
         known[rows] += fb.dot(commit)
         j0 += hop
     command = start + psi @ gamma
+    if known_response is not None:
+        known = known + w
     return FBSResult(command=command, prediction=start + known, coefficients=start + gamma,
                      knots=knots, degree=p)

@@ -268,6 +268,29 @@ class FrogLegModel:
             m_t = m_t + m * (px * px + py * py) + inertia
         return 0.5 * m_r, 0.5 * m_t
 
+    def bar_inertia_terms(self, phi):
+        """The entries of M_bar (Eq. 4) and their phi-derivatives, for the velocity terms.
+
+        ``M_bar = M_c / 2`` (see :meth:`_bar_diagonal`), so its entries are
+        ``M_r = (1/2) sum_i (m_i |dP_i/dphi|^2 + I_i beta_i'^2)``,
+        ``M_theta = (1/2) sum_i (m_i |P_i|^2 + I_i)`` and the off-diagonal
+        ``M_rtheta = (1/2) sum_i (m_i (P_i x dP_i/dphi) + I_i beta_i')`` (zero for the symmetric
+        arm; a payload off the blade's axis makes it non-zero). The derivatives are complex
+        steps of the same sums (exact to rounding).
+
+        :param phi: half angle(s) q_r [rad].
+        :returns: (M_r, M_theta, M_rtheta, dM_r/dphi, dM_theta/dphi, dM_rtheta/dphi)
+            [kg m^2, kg m^2/rad], arrays shaped like phi.
+        """
+        z = np.asarray(phi, dtype=float) + 1j * _COMPLEX_STEP
+        m_r = m_t = m_rt = 0.0
+        for px, py, dpx, dpy, dbeta, m, inertia in self._bodies(z):
+            m_r = m_r + m * (dpx * dpx + dpy * dpy) + inertia * dbeta * dbeta
+            m_t = m_t + m * (px * px + py * py) + inertia
+            m_rt = m_rt + m * (px * dpy - py * dpx) + inertia * dbeta
+        vals = [0.5 * (v + 0.0 * z) for v in (m_r, m_t, m_rt)]   # shaped like phi
+        return (*(v.real for v in vals), *(v.imag / _COMPLEX_STEP for v in vals))
+
     def effective_inertia(self, r):
         """Eq. 5: M_r(r) = M_bar[0, 0] at blade position r [m] -> [kg m^2]."""
         m = self._bar_diagonal(np.asarray(self.half_angle(r), dtype=float))[0]

@@ -51,11 +51,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help='moves as start:goal in m, e.g. 0.25:0.53,0.53:0.25 (default: the '
                         "paper's eight)")
     p.add_argument('--controllers', default=','.join(DEFAULT_CONTROLLERS),
-                   help='comma-separated: ltv, none, lti:<pose m> or lti<mm> '
+                   help='comma-separated: ltv, ltv_coriolis, none, lti:<pose m> or lti<mm> '
                         '(default: %(default)s)')
     p.add_argument('--plant', choices=('default', 'ideal'), default='default',
                    help='default: true robot with Coriolis terms, controlled with the '
-                        'identified model; ideal: truth equals the controller model')
+                        "identified model; ideal: truth equals each controller's model "
+                        '(with the velocity terms for ltv_coriolis)')
     p.add_argument('--json', action='store_true', help='print the results as JSON on stdout')
     p.add_argument('--plot', default=None, metavar='DIR',
                    help='write a Fig. 5-style PNG per move into DIR')
