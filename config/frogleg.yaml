@@ -54,7 +54,7 @@
 
 /**/compensator:
   ros__parameters:
-    controller: ltv                 # ltv | ltv_coriolis | lti (at lti_pose) | none
+    controller: ltv                 # ltv | ltv_coriolis | lti (at lti_pose) | zv | zvd | ei | none
     lti_pose: 0.40                  # [m]
     identification_file: ''         # K_r, B_r; empty: the installed config/identified.yaml
     degree: 5                       # B-spline degree, 3 to 5 (Eq. 7)

@@ -55,6 +55,7 @@ from scipy.interpolate import BSpline
 
 from frogleg_ros.compensation import Compensator, ControllerSpec, motor_angles
 from frogleg_ros.fbs import FBSResult, FBSSettings
+from frogleg_ros.input_shaping import scheduled_shaper, SHAPERS
 from frogleg_ros.interpolation import interpolate
 from frogleg_ros.messages import COMMAND_JOINTS, MAX_POINTS, REFERENCE_JOINTS, TrajectoryArrays
 from frogleg_ros.model import FrogLegModel
@@ -76,7 +77,7 @@ WORKSPACE_TOLERANCE = 1e-9
 #: Spacing of the ``none`` command's points between the reference's own points [s].
 NONE_POINT_SPACING = 0.01
 #: Controllers the compensator runs (``controller`` parameter).
-CONTROLLERS = ('ltv', 'ltv_coriolis', 'lti', 'none')
+CONTROLLERS = ('ltv', 'ltv_coriolis', 'lti', 'zv', 'zvd', 'ei', 'none')
 #: B-spline degrees whose command points reproduce the spline exactly (C2, degree <= 5).
 DEGREES = (3, 5)
 # Relative slack on span / dt, so a span of a whole number of periods gains no sample.
@@ -304,7 +305,19 @@ def _inverse_kinematics_points(model: FrogLegModel, reference: TrajectoryArrays,
         near = np.minimum(np.abs(grid - t_ref[i - 1]), np.abs(grid - t_ref[i]))
         grid = grid[near > _MERGE]
     t = _ns(np.union1d(t_ref, grid))
-    p, v, a = interpolate(t_ref, reference.p, reference.v, reference.a, t_query=t)
+    phi, theta = _ik_states(model, reference, t)
+    return Points(t, *(motor_angles(x, y) for x, y in zip(phi, theta)))
+
+
+def _ik_states(model: FrogLegModel, reference: TrajectoryArrays, t: np.ndarray):
+    """((phi, dphi/dt, d2phi/dt2), (theta, ...)) of the reference at times t, held at rest
+    outside its span; dphi/dt = rdot / r'(phi), d2phi/dt2 = (rddot - r''(phi) phidot^2) / r'."""
+    t_ref = reference.t
+    p, v, a = interpolate(t_ref, reference.p, reference.v, reference.a,
+                          t_query=np.clip(t, t_ref[0], t_ref[-1]))
+    outside = (t < t_ref[0]) | (t > t_ref[-1])
+    v[outside] = 0.0
+    a[outside] = 0.0
     r, r_dot, r_ddot = p[:, 0], v[:, 0], a[:, 0]
     _check_workspace(model, r)
     phi = np.asarray(model.half_angle(r), dtype=float)
@@ -312,8 +325,41 @@ def _inverse_kinematics_points(model: FrogLegModel, reference: TrajectoryArrays,
     d2r = np.asarray(model.radial_hessian(phi), dtype=float)       # d2r/dphi2
     phi_dot = r_dot / dr
     phi_ddot = (r_ddot - d2r * phi_dot**2) / dr
-    return Points(t, motor_angles(phi, p[:, 1]), motor_angles(phi_dot, v[:, 1]),
-                  motor_angles(phi_ddot, a[:, 1]))
+    return (phi, phi_dot, phi_ddot), (p[:, 1], v[:, 1], a[:, 1])
+
+
+def _shaped_points(model: FrogLegModel, reference: TrajectoryArrays, kind: str,
+                   spacing: float = NONE_POINT_SPACING) -> Points:
+    """The reference shaped in (phi, theta) (:mod:`frogleg_ros.input_shaping`), at every
+    shifted reference point and every ``spacing`` in between; it ends at rest when the last
+    impulse's copy of the reference does (later than the reference if its rest tail is
+    shorter than the shaper)."""
+    t_ref, p_ref = reference.t, reference.p
+    r_goal = float(p_ref[-1, 0])
+    shapers = [scheduled_shaper(model, kind, r_goal, channel) if np.ptp(p_ref[:, i]) > 0
+               else None for i, channel in enumerate(('r', 'theta'))]
+    moving = [s for s in shapers if s is not None]
+    if not moving:
+        return _inverse_kinematics_points(model, reference, spacing)
+    still = np.all(p_ref == p_ref[-1], axis=1)         # the trailing points at the goal
+    rest = float(t_ref[len(still) - int(np.argmin(still[::-1]))])
+    t_end = max(float(t_ref[-1]), rest + max(s.duration for s in moving))
+    shifts = np.unique(np.concatenate([s.times for s in moving]))
+    grid = np.arange(t_ref[0], t_end, spacing)
+    t = _ns(np.unique(np.concatenate([grid, (t_ref[:, None] + shifts).ravel(), [t_end]])))
+    t = t[(t >= t_ref[0]) & (t <= t_end + 5e-10)]
+    t = t[np.concatenate([[True], np.diff(t) > _MERGE])]
+    states = []
+    for i, shaper in enumerate(shapers):
+        if shaper is None:
+            states.append(_ik_states(model, reference, t)[i])
+            continue
+        acc = [np.zeros(t.shape) for _ in range(3)]
+        for ti, ai in zip(shaper.times, shaper.amplitudes):
+            for k, x in enumerate(_ik_states(model, reference, t - ti)[i]):
+                acc[k] += ai * x
+        states.append(acc)
+    return Points(t, *(motor_angles(x, y) for x, y in zip(*states)))
 
 
 def command_points(model: FrogLegModel, reference: TrajectoryArrays, spec: ControllerSpec,
@@ -337,6 +383,8 @@ def command_points(model: FrogLegModel, reference: TrajectoryArrays, spec: Contr
     n = _sample_count(float(reference.t[-1]), dt, max_samples)
     if spec.kind == 'none':
         return _inverse_kinematics_points(model, reference)
+    if spec.kind in SHAPERS:
+        return _shaped_points(model, reference, spec.kind)
     t, r, theta = sample_reference(reference, dt, max_samples)
     if np.ptp(r) == 0.0 and np.ptp(theta) == 0.0:
         _check_workspace(model, r)

@@ -29,6 +29,8 @@ Controllers:
 * ``ltv_coriolis``: LTV FBS whose fit (Eq. 8) also accounts for the Coriolis and centrifugal
   terms along the desired trajectory (beyond the paper; :mod:`frogleg_ros.coriolis_feedforward`).
 * ``lti`` at a pose: the same with M_r and M_theta fixed at that pose (the paper's baselines).
+* ``zv``, ``zvd``, ``ei``: the reference convolved with an input shaper designed at the goal
+  pose's frequency and damping ratio (beyond the paper; :mod:`frogleg_ros.input_shaping`).
 * ``none``: the reference itself.
 
 A direction whose reference is constant is passed through unchanged.
@@ -43,12 +45,13 @@ import numpy as np
 
 from frogleg_ros.coriolis_feedforward import coriolis_channels
 from frogleg_ros.fbs import fbs, FBSResult, FBSSettings
+from frogleg_ros.input_shaping import scheduled_shaper, shaped_channels, SHAPERS
 from frogleg_ros.model import FrogLegModel
 
 __all__ = ['ControllerSpec', 'Compensator', 'motor_angles', 'blade_coordinates', 'KINDS']
 
 #: Controller kinds; ``lti`` needs a pose.
-KINDS = ('ltv', 'ltv_coriolis', 'lti', 'none')
+KINDS = ('ltv', 'ltv_coriolis', 'lti', 'zv', 'zvd', 'ei', 'none')
 
 
 @dataclass(frozen=True)
@@ -83,8 +86,8 @@ class ControllerSpec:
                 raise ValueError(f'controller {text!r}: give the LTI pose as lti:0.40 (m) or '
                                  'lti400 (mm)') from None
             return cls('lti', value / 1000.0 if value > 5 else value)
-        raise ValueError(f"controller {text!r} is unknown; use ltv, ltv_coriolis, none or "
-                         "lti:<pose in m>")
+        raise ValueError(f"controller {text!r} is unknown; use ltv, ltv_coriolis, zv, zvd, "
+                         "ei, none or lti:<pose in m>")
 
     @property
     def key(self) -> str:
@@ -98,6 +101,8 @@ class ControllerSpec:
             return 'LTV FBS'
         if self.kind == 'ltv_coriolis':
             return 'LTV FBS + Coriolis'
+        if self.kind in SHAPERS:
+            return f'{self.kind.upper()} shaper'
         if self.kind == 'lti':
             return f'LTI FBS ({self.lti_pose * 1e3:.0f} mm)'
         return 'uncompensated'
@@ -161,6 +166,9 @@ class Compensator:
         phi_d = np.asarray(self.model.half_angle(r))
         if self.spec.kind == 'ltv_coriolis':
             return coriolis_channels(self.model, phi_d, theta, self.dt, self.settings)
+        if self.spec.kind in SHAPERS:
+            return shaped_channels(self.model, self.spec.kind, phi_d, theta, float(r[-1]),
+                                   self.dt)
         if self.spec.kind == 'ltv':
             pose = r                         # M_r at q_r,d, every step (Eq. 9)
         else:
@@ -174,6 +182,13 @@ class Compensator:
 
         return (channel(phi_d, self.model.effective_inertia),
                 channel(theta, self.model.theta_inertia))
+
+    def delay(self, r_goal: float, channel: str = 'r') -> float:
+        """The delay this controller adds to a move of ``channel`` ending at ``r_goal`` [s]:
+        a shaper's duration, 0 for FBS (its command ends when the reference does) and none."""
+        if self.spec.kind not in SHAPERS:
+            return 0.0
+        return scheduled_shaper(self.model, self.spec.kind, r_goal, channel).duration
 
     def command(self, r, theta) -> np.ndarray:
         """Motor angles (N, 2) [rad] for a blade reference sampled every ``dt``.

@@ -31,6 +31,7 @@ import numpy as np
 from frogleg_ros.compensation import Compensator, ControllerSpec
 from frogleg_ros.fbs import FBSSettings
 from frogleg_ros.model import FrogLegModel
+from frogleg_ros.settling import settle_time
 from frogleg_ros.simulated_robot import PlantParameters, SimulatedRobot
 from frogleg_ros.trajectory import MotionLimits, plan_move, RADIAL_LIMITS, sample
 
@@ -105,18 +106,27 @@ class MoveResult:
     motion_end: float = 0.0
     window: float = 0.5
     compute_time: float = 0.0
+    settle: float | None = None
+    delay: float = 0.0
 
     def summary(self) -> dict:
-        """JSON-ready numbers (um, ms)."""
+        """JSON-ready numbers (um, ms, s)."""
         return {'start_m': self.start, 'goal_m': self.goal, 'controller': self.controller,
                 'rms_um': self.rms * 1e6, 'peak_um': self.peak * 1e6,
-                'motion_end_s': self.motion_end, 'compute_ms': self.compute_time * 1e3}
+                'motion_end_s': self.motion_end, 'compute_ms': self.compute_time * 1e3,
+                'settle_s': self.settle, 'delay_s': self.delay}
+
+
+#: How long the motors hold the goal after the command ends, to measure the settle time [s].
+SETTLE_RECORD = 1.5
 
 
 def run_move(plant: PlantParameters, compensator: Compensator, start: float, goal: float,
              limits: MotionLimits = RADIAL_LIMITS, settle: float = 0.5, window: float = 0.5,
              theta: float = 0.0) -> MoveResult:
-    """Plan, compensate and execute one radial move; measure the residual vibration.
+    """Plan, compensate and execute one radial move; measure the residual vibration and the
+    settle time (:func:`frogleg_ros.settling.settle_time`, the motors holding the goal for
+    :data:`SETTLE_RECORD` after the command).
 
     :param window: RMS window after the reference reaches the goal [s].
     """
@@ -131,9 +141,13 @@ def run_move(plant: PlantParameters, compensator: Compensator, start: float, goa
     error = meas.r - traj.position[1:]
     sel = (t >= traj.motion_end - 1e-9) & (t <= traj.motion_end + window + 1e-9)
     resid = meas.r[sel] - goal
+    hold = robot.run(np.repeat(motor[-1:], int(round(SETTLE_RECORD / dt)), axis=0))
+    settled = settle_time(np.concatenate([t, hold.t]), np.concatenate([meas.r, hold.r]), goal,
+                          traj.motion_end)
     return MoveResult(start, goal, compensator.spec.key, compensator.spec.label,
                       float(np.sqrt(np.mean(resid ** 2))), float(np.max(np.abs(resid))),
-                      t, error, meas.accel_radial, traj.motion_end, window, compute)
+                      t, error, meas.accel_radial, traj.motion_end, window, compute,
+                      settled, compensator.delay(goal))
 
 
 @dataclass
@@ -155,6 +169,23 @@ class ExperimentResult:
         return {c.key: float(np.mean([self.rms_um(m, c.key) for m in self.moves]))
                 for c in self.controllers}
 
+    def settle_s(self, move, key) -> float | None:
+        """Settle time of one cell [s] (None: not settled within the record)."""
+        return self.results[move][key].settle
+
+    def delays_s(self) -> dict[str, float]:
+        """Mean delay each controller adds over the moves [s]."""
+        return {c.key: float(np.mean([self.results[m][c.key].delay for m in self.moves]))
+                for c in self.controllers}
+
+    def mean_settle_s(self) -> dict[str, float | None]:
+        """Mean settle time per controller [s]; None if some move did not settle."""
+        out = {}
+        for c in self.controllers:
+            values = [self.settle_s(m, c.key) for m in self.moves]
+            out[c.key] = None if any(v is None for v in values) else float(np.mean(values))
+        return out
+
     def reductions(self, reference: str = 'ltv') -> dict[str, float]:
         """Reduction of ``reference``'s average against each other controller [%]."""
         avg = self.averages_um()
@@ -173,9 +204,14 @@ class ExperimentResult:
             'moves': [{'start_m': m[0], 'goal_m': m[1],
                        'rms_um': {c.key: self.rms_um(m, c.key) for c in self.controllers},
                        'peak_um': {c.key: self.results[m][c.key].peak * 1e6
+                                   for c in self.controllers},
+                       'settle_s': {c.key: self.settle_s(m, c.key) for c in self.controllers},
+                       'delay_s': {c.key: self.results[m][c.key].delay
                                    for c in self.controllers}}
                       for m in self.moves],
             'average_rms_um': self.averages_um(),
+            'delay_s': self.delays_s(),
+            'average_settle_s': self.mean_settle_s(),
             'ltv_reduction_percent': self.reductions(),
             'paper_average_rms_um': PAPER_AVERAGES_UM,
         }
@@ -194,6 +230,13 @@ class ExperimentResult:
             lines.append(f'{name:<22}' + ''.join(f'{self.rms_um(m, k):>{w}.2f}' for k in keys))
         avg = self.averages_um()
         lines.append(f'{"average":<22}' + ''.join(f'{avg[k]:>{w}.2f}' for k in keys))
+        settle = self.mean_settle_s()
+        lines.append(f'{"settle to 10 um [ms]":<22}' + ''.join(
+            f'{"not settled":>{w}}' if settle[k] is None else f'{settle[k] * 1e3:>{w}.0f}'
+            for k in keys))
+        delay = self.delays_s()
+        lines.append(f'{"added delay [ms]":<22}'
+                     + ''.join(f'{delay[k] * 1e3:>{w}.0f}' for k in keys))
         red = self.reductions()
         if red:
             lines.append(f'{"LTV reduction [%]":<22}' + ''.join(

@@ -294,7 +294,7 @@ def test_uncompensated_velocity_and_acceleration_follow_the_chain_rule():
                                atol=2e-3)
 
 
-@pytest.mark.parametrize('controller', ['ltv', 'ltv_coriolis', 'lti', 'none'])
+@pytest.mark.parametrize('controller', ['ltv', 'ltv_coriolis', 'lti', 'zv', 'zvd', 'ei', 'none'])
 def test_command_starts_where_the_arm_is_and_ends_at_the_goal_at_rest(controller):
     ref = one_move((0.22, 0.4), (0.58, 0.4))
     pts = command_points(MODEL, ref, *settings(controller), DT)
@@ -333,7 +333,7 @@ def test_a_reference_too_short_for_the_knots_is_refused_saying_what_to_change():
 
 
 # ---------------------------------------------------------------------- motor limits
-@pytest.mark.parametrize('controller', ['ltv', 'ltv_coriolis', 'lti', 'none'])
+@pytest.mark.parametrize('controller', ['ltv', 'ltv_coriolis', 'lti', 'zv', 'zvd', 'ei', 'none'])
 @pytest.mark.parametrize('make', REFERENCES)
 def test_default_moves_stay_within_the_default_motor_limits(make, controller):
     pts = command_points(MODEL, make(), *settings(controller), DT)
@@ -355,7 +355,8 @@ def test_command_beyond_the_motor_limits_is_refused_with_the_numbers():
 
 # ---------------------------------------------------------------------- configuration
 @pytest.mark.parametrize('changes, match', [
-    (dict(controller='pid'), "use one of \\['ltv', 'ltv_coriolis', 'lti', 'none'\\]"),
+    (dict(controller='pid'), "use one of \\['ltv', 'ltv_coriolis', 'lti', 'zv', 'zvd', 'ei', "
+                             "'none'\\]"),
     (dict(lti_pose=0.7), r'outside the workspace \[0.22, 0.58\] m'),
     (dict(lti_pose=math.nan), 'outside the workspace'),
     (dict(degree=6), 'degree 3 to 5'),

@@ -55,7 +55,7 @@ def test_controller_names_parse_with_poses_in_metres_or_millimetres(text, expect
 @pytest.mark.parametrize('text, match', [
     ('lti', 'lti:0.40'),
     ('lti:abc', 'lti:0.40'),
-    ('lqr', 'unknown; use ltv, ltv_coriolis, none or lti'),
+    ('lqr', 'unknown; use ltv, ltv_coriolis, zv, zvd, ei, none or lti'),
     ('', 'unknown'),
 ])
 def test_bad_controller_names_say_what_to_write(text, match):

@@ -298,7 +298,8 @@ def test_acceleration_beyond_the_motor_limits_is_refused(graph):
 # ---------------------------------------------------------------------- run-time parameters
 @pytest.mark.parametrize('name, value, reason', [
     ('controller', 'pid',
-     r"controller = 'pid'; use one of \['ltv', 'ltv_coriolis', 'lti', 'none'\]"),
+     r"controller = 'pid'; use one of \['ltv', 'ltv_coriolis', 'lti', 'zv', 'zvd', 'ei', "
+     r"'none'\]"),
     ('discretization', 'tustin', 'discretization'),
     ('lti_pose', 0.7, 'lti_pose'),
     ('lti_pose', 0.1, 'lti_pose'),

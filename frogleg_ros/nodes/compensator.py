@@ -73,7 +73,8 @@ class Compensator(ConfiguredNode):
                            'FBS fit uses (Eq. 10) [s]', low=1e-4, high=0.1, read_only=True)
         declare(self, 'controller', 'ltv', 'ltv: LTV FBS (M_r at the desired pose, every '
                 'step); ltv_coriolis: LTV FBS that also fits the velocity terms; lti: LTI FBS '
-                'at lti_pose; none: the reference itself',
+                'at lti_pose; zv, zvd, ei: input shapers at the goal pose; none: the '
+                'reference itself',
                 choices=CONTROLLERS)
         declare(self, 'lti_pose', 0.40, 'blade r whose dynamics the lti controller uses [m]',
                 low=d.r_min, high=d.r_max)

@@ -51,7 +51,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help='moves as start:goal in m, e.g. 0.25:0.53,0.53:0.25 (default: the '
                         "paper's eight)")
     p.add_argument('--controllers', default=','.join(DEFAULT_CONTROLLERS),
-                   help='comma-separated: ltv, ltv_coriolis, none, lti:<pose m> or lti<mm> '
+                   help='comma-separated: ltv, ltv_coriolis, zv, zvd, ei, none, lti:<pose m> or '
+                        'lti<mm> '
                         '(default: %(default)s)')
     p.add_argument('--plant', choices=('default', 'ideal'), default='default',
                    help='default: true robot with Coriolis terms, controlled with the '
