@@ -63,6 +63,9 @@
     max_points: 100000              # most reference points, and most control periods spanned
     motor_max_velocity: 5.0         # [rad/s]
     motor_max_acceleration: 200.0   # [rad/s^2]
+    payload_mass: 0.0               # wafer at the blade now [kg] (300 mm wafer: 0.128); set it
+                                    # at run time when a wafer is picked or placed:
+                                    # `ros2 param set /compensator payload_mass 0.128`
 
 /**/plant:
   ros__parameters:
@@ -79,5 +82,7 @@
     position_noise: 0.0             # blade r noise std [m]
     accel_noise: 0.0                # blade_imu noise std [m/s^2]
     angle_noise: 0.0                # retainer angle noise std [rad]
+    payload_mass: 0.0               # wafer on the true robot's blade [kg]; changes at run
+                                    # time take effect from the next sample
     seed: 0                         # noise seed
     max_points: 100000              # most points a command may have

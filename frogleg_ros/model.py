@@ -40,7 +40,7 @@ import numpy as np
 
 from frogleg_ros.robot_description import RobotDescription
 
-__all__ = ['FrogLegModel', 'T', 'T_INV', 'LINK_NAMES']
+__all__ = ['FrogLegModel', 'T', 'T_INV', 'LINK_NAMES', 'payload_model']
 
 #: Eq. 3: q_bar = T q.
 T = np.array([[0.5, -0.5], [0.5, 0.5]])
@@ -343,3 +343,20 @@ class FrogLegModel:
         """(phi at r_max, phi at r_min): the half angles spanning the workspace [rad]."""
         d = self.description
         return self.half_angle(d.r_max), self.half_angle(d.r_min)
+
+
+def payload_model(model: FrogLegModel, mass: float) -> FrogLegModel:
+    """The same arm and K_r, B_r with a payload of ``mass`` [kg] at the blade (the
+    description's payload offsets and inertia): M_r(q_r) and M_theta change, the couplings do
+    not.
+
+    :raises ValueError: (a :class:`~frogleg_ros.robot_description.ConfigError`) if the mass is
+        outside robot.payload_mass's range.
+    """
+    if isinstance(mass, bool) or not isinstance(mass, (int, float)):
+        raise ValueError(f'payload_mass = {mass!r} is not a number; give the payload in kg')
+    if float(mass) == model.description.payload_mass:
+        return model
+    return FrogLegModel(model.description.replace(payload_mass=float(mass)),
+                        radial_stiffness=model.radial_stiffness,
+                        radial_damping=model.radial_damping)

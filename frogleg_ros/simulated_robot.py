@@ -41,7 +41,7 @@ like the paper's ADXL345), with optional seeded Gaussian noise.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 import math
 
 import numpy as np
@@ -254,6 +254,20 @@ class SimulatedRobot:
         self.time = 0.0
         self.x = [q1, q2, 0.0, 0.0]
         self.motor = [q1, q2]
+
+    def set_payload(self, mass: float) -> None:
+        """Put a payload of ``mass`` [kg] at the blade (the description's payload offsets and
+        inertia), e.g. a wafer picked or placed; the state (angles, rates, motors) is kept,
+        so from the next sample the arm moves with the new M(q).
+
+        :raises ValueError: if the mass is outside the description's allowed range.
+        """
+        if float(mass) == self.params.description.payload_mass:
+            return
+        d = self.params.description.replace(payload_mass=float(mass))     # validated
+        self.params = replace(self.params, description=d)
+        self.model = FrogLegModel(d)
+        self._c = _Coefficients(self.params)
 
     @property
     def state(self) -> np.ndarray:

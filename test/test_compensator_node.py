@@ -121,6 +121,8 @@ def replayed(cmd: JointTrajectory, t: np.ndarray) -> np.ndarray:
     ('lti', 0.40, 'lti400', 1e-9),
     ('lti', 0.22, 'lti220', 1e-9),
     ('none', 0.40, 'none', 1e-8),     # inverse kinematics every 10 ms, not a polynomial
+    ('ltv_coriolis', 0.40, 'ltv_coriolis', 1e-9),
+    ('zvd', 0.40, 'zvd', 1e-6),       # shaped samples interpolate linearly between samples
 ])
 @pytest.mark.parametrize('start_goal', [((0.22, 0.0), (0.58, 0.0)), ((0.3, 0.2), (0.3, 1.2))],
                          ids=['r move', 'theta move'])
@@ -320,6 +322,27 @@ def test_unsafe_run_time_parameter_is_refused_with_a_reason(graph, name, value, 
     assert not result.successful
     assert re.search(reason, result.reason), result.reason
     assert comp.get_parameter(name).value == before and comp.controller_key == 'ltv'
+
+
+def test_payload_mass_set_at_run_time_is_used_by_the_next_command(graph):
+    comp, probe = start(graph)
+    for bad in (-0.1, 150.0):
+        (result,) = comp.set_parameters([Parameter('payload_mass', value=bad)])
+        assert not result.successful and comp.get_parameter('payload_mass').value == 0.0
+    (result,) = comp.set_parameters([Parameter('payload_mass', value=0.128)])
+    assert result.successful, result.reason
+    ref = reference()
+    probe.reference_pub.publish(ref)
+    graph.spin_until(lambda: probe.commands and probe.oks(), 'the command')
+    wafer = MODEL.__class__(MODEL.description.replace(payload_mass=0.128),
+                            radial_stiffness=MODEL.radial_stiffness,
+                            radial_damping=MODEL.radial_damping)
+    spec, settings = compensator_settings(wafer, 'ltv', 0.40, 5, 0.02, 'zoh', DT)
+    t, r, theta = sample_reference(trajectory_to_arrays(ref, REFERENCE_JOINTS), DT)
+    expected = CompensatorMath(wafer, spec, settings, DT).command(r, theta)
+    got = replayed(probe.commands[0], t)
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9)
+    assert np.max(np.abs(got - expected_samples(ref)[1])) > 1e-5   # not the bare arm's
 
 
 def test_controller_switched_at_run_time_runs_the_next_reference(graph):

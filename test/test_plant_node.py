@@ -521,6 +521,20 @@ def test_run_time_parameter_changes_are_validated():
         assert plant.mode == 'fast'
 
 
+def test_payload_mass_changes_the_true_arm_at_run_time():
+    with ros_graph() as (context, executor):
+        plant = make_plant(context, 'fast')
+        executor.add_node(plant)
+        before = plant.robot.state
+        assert not plant.set_parameters([Parameter('payload_mass', value=-1.0)])[0].successful
+        assert plant.set_parameters([Parameter('payload_mass', value=0.128)])[0].successful
+        assert plant.robot.params.description.payload_mass == 0.128
+        np.testing.assert_array_equal(plant.robot.state, before)
+        wafer = MODEL.description.replace(payload_mass=0.128)
+        assert plant.robot.model.effective_inertia(0.4) == pytest.approx(
+            FrogLegModel(wafer).effective_inertia(0.4), rel=1e-12)
+
+
 def test_use_sim_time_is_refused_because_the_plant_is_the_time_source():
     with ros_graph() as (context, executor):
         with pytest.raises(ConfigError, match='time source'):

@@ -42,8 +42,10 @@ from frogleg_ros.command import (check_motor_limits, command_points, compensator
 from frogleg_ros.fbs import FBSSettings
 from frogleg_ros.messages import (arrays_to_trajectory, COMMAND_JOINTS, MAX_POINTS,
                                   REFERENCE_JOINTS, trajectory_to_arrays, TrajectoryError)
+from frogleg_ros.model import payload_model
 from frogleg_ros.nodes.common import (ChoiceValidator, ConfiguredNode, declare,
                                       declare_robot_description, Diagnostics, run)
+from frogleg_ros.robot_description import PARAMETER_RANGES
 
 __all__ = ['Compensator', 'main', 'DISCRETIZATIONS']
 
@@ -56,9 +58,9 @@ class Compensator(ConfiguredNode):
     """Turns each reference into a motor command with the configured controller.
 
     Parameters: ``controller``, ``lti_pose``, ``degree``, ``knot_spacing``, ``discretization``
-    (changeable at run time, validated); ``identification_file``, ``max_points``,
-    ``motor_max_velocity``, ``motor_max_acceleration``, ``control_period`` and ``robot.*``
-    (read-only). Keyword arguments go to :class:`rclpy.node.Node`.
+    and ``payload_mass`` (changeable at run time, validated); ``identification_file``,
+    ``max_points``, ``motor_max_velocity``, ``motor_max_acceleration``, ``control_period`` and
+    ``robot.*`` (read-only). Keyword arguments go to :class:`rclpy.node.Node`.
 
     :raises ConfigError: if the identification file is missing or malformed.
     :raises ValueError: if the parameters do not make a safe controller.
@@ -98,7 +100,12 @@ class Compensator(ConfiguredNode):
         self._max_acceleration = declare(self, 'motor_max_acceleration', 200.0, 'largest motor '
                                          'acceleration a command may need [rad/s^2]',
                                          low=0.001, high=1e6, read_only=True)
-        self._model = identified_model(d, ident)
+        self._identified = identified_model(d, ident)
+        mass = declare(self, 'payload_mass', d.payload_mass, 'payload (wafer) at the blade now '
+                       '[kg]; set it when a wafer is picked or placed: the next command uses '
+                       'it', low=PARAMETER_RANGES['payload_mass'][0],
+                       high=PARAMETER_RANGES['payload_mass'][1])
+        self._model = payload_model(self._identified, mass)
         self._choices = ChoiceValidator({'controller': CONTROLLERS,
                                          'discretization': DISCRETIZATIONS})
         self._spec, self._settings = self._configure({})
@@ -122,12 +129,20 @@ class Compensator(ConfiguredNode):
         if not result.successful:
             return result
         try:
+            for p in params:
+                if p.name == 'payload_mass':
+                    payload_model(self._identified, p.value)
             self._configure({p.name: p.value for p in params if p.name in _DYNAMIC})
         except ValueError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         return SetParametersResult(successful=True)
 
     def _apply(self, params) -> None:
+        for p in params:
+            if p.name == 'payload_mass':
+                self._model = payload_model(self._identified, p.value)
+                self.get_logger().info(f'payload_mass {p.value:g} kg: M_r(0.40 m) = '
+                                       f'{self._model.effective_inertia(0.40):.5f} kg m^2')
         if any(p.name in _DYNAMIC for p in params):
             self._spec, self._settings = self._configure({})
             self.get_logger().info(f'controller {self._spec.key}, degree '

@@ -283,6 +283,11 @@ class Plant(ConfiguredNode):
                               read_only=True)
         angle_noise = declare(self, 'angle_noise', 0.0, 'std of the noise on the retainer '
                               'angles (joint_states) [rad]', low=0.0, high=0.1, read_only=True)
+        payload = declare(self, 'payload_mass', d.payload_mass, 'payload (wafer) at the blade '
+                          'of the true robot now [kg]; changes at run time (a wafer picked or '
+                          'placed) take effect from the next sample',
+                          low=PARAMETER_RANGES['payload_mass'][0],
+                          high=PARAMETER_RANGES['payload_mass'][1])
         seed = declare(self, 'seed', 0, 'seed of the noise generator', low=0,
                        high=2**31 - 1, read_only=True)
         self._priority = declare(
@@ -305,6 +310,7 @@ class Plant(ConfiguredNode):
                                  position_noise=position_noise, angle_noise=angle_noise,
                                  accel_noise=accel_noise, seed=seed, dt=dt)
         self.robot = SimulatedRobot(params, r=r0, theta=theta0)
+        self.robot.set_payload(payload)
         self.model = FrogLegModel(d)
         self.commands = CommandExecutor(self.robot.motor)
         self._phi_limits = workspace_phi_limits(self.model, WORKSPACE_MARGIN)
@@ -406,6 +412,10 @@ class Plant(ConfiguredNode):
 
     def _apply(self, params) -> None:
         for p in params:
+            if p.name == 'payload_mass':
+                with self._lock:     # the sampling thread advances the robot under it
+                    self.robot.set_payload(p.value)
+                self.get_logger().info(f'payload_mass {p.value:g} kg')
             if p.name == 'real_time_factor':
                 self._rtf = float(p.value)
                 self._pace = None    # re-anchor the pacing at the new speed

@@ -22,6 +22,7 @@ RMS residual vibration at the goal, the averages and LTV FBS's reduction against
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 import json
 from pathlib import Path
 import sys
@@ -32,7 +33,7 @@ from frogleg_ros.experiment import (DEFAULT_CONTROLLERS, make_plant, PAPER_AVERA
                                     PAPER_MOVES, parse_moves, run_experiment)
 from frogleg_ros.fbs import FBSSettings
 from frogleg_ros.identification import identify, simulated_sweep, SweepSettings
-from frogleg_ros.model import FrogLegModel
+from frogleg_ros.model import FrogLegModel, payload_model
 from frogleg_ros.robot_description import ConfigError, default_params_file
 from frogleg_ros.simulated_robot import PlantParameters
 from frogleg_ros.trajectory import MotionLimits
@@ -58,6 +59,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help='default: true robot with Coriolis terms, controlled with the '
                         "identified model; ideal: truth equals each controller's model "
                         '(with the velocity terms for ltv_coriolis)')
+    p.add_argument('--payload-mass', type=float, default=0.0, metavar='KG',
+                   help='payload at the blade of the true robot [kg] (a 300 mm wafer: 0.128); '
+                        'K_r, B_r are identified without it')
+    p.add_argument('--model-payload-mass', type=float, default=None, metavar='KG',
+                   help="the payload the controllers' model assumes [kg] (default: the true "
+                        'one; 0 with --payload-mass 0.128: a wafer the controller does not '
+                        'know about)')
     p.add_argument('--json', action='store_true', help='print the results as JSON on stdout')
     p.add_argument('--plot', default=None, metavar='DIR',
                    help='write a Fig. 5-style PNG per move into DIR')
@@ -99,6 +107,12 @@ def main(args: list[str] | None = None) -> int:
             say(f'experiment: identified on the simulated robot in '
                 f'{time.perf_counter() - t0:.1f} s: K_r = {model.radial_stiffness:.3f} N m/rad, '
                 f'B_r = {model.radial_damping:.4f} N m s/rad (fit of Eq. 9 at 220/400/580 mm)')
+        truth_payload = opts.payload_mass
+        model_payload = truth_payload if opts.model_payload_mass is None \
+            else opts.model_payload_mass
+        model = payload_model(model, model_payload)
+        true_plant = replace(true_plant, description=true_plant.description.replace(
+            payload_mass=truth_payload))
         plant = make_plant(opts.plant, model, true_plant)
     except (ConfigError, ValueError) as exc:
         print(f'experiment: error: {exc}', file=sys.stderr)
@@ -118,12 +132,16 @@ def main(args: list[str] | None = None) -> int:
     say(f'\rexperiment: {len(moves) * len(specs)} runs in {time.perf_counter() - start:.1f} s'
         + ' ' * 40)
     out = result.as_dict()
+    out['payload_mass_kg'] = {'plant': truth_payload, 'model': model_payload}
     if opts.plot:
         out['plots'] = write_plots(result, Path(opts.plot))
     if opts.json:
         print(json.dumps(out, indent=2))
         return 0
     print(result.table())
+    if truth_payload or model_payload:
+        print(f'payload at the blade: {truth_payload:g} kg on the robot, {model_payload:g} kg '
+              "in the controllers' model")
     avg = result.averages_um()
     if 'ltv' in avg:
         print(f'\nPaper (hardware): LTV FBS {PAPER_AVERAGES_UM["ltv"]} um, uncompensated '
