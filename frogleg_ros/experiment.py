@@ -42,7 +42,9 @@ __all__ = ['PAPER_MOVES', 'DEFAULT_CONTROLLERS', 'PAPER_AVERAGES_UM', 'MoveResul
 #: The paper's eight moves [m]: extensions, then retractions.
 PAPER_MOVES = ((0.22, 0.40), (0.22, 0.58), (0.40, 0.58), (0.30, 0.50),
                (0.40, 0.22), (0.58, 0.22), (0.58, 0.40), (0.50, 0.30))
-DEFAULT_CONTROLLERS = ('ltv', 'lti220', 'lti400', 'lti580', 'none')
+#: Table 2's controllers (the paper's five) and the ones beyond it, the order of the columns.
+DEFAULT_CONTROLLERS = ('ltv', 'ltv_coriolis', 'zv', 'zvd', 'ei', 'lti220', 'lti400', 'lti580',
+                       'none')
 #: Averages the paper's Table 2 reports on hardware [um] (LTV FBS, uncompensated); the
 #: paper's text gives LTV's reduction against the LTI baselines as 65-73 %.
 PAPER_AVERAGES_UM = {'ltv': 36.2, 'none': 549.9}

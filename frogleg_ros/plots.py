@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The paper's figures as PNG files (matplotlib, headless): Fig. 4 and Fig. 5-style plots."""
+"""The paper's figures as PNG files (matplotlib, headless): Fig. 4 and Fig. 5-style plots, and
+the studies beyond the paper (sensitivity, cycle time)."""
 
 from __future__ import annotations
 
@@ -25,7 +26,7 @@ import numpy as np
 
 matplotlib.use('Agg')
 
-__all__ = ['plot_fig4', 'plot_fig5']
+__all__ = ['plot_fig4', 'plot_fig5', 'plot_sensitivity', 'plot_cycle_time']
 
 
 def plot_fig4(rows: Sequence[Mapping], path: str | Path) -> Path:
@@ -79,6 +80,70 @@ def plot_fig5(title: str, curves: Mapping[str, Mapping[str, np.ndarray]], motion
     ax2.set_ylim(-1.2 * lim, 1.2 * lim)
     ax1.set_title(title)
     ax1.legend(fontsize=8, ncol=3)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def plot_sensitivity(stiffness_rows: Sequence[Mapping], payload_rows: Sequence[Mapping],
+                     path: str | Path) -> Path:
+    """Average RMS residual against K_r error (left) and payload mismatch (right), log scale.
+
+    :param stiffness_rows: :func:`frogleg_ros.sensitivity.stiffness_sweep` rows.
+    :param payload_rows: :func:`frogleg_ros.sensitivity.payload_sweep` rows.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10.0, 4.2), dpi=110, sharey=True)
+    for ax, rows, x_key, scale, label in (
+            (ax1, stiffness_rows, 'error', 100.0, "K_r error of the controllers' model [%]"),
+            (ax2, payload_rows, 'delta', 1e3, 'payload assumed minus true [g] (true: wafer)')):
+        if not rows:
+            continue
+        x = np.array([r[x_key] for r in rows]) * scale
+        for key in rows[0]['average_rms_um']:
+            ax.semilogy(x, [r['average_rms_um'][key] for r in rows], 'o-', ms=3, label=key)
+        ax.set_xlabel(label)
+        ax.grid(True, which='both', alpha=0.3)
+    ax1.set_ylabel('average RMS residual, Table 2 moves [um]')
+    ax1.legend(fontsize=8)
+    ax1.set_title('identification error')
+    ax2.set_title('payload (wafer) mismatch')
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def plot_cycle_time(rows: Sequence[Mapping], path: str | Path) -> Path:
+    """Mean move-and-settle time (220 <-> 580 mm) against the Eq. 11 acceleration/jerk scale
+    per controller; open markers where a command exceeds the motors' limits.
+
+    :param rows: :func:`frogleg_ros.cycle_time.cycle_time_study` rows.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig, ax = plt.subplots(figsize=(7.0, 4.4), dpi=110)
+    scales = sorted({r['scale'] for r in rows})
+    for key in dict.fromkeys(r['controller'] for r in rows):
+        xs, ys, ok = [], [], []
+        for s in scales:
+            cells = [r for r in rows if r['controller'] == key and r['scale'] == s]
+            if cells and all(c['move_and_settle_s'] is not None for c in cells):
+                xs.append(s)
+                ys.append(np.mean([c['move_and_settle_s'] for c in cells]))
+                ok.append(all(c['within_motor_limits'] for c in cells))
+        if not xs:
+            continue
+        line, = ax.plot(xs, ys, '-', lw=1, label=key)
+        for x, y, good in zip(xs, ys, ok):
+            ax.plot(x, y, 'o', color=line.get_color(), mfc=line.get_color() if good else 'none')
+    ax.set_xlabel("Eq. 11's acceleration and jerk, multiple")
+    ax.set_ylabel('move-and-settle to 10 um, mean of 220->580, 580->220 [s]')
+    ax.set_title('cycle time (open marker: beyond the motor limits)')
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, ncol=3)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

@@ -29,11 +29,12 @@ from typing import Sequence
 
 import numpy as np
 
-from frogleg_ros.compensation import ControllerSpec
+from frogleg_ros.compensation import Compensator, ControllerSpec
 from frogleg_ros.experiment import ExperimentResult, MoveResult, PAPER_MOVES
 from frogleg_ros.interpolation import interpolate
 from frogleg_ros.messages import TrajectoryArrays
 from frogleg_ros.model import FrogLegModel
+from frogleg_ros.settling import settle_time
 
 __all__ = ['RecordedMove', 'Recording', 'cut_moves', 'score', 'ReportError']
 
@@ -135,7 +136,7 @@ def score(rec: Recording, model: FrogLegModel, window: float = 0.5,
             order.append(mv.controller)
         if key in cell:
             continue
-        result = _score_move(rec, mv, window)
+        result = _score_move(rec, mv, window, model)
         if result is not None:
             cell[key] = result
     if not runs:
@@ -152,7 +153,8 @@ def score(rec: Recording, model: FrogLegModel, window: float = 0.5,
     return ExperimentResult(chosen, specs, results, model, 'recorded')
 
 
-def _score_move(rec: Recording, mv: RecordedMove, window: float) -> MoveResult | None:
+def _score_move(rec: Recording, mv: RecordedMove, window: float,
+                model: FrogLegModel) -> MoveResult | None:
     sel = (rec.pose_t >= mv.start - 1e-9) & (rec.pose_t <= mv.end + 1e-9)
     t = rec.pose_t[sel]
     if t.size == 0 or t[-1] < mv.motion_end + window - 2e-3:
@@ -167,6 +169,9 @@ def _score_move(rec: Recording, mv: RecordedMove, window: float) -> MoveResult |
     isel = (rec.imu_t >= mv.start - 1e-9) & (rec.imu_t <= mv.end + 1e-9)
     acc = np.interp(t, rec.imu_t[isel], rec.imu_a[isel]) if isel.any() else np.zeros_like(t)
     spec = ControllerSpec.parse(mv.controller)
+    after = t > mv.motion_end
+    settled = settle_time(t[after], r[after], goal, mv.motion_end) if after.any() else None
+    delay = Compensator(model, spec).delay(goal)     # what the controller added (shapers)
     return MoveResult(start, goal, spec.key, spec.label, float(np.sqrt(np.mean(resid ** 2))),
                       float(np.max(np.abs(resid))), t - mv.start, r - r_ref, acc,
-                      mv.motion_end - mv.start, window)
+                      mv.motion_end - mv.start, window, settle=settled, delay=delay)

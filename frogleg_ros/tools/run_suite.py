@@ -17,7 +17,8 @@
 Starts the plant (simulated robot, fast mode publishing /clock), the recorder, the trajectory
 generator and the compensator, each in its own process, talking over DDS on this machine.
 Identifies K_r and B_r by sine sweeps over the topics (3 poses, plus the 19 Fig. 4 poses),
-then, for each of the five controllers (set on the running compensator through its
+then, for each controller (the paper's five and ltv_coriolis, zv, zvd, ei; set on the running
+compensator through its
 parameters), sends the paper's eight moves as goals. Everything is recorded into a bag under
 ``bags/``, which is then read back to print Table 2 and write the Fig. 4 and Fig. 5 plots, as
 ``report`` does for any bag.

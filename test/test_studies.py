@@ -1,0 +1,82 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The sensitivity and cycle-time studies (small versions) and their plots."""
+
+import numpy as np
+import pytest
+
+from frogleg_ros.cycle_time import cycle_time_study, headline, motor_peaks, scaled_limits
+from frogleg_ros.experiment import run_experiment
+from frogleg_ros.model import FrogLegModel
+from frogleg_ros.plots import plot_cycle_time, plot_sensitivity
+from frogleg_ros.sensitivity import payload_sweep, stiffness_sweep
+from frogleg_ros.simulated_robot import PlantParameters
+from frogleg_ros.trajectory import RADIAL_LIMITS
+
+MODEL = FrogLegModel(radial_stiffness=152.94, radial_damping=1.118)
+MOVE = ((0.22, 0.58),)
+
+
+def test_stiffness_sweep_is_the_experiment_with_k_r_scaled_and_grows_with_the_error():
+    rows = stiffness_sweep(MODEL, (-0.1, 0.0), ('ltv', 'lti400'), MOVE)
+    plant = PlantParameters(description=MODEL.description)
+    exact = run_experiment(MODEL, plant, MOVE, ('ltv', 'lti400')).averages_um()
+    assert rows[1]['average_rms_um'] == pytest.approx(exact, rel=1e-12)
+    assert rows[0]['radial_stiffness'] == pytest.approx(0.9 * MODEL.radial_stiffness)
+    assert rows[0]['average_rms_um']['ltv'] > 5 * rows[1]['average_rms_um']['ltv']
+
+
+def test_payload_sweep_known_wafer_beats_unknown_wafer():
+    rows = payload_sweep(MODEL, 0.128, (-0.128, 0.0), ('ltv',), MOVE)
+    assert rows[0]['model_payload'] == 0.0 and rows[1]['model_payload'] == 0.128
+    assert rows[1]['average_rms_um']['ltv'] < rows[0]['average_rms_um']['ltv'] / 5
+    with pytest.raises(ValueError, match='negative mass'):
+        payload_sweep(MODEL, 0.1, (-0.2,), ('ltv',), MOVE)
+
+
+def test_scaled_limits_and_motor_peaks():
+    lim = scaled_limits(2.0)
+    assert (lim.max_velocity, lim.max_acceleration, lim.max_jerk) == (
+        RADIAL_LIMITS.max_velocity, 2 * RADIAL_LIMITS.max_acceleration,
+        2 * RADIAL_LIMITS.max_jerk)
+    assert scaled_limits(2.0, velocity=True).max_velocity == 2 * RADIAL_LIMITS.max_velocity
+    t = np.arange(0, 1, 0.001)
+    motor = np.column_stack([0.5 * 3.0 * t ** 2, -0.5 * 3.0 * t ** 2])    # 3 rad/s^2
+    v, a = motor_peaks(motor, 0.001)
+    assert v == pytest.approx(3.0 * t[-1], rel=1e-3) and a == pytest.approx(3.0, rel=1e-9)
+
+
+def test_cycle_time_headline_is_the_shortest_settled_mean(tmp_path):
+    plant = PlantParameters(description=MODEL.description)
+    rows = cycle_time_study(MODEL, plant, (1.0, 2.0), ('ltv_coriolis', 'none'))
+    assert len(rows) == 2 * 2 * 2
+    for r in rows:
+        assert r['move_and_settle_s'] == pytest.approx(r['motion_s'] + r['settle_s'])
+        assert r['within_motor_limits']
+    best = headline(rows)
+    for key in ('ltv_coriolis', 'none'):
+        means = {s: np.mean([r['move_and_settle_s'] for r in rows
+                             if r['controller'] == key and r['scale'] == s]) for s in (1, 2)}
+        assert best[key]['move_and_settle_s'] == pytest.approx(min(means.values()))
+    assert best['ltv_coriolis']['move_and_settle_s'] < best['none']['move_and_settle_s']
+    # a cell beyond the motor limits does not count
+    for r in rows:
+        if r['scale'] == 2.0 and r['controller'] == 'none':
+            r['within_motor_limits'] = False
+    assert headline(rows)['none']['scale'] == 1.0
+    assert plot_cycle_time(rows, tmp_path / 'c.png').stat().st_size > 1000
+    k_rows = [{'error': e, 'average_rms_um': {'ltv': 1.0 + abs(e)}} for e in (-0.1, 0, 0.1)]
+    p_rows = [{'delta': d, 'average_rms_um': {'ltv': 1.0 + abs(d)}} for d in (-0.1, 0, 0.1)]
+    assert plot_sensitivity(k_rows, p_rows, tmp_path / 's.png').stat().st_size > 1000
