@@ -67,7 +67,8 @@ def main(args=None) -> int:
         print(_table(p_rows, 'delta', 'payload delta', lambda d: f'{d * 1e3:+.0f} g'))
     if opts.plot:
         from frogleg_ros.plots import plot_sensitivity
-        print(f'plot: {plot_sensitivity(k_rows, p_rows, Path(opts.plot) / "sensitivity.png")}')
+        print(f'plot: {plot_sensitivity(k_rows, p_rows, Path(opts.plot) / "sensitivity.png")}',
+              file=sys.stderr if opts.json else sys.stdout)
     return 0
 
 
