@@ -85,3 +85,19 @@ def test_fig5_curves_from_the_example_bag_carry_the_accelerometer():
     # the blade decelerates at up to ~3 m/s^2 (Eq. 11), so the accelerometer must show it
     assert max(abs(cell[k].accel).max() for k in ('ltv', 'none')) > 2.0
     assert abs(cell['ltv'].error).max() < 1e-3
+
+
+def test_recorded_moves_report_settle_time_and_delay():
+    from frogleg_ros.model import FrogLegModel
+    from frogleg_ros.report import score
+    from frogleg_ros.settling import SETTLE_BAND
+    from frogleg_ros.tools.report import read_recording
+    result = score(read_recording(EXAMPLE), FrogLegModel())
+    cell = result.results[(0.22, 0.58)]
+    assert cell['ltv'].delay == 0.0 and cell['none'].delay == 0.0
+    ltv, none = cell['ltv'].settle, cell['none'].settle
+    assert ltv is not None and ltv < 0.05          # LTV FBS is settled when the move ends
+    assert none is None or none > 0.3              # the uncompensated arm rings for long
+    err = cell['ltv'].error[cell['ltv'].t >= cell['ltv'].motion_end + ltv]
+    assert abs(err).max() <= SETTLE_BAND
+    assert 'settle_s' in result.as_dict()['moves'][0]
