@@ -80,7 +80,9 @@ def main(args=None) -> int:
     if opts.plot:
         from frogleg_ros.plots import plot_cycle_time
         name = 'cycle_time_velocity.png' if opts.velocity_too else 'cycle_time.png'
-        print(f'plot: {plot_cycle_time(rows, Path(opts.plot) / name)}',
+        scaled = "Eq. 11's velocity, acceleration and jerk" if opts.velocity_too else None
+        path = plot_cycle_time(rows, Path(opts.plot) / name, *([scaled] if scaled else []))
+        print(f'plot: {path}',
               file=sys.stderr if opts.json else sys.stdout)
     return 0
 

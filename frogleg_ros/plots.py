@@ -116,11 +116,13 @@ def plot_sensitivity(stiffness_rows: Sequence[Mapping], payload_rows: Sequence[M
     return path
 
 
-def plot_cycle_time(rows: Sequence[Mapping], path: str | Path) -> Path:
-    """Mean move-and-settle time (220 <-> 580 mm) against the Eq. 11 acceleration/jerk scale
-    per controller; open markers where a command exceeds the motors' limits.
+def plot_cycle_time(rows: Sequence[Mapping], path: str | Path,
+                    scaled: str = "Eq. 11's acceleration and jerk") -> Path:
+    """Mean move-and-settle time (220 <-> 580 mm) against the Eq. 11 scale per controller;
+    open markers where a command exceeds the motors' limits.
 
     :param rows: :func:`frogleg_ros.cycle_time.cycle_time_study` rows.
+    :param scaled: what the scale multiplies (the x-axis label).
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -139,9 +141,10 @@ def plot_cycle_time(rows: Sequence[Mapping], path: str | Path) -> Path:
         line, = ax.plot(xs, ys, '-', lw=1, label=key)
         for x, y, good in zip(xs, ys, ok):
             ax.plot(x, y, 'o', color=line.get_color(), mfc=line.get_color() if good else 'none')
-    ax.set_xlabel("Eq. 11's acceleration and jerk, multiple")
-    ax.set_ylabel('move-and-settle to 10 um, mean of 220->580, 580->220 [s]')
-    ax.set_title('cycle time (open marker: beyond the motor limits)')
+    ax.set_xlabel(f'{scaled}, multiple')
+    ax.set_ylabel('move-and-settle to 10 um [s]')
+    ax.set_title('220 <-> 580 mm, mean of both directions (open: beyond the motor limits)',
+                 fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, ncol=3)
     fig.tight_layout()
