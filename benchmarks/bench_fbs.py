@@ -37,8 +37,8 @@ import tracemalloc
 
 import numpy as np
 
-from frogleg_ros.compensation import Compensator
 from frogleg_ros.fbs import FBSSettings, knot_vector
+from frogleg_ros.feedforward import Compensator
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.trajectory import chain, plan_move, sample
 

@@ -45,9 +45,9 @@ import time
 
 import numpy as np
 
-from frogleg_ros.compensation import Compensator
 from frogleg_ros.experiment import make_plant, PAPER_MOVES, run_move
 from frogleg_ros.fbs import fbs, FBSSettings
+from frogleg_ros.feedforward import Compensator
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.trajectory import plan_move, sample
 

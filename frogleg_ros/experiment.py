@@ -28,8 +28,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from frogleg_ros.compensation import Compensator, ControllerSpec
 from frogleg_ros.fbs import FBSSettings
+from frogleg_ros.feedforward import Compensator, ControllerSpec
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.simulated_robot import PlantParameters, SimulatedRobot
 from frogleg_ros.trajectory import MotionLimits, plan_move, RADIAL_LIMITS, sample

@@ -29,8 +29,8 @@ from typing import Sequence
 
 import numpy as np
 
-from frogleg_ros.compensation import ControllerSpec
 from frogleg_ros.experiment import ExperimentResult, MoveResult, PAPER_MOVES
+from frogleg_ros.feedforward import ControllerSpec
 from frogleg_ros.interpolation import interpolate
 from frogleg_ros.messages import TrajectoryArrays
 from frogleg_ros.model import FrogLegModel

@@ -12,9 +12,9 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests for frogleg_ros.command: goals to references, references to motor commands (no ROS).
+"""Tests for frogleg_ros.reference: goals to references, references to motor commands (no ROS).
 
-The command checks are against :class:`frogleg_ros.compensation.Compensator`, the samples the
+The command checks are against :class:`frogleg_ros.feedforward.Compensator`, the samples the
 paper's controllers produce: joint_trajectory_controller's quintic interpolation of the
 published points, at the control period, must give them back.
 """
@@ -25,16 +25,16 @@ import numpy as np
 import pytest
 import yaml
 
-from frogleg_ros.command import (check_motor_limits, command_points, command_splines,
-                                 compensator_settings, default_identification_file,
-                                 goal_to_polar, identified_model, MotorLimitError, Move,
-                                 NONE_POINT_SPACING, plan_goal, Points, reference_points,
-                                 sample_reference, ZERO_MOVE)
-from frogleg_ros.compensation import Compensator, motor_angles
 from frogleg_ros.fbs import knot_vector
+from frogleg_ros.feedforward import Compensator, motor_angles
 from frogleg_ros.interpolation import interpolate
 from frogleg_ros.messages import (arrays_to_trajectory, REFERENCE_JOINTS, trajectory_to_arrays,
                                   TrajectoryArrays)
+from frogleg_ros.reference import (check_motor_limits, command_points, command_splines,
+                                   compensator_settings, default_identification_file,
+                                   goal_to_polar, identified_model, MotorLimitError, Move,
+                                   NONE_POINT_SPACING, plan_goal, Points, reference_points,
+                                   sample_reference, ZERO_MOVE)
 from frogleg_ros.robot_description import ConfigError, RobotDescription
 from frogleg_ros.trajectory import ANGULAR_LIMITS, MotionLimits, plan_move, RADIAL_LIMITS
 

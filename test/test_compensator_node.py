@@ -36,14 +36,14 @@ from ros_testing import graph_namespace
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 import yaml
 
-from frogleg_ros.command import (compensator_settings, identified_model, plan_goal,
-                                 reference_points, sample_reference)
-from frogleg_ros.compensation import Compensator as CompensatorMath
+from frogleg_ros.feedforward import Compensator as CompensatorMath
 from frogleg_ros.interpolation import interpolate
-from frogleg_ros.messages import (arrays_to_trajectory, COMMAND_JOINTS, REFERENCE_JOINTS,
-                                  to_time, trajectory_to_arrays)
+from frogleg_ros.messages import (arrays_to_trajectory, COMMAND_JOINTS, REFERENCE_JOINTS, to_time,
+                                  trajectory_to_arrays)
 from frogleg_ros.nodes.compensator import Compensator
 from frogleg_ros.nodes.trajectory_generator import TrajectoryGenerator
+from frogleg_ros.reference import (compensator_settings, identified_model, plan_goal,
+                                   reference_points, sample_reference)
 from frogleg_ros.robot_description import ConfigError, RobotDescription
 
 TIMEOUT = 10.0   # s, upper bound of every wait; each ends as soon as its condition holds

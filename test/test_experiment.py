@@ -24,9 +24,8 @@ import json
 import numpy as np
 import pytest
 
-from frogleg_ros.compensation import Compensator
-from frogleg_ros.experiment import (make_plant, PAPER_MOVES, parse_moves, run_experiment,
-                                    run_move)
+from frogleg_ros.experiment import make_plant, PAPER_MOVES, parse_moves, run_experiment, run_move
+from frogleg_ros.feedforward import Compensator
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.tools.experiment import main
 

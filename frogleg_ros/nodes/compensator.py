@@ -18,7 +18,7 @@ Subscribes ``reference`` (joints ``blade_r``, ``blade_theta``) and publishes ``c
 (joints ``motor_1``, ``motor_2``), one message per reference with its ``header.stamp``, then an
 OK status on ``/diagnostics`` with ``controller``, ``reference_stamp``, ``compute_ms`` and
 ``points`` (doc/interfaces.md). The controller is LTV FBS (the paper's Section 3), LTI FBS at
-``lti_pose``, or ``none``; the maths is :mod:`frogleg_ros.command`. K_r and B_r come from
+``lti_pose``, or ``none``; the maths is :mod:`frogleg_ros.reference`. K_r and B_r come from
 ``identification_file``. A malformed reference, or a command beyond the motors' limits, is
 refused with an ERROR status and nothing is published.
 
@@ -37,13 +37,13 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.qos import QoSProfile
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros.command import (check_motor_limits, command_points, compensator_settings,
-                                 CONTROLLERS, DEGREES, identified_model, MotorLimitError)
 from frogleg_ros.fbs import FBSSettings
 from frogleg_ros.messages import (arrays_to_trajectory, COMMAND_JOINTS, MAX_POINTS,
                                   REFERENCE_JOINTS, trajectory_to_arrays, TrajectoryError)
-from frogleg_ros.nodes.common import (ChoiceValidator, ConfiguredNode, declare,
-                                      declare_robot_description, Diagnostics, run)
+from frogleg_ros.reference import (check_motor_limits, command_points, compensator_settings,
+                                   CONTROLLERS, DEGREES, identified_model, MotorLimitError)
+from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare,
+                                  declare_robot_description, Diagnostics, run)
 
 __all__ = ['Compensator', 'main', 'DISCRETIZATIONS']
 

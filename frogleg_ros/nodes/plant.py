@@ -87,16 +87,16 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros.cdr import CdrError, read_joint_trajectory
-from frogleg_ros.command_executor import (CommandExecutor, WORKSPACE_MARGIN,
-                                          workspace_phi_limits, workspace_violation)
+from frogleg_ros.command_executor import (CommandExecutor, WORKSPACE_MARGIN, workspace_phi_limits,
+                                          workspace_violation)
 from frogleg_ros.interpolation import JointSpline
 from frogleg_ros.messages import COMMAND_JOINTS, MAX_POINTS, trajectory_to_arrays, TrajectoryError
 from frogleg_ros.model import FrogLegModel
-from frogleg_ros.nodes.common import (ChoiceValidator, ConfiguredNode, declare,
-                                      declare_robot_description, Diagnostics, run)
 from frogleg_ros.robot_description import ConfigError, PARAMETER_RANGES
+from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare,
+                                  declare_robot_description, Diagnostics, run)
 from frogleg_ros.simulated_robot import PlantParameters, SimulatedRobot
+from frogleg_ros.wire import CdrError, read_joint_trajectory
 
 __all__ = ['Plant', 'main', 'MODES', 'FAST_BATCH', 'JOINT_NAMES', 'BASE_FRAME', 'BLADE_FRAME',
            'MAX_START_AHEAD', 'JUMP_WARNING', 'MAX_START_JUMP', 'MAX_LEAD_IN_SPEED', 'RawLayout',
@@ -319,7 +319,7 @@ class Plant(ConfiguredNode):
         self._pub_imu = self.create_publisher(Imu, 'blade_imu', sensor_qos)
         self._pub_clock = (self.create_publisher(ClockMsg, '/clock', sensor_qos)
                            if self._fast else None)
-        # raw: read by frogleg_ros.cdr in Python, which lets the sampling thread run while it
+        # raw: read by frogleg_ros.wire in Python, which lets the sampling thread run while it
         # reads, where rclpy's conversion of a long message would hold the GIL for ms
         self.create_subscription(JointTrajectory, 'command', self._on_command,
                                  QoSProfile(depth=10), raw=True)
@@ -487,7 +487,7 @@ class Plant(ConfiguredNode):
     def _on_command(self, data: bytes) -> None:
         try:
             msg = read_joint_trajectory(data)
-        except CdrError as exc:   # an encoding frogleg_ros.cdr does not read: rclpy's
+        except CdrError as exc:   # an encoding frogleg_ros.wire does not read: rclpy's
             try:
                 msg = deserialize_message(data, JointTrajectory)
             except Exception:   # noqa: BLE001 (rclpy raises several kinds for bad data)

@@ -53,7 +53,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.subscription import Subscription
 
 from frogleg_ros.bag import BagError, BagWriter, qos_profile_dict
-from frogleg_ros.nodes.common import run
+from frogleg_ros.ros.node import run
 
 __all__ = ['DEFAULT_TOPICS', 'MAX_BATCH', 'MIN_SUBSCRIPTION_DEPTH', 'Recorder',
            'import_message_type', 'main', 'qos_profile_to_dict', 'subscription_qos']

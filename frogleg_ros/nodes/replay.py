@@ -45,8 +45,8 @@ from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from frogleg_ros.bag import BagError, BagReader
-from frogleg_ros.nodes.common import run
 from frogleg_ros.nodes.recorder import import_message_type
+from frogleg_ros.ros.node import run
 
 __all__ = ['Replay', 'main', 'publisher_qos', 'qos_profile_from_dict']
 

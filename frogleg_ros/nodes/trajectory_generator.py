@@ -17,7 +17,7 @@
 Subscribes ``goal`` (geometry_msgs/PoseStamped, the blade centre in ``frogleg_base``) and
 publishes ``reference`` (trajectory_msgs/JointTrajectory, joints ``blade_r``, ``blade_theta``),
 one message per move, as doc/interfaces.md specifies; the maths is
-:mod:`frogleg_ros.command`. A goal outside the workspace or not finite is refused with an
+:mod:`frogleg_ros.reference`. A goal outside the workspace or not finite is refused with an
 ERROR on ``/diagnostics``; with ``busy_policy: refuse`` so is a goal that arrives while a
 reference is still executing.
 
@@ -38,10 +38,10 @@ from rclpy.qos import QoSProfile
 from rclpy.time import Time
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros.command import goal_to_polar, plan_goal, reference_points
 from frogleg_ros.messages import arrays_to_trajectory, REFERENCE_JOINTS
-from frogleg_ros.nodes.common import (ChoiceValidator, ConfiguredNode, declare,
-                                      declare_robot_description, Diagnostics, run)
+from frogleg_ros.reference import goal_to_polar, plan_goal, reference_points
+from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare,
+                                  declare_robot_description, Diagnostics, run)
 from frogleg_ros.trajectory import MotionLimits
 
 __all__ = ['TrajectoryGenerator', 'main', 'BUSY_POLICIES']

@@ -27,10 +27,10 @@ from pathlib import Path
 import sys
 import time
 
-from frogleg_ros.compensation import ControllerSpec
 from frogleg_ros.experiment import (DEFAULT_CONTROLLERS, make_plant, PAPER_AVERAGES_UM,
                                     PAPER_MOVES, parse_moves, run_experiment)
 from frogleg_ros.fbs import FBSSettings
+from frogleg_ros.feedforward import ControllerSpec
 from frogleg_ros.identification import identify, simulated_sweep, SweepSettings
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.robot_description import ConfigError, default_params_file

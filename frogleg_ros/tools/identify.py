@@ -175,7 +175,7 @@ def _identify_over_topics(model, settings, opts, fig4_poses, progress, ros_args)
     import rclpy
     from rclpy.context import Context
 
-    from frogleg_ros.nodes.identify_client import IdentifyClient
+    from frogleg_ros.clients.identify import IdentifyClient
     ctx = Context()
     rclpy.init(args=['identify'] + ros_args, context=ctx)
     node = None

@@ -142,7 +142,7 @@ def main(args: list[str] | None = None) -> int:
                 say('identification failed; see the logs')
                 return 1
         procs['compensator'] = _start('compensator', common + sim, logs, env)
-        from frogleg_ros.nodes.suite_client import run_goals
+        from frogleg_ros.clients.suite import run_goals
         status = run_goals(goals, [c.strip() for c in opts.controllers.split(',')
                                    if c.strip()], sim + ns, say)
         if status != 0:

@@ -36,10 +36,10 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros.compensation import blade_coordinates, motor_angles
+from frogleg_ros.feedforward import blade_coordinates, motor_angles
 from frogleg_ros.messages import arrays_to_trajectory, COMMAND_JOINTS
 from frogleg_ros.model import FrogLegModel
-from frogleg_ros.nodes.common import Diagnostics
+from frogleg_ros.ros.node import Diagnostics
 from frogleg_ros.trajectory import plan_move, RADIAL_LIMITS, sample
 
 __all__ = ['IdentifyClient']

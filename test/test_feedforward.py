@@ -12,14 +12,13 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests for frogleg_ros.compensation: blade references to precompensated motor angles."""
+"""Tests for frogleg_ros.feedforward: blade references to precompensated motor angles."""
 
 import numpy as np
 import pytest
 
-from frogleg_ros.compensation import (blade_coordinates, Compensator, ControllerSpec,
-                                      motor_angles)
 from frogleg_ros.fbs import fbs, FBSSettings, predict
+from frogleg_ros.feedforward import blade_coordinates, Compensator, ControllerSpec, motor_angles
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.trajectory import ANGULAR_LIMITS, plan_move, sample
 

@@ -37,7 +37,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros.compensation import ControllerSpec
+from frogleg_ros.feedforward import ControllerSpec
 from frogleg_ros.messages import REFERENCE_JOINTS, to_seconds, trajectory_to_arrays
 
 __all__ = ['SuiteClient', 'run_goals']

@@ -27,7 +27,7 @@ control period as joint_trajectory_controller interpolates it; :func:`command_po
 controller on the samples and returns points a quintic interpolation reproduces:
 
 * ``ltv`` / ``lti``: the FBS command of each moving channel (q_r,d = phi and theta, Eqs. 7-10,
-  exactly as :meth:`frogleg_ros.compensation.Compensator.command` computes it) is a B-spline;
+  exactly as :meth:`frogleg_ros.feedforward.Compensator.command` computes it) is a B-spline;
   the points are at its knots with its exact position, velocity and acceleration. Both
   channels of a reference share the knots (same duration, same spacing); a constant channel is
   constant. A piecewise polynomial of degree 3 to 5 that is C2 at its knots is its own quintic
@@ -36,7 +36,7 @@ controller on the samples and returns points a quintic interpolation reproduces:
   with phi's derivatives by the chain rule.
 
 Motors: Eq. 3 inverted, ``motor_1 = theta + phi``, ``motor_2 = theta - phi``
-(:func:`frogleg_ros.compensation.motor_angles`), linear, so it maps velocities and
+(:func:`frogleg_ros.feedforward.motor_angles`), linear, so it maps velocities and
 accelerations too. :func:`check_motor_limits` refuses a command beyond the motors' limits.
 
 Point times are rounded to whole nanoseconds (what a ``builtin_interfaces/Duration`` holds)
@@ -53,8 +53,8 @@ from typing import NamedTuple
 import numpy as np
 from scipy.interpolate import BSpline
 
-from frogleg_ros.compensation import Compensator, ControllerSpec, motor_angles
 from frogleg_ros.fbs import FBSResult, FBSSettings
+from frogleg_ros.feedforward import Compensator, ControllerSpec, motor_angles
 from frogleg_ros.interpolation import interpolate
 from frogleg_ros.messages import COMMAND_JOINTS, MAX_POINTS, REFERENCE_JOINTS, TrajectoryArrays
 from frogleg_ros.model import FrogLegModel
@@ -245,10 +245,10 @@ def command_splines(model: FrogLegModel, r, theta, spec: ControllerSpec,
                     settings: FBSSettings, dt: float) -> tuple[BSpline | float, BSpline | float]:
     """The FBS command of each channel as a spline of time, or a constant.
 
-    :meth:`frogleg_ros.compensation.Compensator.channels` as splines: q_r,d = half_angle(r)
+    :meth:`frogleg_ros.feedforward.Compensator.channels` as splines: q_r,d = half_angle(r)
     and theta filtered with M_r(pose) and M_theta(pose), pose = r at every step (``ltv``,
     Eq. 9) or ``spec.lti_pose`` (``lti``). Evaluated at k dt they give
-    :meth:`~frogleg_ros.compensation.Compensator.command`'s samples.
+    :meth:`~frogleg_ros.feedforward.Compensator.command`'s samples.
 
     :param r, theta: (N,) reference samples at k dt [m], [rad], from rest to rest.
     :param spec: an ``ltv`` or ``lti`` controller.

@@ -22,8 +22,8 @@ import pytest
 from rclpy.serialization import serialize_message
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from frogleg_ros.cdr import CdrError, read_joint_trajectory
 from frogleg_ros.messages import arrays_to_trajectory, COMMAND_JOINTS, trajectory_to_arrays
+from frogleg_ros.wire import CdrError, read_joint_trajectory
 
 FIELDS = ('positions', 'velocities', 'accelerations', 'effort')
 
