@@ -20,8 +20,8 @@ installed the benchmark limits BLAS to one thread itself, so both agree).
 
 1. The paper's full-range extension, 220 -> 580 mm under Eq. 11 with a 0.5 s settle tail at
    1 kHz (2,398 samples): the median compute time of LTV FBS, including M_r evaluated at every
-   sample (``Compensator('ltv').command(r, 0.0)``), and of LTI FBS at 400 mm
-   (``Compensator('lti400')``), measured in the same loop, their ratio and the real-time
+   sample (``FeedforwardController('ltv').command(r, 0.0)``), and of LTI FBS at 400 mm
+   (``FeedforwardController('lti400')``), measured in the same loop, their ratio and the real-time
    factor, for the zero- and first-order hold.
 2. 30 back-and-forth full-range moves (about 72 s) compensated in one call with LTV FBS: the
    median time against one move's, and the peak memory of both (tracemalloc).
@@ -38,7 +38,7 @@ import tracemalloc
 import numpy as np
 
 from frogleg_ros.fbs import FBSSettings, knot_vector
-from frogleg_ros.feedforward import Compensator
+from frogleg_ros.feedforward import FeedforwardController
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.trajectory import chain, plan_move, sample
 
@@ -123,8 +123,8 @@ def main() -> None:
     single = {}
     for disc in ('zoh', 'foh'):
         settings = FBSSettings(discretization=disc)
-        ltv = Compensator(model, 'ltv', settings, DT)
-        lti = Compensator(model, 'lti400', settings, DT)
+        ltv = FeedforwardController(model, 'ltv', settings, DT)
+        lti = FeedforwardController(model, 'lti400', settings, DT)
         fns = [lambda c=ltv: c.command(r, 0.0), lambda c=lti: c.command(r, 0.0)]
         for fn in fns * WARMUP:
             fn()
@@ -140,7 +140,7 @@ def main() -> None:
 
     out, back = plan_move(0.22, 0.58), plan_move(0.58, 0.22)
     long = chain([out, back] * (CHAIN_MOVES // 2), DT, SETTLE)
-    ltv = Compensator(model, 'ltv', FBSSettings(), DT)
+    ltv = FeedforwardController(model, 'ltv', FBSSettings(), DT)
     ltv.command(long.position, 0.0)
     t_chain = _median_time(lambda: ltv.command(long.position, 0.0), CHAIN_RUNS)
     ratio = t_chain / single['zoh']

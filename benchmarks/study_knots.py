@@ -47,7 +47,7 @@ import numpy as np
 
 from frogleg_ros.experiment import make_plant, PAPER_MOVES, run_move
 from frogleg_ros.fbs import fbs, FBSSettings
-from frogleg_ros.feedforward import Compensator
+from frogleg_ros.feedforward import FeedforwardController
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.trajectory import plan_move, sample
 
@@ -60,7 +60,7 @@ DT = 0.001
 TIMING_RUNS = 25
 
 
-def _time_ltv(comp: Compensator, r: np.ndarray, runs: int) -> float:
+def _time_ltv(comp: FeedforwardController, r: np.ndarray, runs: int) -> float:
     for _ in range(3):
         comp.command(r, 0.0)
     times = []
@@ -83,7 +83,7 @@ def study(model: FrogLegModel, discretization: str = 'zoh', runs: int = TIMING_R
         for spacing in spacings:
             settings = FBSSettings(degree=degree, knot_spacing=spacing,
                                    discretization=discretization)
-            comp = Compensator(model, 'ltv', settings, DT)
+            comp = FeedforwardController(model, 'ltv', settings, DT)
             row = {'degree': degree, 'spacing_ms': spacing * 1e3,
                    'ltv_ms': _time_ltv(comp, timing_move, runs) * 1e3}
             spline = fbs(phi_d, m_r, model.radial_stiffness, model.radial_damping, DT,

@@ -38,8 +38,8 @@ Times are seconds in the caller's time base (the plant uses seconds since its fi
 time, so that float seconds keep sub-nanosecond resolution). No ROS here; the node maps
 ``header.stamp`` into that time base (a zero stamp means "on arrival").
 
-:func:`workspace_phi_limits` and :func:`workspace_violation` check a command against the arm's
-workspace before it is accepted.
+What a command must satisfy before it gets here (workspace, start state, motor limits) is
+:mod:`frogleg_ros.execution_rules`.
 """
 
 from __future__ import annotations
@@ -53,18 +53,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from frogleg_ros.interpolation import JointSpline
 from frogleg_ros.messages import TrajectoryArrays
-from frogleg_ros.model import FrogLegModel
 
-__all__ = ['CommandExecutor', 'ScheduledTrajectory', 'WORKSPACE_MARGIN', 'workspace_phi_limits',
-           'workspace_violation']
-
-#: How far [m] beyond [r_min, r_max] a command may take the blade (vibration and overshoot of
-#: a compensated command stay well inside it; the simulated arm's model reaches ~0.08 rad of
-#: phi beyond the workspace, about 0.03 m).
-WORKSPACE_MARGIN = 0.02
-
-#: Points per segment at which :func:`workspace_violation` checks a sparse trajectory.
-_SEGMENT_SAMPLES = 16
+__all__ = ['CommandExecutor', 'ScheduledTrajectory']
 
 _State = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
 
@@ -288,74 +278,3 @@ class CommandExecutor:
             spline = traj.spline
         return ScheduledTrajectory(traj.start, traj.requested_start, traj.shifted, t, p, v, a,
                                    src, jump, spline)
-
-
-def workspace_phi_limits(model: FrogLegModel, margin: float = WORKSPACE_MARGIN,
-                         ) -> tuple[float, float]:
-    """The half angles phi = (m1 - m2)/2 [rad] a command may reach: the workspace
-    [r_min - margin, r_max + margin] through inverse kinematics (clipped to the arm's reach).
-
-    :returns: (phi at r_max + margin, phi at r_min - margin); phi falls as r grows.
-    """
-    d = model.description
-
-    def phi(r: float, towards: float) -> float:
-        # shrink the margin until the arm reaches it (a geometry with little spare reach)
-        for fraction in (1.0, 0.5, 0.25, 0.0):
-            try:
-                return float(model.half_angle(r + fraction * (towards - r)))
-            except ValueError:
-                continue
-        raise ValueError(f'r = {r:g} m is beyond the arm\'s reach')
-
-    return phi(d.r_max, d.r_max + margin), phi(d.r_min, d.r_min - margin)
-
-
-def workspace_violation(trajectory: TrajectoryArrays, phi_limits: tuple[float, float],
-                        model: FrogLegModel | None = None, dt: float = 0.001,
-                        spline: JointSpline | None = None) -> str | None:
-    """Check that a motor command keeps phi = (m1 - m2)/2 within ``phi_limits``.
-
-    The interpolated command is checked at its points and every ``dt`` in between (the
-    samples the plant applies), so an overshooting spline between in-range points is caught;
-    when that is more than :data:`_SEGMENT_SAMPLES` per segment (long, sparse trajectories),
-    at that many evenly spaced points of each segment instead, so the check costs no more than
-    the number of points warrants.
-
-    :param trajectory: motor trajectory, joints (motor_1, motor_2).
-    :param phi_limits: (low, high) [rad], from :func:`workspace_phi_limits`.
-    :param model: to state the violation in blade radius r (optional).
-    :param spline: ``JointSpline(t, p, v, a)`` of the trajectory, if the caller has it.
-    :returns: None if it stays inside, else what is wrong, for the refusal message.
-    """
-    t = np.asarray(trajectory.t, dtype=np.float64)
-    span = float(t[-1] - t[0])
-    n = int(math.floor(span / dt)) + 1
-    if n <= _SEGMENT_SAMPLES * max(t.size - 1, 1):
-        samples = np.concatenate((t, t[0] + dt * np.arange(n)))
-    else:
-        fractions = np.arange(1, _SEGMENT_SAMPLES + 1) / (_SEGMENT_SAMPLES + 1)
-        inner = t[:-1, None] + np.diff(t)[:, None] * fractions[None, :]
-        samples = np.concatenate((t, inner.ravel()))
-    if spline is None:
-        spline = JointSpline(t, trajectory.p, trajectory.v, trajectory.a)
-    p, _, _ = spline(samples)
-    phi = 0.5 * (p[:, 0] - p[:, 1])
-    low, high = phi_limits
-    bad = (phi < low) | (phi > high)
-    if not bad.any():
-        return None
-    i = int(np.argmax(bad))
-    where = f'phi = {phi[i]:.4f} rad at time_from_start {samples[i]:.3f} s'
-    if model is not None:
-        d = model.description
-        try:
-            r = float(model.radial_position(phi[i]))
-            where += f' (r = {r:.4f} m)'
-        except (ValueError, FloatingPointError):
-            pass
-        span_r = f'; keep r in [{d.r_min:g}, {d.r_max:g}] m'
-    else:
-        span_r = ''
-    return (f'the command leaves the workspace: {where}, outside [{low:.4f}, {high:.4f}] rad '
-            f'(phi = (motor_1 - motor_2)/2){span_r}')

@@ -29,7 +29,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from frogleg_ros.fbs import FBSSettings
-from frogleg_ros.feedforward import Compensator, ControllerSpec
+from frogleg_ros.feedforward import ControllerSpec, FeedforwardController
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.simulated_robot import PlantParameters, SimulatedRobot
 from frogleg_ros.trajectory import MotionLimits, plan_move, RADIAL_LIMITS, sample
@@ -105,7 +105,7 @@ class MoveResult:
                 'motion_end_s': self.motion_end, 'compute_ms': self.compute_time * 1e3}
 
 
-def run_move(plant: PlantParameters, compensator: Compensator, start: float, goal: float,
+def run_move(plant: PlantParameters, compensator: FeedforwardController, start: float, goal: float,
              limits: MotionLimits = RADIAL_LIMITS, settle: float = 0.5, window: float = 0.5,
              theta: float = 0.0) -> MoveResult:
     """Plan, compensate and execute one radial move; measure the residual vibration.
@@ -216,7 +216,7 @@ def run_experiment(model: FrogLegModel, plant: PlantParameters,
                                  f'[{d.r_min:g}, {d.r_max:g}] m')
         if a == b:
             raise ValueError(f'move {a:g}->{b:g} m has no length; give distinct start and goal')
-    comps = [Compensator(model, s, settings, plant.dt) for s in specs]
+    comps = [FeedforwardController(model, s, settings, plant.dt) for s in specs]
     results: dict = {}
     n = len(moves) * len(comps)
     i = 0

@@ -18,6 +18,9 @@ The description lives in ``config/frogleg.yaml``, a ROS 2 params file, under
 ``/**: ros__parameters: robot:`` so that every node shares it. This module reads it without
 rclpy, checks every value against its allowed range and checks that the geometry reaches the
 whole workspace, and names the offending key and the allowed range when it does not.
+The identified K_r, B_r (:func:`load_identification`) and the lookup of installed files
+(:func:`share_directory`,
+:func:`shipped_file`) live here too.
 """
 
 from __future__ import annotations
@@ -25,12 +28,14 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, fields, replace
 import math
 from pathlib import Path
+import sys
 from typing import Any, Mapping
 
 import yaml
 
 __all__ = ['RobotDescription', 'ConfigError', 'load_params_file', 'default_params_file',
-           'PARAMETER_RANGES']
+           'default_identification_file', 'load_identification', 'share_directory',
+           'shipped_file', 'PARAMETER_RANGES']
 
 
 class ConfigError(ValueError):
@@ -179,20 +184,46 @@ class RobotDescription:
         return replace(self, **changes)
 
 
-def default_params_file() -> Path:
-    """The params file shipped with the package: installed share/ first, else the source tree."""
-    here = Path(__file__).resolve().parent
-    candidates = [here.parent / 'config' / 'frogleg.yaml']
+def share_directory(package: str) -> Path | None:
+    """The share directory of an installed ROS package, the one lookup of installed files.
+
+    Looks in the ament index (``AMENT_PREFIX_PATH``) first, then in ``<sys.prefix>/share``, where
+    pip-installed ROS packages (a venv) put their files.
+
+    :param package: the ROS package name, e.g. ``frogleg_ros`` or ``sensor_msgs``.
+    :returns: the directory, or None if neither place has the package.
+    """
     try:
         from ament_index_python.packages import get_package_share_directory
-        candidates.insert(0, Path(get_package_share_directory('frogleg_ros')) / 'config'
-                          / 'frogleg.yaml')
-    except Exception:  # noqa: BLE001 - not installed in an ament prefix: use the source tree
+        return Path(get_package_share_directory(package, print_warning=False))
+    except Exception:  # noqa: BLE001 (not installed, AMENT_PREFIX_PATH unset, not found)
         pass
-    for c in candidates:
-        if c.is_file():
-            return c
-    raise ConfigError('config/frogleg.yaml not found; pass --params-file PATH')
+    fallback = Path(sys.prefix) / 'share' / package
+    return fallback if fallback.is_dir() else None
+
+
+def shipped_file(relative: str) -> Path | None:
+    """A file this package ships: installed ``share/frogleg_ros/<relative>`` first, else the
+    source tree's ``<relative>``.
+
+    :param relative: e.g. ``config/frogleg.yaml``.
+    :returns: the first that exists, or None.
+    """
+    share = share_directory('frogleg_ros')
+    candidates = ([share / relative] if share is not None else []) + \
+        [Path(__file__).resolve().parent.parent / relative]
+    return next((c for c in candidates if c.is_file()), None)
+
+
+def default_params_file() -> Path:
+    """The params file shipped with the package: installed share/ first, else the source tree.
+
+    :raises ConfigError: if neither exists.
+    """
+    path = shipped_file('config/frogleg.yaml')
+    if path is None:
+        raise ConfigError('config/frogleg.yaml not found; pass --params-file PATH')
+    return path
 
 
 def load_params_file(path: str | Path, node_name: str | None = None) -> dict[str, Any]:
@@ -231,3 +262,38 @@ def _merge(into: dict[str, Any], new: Mapping[str, Any]) -> None:
             _merge(into[k], v)
         else:
             into[k] = dict(v) if isinstance(v, Mapping) else v
+
+
+def default_identification_file() -> Path:
+    """The shipped K_r, B_r: installed share/frogleg_ros/config/identified.yaml, else the
+    source tree's config/identified.yaml.
+
+    :raises ConfigError: if neither exists.
+    """
+    path = shipped_file('config/identified.yaml')
+    if path is None:
+        raise ConfigError('config/identified.yaml not found; set identification_file to the file '
+                          '`ros2 run frogleg_ros identify` wrote')
+    return path
+
+
+def load_identification(path: str | Path = '') -> tuple[float, float]:
+    """K_r and B_r (Eq. 5) from an identification file that ``identify`` wrote.
+
+    :param path: the file (``/**: ros__parameters: model: radial_stiffness, radial_damping``);
+        empty: the shipped one (:func:`default_identification_file`).
+    :returns: (radial_stiffness [N m/rad], radial_damping [N m s/rad]) as floats; the model
+        checks that they are physical.
+    :raises ConfigError: if the file is missing or malformed.
+    """
+    path = Path(path) if str(path) else default_identification_file()
+    ident = load_params_file(path).get('model')
+    if not isinstance(ident, dict) or not {'radial_stiffness', 'radial_damping'} <= set(ident):
+        raise ConfigError(f'{path}: expected /**: ros__parameters: model: '
+                          '{radial_stiffness, radial_damping}; run `ros2 run frogleg_ros '
+                          'identify` to write it')
+    try:
+        return float(ident['radial_stiffness']), float(ident['radial_damping'])
+    except (TypeError, ValueError):
+        raise ConfigError(f'{path}: radial_stiffness and radial_damping must be numbers, got '
+                          f'{ident["radial_stiffness"]!r}, {ident["radial_damping"]!r}') from None

@@ -12,10 +12,11 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests for frogleg_ros.reference: goals to references, references to motor commands (no ROS).
+"""Tests for frogleg_ros.reference and frogleg_ros.feedforward: goals to references, references
+to motor commands (no ROS).
 
-The command checks are against :class:`frogleg_ros.feedforward.Compensator`, the samples the
-paper's controllers produce: joint_trajectory_controller's quintic interpolation of the
+The command checks are against :class:`frogleg_ros.feedforward.FeedforwardController`, the
+samples the paper's controllers produce: joint_trajectory_controller's quintic interpolation of the
 published points, at the control period, must give them back.
 """
 
@@ -25,17 +26,18 @@ import numpy as np
 import pytest
 import yaml
 
+from frogleg_ros.execution_rules import check_motor_limits, MotorLimitError
 from frogleg_ros.fbs import knot_vector
-from frogleg_ros.feedforward import Compensator, motor_angles
+from frogleg_ros.feedforward import (command_points, command_splines, compensator_settings,
+                                     FeedforwardController, identified_model, motor_angles,
+                                     NONE_POINT_SPACING, sample_reference)
 from frogleg_ros.interpolation import interpolate
 from frogleg_ros.messages import (arrays_to_trajectory, REFERENCE_JOINTS, trajectory_to_arrays,
                                   TrajectoryArrays)
-from frogleg_ros.reference import (check_motor_limits, command_points, command_splines,
-                                   compensator_settings, default_identification_file,
-                                   goal_to_polar, identified_model, MotorLimitError, Move,
-                                   NONE_POINT_SPACING, plan_goal, Points, reference_points,
-                                   sample_reference, ZERO_MOVE)
-from frogleg_ros.robot_description import ConfigError, RobotDescription
+from frogleg_ros.reference import (goal_to_polar, Move, plan_goal, Points, reference_points,
+                                   ZERO_MOVE)
+from frogleg_ros.robot_description import (ConfigError, default_identification_file,
+                                           RobotDescription)
 from frogleg_ros.trajectory import ANGULAR_LIMITS, MotionLimits, plan_move, RADIAL_LIMITS
 
 DT = 0.001
@@ -75,7 +77,7 @@ def settings(controller='ltv', lti_pose=0.40, degree=5, knot_spacing=0.02,
 
 def expected_samples(reference, spec, fbs_settings):
     t, r, theta = sample_reference(reference, DT)
-    return t, Compensator(MODEL, spec, fbs_settings, DT).command(r, theta)
+    return t, FeedforwardController(MODEL, spec, fbs_settings, DT).command(r, theta)
 
 
 REFERENCES = [

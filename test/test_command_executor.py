@@ -17,8 +17,8 @@
 import numpy as np
 import pytest
 
-from frogleg_ros.command_executor import (CommandExecutor, workspace_phi_limits,
-                                          workspace_violation)
+from frogleg_ros.command_executor import CommandExecutor
+from frogleg_ros.execution_rules import workspace_phi_limits, workspace_violation
 from frogleg_ros.interpolation import interpolate
 from frogleg_ros.messages import TrajectoryArrays
 from frogleg_ros.model import FrogLegModel

@@ -36,14 +36,14 @@ from ros_testing import graph_namespace
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 import yaml
 
-from frogleg_ros.feedforward import Compensator as CompensatorMath
+from frogleg_ros.feedforward import (compensator_settings, FeedforwardController,
+                                     identified_model, sample_reference)
 from frogleg_ros.interpolation import interpolate
 from frogleg_ros.messages import (arrays_to_trajectory, COMMAND_JOINTS, REFERENCE_JOINTS, to_time,
                                   trajectory_to_arrays)
 from frogleg_ros.nodes.compensator import Compensator
 from frogleg_ros.nodes.trajectory_generator import TrajectoryGenerator
-from frogleg_ros.reference import (compensator_settings, identified_model, plan_goal,
-                                   reference_points, sample_reference)
+from frogleg_ros.reference import plan_goal, reference_points
 from frogleg_ros.robot_description import ConfigError, RobotDescription
 
 TIMEOUT = 10.0   # s, upper bound of every wait; each ends as soon as its condition holds
@@ -106,7 +106,7 @@ def expected_samples(msg: JointTrajectory, controller='ltv', lti_pose=0.40):
     """What the paper's compensator computes from the reference's 1 kHz samples."""
     spec, settings = compensator_settings(MODEL, controller, lti_pose, 5, 0.02, 'zoh', DT)
     t, r, theta = sample_reference(trajectory_to_arrays(msg, REFERENCE_JOINTS), DT)
-    return t, CompensatorMath(MODEL, spec, settings, DT).command(r, theta)
+    return t, FeedforwardController(MODEL, spec, settings, DT).command(r, theta)
 
 
 def replayed(cmd: JointTrajectory, t: np.ndarray) -> np.ndarray:
@@ -334,7 +334,7 @@ def test_controller_switched_at_run_time_runs_the_next_reference(graph):
     assert probe.oks()[0]['controller'] == 'lti580'
     spec, settings = compensator_settings(MODEL, 'lti', 0.58, 4, 0.03, 'foh', DT)
     t, r, theta = sample_reference(trajectory_to_arrays(reference(), REFERENCE_JOINTS), DT)
-    expected = CompensatorMath(MODEL, spec, settings, DT).command(r, theta)
+    expected = FeedforwardController(MODEL, spec, settings, DT).command(r, theta)
     np.testing.assert_allclose(replayed(probe.commands[0], t), expected, rtol=0, atol=1e-9)
 
 

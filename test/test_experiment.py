@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 
 from frogleg_ros.experiment import make_plant, PAPER_MOVES, parse_moves, run_experiment, run_move
-from frogleg_ros.feedforward import Compensator
+from frogleg_ros.feedforward import FeedforwardController
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.tools.experiment import main
 
@@ -107,7 +107,7 @@ def test_results_serialise_with_the_table_and_averages(table2):
 
 def test_rms_residual_is_measured_over_the_half_second_after_the_reference_arrives(model):
     plant = make_plant('ideal', model)
-    res = run_move(plant, Compensator(model, 'none', dt=plant.dt), 0.30, 0.50)
+    res = run_move(plant, FeedforwardController(model, 'none', dt=plant.dt), 0.30, 0.50)
     sel = (res.t >= res.motion_end - 1e-9) & (res.t <= res.motion_end + 0.5 + 1e-9)
     # error is r - r_ref, and r_ref is the goal after motion_end
     np.testing.assert_allclose(res.rms, np.sqrt(np.mean(res.error[sel] ** 2)), rtol=1e-12)

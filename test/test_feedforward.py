@@ -18,7 +18,8 @@ import numpy as np
 import pytest
 
 from frogleg_ros.fbs import fbs, FBSSettings, predict
-from frogleg_ros.feedforward import blade_coordinates, Compensator, ControllerSpec, motor_angles
+from frogleg_ros.feedforward import (blade_coordinates, ControllerSpec, FeedforwardController,
+                                     motor_angles)
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.trajectory import ANGULAR_LIMITS, plan_move, sample
 
@@ -83,7 +84,7 @@ def test_keys_and_table2_labels(spec, key, label):
 
 def test_lti_pose_outside_the_workspace_is_rejected(model):
     with pytest.raises(ValueError, match='outside the workspace'):
-        Compensator(model, 'lti:0.9')
+        FeedforwardController(model, 'lti:0.9')
 
 
 # ------------------------------------------------------------------ Eq. 3
@@ -97,10 +98,10 @@ def test_motor_angles_invert_eq3():
     np.testing.assert_allclose(back[1], theta, rtol=0, atol=1e-15)
 
 
-# ------------------------------------------------------------------ Compensator
+# ------------------------------------------------------------------ FeedforwardController
 def test_uncompensated_command_is_the_reference_itself(model):
     r = radial_reference(0.22, 0.58)
-    q = Compensator(model, 'none').command(r, 0.3)
+    q = FeedforwardController(model, 'none').command(r, 0.3)
     np.testing.assert_array_equal(q, motor_angles(model.half_angle(r), 0.3))
 
 
@@ -108,14 +109,14 @@ def test_uncompensated_command_is_the_reference_itself(model):
 @pytest.mark.parametrize('start, goal', [(0.22, 0.58), (0.58, 0.40)])
 def test_command_starts_and_ends_exactly_at_the_poses_motor_angles(model, spec, start, goal):
     r = radial_reference(start, goal)
-    q = Compensator(model, spec).command(r, -0.7)
+    q = FeedforwardController(model, spec).command(r, -0.7)
     np.testing.assert_array_equal(q[0], motor_angles(model.half_angle(start), -0.7))
     np.testing.assert_array_equal(q[-1], motor_angles(model.half_angle(goal), -0.7))
 
 
 def test_ltv_radial_command_is_fbs_with_m_r_at_the_desired_position(model):
     r = radial_reference(0.22, 0.58)
-    q = Compensator(model, 'ltv').command(r, 0.0)
+    q = FeedforwardController(model, 'ltv').command(r, 0.0)
     phi_c, theta_c = blade_coordinates(q)
     phi_d = model.half_angle(r)
     m_r = model.effective_inertia(r)                 # Eq. 9 at q_r,d, every step
@@ -130,7 +131,7 @@ def test_ltv_radial_command_is_fbs_with_m_r_at_the_desired_position(model):
 @pytest.mark.parametrize('pose', [0.22, 0.40, 0.58])
 def test_lti_radial_command_uses_m_r_at_its_pose(model, pose):
     r = radial_reference(0.30, 0.50)
-    q = Compensator(model, f'lti:{pose}').command(r, 0.0)
+    q = FeedforwardController(model, f'lti:{pose}').command(r, 0.0)
     expected = fbs(model.half_angle(r), model.effective_inertia(pose), model.radial_stiffness,
                    model.radial_damping, DT).command
     np.testing.assert_allclose(blade_coordinates(q)[0], expected, rtol=0, atol=1e-15)
@@ -142,7 +143,7 @@ def test_theta_move_at_constant_r_is_lti_fbs_with_m_theta_of_r(model, r0):
     # and the radial channel passes phi(r0) through.
     theta = sample(plan_move(0.0, 1.0, ANGULAR_LIMITS), DT, 0.5).position
     r = np.full(theta.size, r0)
-    q = Compensator(model, 'ltv').command(r, theta)
+    q = FeedforwardController(model, 'ltv').command(r, theta)
     phi_c, theta_c = blade_coordinates(q)
     expected = fbs(theta, model.theta_inertia(r0), model.radial_stiffness,
                    model.radial_damping, DT).command
@@ -153,7 +154,7 @@ def test_theta_move_at_constant_r_is_lti_fbs_with_m_theta_of_r(model, r0):
 
 def test_lti_theta_channel_uses_m_theta_at_the_lti_pose(model):
     theta = sample(plan_move(0.0, -0.5, ANGULAR_LIMITS), DT, 0.5).position
-    q = Compensator(model, 'lti220').command(np.full(theta.size, 0.5), theta)
+    q = FeedforwardController(model, 'lti220').command(np.full(theta.size, 0.5), theta)
     expected = fbs(theta, model.theta_inertia(0.22), model.radial_stiffness,
                    model.radial_damping, DT).command
     np.testing.assert_allclose(blade_coordinates(q)[1], expected, rtol=0, atol=1e-14)
@@ -162,7 +163,7 @@ def test_lti_theta_channel_uses_m_theta_at_the_lti_pose(model):
 def test_settings_and_period_reach_fbs(model):
     r = radial_reference(0.40, 0.58)
     settings = FBSSettings(degree=3, knot_spacing=0.01, discretization='foh')
-    q = Compensator(model, 'ltv', settings).command(r, 0.0)
+    q = FeedforwardController(model, 'ltv', settings).command(r, 0.0)
     expected = fbs(model.half_angle(r), model.effective_inertia(r), model.radial_stiffness,
                    model.radial_damping, DT, settings).command
     np.testing.assert_allclose(blade_coordinates(q)[0], expected, rtol=0, atol=1e-15)
@@ -174,7 +175,7 @@ def test_settings_and_period_reach_fbs(model):
 ])
 def test_reference_outside_the_workspace_is_rejected(model, r):
     with pytest.raises(ValueError, match='leaves the workspace'):
-        Compensator(model, 'ltv').command(r, 0.0)
+        FeedforwardController(model, 'ltv').command(r, 0.0)
 
 
 @pytest.mark.parametrize('r, theta', [
@@ -183,11 +184,11 @@ def test_reference_outside_the_workspace_is_rejected(model, r):
 ])
 def test_non_finite_reference_is_rejected(model, r, theta):
     with pytest.raises(ValueError, match='non-finite'):
-        Compensator(model, 'ltv').command(r, theta)
+        FeedforwardController(model, 'ltv').command(r, theta)
 
 
 def test_bad_reference_shape_and_period_are_rejected(model):
     with pytest.raises(ValueError, match='>= 3 samples'):
-        Compensator(model).command(np.array([0.3, 0.3]), 0.0)
+        FeedforwardController(model).command(np.array([0.3, 0.3]), 0.0)
     with pytest.raises(ValueError, match='dt'):
-        Compensator(model, dt=0.0)
+        FeedforwardController(model, dt=0.0)

@@ -37,17 +37,17 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.qos import QoSProfile
 from trajectory_msgs.msg import JointTrajectory
 
+from frogleg_ros.execution_rules import check_motor_limits, MotorLimitError
 from frogleg_ros.fbs import FBSSettings
+from frogleg_ros.feedforward import (command_points, compensator_settings, CONTROLLERS, DEGREES,
+                                     DISCRETIZATIONS, identified_model)
 from frogleg_ros.messages import (arrays_to_trajectory, COMMAND_JOINTS, MAX_POINTS,
                                   REFERENCE_JOINTS, trajectory_to_arrays, TrajectoryError)
-from frogleg_ros.reference import (check_motor_limits, command_points, compensator_settings,
-                                   CONTROLLERS, DEGREES, identified_model, MotorLimitError)
 from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare,
                                   declare_robot_description, Diagnostics, run)
 
-__all__ = ['Compensator', 'main', 'DISCRETIZATIONS']
+__all__ = ['Compensator', 'main']
 
-DISCRETIZATIONS = ('zoh', 'foh')
 #: Parameters that may change at run time; validated together by compensator_settings.
 _DYNAMIC = ('controller', 'lti_pose', 'degree', 'knot_spacing', 'discretization')
 

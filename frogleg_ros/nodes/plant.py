@@ -87,8 +87,10 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros.command_executor import (CommandExecutor, WORKSPACE_MARGIN, workspace_phi_limits,
-                                          workspace_violation)
+from frogleg_ros.command_executor import CommandExecutor
+from frogleg_ros.execution_rules import (JUMP_WARNING, start_state_refusal, start_time_refusal,
+                                         WORKSPACE_MARGIN, workspace_phi_limits,
+                                         workspace_violation)
 from frogleg_ros.interpolation import JointSpline
 from frogleg_ros.messages import COMMAND_JOINTS, MAX_POINTS, trajectory_to_arrays, TrajectoryError
 from frogleg_ros.model import FrogLegModel
@@ -99,7 +101,7 @@ from frogleg_ros.simulated_robot import PlantParameters, SimulatedRobot
 from frogleg_ros.wire import CdrError, read_joint_trajectory
 
 __all__ = ['Plant', 'main', 'MODES', 'FAST_BATCH', 'JOINT_NAMES', 'BASE_FRAME', 'BLADE_FRAME',
-           'MAX_START_AHEAD', 'JUMP_WARNING', 'MAX_START_JUMP', 'MAX_LEAD_IN_SPEED', 'RawLayout',
+           'RawLayout',
            'SWITCH_INTERVAL', 'DEFAULT_REALTIME_PRIORITY', 'MAX_BEHIND']
 
 MODES = ('realtime', 'fast')
@@ -109,17 +111,6 @@ FAST_BATCH = 20
 JOINT_NAMES = ['motor_1', 'motor_2', 'retainer_1', 'retainer_2']
 BASE_FRAME = 'frogleg_base'
 BLADE_FRAME = 'blade'
-#: A command starting further ahead than this [s] is refused: its sender's clock is not the
-#: plant's (e.g. wall-clock stamps sent to a fast-mode plant whose time starts at 0).
-MAX_START_AHEAD = 3600.0
-#: A command whose first point is this far [rad] from the motors' angles at its start makes
-#: the motors jump; it is executed, with a warning.
-JUMP_WARNING = 1e-3
-#: ... and one this far away, or whose lead-in to its first point would need the motors to
-#: move faster than MAX_LEAD_IN_SPEED [rad/s], is refused: it was planned for an arm that is
-#: somewhere else (joint_trajectory_controller's start-state tolerance plays this role).
-MAX_START_JUMP = 0.01
-MAX_LEAD_IN_SPEED = 5.0
 #: realtime mode: after this many samples in a row found due at once (the machine cannot
 #: keep up), the sampling thread sleeps one period anyway, so that at SCHED_FIFO it cannot
 #: take a CPU from every other thread.
@@ -539,17 +530,12 @@ class Plant(ConfiguredNode):
             self._start_clock()
         now = self.sim_time
         start = now if stamp_ns == 0 else (stamp_ns - self._t0_ns) / _NS
-        if start - now > MAX_START_AHEAD:
-            return (f'header.stamp {stamp} s is {start - now:.0f} s ahead of the plant clock '
-                    f'({self.stamp_ns / _NS:.3f} s): does the sender use the plant\'s clock '
-                    '(use_sim_time:=true with a fast-mode plant)?', None, now)
-        held = self.commands.motor_at(np.array([max(start, now)]))[0]
-        gap = float(np.max(np.abs(traj.p[0] - held)))
-        if gap > MAX_START_JUMP and (traj.t[0] <= 0.0 or gap / traj.t[0] > MAX_LEAD_IN_SPEED):
-            return (f'its first point is {gap:.4f} rad from the motor angles at its start (at '
-                    f'most {MAX_START_JUMP:g} rad, or a lead-in slower than '
-                    f'{MAX_LEAD_IN_SPEED:g} rad/s): it was planned for an arm that is '
-                    'elsewhere; plan from where the arm is', None, now)
+        refusal = start_time_refusal(start, now, stamp, self.stamp_ns / _NS)
+        if refusal is None:
+            held = self.commands.motor_at(np.array([max(start, now)]))[0]
+            refusal = start_state_refusal(traj.p[0], held, float(traj.t[0]))
+        if refusal is not None:
+            return refusal, None, now
         return (None, self.commands.add(dataclasses.replace(traj, start=start), now, spline),
                 now)
 
