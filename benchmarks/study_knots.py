@@ -45,10 +45,11 @@ import time
 
 import numpy as np
 
-from frogleg_ros.experiment import make_plant, PAPER_MOVES, run_move
+from frogleg_ros.experiment import make_plant, run_move
 from frogleg_ros.fbs import fbs, FBSSettings
 from frogleg_ros.feedforward import FeedforwardController
 from frogleg_ros.model import FrogLegModel
+from frogleg_ros.scoring import PAPER_MOVES
 from frogleg_ros.trajectory import plan_move, sample
 
 __all__ = ['main', 'study']

@@ -15,35 +15,26 @@
 """The paper's experiment (Section 4.3, Table 2) on the simulated robot, pure numpy.
 
 Each move is planned with ruckig under Eq. 11's limits, sampled at the control period with a
-settle tail, precompensated by each controller and run on the simulated robot. The figure of
-merit is the paper's: the RMS vibration-induced radial error of the blade, r - r_goal, over the
-settle window from the instant the reference reaches the goal to 0.5 s after.
+settle tail, precompensated by each controller and run on the simulated robot, and scored by
+:mod:`frogleg_ros.scoring` (the paper's figure of merit, as the bag report scores a recorded
+move).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 import time
 from typing import Callable, Sequence
-
-import numpy as np
 
 from frogleg_ros.fbs import FBSSettings
 from frogleg_ros.feedforward import ControllerSpec, FeedforwardController
 from frogleg_ros.model import FrogLegModel
+from frogleg_ros.scoring import ExperimentResult, MoveResult, PAPER_MOVES, residual_rms
 from frogleg_ros.simulated_robot import PlantParameters, SimulatedRobot
 from frogleg_ros.trajectory import MotionLimits, plan_move, RADIAL_LIMITS, sample
 
-__all__ = ['PAPER_MOVES', 'DEFAULT_CONTROLLERS', 'PAPER_AVERAGES_UM', 'MoveResult',
-           'ExperimentResult', 'make_plant', 'run_move', 'run_experiment', 'parse_moves']
+__all__ = ['DEFAULT_CONTROLLERS', 'make_plant', 'run_move', 'run_experiment', 'parse_moves']
 
-#: The paper's eight moves [m]: extensions, then retractions.
-PAPER_MOVES = ((0.22, 0.40), (0.22, 0.58), (0.40, 0.58), (0.30, 0.50),
-               (0.40, 0.22), (0.58, 0.22), (0.58, 0.40), (0.50, 0.30))
 DEFAULT_CONTROLLERS = ('ltv', 'lti220', 'lti400', 'lti580', 'none')
-#: Averages the paper's Table 2 reports on hardware [um] (LTV FBS, uncompensated); the
-#: paper's text gives LTV's reduction against the LTI baselines as 65-73 %.
-PAPER_AVERAGES_UM = {'ltv': 36.2, 'none': 549.9}
 
 
 def parse_moves(text: str) -> list[tuple[float, float]]:
@@ -81,30 +72,6 @@ def make_plant(kind: str, model: FrogLegModel, base: PlantParameters | None = No
     raise ValueError(f"plant {kind!r} is unknown; use 'default' or 'ideal'")
 
 
-@dataclass
-class MoveResult:
-    """One move under one controller. Times [s], errors [m], accelerations [m/s^2]."""
-
-    start: float
-    goal: float
-    controller: str
-    label: str
-    rms: float
-    peak: float
-    t: np.ndarray = field(repr=False)
-    error: np.ndarray = field(repr=False)
-    accel: np.ndarray = field(repr=False)
-    motion_end: float = 0.0
-    window: float = 0.5
-    compute_time: float = 0.0
-
-    def summary(self) -> dict:
-        """JSON-ready numbers (um, ms)."""
-        return {'start_m': self.start, 'goal_m': self.goal, 'controller': self.controller,
-                'rms_um': self.rms * 1e6, 'peak_um': self.peak * 1e6,
-                'motion_end_s': self.motion_end, 'compute_ms': self.compute_time * 1e3}
-
-
 def run_move(plant: PlantParameters, compensator: FeedforwardController, start: float, goal: float,
              limits: MotionLimits = RADIAL_LIMITS, settle: float = 0.5, window: float = 0.5,
              theta: float = 0.0) -> MoveResult:
@@ -121,76 +88,9 @@ def run_move(plant: PlantParameters, compensator: FeedforwardController, start: 
     meas = robot.run(motor[1:])
     t = traj.t[1:]
     error = meas.r - traj.position[1:]
-    sel = (t >= traj.motion_end - 1e-9) & (t <= traj.motion_end + window + 1e-9)
-    resid = meas.r[sel] - goal
-    return MoveResult(start, goal, compensator.spec.key, compensator.spec.label,
-                      float(np.sqrt(np.mean(resid ** 2))), float(np.max(np.abs(resid))),
+    rms, peak = residual_rms(t, meas.r, goal, traj.motion_end, window)
+    return MoveResult(start, goal, compensator.spec.key, compensator.spec.label, rms, peak,
                       t, error, meas.accel_radial, traj.motion_end, window, compute)
-
-
-@dataclass
-class ExperimentResult:
-    """Table 2: results[(start, goal)][controller key]."""
-
-    moves: list[tuple[float, float]]
-    controllers: list[ControllerSpec]
-    results: dict
-    model: FrogLegModel
-    plant: str
-
-    def rms_um(self, move, key) -> float:
-        """RMS residual of one cell [um]."""
-        return self.results[move][key].rms * 1e6
-
-    def averages_um(self) -> dict[str, float]:
-        """Average RMS over the moves per controller [um]."""
-        return {c.key: float(np.mean([self.rms_um(m, c.key) for m in self.moves]))
-                for c in self.controllers}
-
-    def reductions(self, reference: str = 'ltv') -> dict[str, float]:
-        """Reduction of ``reference``'s average against each other controller [%]."""
-        avg = self.averages_um()
-        if reference not in avg:
-            return {}
-        return {k: 100.0 * (1.0 - avg[reference] / v) for k, v in avg.items()
-                if k != reference and v > 0}
-
-    def as_dict(self) -> dict:
-        """JSON-ready."""
-        return {
-            'plant': self.plant,
-            'model': {'radial_stiffness': self.model.radial_stiffness,
-                      'radial_damping': self.model.radial_damping},
-            'controllers': {c.key: c.label for c in self.controllers},
-            'moves': [{'start_m': m[0], 'goal_m': m[1],
-                       'rms_um': {c.key: self.rms_um(m, c.key) for c in self.controllers},
-                       'peak_um': {c.key: self.results[m][c.key].peak * 1e6
-                                   for c in self.controllers}}
-                      for m in self.moves],
-            'average_rms_um': self.averages_um(),
-            'ltv_reduction_percent': self.reductions(),
-            'paper_average_rms_um': PAPER_AVERAGES_UM,
-        }
-
-    def table(self) -> str:
-        """Table 2 as text (um)."""
-        keys = [c.key for c in self.controllers]
-        labels = [c.label for c in self.controllers]
-        w = max(12, *(len(lab) + 2 for lab in labels))
-        lines = ['Table 2: RMS vibration-induced radial error at the goal, first 0.5 s '
-                 f'after the reference arrives [um] ({self.plant} plant)',
-                 f'{"move [mm]":<22}' + ''.join(f'{lab:>{w}}' for lab in labels)]
-        for m in self.moves:
-            kind = 'extension' if m[1] > m[0] else 'retraction'
-            name = f'{kind} {m[0] * 1e3:.0f}-{m[1] * 1e3:.0f}'
-            lines.append(f'{name:<22}' + ''.join(f'{self.rms_um(m, k):>{w}.2f}' for k in keys))
-        avg = self.averages_um()
-        lines.append(f'{"average":<22}' + ''.join(f'{avg[k]:>{w}.2f}' for k in keys))
-        red = self.reductions()
-        if red:
-            lines.append(f'{"LTV reduction [%]":<22}' + ''.join(
-                f'{"":>{w}}' if k == 'ltv' else f'{red[k]:>{w}.1f}' for k in keys))
-        return '\n'.join(lines)
 
 
 def run_experiment(model: FrogLegModel, plant: PlantParameters,

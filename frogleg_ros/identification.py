@@ -226,8 +226,8 @@ class PoseIdentification:
         return d
 
 
-Plant = Callable[[float, np.ndarray], tuple[np.ndarray, np.ndarray, float]]
-"""A plant runner: (r, delta_phi_d) -> (phi_d command, response, dr/dphi at r)."""
+Plant = Callable[[float, np.ndarray], tuple[np.ndarray, float]]
+"""A plant runner: (r, delta_phi_d per sample) -> (response per sample, dr/dphi at r)."""
 
 
 def simulated_sweep(plant_params, settings: SweepSettings) -> Plant:

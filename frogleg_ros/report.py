@@ -12,103 +12,31 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Table 2, Fig. 4 and Fig. 5 from what a run recorded, pure numpy.
+"""Table 2 from what a run recorded, pure numpy.
 
-The recorded streams are turned into arrays by the ``report`` tool; here they are cut into
-moves (one per ``reference`` message: it starts at its header stamp, reaches the goal at its
-second-to-last point and ends its settle tail at the last one, doc/interfaces.md), each move is
-matched with the controller that compensated it (the compensator's per-command diagnostics)
-and scored as :mod:`frogleg_ros.experiment` scores a simulated move: RMS of r - r_goal over the
-0.5 s after the reference reaches the goal.
+The moves of a :class:`~frogleg_ros.recording.Recording` (:func:`~frogleg_ros.recording.
+cut_moves`) are scored as :mod:`frogleg_ros.experiment` scores a simulated move
+(:func:`frogleg_ros.scoring.residual_rms`: RMS of r - r_goal over the 0.5 s after the reference
+reaches the goal).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
 
-from frogleg_ros.experiment import ExperimentResult, MoveResult, PAPER_MOVES
 from frogleg_ros.feedforward import ControllerSpec
 from frogleg_ros.interpolation import interpolate
-from frogleg_ros.messages import TrajectoryArrays
 from frogleg_ros.model import FrogLegModel
+from frogleg_ros.recording import cut_moves, RecordedMove, Recording
+from frogleg_ros.scoring import ExperimentResult, MoveResult, PAPER_MOVES, residual_rms
 
-__all__ = ['RecordedMove', 'Recording', 'cut_moves', 'score', 'ReportError']
+__all__ = ['score', 'ReportError']
 
 
 class ReportError(ValueError):
     """The recording lacks what the report needs."""
-
-
-@dataclass
-class RecordedMove:
-    """One reference message and the controller that ran it."""
-
-    reference: TrajectoryArrays
-    controller: str | None = None
-    shift: float = 0.0
-
-    @property
-    def start(self) -> float:
-        """Start time [s]: the reference's, plus the plant's shift if its command was late."""
-        return self.reference.start + self.shift
-
-    @property
-    def motion_end(self) -> float:
-        """Time the move reaches the goal [s]."""
-        t = self.reference.t
-        return self.start + (t[-2] if len(t) > 1 else t[-1])
-
-    @property
-    def end(self) -> float:
-        """End of the settle tail [s]."""
-        return self.start + self.reference.t[-1]
-
-    @property
-    def r(self) -> tuple[float, float]:
-        """(start, goal) radial positions [m]."""
-        p = self.reference.p
-        return float(p[0, 0]), float(p[-1, 0])
-
-    @property
-    def is_radial(self) -> bool:
-        """True for an r move (theta constant)."""
-        p = self.reference.p
-        return abs(p[-1, 0] - p[0, 0]) > 1e-9
-
-
-@dataclass
-class Recording:
-    """Decoded streams [s, m, rad, m/s^2]."""
-
-    references: list[TrajectoryArrays]
-    statuses: list[dict]
-    pose_t: np.ndarray
-    pose_r: np.ndarray
-    imu_t: np.ndarray
-    imu_a: np.ndarray
-    extras: dict = field(default_factory=dict)
-
-
-def cut_moves(rec: Recording) -> list[RecordedMove]:
-    """One :class:`RecordedMove` per reference, with its controller when recorded.
-
-    A command that reached the plant after its start time is executed late, shifted (the
-    plant reports the shift); the move is then scored from when it was executed.
-    """
-    by_stamp, shifts = {}, {}
-    for st in rec.statuses:
-        try:
-            if 'controller' in st and 'reference_stamp' in st:
-                by_stamp[round(float(st['reference_stamp']), 6)] = st['controller']
-            if 'command_stamp' in st and 'shift' in st:
-                shifts[round(float(st['command_stamp']), 6)] = float(st['shift'])
-        except ValueError:
-            continue
-    return [RecordedMove(ref, by_stamp.get(round(ref.start, 6)),
-                         shifts.get(round(ref.start, 6), 0.0)) for ref in rec.references]
 
 
 def score(rec: Recording, model: FrogLegModel, window: float = 0.5,
@@ -142,6 +70,9 @@ def score(rec: Recording, model: FrogLegModel, window: float = 0.5,
         raise ReportError('no compensated radial move with its controller was recorded: '
                           'record reference, blade_pose and /diagnostics')
     keys = list(controllers) if controllers else order
+    if not any(k in runs for k in keys):
+        raise ReportError(f'none of the controllers {keys} was recorded (recorded: {order}); '
+                          'name recorded ones or leave controllers out')
     recorded = set.intersection(*(set(runs[k]) for k in keys if k in runs))
     wanted = [tuple(round(v, 4) for v in m) for m in (moves or PAPER_MOVES)]
     chosen = [m for m in wanted if m in recorded] or sorted(recorded)
@@ -162,11 +93,9 @@ def _score_move(rec: Recording, mv: RecordedMove, window: float) -> MoveResult |
                         None if ref.a is None else ref.a[:, 0], t_query=t - mv.start)[0]
     r = rec.pose_r[sel]
     start, goal = mv.r
-    win = (t >= mv.motion_end - 1e-9) & (t <= mv.motion_end + window + 1e-9)
-    resid = r[win] - goal
+    rms, peak = residual_rms(t, r, goal, mv.motion_end, window)
     isel = (rec.imu_t >= mv.start - 1e-9) & (rec.imu_t <= mv.end + 1e-9)
     acc = np.interp(t, rec.imu_t[isel], rec.imu_a[isel]) if isel.any() else np.zeros_like(t)
     spec = ControllerSpec.parse(mv.controller)
-    return MoveResult(start, goal, spec.key, spec.label, float(np.sqrt(np.mean(resid ** 2))),
-                      float(np.max(np.abs(resid))), t - mv.start, r - r_ref, acc,
+    return MoveResult(start, goal, spec.key, spec.label, rms, peak, t - mv.start, r - r_ref, acc,
                       mv.motion_end - mv.start, window)

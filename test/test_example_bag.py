@@ -83,7 +83,7 @@ def test_replay_of_the_example_bag_is_recorded_again_message_for_message(tmp_pat
 def test_fig5_curves_from_the_example_bag_carry_the_accelerometer():
     from frogleg_ros.model import FrogLegModel
     from frogleg_ros.report import score
-    from frogleg_ros.tools.report import read_recording
+    from frogleg_ros.recording import read_recording
     result = score(read_recording(EXAMPLE), FrogLegModel())
     cell = result.results[(0.22, 0.58)]
     # the blade decelerates at up to ~3 m/s^2 (Eq. 11), so the accelerometer must show it

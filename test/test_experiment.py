@@ -24,9 +24,10 @@ import json
 import numpy as np
 import pytest
 
-from frogleg_ros.experiment import make_plant, PAPER_MOVES, parse_moves, run_experiment, run_move
+from frogleg_ros.experiment import make_plant, parse_moves, run_experiment, run_move
 from frogleg_ros.feedforward import FeedforwardController
 from frogleg_ros.model import FrogLegModel
+from frogleg_ros.scoring import PAPER_MOVES
 from frogleg_ros.tools.experiment import main
 
 MOVES = [(0.22, 0.58), (0.58, 0.40)]

@@ -27,13 +27,13 @@ from pathlib import Path
 import sys
 import time
 
-from frogleg_ros.experiment import (DEFAULT_CONTROLLERS, make_plant, PAPER_AVERAGES_UM,
-                                    PAPER_MOVES, parse_moves, run_experiment)
+from frogleg_ros.experiment import DEFAULT_CONTROLLERS, make_plant, parse_moves, run_experiment
 from frogleg_ros.fbs import FBSSettings
 from frogleg_ros.feedforward import ControllerSpec
 from frogleg_ros.identification import identify, simulated_sweep, SweepSettings
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.robot_description import ConfigError, default_params_file
+from frogleg_ros.scoring import PAPER_AVERAGES_UM, PAPER_MOVES
 from frogleg_ros.simulated_robot import PlantParameters
 from frogleg_ros.trajectory import MotionLimits
 

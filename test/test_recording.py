@@ -1,0 +1,116 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Tests for frogleg_ros.recording and frogleg_ros.report on synthetic recordings (no bag, no ROS
+graph): moves cut from references, sweeps found at the recorded sample period, Table 2 scored
+with the same formula as the simulated experiment."""
+
+import numpy as np
+import pytest
+
+from frogleg_ros.identification import (chirp_command, identify_pose, simulated_sweep,
+                                        SweepSettings)
+from frogleg_ros.messages import TrajectoryArrays
+from frogleg_ros.model import FrogLegModel
+from frogleg_ros.recording import cut_moves, Recording, sweeps_from_recording
+from frogleg_ros.report import ReportError, score
+from frogleg_ros.scoring import residual_rms
+from frogleg_ros.simulated_robot import PlantParameters
+
+MODEL = FrogLegModel()
+START, GOAL = 0.30, 0.50
+
+
+def radial_reference(start_s: float) -> TrajectoryArrays:
+    """A 1 s linear r move 0.30 -> 0.50 m at theta = 0, then a 0.5 s tail at rest."""
+    t = np.array([0.0, 1.0, 1.5])
+    p = np.array([[START, 0.0], [GOAL, 0.0], [GOAL, 0.0]])
+    return TrajectoryArrays(start_s, t, p, None, None)
+
+
+def recording(controller_stamp: str = '1.000000000', shift: str | None = None) -> Recording:
+    t = 1.0 + np.arange(1501) * 1e-3
+    r = np.where(t < 2.0, START + (GOAL - START) * (t - 1.0), GOAL + 2e-6 * np.sin(40 * t))
+    statuses = [{'controller': 'ltv', 'reference_stamp': controller_stamp}]
+    if shift is not None:
+        statuses.append({'command_stamp': '1.000000000', 'shift': shift})
+    return Recording([radial_reference(1.0)], statuses, t, r, t.copy(), np.zeros_like(t))
+
+
+def test_cut_moves_matches_controller_and_plant_shift_by_stamp():
+    moves = cut_moves(recording(shift='0.250000000'))
+    assert len(moves) == 1
+    mv = moves[0]
+    assert mv.controller == 'ltv' and mv.is_radial and mv.r == (START, GOAL)
+    assert mv.start == pytest.approx(1.25) and mv.motion_end == pytest.approx(2.25)
+    assert mv.end == pytest.approx(2.75)
+    assert cut_moves(recording(controller_stamp='7.0'))[0].controller is None
+
+
+def test_score_uses_the_scoring_formula_of_the_experiment():
+    rec = recording()
+    result = score(rec, MODEL)
+    rms, peak = residual_rms(rec.pose_t, rec.pose_r, GOAL, 2.0, 0.5)
+    cell = result.results[(START, GOAL)]['ltv']
+    assert cell.rms == rms and cell.peak == peak
+    assert 1e-6 < rms < 2e-6
+
+
+def test_score_refuses_controllers_that_were_not_recorded_with_its_own_error():
+    with pytest.raises(ReportError, match=r"none of the controllers \['lti400'\]"):
+        score(recording(), MODEL, controllers=['lti400'])
+
+
+def test_score_without_blade_pose_says_what_to_record():
+    rec = recording()
+    rec.pose_t, rec.pose_r = np.array([]), np.array([])
+    with pytest.raises(ReportError, match='blade_pose'):
+        score(rec, MODEL)
+
+
+@pytest.mark.parametrize('dt', [0.001, 0.002])
+def test_sweeps_are_analysed_at_the_recorded_sample_period(dt):
+    settings = SweepSettings(dt=dt, duration=8.0, settle=1.5)
+    r = 0.40
+    run = simulated_sweep(PlantParameters(dt=dt), settings)
+    dphi = chirp_command(settings)
+    y, _ = run(r, dphi)
+    phi0 = float(MODEL.half_angle(r))
+    start_ns = 10_000_000_000
+    dt_ns = int(round(dt * 1e9))
+    n = dphi.size
+    motors = np.column_stack([phi0 + dphi, -(phi0 + dphi)])
+    command = TrajectoryArrays(start_ns * 1e-9, np.arange(n) * dt, motors, None, None)
+    rec = Recording([], [{'kind': 'sweep', 'r': f'{r:.6f}', 'start': '10.000000000',
+                          'samples': str(n)}],
+                    np.array([]), np.array([]), (start_ns + dt_ns * np.arange(n)) * 1e-9, y)
+    rec.extras['imu_ns'] = start_ns + dt_ns * np.arange(n, dtype=np.int64)
+    rec.extras['commands'] = {start_ns: command}
+    found = sweeps_from_recording(rec, MODEL)
+    direct = identify_pose(MODEL, r, run, settings)
+    assert set(found) == {r}
+    assert found[r].peak_frequency == pytest.approx(direct.peak_frequency, rel=1e-9)
+    assert found[r].fit_stiffness == pytest.approx(direct.fit_stiffness, rel=1e-6)
+
+
+def test_sweep_whose_samples_were_not_all_recorded_is_left_out():
+    settings = SweepSettings(duration=4.0, settle=1.0)
+    n = chirp_command(settings).size
+    command = TrajectoryArrays(10.0, np.arange(n) * 1e-3, np.zeros((n, 2)), None, None)
+    imu_ns = 10_000_000_000 + 1_000_000 * np.arange(n // 2, dtype=np.int64)
+    rec = Recording([], [{'kind': 'sweep', 'r': '0.400000', 'start': '10.000000000',
+                          'samples': str(n)}], np.array([]), np.array([]), imu_ns * 1e-9,
+                    np.zeros(imu_ns.size))
+    rec.extras.update(imu_ns=imu_ns, commands={10_000_000_000: command})
+    assert sweeps_from_recording(rec, MODEL) == {}
