@@ -12,7 +12,11 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""A ``trajectory_msgs/msg/JointTrajectory`` read from its serialized (CDR) bytes in Python.
+"""The wire format in one place: CDR read in Python, and messages pre-serialized for writing.
+
+Reading: :func:`read_joint_trajectory`, a ``trajectory_msgs/msg/JointTrajectory`` from its
+serialized (CDR) bytes in Python. Writing: :class:`RawLayout`, a message type serialized once
+whose fixed-size fields (stamps, values) are filled in per sample, for raw publishing.
 
 Why not ``rclpy.serialization.deserialize_message``: it converts the whole message in one C
 call that holds the interpreter lock, ~3 ms for 200 points, and the plant's sampling thread
@@ -20,7 +24,8 @@ cannot run in the meantime. This reader runs as ordinary Python bytecode, so the
 switches threads while it reads (a lightweight object per point, ~0.3 ms for 200 points).
 
 It reads the plain CDR that ROS 2 middlewares put on the wire (XCDR1, little or big endian,
-and PLAIN_CDR2, whose 8-byte values align to 4): the 4-byte encapsulation header, then the
+only; anything else, e.g. XCDR2's PLAIN_CDR2, raises :class:`CdrError` and goes to rclpy):
+the 4-byte encapsulation header, then the
 fields in order, each primitive aligned to its size counted from the end of the header (sequence
 lengths are uint32; a sequence's elements are aligned only when it has any). The result has the
 message's field names (``header.stamp.sec``, ``joint_names``, ``points[i].positions``, ...), so
@@ -34,12 +39,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 import struct
 
-__all__ = ['CdrError', 'read_joint_trajectory', 'TrajectoryView', 'PointView', 'HeaderView',
-           'TimeView']
+import numpy as np
+
+__all__ = ['CdrError', 'RawLayout', 'read_joint_trajectory', 'TrajectoryView', 'PointView',
+           'HeaderView', 'TimeView']
 
 #: encapsulation kind (second byte of the header) -> (little endian, largest alignment)
-_ENCAPSULATIONS = {0x00: (False, 8), 0x01: (True, 8),     # CDR_BE, CDR_LE (XCDR1)
-                   0x06: (False, 4), 0x07: (True, 4)}     # PLAIN_CDR2_BE, _LE
+_ENCAPSULATIONS = {0x00: (False, 8), 0x01: (True, 8)}     # CDR_BE, CDR_LE (XCDR1)
 
 
 class CdrError(ValueError):
@@ -88,7 +94,7 @@ class _Reader:
             raise CdrError('not CDR data: no encapsulation header')
         kind = _ENCAPSULATIONS.get(data[1])
         if kind is None:
-            raise CdrError(f'encapsulation 0x{data[1]:02x} is not plain CDR')
+            raise CdrError(f'encapsulation 0x{data[1]:02x} is not plain CDR (XCDR1)')
         little, self.max_align = kind
         self.order = '<' if little else '>'
         self.data = memoryview(data)[4:]
@@ -156,3 +162,98 @@ def read_joint_trajectory(data: bytes) -> TrajectoryView:
     except (struct.error, UnicodeDecodeError) as exc:
         raise CdrError(f'JointTrajectory data cut short or corrupt: {exc}') from None
     return TrajectoryView(header, names, points)
+
+
+# ---------------------------------------------------------------------- writing
+class RawLayout:
+    """A message type serialized once, whose fixed-size fields are filled in per sample.
+
+    The prototype is serialized by rclpy with a distinct sentinel in every field named in
+    ``fields``; the sentinels' byte offsets give a numpy structured dtype over the serialized
+    bytes. A batch of N messages is then N copies of the prototype's bytes with those fields
+    assigned as columns, and each message is published raw: no Python-to-C message conversion
+    per sample, which is most of what publishing a message object costs. Only fields of fixed
+    size can vary (the prototype fixes every string and sequence length).
+
+    :param prototype: a message with the constant fields set (frame_id, names, covariances).
+    :param fields: name -> (attribute path, numpy type, count); a path to a sequence
+        attribute takes ``count`` elements, a scalar path count 1.
+    """
+
+    _SENTINEL_INT = 0x2BADC0DE
+
+    def __init__(self, prototype, fields: dict[str, tuple[str, str, int]]) -> None:
+        from rclpy.serialization import deserialize_message, serialize_message
+        msg = deserialize_message(serialize_message(prototype), type(prototype))   # a copy
+        sentinels = {}
+        for i, (name, (path, kind, count)) in enumerate(fields.items()):
+            if kind.endswith('f8'):
+                values = [-12345.678 - 0.03125 * (8 * i + k) for k in range(count)]
+            else:
+                values = [self._SENTINEL_INT + 8 * i + k for k in range(count)]
+            *parents, leaf = path.split('.')
+            target = msg
+            for p in parents:
+                target = getattr(target, p)
+            if isinstance(getattr(target, leaf), str):
+                raise ValueError(f'{type(msg).__name__}.{path} is a string: only fixed-size '
+                                 'fields can vary')
+            setattr(target, leaf, values if count > 1 else values[0])
+            sentinels[name] = np.array(values, dtype=kind).tobytes()
+        data = _without_end_padding(serialize_message(msg), msg)
+        names, formats, offsets = [], [], []
+        for name, (path, kind, count) in fields.items():
+            offset = data.find(sentinels[name])
+            if offset < 0 or data.count(sentinels[name]) != 1:
+                raise ValueError(f'{type(msg).__name__}.{path} not found once in its '
+                                 'serialization: only fixed-size fields can vary')
+            names.append(name)
+            formats.append(kind if count == 1 else (kind, (count,)))
+            offsets.append(offset)
+        self.size = len(data)
+        self.dtype = np.dtype({'names': names, 'formats': formats, 'offsets': offsets,
+                               'itemsize': self.size})
+        # every varying field is assigned in each batch, so the sentinels may stay in
+        self.template = np.frombuffer(data, dtype=np.uint8)
+        # one message: the fields packed by struct in the order of ``fields``
+        self._data = data
+        self._packers = [(struct.Struct(f'<{count}{np.dtype(kind).char}'), offset, count)
+                         for (_, kind, count), offset in zip(fields.values(), offsets)]
+
+    def batch(self, n: int) -> np.ndarray:
+        """N copies of the prototype, as a structured array whose fields can be assigned."""
+        out = np.empty(n, dtype=self.dtype)
+        out.view(np.uint8).reshape(n, self.size)[:] = self.template
+        return out
+
+    def message(self, *values) -> bytes:
+        """One serialized message, the varying fields given in the order of ``fields`` (a
+        sequence field as that many values): for one sample, cheaper than :meth:`batch`."""
+        buf = bytearray(self._data)
+        k = 0
+        for packer, offset, count in self._packers:
+            packer.pack_into(buf, offset, *values[k:k + count])
+            k += count
+        return bytes(buf)
+
+    def messages(self, batch: np.ndarray) -> list[bytes]:
+        """The serialized messages of a filled batch, for ``publisher.publish``."""
+        data = batch.tobytes()
+        size = self.size
+        return [data[i:i + size] for i in range(0, len(data), size)]
+
+
+def _without_end_padding(data: bytes, msg) -> bytes:
+    """``serialize_message`` pads the end of the CDR data to 8 bytes, which a publish on the
+    wire does not and which strict readers refuse (rosbags: "CDR message size mismatch"): cut
+    it to the shortest prefix that still deserializes to ``msg`` (a truncated field fails)."""
+    from rclpy.serialization import deserialize_message
+    size = len(data)
+    while size > 4:
+        try:
+            if deserialize_message(data[:size - 1], type(msg)) != msg:
+                break
+        except Exception:    # noqa: BLE001 (rclpy raises RMWError for data cut short)
+            break
+        size -= 1
+    return data[:size]

@@ -48,9 +48,10 @@ import yaml
 from frogleg_ros.interpolation import interpolate
 from frogleg_ros.messages import arrays_to_trajectory, COMMAND_JOINTS
 from frogleg_ros.model import FrogLegModel
-from frogleg_ros.nodes.plant import JOINT_NAMES, Plant, RawLayout
+from frogleg_ros.nodes.plant import JOINT_NAMES, Plant
 from frogleg_ros.robot_description import ConfigError
 from frogleg_ros.trajectory import plan_move
+from frogleg_ros.wire import RawLayout
 
 TIMEOUT = 30.0   # s, upper bound of every wait; the waits end as soon as their condition holds
 DT = 0.001
@@ -544,9 +545,10 @@ def test_initial_pose_and_true_plant_parameters_are_applied():
 
 # ---------------------------------------------------------------------- the sampling thread
 def _sampling_thread_id(plant: Plant, executor) -> int:
-    spin_until(executor, lambda: plant._thread is not None and plant._thread.native_id,
+    spin_until(executor,
+               lambda: plant.sampler.thread is not None and plant.sampler.thread.native_id,
                'the sampling thread to start')
-    return plant._thread.native_id
+    return plant.sampler.thread.native_id
 
 
 @pytest.mark.parametrize('priority', [7, 0])
@@ -561,7 +563,7 @@ def test_realtime_sampling_thread_runs_at_its_fifo_priority_or_says_why_not(prio
         finally:
             plant.stop_sampling()
             plant.stop_sampling()    # idempotent
-        assert not plant._thread.is_alive()
+        assert not plant.sampler.thread.is_alive()
         plant.destroy_node()
     if priority == 0:   # 0 leaves the scheduling alone
         assert policy == os.SCHED_OTHER and plant.priority_warning is None

@@ -108,6 +108,7 @@ def test_the_view_gives_the_same_arrays_as_the_message():
     (b'', 'no encapsulation header'),
     (b'\x01\x01\x00\x00' + bytes(16), 'no encapsulation header'),
     (b'\x00\x0a\x00\x00' + bytes(16), 'not plain CDR'),
+    (b'\x00\x07\x00\x00' + bytes(16), 'not plain CDR'),     # PLAIN_CDR2_LE: rclpy reads it
     (b'\x00\x01\x00\x00' + bytes(6), 'cut short'),
     (b'\x00\x01\x00\x00' + bytes(8) + b'\x05\x00\x00\x00ab', 'past the end'),
     (b'\x00\x01\x00\x00' + bytes(8) + b'\x01\x00\x00\x00\x00\x00\x00\x00'

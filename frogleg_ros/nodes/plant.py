@@ -20,7 +20,7 @@ joint_trajectory_controller would (:class:`frogleg_ros.command_executor.CommandE
 sample ``joint_states`` (commanded motor angles and the retainers), ``blade_pose`` and
 ``blade_imu``, each stamped with the sample's time (doc/interfaces.md). A malformed command, or
 one whose half angle phi = (motor_1 - motor_2)/2 leaves the workspace widened by
-:data:`~frogleg_ros.command_executor.WORKSPACE_MARGIN` (0.02 m each side of [r_min, r_max]), is
+:data:`~frogleg_ros.execution_rules.WORKSPACE_MARGIN` (0.02 m each side of [r_min, r_max]), is
 refused with an ERROR status and nothing is executed.
 
 Two clocks (parameter ``mode``):
@@ -50,7 +50,7 @@ waits for.
 
 Each batch of due samples is simulated by one :meth:`SimulatedRobot.run` call on the motor
 angles that :meth:`CommandExecutor.motor_at` gives for all their times at once, and published
-as pre-serialized messages (:class:`RawLayout`). ``joint_states`` velocities are the command's
+as pre-serialized messages (:class:`frogleg_ros.wire.RawLayout`). ``joint_states`` velocities are the command's
 interpolated motor velocities and the retainer rates; ``blade_imu`` has no gravity (z = 0) and
 its x, y covariance is ``accel_noise``^2 (0: unknown). If the simulated arm leaves its modelled
 range (a violent command), the commands are dropped, the arm is stopped where it is (ERROR
@@ -68,7 +68,6 @@ import dataclasses
 import gc
 import math
 import os
-import struct
 import sys
 import threading
 import time
@@ -82,7 +81,7 @@ import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
-from rclpy.serialization import deserialize_message, serialize_message
+from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import JointTrajectory
@@ -94,15 +93,16 @@ from frogleg_ros.execution_rules import (JUMP_WARNING, start_state_refusal, star
 from frogleg_ros.interpolation import JointSpline
 from frogleg_ros.messages import COMMAND_JOINTS, MAX_POINTS, trajectory_to_arrays, TrajectoryError
 from frogleg_ros.model import FrogLegModel
+from frogleg_ros.pacing import FastPacer, LagStatistics
 from frogleg_ros.robot_description import ConfigError, PARAMETER_RANGES
 from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare,
                                   declare_robot_description, Diagnostics, run)
+from frogleg_ros.ros.sampling import raise_other_threads, RealtimeSampler
 from frogleg_ros.simulated_robot import PlantParameters, SimulatedRobot
-from frogleg_ros.wire import CdrError, read_joint_trajectory
+from frogleg_ros.wire import CdrError, RawLayout, read_joint_trajectory
 
 __all__ = ['Plant', 'main', 'MODES', 'FAST_BATCH', 'JOINT_NAMES', 'BASE_FRAME', 'BLADE_FRAME',
-           'RawLayout',
-           'SWITCH_INTERVAL', 'DEFAULT_REALTIME_PRIORITY', 'MAX_BEHIND']
+           'SWITCH_INTERVAL', 'DEFAULT_REALTIME_PRIORITY']
 
 MODES = ('realtime', 'fast')
 #: Most samples simulated per callback in fast mode before returning to the executor.
@@ -111,10 +111,6 @@ FAST_BATCH = 20
 JOINT_NAMES = ['motor_1', 'motor_2', 'retainer_1', 'retainer_2']
 BASE_FRAME = 'frogleg_base'
 BLADE_FRAME = 'blade'
-#: realtime mode: after this many samples in a row found due at once (the machine cannot
-#: keep up), the sampling thread sleeps one period anyway, so that at SCHED_FIFO it cannot
-#: take a CPU from every other thread.
-MAX_BEHIND = 100
 #: realtime mode: SCHED_FIFO priority of the sampling thread (ros2_control's default
 #: thread_priority).
 DEFAULT_REALTIME_PRIORITY = 50
@@ -123,101 +119,6 @@ SWITCH_INTERVAL = 2e-4
 #: Sensor topics and /clock keep this many messages (doc/interfaces.md: 1000 at 1 kHz).
 SENSOR_DEPTH = 1000
 _NS = 1_000_000_000
-#: Lag histogram: 0.1 ms bins up to 100 ms.
-_LAG_BIN = 1e-4
-_LAG_BINS = 1001
-
-
-class RawLayout:
-    """A message type serialized once, whose fixed-size fields are filled in per sample.
-
-    The prototype is serialized by rclpy with a distinct sentinel in every field named in
-    ``fields``; the sentinels' byte offsets give a numpy structured dtype over the serialized
-    bytes. A batch of N messages is then N copies of the prototype's bytes with those fields
-    assigned as columns, and each message is published raw: no Python-to-C message conversion
-    per sample, which is most of what publishing a message object costs. Only fields of fixed
-    size can vary (the prototype fixes every string and sequence length).
-
-    :param prototype: a message with the constant fields set (frame_id, names, covariances).
-    :param fields: name -> (attribute path, numpy type, count); a path to a sequence
-        attribute takes ``count`` elements, a scalar path count 1.
-    """
-
-    _SENTINEL_INT = 0x2BADC0DE
-
-    def __init__(self, prototype, fields: dict[str, tuple[str, str, int]]) -> None:
-        msg = deserialize_message(serialize_message(prototype), type(prototype))   # a copy
-        sentinels = {}
-        for i, (name, (path, kind, count)) in enumerate(fields.items()):
-            if kind.endswith('f8'):
-                values = [-12345.678 - 0.03125 * (8 * i + k) for k in range(count)]
-            else:
-                values = [self._SENTINEL_INT + 8 * i + k for k in range(count)]
-            *parents, leaf = path.split('.')
-            target = msg
-            for p in parents:
-                target = getattr(target, p)
-            if isinstance(getattr(target, leaf), str):
-                raise ValueError(f'{type(msg).__name__}.{path} is a string: only fixed-size '
-                                 'fields can vary')
-            setattr(target, leaf, values if count > 1 else values[0])
-            sentinels[name] = np.array(values, dtype=kind).tobytes()
-        data = _without_end_padding(serialize_message(msg), msg)
-        names, formats, offsets = [], [], []
-        for name, (path, kind, count) in fields.items():
-            offset = data.find(sentinels[name])
-            if offset < 0 or data.count(sentinels[name]) != 1:
-                raise ValueError(f'{type(msg).__name__}.{path} not found once in its '
-                                 'serialization: only fixed-size fields can vary')
-            names.append(name)
-            formats.append(kind if count == 1 else (kind, (count,)))
-            offsets.append(offset)
-        self.size = len(data)
-        self.dtype = np.dtype({'names': names, 'formats': formats, 'offsets': offsets,
-                               'itemsize': self.size})
-        # every varying field is assigned in each batch, so the sentinels may stay in
-        self.template = np.frombuffer(data, dtype=np.uint8)
-        # one message: the fields packed by struct in the order of ``fields``
-        self._data = data
-        self._packers = [(struct.Struct(f'<{count}{np.dtype(kind).char}'), offset, count)
-                         for (_, kind, count), offset in zip(fields.values(), offsets)]
-
-    def batch(self, n: int) -> np.ndarray:
-        """N copies of the prototype, as a structured array whose fields can be assigned."""
-        out = np.empty(n, dtype=self.dtype)
-        out.view(np.uint8).reshape(n, self.size)[:] = self.template
-        return out
-
-    def message(self, *values) -> bytes:
-        """One serialized message, the varying fields given in the order of ``fields`` (a
-        sequence field as that many values): for one sample, cheaper than :meth:`batch`."""
-        buf = bytearray(self._data)
-        k = 0
-        for packer, offset, count in self._packers:
-            packer.pack_into(buf, offset, *values[k:k + count])
-            k += count
-        return bytes(buf)
-
-    def messages(self, batch: np.ndarray) -> list[bytes]:
-        """The serialized messages of a filled batch, for ``publisher.publish``."""
-        data = batch.tobytes()
-        size = self.size
-        return [data[i:i + size] for i in range(0, len(data), size)]
-
-
-def _without_end_padding(data: bytes, msg) -> bytes:
-    """``serialize_message`` pads the end of the CDR data to 8 bytes, which a publish on the
-    wire does not and which strict readers refuse (rosbags: "CDR message size mismatch"): cut
-    it to the shortest prefix that still deserializes to ``msg`` (a truncated field fails)."""
-    size = len(data)
-    while size > 4:
-        try:
-            if deserialize_message(data[:size - 1], type(msg)) != msg:
-                break
-        except Exception:    # noqa: BLE001 (rclpy raises RMWError for data cut short)
-            break
-        size -= 1
-    return data[:size]
 
 
 class Plant(ConfiguredNode):
@@ -324,28 +225,19 @@ class Plant(ConfiguredNode):
         self._started = False
         self._t0_ns = 0 if self._fast else self.get_clock().now().nanoseconds
         self._steady0_ns = time.monotonic_ns()
-        self.max_lag = 0.0
-        self._lag_hist = np.zeros(_LAG_BINS, dtype=np.int64)
-        self._lag_sum = 0.0
-        self._lag_batches = 0
-        self.late_samples = 0
-        # fast-mode pacing: (busy, rate) and where it was anchored (wall ns, sample)
-        self._pace: tuple[bool, float] | None = None
-        self._anchor = (self._steady0_ns, 0)
-        self._pace_totals = {True: [0, 0], False: [0, 0]}   # busy -> [wall ns, samples]
+        self.lag = LagStatistics()
+        self._pacer = FastPacer(self._dt_ns, FAST_BATCH)
+        self._pacer.anchor(self._steady0_ns)
         self._faults = 0
         # commands arrive on the executor's thread, samples are simulated on the sampling
         # thread (realtime mode): this guards the executor, the robot and the counters
         self._lock = threading.Lock()
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
+        self._stopped = False
         self._timer = None
-        #: the exception that ended the sampling thread, if one did
-        self.failure: BaseException | None = None
-        #: why the sampling thread runs without its realtime priority, if it does
-        self.priority_warning: str | None = None
-        #: set once if the sampling thread could not keep up with the control period
-        self.behind_warning: str | None = None
+        #: realtime mode: the sampling thread (None in fast mode)
+        self.sampler = (None if self._fast else
+                        RealtimeSampler(self, self._dt_ns, self._priority, self._step_realtime,
+                                        self._lock))
         if self._fast:
             steady = Clock(clock_type=ClockType.STEADY_TIME)
             self._timer = self.create_timer(dt, self._step_fast, clock=steady)
@@ -399,7 +291,7 @@ class Plant(ConfiguredNode):
         for p in params:
             if p.name == 'real_time_factor':
                 self._rtf = float(p.value)
-                self._pace = None    # re-anchor the pacing at the new speed
+                self._pacer.reset()    # re-anchor the pacing at the new speed
                 self.get_logger().info(f'real_time_factor {self._rtf:g}')
 
     # -- what tests and benchmarks look at ---------------------------------------------------
@@ -428,34 +320,29 @@ class Plant(ConfiguredNode):
         """Whether a command is active or pending at the last published sample."""
         return self.commands.busy(self.sim_time)
 
-    def lag_summary(self) -> dict[str, float]:
-        """Realtime mode: how late samples were published after their due wall time [s].
+    @property
+    def failure(self) -> BaseException | None:
+        """The exception that ended the sampling thread, if one did."""
+        return self.sampler.failure if self.sampler else None
 
-        ``max``, ``mean`` (over batches, the batch's first sample), ``p99`` (over batches, to
-        0.1 ms), ``late_2ms`` (samples published more than 2 ms after they were due).
-        """
-        hist = self._lag_hist
-        total = int(hist.sum())
-        p99 = (float(np.searchsorted(np.cumsum(hist), 0.99 * total) * _LAG_BIN) if total
-               else 0.0)
-        return {'max': self.max_lag, 'mean': self._lag_sum / max(self._lag_batches, 1),
-                'p99': p99, 'late_2ms': float(self.late_samples)}
+    @property
+    def priority_warning(self) -> str | None:
+        """Why the sampling thread runs without its realtime priority, if it does."""
+        return self.sampler.priority_warning if self.sampler else None
+
+    @property
+    def behind_warning(self) -> str | None:
+        """Set once if the sampling thread could not keep up with the control period."""
+        return self.sampler.behind_warning if self.sampler else None
+
+    def lag_summary(self) -> dict[str, float]:
+        """Realtime mode: how late samples were published after their due wall time [s]
+        (:meth:`frogleg_ros.pacing.LagStatistics.summary`)."""
+        return self.lag.summary()
 
     def speed_summary(self) -> dict[str, float]:
         """Fast mode: simulated over wall time while busy and while idle."""
-        totals = {k: list(v) for k, v in self._pace_totals.items()}
-        if self._pace is not None:   # the phase in progress
-            wall0, k0 = self._anchor
-            now = totals[self._pace[0]]
-            now[0] += time.monotonic_ns() - wall0
-            now[1] += self.samples - k0
-        out = {}
-        for busy, name in ((True, 'busy'), (False, 'idle')):
-            wall_ns, samples = totals[busy]
-            out[f'{name}_sim'] = samples * self._dt_ns / _NS
-            out[f'{name}_wall'] = wall_ns / _NS
-            out[f'{name}_factor'] = samples * self._dt_ns / wall_ns if wall_ns else 0.0
-        return out
+        return self._pacer.summary(time.monotonic_ns(), self.samples)
 
     def summary(self) -> str:
         """The one-line summary printed at shutdown."""
@@ -553,100 +440,35 @@ class Plant(ConfiguredNode):
             # the timer's phase: it keeps calling at creation + k * period (steady clock)
             late = self._dt_ns - until if until is not None and 0 <= until <= self._dt_ns else 0
         self._steady0_ns = now_ns - late
-        self._anchor = (self._steady0_ns, 0)
+        self._pacer.anchor(self._steady0_ns)
         if not self._fast:
             self._t0_ns = ros_ns - late
 
     def _start_sampling(self) -> None:
         self.destroy_timer(self._starter)
-        if self._thread is None and not self._stop.is_set():
-            self._thread = threading.Thread(target=self._sample_realtime,
-                                            name=f'{self.get_name()}_sampling', daemon=True)
-            self._thread.start()
-
-    def _sample_realtime(self) -> None:
-        """The sampling thread: sleep until the next sample is due, simulate and publish
-        what is due, until :meth:`stop_sampling` or the context's shutdown."""
-        self._set_priority()
-        behind = 0   # iterations in a row that found the next sample already due
-        try:
-            while not self._stop.is_set() and self.context.ok():
-                with self._lock:
-                    if not self._started:
-                        self._start_clock()
-                    self._step_realtime()
-                    next_ns = self._steady0_ns + (self.samples + 1) * self._dt_ns
-                delay = next_ns - time.monotonic_ns()
-                if delay > 0:
-                    behind = 0
-                    time.sleep(delay / _NS)
-                    continue
-                behind += 1
-                if behind >= MAX_BEHIND:
-                    # a machine too slow for the control period: give the CPU back for a
-                    # period (a SCHED_FIFO thread that never sleeps starves the others); the
-                    # next iteration catches up in one batch
-                    behind = 0
-                    self._warn_behind()
-                    time.sleep(self._dt_ns / _NS)
-        except BaseException as exc:   # noqa: BLE001 (reported, and it ends the node)
-            if not self.context.ok() or self._stop.is_set():
-                return   # shut down mid-batch
-            self.failure = exc
-            self.get_logger().fatal(f'the sampling thread failed, stopping the plant: '
-                                    f'{type(exc).__name__}: {exc}')
-            self.context.try_shutdown()
-
-    def _warn_behind(self) -> None:
-        if self.behind_warning is None:
-            self.behind_warning = (
-                f'the plant cannot keep up with control_period {self._dt_ns / 1e6:g} ms: '
-                f'{MAX_BEHIND} samples in a row were due before the previous one was out; '
-                'samples are published late, in batches. Use a longer control_period, or '
-                'mode:=fast')
-            self.get_logger().warning(self.behind_warning)
-
-    def _set_priority(self) -> None:
-        """SCHED_FIFO at ``realtime_priority`` for the calling thread, or a warning."""
-        if not self._priority:
-            return
-        try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self._priority))
-        except (OSError, AttributeError) as exc:
-            self.priority_warning = (
-                f'could not give the sampling thread SCHED_FIFO priority {self._priority} '
-                f'({exc}): samples may be published late while other processes load the '
-                'CPUs. Allow it (run as root, or add "<user> - rtprio 99" to '
-                '/etc/security/limits.conf and log in again), or set realtime_priority:=0 '
-                'to run at normal priority without this warning')
-            self.get_logger().warning(self.priority_warning)
+        if not self._stopped:
+            self.sampler.start()
 
     def stop_sampling(self) -> None:
         """Stop simulating and publishing (realtime mode: end the sampling thread; fast
         mode: cancel the timer); the node stays in the graph. Idempotent."""
-        self._stop.set()
-        if self._thread is not None and self._thread is not threading.current_thread():
-            self._thread.join(timeout=5.0)
+        self._stopped = True
+        if self.sampler is not None:
+            self.sampler.stop()
         if self._timer is not None:
             self._timer.cancel()
 
-    def _step_realtime(self) -> None:
+    def _step_realtime(self) -> int:
+        """The sampling thread's step (lock held): the samples due; when the next is due."""
+        if not self._started:
+            self._start_clock()
         due = (time.monotonic_ns() - self._steady0_ns) // self._dt_ns
         n = due - self.samples
-        if n <= 0:
-            return
-        first_due_ns = self._steady0_ns + (self.samples + 1) * self._dt_ns
-        self._advance(n)
-        done_ns = time.monotonic_ns()
-        lag = (done_ns - first_due_ns) / _NS
-        self.max_lag = max(self.max_lag, lag)
-        self._lag_sum += lag
-        self._lag_batches += 1
-        self._lag_hist[min(int(lag / _LAG_BIN), _LAG_BINS - 1)] += 1
-        # samples due more than 2 ms before the batch was out
-        late = (done_ns - 2_000_000 - first_due_ns) // self._dt_ns + 1
-        if late > 0:
-            self.late_samples += min(late, n)
+        if n > 0:
+            first_due_ns = self._steady0_ns + (self.samples + 1) * self._dt_ns
+            self._advance(n)
+            self.lag.record(first_due_ns, time.monotonic_ns(), n, self._dt_ns)
+        return self._steady0_ns + (self.samples + 1) * self._dt_ns
 
     def _step_fast(self) -> None:
         with self._lock:
@@ -656,23 +478,8 @@ class Plant(ConfiguredNode):
         if not self._started:
             self._start_clock()
             return
-        now_ns = time.monotonic_ns()
-        t = self.sim_time
-        busy = self.commands.busy(t)
-        rate = (self._rtf or math.inf) if busy else 1.0
-        if self._pace != (busy, rate):
-            if self._pace is not None:   # close the phase that ends
-                wall0, k0 = self._anchor
-                total = self._pace_totals[self._pace[0]]
-                total[0] += now_ns - wall0
-                total[1] += self.samples - k0
-            self._pace = (busy, rate)
-            self._anchor = (now_ns, self.samples)
-        if rate == math.inf:
-            n = FAST_BATCH
-        else:
-            wall0, k0 = self._anchor
-            n = min(k0 + int((now_ns - wall0) * rate) // self._dt_ns - self.samples, FAST_BATCH)
+        busy = self.commands.busy(self.sim_time)
+        n = self._pacer.due(time.monotonic_ns(), self.samples, busy, self._rtf)
         if busy:   # do not run past the end at the busy pace
             end = self.commands.end_time
             n = min(n, max(1, math.ceil(end * _NS / self._dt_ns - 1e-6) - self.samples))
@@ -777,7 +584,7 @@ class Plant(ConfiguredNode):
 
     def destroy_node(self) -> None:
         """Stop sampling, print the summary line, then destroy the node."""
-        if getattr(self, '_stop', None) is not None:
+        if getattr(self, '_lock', None) is not None:
             self.stop_sampling()
             print(self.summary(), file=sys.stdout, flush=True)
         super().destroy_node()
@@ -806,7 +613,7 @@ def _spin(node: Node) -> None:
     gc.freeze()
     sys.setswitchinterval(SWITCH_INTERVAL)
     if node.mode == 'realtime':
-        _raise_other_threads(node.realtime_priority - 1)
+        raise_other_threads(node.realtime_priority - 1)
     try:
         from rclpy.experimental import EventsExecutor
     except ImportError:
@@ -821,26 +628,6 @@ def _spin(node: Node) -> None:
             executor.remove_node(node)
     if node.failure is not None:
         raise node.failure
-
-
-def _raise_other_threads(priority: int) -> None:
-    """The executable in realtime mode: SCHED_FIFO at ``priority`` for every thread of the
-    process so far (the middleware's, and the main thread, whose threads inherit it).
-
-    The sampling thread shares the GIL with the main thread and the middleware's locks with
-    its threads; one of them preempted by another process while it holds either would hold up
-    a sample for a scheduler slice (measured: 1.8k of 60k samples later than 2 ms with two CPU
-    hogs running, none with this). The plant's threads together use about half a core, so
-    they cannot starve the machine (and the kernel keeps 5 % for normal threads). Refused,
-    the sampling thread's warning says how to allow it.
-    """
-    if priority < 1:
-        return
-    for tid in os.listdir('/proc/self/task'):
-        try:
-            os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(priority))
-        except (OSError, AttributeError, ValueError):
-            return
 
 
 def main(args: list[str] | None = None) -> None:

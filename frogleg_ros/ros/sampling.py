@@ -1,0 +1,160 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The realtime sampling loop: a thread of a node's own, apart from its executor, as
+ros2_control runs its update loop.
+
+:class:`RealtimeSampler` calls ``step`` (with the node's lock held) whenever a sample is due,
+sleeps until the next one is due, and catches up after a late wake-up by letting ``step`` do
+all samples due at once. It asks for ``SCHED_FIFO`` at ``priority`` (ros2_control's
+``thread_priority``; 0: normal scheduling) and, refused, warns and runs at normal priority. A
+machine too slow for the period makes it give the CPU back one period in every
+:data:`MAX_BEHIND` (a SCHED_FIFO thread that never sleeps starves the others) and warn once.
+An exception in ``step`` ends the thread and shuts the node's context down, kept in
+:attr:`RealtimeSampler.failure` for the executable to raise. :func:`raise_other_threads`
+gives a process's other threads SCHED_FIFO too.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+import time
+from typing import Callable
+
+from rclpy.node import Node
+
+__all__ = ['MAX_BEHIND', 'RealtimeSampler', 'raise_other_threads']
+
+_NS = 1_000_000_000
+#: After this many samples in a row found due at once (the machine cannot keep up), the
+#: sampling thread sleeps one period anyway, so that at SCHED_FIFO it cannot take a CPU from
+#: every other thread.
+MAX_BEHIND = 100
+
+
+class RealtimeSampler:
+    """The sampling thread of ``node``.
+
+    :param node: whose context and logger it uses.
+    :param period_ns: the control period [ns].
+    :param priority: SCHED_FIFO priority 1-99 (0: normal scheduling).
+    :param step: called with ``lock`` held; simulates and publishes the samples due and
+        returns the steady-clock time [ns] (``time.monotonic_ns``) the next one is due.
+    :param lock: shared with whoever else touches what ``step`` touches.
+    """
+
+    def __init__(self, node: Node, period_ns: int, priority: int, step: Callable[[], int],
+                 lock: threading.Lock) -> None:
+        self._node = node
+        self._period_ns = period_ns
+        self._priority = priority
+        self._step = step
+        self._lock = lock
+        self._stop = threading.Event()
+        #: the thread, once started
+        self.thread: threading.Thread | None = None
+        #: the exception that ended the thread, if one did
+        self.failure: BaseException | None = None
+        #: why the thread runs without its realtime priority, if it does
+        self.priority_warning: str | None = None
+        #: set once if the thread could not keep up with the period
+        self.behind_warning: str | None = None
+
+    def start(self) -> None:
+        """Start the thread (once; not after :meth:`stop`)."""
+        if self.thread is None and not self._stop.is_set():
+            self.thread = threading.Thread(target=self._loop,
+                                           name=f'{self._node.get_name()}_sampling',
+                                           daemon=True)
+            self.thread.start()
+
+    def stop(self) -> None:
+        """End the thread (waits up to 5 s for it). Idempotent."""
+        self._stop.set()
+        if self.thread is not None and self.thread is not threading.current_thread():
+            self.thread.join(timeout=5.0)
+
+    def _loop(self) -> None:
+        """Sleep until the next sample is due, step, until :meth:`stop` or shutdown."""
+        self._set_priority()
+        context = self._node.context
+        behind = 0   # iterations in a row that found the next sample already due
+        try:
+            while not self._stop.is_set() and context.ok():
+                with self._lock:
+                    next_ns = self._step()
+                delay = next_ns - time.monotonic_ns()
+                if delay > 0:
+                    behind = 0
+                    time.sleep(delay / _NS)
+                    continue
+                behind += 1
+                if behind >= MAX_BEHIND:
+                    # a machine too slow for the control period: give the CPU back for a
+                    # period; the next iteration catches up in one batch
+                    behind = 0
+                    self._warn_behind()
+                    time.sleep(self._period_ns / _NS)
+        except BaseException as exc:   # noqa: BLE001 (reported, and it ends the node)
+            if not context.ok() or self._stop.is_set():
+                return   # shut down mid-batch
+            self.failure = exc
+            self._node.get_logger().fatal(f'the sampling thread failed, stopping the '
+                                          f'{self._node.get_name()}: {type(exc).__name__}: '
+                                          f'{exc}')
+            context.try_shutdown()
+
+    def _warn_behind(self) -> None:
+        if self.behind_warning is None:
+            self.behind_warning = (
+                f'the {self._node.get_name()} cannot keep up with control_period '
+                f'{self._period_ns / 1e6:g} ms: {MAX_BEHIND} samples in a row were due before '
+                'the previous one was out; samples are published late, in batches. Use a '
+                'longer control_period, or mode:=fast')
+            self._node.get_logger().warning(self.behind_warning)
+
+    def _set_priority(self) -> None:
+        """SCHED_FIFO at ``priority`` for the calling thread, or a warning."""
+        if not self._priority:
+            return
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self._priority))
+        except (OSError, AttributeError) as exc:
+            self.priority_warning = (
+                f'could not give the sampling thread SCHED_FIFO priority {self._priority} '
+                f'({exc}): samples may be published late while other processes load the '
+                'CPUs. Allow it (run as root, or add "<user> - rtprio 99" to '
+                '/etc/security/limits.conf and log in again), or set realtime_priority:=0 '
+                'to run at normal priority without this warning')
+            self._node.get_logger().warning(self.priority_warning)
+
+
+def raise_other_threads(priority: int) -> None:
+    """SCHED_FIFO at ``priority`` for every thread of the process so far (the middleware's,
+    and the main thread, whose threads inherit it); a refusal leaves them as they are.
+
+    A sampling thread shares the GIL with the main thread and the middleware's locks with
+    its threads; one of them preempted by another process while it holds either would hold up
+    a sample for a scheduler slice (measured: 1.8k of 60k samples later than 2 ms with two CPU
+    hogs running, none with this). The plant's threads together use about half a core, so
+    they cannot starve the machine (and the kernel keeps 5 % for normal threads).
+    """
+    if priority < 1:
+        return
+    for tid in os.listdir('/proc/self/task'):
+        try:
+            os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(priority))
+        except (OSError, AttributeError, ValueError):
+            return
