@@ -50,12 +50,12 @@ waits for.
 
 Each batch of due samples is simulated by one :meth:`SimulatedRobot.run` call on the motor
 angles that :meth:`CommandExecutor.motor_at` gives for all their times at once, and published
-as pre-serialized messages (:class:`frogleg_ros.wire.RawLayout`). ``joint_states`` velocities are the command's
-interpolated motor velocities and the retainer rates; ``blade_imu`` has no gravity (z = 0) and
-its x, y covariance is ``accel_noise``^2 (0: unknown). If the simulated arm leaves its modelled
-range (a violent command), the commands are dropped, the arm is stopped where it is (ERROR
-status) and publishing goes on. On shutdown the node prints one summary line to stdout
-(samples, messages per topic, lag in realtime mode, speed-up in fast mode).
+as pre-serialized messages (:class:`frogleg_ros.wire.RawLayout`). ``joint_states`` velocities
+are the command's interpolated motor velocities and the retainer rates; ``blade_imu`` has no
+gravity (z = 0) and its x, y covariance is ``accel_noise``^2 (0: unknown). If the simulated arm
+leaves its modelled range (a violent command), the commands are dropped, the arm is stopped
+where it is (ERROR status) and publishing goes on. On shutdown the node prints one summary line
+to stdout (samples, messages per topic, lag in realtime mode, speed-up in fast mode).
 
 Run::
 
