@@ -50,10 +50,10 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from frogleg_ros.bag import BagError, BagReader, BagWriter
-from frogleg_ros.nodes.recorder import (DEFAULT_TOPICS, MIN_SUBSCRIPTION_DEPTH,
-                                        qos_profile_to_dict, Recorder, subscription_qos)
-from frogleg_ros.nodes.replay import (MIN_PUBLISHER_DEPTH, publisher_qos,
-                                      qos_profile_from_dict, Replay)
+from frogleg_ros.nodes.recorder import DEFAULT_TOPICS, Recorder
+from frogleg_ros.nodes.replay import Replay
+from frogleg_ros.ros.bag_qos import (MIN_PUBLISHER_DEPTH, MIN_SUBSCRIPTION_DEPTH, publisher_qos,
+                                     qos_profile_from_dict, qos_profile_to_dict, subscription_qos)
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 CHECK_BAG = REPO_ROOT.parent / 'shared' / 'tools' / 'check_bag.py'

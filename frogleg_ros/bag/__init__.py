@@ -12,10 +12,23 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""rosbag2 bags (MCAP storage) without rosbag2_py.
+"""rosbag2 bags (MCAP storage) written and read without rosbag2_py or rclpy.
 
-:mod:`.definitions` (message definitions, type hashes), :mod:`.qos` (offered QoS profiles),
-:mod:`.writer` (:class:`BagWriter`), :mod:`.reader` (:class:`BagReader`).
+:mod:`.format` (the layout's constants, :class:`TopicInfo`, :class:`BagError`),
+:mod:`.definitions` (message definitions, type hashes), :mod:`.qos` (offered QoS profiles as
+rosbag2 stores them), :mod:`.writer` (:class:`BagWriter`), :mod:`.reader` (:class:`BagReader`).
+The ROS side (rclpy QoS profiles, raw subscriptions) is :mod:`frogleg_ros.ros.bag_qos`.
 """
 
-from frogleg_ros.bag.writer import *  # noqa: F401,F403
+from frogleg_ros.bag.definitions import message_definition, type_description_hash
+from frogleg_ros.bag.format import (BagError, DEFAULT_CHUNK_SIZE, INFINITE_DURATION_NS,
+                                    METADATA_VERSION, ROS_DISTRO, TopicInfo)
+from frogleg_ros.bag.qos import normalize_qos_profiles, qos_profile_dict
+from frogleg_ros.bag.reader import BagReader
+from frogleg_ros.bag.writer import BagWriter
+
+__all__ = [
+    'BagError', 'BagReader', 'BagWriter', 'DEFAULT_CHUNK_SIZE', 'INFINITE_DURATION_NS',
+    'METADATA_VERSION', 'ROS_DISTRO', 'TopicInfo', 'message_definition',
+    'normalize_qos_profiles', 'qos_profile_dict', 'type_description_hash',
+]

@@ -22,12 +22,13 @@ recorder takes it (its batch, see below), on the node clock (simulated time unde
 ``use_sim_time``). The bag logic is :class:`frogleg_ros.bag.BagWriter`; this node only
 feeds it.
 
-Throughput: an rclpy executor wake-up costs far more than writing a message does, so a
-callback also takes whatever else is waiting in its subscription's queue (up to
-:data:`MAX_BATCH` messages, stamped with one clock read): the busier the topics, the more
-messages per wake-up. Queues hold at least :data:`MIN_SUBSCRIPTION_DEPTH` messages, so a stall
-of the Python thread (a chunk being compressed and fsynced, a busy CPU) is buffered rather
-than dropped. The node works with any executor; :func:`main` spins a ``SingleThreadedExecutor``.
+Throughput: an rclpy executor wake-up costs far more than writing a message does, so a callback
+also takes whatever else is waiting in its subscription's queue (up to :data:`MAX_BATCH`
+messages, stamped with one clock read): the busier the topics, the more messages per wake-up.
+Queues hold at least :data:`~frogleg_ros.ros.bag_qos.MIN_SUBSCRIPTION_DEPTH` messages, so a
+stall of the Python thread (a chunk being compressed and fsynced, a busy CPU) is buffered
+rather than dropped. The node works with any executor; :func:`main` spins a
+``SingleThreadedExecutor``.
 
 Run::
 
@@ -40,7 +41,6 @@ SIGINT and SIGTERM end the spin and the bag is closed cleanly; a crash loses at 
 
 from __future__ import annotations
 
-import importlib
 import inspect
 import sys
 import time
@@ -49,87 +49,22 @@ from typing import Any
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.subscription import Subscription
 
-from frogleg_ros.bag import BagError, BagWriter, qos_profile_dict
+from frogleg_ros.bag import BagError, BagWriter
+from frogleg_ros.ros.bag_qos import import_message_type, qos_profile_to_dict, subscription_qos
 from frogleg_ros.ros.node import run
 
-__all__ = ['DEFAULT_TOPICS', 'MAX_BATCH', 'MIN_SUBSCRIPTION_DEPTH', 'Recorder',
-           'import_message_type', 'main', 'qos_profile_to_dict', 'subscription_qos']
+__all__ = ['DEFAULT_TOPICS', 'MAX_BATCH', 'Recorder', 'main']
 
 #: Topics recorded by default; relative names resolve under the node namespace.
 DEFAULT_TOPICS = ['goal', 'reference', 'command', 'joint_states', 'blade_pose', 'blade_imu',
                   '/diagnostics']
 #: How often to look for publishers of topics not subscribed yet, s.
 DISCOVERY_PERIOD = 0.2
-#: Smallest subscription queue. The publisher's own depth (often 10) is too short when a 1 kHz
-#: stream meets a Python callback that is busy compressing and fsyncing a chunk; 5000 is 2.5 s
-#: of a 2 kHz topic.
-MIN_SUBSCRIPTION_DEPTH = 5000
 #: Most messages one callback takes from its queue after the one it was called with, so that
 #: under overload the timers (flush) and the other topics still get their turn (~10 ms of work).
 MAX_BATCH = 500
-
-
-def import_message_type(type_name: str) -> type:
-    """Import the Python class of a message type.
-
-    :param type_name: ``pkg/msg/Type``.
-    :returns: the message class, e.g. :class:`sensor_msgs.msg.JointState`.
-    :raises ValueError: if the name is malformed.
-    :raises ImportError: if the interface package is not installed.
-    """
-    package, sep, name = type_name.partition('/msg/')
-    if not sep or not package or not name or '/' in name:
-        raise ValueError(f'{type_name!r} is not a message type of the form pkg/msg/Type')
-    try:
-        module = importlib.import_module(f'{package}.msg')
-        return getattr(module, name)
-    except (ImportError, AttributeError):
-        raise ImportError(f'message type {type_name} is not importable: install the interface '
-                          f'package {package} or source its setup file') from None
-
-
-def qos_profile_to_dict(qos: QoSProfile) -> dict[str, Any]:
-    """Turn an rclpy QoS profile into the mapping rosbag2 stores as ``offered_qos_profiles``.
-
-    :param qos: e.g. ``TopicEndpointInfo.qos_profile`` of a publisher.
-    :returns: see :func:`frogleg_ros.bag.qos_profile_dict`.
-    """
-    return qos_profile_dict(
-        history=qos.history.name.lower(),
-        depth=qos.depth,
-        reliability=qos.reliability.name.lower(),
-        durability=qos.durability.name.lower(),
-        deadline_ns=qos.deadline.nanoseconds,
-        lifespan_ns=qos.lifespan.nanoseconds,
-        liveliness=qos.liveliness.name.lower(),
-        liveliness_lease_duration_ns=qos.liveliness_lease_duration.nanoseconds,
-        avoid_ros_namespace_conventions=qos.avoid_ros_namespace_conventions,
-    )
-
-
-def subscription_qos(offers: list[QoSProfile]) -> QoSProfile:
-    """Choose a subscription QoS that matches every offering publisher.
-
-    As rosbag2's ``adapt_request_to_offers``: reliable only if all publishers are reliable,
-    transient-local only if all are; deadline and liveliness left unspecified (compatible with
-    any offer). Keep-last with the largest offered depth, at least
-    :data:`MIN_SUBSCRIPTION_DEPTH`.
-
-    :param offers: the publishers' QoS profiles (at least one).
-    :returns: the profile to subscribe with.
-    """
-    reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in offers)
-    latched = all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offers)
-    depth = max([q.depth for q in offers] + [MIN_SUBSCRIPTION_DEPTH])
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=depth,
-        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
-    )
 
 
 class _TopicTap:

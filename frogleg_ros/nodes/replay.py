@@ -39,79 +39,24 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile,
-                       ReliabilityPolicy)
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from frogleg_ros.bag import BagError, BagReader
-from frogleg_ros.nodes.recorder import import_message_type
+from frogleg_ros.ros.bag_qos import import_message_type, MIN_PUBLISHER_DEPTH, publisher_qos
 from frogleg_ros.ros.node import run
 
-__all__ = ['Replay', 'main', 'publisher_qos', 'qos_profile_from_dict']
+__all__ = ['Replay', 'main']
 
 #: Scheduler tick, s: the timing resolution of the replay.
 TICK_PERIOD = 0.001
-#: Most messages published in one tick, so a late executor catches up without starving others.
-MAX_BURST = 100
-#: Smallest publisher history: a full burst must fit so that none is overwritten before it is
-#: acknowledged (the graph reports recorded publishers' depth as 0).
-MIN_PUBLISHER_DEPTH = MAX_BURST
+#: Most messages published in one tick, so a late executor catches up without starving others;
+#: a publisher's history holds a full burst (:data:`~frogleg_ros.ros.bag_qos.MIN_PUBLISHER_DEPTH`).
+MAX_BURST = MIN_PUBLISHER_DEPTH
 #: ``/clock`` publishing frequency between messages, Hz (``ros2 bag play --clock`` default).
 CLOCK_FREQUENCY = 40.0
 #: How long main() waits for reliable subscribers to acknowledge the last messages, s.
 ACK_TIMEOUT = 2.0
-
-
-def _duration(value: dict[str, int]) -> Duration:
-    return Duration(seconds=int(value['sec']), nanoseconds=int(value['nsec']))
-
-
-def qos_profile_from_dict(profile: dict[str, Any]) -> QoSProfile:
-    """Turn a stored ``offered_qos_profiles`` mapping into an rclpy QoS profile.
-
-    History ``unknown`` (what the graph reports for remote publishers) becomes keep-last with a
-    depth of at least :data:`MIN_PUBLISHER_DEPTH`; other ``unknown`` policies become the system
-    default.
-
-    :param profile: a version-9 mapping (see :func:`frogleg_ros.bag.normalize_qos_profiles`).
-    :returns: the profile.
-    """
-    def policy(enum: Any, key: str) -> Any:
-        name = profile[key]
-        return enum.SYSTEM_DEFAULT if name == 'unknown' else enum[name.upper()]
-
-    history = policy(HistoryPolicy, 'history')
-    if history == HistoryPolicy.SYSTEM_DEFAULT:
-        history = HistoryPolicy.KEEP_LAST
-    return QoSProfile(
-        history=history,
-        depth=max(int(profile['depth']), MIN_PUBLISHER_DEPTH),
-        reliability=policy(ReliabilityPolicy, 'reliability'),
-        durability=policy(DurabilityPolicy, 'durability'),
-        deadline=_duration(profile['deadline']),
-        lifespan=_duration(profile['lifespan']),
-        liveliness=policy(LivelinessPolicy, 'liveliness'),
-        liveliness_lease_duration=_duration(profile['liveliness_lease_duration']),
-        avoid_ros_namespace_conventions=bool(profile['avoid_ros_namespace_conventions']),
-    )
-
-
-def publisher_qos(profiles: list[dict[str, Any]]) -> QoSProfile:
-    """Choose the QoS to replay a topic with, from its recorded publishers' offers.
-
-    As rosbag2's ``adapt_offer_to_recorded_offers``: the recorded profile if all publishers
-    agreed on the policies that matter for matching (reliability, durability, deadline,
-    liveliness), else reliable, volatile, keep-last.
-
-    :param profiles: the topic's ``offered_qos_profiles``.
-    :returns: the profile to publish with.
-    """
-    keys = ('reliability', 'durability', 'deadline', 'liveliness', 'liveliness_lease_duration')
-    if profiles and all({k: p[k] for k in keys} == {k: profiles[0][k] for k in keys}
-                        for p in profiles):
-        return qos_profile_from_dict(profiles[0])
-    return QoSProfile(depth=MIN_PUBLISHER_DEPTH)
 
 
 class Replay(Node):
