@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from frogleg_ros.bag import BagReader
+from frogleg_ros.diagnostics import parse_stamp
 from frogleg_ros.identification import analyse_sweep, PoseIdentification, SweepSettings
 from frogleg_ros.messages import (COMMAND_JOINTS, REFERENCE_JOINTS, trajectory_to_arrays,
                                   TrajectoryArrays, TrajectoryError)
@@ -99,13 +100,18 @@ def cut_moves(rec: Recording) -> list[RecordedMove]:
     for st in rec.statuses:
         try:
             if 'controller' in st and 'reference_stamp' in st:
-                by_stamp[round(float(st['reference_stamp']), 6)] = st['controller']
+                by_stamp[_microseconds(parse_stamp(st['reference_stamp']))] = st['controller']
             if 'command_stamp' in st and 'shift' in st:
-                shifts[round(float(st['command_stamp']), 6)] = float(st['shift'])
+                shifts[_microseconds(parse_stamp(st['command_stamp']))] = float(st['shift'])
         except ValueError:
             continue
-    return [RecordedMove(ref, by_stamp.get(round(ref.start, 6)),
-                         shifts.get(round(ref.start, 6), 0.0)) for ref in rec.references]
+    # a reference's stamp is matched to the microsecond: its start is float seconds
+    return [RecordedMove(ref, by_stamp.get(round(ref.start * 1e6)),
+                         shifts.get(round(ref.start * 1e6), 0.0)) for ref in rec.references]
+
+
+def _microseconds(ns: int) -> int:
+    return (ns + 500) // 1000
 
 
 def _ns(stamp) -> int:
@@ -183,21 +189,23 @@ def sweeps_from_recording(rec: Recording, model: FrogLegModel,
         are left out.
     """
     results = {}
-    executed = {}       # the plant's report of when it executed each command
+    executed = {}       # the plant's report of when it executed each command [ns]
     for st in rec.statuses:
         if 'command_stamp' in st and 'start' in st:
-            executed[round(float(st['command_stamp']), 6)] = float(st['start'])
+            try:
+                executed[parse_stamp(st['command_stamp'])] = parse_stamp(st['start'])
+            except ValueError:
+                continue
     for st in rec.statuses:
         if st.get('kind') != 'sweep':
             continue
         r = float(st['r'])
-        start_ns = int(round(float(st['start']) * 1e9))
+        start_ns = parse_stamp(st['start'])
         n = int(st['samples'])
-        cmd = rec.extras['commands'].get(start_ns)
-        if cmd is None:
+        arr = rec.extras['commands'].get(start_ns)
+        if arr is None:
             continue
-        start_ns = int(round(executed.get(round(start_ns * 1e-9, 6), start_ns * 1e-9) * 1e9))
-        arr = cmd
+        start_ns = executed.get(start_ns, start_ns)
         if arr.t.size < 2:
             continue
         dt_ns = int(round(float(np.median(np.diff(arr.t))) * 1e9))

@@ -36,6 +36,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import JointTrajectory
 
+from frogleg_ros.diagnostics import format_stamp, parse_stamp
 from frogleg_ros.feedforward import blade_coordinates, motor_angles
 from frogleg_ros.messages import arrays_to_trajectory, COMMAND_JOINTS
 from frogleg_ros.model import FrogLegModel
@@ -87,9 +88,7 @@ class IdentifyClient(Node):
         for st in msg.status:
             kv = {v.key: v.value for v in st.values}
             if 'command_stamp' in kv and 'start' in kv:
-                sec, _, frac = kv['start'].partition('.')
-                self._executed[kv['command_stamp']] = (int(sec) * 1_000_000_000
-                                                       + int((frac + '000000000')[:9]))
+                self._executed[kv['command_stamp']] = parse_stamp(kv['start'])
 
     def _on_joints(self, msg: JointState) -> None:
         try:
@@ -196,7 +195,7 @@ class IdentifyClient(Node):
         # collect generously; the samples are picked once the plant says when it started
         self._window = (start, start + (n - 1) * self.dt_ns + int(30e9))
         self._diag.ok('identification sweep', kind='sweep', r=f'{r:.6f}',
-                      start=f'{start * 1e-9:.9f}', samples=n)
+                      start=format_stamp(start), samples=n)
         start = self._play(motor, start)
         end = start + (n - 1) * self.dt_ns
         self._wait_past(end, self.timeout + n * self.dt * 20)

@@ -37,6 +37,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.qos import QoSProfile
 from trajectory_msgs.msg import JointTrajectory
 
+from frogleg_ros.diagnostics import format_stamp, stamp_ns
 from frogleg_ros.execution_rules import check_motor_limits, MotorLimitError
 from frogleg_ros.fbs import FBSSettings
 from frogleg_ros.feedforward import (command_points, compensator_settings, CONTROLLERS, DEGREES,
@@ -140,7 +141,7 @@ class Compensator(ConfiguredNode):
 
     def _on_reference(self, msg: JointTrajectory) -> None:
         t0 = time.perf_counter()
-        stamp = f'{msg.header.stamp.sec}.{msg.header.stamp.nanosec:09d}'
+        stamp = format_stamp(stamp_ns(msg.header.stamp))
         spec = self._spec
         try:
             ref = trajectory_to_arrays(msg, REFERENCE_JOINTS, self._max_points)

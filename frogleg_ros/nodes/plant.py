@@ -87,6 +87,7 @@ from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros.command_executor import CommandExecutor
+from frogleg_ros.diagnostics import format_stamp, stamp_ns
 from frogleg_ros.execution_rules import (JUMP_WARNING, start_state_refusal, start_time_refusal,
                                          WORKSPACE_MARGIN, workspace_phi_limits,
                                          workspace_violation)
@@ -372,8 +373,8 @@ class Plant(ConfiguredNode):
                 self._diagnostics.refuse('command', f'its data could not be read ({exc}); '
                                          'send a trajectory_msgs/msg/JointTrajectory')
                 return
-        stamp_ns = msg.header.stamp.sec * _NS + msg.header.stamp.nanosec
-        stamp = f'{msg.header.stamp.sec}.{msg.header.stamp.nanosec:09d}'
+        command_ns = stamp_ns(msg.header.stamp)
+        stamp = format_stamp(command_ns)
         try:
             traj = trajectory_to_arrays(msg, COMMAND_JOINTS, self._max_points)
         except TrajectoryError as exc:
@@ -386,13 +387,13 @@ class Plant(ConfiguredNode):
             self._diagnostics.refuse('command', violation, command_stamp=stamp)
             return
         with self._lock:   # the sampling thread reads the executor between these lines
-            refusal, scheduled, now = self._schedule(traj, stamp_ns, stamp, spline)
+            refusal, scheduled, now = self._schedule(traj, command_ns, stamp, spline)
         if refusal:
             self._diagnostics.refuse('command', refusal, command_stamp=stamp)
             return
         start_ns = self._t0_ns + int(round(scheduled.start * _NS))
         # start: when it is executed (ROS time); shift: how much later than its stamp
-        values = dict(command_stamp=stamp, start=f'{start_ns // _NS}.{start_ns % _NS:09d}',
+        values = dict(command_stamp=stamp, start=format_stamp(start_ns),
                       shift=f'{scheduled.start - scheduled.requested_start:.9f}',
                       points=len(msg.points), duration=f'{scheduled.duration:.6f}')
         if scheduled.shifted:
