@@ -146,19 +146,27 @@ def run(factory: Callable[[], Node], args: list[str] | None = None,
 
     SIGINT and SIGTERM both shut the context down, so the spin ends with
     ExternalShutdownException and the node is destroyed (a recorder closes its bag there).
-    A configuration error (or one of ``errors``) exits with status 1 and a one-line message,
-    prefixed with ``name``, that says what to fix.
+    A configuration error while the node is built (a bad parameter, a missing file, or one of
+    ``errors``) exits with status 1 and a one-line message, prefixed with ``name``, that says
+    what to fix. While it spins, only ``errors`` (the node's own errors, which say what to do)
+    are that short: anything else is a bug and keeps its traceback.
     """
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.ALL)
     node = None
     failure = None
+    label = name or 'frogleg_ros'
     try:
-        node = factory()
-        (spin or rclpy.spin)(node)
+        try:
+            node = factory()
+        except (ConfigError, ParameterException, ValueError, OSError, *errors) as exc:
+            failure = f'{label}: {exc}'
+        else:
+            label = name or node.get_name()
+            (spin or rclpy.spin)(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except (ConfigError, ParameterException, ValueError, OSError, *errors) as exc:
-        failure = f'{name or (node.get_name() if node else "frogleg_ros")}: {exc}'
+    except errors as exc:
+        failure = f'{label}: {exc}'
     finally:
         if node is not None:
             node.destroy_node()
