@@ -39,13 +39,13 @@ from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros.diagnostics import format_stamp, stamp_ns
 from frogleg_ros.execution_rules import check_motor_limits, MotorLimitError
-from frogleg_ros.fbs import FBSSettings
-from frogleg_ros.feedforward import (command_points, compensator_settings, CONTROLLERS, DEGREES,
+from frogleg_ros.feedforward import (command_points, compensator_settings, CONTROLLERS,
                                      DISCRETIZATIONS, identified_model)
-from frogleg_ros.messages import (arrays_to_trajectory, COMMAND_JOINTS, MAX_POINTS,
-                                  REFERENCE_JOINTS, trajectory_to_arrays, TrajectoryError)
-from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare,
-                                  declare_robot_description, Diagnostics, run)
+from frogleg_ros.messages import (arrays_to_trajectory, COMMAND_JOINTS, REFERENCE_JOINTS,
+                                  trajectory_to_arrays, TrajectoryError)
+from frogleg_ros.parameters import COMPENSATOR
+from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare_robot_description,
+                                  declare_table, Diagnostics, run)
 
 __all__ = ['Compensator', 'main']
 
@@ -70,33 +70,12 @@ class Compensator(ConfiguredNode):
 
     def _setup(self) -> None:
         d = declare_robot_description(self)
-        self._dt = declare(self, 'control_period', 0.001, 'period of the command samples the '
-                           'FBS fit uses (Eq. 10) [s]', low=1e-4, high=0.1, read_only=True)
-        declare(self, 'controller', 'ltv', 'ltv: LTV FBS (M_r at the desired pose, every '
-                'step); lti: LTI FBS at lti_pose; none: the reference itself',
-                choices=CONTROLLERS)
-        declare(self, 'lti_pose', 0.40, 'blade r whose dynamics the lti controller uses [m]',
-                low=d.r_min, high=d.r_max)
-        ident = declare(self, 'identification_file', '', 'params file with the identified '
-                        'K_r, B_r (model.radial_stiffness, model.radial_damping); empty: the '
-                        'installed config/identified.yaml', read_only=True)
-        declare(self, 'degree', FBSSettings.degree, 'B-spline degree of the command (Eq. 7); '
-                'its points reproduce it exactly for 3 to 5', low=DEGREES[0], high=DEGREES[1])
-        declare(self, 'knot_spacing', FBSSettings.knot_spacing, 'spacing of the B-spline '
-                'knots, also of the command points [s]; at least 2 control periods',
-                low=0.001, high=0.2)
-        declare(self, 'discretization', 'zoh', 'hold of Eq. 10: zoh (the paper) or foh '
-                '(exact for motors that move linearly between samples)',
-                choices=DISCRETIZATIONS)
-        self._max_points = declare(self, 'max_points', MAX_POINTS, 'most points of a reference, '
-                                   'and most control periods it may span', low=2,
-                                   high=10_000_000, read_only=True)
-        self._max_velocity = declare(self, 'motor_max_velocity', 5.0, 'largest motor speed a '
-                                     'command may need [rad/s]', low=0.001, high=1000.0,
-                                     read_only=True)
-        self._max_acceleration = declare(self, 'motor_max_acceleration', 200.0, 'largest motor '
-                                         'acceleration a command may need [rad/s^2]',
-                                         low=0.001, high=1e6, read_only=True)
+        values = declare_table(self, COMPENSATOR, d)
+        self._dt = values['control_period']
+        ident = values['identification_file']
+        self._max_points = values['max_points']
+        self._max_velocity = values['motor_max_velocity']
+        self._max_acceleration = values['motor_max_acceleration']
         self._model = identified_model(d, ident)
         self._choices = ChoiceValidator({'controller': CONTROLLERS,
                                          'discretization': DISCRETIZATIONS})

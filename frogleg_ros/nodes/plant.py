@@ -92,20 +92,20 @@ from frogleg_ros.execution_rules import (JUMP_WARNING, start_state_refusal, star
                                          WORKSPACE_MARGIN, workspace_phi_limits,
                                          workspace_violation)
 from frogleg_ros.interpolation import JointSpline
-from frogleg_ros.messages import COMMAND_JOINTS, MAX_POINTS, trajectory_to_arrays, TrajectoryError
+from frogleg_ros.messages import COMMAND_JOINTS, trajectory_to_arrays, TrajectoryError
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.pacing import FastPacer, LagStatistics
-from frogleg_ros.robot_description import ConfigError, PARAMETER_RANGES
-from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare,
-                                  declare_robot_description, Diagnostics, run)
+from frogleg_ros.parameters import MODES, PLANT
+from frogleg_ros.robot_description import ConfigError
+from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare_robot_description,
+                                  declare_table, Diagnostics, run)
 from frogleg_ros.ros.sampling import raise_other_threads, RealtimeSampler
 from frogleg_ros.simulated_robot import PlantParameters, SimulatedRobot
 from frogleg_ros.wire import CdrError, RawLayout, read_joint_trajectory
 
-__all__ = ['Plant', 'main', 'MODES', 'FAST_BATCH', 'JOINT_NAMES', 'BASE_FRAME', 'BLADE_FRAME',
-           'SWITCH_INTERVAL', 'DEFAULT_REALTIME_PRIORITY']
+__all__ = ['Plant', 'main', 'FAST_BATCH', 'JOINT_NAMES', 'BASE_FRAME', 'BLADE_FRAME',
+           'SWITCH_INTERVAL']
 
-MODES = ('realtime', 'fast')
 #: Most samples simulated per callback in fast mode before returning to the executor.
 FAST_BATCH = 20
 #: joint_states names: the commanded motor angles, then the outer magnet retainers.
@@ -113,8 +113,6 @@ JOINT_NAMES = ['motor_1', 'motor_2', 'retainer_1', 'retainer_2']
 BASE_FRAME = 'frogleg_base'
 BLADE_FRAME = 'blade'
 #: realtime mode: SCHED_FIFO priority of the sampling thread (ros2_control's default
-#: thread_priority).
-DEFAULT_REALTIME_PRIORITY = 50
 #: The executable's interpreter thread switch interval [s] (Python's default: 5 ms).
 SWITCH_INTERVAL = 2e-4
 #: Sensor topics and /clock keep this many messages (doc/interfaces.md: 1000 at 1 kHz).
@@ -142,49 +140,10 @@ class Plant(ConfiguredNode):
 
     def _setup(self) -> None:
         d = declare_robot_description(self)
-        dt = declare(self, 'control_period', 0.001, 'period of the simulated control loop '
-                     'and of the sensor samples [s]', low=1e-5, high=0.1, read_only=True)
-        self.mode = declare(self, 'mode', 'realtime', 'realtime: samples paced by the wall '
-                            'clock, stamped with the ROS clock; fast: simulated time from 0, '
-                            'published on /clock, faster than real time while a command runs',
-                            choices=MODES, read_only=True)
-        self._rtf = declare(self, 'real_time_factor', 0.0, 'fast mode: largest speed-up over '
-                            'real time while a command is active or pending (0: as fast as '
-                            'it can); idle, it runs at real-time pace', low=0.0, high=1e4)
-        r0 = declare(self, 'initial_r', 0.22, 'blade r at start, at rest [m]', low=d.r_min,
-                     high=d.r_max, read_only=True)
-        theta0 = declare(self, 'initial_theta', 0.0, 'blade theta at start [rad]',
-                         low=-2.0 * math.pi, high=2.0 * math.pi, read_only=True)
-        k_low, k_high = PARAMETER_RANGES['coupling_stiffness'][:2]
-        b_low, b_high = PARAMETER_RANGES['coupling_damping'][:2]
-        stiffness = tuple(declare(
-            self, f'coupling_stiffness_{i}', float(d.coupling_stiffness), f'true stiffness '
-            f'of coupling {i} [N m/rad] (default: robot.coupling_stiffness)', low=k_low,
-            high=k_high, read_only=True) for i in (1, 2))
-        damping = tuple(declare(
-            self, f'coupling_damping_{i}', float(d.coupling_damping), f'true damping of '
-            f'coupling {i} [N m s/rad] (default: robot.coupling_damping)', low=b_low,
-            high=b_high, read_only=True) for i in (1, 2))
-        coriolis = declare(self, 'coriolis', True, 'simulate the Coriolis and centrifugal '
-                           'terms', read_only=True)
-        magnetic = declare(self, 'magnetic_law', False, 'coupling torque (k/p) sin(p delta) '
-                           '(16 pole pairs) instead of k delta', read_only=True)
-        position_noise = declare(self, 'position_noise', 0.0, 'std of the noise on blade r '
-                                 '(blade_pose) [m]', low=0.0, high=0.01, read_only=True)
-        accel_noise = declare(self, 'accel_noise', 0.0, 'std of the noise on blade_imu '
-                              'linear_acceleration x, y [m/s^2]', low=0.0, high=100.0,
-                              read_only=True)
-        angle_noise = declare(self, 'angle_noise', 0.0, 'std of the noise on the retainer '
-                              'angles (joint_states) [rad]', low=0.0, high=0.1, read_only=True)
-        seed = declare(self, 'seed', 0, 'seed of the noise generator', low=0,
-                       high=2**31 - 1, read_only=True)
-        self._priority = declare(
-            self, 'realtime_priority', DEFAULT_REALTIME_PRIORITY, 'realtime mode: SCHED_FIFO '
-            'priority of the sampling thread, 1-99 (0: normal scheduling); without the '
-            'permission for it (root, CAP_SYS_NICE or an rtprio limit) the plant warns and '
-            'runs at normal priority', low=0, high=99, read_only=True)
-        self._max_points = declare(self, 'max_points', MAX_POINTS, 'most points a command may '
-                                   'have', low=1, high=10_000_000, read_only=True)
+        v = declare_table(self, PLANT, d)
+        dt, self.mode, self._rtf = v['control_period'], v['mode'], v['real_time_factor']
+        r0, theta0, accel_noise = v['initial_r'], v['initial_theta'], v['accel_noise']
+        self._priority, self._max_points = v['realtime_priority'], v['max_points']
         if self.get_parameter('use_sim_time').value:
             raise ConfigError('use_sim_time is true, but the plant is the time source: run it '
                               'without use_sim_time (mode:=fast publishes /clock for the '
@@ -193,10 +152,13 @@ class Plant(ConfiguredNode):
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
 
-        params = PlantParameters(description=d, stiffness=stiffness, damping=damping,
-                                 coriolis=coriolis, magnetic_law=magnetic,
-                                 position_noise=position_noise, angle_noise=angle_noise,
-                                 accel_noise=accel_noise, seed=seed, dt=dt)
+        params = PlantParameters(description=d,
+                                 stiffness=(v['coupling_stiffness_1'], v['coupling_stiffness_2']),
+                                 damping=(v['coupling_damping_1'], v['coupling_damping_2']),
+                                 coriolis=v['coriolis'], magnetic_law=v['magnetic_law'],
+                                 position_noise=v['position_noise'],
+                                 angle_noise=v['angle_noise'], accel_noise=accel_noise,
+                                 seed=v['seed'], dt=dt)
         self.robot = SimulatedRobot(params, r=r0, theta=theta0)
         self.model = FrogLegModel(d)
         self.commands = CommandExecutor(self.robot.motor)

@@ -28,7 +28,6 @@ Run::
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 from geometry_msgs.msg import PoseStamped
@@ -39,32 +38,26 @@ from rclpy.time import Time
 from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros.messages import arrays_to_trajectory, REFERENCE_JOINTS
+from frogleg_ros.parameters import BUSY_POLICIES, TRAJECTORY_GENERATOR
 from frogleg_ros.reference import goal_to_polar, plan_goal, reference_points
-from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare,
-                                  declare_robot_description, Diagnostics, run)
+from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare_robot_description,
+                                  declare_table, Diagnostics, run)
 from frogleg_ros.trajectory import MotionLimits
 
-__all__ = ['TrajectoryGenerator', 'main', 'BUSY_POLICIES']
+__all__ = ['TrajectoryGenerator', 'main']
 
-BUSY_POLICIES = ('queue', 'refuse')
-# name: (default, low, high, description); r limits are Eq. 11, theta limits placeholders.
-_LIMITS = {
-    'max_velocity': (0.2, 0.001, 2.0, 'largest blade r speed [m/s] (Eq. 11)'),
-    'max_acceleration': (3.0, 0.001, 100.0, 'largest blade r acceleration [m/s^2] (Eq. 11)'),
-    'max_jerk': (100.0, 0.001, 10000.0, 'largest blade r jerk [m/s^3] (Eq. 11)'),
-    'max_angular_velocity': (1.0, 0.001, 20.0, 'largest blade theta speed [rad/s]'),
-    'max_angular_acceleration': (5.0, 0.001, 500.0,
-                                 'largest blade theta acceleration [rad/s^2]'),
-    'max_angular_jerk': (100.0, 0.001, 10000.0, 'largest blade theta jerk [rad/s^3]'),
-}
+#: The parameters that set the motion limits (Eq. 11 for r), validated together.
+_LIMITS = ('max_velocity', 'max_acceleration', 'max_jerk', 'max_angular_velocity',
+           'max_angular_acceleration', 'max_angular_jerk')
 
 
 class TrajectoryGenerator(ConfiguredNode):
     """Plans each goal from where the last reference ends and publishes its moves.
 
-    Parameters: the limits in ``_LIMITS``, ``settle_time``, ``start_delay`` and
-    ``busy_policy`` (all changeable at run time, validated), ``initial_r``, ``initial_theta``
-    (read-only) and the shared ``robot.*``. Keyword arguments go to :class:`rclpy.node.Node`.
+    Parameters (:data:`frogleg_ros.parameters.TRAJECTORY_GENERATOR`): the limits in
+    ``_LIMITS``, ``settle_time``, ``start_delay`` and ``busy_policy`` (all changeable at run
+    time, validated), ``initial_r``, ``initial_theta`` (read-only) and the shared ``robot.*``.
+    Keyword arguments go to :class:`rclpy.node.Node`.
     """
 
     def __init__(self, node_name: str = 'trajectory_generator', **kwargs: Any) -> None:
@@ -72,20 +65,8 @@ class TrajectoryGenerator(ConfiguredNode):
 
     def _setup(self) -> None:
         self._description = d = declare_robot_description(self)
-        for name, (default, low, high, what) in _LIMITS.items():
-            declare(self, name, default, what, low=low, high=high)
-        declare(self, 'settle_time', 0.5, 'time at rest after each move, the last point of '
-                'every reference [s]', low=0.001, high=10.0)
-        declare(self, 'start_delay', 0.2, 'a move starts this long after its goal arrives '
-                '(or when the previous reference ends, if later) [s]', low=0.0, high=10.0)
-        declare(self, 'busy_policy', 'queue', 'a goal arriving while a reference executes is '
-                'queued (planned from where the last reference ends) or refused',
-                choices=BUSY_POLICIES)
-        r0 = declare(self, 'initial_r', 0.22, 'blade r where the first move starts: the '
-                     "plant's initial_r [m]", low=d.r_min, high=d.r_max, read_only=True)
-        theta0 = declare(self, 'initial_theta', 0.0, 'blade theta where the first move starts: '
-                         "the plant's initial_theta [rad]", low=-2.0 * math.pi,
-                         high=2.0 * math.pi, read_only=True)
+        values = declare_table(self, TRAJECTORY_GENERATOR, d)
+        r0, theta0 = values['initial_r'], values['initial_theta']
         self._choices = ChoiceValidator({'busy_policy': BUSY_POLICIES})
         self.add_on_set_parameters_callback(self._validate)
         #: (r [m], theta [rad]) where the last reference ends, and when (node clock).

@@ -18,7 +18,7 @@ and a Jazzy-correct ``main``."""
 from __future__ import annotations
 
 import sys
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
@@ -29,10 +29,11 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
+from frogleg_ros.parameters import Param
 from frogleg_ros.robot_description import ConfigError, PARAMETER_RANGES, RobotDescription
 
-__all__ = ['declare', 'declare_robot_description', 'Diagnostics', 'run', 'ChoiceValidator',
-           'ConfiguredNode']
+__all__ = ['declare', 'declare_robot_description', 'declare_table', 'Diagnostics', 'run',
+           'ChoiceValidator', 'ConfiguredNode']
 
 
 class ConfiguredNode(Node):
@@ -92,6 +93,22 @@ class ChoiceValidator:
                     successful=False, reason=f'{p.name} = {p.value!r}; use one of '
                     f'{list(allowed)}')
         return SetParametersResult(successful=True)
+
+
+def declare_table(node: Node, table: Mapping[str, Param], description: RobotDescription,
+                  ) -> dict[str, Any]:
+    """Declare every parameter of a node's table (:mod:`frogleg_ros.parameters`), in order.
+
+    :param description: resolves bounds and defaults the table names by attribute.
+    :returns: name -> value.
+    :raises ParameterException: if a value is out of its range or choices.
+    """
+    values = {}
+    for name, param in table.items():
+        p = param.resolve(description)
+        values[name] = declare(node, name, p.default, p.description, low=p.low, high=p.high,
+                               read_only=p.read_only, choices=p.choices)
+    return values
 
 
 def declare_robot_description(node: Node) -> RobotDescription:

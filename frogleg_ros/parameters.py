@@ -1,0 +1,163 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Every node's parameters, one table per node, pure Python: declared from here
+(:func:`frogleg_ros.ros.node.declare_table`), listed in doc/interfaces.md and set in
+config/frogleg.yaml (test/test_parameters.py checks that the three agree).
+
+A bound or default given as a string names an attribute of the robot description
+(:class:`~frogleg_ros.robot_description.RobotDescription`), e.g. ``'r_min'``: the node's own
+description decides it. ``robot.*`` is declared from
+:data:`~frogleg_ros.robot_description.PARAMETER_RANGES`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+from typing import Any
+
+from frogleg_ros.fbs import FBSSettings
+from frogleg_ros.feedforward import CONTROLLERS, DEGREES, DISCRETIZATIONS
+from frogleg_ros.messages import MAX_POINTS
+from frogleg_ros.robot_description import PARAMETER_RANGES, RobotDescription
+
+__all__ = ['BUSY_POLICIES', 'COMPENSATOR', 'DEFAULT_REALTIME_PRIORITY', 'MODES', 'PLANT',
+           'Param', 'TABLES', 'TRAJECTORY_GENERATOR']
+
+#: trajectory_generator ``busy_policy``.
+BUSY_POLICIES = ('queue', 'refuse')
+#: plant ``mode``.
+MODES = ('realtime', 'fast')
+#: plant ``realtime_priority`` (ros2_control's default thread priority).
+DEFAULT_REALTIME_PRIORITY = 50
+
+
+@dataclass(frozen=True)
+class Param:
+    """One parameter: its default, what it means, and what it may be.
+
+    :ivar low, high: a numeric range (rclpy enforces it), or None.
+    :ivar choices: the strings it may be, or None.
+    :ivar read_only: fixed once the node runs.
+    """
+
+    default: Any
+    description: str
+    low: float | str | None = None
+    high: float | str | None = None
+    choices: tuple[str, ...] | None = None
+    read_only: bool = False
+
+    def resolve(self, description: RobotDescription) -> Param:
+        """This parameter with the description's values for bounds named by attribute."""
+        def value(v):
+            return float(getattr(description, v)) if isinstance(v, str) else v
+        named = isinstance(self.default, str) and hasattr(description, self.default)
+        default = value(self.default) if named else self.default
+        return Param(default, self.description, value(self.low), value(self.high),
+                     self.choices, self.read_only)
+
+
+TRAJECTORY_GENERATOR: dict[str, Param] = {
+    # r limits are Eq. 11
+    'max_velocity': Param(0.2, 'largest blade r speed [m/s] (Eq. 11)', 0.001, 2.0),
+    'max_acceleration': Param(3.0, 'largest blade r acceleration [m/s^2] (Eq. 11)', 0.001,
+                              100.0),
+    'max_jerk': Param(100.0, 'largest blade r jerk [m/s^3] (Eq. 11)', 0.001, 10000.0),
+    'max_angular_velocity': Param(1.0, 'largest blade theta speed [rad/s]', 0.001, 20.0),
+    'max_angular_acceleration': Param(5.0, 'largest blade theta acceleration [rad/s^2]', 0.001,
+                                      500.0),
+    'max_angular_jerk': Param(100.0, 'largest blade theta jerk [rad/s^3]', 0.001, 10000.0),
+    'settle_time': Param(0.5, 'time at rest after each move, the last point of every reference '
+                         '[s]', 0.001, 10.0),
+    'start_delay': Param(0.2, 'a move starts this long after its goal arrives (or when the '
+                         'previous reference ends, if later) [s]', 0.0, 10.0),
+    'busy_policy': Param('queue', 'a goal arriving while a reference executes is queued '
+                         '(planned from where the last reference ends) or refused',
+                         choices=BUSY_POLICIES),
+    'initial_r': Param(0.22, "blade r where the first move starts: the plant's initial_r [m]",
+                       'r_min', 'r_max', read_only=True),
+    'initial_theta': Param(0.0, "blade theta where the first move starts: the plant's "
+                           'initial_theta [rad]', -2.0 * math.pi, 2.0 * math.pi,
+                           read_only=True),
+}
+
+COMPENSATOR: dict[str, Param] = {
+    'control_period': Param(0.001, 'period of the command samples the FBS fit uses (Eq. 10) '
+                            '[s]', 1e-4, 0.1, read_only=True),
+    'controller': Param('ltv', 'ltv: LTV FBS (M_r at the desired pose, every step); lti: LTI '
+                        'FBS at lti_pose; none: the reference itself', choices=CONTROLLERS),
+    'lti_pose': Param(0.40, 'blade r whose dynamics the lti controller uses [m]', 'r_min',
+                      'r_max'),
+    'identification_file': Param('', 'params file with the identified K_r, B_r '
+                                 '(model.radial_stiffness, model.radial_damping); empty: the '
+                                 'installed config/identified.yaml', read_only=True),
+    'degree': Param(FBSSettings.degree, 'B-spline degree of the command (Eq. 7); its points '
+                    'reproduce it exactly for 3 to 5', DEGREES[0], DEGREES[1]),
+    'knot_spacing': Param(FBSSettings.knot_spacing, 'spacing of the B-spline knots, also of '
+                          'the command points [s]; at least 2 control periods', 0.001, 0.2),
+    'discretization': Param('zoh', 'hold of Eq. 10: zoh (the paper) or foh (exact for motors '
+                            'that move linearly between samples)', choices=DISCRETIZATIONS),
+    'max_points': Param(MAX_POINTS, 'most points of a reference, and most control periods it '
+                        'may span', 2, 10_000_000, read_only=True),
+    'motor_max_velocity': Param(5.0, 'largest motor speed a command may need [rad/s]', 0.001,
+                                1000.0, read_only=True),
+    'motor_max_acceleration': Param(200.0, 'largest motor acceleration a command may need '
+                                    '[rad/s^2]', 0.001, 1e6, read_only=True),
+}
+
+_K = PARAMETER_RANGES['coupling_stiffness']
+_B = PARAMETER_RANGES['coupling_damping']
+
+PLANT: dict[str, Param] = {
+    'control_period': Param(0.001, 'period of the simulated control loop and of the sensor '
+                            'samples [s]', 1e-5, 0.1, read_only=True),
+    'mode': Param('realtime', 'realtime: samples paced by the wall clock, stamped with the ROS '
+                  'clock; fast: simulated time from 0, published on /clock, faster than real '
+                  'time while a command runs', choices=MODES, read_only=True),
+    'real_time_factor': Param(0.0, 'fast mode: largest speed-up over real time while a command '
+                              'is active or pending (0: as fast as it can); idle, it runs at '
+                              'real-time pace', 0.0, 1e4),
+    'initial_r': Param(0.22, 'blade r at start, at rest [m]', 'r_min', 'r_max', read_only=True),
+    'initial_theta': Param(0.0, 'blade theta at start [rad]', -2.0 * math.pi, 2.0 * math.pi,
+                           read_only=True),
+    **{f'coupling_stiffness_{i}': Param('coupling_stiffness', f'true stiffness of coupling {i} '
+                                        '[N m/rad] (default: robot.coupling_stiffness)', _K[0],
+                                        _K[1], read_only=True) for i in (1, 2)},
+    **{f'coupling_damping_{i}': Param('coupling_damping', f'true damping of coupling {i} '
+                                      '[N m s/rad] (default: robot.coupling_damping)', _B[0],
+                                      _B[1], read_only=True) for i in (1, 2)},
+    'coriolis': Param(True, 'simulate the Coriolis and centrifugal terms', read_only=True),
+    'magnetic_law': Param(False, 'coupling torque (k/p) sin(p delta) (16 pole pairs) instead of '
+                          'k delta', read_only=True),
+    'position_noise': Param(0.0, 'std of the noise on blade r (blade_pose) [m]', 0.0, 0.01,
+                            read_only=True),
+    'accel_noise': Param(0.0, 'std of the noise on blade_imu linear_acceleration x, y [m/s^2]',
+                         0.0, 100.0, read_only=True),
+    'angle_noise': Param(0.0, 'std of the noise on the retainer angles (joint_states) [rad]',
+                         0.0, 0.1, read_only=True),
+    'seed': Param(0, 'seed of the noise generator', 0, 2**31 - 1, read_only=True),
+    'realtime_priority': Param(DEFAULT_REALTIME_PRIORITY, 'realtime mode: SCHED_FIFO priority '
+                               'of the sampling thread, 1-99 (0: normal scheduling); without '
+                               'the permission for it (root, CAP_SYS_NICE or an rtprio limit) '
+                               'the plant warns and runs at normal priority', 0, 99,
+                               read_only=True),
+    'max_points': Param(MAX_POINTS, 'most points a command may have', 1, 10_000_000,
+                        read_only=True),
+}
+
+#: node name -> its table.
+TABLES = {'trajectory_generator': TRAJECTORY_GENERATOR, 'compensator': COMPENSATOR,
+          'plant': PLANT}
