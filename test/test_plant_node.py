@@ -48,8 +48,9 @@ import yaml
 from frogleg_ros.interpolation import interpolate
 from frogleg_ros.messages import arrays_to_trajectory, COMMAND_JOINTS
 from frogleg_ros.model import FrogLegModel
-from frogleg_ros.nodes.plant import JOINT_NAMES, Plant
+from frogleg_ros.nodes.plant import Plant
 from frogleg_ros.robot_description import ConfigError
+from frogleg_ros.ros.plant_streams import JOINT_NAMES
 from frogleg_ros.trajectory import plan_move
 from frogleg_ros.wire import RawLayout
 
@@ -206,10 +207,11 @@ def test_plant_messages_are_exactly_the_wire_cdr_that_strict_readers_accept():
     store = typestore.get_typestore(typestore.Stores.ROS2_JAZZY)
     with ros_graph() as (context, executor):
         plant = make_plant(context, 'fast')
-        for layout, type_name in ((plant._js, 'sensor_msgs/msg/JointState'),
-                                  (plant._pose, 'geometry_msgs/msg/PoseStamped'),
-                                  (plant._imu, 'sensor_msgs/msg/Imu'),
-                                  (plant._clock_layout, 'rosgraph_msgs/msg/Clock')):
+        streams = plant.streams
+        for layout, type_name in ((streams._js, 'sensor_msgs/msg/JointState'),
+                                  (streams._pose, 'geometry_msgs/msg/PoseStamped'),
+                                  (streams._imu, 'sensor_msgs/msg/Imu'),
+                                  (streams._clock_layout, 'rosgraph_msgs/msg/Clock')):
             batch = layout.batch(2)
             for name in batch.dtype.names:
                 batch[name] = 3

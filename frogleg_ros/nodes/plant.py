@@ -41,21 +41,16 @@ Two clocks (parameter ``mode``):
   ``real_time_factor`` times real time (0: as fast as it can), in batches of at most
   :data:`FAST_BATCH` samples so that commands and parameter requests are served in between.
 
-The executable (``main``) also shortens the interpreter's thread switch interval to
-:data:`SWITCH_INTERVAL`, so the sampling thread waits at most about that long for the GIL
-while a command callback runs, and in realtime mode puts the process's other threads (the
-middleware's and the executor's) at ``SCHED_FIFO`` one below ``realtime_priority``, so that
-no other process can preempt one of them while it holds a lock or the GIL the sampling thread
-waits for.
+The executable (``main``) spins with :func:`frogleg_ros.ros.sampling.spin_process`: a short
+thread switch interval, and in realtime mode the process's other threads at ``SCHED_FIFO`` one
+below ``realtime_priority``.
 
 Each batch of due samples is simulated by one :meth:`SimulatedRobot.run` call on the motor
-angles that :meth:`CommandExecutor.motor_at` gives for all their times at once, and published
-as pre-serialized messages (:class:`frogleg_ros.wire.RawLayout`). ``joint_states`` velocities
-are the command's interpolated motor velocities and the retainer rates; ``blade_imu`` has no
-gravity (z = 0) and its x, y covariance is ``accel_noise``^2 (0: unknown). If the simulated arm
+angles that :meth:`CommandExecutor.motor_at` gives for all their times at once and published
+pre-serialized (:class:`frogleg_ros.ros.plant_streams.SensorStreams`). If the simulated arm
 leaves its modelled range (a violent command), the commands are dropped, the arm is stopped
-where it is (ERROR status) and publishing goes on. On shutdown the node prints one summary line
-to stdout (samples, messages per topic, lag in realtime mode, speed-up in fast mode).
+where it is (ERROR status) and publishing goes on. On shutdown the node prints one summary
+line to stdout (samples, messages per topic, lag in realtime mode, speed-up in fast mode).
 
 Run::
 
@@ -65,7 +60,6 @@ Run::
 from __future__ import annotations
 
 import dataclasses
-import gc
 import math
 import os
 import sys
@@ -74,16 +68,11 @@ import time
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus
-from geometry_msgs.msg import PoseStamped
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
-import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message
-from rosgraph_msgs.msg import Clock as ClockMsg
-from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros.command_executor import CommandExecutor
@@ -99,24 +88,15 @@ from frogleg_ros.parameters import MODES, PLANT
 from frogleg_ros.robot_description import ConfigError
 from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare_robot_description,
                                   declare_table, Diagnostics, run)
-from frogleg_ros.ros.sampling import raise_other_threads, RealtimeSampler
+from frogleg_ros.ros.plant_streams import SensorStreams
+from frogleg_ros.ros.sampling import RealtimeSampler, spin_process
 from frogleg_ros.simulated_robot import PlantParameters, SimulatedRobot
-from frogleg_ros.wire import CdrError, RawLayout, read_joint_trajectory
+from frogleg_ros.wire import CdrError, read_joint_trajectory
 
-__all__ = ['Plant', 'main', 'FAST_BATCH', 'JOINT_NAMES', 'BASE_FRAME', 'BLADE_FRAME',
-           'SWITCH_INTERVAL']
+__all__ = ['Plant', 'main', 'FAST_BATCH']
 
 #: Most samples simulated per callback in fast mode before returning to the executor.
 FAST_BATCH = 20
-#: joint_states names: the commanded motor angles, then the outer magnet retainers.
-JOINT_NAMES = ['motor_1', 'motor_2', 'retainer_1', 'retainer_2']
-BASE_FRAME = 'frogleg_base'
-BLADE_FRAME = 'blade'
-#: realtime mode: SCHED_FIFO priority of the sampling thread (ros2_control's default
-#: The executable's interpreter thread switch interval [s] (Python's default: 5 ms).
-SWITCH_INTERVAL = 2e-4
-#: Sensor topics and /clock keep this many messages (doc/interfaces.md: 1000 at 1 kHz).
-SENSOR_DEPTH = 1000
 _NS = 1_000_000_000
 
 
@@ -168,21 +148,15 @@ class Plant(ConfiguredNode):
         self._fast = self.mode == 'fast'
         self._diagnostics = Diagnostics(self)
 
-        sensor_qos = QoSProfile(depth=SENSOR_DEPTH)
-        self._pub_js = self.create_publisher(JointState, 'joint_states', sensor_qos)
-        self._pub_pose = self.create_publisher(PoseStamped, 'blade_pose', sensor_qos)
-        self._pub_imu = self.create_publisher(Imu, 'blade_imu', sensor_qos)
-        self._pub_clock = (self.create_publisher(ClockMsg, '/clock', sensor_qos)
-                           if self._fast else None)
+        self.streams = SensorStreams(self, accel_noise, with_clock=self._fast)
         # raw: read by frogleg_ros.wire in Python, which lets the sampling thread run while it
         # reads, where rclpy's conversion of a long message would hold the GIL for ms
         self.create_subscription(JointTrajectory, 'command', self._on_command,
                                  QoSProfile(depth=10), raw=True)
-        self._build_messages(accel_noise)
 
         #: samples simulated and published so far (sample k has time k * control_period)
         self.samples = 0
-        self.published = {'joint_states': 0, 'blade_pose': 0, 'blade_imu': 0, 'clock': 0}
+        self.published = self.streams.published
         # the clock starts with the first timer callback (or command), so the time spent
         # between construction and spinning is not a backlog to catch up
         self._started = False
@@ -213,32 +187,6 @@ class Plant(ConfiguredNode):
             f'{self.mode} mode, control period {dt * 1e3:g} ms, blade at r = {r0:g} m, '
             f'theta = {theta0:g} rad' + (f', real_time_factor {self._rtf:g}' if self._fast
                                          else ''))
-
-    def _build_messages(self, accel_noise: float) -> None:
-        """Serialized layouts of the published messages: only stamps and values change."""
-        stamp = {'sec': ('header.stamp.sec', '<i4', 1),
-                 'nanosec': ('header.stamp.nanosec', '<u4', 1)}
-        js = JointState(name=list(JOINT_NAMES))
-        self._js = RawLayout(js, {**stamp, 'position': ('position', '<f8', 4),
-                                  'velocity': ('velocity', '<f8', 4)})
-        pose = PoseStamped()
-        pose.header.frame_id = BASE_FRAME
-        pose.pose.orientation.w = 1.0
-        self._pose = RawLayout(pose, {**stamp, 'x': ('pose.position.x', '<f8', 1),
-                                      'y': ('pose.position.y', '<f8', 1),
-                                      'qz': ('pose.orientation.z', '<f8', 1),
-                                      'qw': ('pose.orientation.w', '<f8', 1)})
-        imu = Imu()
-        imu.header.frame_id = BLADE_FRAME
-        imu.orientation_covariance[0] = -1.0       # orientation unknown
-        imu.angular_velocity_covariance[0] = -1.0  # angular velocity unknown
-        var = float(accel_noise) ** 2
-        imu.linear_acceleration_covariance[0] = var
-        imu.linear_acceleration_covariance[4] = var
-        self._imu = RawLayout(imu, {**stamp, 'ax': ('linear_acceleration.x', '<f8', 1),
-                                    'ay': ('linear_acceleration.y', '<f8', 1)})
-        self._clock_layout = RawLayout(ClockMsg(), {'sec': ('clock.sec', '<i4', 1),
-                                                    'nanosec': ('clock.nanosec', '<u4', 1)})
 
     def _validate(self, params) -> SetParametersResult:
         result = self._choices(params)
@@ -464,7 +412,7 @@ class Plant(ConfiguredNode):
             m = self._fault(exc, t)
             p, v, _ = ex.state_at(t)
         try:
-            self._publish(rel_ns + self._t0_ns, p, v, m)
+            self.streams.publish(rel_ns + self._t0_ns, p, v, m)
         except Exception:
             if self.context.ok():
                 raise
@@ -485,66 +433,6 @@ class Plant(ConfiguredNode):
                                  f'r = {r:.4f} m and the commands dropped')
         return self.robot.run(self.commands.motor_at(t))
 
-    def _publish(self, stamps_ns: np.ndarray, motor: np.ndarray, motor_velocity: np.ndarray,
-                 m) -> None:
-        n = stamps_ns.size
-        if n == 1 and self._pub_clock is None:
-            self._publish_one(int(stamps_ns[0]), motor, motor_velocity, m)
-            return
-        sec, nsec = stamps_ns // _NS, stamps_ns % _NS
-        js = self._js.batch(n)
-        js['sec'], js['nanosec'] = sec, nsec
-        js['position'][:, :2], js['position'][:, 2:] = motor, m.retainer
-        js['velocity'][:, :2], js['velocity'][:, 2:] = motor_velocity, m.velocity
-        pose = self._pose.batch(n)
-        pose['sec'], pose['nanosec'] = sec, nsec
-        pose['x'], pose['y'], pose['qz'], pose['qw'] = _planar_pose(m.r, m.theta)
-        imu = self._imu.batch(n)
-        imu['sec'], imu['nanosec'] = sec, nsec
-        imu['ax'], imu['ay'] = m.accel_radial, m.accel_tangential
-        js_raw = self._js.messages(js)
-        pose_raw = self._pose.messages(pose)
-        imu_raw = self._imu.messages(imu)
-        pub_js, pub_pose, pub_imu = (self._pub_js.publish, self._pub_pose.publish,
-                                     self._pub_imu.publish)
-        published = self.published
-        if self._pub_clock is not None:
-            clock = self._clock_layout.batch(n)
-            clock['sec'], clock['nanosec'] = sec, nsec
-            clock_raw = self._clock_layout.messages(clock)
-            pub_clock = self._pub_clock.publish
-            for i in range(n):
-                pub_clock(clock_raw[i])      # the time first, then what happened at it
-                pub_js(js_raw[i])
-                pub_pose(pose_raw[i])
-                pub_imu(imu_raw[i])
-            published['clock'] += n
-        else:
-            for i in range(n):
-                pub_js(js_raw[i])
-                pub_pose(pose_raw[i])
-                pub_imu(imu_raw[i])
-        published['joint_states'] += n
-        published['blade_pose'] += n
-        published['blade_imu'] += n
-
-    def _publish_one(self, stamp_ns: int, motor: np.ndarray, motor_velocity: np.ndarray,
-                     m) -> None:
-        """One realtime sample: the messages of :meth:`_publish`, packed field by field."""
-        sec, nsec = divmod(stamp_ns, _NS)
-        self._pub_js.publish(self._js.message(sec, nsec, *motor[0].tolist(),
-                                              *m.retainer[0].tolist(),
-                                              *motor_velocity[0].tolist(),
-                                              *m.velocity[0].tolist()))
-        self._pub_pose.publish(self._pose.message(
-            sec, nsec, *_planar_pose(float(m.r[0]), float(m.theta[0]))))
-        self._pub_imu.publish(self._imu.message(sec, nsec, float(m.accel_radial[0]),
-                                                float(m.accel_tangential[0])))
-        published = self.published
-        published['joint_states'] += 1
-        published['blade_pose'] += 1
-        published['blade_imu'] += 1
-
     def destroy_node(self) -> None:
         """Stop sampling, print the summary line, then destroy the node."""
         if getattr(self, '_lock', None) is not None:
@@ -553,42 +441,10 @@ class Plant(ConfiguredNode):
         super().destroy_node()
 
 
-def _planar_pose(r, theta):
-    """blade_pose's (x, y, qz, qw): the blade at radius r, direction theta (yaw), in
-    frogleg_base; floats or arrays."""
-    half = 0.5 * theta
-    return r * np.cos(theta), r * np.sin(theta), np.sin(half), np.cos(half)
-
-
-def _spin(node: Node) -> None:
-    """Spin with the events executor where rclpy has it (Jazzy: experimental): in fast mode
-    its 1 kHz timer wakes within ~0.2 ms, where the wait-set executor's overhead makes a
-    steady 1 kHz timer miss periods. In realtime mode the executor serves only commands and
-    parameters (the sampling thread does the rest).
-
-    ``spin_once`` with a timeout, in a loop: the events executor's untimed ``spin_once``
-    (what ``rclpy.spin`` calls) does not return when SIGINT/SIGTERM shut the context down.
-    A failure of the sampling thread is raised here.
-    """
-    # everything built so far lives as long as the process: keep it out of the cyclic
-    # collector, whose full passes over it took ~10 ms (a late sample each time)
-    gc.collect()
-    gc.freeze()
-    sys.setswitchinterval(SWITCH_INTERVAL)
-    if node.mode == 'realtime':
-        raise_other_threads(node.realtime_priority - 1)
-    try:
-        from rclpy.experimental import EventsExecutor
-    except ImportError:
-        rclpy.spin(node)
-    else:
-        executor = EventsExecutor(context=node.context)
-        executor.add_node(node)
-        try:
-            while node.context.ok():
-                executor.spin_once(timeout_sec=0.1)
-        finally:
-            executor.remove_node(node)
+def _spin(node: Plant) -> None:
+    """Spin the plant (:func:`frogleg_ros.ros.sampling.spin_process`); a failure of the
+    sampling thread is raised here."""
+    spin_process(node, node.realtime_priority - 1 if node.mode == 'realtime' else 0)
     if node.failure is not None:
         raise node.failure
 

@@ -23,25 +23,33 @@ machine too slow for the period makes it give the CPU back one period in every
 :data:`MAX_BEHIND` (a SCHED_FIFO thread that never sleeps starves the others) and warn once.
 An exception in ``step`` ends the thread and shuts the node's context down, kept in
 :attr:`RealtimeSampler.failure` for the executable to raise. :func:`raise_other_threads`
-gives a process's other threads SCHED_FIFO too.
+gives a process's other threads SCHED_FIFO too, and
+:func:`spin_process` spins a sampling process's node.
 """
 
 from __future__ import annotations
 
+import gc
 import os
+import sys
 import threading
 import time
 from typing import Callable
 
+import rclpy
 from rclpy.node import Node
 
-__all__ = ['MAX_BEHIND', 'RealtimeSampler', 'raise_other_threads']
+__all__ = ['MAX_BEHIND', 'RealtimeSampler', 'SWITCH_INTERVAL', 'raise_other_threads',
+           'spin_process']
 
 _NS = 1_000_000_000
 #: After this many samples in a row found due at once (the machine cannot keep up), the
 #: sampling thread sleeps one period anyway, so that at SCHED_FIFO it cannot take a CPU from
 #: every other thread.
 MAX_BEHIND = 100
+#: The interpreter's thread switch interval for a sampling process [s] (Python's default:
+#: 5 ms), so the sampling thread waits at most about that long for the GIL.
+SWITCH_INTERVAL = 2e-4
 
 
 class RealtimeSampler:
@@ -158,3 +166,35 @@ def raise_other_threads(priority: int) -> None:
             os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(priority))
         except (OSError, AttributeError, ValueError):
             return
+
+
+def spin_process(node: Node, other_threads_priority: int = 0) -> None:
+    """Spin with the events executor where rclpy has it (Jazzy: experimental): in fast mode
+    its 1 kHz timer wakes within ~0.2 ms, where the wait-set executor's overhead makes a
+    steady 1 kHz timer miss periods. In realtime mode the executor serves only commands and
+    parameters (the sampling thread does the rest).
+
+    ``spin_once`` with a timeout, in a loop: the events executor's untimed ``spin_once``
+    (what ``rclpy.spin`` calls) does not return when SIGINT/SIGTERM shut the context down.
+
+    :param other_threads_priority: SCHED_FIFO priority for the process's other threads
+        (:func:`raise_other_threads`; 0: leave them).
+    """
+    # everything built so far lives as long as the process: keep it out of the cyclic
+    # collector, whose full passes over it took ~10 ms (a late sample each time)
+    gc.collect()
+    gc.freeze()
+    sys.setswitchinterval(SWITCH_INTERVAL)
+    raise_other_threads(other_threads_priority)
+    try:
+        from rclpy.experimental import EventsExecutor
+    except ImportError:
+        rclpy.spin(node)
+    else:
+        executor = EventsExecutor(context=node.context)
+        executor.add_node(node)
+        try:
+            while node.context.ok():
+                executor.spin_once(timeout_sec=0.1)
+        finally:
+            executor.remove_node(node)
