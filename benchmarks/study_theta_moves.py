@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from frogleg_ros.compensation import Compensator
+from frogleg_ros.feedforward import FeedforwardController
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.simulated_robot import PlantParameters, SimulatedRobot
 from frogleg_ros.trajectory import ANGULAR_LIMITS, plan_move, sample
@@ -45,8 +45,8 @@ def main() -> None:
     print(f'{"r [m]":<8}{"controller":<14}{"peak |r - r0| [um]":>20}{"RMS after [um]":>16}')
     for r0 in (0.30, 0.58):
         for key in ('ltv', 'ltv_coriolis', 'none'):
-            motor = Compensator(model, key, dt=DT).command(np.full(traj.t.shape, r0),
-                                                           traj.position)
+            comp = FeedforwardController(model, key, dt=DT)
+            motor = comp.command(np.full(traj.t.shape, r0), traj.position)
             meas = SimulatedRobot(PlantParameters(description=model.description),
                                   r=r0).run(motor[1:])
             e = meas.r - r0

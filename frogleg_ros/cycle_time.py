@@ -31,8 +31,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from frogleg_ros.compensation import Compensator
 from frogleg_ros.experiment import run_move
+from frogleg_ros.feedforward import FeedforwardController
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.simulated_robot import PlantParameters
 from frogleg_ros.trajectory import MotionLimits, plan_move, RADIAL_LIMITS, sample
@@ -80,7 +80,7 @@ def cycle_time_study(model: FrogLegModel, plant: PlantParameters,
         blade did not settle within the record.
     """
     rows = []
-    comps = [Compensator(model, c, dt=plant.dt) for c in controllers]
+    comps = [FeedforwardController(model, c, dt=plant.dt) for c in controllers]
     for scale in scales:
         limits = scaled_limits(scale, velocity=velocity)
         for start, goal in moves:

@@ -20,10 +20,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from frogleg_ros.compensation import Compensator, ControllerSpec
 from frogleg_ros.coriolis_feedforward import coriolis_channels, velocity_feedforward
 from frogleg_ros.experiment import ideal_plant_for, make_plant, run_move
 from frogleg_ros.fbs import fbs, FBSResult, filter_ltv, forced_response, zoh_coefficients
+from frogleg_ros.feedforward import ControllerSpec, FeedforwardController
 from frogleg_ros.model import FrogLegModel, T, T_INV
 from frogleg_ros.simulated_robot import SimulatedRobot
 from frogleg_ros.trajectory import ANGULAR_LIMITS, plan_move, sample
@@ -135,7 +135,7 @@ def test_without_velocity_forces_ltv_coriolis_is_ltv():
 
 
 def _residual(plant, key, start, goal):
-    return run_move(plant, Compensator(MODEL, key, dt=DT), start, goal).rms
+    return run_move(plant, FeedforwardController(MODEL, key, dt=DT), start, goal).rms
 
 
 def test_ltv_coriolis_on_a_plant_with_only_the_velocity_terms():
@@ -158,7 +158,7 @@ def test_theta_move_centrifugal_deflection_is_compensated():
     r0 = 0.58
     peaks = {}
     for key in ('ltv', 'ltv_coriolis'):
-        comp = Compensator(MODEL, key, dt=DT)
+        comp = FeedforwardController(MODEL, key, dt=DT)
         phi_c, _ = comp.channels(np.full(traj.t.shape, r0), traj.position)
         assert isinstance(phi_c, FBSResult) == (key == 'ltv_coriolis')
         motor = comp.command(np.full(traj.t.shape, r0), traj.position)

@@ -20,8 +20,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from frogleg_ros.compensation import Compensator
 from frogleg_ros.experiment import make_plant, run_move
+from frogleg_ros.feedforward import FeedforwardController
 from frogleg_ros.input_shaping import (design, EI_TOLERANCE, residual_vibration,
                                        scheduled_shaper, shape_samples, SHAPERS)
 from frogleg_ros.model import FrogLegModel
@@ -138,8 +138,8 @@ def test_shaped_samples_are_the_sum_of_delayed_copies():
 
 def test_zv_on_the_ideal_plant_settles_after_its_delay_and_beats_none():
     plant = make_plant('ideal', MODEL)
-    zv = run_move(plant, Compensator(MODEL, 'zv'), 0.22, 0.58)
-    none = run_move(plant, Compensator(MODEL, 'none'), 0.22, 0.58)
+    zv = run_move(plant, FeedforwardController(MODEL, 'zv'), 0.22, 0.58)
+    none = run_move(plant, FeedforwardController(MODEL, 'none'), 0.22, 0.58)
     assert zv.delay == pytest.approx(scheduled_shaper(MODEL, 'zv', 0.58).duration)
     assert none.delay == 0.0
     # after the shaped command has arrived the mode it was designed for is gone
@@ -154,8 +154,8 @@ def test_zv_on_the_ideal_plant_settles_after_its_delay_and_beats_none():
 @pytest.mark.parametrize('start, goal', [((0.22, 0.0), (0.58, 0.0)), ((0.3, 0.0), (0.3, 1.0))])
 def test_command_points_reproduce_the_shaped_samples(kind, start, goal):
     # the compensator node's points (quintic interpolation) against Compensator.command
-    from frogleg_ros.command import (command_points, compensator_settings, plan_goal,
-                                     reference_points, sample_reference)
+    from frogleg_ros.feedforward import command_points, compensator_settings, sample_reference
+    from frogleg_ros.reference import plan_goal, reference_points
     from frogleg_ros.interpolation import interpolate
     from frogleg_ros.messages import TrajectoryArrays
     pts = reference_points(plan_goal(start, goal)[-1], 0.5)
@@ -163,7 +163,7 @@ def test_command_points_reproduce_the_shaped_samples(kind, start, goal):
     spec, settings = compensator_settings(MODEL, kind, 0.4, 5, 0.02, 'zoh', 0.001)
     cmd = command_points(MODEL, ref, spec, settings, 0.001)
     t, r, theta = sample_reference(ref, 0.001)
-    want = Compensator(MODEL, kind).command(r, theta)
+    want = FeedforwardController(MODEL, kind).command(r, theta)
     got = interpolate(cmd.t, cmd.p, cmd.v, cmd.a, t_query=t)[0]
     assert np.max(np.abs(got - want)) < 1e-6       # rad; the samples interpolate linearly
     np.testing.assert_allclose(cmd.p[-1], want[-1], atol=1e-12)

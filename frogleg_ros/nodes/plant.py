@@ -20,7 +20,7 @@ joint_trajectory_controller would (:class:`frogleg_ros.command_executor.CommandE
 sample ``joint_states`` (commanded motor angles and the retainers), ``blade_pose`` and
 ``blade_imu``, each stamped with the sample's time (doc/interfaces.md). A malformed command, or
 one whose half angle phi = (motor_1 - motor_2)/2 leaves the workspace widened by
-:data:`~frogleg_ros.command_executor.WORKSPACE_MARGIN` (0.02 m each side of [r_min, r_max]), is
+:data:`~frogleg_ros.execution_rules.WORKSPACE_MARGIN` (0.02 m each side of [r_min, r_max]), is
 refused with an ERROR status and nothing is executed.
 
 Two clocks (parameter ``mode``):
@@ -41,21 +41,16 @@ Two clocks (parameter ``mode``):
   ``real_time_factor`` times real time (0: as fast as it can), in batches of at most
   :data:`FAST_BATCH` samples so that commands and parameter requests are served in between.
 
-The executable (``main``) also shortens the interpreter's thread switch interval to
-:data:`SWITCH_INTERVAL`, so the sampling thread waits at most about that long for the GIL
-while a command callback runs, and in realtime mode puts the process's other threads (the
-middleware's and the executor's) at ``SCHED_FIFO`` one below ``realtime_priority``, so that
-no other process can preempt one of them while it holds a lock or the GIL the sampling thread
-waits for.
+The executable (``main``) spins with :func:`frogleg_ros.ros.sampling.spin_process`: a short
+thread switch interval, and in realtime mode the process's other threads at ``SCHED_FIFO`` one
+below ``realtime_priority``.
 
 Each batch of due samples is simulated by one :meth:`SimulatedRobot.run` call on the motor
-angles that :meth:`CommandExecutor.motor_at` gives for all their times at once, and published
-as pre-serialized messages (:class:`RawLayout`). ``joint_states`` velocities are the command's
-interpolated motor velocities and the retainer rates; ``blade_imu`` has no gravity (z = 0) and
-its x, y covariance is ``accel_noise``^2 (0: unknown). If the simulated arm leaves its modelled
-range (a violent command), the commands are dropped, the arm is stopped where it is (ERROR
-status) and publishing goes on. On shutdown the node prints one summary line to stdout
-(samples, messages per topic, lag in realtime mode, speed-up in fast mode).
+angles that :meth:`CommandExecutor.motor_at` gives for all their times at once and published
+pre-serialized (:class:`frogleg_ros.ros.plant_streams.SensorStreams`). If the simulated arm
+leaves its modelled range (a violent command), the commands are dropped, the arm is stopped
+where it is (ERROR status) and publishing goes on. On shutdown the node prints one summary
+line to stdout (samples, messages per topic, lag in realtime mode, speed-up in fast mode).
 
 Run::
 
@@ -65,168 +60,44 @@ Run::
 from __future__ import annotations
 
 import dataclasses
-import gc
 import math
 import os
-import struct
 import sys
 import threading
 import time
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus
-from geometry_msgs.msg import PoseStamped
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
-import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from rclpy.qos import QoSProfile
-from rclpy.serialization import deserialize_message, serialize_message
-from rosgraph_msgs.msg import Clock as ClockMsg
-from sensor_msgs.msg import Imu, JointState
+from rclpy.serialization import deserialize_message
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros.cdr import CdrError, read_joint_trajectory
-from frogleg_ros.command_executor import (CommandExecutor, WORKSPACE_MARGIN,
-                                          workspace_phi_limits, workspace_violation)
+from frogleg_ros.command_executor import CommandExecutor
+from frogleg_ros.diagnostics import format_stamp, stamp_ns
+from frogleg_ros.execution_rules import (JUMP_WARNING, start_state_refusal, start_time_refusal,
+                                         WORKSPACE_MARGIN, workspace_phi_limits,
+                                         workspace_violation)
 from frogleg_ros.interpolation import JointSpline
-from frogleg_ros.messages import COMMAND_JOINTS, MAX_POINTS, trajectory_to_arrays, TrajectoryError
+from frogleg_ros.messages import COMMAND_JOINTS, trajectory_to_arrays, TrajectoryError
 from frogleg_ros.model import FrogLegModel
-from frogleg_ros.nodes.common import (ChoiceValidator, ConfiguredNode, declare,
-                                      declare_robot_description, Diagnostics, run)
-from frogleg_ros.robot_description import ConfigError, PARAMETER_RANGES
+from frogleg_ros.pacing import FastPacer, LagStatistics
+from frogleg_ros.parameters import MODES, PLANT
+from frogleg_ros.robot_description import ConfigError
+from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare_robot_description,
+                                  declare_table, Diagnostics, run)
+from frogleg_ros.ros.plant_streams import SensorStreams
+from frogleg_ros.ros.sampling import RealtimeSampler, spin_process
 from frogleg_ros.simulated_robot import PlantParameters, SimulatedRobot
+from frogleg_ros.wire import CdrError, read_joint_trajectory
 
-__all__ = ['Plant', 'main', 'MODES', 'FAST_BATCH', 'JOINT_NAMES', 'BASE_FRAME', 'BLADE_FRAME',
-           'MAX_START_AHEAD', 'JUMP_WARNING', 'MAX_START_JUMP', 'MAX_LEAD_IN_SPEED', 'RawLayout',
-           'SWITCH_INTERVAL', 'DEFAULT_REALTIME_PRIORITY', 'MAX_BEHIND']
+__all__ = ['Plant', 'main', 'FAST_BATCH']
 
-MODES = ('realtime', 'fast')
 #: Most samples simulated per callback in fast mode before returning to the executor.
 FAST_BATCH = 20
-#: joint_states names: the commanded motor angles, then the outer magnet retainers.
-JOINT_NAMES = ['motor_1', 'motor_2', 'retainer_1', 'retainer_2']
-BASE_FRAME = 'frogleg_base'
-BLADE_FRAME = 'blade'
-#: A command starting further ahead than this [s] is refused: its sender's clock is not the
-#: plant's (e.g. wall-clock stamps sent to a fast-mode plant whose time starts at 0).
-MAX_START_AHEAD = 3600.0
-#: A command whose first point is this far [rad] from the motors' angles at its start makes
-#: the motors jump; it is executed, with a warning.
-JUMP_WARNING = 1e-3
-#: ... and one this far away, or whose lead-in to its first point would need the motors to
-#: move faster than MAX_LEAD_IN_SPEED [rad/s], is refused: it was planned for an arm that is
-#: somewhere else (joint_trajectory_controller's start-state tolerance plays this role).
-MAX_START_JUMP = 0.01
-MAX_LEAD_IN_SPEED = 5.0
-#: realtime mode: after this many samples in a row found due at once (the machine cannot
-#: keep up), the sampling thread sleeps one period anyway, so that at SCHED_FIFO it cannot
-#: take a CPU from every other thread.
-MAX_BEHIND = 100
-#: realtime mode: SCHED_FIFO priority of the sampling thread (ros2_control's default
-#: thread_priority).
-DEFAULT_REALTIME_PRIORITY = 50
-#: The executable's interpreter thread switch interval [s] (Python's default: 5 ms).
-SWITCH_INTERVAL = 2e-4
-#: Sensor topics and /clock keep this many messages (doc/interfaces.md: 1000 at 1 kHz).
-SENSOR_DEPTH = 1000
 _NS = 1_000_000_000
-#: Lag histogram: 0.1 ms bins up to 100 ms.
-_LAG_BIN = 1e-4
-_LAG_BINS = 1001
-
-
-class RawLayout:
-    """A message type serialized once, whose fixed-size fields are filled in per sample.
-
-    The prototype is serialized by rclpy with a distinct sentinel in every field named in
-    ``fields``; the sentinels' byte offsets give a numpy structured dtype over the serialized
-    bytes. A batch of N messages is then N copies of the prototype's bytes with those fields
-    assigned as columns, and each message is published raw: no Python-to-C message conversion
-    per sample, which is most of what publishing a message object costs. Only fields of fixed
-    size can vary (the prototype fixes every string and sequence length).
-
-    :param prototype: a message with the constant fields set (frame_id, names, covariances).
-    :param fields: name -> (attribute path, numpy type, count); a path to a sequence
-        attribute takes ``count`` elements, a scalar path count 1.
-    """
-
-    _SENTINEL_INT = 0x2BADC0DE
-
-    def __init__(self, prototype, fields: dict[str, tuple[str, str, int]]) -> None:
-        msg = deserialize_message(serialize_message(prototype), type(prototype))   # a copy
-        sentinels = {}
-        for i, (name, (path, kind, count)) in enumerate(fields.items()):
-            if kind.endswith('f8'):
-                values = [-12345.678 - 0.03125 * (8 * i + k) for k in range(count)]
-            else:
-                values = [self._SENTINEL_INT + 8 * i + k for k in range(count)]
-            *parents, leaf = path.split('.')
-            target = msg
-            for p in parents:
-                target = getattr(target, p)
-            if isinstance(getattr(target, leaf), str):
-                raise ValueError(f'{type(msg).__name__}.{path} is a string: only fixed-size '
-                                 'fields can vary')
-            setattr(target, leaf, values if count > 1 else values[0])
-            sentinels[name] = np.array(values, dtype=kind).tobytes()
-        data = _without_end_padding(serialize_message(msg), msg)
-        names, formats, offsets = [], [], []
-        for name, (path, kind, count) in fields.items():
-            offset = data.find(sentinels[name])
-            if offset < 0 or data.count(sentinels[name]) != 1:
-                raise ValueError(f'{type(msg).__name__}.{path} not found once in its '
-                                 'serialization: only fixed-size fields can vary')
-            names.append(name)
-            formats.append(kind if count == 1 else (kind, (count,)))
-            offsets.append(offset)
-        self.size = len(data)
-        self.dtype = np.dtype({'names': names, 'formats': formats, 'offsets': offsets,
-                               'itemsize': self.size})
-        # every varying field is assigned in each batch, so the sentinels may stay in
-        self.template = np.frombuffer(data, dtype=np.uint8)
-        # one message: the fields packed by struct in the order of ``fields``
-        self._data = data
-        self._packers = [(struct.Struct(f'<{count}{np.dtype(kind).char}'), offset, count)
-                         for (_, kind, count), offset in zip(fields.values(), offsets)]
-
-    def batch(self, n: int) -> np.ndarray:
-        """N copies of the prototype, as a structured array whose fields can be assigned."""
-        out = np.empty(n, dtype=self.dtype)
-        out.view(np.uint8).reshape(n, self.size)[:] = self.template
-        return out
-
-    def message(self, *values) -> bytes:
-        """One serialized message, the varying fields given in the order of ``fields`` (a
-        sequence field as that many values): for one sample, cheaper than :meth:`batch`."""
-        buf = bytearray(self._data)
-        k = 0
-        for packer, offset, count in self._packers:
-            packer.pack_into(buf, offset, *values[k:k + count])
-            k += count
-        return bytes(buf)
-
-    def messages(self, batch: np.ndarray) -> list[bytes]:
-        """The serialized messages of a filled batch, for ``publisher.publish``."""
-        data = batch.tobytes()
-        size = self.size
-        return [data[i:i + size] for i in range(0, len(data), size)]
-
-
-def _without_end_padding(data: bytes, msg) -> bytes:
-    """``serialize_message`` pads the end of the CDR data to 8 bytes, which a publish on the
-    wire does not and which strict readers refuse (rosbags: "CDR message size mismatch"): cut
-    it to the shortest prefix that still deserializes to ``msg`` (a truncated field fails)."""
-    size = len(data)
-    while size > 4:
-        try:
-            if deserialize_message(data[:size - 1], type(msg)) != msg:
-                break
-        except Exception:    # noqa: BLE001 (rclpy raises RMWError for data cut short)
-            break
-        size -= 1
-    return data[:size]
 
 
 class Plant(ConfiguredNode):
@@ -249,54 +120,10 @@ class Plant(ConfiguredNode):
 
     def _setup(self) -> None:
         d = declare_robot_description(self)
-        dt = declare(self, 'control_period', 0.001, 'period of the simulated control loop '
-                     'and of the sensor samples [s]', low=1e-5, high=0.1, read_only=True)
-        self.mode = declare(self, 'mode', 'realtime', 'realtime: samples paced by the wall '
-                            'clock, stamped with the ROS clock; fast: simulated time from 0, '
-                            'published on /clock, faster than real time while a command runs',
-                            choices=MODES, read_only=True)
-        self._rtf = declare(self, 'real_time_factor', 0.0, 'fast mode: largest speed-up over '
-                            'real time while a command is active or pending (0: as fast as '
-                            'it can); idle, it runs at real-time pace', low=0.0, high=1e4)
-        r0 = declare(self, 'initial_r', 0.22, 'blade r at start, at rest [m]', low=d.r_min,
-                     high=d.r_max, read_only=True)
-        theta0 = declare(self, 'initial_theta', 0.0, 'blade theta at start [rad]',
-                         low=-2.0 * math.pi, high=2.0 * math.pi, read_only=True)
-        k_low, k_high = PARAMETER_RANGES['coupling_stiffness'][:2]
-        b_low, b_high = PARAMETER_RANGES['coupling_damping'][:2]
-        stiffness = tuple(declare(
-            self, f'coupling_stiffness_{i}', float(d.coupling_stiffness), f'true stiffness '
-            f'of coupling {i} [N m/rad] (default: robot.coupling_stiffness)', low=k_low,
-            high=k_high, read_only=True) for i in (1, 2))
-        damping = tuple(declare(
-            self, f'coupling_damping_{i}', float(d.coupling_damping), f'true damping of '
-            f'coupling {i} [N m s/rad] (default: robot.coupling_damping)', low=b_low,
-            high=b_high, read_only=True) for i in (1, 2))
-        coriolis = declare(self, 'coriolis', True, 'simulate the Coriolis and centrifugal '
-                           'terms', read_only=True)
-        magnetic = declare(self, 'magnetic_law', False, 'coupling torque (k/p) sin(p delta) '
-                           '(16 pole pairs) instead of k delta', read_only=True)
-        position_noise = declare(self, 'position_noise', 0.0, 'std of the noise on blade r '
-                                 '(blade_pose) [m]', low=0.0, high=0.01, read_only=True)
-        accel_noise = declare(self, 'accel_noise', 0.0, 'std of the noise on blade_imu '
-                              'linear_acceleration x, y [m/s^2]', low=0.0, high=100.0,
-                              read_only=True)
-        angle_noise = declare(self, 'angle_noise', 0.0, 'std of the noise on the retainer '
-                              'angles (joint_states) [rad]', low=0.0, high=0.1, read_only=True)
-        payload = declare(self, 'payload_mass', d.payload_mass, 'payload (wafer) at the blade '
-                          'of the true robot now [kg]; changes at run time (a wafer picked or '
-                          'placed) take effect from the next sample',
-                          low=PARAMETER_RANGES['payload_mass'][0],
-                          high=PARAMETER_RANGES['payload_mass'][1])
-        seed = declare(self, 'seed', 0, 'seed of the noise generator', low=0,
-                       high=2**31 - 1, read_only=True)
-        self._priority = declare(
-            self, 'realtime_priority', DEFAULT_REALTIME_PRIORITY, 'realtime mode: SCHED_FIFO '
-            'priority of the sampling thread, 1-99 (0: normal scheduling); without the '
-            'permission for it (root, CAP_SYS_NICE or an rtprio limit) the plant warns and '
-            'runs at normal priority', low=0, high=99, read_only=True)
-        self._max_points = declare(self, 'max_points', MAX_POINTS, 'most points a command may '
-                                   'have', low=1, high=10_000_000, read_only=True)
+        v = declare_table(self, PLANT, d)
+        dt, self.mode, self._rtf = v['control_period'], v['mode'], v['real_time_factor']
+        r0, theta0, accel_noise = v['initial_r'], v['initial_theta'], v['accel_noise']
+        self._priority, self._max_points = v['realtime_priority'], v['max_points']
         if self.get_parameter('use_sim_time').value:
             raise ConfigError('use_sim_time is true, but the plant is the time source: run it '
                               'without use_sim_time (mode:=fast publishes /clock for the '
@@ -305,12 +132,15 @@ class Plant(ConfiguredNode):
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
 
-        params = PlantParameters(description=d, stiffness=stiffness, damping=damping,
-                                 coriolis=coriolis, magnetic_law=magnetic,
-                                 position_noise=position_noise, angle_noise=angle_noise,
-                                 accel_noise=accel_noise, seed=seed, dt=dt)
+        params = PlantParameters(description=d,
+                                 stiffness=(v['coupling_stiffness_1'], v['coupling_stiffness_2']),
+                                 damping=(v['coupling_damping_1'], v['coupling_damping_2']),
+                                 coriolis=v['coriolis'], magnetic_law=v['magnetic_law'],
+                                 position_noise=v['position_noise'],
+                                 angle_noise=v['angle_noise'], accel_noise=accel_noise,
+                                 seed=v['seed'], dt=dt)
         self.robot = SimulatedRobot(params, r=r0, theta=theta0)
-        self.robot.set_payload(payload)
+        self.robot.set_payload(v['payload_mass'])
         self.model = FrogLegModel(d)
         self.commands = CommandExecutor(self.robot.motor)
         self._phi_limits = workspace_phi_limits(self.model, WORKSPACE_MARGIN)
@@ -319,48 +149,33 @@ class Plant(ConfiguredNode):
         self._fast = self.mode == 'fast'
         self._diagnostics = Diagnostics(self)
 
-        sensor_qos = QoSProfile(depth=SENSOR_DEPTH)
-        self._pub_js = self.create_publisher(JointState, 'joint_states', sensor_qos)
-        self._pub_pose = self.create_publisher(PoseStamped, 'blade_pose', sensor_qos)
-        self._pub_imu = self.create_publisher(Imu, 'blade_imu', sensor_qos)
-        self._pub_clock = (self.create_publisher(ClockMsg, '/clock', sensor_qos)
-                           if self._fast else None)
-        # raw: read by frogleg_ros.cdr in Python, which lets the sampling thread run while it
+        self.streams = SensorStreams(self, accel_noise, with_clock=self._fast)
+        # raw: read by frogleg_ros.wire in Python, which lets the sampling thread run while it
         # reads, where rclpy's conversion of a long message would hold the GIL for ms
         self.create_subscription(JointTrajectory, 'command', self._on_command,
                                  QoSProfile(depth=10), raw=True)
-        self._build_messages(accel_noise)
 
         #: samples simulated and published so far (sample k has time k * control_period)
         self.samples = 0
-        self.published = {'joint_states': 0, 'blade_pose': 0, 'blade_imu': 0, 'clock': 0}
+        self.published = self.streams.published
         # the clock starts with the first timer callback (or command), so the time spent
         # between construction and spinning is not a backlog to catch up
         self._started = False
         self._t0_ns = 0 if self._fast else self.get_clock().now().nanoseconds
         self._steady0_ns = time.monotonic_ns()
-        self.max_lag = 0.0
-        self._lag_hist = np.zeros(_LAG_BINS, dtype=np.int64)
-        self._lag_sum = 0.0
-        self._lag_batches = 0
-        self.late_samples = 0
-        # fast-mode pacing: (busy, rate) and where it was anchored (wall ns, sample)
-        self._pace: tuple[bool, float] | None = None
-        self._anchor = (self._steady0_ns, 0)
-        self._pace_totals = {True: [0, 0], False: [0, 0]}   # busy -> [wall ns, samples]
+        self.lag = LagStatistics()
+        self._pacer = FastPacer(self._dt_ns, FAST_BATCH)
+        self._pacer.anchor(self._steady0_ns)
         self._faults = 0
         # commands arrive on the executor's thread, samples are simulated on the sampling
         # thread (realtime mode): this guards the executor, the robot and the counters
         self._lock = threading.Lock()
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
+        self._stopped = False
         self._timer = None
-        #: the exception that ended the sampling thread, if one did
-        self.failure: BaseException | None = None
-        #: why the sampling thread runs without its realtime priority, if it does
-        self.priority_warning: str | None = None
-        #: set once if the sampling thread could not keep up with the control period
-        self.behind_warning: str | None = None
+        #: realtime mode: the sampling thread (None in fast mode)
+        self.sampler = (None if self._fast else
+                        RealtimeSampler(self, self._dt_ns, self._priority, self._step_realtime,
+                                        self._lock))
         if self._fast:
             steady = Clock(clock_type=ClockType.STEADY_TIME)
             self._timer = self.create_timer(dt, self._step_fast, clock=steady)
@@ -373,32 +188,6 @@ class Plant(ConfiguredNode):
             f'{self.mode} mode, control period {dt * 1e3:g} ms, blade at r = {r0:g} m, '
             f'theta = {theta0:g} rad' + (f', real_time_factor {self._rtf:g}' if self._fast
                                          else ''))
-
-    def _build_messages(self, accel_noise: float) -> None:
-        """Serialized layouts of the published messages: only stamps and values change."""
-        stamp = {'sec': ('header.stamp.sec', '<i4', 1),
-                 'nanosec': ('header.stamp.nanosec', '<u4', 1)}
-        js = JointState(name=list(JOINT_NAMES))
-        self._js = RawLayout(js, {**stamp, 'position': ('position', '<f8', 4),
-                                  'velocity': ('velocity', '<f8', 4)})
-        pose = PoseStamped()
-        pose.header.frame_id = BASE_FRAME
-        pose.pose.orientation.w = 1.0
-        self._pose = RawLayout(pose, {**stamp, 'x': ('pose.position.x', '<f8', 1),
-                                      'y': ('pose.position.y', '<f8', 1),
-                                      'qz': ('pose.orientation.z', '<f8', 1),
-                                      'qw': ('pose.orientation.w', '<f8', 1)})
-        imu = Imu()
-        imu.header.frame_id = BLADE_FRAME
-        imu.orientation_covariance[0] = -1.0       # orientation unknown
-        imu.angular_velocity_covariance[0] = -1.0  # angular velocity unknown
-        var = float(accel_noise) ** 2
-        imu.linear_acceleration_covariance[0] = var
-        imu.linear_acceleration_covariance[4] = var
-        self._imu = RawLayout(imu, {**stamp, 'ax': ('linear_acceleration.x', '<f8', 1),
-                                    'ay': ('linear_acceleration.y', '<f8', 1)})
-        self._clock_layout = RawLayout(ClockMsg(), {'sec': ('clock.sec', '<i4', 1),
-                                                    'nanosec': ('clock.nanosec', '<u4', 1)})
 
     def _validate(self, params) -> SetParametersResult:
         result = self._choices(params)
@@ -418,7 +207,7 @@ class Plant(ConfiguredNode):
                 self.get_logger().info(f'payload_mass {p.value:g} kg')
             if p.name == 'real_time_factor':
                 self._rtf = float(p.value)
-                self._pace = None    # re-anchor the pacing at the new speed
+                self._pacer.reset()    # re-anchor the pacing at the new speed
                 self.get_logger().info(f'real_time_factor {self._rtf:g}')
 
     # -- what tests and benchmarks look at ---------------------------------------------------
@@ -447,34 +236,29 @@ class Plant(ConfiguredNode):
         """Whether a command is active or pending at the last published sample."""
         return self.commands.busy(self.sim_time)
 
-    def lag_summary(self) -> dict[str, float]:
-        """Realtime mode: how late samples were published after their due wall time [s].
+    @property
+    def failure(self) -> BaseException | None:
+        """The exception that ended the sampling thread, if one did."""
+        return self.sampler.failure if self.sampler else None
 
-        ``max``, ``mean`` (over batches, the batch's first sample), ``p99`` (over batches, to
-        0.1 ms), ``late_2ms`` (samples published more than 2 ms after they were due).
-        """
-        hist = self._lag_hist
-        total = int(hist.sum())
-        p99 = (float(np.searchsorted(np.cumsum(hist), 0.99 * total) * _LAG_BIN) if total
-               else 0.0)
-        return {'max': self.max_lag, 'mean': self._lag_sum / max(self._lag_batches, 1),
-                'p99': p99, 'late_2ms': float(self.late_samples)}
+    @property
+    def priority_warning(self) -> str | None:
+        """Why the sampling thread runs without its realtime priority, if it does."""
+        return self.sampler.priority_warning if self.sampler else None
+
+    @property
+    def behind_warning(self) -> str | None:
+        """Set once if the sampling thread could not keep up with the control period."""
+        return self.sampler.behind_warning if self.sampler else None
+
+    def lag_summary(self) -> dict[str, float]:
+        """Realtime mode: how late samples were published after their due wall time [s]
+        (:meth:`frogleg_ros.pacing.LagStatistics.summary`)."""
+        return self.lag.summary()
 
     def speed_summary(self) -> dict[str, float]:
         """Fast mode: simulated over wall time while busy and while idle."""
-        totals = {k: list(v) for k, v in self._pace_totals.items()}
-        if self._pace is not None:   # the phase in progress
-            wall0, k0 = self._anchor
-            now = totals[self._pace[0]]
-            now[0] += time.monotonic_ns() - wall0
-            now[1] += self.samples - k0
-        out = {}
-        for busy, name in ((True, 'busy'), (False, 'idle')):
-            wall_ns, samples = totals[busy]
-            out[f'{name}_sim'] = samples * self._dt_ns / _NS
-            out[f'{name}_wall'] = wall_ns / _NS
-            out[f'{name}_factor'] = samples * self._dt_ns / wall_ns if wall_ns else 0.0
-        return out
+        return self._pacer.summary(time.monotonic_ns(), self.samples)
 
     def summary(self) -> str:
         """The one-line summary printed at shutdown."""
@@ -497,15 +281,15 @@ class Plant(ConfiguredNode):
     def _on_command(self, data: bytes) -> None:
         try:
             msg = read_joint_trajectory(data)
-        except CdrError as exc:   # an encoding frogleg_ros.cdr does not read: rclpy's
+        except CdrError as exc:   # an encoding frogleg_ros.wire does not read: rclpy's
             try:
                 msg = deserialize_message(data, JointTrajectory)
             except Exception:   # noqa: BLE001 (rclpy raises several kinds for bad data)
                 self._diagnostics.refuse('command', f'its data could not be read ({exc}); '
                                          'send a trajectory_msgs/msg/JointTrajectory')
                 return
-        stamp_ns = msg.header.stamp.sec * _NS + msg.header.stamp.nanosec
-        stamp = f'{msg.header.stamp.sec}.{msg.header.stamp.nanosec:09d}'
+        command_ns = stamp_ns(msg.header.stamp)
+        stamp = format_stamp(command_ns)
         try:
             traj = trajectory_to_arrays(msg, COMMAND_JOINTS, self._max_points)
         except TrajectoryError as exc:
@@ -518,13 +302,13 @@ class Plant(ConfiguredNode):
             self._diagnostics.refuse('command', violation, command_stamp=stamp)
             return
         with self._lock:   # the sampling thread reads the executor between these lines
-            refusal, scheduled, now = self._schedule(traj, stamp_ns, stamp, spline)
+            refusal, scheduled, now = self._schedule(traj, command_ns, stamp, spline)
         if refusal:
             self._diagnostics.refuse('command', refusal, command_stamp=stamp)
             return
         start_ns = self._t0_ns + int(round(scheduled.start * _NS))
         # start: when it is executed (ROS time); shift: how much later than its stamp
-        values = dict(command_stamp=stamp, start=f'{start_ns // _NS}.{start_ns % _NS:09d}',
+        values = dict(command_stamp=stamp, start=format_stamp(start_ns),
                       shift=f'{scheduled.start - scheduled.requested_start:.9f}',
                       points=len(msg.points), duration=f'{scheduled.duration:.6f}')
         if scheduled.shifted:
@@ -549,17 +333,12 @@ class Plant(ConfiguredNode):
             self._start_clock()
         now = self.sim_time
         start = now if stamp_ns == 0 else (stamp_ns - self._t0_ns) / _NS
-        if start - now > MAX_START_AHEAD:
-            return (f'header.stamp {stamp} s is {start - now:.0f} s ahead of the plant clock '
-                    f'({self.stamp_ns / _NS:.3f} s): does the sender use the plant\'s clock '
-                    '(use_sim_time:=true with a fast-mode plant)?', None, now)
-        held = self.commands.motor_at(np.array([max(start, now)]))[0]
-        gap = float(np.max(np.abs(traj.p[0] - held)))
-        if gap > MAX_START_JUMP and (traj.t[0] <= 0.0 or gap / traj.t[0] > MAX_LEAD_IN_SPEED):
-            return (f'its first point is {gap:.4f} rad from the motor angles at its start (at '
-                    f'most {MAX_START_JUMP:g} rad, or a lead-in slower than '
-                    f'{MAX_LEAD_IN_SPEED:g} rad/s): it was planned for an arm that is '
-                    'elsewhere; plan from where the arm is', None, now)
+        refusal = start_time_refusal(start, now, stamp, self.stamp_ns / _NS)
+        if refusal is None:
+            held = self.commands.motor_at(np.array([max(start, now)]))[0]
+            refusal = start_state_refusal(traj.p[0], held, float(traj.t[0]))
+        if refusal is not None:
+            return refusal, None, now
         return (None, self.commands.add(dataclasses.replace(traj, start=start), now, spline),
                 now)
 
@@ -577,100 +356,35 @@ class Plant(ConfiguredNode):
             # the timer's phase: it keeps calling at creation + k * period (steady clock)
             late = self._dt_ns - until if until is not None and 0 <= until <= self._dt_ns else 0
         self._steady0_ns = now_ns - late
-        self._anchor = (self._steady0_ns, 0)
+        self._pacer.anchor(self._steady0_ns)
         if not self._fast:
             self._t0_ns = ros_ns - late
 
     def _start_sampling(self) -> None:
         self.destroy_timer(self._starter)
-        if self._thread is None and not self._stop.is_set():
-            self._thread = threading.Thread(target=self._sample_realtime,
-                                            name=f'{self.get_name()}_sampling', daemon=True)
-            self._thread.start()
-
-    def _sample_realtime(self) -> None:
-        """The sampling thread: sleep until the next sample is due, simulate and publish
-        what is due, until :meth:`stop_sampling` or the context's shutdown."""
-        self._set_priority()
-        behind = 0   # iterations in a row that found the next sample already due
-        try:
-            while not self._stop.is_set() and self.context.ok():
-                with self._lock:
-                    if not self._started:
-                        self._start_clock()
-                    self._step_realtime()
-                    next_ns = self._steady0_ns + (self.samples + 1) * self._dt_ns
-                delay = next_ns - time.monotonic_ns()
-                if delay > 0:
-                    behind = 0
-                    time.sleep(delay / _NS)
-                    continue
-                behind += 1
-                if behind >= MAX_BEHIND:
-                    # a machine too slow for the control period: give the CPU back for a
-                    # period (a SCHED_FIFO thread that never sleeps starves the others); the
-                    # next iteration catches up in one batch
-                    behind = 0
-                    self._warn_behind()
-                    time.sleep(self._dt_ns / _NS)
-        except BaseException as exc:   # noqa: BLE001 (reported, and it ends the node)
-            if not self.context.ok() or self._stop.is_set():
-                return   # shut down mid-batch
-            self.failure = exc
-            self.get_logger().fatal(f'the sampling thread failed, stopping the plant: '
-                                    f'{type(exc).__name__}: {exc}')
-            self.context.try_shutdown()
-
-    def _warn_behind(self) -> None:
-        if self.behind_warning is None:
-            self.behind_warning = (
-                f'the plant cannot keep up with control_period {self._dt_ns / 1e6:g} ms: '
-                f'{MAX_BEHIND} samples in a row were due before the previous one was out; '
-                'samples are published late, in batches. Use a longer control_period, or '
-                'mode:=fast')
-            self.get_logger().warning(self.behind_warning)
-
-    def _set_priority(self) -> None:
-        """SCHED_FIFO at ``realtime_priority`` for the calling thread, or a warning."""
-        if not self._priority:
-            return
-        try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self._priority))
-        except (OSError, AttributeError) as exc:
-            self.priority_warning = (
-                f'could not give the sampling thread SCHED_FIFO priority {self._priority} '
-                f'({exc}): samples may be published late while other processes load the '
-                'CPUs. Allow it (run as root, or add "<user> - rtprio 99" to '
-                '/etc/security/limits.conf and log in again), or set realtime_priority:=0 '
-                'to run at normal priority without this warning')
-            self.get_logger().warning(self.priority_warning)
+        if not self._stopped:
+            self.sampler.start()
 
     def stop_sampling(self) -> None:
         """Stop simulating and publishing (realtime mode: end the sampling thread; fast
         mode: cancel the timer); the node stays in the graph. Idempotent."""
-        self._stop.set()
-        if self._thread is not None and self._thread is not threading.current_thread():
-            self._thread.join(timeout=5.0)
+        self._stopped = True
+        if self.sampler is not None:
+            self.sampler.stop()
         if self._timer is not None:
             self._timer.cancel()
 
-    def _step_realtime(self) -> None:
+    def _step_realtime(self) -> int:
+        """The sampling thread's step (lock held): the samples due; when the next is due."""
+        if not self._started:
+            self._start_clock()
         due = (time.monotonic_ns() - self._steady0_ns) // self._dt_ns
         n = due - self.samples
-        if n <= 0:
-            return
-        first_due_ns = self._steady0_ns + (self.samples + 1) * self._dt_ns
-        self._advance(n)
-        done_ns = time.monotonic_ns()
-        lag = (done_ns - first_due_ns) / _NS
-        self.max_lag = max(self.max_lag, lag)
-        self._lag_sum += lag
-        self._lag_batches += 1
-        self._lag_hist[min(int(lag / _LAG_BIN), _LAG_BINS - 1)] += 1
-        # samples due more than 2 ms before the batch was out
-        late = (done_ns - 2_000_000 - first_due_ns) // self._dt_ns + 1
-        if late > 0:
-            self.late_samples += min(late, n)
+        if n > 0:
+            first_due_ns = self._steady0_ns + (self.samples + 1) * self._dt_ns
+            self._advance(n)
+            self.lag.record(first_due_ns, time.monotonic_ns(), n, self._dt_ns)
+        return self._steady0_ns + (self.samples + 1) * self._dt_ns
 
     def _step_fast(self) -> None:
         with self._lock:
@@ -680,23 +394,8 @@ class Plant(ConfiguredNode):
         if not self._started:
             self._start_clock()
             return
-        now_ns = time.monotonic_ns()
-        t = self.sim_time
-        busy = self.commands.busy(t)
-        rate = (self._rtf or math.inf) if busy else 1.0
-        if self._pace != (busy, rate):
-            if self._pace is not None:   # close the phase that ends
-                wall0, k0 = self._anchor
-                total = self._pace_totals[self._pace[0]]
-                total[0] += now_ns - wall0
-                total[1] += self.samples - k0
-            self._pace = (busy, rate)
-            self._anchor = (now_ns, self.samples)
-        if rate == math.inf:
-            n = FAST_BATCH
-        else:
-            wall0, k0 = self._anchor
-            n = min(k0 + int((now_ns - wall0) * rate) // self._dt_ns - self.samples, FAST_BATCH)
+        busy = self.commands.busy(self.sim_time)
+        n = self._pacer.due(time.monotonic_ns(), self.samples, busy, self._rtf)
         if busy:   # do not run past the end at the busy pace
             end = self.commands.end_time
             n = min(n, max(1, math.ceil(end * _NS / self._dt_ns - 1e-6) - self.samples))
@@ -718,7 +417,7 @@ class Plant(ConfiguredNode):
             m = self._fault(exc, t)
             p, v, _ = ex.state_at(t)
         try:
-            self._publish(rel_ns + self._t0_ns, p, v, m)
+            self.streams.publish(rel_ns + self._t0_ns, p, v, m)
         except Exception:
             if self.context.ok():
                 raise
@@ -739,132 +438,20 @@ class Plant(ConfiguredNode):
                                  f'r = {r:.4f} m and the commands dropped')
         return self.robot.run(self.commands.motor_at(t))
 
-    def _publish(self, stamps_ns: np.ndarray, motor: np.ndarray, motor_velocity: np.ndarray,
-                 m) -> None:
-        n = stamps_ns.size
-        if n == 1 and self._pub_clock is None:
-            self._publish_one(int(stamps_ns[0]), motor, motor_velocity, m)
-            return
-        sec, nsec = stamps_ns // _NS, stamps_ns % _NS
-        js = self._js.batch(n)
-        js['sec'], js['nanosec'] = sec, nsec
-        js['position'][:, :2], js['position'][:, 2:] = motor, m.retainer
-        js['velocity'][:, :2], js['velocity'][:, 2:] = motor_velocity, m.velocity
-        pose = self._pose.batch(n)
-        pose['sec'], pose['nanosec'] = sec, nsec
-        pose['x'], pose['y'], pose['qz'], pose['qw'] = _planar_pose(m.r, m.theta)
-        imu = self._imu.batch(n)
-        imu['sec'], imu['nanosec'] = sec, nsec
-        imu['ax'], imu['ay'] = m.accel_radial, m.accel_tangential
-        js_raw = self._js.messages(js)
-        pose_raw = self._pose.messages(pose)
-        imu_raw = self._imu.messages(imu)
-        pub_js, pub_pose, pub_imu = (self._pub_js.publish, self._pub_pose.publish,
-                                     self._pub_imu.publish)
-        published = self.published
-        if self._pub_clock is not None:
-            clock = self._clock_layout.batch(n)
-            clock['sec'], clock['nanosec'] = sec, nsec
-            clock_raw = self._clock_layout.messages(clock)
-            pub_clock = self._pub_clock.publish
-            for i in range(n):
-                pub_clock(clock_raw[i])      # the time first, then what happened at it
-                pub_js(js_raw[i])
-                pub_pose(pose_raw[i])
-                pub_imu(imu_raw[i])
-            published['clock'] += n
-        else:
-            for i in range(n):
-                pub_js(js_raw[i])
-                pub_pose(pose_raw[i])
-                pub_imu(imu_raw[i])
-        published['joint_states'] += n
-        published['blade_pose'] += n
-        published['blade_imu'] += n
-
-    def _publish_one(self, stamp_ns: int, motor: np.ndarray, motor_velocity: np.ndarray,
-                     m) -> None:
-        """One realtime sample: the messages of :meth:`_publish`, packed field by field."""
-        sec, nsec = divmod(stamp_ns, _NS)
-        self._pub_js.publish(self._js.message(sec, nsec, *motor[0].tolist(),
-                                              *m.retainer[0].tolist(),
-                                              *motor_velocity[0].tolist(),
-                                              *m.velocity[0].tolist()))
-        self._pub_pose.publish(self._pose.message(
-            sec, nsec, *_planar_pose(float(m.r[0]), float(m.theta[0]))))
-        self._pub_imu.publish(self._imu.message(sec, nsec, float(m.accel_radial[0]),
-                                                float(m.accel_tangential[0])))
-        published = self.published
-        published['joint_states'] += 1
-        published['blade_pose'] += 1
-        published['blade_imu'] += 1
-
     def destroy_node(self) -> None:
         """Stop sampling, print the summary line, then destroy the node."""
-        if getattr(self, '_stop', None) is not None:
+        if getattr(self, '_lock', None) is not None:
             self.stop_sampling()
             print(self.summary(), file=sys.stdout, flush=True)
         super().destroy_node()
 
 
-def _planar_pose(r, theta):
-    """blade_pose's (x, y, qz, qw): the blade at radius r, direction theta (yaw), in
-    frogleg_base; floats or arrays."""
-    half = 0.5 * theta
-    return r * np.cos(theta), r * np.sin(theta), np.sin(half), np.cos(half)
-
-
-def _spin(node: Node) -> None:
-    """Spin with the events executor where rclpy has it (Jazzy: experimental): in fast mode
-    its 1 kHz timer wakes within ~0.2 ms, where the wait-set executor's overhead makes a
-    steady 1 kHz timer miss periods. In realtime mode the executor serves only commands and
-    parameters (the sampling thread does the rest).
-
-    ``spin_once`` with a timeout, in a loop: the events executor's untimed ``spin_once``
-    (what ``rclpy.spin`` calls) does not return when SIGINT/SIGTERM shut the context down.
-    A failure of the sampling thread is raised here.
-    """
-    # everything built so far lives as long as the process: keep it out of the cyclic
-    # collector, whose full passes over it took ~10 ms (a late sample each time)
-    gc.collect()
-    gc.freeze()
-    sys.setswitchinterval(SWITCH_INTERVAL)
-    if node.mode == 'realtime':
-        _raise_other_threads(node.realtime_priority - 1)
-    try:
-        from rclpy.experimental import EventsExecutor
-    except ImportError:
-        rclpy.spin(node)
-    else:
-        executor = EventsExecutor(context=node.context)
-        executor.add_node(node)
-        try:
-            while node.context.ok():
-                executor.spin_once(timeout_sec=0.1)
-        finally:
-            executor.remove_node(node)
+def _spin(node: Plant) -> None:
+    """Spin the plant (:func:`frogleg_ros.ros.sampling.spin_process`); a failure of the
+    sampling thread is raised here."""
+    spin_process(node, node.realtime_priority - 1 if node.mode == 'realtime' else 0)
     if node.failure is not None:
         raise node.failure
-
-
-def _raise_other_threads(priority: int) -> None:
-    """The executable in realtime mode: SCHED_FIFO at ``priority`` for every thread of the
-    process so far (the middleware's, and the main thread, whose threads inherit it).
-
-    The sampling thread shares the GIL with the main thread and the middleware's locks with
-    its threads; one of them preempted by another process while it holds either would hold up
-    a sample for a scheduler slice (measured: 1.8k of 60k samples later than 2 ms with two CPU
-    hogs running, none with this). The plant's threads together use about half a core, so
-    they cannot starve the machine (and the kernel keeps 5 % for normal threads). Refused,
-    the sampling thread's warning says how to allow it.
-    """
-    if priority < 1:
-        return
-    for tid in os.listdir('/proc/self/task'):
-        try:
-            os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(priority))
-        except (OSError, AttributeError, ValueError):
-            return
 
 
 def main(args: list[str] | None = None) -> None:

@@ -18,7 +18,7 @@ and a Jazzy-correct ``main``."""
 from __future__ import annotations
 
 import sys
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
@@ -29,10 +29,11 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
+from frogleg_ros.parameters import Param
 from frogleg_ros.robot_description import ConfigError, PARAMETER_RANGES, RobotDescription
 
-__all__ = ['declare', 'declare_robot_description', 'Diagnostics', 'run', 'ChoiceValidator',
-           'ConfiguredNode']
+__all__ = ['declare', 'declare_robot_description', 'declare_table', 'Diagnostics', 'run',
+           'ChoiceValidator', 'ConfiguredNode']
 
 
 class ConfiguredNode(Node):
@@ -94,6 +95,22 @@ class ChoiceValidator:
         return SetParametersResult(successful=True)
 
 
+def declare_table(node: Node, table: Mapping[str, Param], description: RobotDescription,
+                  ) -> dict[str, Any]:
+    """Declare every parameter of a node's table (:mod:`frogleg_ros.parameters`), in order.
+
+    :param description: resolves bounds and defaults the table names by attribute.
+    :returns: name -> value.
+    :raises ParameterException: if a value is out of its range or choices.
+    """
+    values = {}
+    for name, param in table.items():
+        p = param.resolve(description)
+        values[name] = declare(node, name, p.default, p.description, low=p.low, high=p.high,
+                               read_only=p.read_only, choices=p.choices)
+    return values
+
+
 def declare_robot_description(node: Node) -> RobotDescription:
     """Declare the shared ``robot.*`` parameters (read-only, ranged) and build the description.
 
@@ -146,19 +163,27 @@ def run(factory: Callable[[], Node], args: list[str] | None = None,
 
     SIGINT and SIGTERM both shut the context down, so the spin ends with
     ExternalShutdownException and the node is destroyed (a recorder closes its bag there).
-    A configuration error (or one of ``errors``) exits with status 1 and a one-line message,
-    prefixed with ``name``, that says what to fix.
+    A configuration error while the node is built (a bad parameter, a missing file, or one of
+    ``errors``) exits with status 1 and a one-line message, prefixed with ``name``, that says
+    what to fix. While it spins, only ``errors`` (the node's own errors, which say what to do)
+    are that short: anything else is a bug and keeps its traceback.
     """
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.ALL)
     node = None
     failure = None
+    label = name or 'frogleg_ros'
     try:
-        node = factory()
-        (spin or rclpy.spin)(node)
+        try:
+            node = factory()
+        except (ConfigError, ParameterException, ValueError, OSError, *errors) as exc:
+            failure = f'{label}: {exc}'
+        else:
+            label = name or node.get_name()
+            (spin or rclpy.spin)(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except (ConfigError, ParameterException, ValueError, OSError, *errors) as exc:
-        failure = f'{name or (node.get_name() if node else "frogleg_ros")}: {exc}'
+    except errors as exc:
+        failure = f'{label}: {exc}'
     finally:
         if node is not None:
             node.destroy_node()
