@@ -12,191 +12,210 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Goals to blade references, blade references to motor commands: the maths of the
-``trajectory_generator`` and ``compensator`` nodes, pure numpy (no rclpy).
+"""Pose-dependent precompensation of blade references into motor commands, pure numpy.
 
-Goal -> reference (doc/interfaces.md, "reference"): :func:`goal_to_polar` turns the goal's
-x, y into (r, theta) inside the workspace; :func:`plan_goal` plans it from where the last
-reference ends as a theta move at the current radius, then an r move (zero-length parts
-skipped); :func:`reference_points` gives one move's ``JointTrajectory`` points: the states at
-the ruckig phase boundaries (quintic interpolation reproduces the jerk-limited profile
-exactly) and one point at rest ``settle_time`` after the motion end.
+A reference is the blade's radial position r(t) and direction theta(t) sampled every period.
+The decoupled model of Eq. 5 gives each direction its own dynamics: r with M_r(r) and theta
+with M_theta(r), both with the coupling's K_r and B_r. The compensator turns each direction's
+desired retainer coordinate (q_r,d = phi from r by inverse kinematics, q_theta,d = theta) into
+a precompensated command by FBS and maps the pair to the two motors with Eq. 3
+(q = T^-1 q_bar: motor_1 = theta + phi, motor_2 = theta - phi).
 
-Reference -> command ("command"): :func:`sample_reference` samples the reference at the
-control period as joint_trajectory_controller interpolates it; :func:`command_points` runs the
-controller on the samples and returns points a quintic interpolation reproduces:
+Controllers:
+
+* ``ltv``: LTV FBS, M_r evaluated at q_r,d at every step (the paper's Section 3). A theta move
+  at constant r has constant theta dynamics, so it is LTI FBS at that r (beyond the paper,
+  which compensates r only).
+* ``lti`` at a pose: the same with M_r and M_theta fixed at that pose (the paper's baselines).
+* ``none``: the reference itself.
+
+A direction whose reference is constant is passed through unchanged.
+
+Reference -> command (doc/interfaces.md, "command"): :func:`sample_reference` samples the
+reference at the control period as joint_trajectory_controller interpolates it;
+:func:`command_points` runs the controller on the samples and returns points a quintic
+interpolation reproduces:
 
 * ``ltv`` / ``lti``: the FBS command of each moving channel (q_r,d = phi and theta, Eqs. 7-10,
-  exactly as :meth:`frogleg_ros.compensation.Compensator.command` computes it) is a B-spline;
-  the points are at its knots with its exact position, velocity and acceleration. Both
-  channels of a reference share the knots (same duration, same spacing); a constant channel is
-  constant. A piecewise polynomial of degree 3 to 5 that is C2 at its knots is its own quintic
-  Hermite interpolant, so the points carry the spline exactly (degree 5 is the default).
+  exactly as :meth:`FeedforwardController.command` computes it) is a B-spline; the points are
+  at its knots with its exact position, velocity and acceleration. Both channels of a
+  reference share the knots (same duration, same spacing); a constant channel is constant. A
+  piecewise polynomial of degree 3 to 5 that is C2 at its knots is its own quintic Hermite
+  interpolant, so the points carry the spline exactly (degree 5 is the default).
 * ``none``: inverse kinematics of the reference at its own points and every 10 ms in between,
   with phi's derivatives by the chain rule.
 
-Motors: Eq. 3 inverted, ``motor_1 = theta + phi``, ``motor_2 = theta - phi``
-(:func:`frogleg_ros.compensation.motor_angles`), linear, so it maps velocities and
-accelerations too. :func:`check_motor_limits` refuses a command beyond the motors' limits.
-
 Point times are rounded to whole nanoseconds (what a ``builtin_interfaces/Duration`` holds)
 *before* the states are evaluated, so a published point is exact at the time it carries.
+:func:`compensator_settings` validates the compensator node's parameters together.
 SI units: m, rad, s.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 import math
 from pathlib import Path
-from typing import NamedTuple
 
 import numpy as np
 from scipy.interpolate import BSpline
 
-from frogleg_ros.compensation import Compensator, ControllerSpec, motor_angles
-from frogleg_ros.fbs import FBSResult, FBSSettings
+from frogleg_ros.fbs import fbs, FBSResult, FBSSettings
 from frogleg_ros.interpolation import interpolate
-from frogleg_ros.messages import COMMAND_JOINTS, MAX_POINTS, REFERENCE_JOINTS, TrajectoryArrays
+from frogleg_ros.messages import MAX_POINTS, TrajectoryArrays
 from frogleg_ros.model import FrogLegModel
-from frogleg_ros.robot_description import ConfigError, default_params_file, RobotDescription
-from frogleg_ros.trajectory import (ANGULAR_LIMITS, breakpoint_states, MotionLimits, plan_move,
-                                    Profile1D, RADIAL_LIMITS)
+from frogleg_ros.reference import Points, WORKSPACE_TOLERANCE
+from frogleg_ros.robot_description import (ConfigError, default_identification_file,
+                                           load_identification, RobotDescription)
 
-__all__ = ['CONTROLLERS', 'DEGREES', 'MotorLimitError', 'Move', 'NONE_POINT_SPACING', 'Points',
-           'WORKSPACE_TOLERANCE', 'ZERO_MOVE', 'check_motor_limits', 'command_points',
-           'command_splines', 'compensator_settings', 'default_identification_file',
-           'goal_to_polar', 'identified_model', 'plan_goal', 'reference_points',
+__all__ = ['CONTROLLERS', 'ControllerSpec', 'DEGREES', 'DISCRETIZATIONS',
+           'FeedforwardController', 'NONE_POINT_SPACING', 'blade_coordinates', 'command_points',
+           'command_splines', 'compensator_settings', 'identified_model', 'motor_angles',
            'sample_reference']
 
-#: Moves shorter than this (m or rad) are not made: a goal sent as x = r cos(theta), ...
-#: comes back with r off by ~1e-16, which must not become a move.
-ZERO_MOVE = 1e-9
-#: A goal this far outside [r_min, r_max] (m) is rounding, not a mistake: it is clamped.
-WORKSPACE_TOLERANCE = 1e-9
-#: Spacing of the ``none`` command's points between the reference's own points [s].
-NONE_POINT_SPACING = 0.01
 #: Controllers the compensator runs (``controller`` parameter).
 CONTROLLERS = ('ltv', 'lti', 'none')
+#: Discretizations of Eq. 7 (``discretization`` parameter; :func:`frogleg_ros.fbs.discretize`).
+DISCRETIZATIONS = ('zoh', 'foh')
 #: B-spline degrees whose command points reproduce the spline exactly (C2, degree <= 5).
 DEGREES = (3, 5)
+#: Spacing of the ``none`` command's points between the reference's own points [s].
+NONE_POINT_SPACING = 0.01
 # Relative slack on span / dt, so a span of a whole number of periods gains no sample.
 _STEP_ROUNDING = 1e-9
 # Grid points of the `none` command this close to a reference point are dropped [s].
 _MERGE = 1e-6
 
 
-class MotorLimitError(ValueError):
-    """A command needs more velocity or acceleration than the motors have; nothing is sent."""
+@dataclass(frozen=True)
+class ControllerSpec:
+    """Which feedforward controller: ``kind`` in ('ltv', 'lti', 'none'); ``lti_pose`` [m]."""
 
+    kind: str = 'ltv'
+    lti_pose: float | None = None
 
-class Points(NamedTuple):
-    """Trajectory points as arrays: times from the start [s] and the joints' states.
+    def __post_init__(self) -> None:
+        if self.kind not in ('ltv', 'lti', 'none'):
+            raise ValueError(f"controller {self.kind!r} is unknown; use 'ltv', 'lti' (with a "
+                             "pose) or 'none'")
+        if self.kind == 'lti':
+            if self.lti_pose is None or not math.isfinite(self.lti_pose):
+                raise ValueError('an lti controller needs lti_pose, the blade position [m] '
+                                 'whose dynamics it uses (e.g. lti:0.40)')
+        elif self.lti_pose is not None:
+            object.__setattr__(self, 'lti_pose', None)
 
-    :ivar t: (K,) strictly increasing times from the trajectory start [s].
-    :ivar p, v, a: (K, 2) positions, velocities, accelerations, joints in the order of
-        :data:`~frogleg_ros.messages.REFERENCE_JOINTS` (reference) or
-        :data:`~frogleg_ros.messages.COMMAND_JOINTS` (command).
-    """
-
-    t: np.ndarray
-    p: np.ndarray
-    v: np.ndarray
-    a: np.ndarray
-
-
-class Move(NamedTuple):
-    """One reference move: one joint moves by ``profile``, the other stays at ``other``.
-
-    :ivar joint: ``'blade_r'`` or ``'blade_theta'``, the joint that moves.
-    :ivar profile: its jerk-limited rest-to-rest profile (m or rad).
-    :ivar other: the constant value of the other joint (rad or m).
-    """
-
-    joint: str
-    profile: Profile1D
-    other: float
-
-    @property
-    def start(self) -> tuple[float, float]:
-        """(r [m], theta [rad]) where the move starts."""
-        return self._pair(self.profile.start)
+    @classmethod
+    def parse(cls, text: str) -> ControllerSpec:
+        """``ltv``, ``none``, ``lti:0.40`` (metres) or ``lti400`` (millimetres)."""
+        t = text.strip().lower()
+        if t in ('ltv', 'none'):
+            return cls(t)
+        if t.startswith('lti'):
+            rest = t[3:].lstrip(':@=_ ')
+            try:
+                value = float(rest)
+            except ValueError:
+                raise ValueError(f'controller {text!r}: give the LTI pose as lti:0.40 (m) or '
+                                 'lti400 (mm)') from None
+            return cls('lti', value / 1000.0 if value > 5 else value)
+        raise ValueError(f"controller {text!r} is unknown; use ltv, none or lti:<pose in m>")
 
     @property
-    def end(self) -> tuple[float, float]:
-        """(r [m], theta [rad]) where the move ends."""
-        return self._pair(self.profile.goal)
+    def key(self) -> str:
+        """Short name: ``ltv``, ``lti220``, ``none``."""
+        return f'lti{self.lti_pose * 1e3:.0f}' if self.kind == 'lti' else self.kind
 
-    def _pair(self, value: float) -> tuple[float, float]:
-        return (value, self.other) if self.joint == 'blade_r' else (self.other, value)
+    @property
+    def label(self) -> str:
+        """Name as in the paper's Table 2."""
+        if self.kind == 'ltv':
+            return 'LTV FBS'
+        if self.kind == 'lti':
+            return f'LTI FBS ({self.lti_pose * 1e3:.0f} mm)'
+        return 'uncompensated'
 
 
-# ---------------------------------------------------------------------- goal -> reference
-def goal_to_polar(x: float, y: float, description: RobotDescription) -> tuple[float, float]:
-    """The blade goal (x, y) in ``frogleg_base`` as r = hypot(x, y), theta = atan2(y, x).
+def motor_angles(phi, theta) -> np.ndarray:
+    """Eq. 3 inverted: (motor_1, motor_2) = (theta + phi, theta - phi), shape (N, 2)."""
+    phi, theta = np.broadcast_arrays(np.asarray(phi, float), np.asarray(theta, float))
+    return np.stack([theta + phi, theta - phi], axis=-1)
 
-    :param x, y: goal of the blade reference point [m].
-    :param description: the robot, for its workspace [r_min, r_max].
-    :returns: (r [m], theta [rad], in (-pi, pi]).
-    :raises ValueError: if x or y is not finite or r is outside the workspace.
+
+def blade_coordinates(q) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 3: (phi, theta) = ((q1 - q2)/2, (q1 + q2)/2) from (..., 2) angles."""
+    q = np.asarray(q, dtype=float)
+    return 0.5 * (q[..., 0] - q[..., 1]), 0.5 * (q[..., 0] + q[..., 1])
+
+
+class FeedforwardController:
+    """Blade reference (r, theta) -> precompensated motor angles.
+
+    :param model: the controller's model (geometry, M_r(r), identified K_r and B_r).
+    :param spec: the controller.
+    :param settings: B-spline and solver settings.
+    :param dt: control period [s].
     """
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise ValueError(f'goal x={x!r}, y={y!r} is not finite; send the blade centre in '
-                         'frogleg_base in metres')
-    r = math.hypot(x, y)
-    d = description
-    if not d.r_min - WORKSPACE_TOLERANCE <= r <= d.r_max + WORKSPACE_TOLERANCE:
-        raise ValueError(f'goal r={r:.4g} m is outside the workspace [{d.r_min:g}, '
-                         f'{d.r_max:g}] m; send a goal with hypot(x, y) in that range')
-    return min(max(r, d.r_min), d.r_max), math.atan2(y, x)
 
+    def __init__(self, model: FrogLegModel, spec: ControllerSpec | str = 'ltv',
+                 settings: FBSSettings | None = None, dt: float = 0.001) -> None:
+        self.model = model
+        self.spec = ControllerSpec.parse(spec) if isinstance(spec, str) else spec
+        self.settings = settings or FBSSettings()
+        if not (math.isfinite(dt) and dt > 0):
+            raise ValueError(f'dt = {dt!r} s must be > 0')
+        self.dt = float(dt)
+        d = model.description
+        if self.spec.kind == 'lti' and not d.r_min <= self.spec.lti_pose <= d.r_max:
+            raise ValueError(f'lti_pose = {self.spec.lti_pose:g} m is outside the workspace '
+                             f'[{d.r_min:g}, {d.r_max:g}] m')
 
-def plan_goal(start: tuple[float, float], goal: tuple[float, float],
-              radial: MotionLimits = RADIAL_LIMITS,
-              angular: MotionLimits = ANGULAR_LIMITS) -> list[Move]:
-    """Plan a goal from where the last reference ends: a theta move at the current r, then an
-    r move, the order a wafer robot uses (it rotates retracted, then extends).
+    def channels(self, r, theta) -> tuple[FBSResult | np.ndarray, FBSResult | np.ndarray]:
+        """Each direction's FBS solution (Eqs. 7-10), or its desired samples where there is
+        nothing to compensate (controller ``none``, or the direction does not move).
 
-    :param start: (r [m], theta [rad]) at the end of the last reference.
-    :param goal: (r [m], theta [rad]), e.g. from :func:`goal_to_polar`.
-    :param radial: limits of r (m/s, m/s^2, m/s^3; Eq. 11 by default).
-    :param angular: limits of theta (rad/s, rad/s^2, rad/s^3).
-    :returns: zero, one or two moves; parts shorter than :data:`ZERO_MOVE` are skipped.
-    :raises ValueError: if a position is not finite.
-    :raises RuntimeError: if ruckig finds no profile.
-    """
-    r, theta = float(start[0]), float(start[1])
-    moves = []
-    if abs(goal[1] - theta) > ZERO_MOVE:
-        moves.append(Move('blade_theta', plan_move(theta, float(goal[1]), angular), r))
-        theta = float(goal[1])
-    if abs(goal[0] - r) > ZERO_MOVE:
-        moves.append(Move('blade_r', plan_move(r, float(goal[0]), radial), theta))
-    return moves
+        :param r: (N,) radial position [m], starting and ending at rest.
+        :param theta: (N,) direction [rad] (or a scalar).
+        :returns: (r channel in phi = q_r, theta channel): an :class:`FBSResult` (its
+            ``command`` and ``spline()``) or an (N,) array of q_r,d / q_theta,d.
+        :raises ValueError: if r leaves the workspace or a sample is not finite.
+        """
+        r = np.asarray(r, dtype=float)
+        theta = np.broadcast_to(np.asarray(theta, dtype=float), r.shape).copy()
+        if r.ndim != 1 or r.size < 3:
+            raise ValueError(f'reference must be 1-D with >= 3 samples, got shape {r.shape}')
+        if not (np.all(np.isfinite(r)) and np.all(np.isfinite(theta))):
+            raise ValueError('reference has non-finite samples; nothing was commanded')
+        d = self.model.description
+        tol = 1e-9
+        if r.min() < d.r_min - tol or r.max() > d.r_max + tol:
+            raise ValueError(f'reference r in [{r.min():.4f}, {r.max():.4f}] m leaves the '
+                             f'workspace [{d.r_min:g}, {d.r_max:g}] m')
+        phi_d = np.asarray(self.model.half_angle(r))
+        if self.spec.kind == 'ltv':
+            pose = r                         # M_r at q_r,d, every step (Eq. 9)
+        else:
+            pose = self.spec.lti_pose if self.spec.kind == 'lti' else float(r[0])
 
+        def channel(desired: np.ndarray, inertia) -> FBSResult | np.ndarray:
+            if self.spec.kind == 'none' or np.ptp(desired) == 0.0:
+                return desired
+            return fbs(desired, inertia(pose), self.model.radial_stiffness,
+                       self.model.radial_damping, self.dt, self.settings)
 
-def reference_points(move: Move, settle_time: float) -> Points:
-    """The points of one move's reference message.
+        return (channel(phi_d, self.model.effective_inertia),
+                channel(theta, self.model.theta_inertia))
 
-    The profile's breakpoints (phase boundaries) with the states of both joints, then one point
-    at rest at motion end + ``settle_time``: ``t[-2]`` is the motion end, ``t[-1]`` the end of
-    the settle tail.
+    def command(self, r, theta) -> np.ndarray:
+        """Motor angles (N, 2) [rad] for a blade reference sampled every ``dt``.
 
-    :param move: from :func:`plan_goal`.
-    :param settle_time: length of the tail at rest [s], > 0.
-    :returns: points in :data:`~frogleg_ros.messages.REFERENCE_JOINTS` order (r, theta).
-    :raises ValueError: if ``settle_time`` is not finite and > 0.
-    """
-    if not (math.isfinite(settle_time) and settle_time > 0.0):
-        raise ValueError(f'settle_time = {settle_time!r} s must be finite and > 0')
-    b = breakpoint_states(move.profile)
-    t = np.append(b.t, move.profile.duration + settle_time)
-    moving = [np.append(b.position, move.profile.goal), np.append(b.velocity, 0.0),
-              np.append(b.acceleration, 0.0)]
-    still = [np.full(t.shape, float(move.other)), np.zeros(t.shape), np.zeros(t.shape)]
-    col = REFERENCE_JOINTS.index(move.joint)
-    p, v, a = ((np.column_stack([m, s]) if col == 0 else np.column_stack([s, m]))
-               for m, s in zip(moving, still))
-    return Points(t, p, v, a)
+        :param r: (N,) radial position [m], starting and ending at rest.
+        :param theta: (N,) direction [rad] (or a scalar).
+        :raises ValueError: if r leaves the workspace or a sample is not finite.
+        """
+        phi_c, theta_c = (c.command if isinstance(c, FBSResult) else c
+                          for c in self.channels(r, theta))
+        return motor_angles(phi_c, theta_c)
 
 
 # ---------------------------------------------------------------------- reference -> command
@@ -245,10 +264,10 @@ def command_splines(model: FrogLegModel, r, theta, spec: ControllerSpec,
                     settings: FBSSettings, dt: float) -> tuple[BSpline | float, BSpline | float]:
     """The FBS command of each channel as a spline of time, or a constant.
 
-    :meth:`frogleg_ros.compensation.Compensator.channels` as splines: q_r,d = half_angle(r)
-    and theta filtered with M_r(pose) and M_theta(pose), pose = r at every step (``ltv``,
-    Eq. 9) or ``spec.lti_pose`` (``lti``). Evaluated at k dt they give
-    :meth:`~frogleg_ros.compensation.Compensator.command`'s samples.
+    :meth:`FeedforwardController.channels` as splines: q_r,d = half_angle(r) and theta
+    filtered with M_r(pose) and M_theta(pose), pose = r at every step (``ltv``, Eq. 9) or
+    ``spec.lti_pose`` (``lti``). Evaluated at k dt they give
+    :meth:`~frogleg_ros.feedforward.FeedforwardController.command`'s samples.
 
     :param r, theta: (N,) reference samples at k dt [m], [rad], from rest to rest.
     :param spec: an ``ltv`` or ``lti`` controller.
@@ -264,7 +283,7 @@ def command_splines(model: FrogLegModel, r, theta, spec: ControllerSpec,
         raise ValueError(f'reference must be 1-D with >= 3 samples, got shape {r.shape}')
     _check_workspace(model, r)
     try:
-        channels = Compensator(model, spec, settings, dt).channels(r, theta)
+        channels = FeedforwardController(model, spec, settings, dt).channels(r, theta)
     except np.linalg.LinAlgError as exc:
         raise ValueError(f'the FBS fit (Eq. 8) failed: {exc}; use a coarser '
                          'knot_spacing') from None
@@ -354,27 +373,6 @@ def command_points(model: FrogLegModel, reference: TrajectoryArrays, spec: Contr
     return Points(tk, motor_angles(pp, tp), motor_angles(pv, tv), motor_angles(pa, ta))
 
 
-def check_motor_limits(points: Points, max_velocity: float, max_acceleration: float,
-                       joints=COMMAND_JOINTS) -> None:
-    """Refuse a command whose points need more than the motors can do.
-
-    :param points: the command, from :func:`command_points`.
-    :param max_velocity: largest |velocity| [rad/s]; :param max_acceleration: [rad/s^2].
-    :raises MotorLimitError: naming the motor, the peak and the limit.
-    """
-    problems = []
-    for what, values, limit, unit in (('velocity', points.v, max_velocity, 'rad/s'),
-                                      ('acceleration', points.a, max_acceleration, 'rad/s^2')):
-        peak = np.max(np.abs(values), axis=0)
-        j = int(np.argmax(peak))
-        if not peak[j] <= limit:
-            problems.append(f'{joints[j]} {what} reaches {peak[j]:.4g} {unit}, beyond '
-                            f'motor_max_{what} = {limit:g} {unit}')
-    if problems:
-        raise MotorLimitError('; '.join(problems) + '; slow the move down (trajectory_generator '
-                              'limits) or use a coarser knot_spacing')
-
-
 # ---------------------------------------------------------------------- configuration
 def compensator_settings(model: FrogLegModel, controller: str, lti_pose: float, degree: int,
                          knot_spacing: float, discretization: str, dt: float,
@@ -405,45 +403,24 @@ def compensator_settings(model: FrogLegModel, controller: str, lti_pose: float, 
     settings = FBSSettings(degree=degree, knot_spacing=knot_spacing,
                            discretization=discretization)
     spec = ControllerSpec('lti', lti_pose) if controller == 'lti' else ControllerSpec(controller)
-    Compensator(model, spec, settings, dt)      # its own checks (pose, period)
+    FeedforwardController(model, spec, settings, dt)      # its own checks (pose, period)
     return spec, settings
-
-
-def default_identification_file() -> Path:
-    """The shipped K_r, B_r: installed share/frogleg_ros/config/identified.yaml, else the
-    source tree's config/identified.yaml.
-
-    :raises ConfigError: if neither exists.
-    """
-    candidates = [Path(__file__).resolve().parent.parent / 'config' / 'identified.yaml']
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        candidates.insert(0, Path(get_package_share_directory('frogleg_ros')) / 'config'
-                          / 'identified.yaml')
-    except Exception:  # noqa: BLE001 - not installed in an ament prefix: use the source tree
-        pass
-    for c in candidates:
-        if c.is_file():
-            return c
-    raise ConfigError('config/identified.yaml not found; set identification_file to the file '
-                      '`ros2 run frogleg_ros identify` wrote')
 
 
 def identified_model(description: RobotDescription, identification_file: str | Path = '',
                      ) -> FrogLegModel:
     """The controller's model: this description with the identified K_r and B_r (Eq. 5).
 
+    Only the identification file is read: the description is the node's own, whatever params
+    file it was started with.
+
     :param identification_file: a params file written by ``identify``; empty: the shipped one
-        (:func:`default_identification_file`).
+        (:func:`~frogleg_ros.robot_description.default_identification_file`).
     :raises ConfigError: if the file is missing or malformed, or K_r, B_r are not physical.
     """
-    path = Path(identification_file) if str(identification_file) else \
-        default_identification_file()
+    k_r, b_r = load_identification(identification_file)
     try:
-        ident = FrogLegModel.from_params_file(default_params_file(), identification=path)
-    except ConfigError:
-        raise
+        return FrogLegModel(description, radial_stiffness=k_r, radial_damping=b_r)
     except (TypeError, ValueError) as exc:      # FrogLegModel refuses K_r <= 0, B_r < 0, NaN
-        raise ConfigError(f'{path}: {exc}') from None
-    return FrogLegModel(description, radial_stiffness=ident.radial_stiffness,
-                        radial_damping=ident.radial_damping)
+        raise ConfigError(f'{identification_file or default_identification_file()}: '
+                          f'{exc}') from None

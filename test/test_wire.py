@@ -22,8 +22,8 @@ import pytest
 from rclpy.serialization import serialize_message
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from frogleg_ros.cdr import CdrError, read_joint_trajectory
 from frogleg_ros.messages import arrays_to_trajectory, COMMAND_JOINTS, trajectory_to_arrays
+from frogleg_ros.wire import CdrError, read_joint_trajectory
 
 FIELDS = ('positions', 'velocities', 'accelerations', 'effort')
 
@@ -108,6 +108,7 @@ def test_the_view_gives_the_same_arrays_as_the_message():
     (b'', 'no encapsulation header'),
     (b'\x01\x01\x00\x00' + bytes(16), 'no encapsulation header'),
     (b'\x00\x0a\x00\x00' + bytes(16), 'not plain CDR'),
+    (b'\x00\x07\x00\x00' + bytes(16), 'not plain CDR'),     # PLAIN_CDR2_LE: rclpy reads it
     (b'\x00\x01\x00\x00' + bytes(6), 'cut short'),
     (b'\x00\x01\x00\x00' + bytes(8) + b'\x05\x00\x00\x00ab', 'past the end'),
     (b'\x00\x01\x00\x00' + bytes(8) + b'\x01\x00\x00\x00\x00\x00\x00\x00'

@@ -1,0 +1,319 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""rosbag2 (Jazzy) MCAP bags, written and read without rosbag2 or rclpy.
+
+A bag is a directory ``<dir>/`` holding ``metadata.yaml`` and one MCAP file
+``<dir>/<dirname>_0.mcap``, laid out as ``rosbag2_storage_mcap`` on Jazzy lays it out, so that
+``ros2 bag info/play``, rosbags and Foxglove open it:
+
+* MCAP header profile ``ros2``;
+* one ``ros2msg`` schema per message type, named ``pkg/msg/Type``, whose text is the main
+  ``.msg`` file followed, for every nested type, by a line of 80 ``=``, ``MSG: pkg/Type`` and
+  that type's ``.msg`` text (rosbag2_cpp ``LocalMessageDefinitionSource``);
+* one ``cdr`` channel per topic with the metadata ``offered_qos_profiles`` (a YAML list of QoS
+  mappings, version-9 strings such as ``keep_last``) and ``topic_type_hash`` (``RIHS01_...``);
+* a ``rosbag2`` metadata record with ``serialized_metadata``, a Statistics record and the usual
+  summary indexes;
+* ``metadata.yaml`` version 9 with ``ros_distro``, per-topic counts and type hashes.
+
+Messages are stored as the CDR bytes they travelled in; this module never (de)serializes them.
+The ROS side (turning rclpy QoS profiles into the mappings used here, raw subscriptions) lives in
+:mod:`frogleg_ros.ros.bag_qos`, used by the recorder and replay nodes.
+
+Durability: :meth:`BagWriter.flush` ends the MCAP chunk in progress and fsyncs the file, so a
+crash (power loss, ``kill -9``) loses only the messages written since the last flush. A crashed
+file lacks its summary, footer and ``metadata.yaml``; :class:`BagReader` refuses it unless asked
+to salvage it with ``recover=True`` (or use ``mcap recover``).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+import threading
+from typing import Any, Mapping, Sequence
+
+from mcap.writer import CompressionType, LIBRARY_IDENTIFIER, Writer
+
+from frogleg_ros.bag.definitions import message_definition, split_type_name, type_description_hash
+from frogleg_ros.bag.format import (BagError, DEFAULT_CHUNK_SIZE, dump_yaml, METADATA_VERSION,
+                                    ROS_DISTRO)
+from frogleg_ros.bag.qos import normalize_qos_profiles
+
+__all__ = ['BagWriter']
+
+_LIBRARY = f'frogleg_ros.bag; {LIBRARY_IDENTIFIER}'
+_COMPRESSION = {
+    'zstd': CompressionType.ZSTD,
+    'lz4': CompressionType.LZ4,
+    'none': CompressionType.NONE,
+    '': CompressionType.NONE,
+}
+
+
+class BagWriter:
+    """Write a rosbag2 (Jazzy) MCAP bag directory.
+
+    Creates ``<directory>/<dirname>_0.mcap`` at once; ``metadata.yaml`` appears at
+    :meth:`close`. Use it as a context manager so the bag is finished even on an exception::
+
+        with BagWriter('bags/run1') as bag:
+            bag.add_topic('/joint_states', 'sensor_msgs/msg/JointState', [qos_profile_dict()])
+            bag.write('/joint_states', t_ns, cdr_bytes)
+
+    Methods are thread-safe (one lock), so a multi-threaded executor may call them.
+
+    :param directory: bag directory; created (with parents) if missing.
+    :param chunk_size: uncompressed MCAP chunk size in bytes at which a chunk is closed.
+    :param compression: chunk compression, ``'zstd'``, ``'lz4'`` or ``'none'``.
+    :param custom_data: string key/value pairs stored as ``custom_data`` in the metadata.
+    :raises FileExistsError: if ``directory`` exists and is not an empty directory.
+    :raises ValueError: on an unknown compression or a non-positive chunk size.
+    """
+
+    def __init__(self, directory: str | os.PathLike, *, chunk_size: int = DEFAULT_CHUNK_SIZE,
+                 compression: str | None = 'zstd',
+                 custom_data: Mapping[str, str] | None = None) -> None:
+        key = (compression or 'none').lower()
+        if key not in _COMPRESSION:
+            raise ValueError(f"compression {compression!r} is not one of 'zstd', 'lz4', 'none'")
+        if chunk_size <= 0:
+            raise ValueError(f'chunk_size {chunk_size} must be a positive number of bytes')
+        path = Path(directory)
+        if path.exists():
+            if not path.is_dir():
+                raise FileExistsError(
+                    f'{path} exists and is not a directory: choose another bag directory')
+            if any(path.iterdir()):
+                raise FileExistsError(
+                    f'bag directory {path} already exists and is not empty: choose a new '
+                    'directory name or move the old bag away (bags are never overwritten)')
+        path.mkdir(parents=True, exist_ok=True)
+        self._path = path
+        self._file_name = f'{path.resolve().name}_0.mcap'
+        self._custom_data = {str(k): str(v) for k, v in (custom_data or {}).items()}
+        self._lock = threading.Lock()
+        self._stream = open(path / self._file_name, 'xb')  # noqa: SIM115 (closed in close())
+        self._writer = Writer(self._stream, chunk_size=chunk_size,
+                              compression=_COMPRESSION[key])
+        self._writer.start(profile='ros2', library=_LIBRARY)
+        self._schemas: dict[str, int] = {}
+        self._topics: dict[str, dict[str, Any]] = {}
+        self._channels: dict[str, int] = {}
+        self._counts: dict[str, int] = {}
+        self._first_ns: int | None = None
+        self._last_ns: int | None = None
+        self._closed = False
+
+    # -- properties --------------------------------------------------------------------------
+
+    @property
+    def path(self) -> Path:
+        """The bag directory."""
+        return self._path
+
+    @property
+    def mcap_path(self) -> Path:
+        """The MCAP file inside the bag directory."""
+        return self._path / self._file_name
+
+    @property
+    def counts(self) -> dict[str, int]:
+        """Messages written so far, per topic (a copy)."""
+        with self._lock:
+            return dict(self._counts)
+
+    @property
+    def message_count(self) -> int:
+        """Messages written so far, all topics."""
+        with self._lock:
+            return sum(self._counts.values())
+
+    @property
+    def topics(self) -> list[str]:
+        """Topics added so far, in order."""
+        with self._lock:
+            return list(self._topics)
+
+    @property
+    def closed(self) -> bool:
+        """Whether :meth:`close` has run."""
+        return self._closed
+
+    # -- writing -----------------------------------------------------------------------------
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise BagError(f'bag {self._path} is closed: open a new BagWriter to write more')
+
+    def add_topic(self, name: str, type_name: str,
+                  offered_qos_profiles: str | Mapping | Sequence[Mapping] | None = None, *,
+                  type_hash: str | None = None) -> None:
+        """Declare a topic (an MCAP channel, and its type's schema on first use).
+
+        Adding a topic again with the same type does nothing, as in rosbag2.
+
+        :param name: fully qualified topic name (starts with ``/``).
+        :param type_name: ``pkg/msg/Type``; its definition is read with
+            :func:`message_definition`.
+        :param offered_qos_profiles: the publishers' QoS, see :func:`normalize_qos_profiles`.
+        :param type_hash: ``RIHS01_...`` as reported by the graph; default
+            :func:`type_description_hash`.
+        :raises ValueError: on a relative topic name, a type clash or malformed QoS.
+        :raises BagError: if the bag is closed or the definition cannot be found.
+        """
+        if not name.startswith('/'):
+            raise ValueError(f'topic {name!r} is not fully qualified: resolve it first '
+                             f"(e.g. '/{name}' or with Node.resolve_topic_name)")
+        package, base = split_type_name(type_name)
+        type_name = f'{package}/msg/{base}'
+        profiles = normalize_qos_profiles(offered_qos_profiles)
+        definition = message_definition(type_name)
+        if not type_hash or not str(type_hash).startswith('RIHS'):
+            type_hash = type_description_hash(type_name)
+        with self._lock:
+            self._check_open()
+            known = self._topics.get(name)
+            if known is not None:
+                if known['type'] != type_name:
+                    raise ValueError(f'topic {name} is already in the bag with type '
+                                     f'{known["type"]}, not {type_name}: record one type per '
+                                     'topic')
+                return
+            schema_id = self._schemas.get(type_name)
+            if schema_id is None:
+                schema_id = self._writer.register_schema(
+                    name=type_name, encoding='ros2msg', data=definition.encode('utf-8'))
+                self._schemas[type_name] = schema_id
+            self._channels[name] = self._writer.register_channel(
+                topic=name, message_encoding='cdr', schema_id=schema_id,
+                metadata={'offered_qos_profiles': dump_yaml(profiles),
+                          'topic_type_hash': type_hash})
+            self._topics[name] = {
+                'name': name, 'type': type_name, 'serialization_format': 'cdr',
+                'offered_qos_profiles': profiles, 'type_description_hash': type_hash}
+            self._counts[name] = 0
+
+    def write(self, topic: str, log_time_ns: int, data: bytes | bytearray | memoryview,
+              publish_time_ns: int | None = None, sequence: int = 0) -> None:
+        """Append one serialized message.
+
+        :param topic: a topic declared with :meth:`add_topic`.
+        :param log_time_ns: receive time, ns (rosbag2's ``recv_timestamp``); keep it
+            non-decreasing per topic.
+        :param data: the message's CDR bytes, as a raw subscription delivers them.
+        :param publish_time_ns: send time, ns; default ``log_time_ns``.
+        :param sequence: publisher sequence number, 0 if unknown.
+        :raises KeyError: if the topic was not added.
+        :raises ValueError: on a negative time.
+        :raises BagError: if the bag is closed.
+        """
+        if log_time_ns < 0:
+            raise ValueError(f'log time {log_time_ns} ns is negative: pass ns since the epoch '
+                             '(or since sim start)')
+        publish = log_time_ns if publish_time_ns is None else publish_time_ns
+        with self._lock:
+            self._check_open()
+            channel = self._channels.get(topic)
+            if channel is None:
+                raise KeyError(f'topic {topic!r} is not in bag {self._path}: call add_topic() '
+                               'first')
+            self._writer.add_message(channel_id=channel, log_time=int(log_time_ns),
+                                     data=bytes(data), publish_time=int(publish),
+                                     sequence=int(sequence) & 0xFFFFFFFF)
+            self._counts[topic] += 1
+            if self._first_ns is None or log_time_ns < self._first_ns:
+                self._first_ns = int(log_time_ns)
+            if self._last_ns is None or log_time_ns > self._last_ns:
+                self._last_ns = int(log_time_ns)
+
+    def flush(self) -> None:
+        """Make everything written so far durable.
+
+        Ends the MCAP chunk in progress, writes it with its message indexes and fsyncs the file,
+        so the data section is readable up to this point (by a stream reader, ``mcap recover``
+        or ``BagReader(..., recover=True)``) even if the process dies before :meth:`close`.
+        A crash loses the messages written after the last flush. Each flush ends a chunk, so
+        flushing more often than every few hundred ms lowers the compression ratio.
+
+        :raises BagError: if the bag is closed.
+        """
+        with self._lock:
+            self._check_open()
+            self._writer.flush()
+            self._stream.flush()
+            os.fsync(self._stream.fileno())
+
+    def metadata(self) -> dict[str, Any]:
+        """Return the bag's rosbag2 metadata as it stands (the body of ``metadata.yaml``)."""
+        with self._lock:
+            return self._metadata_locked()
+
+    def _metadata_locked(self) -> dict[str, Any]:
+        total = sum(self._counts.values())
+        start = self._first_ns if self._first_ns is not None else 0
+        duration = (self._last_ns - start) if self._last_ns is not None else 0
+        return {
+            'version': METADATA_VERSION,
+            'storage_identifier': 'mcap',
+            'duration': {'nanoseconds': duration},
+            'starting_time': {'nanoseconds_since_epoch': start},
+            'message_count': total,
+            'topics_with_message_count': [
+                {'topic_metadata': dict(meta), 'message_count': self._counts[name]}
+                for name, meta in self._topics.items()],
+            'compression_format': '',  # chunk compression is inside the MCAP file
+            'compression_mode': '',
+            'relative_file_paths': [self._file_name],
+            'files': [{
+                'path': self._file_name,
+                'starting_time': {'nanoseconds_since_epoch': start},
+                'duration': {'nanoseconds': duration},
+                'message_count': total,
+            }],
+            'custom_data': dict(self._custom_data) or None,
+            'ros_distro': ROS_DISTRO,
+        }
+
+    def close(self) -> None:
+        """Finish the bag: summary, Statistics, ``rosbag2`` metadata record, ``metadata.yaml``.
+
+        Safe to call more than once; later calls do nothing.
+        """
+        with self._lock:
+            if self._closed:
+                return
+            self._closed = True
+            metadata = self._metadata_locked()
+            try:
+                self._writer.add_metadata('rosbag2',
+                                          {'serialized_metadata': dump_yaml(metadata)})
+                self._writer.finish()
+                self._stream.flush()
+                os.fsync(self._stream.fileno())
+            finally:
+                self._stream.close()
+            tmp = self._path / '.metadata.yaml.tmp'
+            with tmp.open('w', encoding='utf-8') as out:
+                out.write(dump_yaml({'rosbag2_bagfile_information': metadata}))
+                out.flush()
+                os.fsync(out.fileno())
+            os.replace(tmp, self._path / 'metadata.yaml')
+
+    def __enter__(self) -> 'BagWriter':
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
