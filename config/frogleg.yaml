@@ -48,9 +48,17 @@
     settle_time: 0.5                # rest after each move, the reference's last point [s]
     start_delay: 0.2                # a move starts this long after its goal arrives [s]:
                                     # time to compensate and deliver the command
-    initial_r: 0.22                 # where the first move starts: the plant's initial_r [m]
-    initial_theta: 0.0              # ... and initial_theta [rad]
     busy_policy: queue              # queue | refuse a goal while a reference executes
+    base_frame: frogleg_base        # goals in another frame (not empty) are refused
+    # Planning from the arm's measured state (joint_states; frogleg_ros/arm_state.py):
+    state_wait: 5.0                 # a goal with no usable arm state waits this long [s]
+    state_timeout: 0.5              # joint_states older than this are not used [s]
+    rest_velocity: 0.001            # at rest: both motor speeds below this [rad/s] ...
+    rest_time: 0.05                 # ... for this long [s]
+    position_tolerance: 1.0e-5      # at rest, |r measured - r planned| beyond this: re-sync [m]
+    angle_tolerance: 2.0e-5         # ... and |theta measured - theta planned| [rad]
+    lost_after: 0.2                 # at rest this long while a reference should move the arm:
+                                    # it was lost or refused, re-sync [s]
 
 /**/compensator:
   ros__parameters:
@@ -81,3 +89,4 @@
     angle_noise: 0.0                # retainer angle noise std [rad]
     seed: 0                         # noise seed
     max_points: 100000              # most points a command may have
+    base_frame: frogleg_base        # blade_pose's frame_id

@@ -28,16 +28,19 @@ from dataclasses import dataclass
 import math
 from typing import Any
 
+from frogleg_ros.arm_state import SyncRules
 from frogleg_ros.fbs import FBSSettings
 from frogleg_ros.feedforward import CONTROLLERS, DEGREES, DISCRETIZATIONS
 from frogleg_ros.messages import MAX_POINTS
 from frogleg_ros.robot_description import PARAMETER_RANGES, RobotDescription
 
-__all__ = ['BUSY_POLICIES', 'COMPENSATOR', 'DEFAULT_REALTIME_PRIORITY', 'MODES', 'PLANT',
-           'Param', 'TABLES', 'TRAJECTORY_GENERATOR']
+__all__ = ['BASE_FRAME', 'BUSY_POLICIES', 'COMPENSATOR', 'DEFAULT_REALTIME_PRIORITY', 'MODES',
+           'PLANT', 'Param', 'SYNC_RULES', 'TABLES', 'TRAJECTORY_GENERATOR']
 
 #: trajectory_generator ``busy_policy``.
 BUSY_POLICIES = ('queue', 'refuse')
+#: the robot's base frame (``base_frame``): goals, references, commands and blade_pose are in it.
+BASE_FRAME = 'frogleg_base'
 #: plant ``mode``.
 MODES = ('realtime', 'fast')
 #: plant ``realtime_priority`` (ros2_control's default thread priority).
@@ -87,12 +90,31 @@ TRAJECTORY_GENERATOR: dict[str, Param] = {
     'busy_policy': Param('queue', 'a goal arriving while a reference executes is queued '
                          '(planned from where the last reference ends) or refused',
                          choices=BUSY_POLICIES),
-    'initial_r': Param(0.22, "blade r where the first move starts: the plant's initial_r [m]",
-                       'r_min', 'r_max', read_only=True),
-    'initial_theta': Param(0.0, "blade theta where the first move starts: the plant's "
-                           'initial_theta [rad]', -2.0 * math.pi, 2.0 * math.pi,
+    'state_wait': Param(5.0, 'a goal that arrives with no usable arm state (none yet, stale, '
+                        'or the arm moving on another command) waits this long for one, then '
+                        'is refused [s]', 0.0, 60.0),
+    'base_frame': Param(BASE_FRAME, "the robot's base frame: goals must be in it (or have an "
+                        'empty frame_id); references carry it', read_only=True),
+    # the rules of frogleg_ros.arm_state (SyncRules), read-only
+    'rest_velocity': Param(SyncRules.rest_velocity, 'the arm is at rest when both motor speeds '
+                           '(joint_states) stay below this [rad/s] ...', 1e-9, 10.0,
                            read_only=True),
+    'rest_time': Param(SyncRules.rest_time, '... for this long [s]', 0.001, 10.0,
+                       read_only=True),
+    'state_timeout': Param(SyncRules.state_timeout, "joint_states older than this are not used: "
+                           "the arm's driver is taken as gone [s]", 0.01, 60.0, read_only=True),
+    'position_tolerance': Param(SyncRules.position_tolerance, 'at rest, a measured blade r this '
+                                'far from the plan is a disagreement: re-sync [m]', 1e-9, 0.01,
+                                read_only=True),
+    'angle_tolerance': Param(SyncRules.angle_tolerance, 'the same for blade theta [rad]', 1e-9,
+                             0.1, read_only=True),
+    'lost_after': Param(SyncRules.lost_after, 'at rest this long while a reference should be '
+                        'moving the arm: it was not executed, re-sync [s]', 0.01, 10.0,
+                        read_only=True),
 }
+#: The trajectory_generator parameters that are :class:`~frogleg_ros.arm_state.SyncRules`.
+SYNC_RULES = ('rest_velocity', 'rest_time', 'state_timeout', 'position_tolerance',
+              'angle_tolerance', 'lost_after')
 
 COMPENSATOR: dict[str, Param] = {
     'control_period': Param(0.001, 'period of the command samples the FBS fit uses (Eq. 10) '
@@ -155,6 +177,8 @@ PLANT: dict[str, Param] = {
                                'the plant warns and runs at normal priority', 0, 99,
                                read_only=True),
     'max_points': Param(MAX_POINTS, 'most points a command may have', 1, 10_000_000,
+                        read_only=True),
+    'base_frame': Param(BASE_FRAME, "the robot's base frame, blade_pose's frame_id",
                         read_only=True),
 }
 

@@ -27,6 +27,7 @@ import re
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from fake_arm import FakeArm
 from geometry_msgs.msg import PoseStamped
 import numpy as np
 import pytest
@@ -345,9 +346,11 @@ def pipeline(graph, namespace=None):
     gen = graph.add(TrajectoryGenerator(**kwargs))
     comp = graph.add(Compensator(**kwargs))
     probe = graph.add(Probe(**kwargs))
+    graph.add(FakeArm(**kwargs))     # joint_states for the generator to plan from
     graph.spin_until(lambda: probe.goal_pub.get_subscription_count() >= 1
-                     and gen.reference_pub.get_subscription_count() >= 2
-                     and comp.command_pub.get_subscription_count() >= 1, 'the match')
+                     and gen.reference_pub.get_subscription_count() >= 3
+                     and comp.command_pub.get_subscription_count() >= 1
+                     and gen.planner.rest.at_rest, 'the match')
     return gen, comp, probe
 
 
@@ -374,7 +377,7 @@ def test_namespaced_pair_talks_only_under_its_namespace(graph):
         topics += [t for t, _ in node.get_subscriber_names_and_types_by_node(name, '/robot1')]
         assert {t for t in topics if t not in ('/diagnostics', '/rosout',
                                                '/parameter_events')} <= {
-            '/robot1/goal', '/robot1/reference', '/robot1/command'}
+            '/robot1/goal', '/robot1/reference', '/robot1/command', '/robot1/joint_states'}
     assert outsider.goal_pub.get_subscription_count() == 0
     assert not outsider.references and not outsider.commands
 

@@ -17,7 +17,8 @@
 Every test builds its nodes on a fresh rclpy Context with its own executor and spins in
 bounded ``spin_once`` loops until what it waits for arrives. "Nothing was published" is shown
 without waiting for silence: a refused goal is followed by a good one, and the first reference
-that arrives must be the good one's (one reliable publisher delivers in order).
+that arrives must be the good one's (one reliable publisher delivers in order). The arm is
+:class:`fake_arm.FakeArm`, which executes each reference exactly and publishes joint_states.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ import math
 import re
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from fake_arm import FakeArm
 from geometry_msgs.msg import PoseStamped
 import numpy as np
 import pytest
@@ -35,7 +37,7 @@ from ros_testing import graph_namespace
 from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros.interpolation import interpolate
-from frogleg_ros.messages import REFERENCE_JOINTS, to_seconds, trajectory_to_arrays
+from frogleg_ros.messages import REFERENCE_JOINTS, trajectory_to_arrays
 from frogleg_ros.nodes.trajectory_generator import TrajectoryGenerator
 from frogleg_ros.trajectory import ANGULAR_LIMITS, plan_move, RADIAL_LIMITS
 
@@ -72,13 +74,16 @@ def graph():
         yield g
 
 
-def start(graph, **params):
-    """A generator with parameter overrides and a probe connected to it both ways."""
+def start(graph, pose=(0.22, 0.0), **params):
+    """A generator with parameter overrides, a probe connected to it both ways and an arm at
+    ``pose`` (r, theta) that it has heard from."""
     gen = graph.add(TrajectoryGenerator(context=graph.ctx, parameter_overrides=[
         Parameter(k, value=v) for k, v in params.items()]))
     probe = graph.add(Probe(context=graph.ctx))
+    graph.arm = graph.add(FakeArm(pose, context=graph.ctx))
     graph.spin_until(lambda: probe.goal_pub.get_subscription_count() >= 1
-                     and gen.reference_pub.get_subscription_count() >= 1, 'the match')
+                     and gen.reference_pub.get_subscription_count() >= 2
+                     and gen.planner.rest.at_rest, 'the match and the arm at rest')
     return gen, probe
 
 
@@ -111,7 +116,7 @@ def test_goal_changing_r_and_theta_is_a_theta_move_at_the_retracted_radius_then_
                    for p in msg.points)
     a, b = arrays(rot), arrays(ext)
     # the theta move at r = initial_r, ruckig's time-optimal profile at the angular limits
-    np.testing.assert_array_equal(a.p[:, 0], 0.22)
+    np.testing.assert_allclose(a.p[:, 0], 0.22, rtol=0, atol=1e-12)   # as measured
     np.testing.assert_allclose(a.p[[0, -2, -1], 1], [0.0, 1.0, 1.0], rtol=0, atol=1e-12)
     theta_profile = plan_move(0.0, 1.0, ANGULAR_LIMITS)
     np.testing.assert_allclose(a.t[-2], theta_profile.duration, atol=1e-9)
@@ -139,8 +144,10 @@ def test_params_file_sets_the_node_section(graph, config_path):
         '--ros-args', '--params-file', str(config_path)]))
     expected = dict(max_velocity=0.2, max_acceleration=3.0, max_jerk=100.0,
                     max_angular_velocity=1.0, max_angular_acceleration=5.0,
-                    max_angular_jerk=100.0, settle_time=0.5, start_delay=0.2, initial_r=0.22,
-                    initial_theta=0.0, busy_policy='queue')
+                    max_angular_jerk=100.0, settle_time=0.5, start_delay=0.2,
+                    busy_policy='queue', state_wait=5.0, base_frame='frogleg_base',
+                    rest_velocity=1e-3, rest_time=0.05, state_timeout=0.5,
+                    position_tolerance=1e-5, angle_tolerance=2e-5, lost_after=0.2)
     assert {k: gen.get_parameter(k).value for k in expected} == expected
     assert gen.get_parameter('robot.r_max').value == 0.58
 
@@ -149,14 +156,16 @@ def test_parameters_describe_themselves_with_ranges(graph):
     gen = graph.add(TrajectoryGenerator(context=graph.ctx))
     desc = gen.describe_parameter('max_velocity')
     assert 'm/s' in desc.description and desc.floating_point_range[0].from_value > 0
-    r0 = gen.describe_parameter('initial_r')
-    assert r0.read_only and (r0.floating_point_range[0].from_value,
-                             r0.floating_point_range[0].to_value) == (0.22, 0.58)
+    tol = gen.describe_parameter('position_tolerance')
+    assert tol.read_only and '[m]' in tol.description and (
+        tol.floating_point_range[0].from_value, tol.floating_point_range[0].to_value) == (
+        1e-9, 0.01)
+    assert gen.describe_parameter('base_frame').read_only
     assert 'queue' in gen.describe_parameter('busy_policy').additional_constraints
 
 
 def test_zero_length_goal_publishes_nothing(graph):
-    gen, probe = start(graph, initial_r=0.3, initial_theta=0.4)
+    gen, probe = start(graph, pose=(0.3, 0.4))
     probe.send(0.3 * math.cos(0.4), 0.3 * math.sin(0.4))     # where the arm is
     probe.send(0.4 * math.cos(0.4), 0.4 * math.sin(0.4))     # then a radial move
     graph.spin_until(lambda: probe.references, 'a reference')
@@ -220,7 +229,9 @@ def test_busy_policy_refuse_refuses_a_goal_while_a_reference_executes(graph):
     ('max_angular_jerk', 0.0, 'max_angular_jerk'),
     ('settle_time', 0.0, 'settle_time'),
     ('busy_policy', 'sometimes', "busy_policy = 'sometimes'; use one of \\['queue', 'refuse'\\]"),
-    ('initial_r', 0.3, 'read-only'),
+    ('base_frame', 'map', 'read-only'),
+    ('rest_time', 1.0, 'read-only'),
+    ('state_wait', -1.0, 'state_wait'),
     ('max_jerk', 'fast', 'Wrong parameter type'),
 ])
 def test_unsafe_run_time_parameter_is_refused_with_a_reason(graph, name, value, reason):
@@ -245,10 +256,3 @@ def test_limits_changed_at_run_time_shape_the_next_reference(graph):
     _, v, _ = interpolate(ref.t, ref.p, ref.v, ref.a, t_query=t)
     np.testing.assert_allclose(np.abs(v[:, 0]).max(), 0.1, rtol=1e-9)
     np.testing.assert_allclose(ref.t[-1] - ref.t[-2], 0.2, atol=1e-9)
-
-
-def test_goal_in_another_frame_is_read_as_frogleg_base(graph):
-    gen, probe = start(graph)
-    probe.send(0.4, frame='map')
-    graph.spin_until(lambda: probe.references, 'a reference')
-    assert to_seconds(probe.references[0].header.stamp) > 0

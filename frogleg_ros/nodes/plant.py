@@ -21,7 +21,9 @@ sample ``joint_states`` (commanded motor angles and the retainers), ``blade_pose
 ``blade_imu``, each stamped with the sample's time (doc/interfaces.md). A malformed command, or
 one whose half angle phi = (motor_1 - motor_2)/2 leaves the workspace widened by
 :data:`~frogleg_ros.execution_rules.WORKSPACE_MARGIN` (0.02 m each side of [r_min, r_max]), is
-refused with an ERROR status and nothing is executed.
+refused with an ERROR status and nothing is executed. A command whose nonzero
+``header.stamp`` is that of one already accepted (two compensators running, or sent twice) is
+dropped with a WARN: each command is executed once (:mod:`frogleg_ros.command_identity`).
 
 Two clocks (parameter ``mode``):
 
@@ -76,6 +78,7 @@ from rclpy.serialization import deserialize_message
 from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros.command_executor import CommandExecutor
+from frogleg_ros.command_identity import ExecutedCommands
 from frogleg_ros.diagnostics import format_stamp, stamp_ns
 from frogleg_ros.execution_rules import (JUMP_WARNING, start_state_refusal, start_time_refusal,
                                          WORKSPACE_MARGIN, workspace_phi_limits,
@@ -142,13 +145,18 @@ class Plant(ConfiguredNode):
         self.robot = SimulatedRobot(params, r=r0, theta=theta0)
         self.model = FrogLegModel(d)
         self.commands = CommandExecutor(self.robot.motor)
+        self._executed = ExecutedCommands()
         self._phi_limits = workspace_phi_limits(self.model, WORKSPACE_MARGIN)
         self._dt = dt
         self._dt_ns = int(round(dt * _NS))
         self._fast = self.mode == 'fast'
         self._diagnostics = Diagnostics(self)
 
-        self.streams = SensorStreams(self, accel_noise, with_clock=self._fast)
+        if not v['base_frame']:
+            raise ConfigError("base_frame is empty; set it to the robot's base frame, e.g. "
+                              'frogleg_base')
+        self.streams = SensorStreams(self, accel_noise, with_clock=self._fast,
+                                     base_frame=v['base_frame'])
         # raw: read by frogleg_ros.wire in Python, which lets the sampling thread run while it
         # reads, where rclpy's conversion of a long message would hold the GIL for ms
         self.create_subscription(JointTrajectory, 'command', self._on_command,
@@ -285,6 +293,13 @@ class Plant(ConfiguredNode):
                 return
         command_ns = stamp_ns(msg.header.stamp)
         stamp = format_stamp(command_ns)
+        if self._executed.seen(command_ns):
+            # its identity is its stamp (frogleg_ros.command_identity): executed once
+            text = (f'command stamped {stamp} s was accepted before (two compensators, or '
+                    'sent twice): executed once, this copy dropped')
+            self.get_logger().warning(text)
+            self._diagnostics.report(DiagnosticStatus.WARN, text, command_stamp=stamp)
+            return
         try:
             traj = trajectory_to_arrays(msg, COMMAND_JOINTS, self._max_points)
         except TrajectoryError as exc:
@@ -301,6 +316,7 @@ class Plant(ConfiguredNode):
         if refusal:
             self._diagnostics.refuse('command', refusal, command_stamp=stamp)
             return
+        self._executed.add(command_ns)
         start_ns = self._t0_ns + int(round(scheduled.start * _NS))
         # start: when it is executed (ROS time); shift: how much later than its stamp
         values = dict(command_stamp=stamp, start=format_stamp(start_ns),

@@ -14,12 +14,19 @@
 
 """trajectory_generator node: blade goals in, jerk-limited blade references out.
 
-Subscribes ``goal`` (geometry_msgs/PoseStamped, the blade centre in ``frogleg_base``) and
-publishes ``reference`` (trajectory_msgs/JointTrajectory, joints ``blade_r``, ``blade_theta``),
-one message per move, as doc/interfaces.md specifies; the maths is
-:mod:`frogleg_ros.reference`. A goal outside the workspace or not finite is refused with an
-ERROR on ``/diagnostics``; with ``busy_policy: refuse`` so is a goal that arrives while a
-reference is still executing.
+Subscribes ``goal`` (geometry_msgs/PoseStamped, the blade centre in ``base_frame``),
+``joint_states`` (where the arm is) and ``/diagnostics`` (refusals of its references and their
+commands downstream), and publishes ``reference`` (trajectory_msgs/JointTrajectory, joints
+``blade_r``, ``blade_theta``, frame ``base_frame``), one message per move, as
+doc/interfaces.md specifies. Each goal is planned from
+the arm's measured state once it is at rest, or from the end of the pending references while
+a move runs; the rules (rest, disagreement, re-sync) are :mod:`frogleg_ros.arm_state`, the
+planning :mod:`frogleg_ros.reference`. A
+re-sync is logged and published as a WARN on ``/diagnostics``. A goal in another frame, outside
+the workspace or not finite is refused with an ERROR on ``/diagnostics``; with
+``busy_policy: refuse`` so is a goal that arrives while a reference is still executing. With
+no usable arm state (none yet, stale, or the arm moving on someone else's command) a goal
+waits up to ``state_wait`` and is then refused with the reason.
 
 Run::
 
@@ -30,15 +37,21 @@ from __future__ import annotations
 
 from typing import Any
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.qos import QoSProfile
 from rclpy.time import Time
+from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
+from frogleg_ros import diagnostics as diag
+from frogleg_ros.arm_state import arm_state, PlannedReference, Planner, SyncRules
 from frogleg_ros.messages import arrays_to_trajectory, REFERENCE_JOINTS
-from frogleg_ros.parameters import BUSY_POLICIES, TRAJECTORY_GENERATOR
+from frogleg_ros.model import FrogLegModel
+from frogleg_ros.parameters import BASE_FRAME, BUSY_POLICIES, SYNC_RULES, TRAJECTORY_GENERATOR
 from frogleg_ros.reference import goal_to_polar, plan_goal, reference_points
 from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare_robot_description,
                                   declare_table, Diagnostics, run)
@@ -49,14 +62,18 @@ __all__ = ['TrajectoryGenerator', 'main']
 #: The parameters that set the motion limits (Eq. 11 for r), validated together.
 _LIMITS = ('max_velocity', 'max_acceleration', 'max_jerk', 'max_angular_velocity',
            'max_angular_acceleration', 'max_angular_jerk')
+#: How often waiting goals are looked at again [s].
+_WAIT_PERIOD = 0.02
 
 
 class TrajectoryGenerator(ConfiguredNode):
-    """Plans each goal from where the last reference ends and publishes its moves.
+    """Plans each goal from where the arm is (or where the pending references end) and
+    publishes its moves.
 
     Parameters (:data:`frogleg_ros.parameters.TRAJECTORY_GENERATOR`): the limits in
-    ``_LIMITS``, ``settle_time``, ``start_delay`` and ``busy_policy`` (all changeable at run
-    time, validated), ``initial_r``, ``initial_theta`` (read-only) and the shared ``robot.*``.
+    ``_LIMITS``, ``settle_time``, ``start_delay``, ``busy_policy`` and ``state_wait``
+    (changeable at run time, validated); ``base_frame`` and the arm-state rules
+    (:data:`~frogleg_ros.parameters.SYNC_RULES`, read-only) and the shared ``robot.*``.
     Keyword arguments go to :class:`rclpy.node.Node`.
     """
 
@@ -66,16 +83,43 @@ class TrajectoryGenerator(ConfiguredNode):
     def _setup(self) -> None:
         self._description = d = declare_robot_description(self)
         values = declare_table(self, TRAJECTORY_GENERATOR, d)
-        r0, theta0 = values['initial_r'], values['initial_theta']
+        self.base_frame = values['base_frame']
+        if not self.base_frame:
+            raise ValueError("base_frame is empty; set it to the robot's base frame, e.g. "
+                             f'{BASE_FRAME}')
+        rules = SyncRules(**{name: values[name] for name in SYNC_RULES})
         self._choices = ChoiceValidator({'busy_policy': BUSY_POLICIES})
         self.add_on_set_parameters_callback(self._validate)
-        #: (r [m], theta [rad]) where the last reference ends, and when (node clock).
-        self.end_state = (float(r0), float(theta0))
-        self.end_time: Time | None = None
+        self.planner = Planner(FrogLegModel(d), rules)
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        #: goals waiting for a usable arm state: (r, theta, x, y, deadline on the steady clock)
+        self._waiting: list[tuple[float, float, float, float, int]] = []
         self._diagnostics = Diagnostics(self)
         self.reference_pub = self.create_publisher(JointTrajectory, 'reference',
                                                    QoSProfile(depth=10))
         self.create_subscription(PoseStamped, 'goal', self._on_goal, QoSProfile(depth=10))
+        self.create_subscription(JointState, 'joint_states', self._on_joint_states,
+                                 QoSProfile(depth=10))
+        self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics,
+                                 QoSProfile(depth=100))
+        self.create_timer(_WAIT_PERIOD, self._serve_waiting, clock=self._steady)
+        ns = self.get_namespace()
+        self._peers = ns if ns != '/' else ''
+        self._bad_state: str | None = None
+        self._wait_reason: str | None = None
+
+    @property
+    def end_state(self) -> tuple[float, float] | None:
+        """(r [m], theta [rad]) where the last reference ends (or the arm was, at the last
+        re-sync); None before the first goal."""
+        return self.planner.end_state
+
+    @property
+    def end_time(self) -> Time | None:
+        """When the last pending reference ends (node clock), or None."""
+        end = self.planner.end_ns
+        return None if end is None else Time(nanoseconds=end,
+                                             clock_type=self.get_clock().clock_type)
 
     def _limits(self, values: dict[str, float]) -> tuple[MotionLimits, MotionLimits]:
         return (MotionLimits(values['max_velocity'], values['max_acceleration'],
@@ -95,50 +139,128 @@ class TrajectoryGenerator(ConfiguredNode):
             return SetParametersResult(successful=False, reason=str(exc))
         return SetParametersResult(successful=True)
 
+    # -- inputs ------------------------------------------------------------------------------
+
+    def _on_joint_states(self, msg: JointState) -> None:
+        try:
+            state = arm_state(msg.name, msg.position, msg.velocity,
+                              diag.stamp_ns(msg.header.stamp), self._steady.now().nanoseconds)
+        except ValueError as exc:
+            if str(exc) != self._bad_state:   # once per kind of bad message, not at 1 kHz
+                self._bad_state = str(exc)
+                self.get_logger().warning(f'joint_states not used: {exc}')
+            return
+        self.planner.observe(state)
+        if self._waiting:
+            self._serve_waiting()
+
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            if status.level != DiagnosticStatus.ERROR \
+                    or status.name.rpartition('/')[0] != self._peers:
+                continue   # only refusals by the nodes of this namespace
+            values = {kv.key: kv.value for kv in status.values}
+            for key in (diag.REFERENCE_STAMP, diag.COMMAND_STAMP):
+                try:
+                    stamp = diag.parse_stamp(values[key])
+                except (KeyError, ValueError):
+                    continue
+                dropped = self.planner.refused(stamp)
+                if dropped:
+                    self._resync(f'{dropped} ({status.name}: {status.message})')
+                break
+
     def _on_goal(self, msg: PoseStamped) -> None:
         x, y = msg.pose.position.x, msg.pose.position.y
-        if msg.header.frame_id not in ('', 'frogleg_base'):
-            self.get_logger().warning(f'goal frame_id {msg.header.frame_id!r} is read as '
-                                      'frogleg_base')
+        frame = msg.header.frame_id
+        if frame not in ('', self.base_frame):
+            self._diagnostics.refuse('goal', f'its frame_id {frame!r} is not the base frame '
+                                     f'{self.base_frame!r}; send the goal in {self.base_frame} '
+                                     '(or with an empty frame_id), transformed there by the '
+                                     'sender', x=x, y=y, frame_id=frame)
+            return
         try:
             goal = goal_to_polar(x, y, self._description)
         except ValueError as exc:
             self._diagnostics.refuse('goal', str(exc), x=x, y=y)
             return
-        now = self.get_clock().now()
-        busy = self.end_time is not None and now < self.end_time
-        if busy and self.get_parameter('busy_policy').value == 'refuse':
-            left = (self.end_time - now).nanoseconds * 1e-9
+        deadline = self._steady.now().nanoseconds + round(
+            self.get_parameter('state_wait').value * 1e9)
+        self._waiting.append((*goal, x, y, deadline))
+        self._serve_waiting()
+
+    # -- planning ----------------------------------------------------------------------------
+
+    def _serve_waiting(self) -> None:
+        """Plan the waiting goals, in order, while the arm state allows; refuse the first
+        one whose wait ran out."""
+        while self._waiting:
+            r, theta, x, y, deadline = self._waiting[0]
+            now = self.get_clock().now()
+            jumped = self.planner.observe_time(now.nanoseconds)
+            if jumped:
+                self._resync(jumped)
+            decision = self.planner.decide(now.nanoseconds, self._steady.now().nanoseconds)
+            if decision.resync:
+                self._resync(decision.resync)
+            if decision.start is None:
+                if self._steady.now().nanoseconds < deadline:
+                    if decision.reason != self._wait_reason:   # once, not every 20 ms
+                        self._wait_reason = decision.reason
+                        self.get_logger().info(f'goal r={r:.4f} m, theta={theta:.4f} rad '
+                                               f'waits: {decision.reason}')
+                    return
+                self._waiting.pop(0)
+                self._wait_reason = None
+                wait = self.get_parameter('state_wait').value
+                self._diagnostics.refuse('goal', f'{decision.reason} (waited {wait:g} s, '
+                                         'state_wait)', x=x, y=y)
+                continue
+            self._waiting.pop(0)
+            self._wait_reason = None
+            self._plan((r, theta), decision.start, decision.not_before_ns, now, x, y)
+
+    def _resync(self, text: str) -> None:
+        self.get_logger().warning(text)
+        self._diagnostics.report(DiagnosticStatus.WARN, f're-synchronised: {text}')
+
+    def _plan(self, goal: tuple[float, float], origin: tuple[float, float],
+              not_before_ns: int | None, now: Time, x: float, y: float) -> None:
+        if not_before_ns is not None and self.get_parameter('busy_policy').value == 'refuse':
+            left = (not_before_ns - now.nanoseconds) * 1e-9
             self._diagnostics.refuse('goal', f'the arm is still executing a reference for '
                                      f'{left:.3f} s (busy_policy refuse)', x=x, y=y)
             return
         values = {name: self.get_parameter(name).value for name in _LIMITS}
         try:
-            moves = plan_goal(self.end_state, goal, *self._limits(values))
+            moves = plan_goal(origin, goal, *self._limits(values))
         except (ValueError, RuntimeError) as exc:
             self._diagnostics.refuse('goal', str(exc), x=x, y=y)
             return
         if not moves:
             self.get_logger().info(f'goal r={goal[0]:.4f} m, theta={goal[1]:.4f} rad is where '
-                                   'the last reference ends: nothing to do')
+                                   'the arm is (or the last reference ends): nothing to do')
             return
-        start = now + Duration(nanoseconds=round(
-            self.get_parameter('start_delay').value * 1e9))
-        if self.end_time is not None and self.end_time > start:
-            start = self.end_time
+        start_ns = now.nanoseconds + round(self.get_parameter('start_delay').value * 1e9)
+        if not_before_ns is not None and not_before_ns > start_ns:
+            start_ns = not_before_ns
         settle = self.get_parameter('settle_time').value
         for move in moves:
             points = reference_points(move, settle)
-            ref = arrays_to_trajectory(0.0, REFERENCE_JOINTS, *points)
+            ref = arrays_to_trajectory(0.0, REFERENCE_JOINTS, *points,
+                                       frame_id=self.base_frame)
+            start = Time(nanoseconds=start_ns, clock_type=now.clock_type)
             ref.header.stamp = start.to_msg()    # exact ns; float seconds would round
+            end = start + Duration.from_msg(ref.points[-1].time_from_start)
+            motion_end = start + Duration.from_msg(ref.points[-2].time_from_start)
+            self.planner.published(PlannedReference(start_ns, motion_end.nanoseconds,
+                                                    end.nanoseconds, move.start, move.end))
             self.reference_pub.publish(ref)
             self.get_logger().info(
                 f'reference {move.joint} {move.profile.start:.4f} -> {move.profile.goal:.4f} '
                 f'in {move.profile.duration:.3f} s (+{settle:g} s settle), '
-                f'{len(ref.points)} points, starts at {start.nanoseconds * 1e-9:.3f} s')
-            start = start + Duration.from_msg(ref.points[-1].time_from_start)
-            self.end_state = move.end
-        self.end_time = start
+                f'{len(ref.points)} points, starts at {start_ns * 1e-9:.3f} s')
+            start_ns = end.nanoseconds
 
 
 def main(args: list[str] | None = None) -> None:

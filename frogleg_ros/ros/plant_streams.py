@@ -31,6 +31,7 @@ from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import Imu, JointState
 
+from frogleg_ros.parameters import BASE_FRAME
 from frogleg_ros.wire import RawLayout
 
 __all__ = ['BASE_FRAME', 'BLADE_FRAME', 'JOINT_NAMES', 'SENSOR_DEPTH', 'SensorStreams',
@@ -39,7 +40,6 @@ __all__ = ['BASE_FRAME', 'BLADE_FRAME', 'JOINT_NAMES', 'SENSOR_DEPTH', 'SensorSt
 _NS = 1_000_000_000
 #: joint_states names: the commanded motor angles, then the outer magnet retainers.
 JOINT_NAMES = ['motor_1', 'motor_2', 'retainer_1', 'retainer_2']
-BASE_FRAME = 'frogleg_base'
 BLADE_FRAME = 'blade'
 #: Sensor topics and /clock keep this many messages (doc/interfaces.md: 1000 at 1 kHz).
 SENSOR_DEPTH = 1000
@@ -51,9 +51,11 @@ class SensorStreams:
     :param node: the plant node, which owns the publishers.
     :param accel_noise: the IMU noise std [m/s^2], for its covariance.
     :param with_clock: also publish each sample's time on ``/clock`` (fast mode), first.
+    :param base_frame: blade_pose's frame_id.
     """
 
-    def __init__(self, node: Node, accel_noise: float, with_clock: bool) -> None:
+    def __init__(self, node: Node, accel_noise: float, with_clock: bool,
+                 base_frame: str = BASE_FRAME) -> None:
         qos = QoSProfile(depth=SENSOR_DEPTH)
         self._pub_js = node.create_publisher(JointState, 'joint_states', qos)
         self._pub_pose = node.create_publisher(PoseStamped, 'blade_pose', qos)
@@ -68,7 +70,7 @@ class SensorStreams:
         self._js = RawLayout(js, {**stamp, 'position': ('position', '<f8', 4),
                                   'velocity': ('velocity', '<f8', 4)})
         pose = PoseStamped()
-        pose.header.frame_id = BASE_FRAME
+        pose.header.frame_id = base_frame
         pose.pose.orientation.w = 1.0
         self._pose = RawLayout(pose, {**stamp, 'x': ('pose.position.x', '<f8', 1),
                                       'y': ('pose.position.y', '<f8', 1),

@@ -1,0 +1,366 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Where a goal is planned from: the arm's measured state against the generator's plan.
+
+Pure numpy (no rclpy); the ``trajectory_generator`` node feeds it ``joint_states`` and asks
+:meth:`Planner.decide` where the next goal starts. The rules:
+
+* **Measured state.** ``joint_states`` ``motor_1``, ``motor_2`` give the blade by Eq. 3,
+  phi = (motor_1 - motor_2)/2, theta = (motor_1 + motor_2)/2, and r = r(phi) from the model's
+  kinematics (:meth:`frogleg_ros.model.FrogLegModel.radial_position`).
+* **Rest.** The arm is at rest when both motor speeds have stayed below ``rest_velocity``
+  over the last ``rest_time`` of samples (or since the first sample, so a freshly started
+  plant at rest counts at once). The state is usable while its last sample arrived less than
+  ``state_timeout`` ago (steady clock); older, the arm's driver is taken as gone.
+* **The plan.** Every published reference is remembered (its stamp, motion end, end, start
+  and end poses) until it ends. While one is pending a goal is queued after the last one,
+  planned from where it ends, unless the measured state shows the plan is wrong:
+  - the arm has been at rest for ``lost_after`` while a reference should be moving: that
+    reference (and every later one, planned from its end) was not executed: lost, refused
+    or sent to a plant that restarted;
+  - the arm is at rest elsewhere than the plan says it waits (before a reference starts, or
+    in its settle tail), by more than ``position_tolerance`` in r or ``angle_tolerance`` in
+    theta.
+  Then the plan is dropped and the goal planned from the measured state: a re-sync.
+* **At rest, nothing pending.** The goal is planned from the measured state; if that is more
+  than the tolerances from where the plan ended, it is a re-sync too (within them, from the
+  plan's end exactly, so that goals chain without rounding).
+* **No usable state, or the arm moving with nothing of ours pending** (another node commands
+  it, or the generator restarted mid-move): the goal waits (the node bounds the wait by
+  ``state_wait`` and then refuses it with the reason).
+* A refusal of one of our references (by the compensator) or of its command (by the plant),
+  named by its stamp on ``/diagnostics``, drops it and every later one from the plan
+  (:meth:`Planner.refused`); so does the clock going back (a fast-mode plant restarted,
+  :meth:`Planner.observe_time`).
+
+Times are integer nanoseconds: ROS times (stamps, the node clock) and, for staleness, a steady
+clock. SI units: m, rad, rad/s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+from typing import NamedTuple, Sequence
+
+import numpy as np
+
+from frogleg_ros.diagnostics import format_stamp
+from frogleg_ros.feedforward import blade_coordinates
+from frogleg_ros.model import FrogLegModel
+
+__all__ = ['ArmState', 'Decision', 'PlannedReference', 'Planner', 'RestDetector', 'SyncRules',
+           'arm_state', 'blade_pose', 'MOTOR_JOINTS']
+
+#: The joint_states entries the blade pose follows from (Eq. 3).
+MOTOR_JOINTS = ('motor_1', 'motor_2')
+_NS = 1_000_000_000
+
+
+@dataclass(frozen=True)
+class SyncRules:
+    """The thresholds of the rules above (the node's parameters of the same names).
+
+    :ivar rest_velocity: largest motor speed at rest [rad/s].
+    :ivar rest_time: how long the speeds must stay below it [s].
+    :ivar state_timeout: oldest usable joint_states [s, steady clock].
+    :ivar position_tolerance: largest |r measured - r planned| at rest that is not a
+        disagreement [m].
+    :ivar angle_tolerance: the same for theta [rad].
+    :ivar lost_after: at rest this long while a reference should be moving: it was not
+        executed [s].
+    """
+
+    rest_velocity: float = 1e-3
+    rest_time: float = 0.05
+    state_timeout: float = 0.5
+    position_tolerance: float = 1e-5
+    angle_tolerance: float = 2e-5
+    lost_after: float = 0.2
+
+    def __post_init__(self) -> None:
+        for name in ('rest_velocity', 'rest_time', 'state_timeout', 'position_tolerance',
+                     'angle_tolerance', 'lost_after'):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f'{name} = {value!r} must be finite and > 0')
+
+
+class ArmState(NamedTuple):
+    """One joint_states sample: the motor angles and speed.
+
+    :ivar stamp_ns: its header.stamp [ns, ROS time]; :ivar received_ns: when it arrived
+        [ns, steady clock].
+    :ivar motors: (motor_1, motor_2) [rad]; :ivar speed: largest |motor velocity| [rad/s]
+        (inf if the message has no velocities).
+    """
+
+    stamp_ns: int
+    received_ns: int
+    motors: tuple[float, float]
+    speed: float
+
+
+def arm_state(names: Sequence[str], positions: Sequence[float], velocities: Sequence[float],
+              stamp_ns: int, received_ns: int) -> ArmState:
+    """The motor angles and speed of one joint_states message.
+
+    :param names, positions, velocities: the message's fields (velocities may be empty: the
+        speed is then unknown and the arm never counts as at rest).
+    :raises ValueError: if ``motor_1`` or ``motor_2`` is missing or not finite.
+    """
+    names = list(names)
+    try:
+        idx = [names.index(j) for j in MOTOR_JOINTS]
+    except ValueError:
+        raise ValueError(f'joint_states has names {names}; it needs {list(MOTOR_JOINTS)}') \
+            from None
+    if len(positions) != len(names):
+        raise ValueError(f'joint_states has {len(positions)} positions for {len(names)} names')
+    q = (float(positions[idx[0]]), float(positions[idx[1]]))
+    if not (math.isfinite(q[0]) and math.isfinite(q[1])):
+        raise ValueError(f'joint_states motor angles {list(q)} are not finite')
+    speed = math.inf
+    if len(velocities) == len(names):
+        speed = max(abs(float(velocities[idx[0]])), abs(float(velocities[idx[1]])))
+        if not math.isfinite(speed):
+            speed = math.inf
+    return ArmState(int(stamp_ns), int(received_ns), q, speed)
+
+
+def blade_pose(model: FrogLegModel, motors: tuple[float, float]) -> tuple[float, float]:
+    """(r [m], theta [rad]) of the blade for these motor angles: Eq. 3 and r(phi).
+
+    :raises ValueError: if the angles put the blade beyond the arm's reach.
+    """
+    phi, theta = blade_coordinates(np.asarray(motors, dtype=float))
+    with np.errstate(invalid='ignore'):
+        r = float(model.radial_position(float(phi)))
+    if not math.isfinite(r):
+        raise ValueError(f'motor angles {list(motors)} put the blade beyond the arm\'s reach')
+    return r, float(theta)
+
+
+class RestDetector:
+    """Whether the motors have stayed below ``rest_velocity`` over the last ``rest_time``.
+
+    Feed every sample to :meth:`update`; a sample older than the last one (the arm's clock
+    went back: its driver restarted) starts over.
+    """
+
+    def __init__(self, rules: SyncRules) -> None:
+        self.rules = rules
+        self._rest_time_ns = int(round(rules.rest_time * _NS))
+        self.latest: ArmState | None = None
+        self._first_ns: int | None = None
+        #: stamp of the first sample of the current run below rest_velocity, or None
+        self.rest_since_ns: int | None = None
+
+    def update(self, state: ArmState) -> None:
+        """Take one sample (in stamp order)."""
+        if self.latest is not None and state.stamp_ns < self.latest.stamp_ns:
+            self._first_ns = None
+        if self._first_ns is None:
+            self._first_ns = state.stamp_ns
+            self.rest_since_ns = None
+        if state.speed < self.rules.rest_velocity:
+            if self.rest_since_ns is None:
+                self.rest_since_ns = state.stamp_ns
+        else:
+            self.rest_since_ns = None
+        self.latest = state
+
+    @property
+    def at_rest(self) -> bool:
+        """Below rest_velocity for rest_time (or since the first sample)."""
+        if self.latest is None or self.rest_since_ns is None:
+            return False
+        return (self.rest_since_ns == self._first_ns
+                or self.latest.stamp_ns - self.rest_since_ns >= self._rest_time_ns)
+
+    def rest_for_ns(self) -> int:
+        """How long the arm has been at rest by its stamps [ns] (0: moving)."""
+        if self.latest is None or self.rest_since_ns is None:
+            return 0
+        return self.latest.stamp_ns - self.rest_since_ns
+
+
+class PlannedReference(NamedTuple):
+    """A published reference as the plan remembers it (ROS times, integer ns).
+
+    :ivar stamp_ns: its header.stamp (when it starts); :ivar motion_end_ns: when it reaches
+        the goal; :ivar end_ns: the end of its settle tail.
+    :ivar start, end: (r [m], theta [rad]) where it starts and ends.
+    """
+
+    stamp_ns: int
+    motion_end_ns: int
+    end_ns: int
+    start: tuple[float, float]
+    end: tuple[float, float]
+
+
+class Decision(NamedTuple):
+    """Where the next goal starts.
+
+    :ivar start: (r [m], theta [rad]) to plan from; None: wait (see ``reason``).
+    :ivar not_before_ns: the earliest start (the end of the last pending reference) or None.
+    :ivar resync: why the plan was dropped (a WARN to log and publish), or None.
+    :ivar reason: why the goal waits (``start`` is None).
+    """
+
+    start: tuple[float, float] | None
+    not_before_ns: int | None = None
+    resync: str | None = None
+    reason: str | None = None
+
+
+class Planner:
+    """The generator's plan (references published and not yet ended) and the rules that check
+    it against the measured state.
+
+    :param model: the arm's kinematics; :param rules: thresholds; :param initial: where the
+        plan starts, or None (unknown: the first goal is planned from the measured state).
+    """
+
+    def __init__(self, model: FrogLegModel, rules: SyncRules,
+                 initial: tuple[float, float] | None = None) -> None:
+        self.model = model
+        self.rules = rules
+        self.rest = RestDetector(rules)
+        self.references: list[PlannedReference] = []
+        #: (r, theta) where the last reference ends (or ``initial``); None: unknown
+        self.end_state = initial
+        #: when the last reference ends [ns] or None
+        self.end_ns: int | None = None
+        self._last_now_ns: int | None = None
+
+    # -- inputs ------------------------------------------------------------------------------
+
+    def observe(self, state: ArmState) -> None:
+        """A joint_states sample (:func:`arm_state`)."""
+        self.rest.update(state)
+
+    def observe_time(self, now_ns: int) -> str | None:
+        """The node clock; if it went back (a fast-mode plant restarted its simulated time),
+        the plan is dropped: returns why, else None."""
+        last, self._last_now_ns = self._last_now_ns, now_ns
+        if last is None or now_ns >= last:
+            return None
+        dropped = len(self.references)
+        self._drop(0)
+        self.end_ns = None
+        return (f'the clock went back {(last - now_ns) / _NS:.3f} s (the time source '
+                f'restarted?): dropped the plan ({dropped} references)')
+
+    def published(self, ref: PlannedReference) -> None:
+        """A reference was published (chained after the last one)."""
+        self.references.append(ref)
+        self.end_state = ref.end
+        self.end_ns = ref.end_ns
+
+    def refused(self, stamp_ns: int) -> str | None:
+        """A reference of ours (or its command) was refused downstream: drop it and every
+        later one. Returns what was dropped, or None if the stamp is none of ours."""
+        for i, ref in enumerate(self.references):
+            if ref.stamp_ns == stamp_ns:
+                n = len(self.references) - i
+                self._drop(i)
+                return (f'the reference stamped {format_stamp(stamp_ns)} s was refused '
+                        f'downstream: dropped it and the {n - 1} after it from the plan')
+        return None
+
+    def _drop(self, i: int) -> None:
+        """Forget references i.. (not executed); the plan then ends where reference i starts."""
+        if i < len(self.references):
+            self.end_state = self.references[i].start
+            self.end_ns = self.references[i - 1].end_ns if i else None
+            del self.references[i:]
+
+    # -- the decision ------------------------------------------------------------------------
+
+    def decide(self, now_ns: int, steady_now_ns: int) -> Decision:
+        """Where a goal arriving now starts (see the module's rules).
+
+        :param now_ns: the node's ROS time; :param steady_now_ns: the steady clock.
+        """
+        rules = self.rules
+        state = self.rest.latest
+        if state is None:
+            return Decision(None, reason='no joint_states from the arm yet: is the plant (or '
+                            'the robot driver) running under this namespace?')
+        age = (steady_now_ns - state.received_ns) / _NS
+        if age > rules.state_timeout:
+            return Decision(None, reason=f'the last joint_states arrived {age:.2f} s ago (more '
+                            f'than state_timeout {rules.state_timeout:g} s): is the plant (or '
+                            'the robot driver) running?')
+        try:
+            measured = blade_pose(self.model, state.motors)
+        except ValueError as exc:
+            return Decision(None, reason=f'joint_states: {exc}')
+        self.references = [r for r in self.references if r.end_ns > now_ns]
+        resync = None
+        if self.references:
+            resync = self._check_pending(now_ns, measured)
+            if self.references:
+                return Decision(self.end_state, self.end_ns)
+        if not self.rest.at_rest:
+            return Decision(None, reason=f'the arm is moving (motor speed {state.speed:.3g} '
+                            'rad/s) and no reference of this trajectory_generator is '
+                            'executing: waiting for it to come to rest')
+        if resync is None and self.end_state is not None \
+                and not self._agrees(measured, self.end_state):
+            resync = (f'the arm is at rest {self._gap(measured, self.end_state)} from where '
+                      'the last reference ends')
+        if resync is None and self.end_state is not None:
+            return Decision(self.end_state)
+        self.end_state, self.end_ns = measured, None
+        if resync is not None:
+            resync = (f'{resync}: a reference or command was lost or refused, or a node '
+                      f'restarted; re-synchronised to the measured r = {measured[0]:.6f} m, '
+                      f'theta = {measured[1]:.6f} rad')
+        return Decision(measured, resync=resync)
+
+    def _check_pending(self, now_ns: int, measured: tuple[float, float]) -> str | None:
+        """Drop the pending references the measured state shows were not executed."""
+        if not self.rest.at_rest:
+            return None
+        lost_ns = int(round(self.rules.lost_after * _NS))
+        first = self.references[0]
+        if now_ns < first.stamp_ns:
+            expected, what = first.start, 'the next reference starts'
+        elif now_ns < first.motion_end_ns:
+            if now_ns - first.stamp_ns >= lost_ns and self.rest.rest_for_ns() >= lost_ns:
+                self._drop(0)
+                return (f'the arm has been at rest for {self.rules.lost_after:g} s while the '
+                        f'reference stamped {format_stamp(first.stamp_ns)} s should be moving it')
+            return None
+        else:
+            expected, what = first.end, 'the executing reference ends'
+        if self._agrees(measured, expected):
+            return None
+        gap = self._gap(measured, expected)
+        self._drop(0)
+        return f'the arm is at rest {gap} from where {what}'
+
+    def _agrees(self, a: tuple[float, float], b: tuple[float, float]) -> bool:
+        return (abs(a[0] - b[0]) <= self.rules.position_tolerance
+                and abs(a[1] - b[1]) <= self.rules.angle_tolerance)
+
+    @staticmethod
+    def _gap(a: tuple[float, float], b: tuple[float, float]) -> str:
+        return (f'{(a[0] - b[0]) * 1e3:+.3f} mm in r and {a[1] - b[1]:+.5f} rad in theta '
+                f'(at r = {a[0]:.6f} m, theta = {a[1]:.6f} rad, planned r = {b[0]:.6f} m, '
+                f'theta = {b[1]:.6f} rad)')

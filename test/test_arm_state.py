@@ -1,0 +1,240 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The rules of frogleg_ros.arm_state: measured pose, rest, plan against the arm, re-sync."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from frogleg_ros.arm_state import (arm_state, blade_pose, PlannedReference, Planner,
+                                   RestDetector, SyncRules)
+from frogleg_ros.feedforward import motor_angles
+from frogleg_ros.model import FrogLegModel
+
+MODEL = FrogLegModel()
+MS = 1_000_000
+S = 1_000_000_000
+NAMES = ['motor_1', 'motor_2', 'retainer_1', 'retainer_2']
+
+
+def motors(r: float, theta: float = 0.0) -> list[float]:
+    q = motor_angles(MODEL.half_angle(r), theta)
+    return [float(q[0]), float(q[1])]
+
+
+def sample(r, theta=0.0, t_ns=0, speed=0.0, received_ns=None):
+    q = motors(r, theta)
+    return arm_state(NAMES, q + q, [speed, -speed, 0.0, 0.0], t_ns,
+                     t_ns if received_ns is None else received_ns)
+
+
+def feed(planner: Planner, r, theta=0.0, t0=0, t1=100 * MS, speed=0.0, step=10 * MS):
+    """Samples every ``step`` from t0 to t1 (stamps = arrival times)."""
+    for t in range(t0, t1 + 1, step):
+        planner.observe(sample(r, theta, t, speed))
+
+
+def ref(start_ns, r0, r1, motion=1 * S, settle=S // 2, theta=0.0):
+    return PlannedReference(start_ns, start_ns + motion, start_ns + motion + settle,
+                            (r0, theta), (r1, theta))
+
+
+# ---------------------------------------------------------------------- the measured pose
+@pytest.mark.parametrize('r, theta', [(0.22, 0.0), (0.4, 1.2), (0.58, -2.5)])
+def test_blade_pose_is_eq3_and_the_kinematics(r, theta):
+    state = sample(r, theta)
+    got = blade_pose(MODEL, state.motors)
+    np.testing.assert_allclose(got, (r, theta), rtol=0, atol=1e-12)
+
+
+def test_arm_state_reads_the_motors_by_name_in_any_order():
+    q = motors(0.3, 0.2)
+    state = arm_state(['retainer_1', 'motor_2', 'motor_1'], [9.0, q[1], q[0]],
+                      [0.0, -0.004, 0.003], 5, 7)
+    assert state.motors == (q[0], q[1]) and state.speed == 0.004
+    assert (state.stamp_ns, state.received_ns) == (5, 7)
+
+
+@pytest.mark.parametrize('names, positions, velocities, reason', [
+    (['motor_1'], [0.1], [], r"needs \['motor_1', 'motor_2'\]"),
+    (['motor_1', 'motor_2'], [0.1], [], '1 positions for 2 names'),
+    (['motor_1', 'motor_2'], [math.nan, 0.1], [], 'not finite'),
+])
+def test_arm_state_refuses_what_names_no_motor_angles(names, positions, velocities, reason):
+    with pytest.raises(ValueError, match=reason):
+        arm_state(names, positions, velocities, 0, 0)
+
+
+def test_without_velocities_the_speed_is_unknown_and_never_at_rest():
+    state = arm_state(['motor_1', 'motor_2'], motors(0.3), [], 0, 0)
+    assert state.speed == math.inf
+    rest = RestDetector(SyncRules())
+    rest.update(state)
+    assert not rest.at_rest
+
+
+def test_blade_pose_beyond_reach_is_an_error():
+    with pytest.raises(ValueError, match="beyond the arm's reach"):
+        blade_pose(MODEL, (-1.5708, 1.5708))   # phi = -pi/2: no linkage
+
+
+# ---------------------------------------------------------------------- rest
+def test_rest_needs_rest_time_below_rest_velocity_or_since_the_first_sample():
+    rules = SyncRules(rest_velocity=1e-3, rest_time=0.05)
+    rest = RestDetector(rules)
+    rest.update(sample(0.3, t_ns=0))
+    assert rest.at_rest                        # a plant that starts at rest counts at once
+    rest.update(sample(0.3, t_ns=10 * MS, speed=0.01))
+    assert not rest.at_rest
+    for t in (20, 40, 59):
+        rest.update(sample(0.3, t_ns=t * MS, speed=5e-4))
+        assert not rest.at_rest, t
+    rest.update(sample(0.3, t_ns=70 * MS))
+    assert rest.at_rest and rest.rest_for_ns() == 50 * MS
+
+
+def test_rest_starts_over_when_the_arm_clock_goes_back():
+    rest = RestDetector(SyncRules())
+    rest.update(sample(0.3, t_ns=100 * S, speed=0.1))
+    assert not rest.at_rest
+    rest.update(sample(0.22, t_ns=1 * MS))     # a restarted fast-mode plant
+    assert rest.at_rest
+
+
+@pytest.mark.parametrize('field', ['rest_velocity', 'rest_time', 'state_timeout',
+                                   'position_tolerance', 'angle_tolerance', 'lost_after'])
+@pytest.mark.parametrize('value', [0.0, -1.0, math.nan, math.inf])
+def test_rules_must_be_finite_and_positive(field, value):
+    with pytest.raises(ValueError, match=field):
+        SyncRules(**{field: value})
+
+
+# ---------------------------------------------------------------------- the decision
+def test_no_state_or_a_stale_one_makes_a_goal_wait():
+    planner = Planner(MODEL, SyncRules(state_timeout=0.5))
+    d = planner.decide(0, 0)
+    assert d.start is None and 'no joint_states' in d.reason
+    feed(planner, 0.3)
+    assert planner.decide(100 * MS, 600 * MS).start is not None
+    d = planner.decide(100 * MS, 601 * MS)
+    assert d.start is None and 'arrived 0.50 s ago' in d.reason
+
+
+def test_at_rest_with_no_plan_the_goal_starts_where_the_arm_is():
+    planner = Planner(MODEL, SyncRules())
+    feed(planner, 0.41, 0.3)
+    d = planner.decide(100 * MS, 100 * MS)
+    np.testing.assert_allclose(d.start, (0.41, 0.3), atol=1e-12)
+    assert d.resync is None and d.not_before_ns is None
+
+
+def test_moving_with_nothing_of_ours_pending_waits():
+    planner = Planner(MODEL, SyncRules())
+    feed(planner, 0.41, speed=0.2)
+    d = planner.decide(100 * MS, 100 * MS)
+    assert d.start is None and 'the arm is moving' in d.reason
+
+
+def test_a_plan_that_agrees_within_tolerance_is_kept_exactly():
+    planner = Planner(MODEL, SyncRules(position_tolerance=1e-5))
+    planner.published(ref(0, 0.22, 0.40))
+    feed(planner, 0.40 + 9e-6, t0=2 * S, t1=2 * S + 100 * MS)
+    d = planner.decide(2 * S + 100 * MS, 2 * S + 100 * MS)
+    assert d.start == (0.40, 0.0) and d.resync is None      # the plan's end, not rounded
+
+
+def test_at_rest_elsewhere_after_the_plan_ended_is_a_resync():
+    planner = Planner(MODEL, SyncRules(position_tolerance=1e-5))
+    planner.published(ref(0, 0.22, 0.40))
+    feed(planner, 0.40 + 11e-6, t0=2 * S, t1=2 * S + 100 * MS)
+    d = planner.decide(2 * S + 100 * MS, 2 * S + 100 * MS)
+    np.testing.assert_allclose(d.start, (0.40 + 11e-6, 0.0), atol=1e-12)
+    assert '+0.011 mm in r' in d.resync and 're-synchronised' in d.resync
+    # the plan now follows the arm: the next decision agrees with it
+    assert planner.decide(2 * S + 100 * MS, 2 * S + 100 * MS).resync is None
+
+
+def test_a_goal_while_a_reference_moves_the_arm_is_queued_after_it():
+    planner = Planner(MODEL, SyncRules())
+    planner.published(ref(0, 0.22, 0.40))
+    planner.published(ref(1500 * MS, 0.40, 0.30))
+    feed(planner, 0.33, t0=100 * MS, t1=400 * MS, speed=0.3)      # moving
+    d = planner.decide(400 * MS, 400 * MS)
+    assert d.start == (0.30, 0.0) and d.not_before_ns == 3 * S and d.resync is None
+
+
+def test_at_rest_where_the_next_reference_starts_is_queued_after_it():
+    planner = Planner(MODEL, SyncRules())
+    planner.published(ref(500 * MS, 0.22, 0.40))
+    feed(planner, 0.22, t1=300 * MS)
+    d = planner.decide(300 * MS, 300 * MS)
+    assert d.start == (0.40, 0.0) and d.not_before_ns == 2 * S
+
+
+def test_at_rest_elsewhere_than_the_next_reference_starts_drops_the_plan():
+    planner = Planner(MODEL, SyncRules())
+    planner.published(ref(500 * MS, 0.22, 0.40))
+    feed(planner, 0.30, t1=300 * MS)           # a plant restarted somewhere else
+    d = planner.decide(300 * MS, 300 * MS)
+    np.testing.assert_allclose(d.start, (0.30, 0.0), atol=1e-12)
+    assert 'from where the next reference starts' in d.resync and d.not_before_ns is None
+    assert planner.references == []
+
+
+def test_at_rest_for_lost_after_while_a_reference_should_move_it_drops_it_and_the_rest():
+    planner = Planner(MODEL, SyncRules(lost_after=0.2))
+    planner.published(ref(0, 0.22, 0.40))
+    planner.published(ref(1500 * MS, 0.40, 0.30))
+    feed(planner, 0.22, t1=190 * MS)
+    assert planner.decide(190 * MS, 190 * MS).not_before_ns == 3 * S    # not yet
+    feed(planner, 0.22, t0=200 * MS, t1=210 * MS)
+    d = planner.decide(210 * MS, 210 * MS)
+    assert 'should be moving it' in d.resync and planner.references == []
+    np.testing.assert_allclose(d.start, (0.22, 0.0), atol=1e-12)
+
+
+def test_at_rest_elsewhere_in_the_settle_tail_drops_the_plan():
+    planner = Planner(MODEL, SyncRules())
+    planner.published(ref(0, 0.22, 0.40))
+    feed(planner, 0.25, t0=1100 * MS, t1=1200 * MS)
+    d = planner.decide(1200 * MS, 1200 * MS)
+    assert 'from where the executing reference ends' in d.resync
+
+
+def test_a_refusal_drops_that_reference_and_the_later_ones():
+    planner = Planner(MODEL, SyncRules())
+    a, b, c = ref(0, 0.22, 0.40), ref(1500 * MS, 0.40, 0.30), ref(3 * S, 0.30, 0.5)
+    for r in (a, b, c):
+        planner.published(r)
+    assert planner.refused(12345) is None and len(planner.references) == 3
+    text = planner.refused(b.stamp_ns)
+    assert 'refused downstream' in text and 'the 1 after it' in text
+    assert planner.references == [a]
+    assert planner.end_state == (0.40, 0.0) and planner.end_ns == a.end_ns
+    assert planner.refused(a.stamp_ns) and planner.end_state == (0.22, 0.0)
+    assert planner.end_ns is None
+
+
+def test_the_clock_going_back_drops_the_plan():
+    planner = Planner(MODEL, SyncRules())
+    assert planner.observe_time(50 * S) is None
+    planner.published(ref(50 * S, 0.22, 0.40))
+    assert planner.observe_time(51 * S) is None
+    text = planner.observe_time(2 * S)
+    assert 'clock went back 49.000 s' in text and planner.references == []
+    assert planner.end_ns is None

@@ -1,0 +1,209 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""trajectory_generator plans from where the arm is, and refuses goals in other frames.
+
+In-process, with :class:`fake_arm.FakeArm` as the arm (it executes references exactly, or
+drops the ones it is told to, and publishes joint_states). Every wait is bounded on a
+condition.
+"""
+
+from __future__ import annotations
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from fake_arm import FakeArm
+import numpy as np
+import pytest
+from rclpy.parameter import Parameter
+from ros_testing import graph_namespace
+from test_trajectory_generator_node import arrays, end, Probe, stamp, start, TIMEOUT
+
+from frogleg_ros import diagnostics
+from frogleg_ros.nodes.trajectory_generator import TrajectoryGenerator
+
+
+@pytest.fixture
+def graph():
+    """A fresh context and executor; ``graph.add(node)`` spins it and destroys it after."""
+    with graph_namespace(TIMEOUT) as g:
+        yield g
+
+
+def warnings(probe: Probe) -> list[str]:
+    return [s.message for s in probe.statuses if s.level == DiagnosticStatus.WARN]
+
+
+def wait_for_end(graph, gen, probe) -> None:
+    """Until the node clock is past the last reference's end."""
+    last = end(probe.references[-1])
+    graph.spin_until(lambda: gen.get_clock().now().nanoseconds > last, 'the reference to end')
+
+
+# ---------------------------------------------------------------------- frames
+@pytest.mark.parametrize('frame', ['world', 'map'])
+def test_goal_in_another_frame_is_refused_and_publishes_no_reference(graph, frame):
+    gen, probe = start(graph)
+    probe.send(0.4, frame=frame)
+    probe.send(0.3, frame='')                  # empty: the base frame
+    graph.spin_until(lambda: probe.references and probe.errors(), 'a refusal and a reference')
+    (error,) = probe.errors()
+    assert f"frame_id '{frame}' is not the base frame 'frogleg_base'" in error
+    (ref,) = probe.references
+    np.testing.assert_allclose(arrays(ref).p[-1], [0.3, 0.0], atol=1e-12)   # the good one's
+    assert ref.header.frame_id == 'frogleg_base'
+
+
+def test_base_frame_parameter_names_the_frame_goals_must_be_in(graph):
+    gen, probe = start(graph, base_frame='robot1_base')
+    probe.send(0.4, frame='frogleg_base')
+    probe.send(0.3, frame='robot1_base')
+    graph.spin_until(lambda: probe.references and probe.errors(), 'a refusal and a reference')
+    assert "not the base frame 'robot1_base'" in probe.errors()[0]
+    assert probe.references[0].header.frame_id == 'robot1_base'
+    np.testing.assert_allclose(arrays(probe.references[0]).p[-1], [0.3, 0.0], atol=1e-12)
+
+
+# ---------------------------------------------------------------------- no arm state
+def test_goal_with_no_arm_state_waits_state_wait_and_is_refused(graph):
+    gen = graph.add(TrajectoryGenerator(context=graph.ctx, parameter_overrides=[
+        Parameter('state_wait', value=0.3)]))
+    probe = graph.add(Probe(context=graph.ctx))
+    graph.spin_until(lambda: probe.goal_pub.get_subscription_count() >= 1
+                     and gen.reference_pub.get_subscription_count() >= 1, 'the match')
+    probe.send(0.4)
+    graph.spin_until(lambda: probe.errors(), 'the refusal')
+    assert 'no joint_states from the arm yet' in probe.errors()[0]
+    assert 'waited 0.3 s' in probe.errors()[0]
+    assert not probe.references and gen.end_state is None
+
+
+def test_goal_before_the_first_arm_state_is_planned_when_it_arrives(graph):
+    gen = graph.add(TrajectoryGenerator(context=graph.ctx))
+    probe = graph.add(Probe(context=graph.ctx))
+    graph.spin_until(lambda: probe.goal_pub.get_subscription_count() >= 1
+                     and gen.reference_pub.get_subscription_count() >= 1, 'the match')
+    probe.send(0.4)
+    graph.add(FakeArm((0.3, 0.0), context=graph.ctx))
+    graph.spin_until(lambda: probe.references, 'the reference')
+    np.testing.assert_allclose(arrays(probe.references[0]).p[[0, -1], 0], [0.3, 0.4],
+                               atol=1e-12)
+    assert not probe.errors()
+
+
+def test_stale_arm_state_makes_a_goal_wait_then_be_refused(graph):
+    gen, probe = start(graph, state_wait=0.2, state_timeout=0.1)
+    graph.arm.publishing = False
+    t0 = gen.get_clock().now().nanoseconds
+    graph.spin_until(lambda: gen.get_clock().now().nanoseconds > t0 + 200_000_000,
+                     'joint_states to go stale')
+    probe.send(0.4)
+    graph.spin_until(lambda: probe.errors(), 'the refusal')
+    assert 'the last joint_states arrived' in probe.errors()[0]
+    assert not probe.references
+
+
+# ---------------------------------------------------------------------- plan from the arm
+def test_first_goal_is_planned_from_the_measured_pose(graph):
+    gen, probe = start(graph, pose=(0.45, -0.3))
+    probe.send(0.3 * np.cos(-0.3), 0.3 * np.sin(-0.3))
+    graph.spin_until(lambda: probe.references, 'the reference')
+    np.testing.assert_allclose(arrays(probe.references[0]).p[[0, -1], 0], [0.45, 0.3],
+                               atol=1e-12)
+    np.testing.assert_allclose(arrays(probe.references[0]).p[:, 1], -0.3, atol=1e-12)
+    assert not warnings(probe) and not probe.errors()
+
+
+def test_a_lost_reference_is_noticed_at_rest_and_the_next_goal_planned_from_the_arm(graph):
+    gen, probe = start(graph, settle_time=0.05, start_delay=0.0)
+    graph.arm.drop = 1                         # the compensator was down: never executed
+    probe.send(0.25)
+    graph.spin_until(lambda: probe.references, 'the lost reference')
+    wait_for_end(graph, gen, probe)
+    probe.send(0.30)
+    graph.spin_until(lambda: len(probe.references) == 2 and warnings(probe),
+                     'the next reference and the re-sync')
+    np.testing.assert_allclose(arrays(probe.references[1]).p[[0, -1], 0], [0.22, 0.30],
+                               atol=1e-12)
+    (warning,) = warnings(probe)
+    assert 're-synchronised' in warning and 'from where the last reference ends' in warning
+    # and it is executed: the arm ends at the goal, and the plan agrees with it again
+    graph.spin_until(lambda: graph.arm.executed, 'the arm to take it')
+    wait_for_end(graph, gen, probe)
+    probe.send(0.35)
+    graph.spin_until(lambda: len(probe.references) == 3, 'a third reference')
+    assert arrays(probe.references[2]).p[0, 0] == pytest.approx(0.30, abs=1e-12)
+    assert len(warnings(probe)) == 1
+
+
+def test_a_lost_reference_is_noticed_while_it_should_be_moving(graph):
+    gen, probe = start(graph, start_delay=0.0)
+    graph.arm.drop = 1
+    probe.send(0.58)                           # about 2 s of motion
+    graph.spin_until(lambda: probe.references, 'the lost reference')
+    t_lost = stamp(probe.references[0]) + 300_000_000
+    graph.spin_until(lambda: gen.get_clock().now().nanoseconds > t_lost, 'lost_after')
+    probe.send(0.30)
+    graph.spin_until(lambda: len(probe.references) == 2 and warnings(probe),
+                     'the next reference and the re-sync')
+    second = probe.references[1]
+    assert stamp(second) < end(probe.references[0])       # not queued after the lost one
+    np.testing.assert_allclose(arrays(second).p[[0, -1], 0], [0.22, 0.30], atol=1e-12)
+    assert 'should be moving it' in warnings(probe)[0]
+
+
+def test_a_goal_while_a_reference_runs_is_queued_from_its_end(graph):
+    gen, probe = start(graph, start_delay=0.0)
+    probe.send(0.40)
+    graph.spin_until(lambda: probe.references and graph.arm.executed, 'the first move')
+    t_mid = stamp(probe.references[0]) + 300_000_000
+    graph.spin_until(lambda: gen.get_clock().now().nanoseconds > t_mid, 'the move to run')
+    probe.send(0.30)
+    graph.spin_until(lambda: len(probe.references) == 2, 'the next reference')
+    first, second = probe.references
+    assert stamp(second) == end(first)
+    np.testing.assert_allclose(arrays(second).p[[0, -1], 0], [0.40, 0.30], atol=1e-12)
+    assert not warnings(probe)
+
+
+def publish_refusal(probe: Probe, name: str, key: str, stamp_ns: int) -> None:
+    msg = DiagnosticArray()
+    msg.status = [DiagnosticStatus(level=DiagnosticStatus.ERROR, name=name,
+                                   message='refused command: planned for an arm elsewhere',
+                                   values=[KeyValue(key=key,
+                                                    value=diagnostics.format_stamp(stamp_ns))])]
+    probe.diag_pub.publish(msg)
+
+
+@pytest.mark.parametrize('name, key', [
+    ('/plant', diagnostics.COMMAND_STAMP),
+    ('/compensator', diagnostics.REFERENCE_STAMP),
+])
+def test_a_refusal_downstream_drops_the_reference_from_the_plan(graph, name, key):
+    gen, probe = start(graph, start_delay=1.0)
+    probe.diag_pub = probe.create_publisher(DiagnosticArray, '/diagnostics', 10)
+    graph.spin_until(lambda: probe.diag_pub.get_subscription_count() >= 2, 'the match')
+    graph.arm.drop = 1
+    probe.send(0.40)
+    graph.spin_until(lambda: probe.references, 'the reference')
+    # another robot's refusal of the same stamp is not ours: only the second one counts
+    publish_refusal(probe, '/robot2' + name, key, stamp(probe.references[0]))
+    publish_refusal(probe, name, key, stamp(probe.references[0]))
+    graph.spin_until(lambda: warnings(probe), 'the re-sync')
+    (warning,) = warnings(probe)
+    assert 'was refused downstream' in warning and f'({name}: refused command' in warning
+    assert gen.end_state == pytest.approx((0.22, 0.0)) and gen.end_time is None
+    # the next goal is planned from where the arm is, at once
+    probe.send(0.30)
+    graph.spin_until(lambda: len(probe.references) == 2, 'the next reference')
+    np.testing.assert_allclose(arrays(probe.references[1]).p[0, 0], 0.22, atol=1e-12)
