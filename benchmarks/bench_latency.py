@@ -14,7 +14,8 @@
 
 """Goal to first command message, with the nodes in separate processes.
 
-Starts trajectory_generator and compensator (LTV FBS) as processes, then publishes goals
+Starts plant (realtime mode: trajectory_generator plans from its joint_states),
+trajectory_generator and compensator (LTV FBS) as processes, then publishes goals
 alternating between 220 and 580 mm (full-range moves, ~2,400 samples each) and times, on the
 wall clock, from publishing each goal to receiving the command it causes. Goals are sent
 with busy_policy queue; each waits for the previous command so the compensator is idle.
@@ -51,12 +52,13 @@ def main() -> None:
     from frogleg_ros.tools.run_suite import write_overrides
     import tempfile
     ov = write_overrides(Path(tempfile.mkdtemp()) / 'overrides.yaml',
-                         {'compensator': {'controller': opts.controller}})
+                         {'compensator': {'controller': opts.controller},
+                          'plant': {'mode': 'realtime'}})
     procs = [subprocess.Popen([sys.executable, '-m', f'frogleg_ros.nodes.{name}', '--ros-args',
                                '--params-file', cfg, '--params-file', str(ov),
                                '-r', f'__ns:={ns}'], env=env,
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-             for name in ('trajectory_generator', 'compensator')]
+             for name in ('plant', 'trajectory_generator', 'compensator')]
     import rclpy
     from geometry_msgs.msg import PoseStamped
     from rclpy.executors import SingleThreadedExecutor
