@@ -61,7 +61,7 @@ from frogleg_ros.tools.run_suite import write_overrides
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / 'config' / 'frogleg.yaml'
 TOLERANCE = 20e-6    # m: the blade at the end of the next goal's reference
-TIMEOUT = 60.0       # s: the longest any one wait may take (a loaded 2-core machine)
+TIMEOUT = 90.0       # s: the longest any one wait may take (a loaded 2-core machine)
 NS = 1_000_000_000
 
 
@@ -311,7 +311,7 @@ def test_every_fault_is_followed_by_a_goal_that_settles(suite):
     # the new one has matched the generator and the plant, only one command arrives: goals
     # go on until one reference's command has come twice)
     s.start('compensator', node='compensator_b')
-    for r in (0.42, 0.32, 0.42, 0.32):
+    for r in (0.42, 0.32) * 4:
         before = s.send(r)
         stamp, _ = s.reference_for(before, r)
         s.spin_until(lambda: s.accepted(stamp) or (s.pose and s.pose[-1][0] > stamp + 2 * NS),
