@@ -28,8 +28,14 @@ import pytest
 from rclpy.parameter import Parameter
 from ros_testing import graph_namespace
 from test_trajectory_generator_node import arrays, end, Probe, stamp, start, TIMEOUT
+from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros import diagnostics
+from frogleg_ros.feedforward import motor_angles
+from frogleg_ros.messages import arrays_to_trajectory, COMMAND_JOINTS
+from frogleg_ros.model import FrogLegModel
+from frogleg_ros.nodes.compensator import Compensator
+from frogleg_ros.nodes.plant import Plant
 from frogleg_ros.nodes.trajectory_generator import TrajectoryGenerator
 
 
@@ -207,3 +213,51 @@ def test_a_refusal_downstream_drops_the_reference_from_the_plan(graph, name, key
     probe.send(0.30)
     graph.spin_until(lambda: len(probe.references) == 2, 'the next reference')
     np.testing.assert_allclose(arrays(probe.references[1]).p[0, 0], 0.22, atol=1e-12)
+
+
+def test_the_real_plant_refusing_a_command_is_seen_and_the_next_goal_executed(graph):
+    """Another sender moves the arm after a goal was planned: the plant refuses its command
+    (planned for an arm that is elsewhere), the generator drops the reference on the plant's
+    ERROR, and the next goal is planned from where the arm is and executed."""
+    gen = graph.add(TrajectoryGenerator(context=graph.ctx, parameter_overrides=[
+        Parameter('start_delay', value=1.0), Parameter('settle_time', value=0.1)]))
+    graph.add(Compensator(context=graph.ctx))
+    plant = graph.add(Plant(context=graph.ctx, parameter_overrides=[
+        Parameter('realtime_priority', value=0)]))
+    probe = graph.add(Probe(context=graph.ctx))
+    other = probe.create_publisher(JointTrajectory, 'command', 10)
+    graph.spin_until(lambda: gen.planner.rest.at_rest and other.get_subscription_count() >= 1
+                     and gen.reference_pub.get_subscription_count() >= 2, 'the suite')
+
+    def plant_said(level, stamp_ns):
+        text = diagnostics.format_stamp(stamp_ns)
+        return [s for s in probe.statuses if s.name == '/plant' and s.level == level
+                and any(kv.key == diagnostics.COMMAND_STAMP and kv.value == text
+                        for kv in s.values)]
+
+    # the other sender: 0.22 -> 0.25 m in 0.3 s, from 0.5 s from now (so the arm is still at
+    # rest at 0.22 m when the goal is planned, and at 0.25 m when its command starts)
+    model = FrogLegModel()
+    motors = motor_angles(model.half_angle(np.array([0.22, 0.25])), 0.0)
+    later = gen.get_clock().now().nanoseconds + 500_000_000
+    command = arrays_to_trajectory(0.0, COMMAND_JOINTS, [0.0, 0.3], motors)
+    command.header.stamp.sec, command.header.stamp.nanosec = divmod(later, 1_000_000_000)
+    other.publish(command)
+    graph.spin_until(lambda: plant_said(DiagnosticStatus.OK, later), 'the plant to take it')
+    probe.send(0.40)
+    graph.spin_until(lambda: probe.references, 'the reference')
+    first = stamp(probe.references[0])
+    assert first > later + 300_000_000
+    graph.spin_until(lambda: plant_said(DiagnosticStatus.ERROR, first) and warnings(probe),
+                     "the plant's refusal and the re-sync")
+    assert 'planned for an arm that is elsewhere' in plant_said(DiagnosticStatus.ERROR,
+                                                                first)[0].message
+    assert 'was refused downstream' in warnings(probe)[0] and gen.end_time is None
+    graph.spin_until(lambda: gen.planner.rest.at_rest and not plant.busy(), 'the arm at rest')
+    probe.send(0.30)
+    graph.spin_until(lambda: len(probe.references) == 2, 'the next reference')
+    second = probe.references[1]
+    np.testing.assert_allclose(arrays(second).p[[0, -1], 0], [0.25, 0.30], atol=1e-9)
+    graph.spin_until(lambda: plant_said(DiagnosticStatus.OK, stamp(second))
+                     or plant_said(DiagnosticStatus.WARN, stamp(second)), 'the plant to take it')
+    assert not plant_said(DiagnosticStatus.ERROR, stamp(second))
