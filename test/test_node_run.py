@@ -58,3 +58,35 @@ def test_a_node_error_while_spinning_is_one_line():
     with pytest.raises(SystemExit) as exc:
         run(_BuggyCallback, args=[], spin=spin, errors=(_Full,))
     assert exc.value.code == 'buggy: disk full; free space or set output to another disk'
+
+
+def test_an_executor_error_after_a_signal_shut_the_context_down_is_a_clean_exit():
+    # SIGTERM in the middle of the executor's work: rclpy's handler shuts the context down
+    # and the executor raises RCLError ("the given context is not valid") instead of
+    # ExternalShutdownException (seen in the recorder process: exit 1 after closing its bag).
+    destroyed = []
+
+    class _Node(Node):
+        def __init__(self) -> None:
+            super().__init__('interrupted')
+
+        def destroy_node(self) -> None:
+            destroyed.append(True)
+            super().destroy_node()
+
+    def spin(node):
+        rclpy.shutdown()
+        raise RuntimeError('failed to initialize wait set: the given context is not valid')
+
+    run(_Node, args=[], spin=spin)
+    assert destroyed == [True]
+    assert not rclpy.ok()
+
+
+def test_an_executor_error_while_the_context_is_up_keeps_its_traceback():
+    def spin(node):
+        raise RuntimeError('a real executor failure')
+
+    with pytest.raises(RuntimeError, match='a real executor failure'):
+        run(_BuggyCallback, args=[], spin=spin)
+    assert not rclpy.ok()

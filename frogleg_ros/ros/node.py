@@ -166,7 +166,8 @@ def run(factory: Callable[[], Node], args: list[str] | None = None,
     A configuration error while the node is built (a bad parameter, a missing file, or one of
     ``errors``) exits with status 1 and a one-line message, prefixed with ``name``, that says
     what to fix. While it spins, only ``errors`` (the node's own errors, which say what to do)
-    are that short: anything else is a bug and keeps its traceback.
+    are that short: anything else is a bug and keeps its traceback, unless the context is
+    already shut down (a signal arrived in the middle of the executor's work).
     """
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.ALL)
     node = None
@@ -184,6 +185,12 @@ def run(factory: Callable[[], Node], args: list[str] | None = None,
         pass
     except errors as exc:
         failure = f'{label}: {exc}'
+    except Exception:
+        if rclpy.ok():
+            raise
+        # The signal handler shut the context down while the executor was past its ok() check
+        # (building its wait set, taking a message): rclpy raises RCLError or RuntimeError
+        # there instead of ExternalShutdownException. That is the shutdown asked for.
     finally:
         if node is not None:
             node.destroy_node()
