@@ -1,0 +1,126 @@
+#!/usr/bin/env bash
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+# Mutation testing (mutmut 3) of one core module against its own fast test files: every
+# mutant (a one-token change to a function) must make a test fail. Not run in CI: it runs the
+# module's tests once per mutant (minutes to an hour per module on 2 cores).
+#
+#   scripts/run_mutation.sh                 # list the modules and their test files
+#   scripts/run_mutation.sh fbs             # mutate frogleg_ros/fbs.py, print the score
+#   scripts/run_mutation.sh fbs --survivors # ... and show the diff of every survivor
+#   MUTATION_CHILDREN=1 scripts/run_mutation.sh model   # one test process at a time
+#
+# Each module runs in its own copy of the repo, .mutation/<module>/ (setup.cfg's [mutmut]
+# section plus the module's only_mutate and test files): a second run retests only what
+# changed. doc/mutation.md lists the scores measured and the equivalent mutants.
+set -euo pipefail
+
+root=$(cd -- "$(dirname -- "${BASH_SOURCE[0]}")/.." && pwd)
+
+# module (frogleg_ros/<path>.py) -> its fast, ROS-free test files
+declare -A TESTS=(
+    [fbs]='test/test_fbs.py'
+    [model]='test/test_model.py'
+    [simulated_robot]='test/test_simulated_robot.py'
+    [command_executor]='test/test_command_executor.py'
+    [identification]='test/test_identification.py'
+    [trajectory]='test/test_trajectory.py'
+    [interpolation]='test/test_interpolation.py'
+    [command]='test/test_command.py test/test_validators_property.py'
+    [messages]='test/test_command.py test/test_validators_property.py'
+    [report]='test/test_scoring.py'
+    [experiment]='test/test_scoring.py test/test_experiment.py'
+    [bag]='test/test_bag.py'
+    [cdr]='test/test_cdr.py'
+)
+
+usage() {
+    echo "usage: $0 MODULE [--survivors] [mutmut run arguments]" >&2
+    echo "modules and the test files each is checked against:" >&2
+    for m in $(printf '%s\n' "${!TESTS[@]}" | sort); do
+        printf '  %-18s %s\n' "$m" "${TESTS[$m]}" >&2
+    done
+}
+
+if [ $# -eq 0 ] || [ "$1" = -h ] || [ "$1" = --help ]; then
+    usage
+    exit 2
+fi
+module=$1
+shift
+if [ -z "${TESTS[$module]+x}" ]; then
+    echo "run_mutation: unknown module '$module'" >&2
+    usage
+    exit 2
+fi
+show_survivors=0
+if [ "${1:-}" = --survivors ]; then
+    show_survivors=1
+    shift
+fi
+
+"$root/scripts/bootstrap.sh"
+# shellcheck source=scripts/env.sh
+source "$root/scripts/env.sh"
+if ! "$root/.venv/bin/python" -c 'import mutmut' 2>/dev/null; then
+    echo "run_mutation: installing the mutation extra (mutmut)" >&2
+    PIP_DISABLE_PIP_VERSION_CHECK=1 "$root/.venv/bin/python" -m pip install -q -e "${root}[mutation]"
+fi
+
+# A copy of the repo's sources and tests for this module; mutmut writes mutants/ inside it.
+work="$root/.mutation/$module"
+mkdir -p "$work"
+sources=(frogleg_ros test config bags package.xml setup.py setup.cfg resource wrappers)
+(cd "$work" && rm -rf "${sources[@]}")
+tar -C "$root" --exclude=__pycache__ --exclude='bags/run_*' -cf - "${sources[@]}" | tar -C "$work" -xf -
+{
+    echo "only_mutate = frogleg_ros/$module.py"
+    echo "pytest_add_cli_args_test_selection ="
+    for t in ${TESTS[$module]}; do
+        echo "    $t"
+    done
+} >>"$work/setup.cfg"
+
+cd "$work"
+# mutmut puts mutants/ first on the tests' sys.path; a PYTHONPATH would shadow it
+unset PYTHONPATH
+nice -n "${MUTATION_NICE:-15}" "$root/.venv/bin/mutmut" run \
+    --max-children "${MUTATION_CHILDREN:-1}" "$@" || true
+"$root/.venv/bin/python" - "$module" <<'EOF'
+import collections
+import json
+import pathlib
+import sys
+
+from mutmut.stats import status_by_exit_code
+
+module = sys.argv[1]
+meta = pathlib.Path(f'mutants/frogleg_ros/{module}.py.meta')
+codes = json.loads(meta.read_text())['exit_code_by_key']
+by_status = collections.defaultdict(list)
+for name, code in codes.items():
+    by_status[status_by_exit_code[code]].append(name)
+killed = len(by_status['killed']) + len(by_status['timeout'])
+total = len(codes)
+print(f'{module}: {killed}/{total} killed ({100.0 * killed / max(total, 1):.1f} %); '
+      + ', '.join(f'{len(v)} {k}' for k, v in sorted(by_status.items()) if k != 'killed'))
+for status in ('survived', 'no tests', 'suspicious', 'not checked'):
+    for name in sorted(by_status[status]):
+        print(f'  {status}: {name}')
+EOF
+if [ "$show_survivors" = 1 ]; then
+    "$root/.venv/bin/mutmut" results 2>/dev/null | awk -F: '/: survived/ {print $1}' \
+        | while read -r name; do "$root/.venv/bin/mutmut" show "$name"; done
+fi

@@ -1,0 +1,258 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Table 2 from a recording (the bag report's scoring), on synthetic recordings whose answer
+is known exactly: a blade that follows the reference and then rings by a residual we chose.
+
+The figure of merit is the paper's (Section 4.3): the RMS of r - r_goal over the 0.5 s after
+the reference reaches the goal (its second-to-last point, doc/interfaces.md), from when the
+plant executed the move (the reference stamp plus the plant's shift of a late command).
+"""
+
+import numpy as np
+import pytest
+
+from frogleg_ros.interpolation import interpolate
+from frogleg_ros.messages import TrajectoryArrays
+from frogleg_ros.model import FrogLegModel
+from frogleg_ros.report import cut_moves, Recording, ReportError, score
+
+DT = 0.001          # the recorded sample period [s]
+MOTION = 1.0        # the reference reaches the goal 1 s after its start
+SETTLE = 0.5        # then rests for the settle tail (the Table 2 window)
+
+
+@pytest.fixture(scope='module')
+def model() -> FrogLegModel:
+    return FrogLegModel()
+
+
+def reference(start: float, r0: float, r1: float, theta: float = 0.0) -> TrajectoryArrays:
+    """A rest-to-rest r move: quintic from r0 to r1 in MOTION s, then SETTLE s at rest."""
+    t = np.array([0.0, MOTION, MOTION + SETTLE])
+    p = np.array([[r0, theta], [r1, theta], [r1, theta]])
+    return TrajectoryArrays(start, t, p, np.zeros_like(p), np.zeros_like(p))
+
+
+def status(ref: TrajectoryArrays, controller: str) -> dict:
+    """The compensator's OK status for the command of ``ref``."""
+    return {'controller': controller, 'reference_stamp': f'{ref.start:.9f}', '_name': 'c'}
+
+
+def plant_status(ref: TrajectoryArrays, shift: float) -> dict:
+    """The plant's status for a command executed ``shift`` s after its stamp."""
+    return {'command_stamp': f'{ref.start:.9f}', 'start': f'{ref.start + shift:.9f}',
+            'shift': f'{shift:.9f}', '_name': 'p'}
+
+
+def blade(refs, residuals, shifts=None, until=None):
+    """Sampled blade radius: each reference, executed ``shift`` later, plus ``residual(tau)``
+    (tau: time since the move reached the goal, the residual vanishes before it)."""
+    shifts = shifts or [0.0] * len(refs)
+    end = until or max(r.start + s + r.t[-1] for r, s in zip(refs, shifts)) + 0.1
+    t = np.round(np.arange(0.0, end, DT), 9)
+    r = np.full_like(t, refs[0].p[0, 0])
+    for ref, res, shift in zip(refs, residuals, shifts):
+        begin = ref.start + shift
+        sel = t >= begin - 1e-9
+        tau = t[sel] - begin
+        inside = np.clip(tau, 0.0, ref.t[-1])
+        r[sel] = interpolate(ref.t, ref.p[:, 0], ref.v[:, 0], ref.a[:, 0], t_query=inside)[0]
+        after = tau - ref.t[-2]
+        r[sel] += np.where(after >= -1e-9, res(np.maximum(after, 0.0)), 0.0)
+    return t, r
+
+
+def recording(refs, statuses, residuals, shifts=None) -> Recording:
+    t, r = blade(refs, residuals, shifts)
+    return Recording(list(refs), list(statuses), t, r, t.copy(), np.zeros_like(t))
+
+
+def window_rms(residual, window: float = SETTLE) -> float:
+    """The RMS the report must give: the residual at the samples of [0, window], both ends."""
+    tau = np.arange(0, int(round(window / DT)) + 1) * DT
+    return float(np.sqrt(np.mean(residual(tau) ** 2)))
+
+
+def ringing(amplitude: float, hz: float = 7.5, tau: float = 0.15):
+    """A decaying ring at the arm's radial resonance (7-8 Hz, Fig. 4)."""
+    return lambda x: amplitude * np.exp(-x / tau) * np.cos(2 * np.pi * hz * x)
+
+
+def test_a_known_residual_is_scored_as_its_rms_over_the_half_second_window(model):
+    ref = reference(2.0, 0.22, 0.58)
+    res = ringing(300e-6)
+    result = score(recording([ref], [status(ref, 'none')], [res]), model)
+    cell = result.results[(0.22, 0.58)]['none']
+    # the samples are those of the window itself, so the RMS is exact to rounding (measured
+    # difference 1e-19 m)
+    assert cell.rms == pytest.approx(window_rms(res), rel=1e-9, abs=1e-15)
+    assert cell.peak == pytest.approx(300e-6, rel=1e-9)
+    assert cell.motion_end == pytest.approx(MOTION, abs=1e-12)
+
+
+def test_the_window_starts_when_the_reference_reaches_the_goal_not_later(model):
+    """A residual only in the first 0.1 s of the window: a window starting late misses it."""
+    ref = reference(2.0, 0.22, 0.40)
+
+    def res(x):
+        return np.where(x < 0.1 - 1e-9, 10e-6, 0.0)
+
+    cell = score(recording([ref], [status(ref, 'ltv')], [res]), model).results[
+        (0.22, 0.40)]['ltv']
+    # 100 of the window's 501 samples carry 10 um: sqrt(100/501) * 10 um = 4.468 um
+    assert cell.rms == pytest.approx(10e-6 * np.sqrt(100 / 501), rel=1e-9)
+
+
+def test_the_window_ends_half_a_second_after_the_goal_is_reached(model):
+    """A residual that starts 0.5 s after the goal: only the window's last sample sees it."""
+    ref = reference(2.0, 0.22, 0.40)
+
+    def res(x):
+        return np.where(x > 0.5 - 1e-9, 10e-6, 0.0)
+
+    t, r = blade([ref], [res], until=2.0 + MOTION + SETTLE + 0.3)
+    rec = Recording([ref], [status(ref, 'ltv')], t, r, t.copy(), np.zeros_like(t))
+    cell = score(rec, model).results[(0.22, 0.40)]['ltv']
+    assert cell.rms == pytest.approx(10e-6 * np.sqrt(1 / 501), rel=1e-9)
+
+
+def test_a_command_the_plant_shifted_is_scored_from_when_it_was_executed(model):
+    """The plant executed the late command 0.3 s after its stamp (doc/interfaces.md): the blade
+    moves 0.3 s late, and the window must follow it."""
+    ref = reference(2.0, 0.58, 0.22)
+    res = ringing(50e-6)
+    shift = 0.3
+    rec = recording([ref], [status(ref, 'ltv'), plant_status(ref, shift)], [res], [shift])
+    (mv,) = cut_moves(rec)
+    assert mv.shift == pytest.approx(shift, abs=1e-12)
+    assert mv.start == pytest.approx(2.0 + shift, abs=1e-12)
+    cell = score(rec, model).results[(0.58, 0.22)]['ltv']
+    assert cell.rms == pytest.approx(window_rms(res), rel=1e-9)
+    # scored from the stamp instead, the window would hold the last 0.3 s of the motion, where
+    # the blade is still up to ~40 mm from the goal: far more than 50 um
+    unshifted = dict(plant_status(ref, shift), shift='0.0', start=f'{ref.start:.9f}')
+    wrong = score(recording([ref], [status(ref, 'ltv'), unshifted], [res], [shift]), model)
+    assert wrong.results[(0.58, 0.22)]['ltv'].rms > 1e-3
+
+
+def test_moves_are_matched_to_the_controller_that_compensated_them(model):
+    a = reference(2.0, 0.22, 0.58)
+    b = reference(5.0, 0.58, 0.22)
+    c = reference(8.0, 0.22, 0.58)
+    d = reference(11.0, 0.58, 0.22)
+    rec = recording([a, b, c, d], [status(a, 'ltv'), status(b, 'ltv'), status(c, 'none'),
+                                   status(d, 'none')],
+                    [ringing(1e-6), ringing(2e-6), ringing(300e-6), ringing(400e-6)])
+    result = score(rec, model)
+    assert [s.key for s in result.controllers] == ['ltv', 'none']
+    assert result.moves == [(0.22, 0.58), (0.58, 0.22)]
+    for move, key, amp in (((0.22, 0.58), 'ltv', 1e-6), ((0.58, 0.22), 'ltv', 2e-6),
+                           ((0.22, 0.58), 'none', 300e-6), ((0.58, 0.22), 'none', 400e-6)):
+        expected = window_rms(ringing(amp))
+        assert result.results[move][key].rms == pytest.approx(expected, rel=1e-9)
+    # the LTV reduction against no compensation, from the two averages
+    avg = result.averages_um()
+    assert result.reductions()['none'] == pytest.approx(
+        100 * (1 - avg['ltv'] / avg['none']), rel=1e-12)
+
+
+def test_the_first_run_of_a_move_under_a_controller_is_the_one_reported(model):
+    a = reference(2.0, 0.22, 0.58)
+    b = reference(5.0, 0.58, 0.22)
+    c = reference(8.0, 0.22, 0.58)
+    rec = recording([a, b, c], [status(a, 'ltv'), status(b, 'ltv'), status(c, 'ltv')],
+                    [ringing(1e-6), ringing(2e-6), ringing(9e-6)])
+    result = score(rec, model, moves=[(0.22, 0.58)])
+    assert result.moves == [(0.22, 0.58)]
+    assert result.results[(0.22, 0.58)]['ltv'].rms == pytest.approx(
+        window_rms(ringing(1e-6)), rel=1e-9)
+
+
+def test_theta_moves_and_moves_without_a_controller_are_not_scored(model):
+    turn = reference(2.0, 0.22, 0.22, theta=0.0)
+    turn.p[1:, 1] = 0.5                                  # a theta move at r = 220 mm
+    unknown = reference(5.0, 0.22, 0.40)                 # its controller was not recorded
+    known = reference(8.0, 0.40, 0.58)
+    rec = recording([turn, unknown, known], [status(turn, 'ltv'), status(known, 'ltv')],
+                    [ringing(0.0)] * 3)
+    result = score(rec, model)
+    assert result.moves == [(0.40, 0.58)]
+
+
+def test_a_move_whose_window_was_not_recorded_to_its_end_is_left_out(model):
+    a = reference(2.0, 0.22, 0.58)
+    b = reference(5.0, 0.58, 0.22)
+    # the blade_pose stream stops 0.1 s before b's window ends
+    t, r = blade([a, b], [ringing(1e-6), ringing(1e-6)], until=5.0 + MOTION + SETTLE - 0.1)
+    rec = Recording([a, b], [status(a, 'ltv'), status(b, 'ltv')], t, r, t.copy(),
+                    np.zeros_like(t))
+    assert score(rec, model).moves == [(0.22, 0.58)]
+
+
+def test_a_move_missing_under_one_controller_is_left_out_of_the_table(model):
+    a = reference(2.0, 0.22, 0.58)
+    b = reference(5.0, 0.58, 0.22)
+    c = reference(8.0, 0.22, 0.58)
+    rec = recording([a, b, c], [status(a, 'ltv'), status(b, 'ltv'), status(c, 'none')],
+                    [ringing(1e-6)] * 3)
+    result = score(rec, model)
+    assert result.moves == [(0.22, 0.58)]
+    assert set(result.results[(0.22, 0.58)]) == {'ltv', 'none'}
+
+
+def test_a_recording_without_blade_pose_is_refused_with_what_to_record(model):
+    ref = reference(2.0, 0.22, 0.58)
+    rec = Recording([ref], [status(ref, 'ltv')], np.array([]), np.array([]), np.array([]),
+                    np.array([]))
+    with pytest.raises(ReportError, match='blade_pose'):
+        score(rec, model)
+
+
+def test_a_recording_without_diagnostics_is_refused_with_what_to_record(model):
+    ref = reference(2.0, 0.22, 0.58)
+    rec = recording([ref], [], [ringing(1e-6)])
+    with pytest.raises(ReportError, match='/diagnostics'):
+        score(rec, model)
+
+
+def test_a_recording_without_references_is_refused(model):
+    t = np.arange(0, 1, DT)
+    rec = Recording([], [], t, np.full_like(t, 0.3), t, np.zeros_like(t))
+    with pytest.raises(ReportError, match='reference'):
+        score(rec, model)
+
+
+def test_malformed_status_values_are_ignored_not_fatal(model):
+    ref = reference(2.0, 0.22, 0.58)
+    bad = {'controller': 'ltv', 'reference_stamp': 'not a number'}
+    bad_shift = {'command_stamp': f'{ref.start:.9f}', 'shift': 'soon'}
+    rec = recording([ref], [bad, bad_shift, status(ref, 'ltv')], [ringing(3e-6)])
+    (mv,) = cut_moves(rec)
+    assert (mv.controller, mv.shift) == ('ltv', 0.0)
+
+
+def test_fig5_curves_are_the_tracking_error_and_the_accelerometer_of_the_move(model):
+    ref = reference(2.0, 0.22, 0.58)
+    res = ringing(30e-6)
+    t, r = blade([ref], [res])
+    accel = np.sin(t)                       # any known signal: it is resampled unchanged
+    rec = Recording([ref], [status(ref, 'ltv')], t, r, t.copy(), accel)
+    cell = score(rec, model).results[(0.22, 0.58)]['ltv']
+    np.testing.assert_allclose(cell.t, np.arange(0, int(round((MOTION + SETTLE) / DT)) + 1)
+                               * DT, atol=1e-9)
+    expected = np.where(cell.t >= MOTION - 1e-9, res(np.maximum(cell.t - MOTION, 0)), 0.0)
+    # r - r_ref: exactly the residual we added (measured 5e-17 m)
+    np.testing.assert_allclose(cell.error, expected, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(cell.accel, np.sin(cell.t + 2.0), atol=1e-12)
