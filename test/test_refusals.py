@@ -1,0 +1,194 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Both sides of every workspace check and every refusal doc/interfaces.md documents.
+
+Each check is probed just inside and just outside its limit, on the r_min side and on the
+r_max side, so a check that lost one of its sides fails here. The workspace is
+[r_min, r_max] = [0.22, 0.58] m of blade radius; phi = (motor_1 - motor_2)/2 falls as r grows
+(the arms close as the blade extends), so the r_min side of a phi check is its upper bound.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from frogleg_ros.command import (check_motor_limits, command_points, compensator_settings,
+                                 goal_to_polar, MotorLimitError, Points)
+from frogleg_ros.command_executor import (WORKSPACE_MARGIN, workspace_phi_limits,
+                                          workspace_violation)
+from frogleg_ros.compensation import ControllerSpec
+from frogleg_ros.fbs import FBSSettings
+from frogleg_ros.messages import TrajectoryArrays
+from frogleg_ros.model import FrogLegModel
+
+MODEL = FrogLegModel()
+D = MODEL.description
+R_MIN, R_MAX = D.r_min, D.r_max
+INSIDE = 1e-3       # 1 mm inside a limit
+OUTSIDE = 2e-3      # 2 mm beyond it
+
+
+def motor_rest(r: float, duration: float = 0.5) -> TrajectoryArrays:
+    """A motor command that holds the blade at radius ``r`` (theta = 0)."""
+    phi = MODEL.half_angle(r)
+    p = np.array([[phi, -phi], [phi, -phi]])
+    return TrajectoryArrays(0.0, np.array([0.0, duration]), p, np.zeros((2, 2)),
+                            np.zeros((2, 2)))
+
+
+def motor_ramp(r0: float, r1: float) -> TrajectoryArrays:
+    """Motor points along r0 -> r1, linear in r (positions only, linear interpolation)."""
+    r = np.linspace(r0, r1, 11)
+    phi = MODEL.half_angle(r)
+    return TrajectoryArrays(0.0, np.linspace(0.0, 1.0, 11), np.stack([phi, -phi], 1), None, None)
+
+
+# ---------------------------------------------------------------------- plant: workspace
+@pytest.mark.parametrize('r, side', [
+    (R_MIN - WORKSPACE_MARGIN - OUTSIDE, 'r_min'),
+    (R_MAX + WORKSPACE_MARGIN + OUTSIDE, 'r_max'),
+])
+def test_a_command_beyond_either_end_of_the_workspace_margin_is_a_violation(r, side):
+    message = workspace_violation(motor_rest(r), workspace_phi_limits(MODEL), MODEL)
+    assert message is not None, side
+    assert 'leaves the workspace' in message and f'r = {r:.4f}' in message
+    assert f'keep r in [{R_MIN:g}, {R_MAX:g}] m' in message
+
+
+@pytest.mark.parametrize('r', [R_MIN - WORKSPACE_MARGIN + INSIDE, R_MIN, R_MAX,
+                               R_MAX + WORKSPACE_MARGIN - INSIDE])
+def test_a_command_inside_the_workspace_margin_at_either_end_passes(r):
+    assert workspace_violation(motor_rest(r), workspace_phi_limits(MODEL), MODEL) is None
+
+
+@pytest.mark.parametrize('r0, r1', [(0.40, R_MIN - WORKSPACE_MARGIN - OUTSIDE),
+                                    (0.40, R_MAX + WORKSPACE_MARGIN + OUTSIDE)])
+def test_a_command_that_ends_beyond_either_end_is_caught_at_its_last_point(r0, r1):
+    message = workspace_violation(motor_ramp(r0, r1), workspace_phi_limits(MODEL), MODEL)
+    assert message is not None and 'time_from_start 1.000 s' in message
+
+
+def test_the_violation_is_stated_in_phi_without_a_model():
+    message = workspace_violation(motor_rest(R_MIN - 0.05), workspace_phi_limits(MODEL))
+    assert message is not None and 'r =' not in message and 'phi = ' in message
+    low, high = workspace_phi_limits(MODEL)
+    assert f'outside [{low:.4f}, {high:.4f}] rad' in message
+
+
+# ---------------------------------------------------------------------- goals
+@pytest.mark.parametrize('r', [R_MIN - OUTSIDE, R_MAX + OUTSIDE])
+def test_a_goal_beyond_either_end_of_the_workspace_is_refused(r):
+    with pytest.raises(ValueError, match=r'outside the workspace \[0.22, 0.58\] m'):
+        goal_to_polar(r * math.cos(0.7), r * math.sin(0.7), D)
+
+
+@pytest.mark.parametrize('r', [R_MIN, R_MIN + INSIDE, R_MAX - INSIDE, R_MAX])
+def test_a_goal_inside_the_workspace_at_either_end_is_accepted(r):
+    got_r, theta = goal_to_polar(r * math.cos(-2.0), r * math.sin(-2.0), D)
+    assert got_r == pytest.approx(r, abs=1e-12) and theta == pytest.approx(-2.0, abs=1e-12)
+
+
+# ---------------------------------------------------------------------- references
+def reference(r0: float, r1: float) -> TrajectoryArrays:
+    """A reference from r0 to r1 in 0.5 s (quintic, at rest at both ends), theta = 0."""
+    p = np.array([[r0, 0.0], [r1, 0.0]])
+    return TrajectoryArrays(0.0, np.array([0.0, 0.5]), p, np.zeros((2, 2)), np.zeros((2, 2)))
+
+
+@pytest.mark.parametrize('controller', ['ltv', 'none'])
+@pytest.mark.parametrize('r1', [R_MIN - OUTSIDE, R_MAX + OUTSIDE])
+def test_a_reference_leaving_either_end_of_the_workspace_is_refused(controller, r1):
+    with pytest.raises(ValueError, match='leaves the workspace'):
+        command_points(MODEL, reference(0.40, r1), ControllerSpec(controller), FBSSettings(),
+                       0.001)
+
+
+@pytest.mark.parametrize('r1', [R_MIN, R_MAX])
+def test_a_reference_to_either_end_of_the_workspace_is_commanded(r1):
+    points = command_points(MODEL, reference(0.40, r1), ControllerSpec('none'), FBSSettings(),
+                            0.001)
+    phi = 0.5 * (points.p[-1, 0] - points.p[-1, 1])
+    assert float(MODEL.radial_position(phi)) == pytest.approx(r1, abs=1e-9)
+
+
+@pytest.mark.parametrize('r', [R_MIN - OUTSIDE, R_MAX + OUTSIDE])
+def test_a_reference_standing_still_outside_the_workspace_is_refused(r):
+    with pytest.raises(ValueError, match='leaves the workspace'):
+        command_points(MODEL, reference(r, r), ControllerSpec('ltv'), FBSSettings(), 0.001)
+
+
+# ---------------------------------------------------------------------- motor limits
+def points(v: float, a: float) -> Points:
+    t = np.array([0.0, 1.0])
+    return Points(t, np.zeros((2, 2)), np.array([[0.0, 0.0], [0.0, -v]]),
+                  np.array([[0.0, 0.0], [0.0, -a]]))
+
+
+@pytest.mark.parametrize('v, a, what', [(5.01, 0.0, 'velocity'), (0.0, 200.5, 'acceleration')])
+def test_a_command_beyond_a_motor_limit_is_refused_naming_the_motor_and_limit(v, a, what):
+    with pytest.raises(MotorLimitError, match=f'motor_2 {what} reaches .* beyond '
+                       f'motor_max_{what}'):
+        check_motor_limits(points(v, a), 5.0, 200.0)
+
+
+def test_a_command_exactly_at_the_motor_limits_passes():
+    check_motor_limits(points(5.0, 200.0), 5.0, 200.0)
+
+
+def test_non_finite_motor_rates_are_refused():
+    with pytest.raises(MotorLimitError):
+        check_motor_limits(points(math.nan, 0.0), 5.0, 200.0)
+
+
+# ---------------------------------------------------------------------- compensator settings
+def settings(**changes):
+    values = dict(controller='ltv', lti_pose=0.40, degree=5, knot_spacing=0.02,
+                  discretization='zoh', dt=0.001)
+    values.update(changes)
+    return compensator_settings(MODEL, **values)
+
+
+@pytest.mark.parametrize('lti_pose', [R_MIN - OUTSIDE, R_MAX + OUTSIDE, math.nan])
+def test_an_lti_pose_beyond_either_end_of_the_workspace_is_refused(lti_pose):
+    with pytest.raises(ValueError, match='lti_pose .* outside the workspace'):
+        settings(controller='lti', lti_pose=lti_pose)
+
+
+@pytest.mark.parametrize('lti_pose', [R_MIN, R_MAX])
+def test_an_lti_pose_at_either_end_of_the_workspace_is_accepted(lti_pose):
+    spec, _ = settings(controller='lti', lti_pose=lti_pose)
+    assert spec.key == f'lti{lti_pose * 1e3:.0f}'
+
+
+@pytest.mark.parametrize('degree, ok', [(2, False), (3, True), (5, True), (6, False)])
+def test_the_degree_is_accepted_from_3_to_5_only(degree, ok):
+    if ok:
+        assert settings(degree=degree)[1].degree == degree
+    else:
+        with pytest.raises(ValueError, match='degree'):
+            settings(degree=degree)
+
+
+@pytest.mark.parametrize('dt', [0.001, 0.002])
+def test_knots_finer_than_two_control_periods_are_refused(dt):
+    assert settings(knot_spacing=2 * dt, dt=dt)[1].knot_spacing == 2 * dt
+    with pytest.raises(ValueError, match=f'finer than two control periods \\({2 * dt:g} s\\)'):
+        settings(knot_spacing=2 * dt * 0.99, dt=dt)
+
+
+def test_an_unknown_controller_is_refused_with_the_choices():
+    with pytest.raises(ValueError, match=r"use one of \['ltv', 'lti', 'none'\]"):
+        settings(controller='pid')
