@@ -34,6 +34,8 @@ from frogleg_ros.tools.identify import main as identify_main
 
 CONFIG = Path(__file__).resolve().parent.parent / 'config' / 'frogleg.yaml'
 K_TABLE1, B_TABLE1 = 153.0, 1.12
+#: how close the fit of Eq. 9 must come to the simulated couplings (see the first test)
+FIT_K_RTOL, FIT_B_RTOL = 0.002, 0.005
 MODEL = FrogLegModel()
 
 
@@ -59,12 +61,14 @@ def exact_frf(m_r, k_r, b_r, f_max=30.0, df=1e-3):
 def test_fit_of_eq9_recovers_the_coupling_stiffness_and_damping(default_identification):
     ident = default_identification
     assert ident.identification_poses == list(IDENTIFICATION_POSES)
-    # measured: K_r 152.94 N m/rad, B_r 1.118 N m s/rad (per pose within 0.05 % and 0.2 %)
-    np.testing.assert_allclose(ident.fit_stiffness, K_TABLE1, rtol=0.02)
-    np.testing.assert_allclose(ident.fit_damping, B_TABLE1, rtol=0.1)
+    # measured: K_r 152.94 N m/rad (-0.038 %), B_r 1.118 N m s/rad (-0.18 %); per pose
+    # within 0.046 % and 0.205 %. The tolerances are about 2.5x that: Levy's linearisation
+    # alone (no nonlinear refinement) is 0.47-0.64 % high on K_r and 0.85-1.16 % low on B_r.
+    np.testing.assert_allclose(ident.fit_stiffness, K_TABLE1, rtol=FIT_K_RTOL)
+    np.testing.assert_allclose(ident.fit_damping, B_TABLE1, rtol=FIT_B_RTOL)
     for pose in ident.poses:
-        np.testing.assert_allclose(pose.fit_stiffness, K_TABLE1, rtol=0.02)
-        np.testing.assert_allclose(pose.fit_damping, B_TABLE1, rtol=0.1)
+        np.testing.assert_allclose(pose.fit_stiffness, K_TABLE1, rtol=FIT_K_RTOL)
+        np.testing.assert_allclose(pose.fit_damping, B_TABLE1, rtol=FIT_B_RTOL)
     assert (ident.radial_stiffness, ident.radial_damping) == (ident.fit_stiffness,
                                                               ident.fit_damping)
 
@@ -89,18 +93,20 @@ def test_eq6_underestimates_the_stiffness_because_the_frf_peaks_above_resonance(
 def test_fit_recovers_the_mean_stiffness_of_unequal_couplings():
     # K_bar = T diag(150, 156) T^-1: K_r is the mean, 153 N m/rad (the r-theta coupling that the
     # off-diagonal terms add does not bias the radial fit).
+    # (measured: K_r -0.056 %, B_r -0.043 %; Levy alone: +0.58 %, -0.99 %)
     ident = sweep_identification(PlantParameters(stiffness=(150.0, 156.0)))
-    np.testing.assert_allclose(ident.fit_stiffness, K_TABLE1, rtol=0.02)
-    np.testing.assert_allclose(ident.fit_damping, B_TABLE1, rtol=0.1)
+    np.testing.assert_allclose(ident.fit_stiffness, K_TABLE1, rtol=FIT_K_RTOL)
+    np.testing.assert_allclose(ident.fit_damping, B_TABLE1, rtol=FIT_B_RTOL)
 
 
 def test_retainer_encoders_and_blade_accelerometer_identify_the_same_coupling(
         default_identification):
     ident = sweep_identification(settings=SweepSettings(response='retainer'))
+    # measured: the two sensors agree to 0.033 % on K_r and 0.19 % on B_r
     np.testing.assert_allclose(ident.fit_stiffness, default_identification.fit_stiffness,
-                               rtol=0.005)
+                               rtol=0.001)
     np.testing.assert_allclose(ident.fit_damping, default_identification.fit_damping,
-                               rtol=0.02)
+                               rtol=0.005)
 
 
 @pytest.mark.slow
@@ -112,7 +118,7 @@ def test_model_predicts_the_measured_resonance_at_the_19_fig4_poses():
     measured = np.array([row['measured_peak_hz'] for row in ident.fig4])
     predicted = np.array([row['predicted_peak_hz'] for row in ident.fig4])
     # measured: within 0.23 % (the FRF's bin is 0.044 Hz, the peak refined by a parabola)
-    np.testing.assert_allclose(predicted, measured, rtol=0.01)
+    np.testing.assert_allclose(predicted, measured, rtol=0.005)
     # the identification poses are marked, and Fig. 4's shape holds: lowest mid-travel
     assert [row['r'] for row in ident.fig4 if row['identification_pose']] == [0.22, 0.4, 0.58]
     assert 0.34 <= ident.fig4[int(np.argmin(measured))]['r'] <= 0.44
@@ -177,7 +183,8 @@ def test_identify_tool_writes_a_params_file_the_model_loads(tmp_path, capsys):
     model = FrogLegModel.from_params_file(CONFIG, identification=out)
     assert model.radial_stiffness == pytest.approx(result['radial_stiffness'], rel=1e-6)
     assert model.radial_damping == pytest.approx(result['radial_damping'], rel=1e-6)
-    np.testing.assert_allclose(model.radial_stiffness, K_TABLE1, rtol=0.02)
+    np.testing.assert_allclose(model.radial_stiffness, K_TABLE1, rtol=FIT_K_RTOL)
+    np.testing.assert_allclose(model.radial_damping, B_TABLE1, rtol=FIT_B_RTOL)
     for estimator in ('eq6', 'fit'):
         assert set(result[estimator]) == {'radial_stiffness', 'radial_damping'}
     assert result['estimator'] == 'fit'
