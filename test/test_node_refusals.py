@@ -44,6 +44,17 @@ def lead_in_command(gap_r: float, speed: float):
     return gap, (t + gap / speed, p, v, a)
 
 
+def plant_and_listener(context, executor, **params):
+    """A fast plant and a listener of its /diagnostics that can command it, matched."""
+    plant = make_plant(context, 'fast', real_time_factor=0.0, **params)
+    listener = Listener(context=context, sensors=False)
+    executor.add_node(plant)
+    executor.add_node(listener)
+    spin_until(executor, lambda: listener.command.get_subscription_count() == 1,
+               'the plant to subscribe to command')
+    return plant, listener
+
+
 def send(executor, plant, listener, fields):
     listener.command.publish(command_msg(plant.stamp_ns + 20 * DT_NS, *fields))
     spin_until(executor, lambda: any('command_stamp' in {kv.key for kv in s.values}
@@ -57,12 +68,7 @@ def test_a_lead_in_faster_than_the_limit_is_refused_and_a_slower_one_executed(fa
     gap, fields = lead_in_command(0.01, speed)
     assert gap > MAX_START_JUMP         # 0.024 rad: beyond the start tolerance
     with ros_graph() as (context, executor):
-        plant = make_plant(context, 'fast', real_time_factor=0.0)
-        listener = Listener(context=context, sensors=False)
-        executor.add_node(plant)
-        executor.add_node(listener)
-        spin_until(executor, lambda: listener.command.get_subscription_count() == 1,
-                   'the plant to subscribe to command')
+        plant, listener = plant_and_listener(context, executor)
         send(executor, plant, listener, fields)
         errors = listener.levels(DiagnosticStatus.ERROR)
         if factor > 1:
@@ -84,12 +90,7 @@ def test_a_first_point_away_from_the_motors_with_no_lead_in_is_refused_beyond_00
         gap_r, refused):
     t, p, v, a = motor_move(0.22 + gap_r, 0.30, settle=0.1)     # first point at t = 0
     with ros_graph() as (context, executor):
-        plant = make_plant(context, 'fast', real_time_factor=0.0)
-        listener = Listener(context=context, sensors=False)
-        executor.add_node(plant)
-        executor.add_node(listener)
-        spin_until(executor, lambda: listener.command.get_subscription_count() == 1,
-                   'the plant to subscribe to command')
+        plant, listener = plant_and_listener(context, executor)
         send(executor, plant, listener, (t, p, v, a))
         errors = listener.levels(DiagnosticStatus.ERROR)
         assert bool(errors) == refused
@@ -102,13 +103,8 @@ def test_a_first_point_away_from_the_motors_with_no_lead_in_is_refused_beyond_00
 def test_the_plant_refuses_a_command_leaving_either_end_of_the_workspace(r_goal):
     t, p, v, a = motor_move(0.22 if r_goal < 0.4 else 0.58, r_goal, settle=0.1)
     with ros_graph() as (context, executor):
-        plant = make_plant(context, 'fast', real_time_factor=0.0,
-                           initial_r=0.22 if r_goal < 0.4 else 0.58)
-        listener = Listener(context=context, sensors=False)
-        executor.add_node(plant)
-        executor.add_node(listener)
-        spin_until(executor, lambda: listener.command.get_subscription_count() == 1,
-                   'the plant to subscribe to command')
+        plant, listener = plant_and_listener(context, executor,
+                                             initial_r=0.22 if r_goal < 0.4 else 0.58)
         send(executor, plant, listener, (t, p, v, a))
         (error,) = listener.levels(DiagnosticStatus.ERROR)
     assert 'leaves the workspace' in error.message and 'keep r in [0.22, 0.58] m' in error.message
