@@ -1,0 +1,90 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The main job, ``run_suite``, short: two goals (220 -> 580 -> 220 mm) under LTV FBS and
+without compensation, with the shipped identification file (no sweeps).
+
+The nodes run in their own processes over DDS; the bag they record must pass the readers
+that do not share frogleg_ros's code (mcap's and rosbags, test/bag_checks.py), and Table 2
+read back from it must agree with the in-process experiment on the same moves: the same
+controller, plant and integrator, so the residual vibration at the goal (Section 4.3) comes
+out the same up to the plant's fast-mode pacing, which does not change the samples.
+"""
+
+import os
+from pathlib import Path
+import subprocess
+import sys
+
+from bag_checks import check_bag
+import pytest
+
+from frogleg_ros.experiment import make_plant, run_experiment
+from frogleg_ros.model import FrogLegModel
+from frogleg_ros.report import score
+from frogleg_ros.tools.report import read_recording
+
+ROOT = Path(__file__).resolve().parent.parent
+CONFIG = ROOT / 'config' / 'frogleg.yaml'
+IDENTIFIED = ROOT / 'config' / 'identified.yaml'
+MOVES = [(0.22, 0.58), (0.58, 0.22)]
+CONTROLLERS = ('ltv', 'none')
+
+
+@pytest.fixture(scope='module')
+def run(tmp_path_factory):
+    """run_suite in a process of its own; returns (exit status, output, run directory)."""
+    out = tmp_path_factory.mktemp('suite')
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get('PYTHONPATH', ''))
+    res = subprocess.run(
+        [sys.executable, '-m', 'frogleg_ros.tools.run_suite', '--out', str(out),
+         '--params-file', str(CONFIG), '--identification', str(IDENTIFIED),
+         '--goals', '0.58,0.22', '--controllers', ','.join(CONTROLLERS),
+         '--namespace', f'/suite{os.getpid()}'],
+        env=env, capture_output=True, text=True, timeout=600, stdin=subprocess.DEVNULL)
+    (run_dir,) = out.glob('run_*')
+    return res, run_dir
+
+
+@pytest.mark.slow
+def test_run_suite_records_a_bag_the_independent_readers_accept(run):
+    res, run_dir = run
+    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+    summary = check_bag(run_dir / 'bag')
+    ns = f'/suite{os.getpid()}'
+    # two goals per controller: two references and two commands under each controller
+    assert summary.topics[f'{ns}/goal'].message_count == 2 * len(CONTROLLERS)
+    assert summary.topics[f'{ns}/reference'].message_count == 2 * len(CONTROLLERS)
+    assert summary.topics[f'{ns}/command'].message_count == 2 * len(CONTROLLERS)
+    # the plant's sensors at every 1 ms sample through the four 2.4 s moves at least (each
+    # topic from when the recorder's subscription matched it)
+    for topic in ('joint_states', 'blade_pose', 'blade_imu'):
+        assert summary.topics[f'{ns}/{topic}'].message_count > 4 * 2400, topic
+    assert 'Table 2' in res.stdout
+
+
+@pytest.mark.slow
+def test_run_suite_table_2_agrees_with_the_in_process_experiment(run):
+    res, run_dir = run
+    assert res.returncode == 0, res.stderr[-3000:]
+    model = FrogLegModel.from_params_file(CONFIG, IDENTIFIED)
+    recorded = score(read_recording(run_dir / 'bag'), model, moves=MOVES)
+    expected = run_experiment(model, make_plant('default', model), MOVES, CONTROLLERS)
+    assert recorded.moves == MOVES
+    for move in MOVES:
+        for key in CONTROLLERS:
+            # measured: the cells agree to 3.5e-6 um (uncompensated) and 2e-8 um (LTV): the
+            # same command samples and integrator; what differs is the bag's float64 x, y
+            assert recorded.rms_um(move, key) == pytest.approx(expected.rms_um(move, key),
+                                                               rel=0, abs=2e-5), (move, key)
