@@ -23,6 +23,7 @@ plant executed the move (the reference stamp plus the plant's shift of a late co
 import numpy as np
 import pytest
 
+from frogleg_ros.compensation import ControllerSpec
 from frogleg_ros.interpolation import interpolate
 from frogleg_ros.messages import TrajectoryArrays
 from frogleg_ros.model import FrogLegModel
@@ -61,7 +62,8 @@ def blade(refs, residuals, shifts=None, until=None):
     (tau: time since the move reached the goal, the residual vanishes before it)."""
     shifts = shifts or [0.0] * len(refs)
     end = until or max(r.start + s + r.t[-1] for r, s in zip(refs, shifts)) + 0.1
-    t = np.round(np.arange(0.0, end, DT), 9)
+    # samples every DT from 1 s before the first move, on its grid (stamps in whole periods)
+    t = refs[0].start - 1.0 + np.arange(int(np.floor((end - refs[0].start + 1.0) / DT))) * DT
     r = np.full_like(t, refs[0].p[0, 0])
     for ref, res, shift in zip(refs, residuals, shifts):
         begin = ref.start + shift
@@ -256,3 +258,137 @@ def test_fig5_curves_are_the_tracking_error_and_the_accelerometer_of_the_move(mo
     # r - r_ref: exactly the residual we added (measured 5e-17 m)
     np.testing.assert_allclose(cell.error, expected, rtol=0, atol=1e-12)
     np.testing.assert_allclose(cell.accel, np.sin(cell.t + 2.0), atol=1e-12)
+
+
+# ---------------------------------------------------------------------- what each cell holds
+STAMP = 2.250000123     # a reference stamp with nanoseconds, as the plant's clock gives them
+
+
+def test_a_cell_names_its_move_and_controller_and_the_table_its_model(model):
+    ref = reference(STAMP, 0.22, 0.58)
+    result = score(recording([ref], [status(ref, 'lti400')], [ringing(5e-6)]), model,
+                   window=0.3)
+    assert result.model is model and result.plant == 'recorded'
+    assert [s.key for s in result.controllers] == ['lti400']
+    cell = result.results[(0.22, 0.58)]['lti400']
+    spec = ControllerSpec('lti', 0.4)
+    assert (cell.start, cell.goal) == (0.22, 0.58)
+    assert (cell.controller, cell.label) == ('lti400', spec.label)
+    # a 0.3 s window: the RMS over its 301 samples
+    assert cell.window == 0.3
+    assert cell.rms == pytest.approx(window_rms(ringing(5e-6), 0.3), rel=1e-9)
+
+
+def test_radii_are_matched_to_a_tenth_of_a_millimetre(model):
+    """References planned from measured positions carry radii a few um off the nominal."""
+    a = reference(STAMP, 0.22004, 0.57996)
+    b = reference(STAMP + 3, 0.57996, 0.22004)
+    rec = recording([a, b], [status(a, 'ltv'), status(b, 'ltv')], [ringing(1e-6)] * 2)
+    assert score(rec, model).moves == [(0.22, 0.58), (0.58, 0.22)]
+    # the moves asked for are rounded the same way
+    assert score(rec, model, moves=[(0.58004, 0.22)]).moves == [(0.58, 0.22)]
+
+
+def test_moves_not_recorded_fall_back_to_those_that_were(model):
+    a = reference(STAMP, 0.22, 0.58)
+    rec = recording([a], [status(a, 'ltv')], [ringing(1e-6)])
+    assert score(rec, model, moves=[(0.30, 0.50)]).moves == [(0.22, 0.58)]
+
+
+def test_only_the_controllers_asked_for_are_reported(model):
+    a = reference(STAMP, 0.22, 0.58)
+    b = reference(STAMP + 3, 0.22, 0.58)
+    rec = recording([a, b], [status(a, 'ltv'), status(b, 'none')], [ringing(1e-6)] * 2)
+    result = score(rec, model, controllers=['none'])
+    assert [s.key for s in result.controllers] == ['none']
+    assert set(result.results[(0.22, 0.58)]) == {'none'}
+
+
+def test_a_repeated_move_does_not_stop_the_moves_after_it(model):
+    refs = [reference(STAMP + 3 * i, r0, r1) for i, (r0, r1) in
+            enumerate([(0.22, 0.58), (0.58, 0.22), (0.22, 0.58), (0.58, 0.40)])]
+    rec = recording(refs, [status(r, 'ltv') for r in refs], [ringing(1e-6)] * 4)
+    assert score(rec, model).moves == [(0.22, 0.58), (0.58, 0.22), (0.58, 0.40)]
+
+
+def test_no_move_common_to_every_controller_is_refused_saying_so(model):
+    a = reference(STAMP, 0.22, 0.58)
+    b = reference(STAMP + 3, 0.58, 0.22)
+    rec = recording([a, b], [status(a, 'ltv'), status(b, 'none')], [ringing(1e-6)] * 2)
+    with pytest.raises(ReportError, match='^no move was recorded under every controller$'):
+        score(rec, model)
+
+
+def test_the_refusals_say_exactly_what_to_record(model):
+    ref = reference(STAMP, 0.22, 0.58)
+    empty = Recording([ref], [status(ref, 'ltv')], np.array([]), np.array([]), np.array([]),
+                      np.array([]))
+    with pytest.raises(ReportError) as no_pose:
+        score(empty, model)
+    assert str(no_pose.value) == ("the recording has no blade_pose messages: record the "
+                                  "plant's blade_pose topic")
+    with pytest.raises(ReportError) as no_status:
+        score(recording([ref], [], [ringing(1e-6)]), model)
+    assert str(no_status.value) == ('no compensated radial move with its controller was '
+                                    'recorded: record reference, blade_pose and /diagnostics')
+
+
+def test_statuses_with_only_some_of_the_keys_are_skipped(model):
+    ref = reference(STAMP, 0.22, 0.58)
+    partial = [{'controller': 'none'}, {'reference_stamp': f'{ref.start:.9f}'},
+               {'command_stamp': f'{ref.start:.9f}'}, {'shift': '0.5'}]
+    (mv,) = cut_moves(recording([ref], partial + [status(ref, 'ltv')], [ringing(1e-6)]))
+    assert (mv.controller, mv.shift) == ('ltv', 0.0)
+
+
+def test_stamps_are_matched_to_the_microsecond_whatever_their_nanoseconds(model):
+    ref = reference(STAMP, 0.22, 0.58)
+    shifted = dict(plant_status(ref, 0.2), command_stamp='2.250000456')
+    (mv,) = cut_moves(recording([ref], [dict(status(ref, 'ltv'),
+                                             reference_stamp='2.250000321'), shifted],
+                                [ringing(1e-6)], [0.2]))
+    assert (mv.controller, mv.shift) == ('ltv', pytest.approx(0.2, abs=1e-12))
+
+
+def test_a_move_with_no_blade_samples_at_all_is_left_out(model):
+    a = reference(STAMP, 0.22, 0.58)
+    b = reference(STAMP + 5, 0.58, 0.22)
+    # blade_pose stops before b starts
+    t, r = blade([a], [ringing(1e-6)], until=STAMP + MOTION + SETTLE + 0.5)
+    rec = Recording([a, b], [status(a, 'ltv'), status(b, 'ltv')], t, r, t.copy(),
+                    np.zeros_like(t))
+    assert score(rec, model).moves == [(0.22, 0.58)]
+
+
+def test_without_the_accelerometer_the_fig5_curve_is_zero_and_table_2_unchanged(model):
+    ref = reference(STAMP, 0.22, 0.58)
+    t, r = blade([ref], [ringing(20e-6)])
+    rec = Recording([ref], [status(ref, 'ltv')], t, r, np.array([]), np.array([]))
+    cell = score(rec, model).results[(0.22, 0.58)]['ltv']
+    assert not cell.accel.any() and cell.accel.shape == cell.t.shape
+    assert cell.rms == pytest.approx(window_rms(ringing(20e-6)), rel=1e-9)
+
+
+@pytest.mark.parametrize('kind', ['p', 'pva'])
+def test_the_tracking_error_follows_the_reference_as_its_points_are_interpolated(model, kind):
+    """A reference through a point mid-move, moving there (v, a of r nonzero, of theta zero);
+    positions only: linear interpolation, as joint_trajectory_controller does."""
+    t = np.array([0.0, 0.5, MOTION, MOTION + SETTLE])
+    p = np.array([[0.22, 0.0], [0.40, 0.0], [0.58, 0.0], [0.58, 0.0]])
+    v = np.array([[0.0, 0.0], [0.6, 0.0], [0.0, 0.0], [0.0, 0.0]])
+    a = np.array([[0.0, 0.0], [-1.0, 0.0], [0.0, 0.0], [0.0, 0.0]])
+    ref = (TrajectoryArrays(STAMP, t, p, v, a) if kind == 'pva'
+           else TrajectoryArrays(STAMP, t, p, None, None))
+    times = np.round(np.arange(0.0, STAMP + 2.0, DT), 9)
+    tau = times - STAMP
+    sel = tau >= -1e-9
+    r = np.full_like(times, 0.22)
+    r[sel] = interpolate(ref.t, ref.p[:, 0], None if ref.v is None else ref.v[:, 0],
+                         None if ref.a is None else ref.a[:, 0],
+                         t_query=np.clip(tau[sel], 0, ref.t[-1]))[0]
+    r[sel] += 1e-6 * np.sin(2 * np.pi * 7.5 * tau[sel])     # a known tracking error
+    rec = Recording([ref], [status(ref, 'ltv')], times, r, times.copy(), np.zeros_like(times))
+    cell = score(rec, model).results[(0.22, 0.58)]['ltv']
+    # the error is the 1 um ring we added, to rounding (measured 1e-16 m)
+    np.testing.assert_allclose(cell.error, 1e-6 * np.sin(2 * np.pi * 7.5 * cell.t), rtol=0,
+                               atol=1e-12)
