@@ -48,9 +48,11 @@ import yaml
 from frogleg_ros.interpolation import interpolate
 from frogleg_ros.messages import arrays_to_trajectory, COMMAND_JOINTS
 from frogleg_ros.model import FrogLegModel
-from frogleg_ros.nodes.plant import JOINT_NAMES, Plant, RawLayout
+from frogleg_ros.nodes.plant import Plant
 from frogleg_ros.robot_description import ConfigError
+from frogleg_ros.ros.plant_streams import JOINT_NAMES
 from frogleg_ros.trajectory import plan_move
+from frogleg_ros.wire import RawLayout
 
 TIMEOUT = 30.0   # s, upper bound of every wait; the waits end as soon as their condition holds
 DT = 0.001
@@ -205,10 +207,11 @@ def test_plant_messages_are_exactly_the_wire_cdr_that_strict_readers_accept():
     store = typestore.get_typestore(typestore.Stores.ROS2_JAZZY)
     with ros_graph() as (context, executor):
         plant = make_plant(context, 'fast')
-        for layout, type_name in ((plant._js, 'sensor_msgs/msg/JointState'),
-                                  (plant._pose, 'geometry_msgs/msg/PoseStamped'),
-                                  (plant._imu, 'sensor_msgs/msg/Imu'),
-                                  (plant._clock_layout, 'rosgraph_msgs/msg/Clock')):
+        streams = plant.streams
+        for layout, type_name in ((streams._js, 'sensor_msgs/msg/JointState'),
+                                  (streams._pose, 'geometry_msgs/msg/PoseStamped'),
+                                  (streams._imu, 'sensor_msgs/msg/Imu'),
+                                  (streams._clock_layout, 'rosgraph_msgs/msg/Clock')):
             batch = layout.batch(2)
             for name in batch.dtype.names:
                 batch[name] = 3
@@ -544,9 +547,10 @@ def test_initial_pose_and_true_plant_parameters_are_applied():
 
 # ---------------------------------------------------------------------- the sampling thread
 def _sampling_thread_id(plant: Plant, executor) -> int:
-    spin_until(executor, lambda: plant._thread is not None and plant._thread.native_id,
+    spin_until(executor,
+               lambda: plant.sampler.thread is not None and plant.sampler.thread.native_id,
                'the sampling thread to start')
-    return plant._thread.native_id
+    return plant.sampler.thread.native_id
 
 
 @pytest.mark.parametrize('priority', [7, 0])
@@ -561,7 +565,7 @@ def test_realtime_sampling_thread_runs_at_its_fifo_priority_or_says_why_not(prio
         finally:
             plant.stop_sampling()
             plant.stop_sampling()    # idempotent
-        assert not plant._thread.is_alive()
+        assert not plant.sampler.thread.is_alive()
         plant.destroy_node()
     if priority == 0:   # 0 leaves the scheduling alone
         assert policy == os.SCHED_OTHER and plant.priority_warning is None

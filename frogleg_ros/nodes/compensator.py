@@ -18,7 +18,7 @@ Subscribes ``reference`` (joints ``blade_r``, ``blade_theta``) and publishes ``c
 (joints ``motor_1``, ``motor_2``), one message per reference with its ``header.stamp``, then an
 OK status on ``/diagnostics`` with ``controller``, ``reference_stamp``, ``compute_ms`` and
 ``points`` (doc/interfaces.md). The controller is LTV FBS (the paper's Section 3), LTI FBS at
-``lti_pose``, or ``none``; the maths is :mod:`frogleg_ros.command`. K_r and B_r come from
+``lti_pose``, or ``none``; the maths is :mod:`frogleg_ros.reference`. K_r and B_r come from
 ``identification_file``. A malformed reference, or a command beyond the motors' limits, is
 refused with an ERROR status and nothing is published.
 
@@ -37,17 +37,18 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.qos import QoSProfile
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros.command import (check_motor_limits, command_points, compensator_settings,
-                                 CONTROLLERS, DEGREES, identified_model, MotorLimitError)
-from frogleg_ros.fbs import FBSSettings
-from frogleg_ros.messages import (arrays_to_trajectory, COMMAND_JOINTS, MAX_POINTS,
-                                  REFERENCE_JOINTS, trajectory_to_arrays, TrajectoryError)
-from frogleg_ros.nodes.common import (ChoiceValidator, ConfiguredNode, declare,
-                                      declare_robot_description, Diagnostics, run)
+from frogleg_ros.diagnostics import format_stamp, stamp_ns
+from frogleg_ros.execution_rules import check_motor_limits, MotorLimitError
+from frogleg_ros.feedforward import (command_points, compensator_settings, CONTROLLERS,
+                                     DISCRETIZATIONS, identified_model)
+from frogleg_ros.messages import (arrays_to_trajectory, COMMAND_JOINTS, REFERENCE_JOINTS,
+                                  trajectory_to_arrays, TrajectoryError)
+from frogleg_ros.parameters import COMPENSATOR
+from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare_robot_description,
+                                  declare_table, Diagnostics, run)
 
-__all__ = ['Compensator', 'main', 'DISCRETIZATIONS']
+__all__ = ['Compensator', 'main']
 
-DISCRETIZATIONS = ('zoh', 'foh')
 #: Parameters that may change at run time; validated together by compensator_settings.
 _DYNAMIC = ('controller', 'lti_pose', 'degree', 'knot_spacing', 'discretization')
 
@@ -69,33 +70,12 @@ class Compensator(ConfiguredNode):
 
     def _setup(self) -> None:
         d = declare_robot_description(self)
-        self._dt = declare(self, 'control_period', 0.001, 'period of the command samples the '
-                           'FBS fit uses (Eq. 10) [s]', low=1e-4, high=0.1, read_only=True)
-        declare(self, 'controller', 'ltv', 'ltv: LTV FBS (M_r at the desired pose, every '
-                'step); lti: LTI FBS at lti_pose; none: the reference itself',
-                choices=CONTROLLERS)
-        declare(self, 'lti_pose', 0.40, 'blade r whose dynamics the lti controller uses [m]',
-                low=d.r_min, high=d.r_max)
-        ident = declare(self, 'identification_file', '', 'params file with the identified '
-                        'K_r, B_r (model.radial_stiffness, model.radial_damping); empty: the '
-                        'installed config/identified.yaml', read_only=True)
-        declare(self, 'degree', FBSSettings.degree, 'B-spline degree of the command (Eq. 7); '
-                'its points reproduce it exactly for 3 to 5', low=DEGREES[0], high=DEGREES[1])
-        declare(self, 'knot_spacing', FBSSettings.knot_spacing, 'spacing of the B-spline '
-                'knots, also of the command points [s]; at least 2 control periods',
-                low=0.001, high=0.2)
-        declare(self, 'discretization', 'zoh', 'hold of Eq. 10: zoh (the paper) or foh '
-                '(exact for motors that move linearly between samples)',
-                choices=DISCRETIZATIONS)
-        self._max_points = declare(self, 'max_points', MAX_POINTS, 'most points of a reference, '
-                                   'and most control periods it may span', low=2,
-                                   high=10_000_000, read_only=True)
-        self._max_velocity = declare(self, 'motor_max_velocity', 5.0, 'largest motor speed a '
-                                     'command may need [rad/s]', low=0.001, high=1000.0,
-                                     read_only=True)
-        self._max_acceleration = declare(self, 'motor_max_acceleration', 200.0, 'largest motor '
-                                         'acceleration a command may need [rad/s^2]',
-                                         low=0.001, high=1e6, read_only=True)
+        values = declare_table(self, COMPENSATOR, d)
+        self._dt = values['control_period']
+        ident = values['identification_file']
+        self._max_points = values['max_points']
+        self._max_velocity = values['motor_max_velocity']
+        self._max_acceleration = values['motor_max_acceleration']
         self._model = identified_model(d, ident)
         self._choices = ChoiceValidator({'controller': CONTROLLERS,
                                          'discretization': DISCRETIZATIONS})
@@ -140,7 +120,7 @@ class Compensator(ConfiguredNode):
 
     def _on_reference(self, msg: JointTrajectory) -> None:
         t0 = time.perf_counter()
-        stamp = f'{msg.header.stamp.sec}.{msg.header.stamp.nanosec:09d}'
+        stamp = format_stamp(stamp_ns(msg.header.stamp))
         spec = self._spec
         try:
             ref = trajectory_to_arrays(msg, REFERENCE_JOINTS, self._max_points)
