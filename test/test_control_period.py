@@ -33,15 +33,15 @@ from rclpy.qos import QoSProfile
 from ros_testing import graph_namespace
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros.command import (command_points, compensator_settings, identified_model,
-                                 plan_goal, reference_points)
-from frogleg_ros.compensation import Compensator as CompensatorMath
 from frogleg_ros.experiment import run_move
+from frogleg_ros.feedforward import (command_points, compensator_settings,
+                                     FeedforwardController, identified_model)
 from frogleg_ros.interpolation import interpolate
 from frogleg_ros.messages import (arrays_to_trajectory, COMMAND_JOINTS, REFERENCE_JOINTS,
                                   trajectory_to_arrays, TrajectoryArrays)
 from frogleg_ros.nodes.compensator import Compensator
 from frogleg_ros.nodes.plant import Plant
+from frogleg_ros.reference import plan_goal, reference_points
 from frogleg_ros.robot_description import RobotDescription
 from frogleg_ros.simulated_robot import PlantParameters
 
@@ -146,7 +146,7 @@ def test_compensator_and_plant_at_2_ms_leave_the_residual_the_experiment_predict
     win = (stamps >= motion_end_ns) & (stamps <= end_ns)
     rms = float(np.sqrt(np.mean((r[win] - 0.58) ** 2)))
     expected = run_move(PlantParameters(description=MODEL.description, dt=DT),
-                        CompensatorMath(MODEL, 'ltv', None, DT), 0.22, 0.58)
+                        FeedforwardController(MODEL, 'ltv', None, DT), 0.22, 0.58)
     # the experiment at 2 ms leaves 1.5497 um (1.5052 um at 1 ms); the node pipeline, the same
     # fit and integrator on the same samples, matches it to 1.2e-14 m (measured)
     assert rms == pytest.approx(expected.rms, rel=0, abs=1e-13)

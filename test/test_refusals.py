@@ -25,14 +25,13 @@ import math
 import numpy as np
 import pytest
 
-from frogleg_ros.command import (check_motor_limits, command_points, compensator_settings,
-                                 goal_to_polar, MotorLimitError, Points)
-from frogleg_ros.command_executor import (WORKSPACE_MARGIN, workspace_phi_limits,
-                                          workspace_violation)
-from frogleg_ros.compensation import ControllerSpec
+from frogleg_ros.execution_rules import (check_motor_limits, MotorLimitError, WORKSPACE_MARGIN,
+                                         workspace_phi_limits, workspace_violation)
 from frogleg_ros.fbs import FBSSettings
+from frogleg_ros.feedforward import command_points, compensator_settings, ControllerSpec
 from frogleg_ros.messages import TrajectoryArrays
 from frogleg_ros.model import FrogLegModel
+from frogleg_ros.reference import goal_to_polar, Points
 
 MODEL = FrogLegModel()
 D = MODEL.description

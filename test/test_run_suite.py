@@ -32,8 +32,8 @@ import pytest
 
 from frogleg_ros.experiment import make_plant, run_experiment
 from frogleg_ros.model import FrogLegModel
+from frogleg_ros.recording import read_recording
 from frogleg_ros.report import score
-from frogleg_ros.tools.report import read_recording
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / 'config' / 'frogleg.yaml'

@@ -23,11 +23,12 @@ plant executed the move (the reference stamp plus the plant's shift of a late co
 import numpy as np
 import pytest
 
-from frogleg_ros.compensation import ControllerSpec
+from frogleg_ros.feedforward import ControllerSpec
 from frogleg_ros.interpolation import interpolate
 from frogleg_ros.messages import TrajectoryArrays
 from frogleg_ros.model import FrogLegModel
-from frogleg_ros.report import cut_moves, Recording, ReportError, score
+from frogleg_ros.recording import cut_moves, Recording
+from frogleg_ros.report import ReportError, score
 
 DT = 0.001          # the recorded sample period [s]
 MOTION = 1.0        # the reference reaches the goal 1 s after its start
