@@ -1,0 +1,121 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The command executor's refusals, each clause on its own, and the lead-in cases the
+joint_trajectory_controller semantics imply (doc/interfaces.md: before the first point's
+time the executor holds the current state and interpolates from it to the first point)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from frogleg_ros.command_executor import CommandExecutor
+from frogleg_ros.interpolation import interpolate, JointSpline
+from frogleg_ros.messages import TrajectoryArrays
+
+INITIAL = np.array([1.5, -1.5])
+
+
+def traj(t, p, v=None, a=None, start=0.0) -> TrajectoryArrays:
+    return TrajectoryArrays(start, np.asarray(t, dtype=float), np.asarray(p, dtype=float),
+                            None if v is None else np.asarray(v, dtype=float),
+                            None if a is None else np.asarray(a, dtype=float))
+
+
+# ---------------------------------------------------------------------- refusals
+@pytest.mark.parametrize('initial', [[], [1.5, math.nan], [math.inf]])
+def test_initial_angles_that_are_missing_or_not_finite_are_refused(initial):
+    with pytest.raises(ValueError, match='^initial motor angles .* must be finite, one per '
+                       'joint$'):
+        CommandExecutor(initial)
+
+
+def test_one_joint_is_a_valid_executor_and_its_angles_are_kept_as_floats():
+    ex = CommandExecutor([2])
+    assert ex.held_position.dtype == np.float64 and ex.held_position.tolist() == [2.0]
+    np.testing.assert_array_equal(CommandExecutor([[1.5], [-1.5]]).held_position, INITIAL)
+
+
+@pytest.mark.parametrize('t, p', [
+    ([], np.zeros((0, 2))),                        # no point
+    ([0.0, 1.0], np.zeros(2)),                     # positions not (K, J)
+    ([0.0, 1.0], np.zeros((2, 3))),                # three joints for two
+    ([0.0], np.zeros((2, 2))),                     # one time for two points
+], ids=['empty', '1-D', 'joints', 'lengths'])
+def test_arrays_of_the_wrong_shape_are_refused_saying_what_is_expected(t, p):
+    with pytest.raises(ValueError, match=r'^trajectory has t .* and p .*; expected \(K,\) and '
+                       r'\(K, 2\) with K >= 1$'):
+        CommandExecutor(INITIAL).add(traj(t, p), now=0.0)
+
+
+@pytest.mark.parametrize('t', [[-0.1, 1.0], [0.0, 0.0], [0.0, math.nan]],
+                         ids=['negative', 'repeated', 'NaN'])
+def test_times_that_are_negative_repeated_or_not_finite_are_refused(t):
+    with pytest.raises(ValueError, match='^time_from_start must be finite, >= 0 and strictly '
+                       'increasing$'):
+        CommandExecutor(INITIAL).add(traj(t, np.zeros((2, 2))), now=0.0)
+
+
+@pytest.mark.parametrize('start, now', [(math.nan, 0.0), (0.0, math.inf)])
+def test_a_start_or_arrival_time_that_is_not_finite_is_refused(start, now):
+    with pytest.raises(ValueError, match=r'^start .* s and now .* s must be finite$'):
+        CommandExecutor(INITIAL).add(traj([0.0, 1.0], [INITIAL, INITIAL], start=start),
+                                     now=now)
+
+
+# ---------------------------------------------------------------------- lead-ins
+def test_a_lead_in_is_not_a_jump_and_ends_at_the_first_point():
+    ex = CommandExecutor(INITIAL)
+    goal = INITIAL + [0.05, -0.05]
+    scheduled = ex.add(traj([0.5, 1.0], [goal, goal], np.zeros((2, 2)), np.zeros((2, 2)),
+                            start=1.0), now=0.0)
+    assert scheduled.jump == 0.0
+    np.testing.assert_allclose(ex.motor_at([1.0, 1.5, 2.0]), [INITIAL, goal, goal], rtol=0,
+                               atol=1e-15)
+
+
+def test_a_positions_only_command_gets_a_linear_lead_in():
+    ex = CommandExecutor(INITIAL)
+    goal = INITIAL + [0.1, -0.1]
+    ex.add(traj([0.5, 1.0], [goal, goal]), now=0.0)
+    # linear from the held angles at 0 to the first point at 0.5 s
+    np.testing.assert_allclose(ex.motor_at([0.25]), [INITIAL + [0.05, -0.05]], rtol=0,
+                               atol=1e-15)
+
+
+def test_a_lead_in_starts_from_the_state_of_the_trajectory_it_interrupts():
+    ex = CommandExecutor(INITIAL)
+    goal = INITIAL + [0.2, -0.2]
+    t = np.linspace(0.0, 2.0, 5)
+    first = traj(t, INITIAL + np.outer(t / 2.0, goal - INITIAL), start=3.0)   # linear
+    ex.add(first, now=0.0)
+    later = INITIAL + [0.3, -0.3]
+    ex.add(traj([0.5, 1.0], [later, later], start=4.0), now=0.0)
+    # at 4.0 s the first trajectory is half way: the lead-in starts there
+    half = INITIAL + 0.5 * (goal - INITIAL)
+    np.testing.assert_allclose(ex.motor_at([4.0, 4.25, 4.5]),
+                               [half, 0.5 * (half + later), later], rtol=0, atol=1e-12)
+
+
+def test_a_spline_the_caller_built_is_used_as_it_is():
+    p = np.array([INITIAL, INITIAL + [0.1, -0.1]])
+    arrays = traj([0.0, 1.0], p)
+    spline = JointSpline(arrays.t, arrays.p, None, None)
+    scheduled = CommandExecutor(INITIAL).add(arrays, now=0.0, spline=spline)
+    assert scheduled.spline is spline
+    fresh = CommandExecutor(INITIAL).add(arrays, now=0.0)
+    assert fresh.spline is not spline
+    np.testing.assert_allclose(fresh.state(np.array([0.5]))[0],
+                               interpolate(arrays.t, arrays.p, t_query=[0.5])[0], atol=1e-15)
