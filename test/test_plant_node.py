@@ -66,13 +66,6 @@ def spin_until(executor: SingleThreadedExecutor, condition: Callable[[], bool], 
     ros_testing.spin_until(executor, condition, what, timeout)
 
 
-def spin_for(executor: SingleThreadedExecutor, seconds: float) -> None:
-    """Serve callbacks for ``seconds`` of wall time (to measure a rate, not to wait)."""
-    end = time.monotonic() + seconds
-    while time.monotonic() < end:
-        executor.spin_once(timeout_sec=0.005)
-
-
 def stamp_ns(header) -> int:
     return header.stamp.sec * 1_000_000_000 + header.stamp.nanosec
 
@@ -291,6 +284,7 @@ def test_smooth_move_is_executed_like_jtc_and_the_coupling_deflects():
 
 def test_realtime_mode_stamps_are_the_ros_clock_and_every_sample_is_published():
     t, p, v, a = motor_move(0.22, 0.25, settle=0.1)
+    before_ns = time.time_ns()
     with ros_graph() as (context, executor):
         plant = make_plant(context, 'realtime')
         listener = Listener(context=context)
@@ -317,17 +311,20 @@ def test_realtime_mode_stamps_are_the_ros_clock_and_every_sample_is_published():
     first = (js_t[0] - plant.start_time_ns) // DT_NS
     assert js_t[0] == plant.start_time_ns + first * DT_NS and first >= 1
     assert js_t.size == counts['joint_states'] - first + 1
-    # stamps follow the wall clock (the ROS clock is system time here)
-    assert abs(now_ns - js_t[-1]) < 0.2e9
-    # loose: the listener shares the plant's executor and the CPU; the benchmark measures it
-    assert lag['max'] < 1.0
+    # stamps follow the wall clock (the ROS clock is system time here): none before the plant
+    # was made, none after the last was published (how late each is, benchmarks measure)
+    assert before_ns <= plant.start_time_ns <= js_t[0] and js_t[-1] <= now_ns
+    # every sample was published, and published after it was due
+    assert lag['max'] >= lag['p99'] >= 0.0 and lag['mean'] >= 0.0
     s = (js_t - cmd_start) / 1e9
     inside = s >= 0
     np.testing.assert_allclose(pos[inside, :2], interpolate(t, p, v, a, t_query=s[inside])[0],
                                atol=1e-9)
 
 
-def test_fast_mode_publishes_clock_runs_fast_while_busy_and_real_time_when_idle():
+def test_fast_mode_publishes_clock_for_every_sample_idle_and_busy():
+    """The pace itself (real time when idle, real_time_factor while busy) is the pacer's
+    (test_pacing.py, on a fake clock) and bench_plant's; here: /clock for every sample."""
     t, p, v, a = motor_move(0.22, 0.40)
     with ros_graph() as (context, executor):
         plant = make_plant(context, 'fast', real_time_factor=0.0)
@@ -337,23 +334,13 @@ def test_fast_mode_publishes_clock_runs_fast_while_busy_and_real_time_when_idle(
         spin_until(executor, lambda: len(listener.clock) > 10, '/clock')
         assert listener.clock[0] % DT_NS == 0 and listener.clock[0] < 1e9   # from 0
 
-        def pace(seconds: float) -> float:
-            wall, sim = time.monotonic(), plant.sim_time
-            spin_for(executor, seconds)
-            return (plant.sim_time - sim) / (time.monotonic() - wall)
-
-        idle = pace(0.5)
-        assert 0.5 < idle < 1.05, f'idle pace {idle:.2f} x real time'
-        wall = time.monotonic()
-        sim = plant.sim_time
+        idle_samples = plant.samples
         listener.command.publish(command_msg(plant.stamp_ns + 50 * DT_NS, t, p, v, a))
         spin_until(executor, plant.busy, 'the command')
         spin_until(executor, lambda: not plant.busy(), 'the end of the command')
-        busy = (plant.sim_time - sim) / (time.monotonic() - wall)
-        assert busy > 1.5, f'busy pace {busy:.2f} x real time'
-        assert plant.speed_summary()['busy_factor'] > 1.5
-        idle_after = pace(0.5)
-        assert 0.5 < idle_after < 1.05, f'idle pace {idle_after:.2f} x real time'
+        speed = plant.speed_summary()
+        # the pacer counted the samples it ran busy and idle (simulated time, in periods)
+        assert speed['busy_sim'] >= t[-1] - 1e-9 and speed['idle_sim'] >= idle_samples * DT
         assert plant.published['clock'] == plant.samples == plant.published['joint_states']
         assert np.all(np.diff(listener.clock) > 0)   # (the listener may miss some)
 
@@ -569,10 +556,31 @@ def test_realtime_sampling_thread_runs_at_its_fifo_priority_or_says_why_not(prio
         plant.destroy_node()
     if priority == 0:   # 0 leaves the scheduling alone
         assert policy == os.SCHED_OTHER and plant.priority_warning is None
-    elif plant.priority_warning is None:
-        assert (policy, value) == (os.SCHED_FIFO, priority)
-    else:   # no permission here (not root, no rtprio limit): normal scheduling
+    elif _fifo_allowed(priority):   # this process may: the thread must run at the priority
+        assert (policy, value) == (os.SCHED_FIFO, priority) and plant.priority_warning is None
+    else:   # no permission here (not root, no rtprio limit): normal scheduling, and a warning
         assert policy == os.SCHED_OTHER and 'realtime_priority:=0' in plant.priority_warning
+
+
+def _fifo_allowed(priority: int) -> bool:
+    """Whether this process may put a thread at SCHED_FIFO ``priority`` (asked of the kernel
+    with a thread of the test's own, put back to normal scheduling after)."""
+    import threading
+    result = []
+
+    def probe():
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        except PermissionError:
+            result.append(False)
+        else:
+            result.append(True)
+            os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+
+    thread = threading.Thread(target=probe)
+    thread.start()
+    thread.join()
+    return result[0]
 
 
 def test_refused_realtime_priority_is_a_warning_that_says_how_to_allow_it(monkeypatch):
