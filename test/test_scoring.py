@@ -393,3 +393,14 @@ def test_the_tracking_error_follows_the_reference_as_its_points_are_interpolated
     # the error is the 1 um ring we added, to rounding (measured 1e-16 m)
     np.testing.assert_allclose(cell.error, 1e-6 * np.sin(2 * np.pi * 7.5 * cell.t), rtol=0,
                                atol=1e-12)
+
+
+def test_asking_for_controllers_none_of_which_was_recorded_is_refused_with_the_recorded_ones(
+        model):
+    a = reference(STAMP, 0.22, 0.58)
+    rec = recording([a], [status(a, 'ltv')], [ringing(1e-6)])
+    with pytest.raises(ReportError) as refusal:
+        score(rec, model, controllers=['lti220', 'none'])
+    assert str(refusal.value) == ("none of the controllers ['lti220', 'none'] was recorded "
+                                  "(recorded: ['ltv']); name recorded ones or leave "
+                                  "controllers out")
