@@ -63,8 +63,8 @@ def _as_points(t_knots: ArrayLike, p: ArrayLike, *derivatives: tuple[str, ArrayL
     if np.any(np.diff(t_knots) <= 0.0):
         i = int(np.argmax(np.diff(t_knots) <= 0.0))
         raise ValueError(
-            f't_knots must increase strictly, but t_knots[{i}]={t_knots[i]!r} s and '
-            f't_knots[{i + 1}]={t_knots[i + 1]!r} s; drop or merge repeated points')
+            f't_knots must increase strictly, but t_knots[{i}]={float(t_knots[i])!r} s and '
+            f't_knots[{i + 1}]={float(t_knots[i + 1])!r} s; drop or merge repeated points')
     p = np.asarray(p, dtype=np.float64)
     if p.ndim not in (1, 2) or p.shape[0] != t_knots.size:
         raise ValueError(
