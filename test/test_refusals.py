@@ -25,8 +25,11 @@ import math
 import numpy as np
 import pytest
 
-from frogleg_ros.execution_rules import (check_motor_limits, MotorLimitError, WORKSPACE_MARGIN,
-                                         workspace_phi_limits, workspace_violation)
+from frogleg_ros.execution_rules import (check_motor_limits, MAX_LEAD_IN_SPEED,
+                                         MAX_START_AHEAD, MAX_START_JUMP, MotorLimitError,
+                                         start_state_refusal, start_time_refusal,
+                                         WORKSPACE_MARGIN, workspace_phi_limits,
+                                         workspace_violation)
 from frogleg_ros.fbs import FBSSettings
 from frogleg_ros.feedforward import command_points, compensator_settings, ControllerSpec
 from frogleg_ros.messages import TrajectoryArrays
@@ -191,3 +194,49 @@ def test_knots_finer_than_two_control_periods_are_refused(dt):
 def test_an_unknown_controller_is_refused_with_the_choices():
     with pytest.raises(ValueError, match=r"use one of \['ltv', 'lti', 'none'\]"):
         settings(controller='pid')
+
+
+def test_both_motor_limits_beyond_are_refused_together_naming_each_motor():
+    t = np.array([0.0, 1.0])
+    pts = Points(t, np.zeros((2, 2)), np.array([[0.0, 0.0], [-6.0, 1.0]]),
+                 np.array([[0.0, 0.0], [3.0, 250.0]]))
+    with pytest.raises(MotorLimitError) as refusal:
+        check_motor_limits(pts, 5.0, 200.0)
+    assert str(refusal.value) == (
+        'motor_1 velocity reaches 6 rad/s, beyond motor_max_velocity = 5 rad/s; '
+        'motor_2 acceleration reaches 250 rad/s^2, beyond motor_max_acceleration = '
+        '200 rad/s^2; slow the move down (trajectory_generator limits) or use a coarser '
+        'knot_spacing')
+
+
+# ---------------------------------------------------------------------- plant start rules
+PHI0 = MODEL.half_angle(0.22)
+HELD = np.array([PHI0, -PHI0])
+
+
+@pytest.mark.parametrize('gap, lead_in, refused', [
+    (MAX_START_JUMP * 0.99, 0.0, False),                # within the start tolerance: a jump
+    (MAX_START_JUMP * 1.01, 0.0, True),                 # beyond it with no lead-in
+    (0.1, 0.1 / (MAX_LEAD_IN_SPEED * 1.01), True),      # a lead-in just faster than 5 rad/s
+    (0.1, 0.1 / (MAX_LEAD_IN_SPEED * 0.99), False),     # just slower
+])
+def test_the_start_state_rule_on_both_sides_of_each_limit(gap, lead_in, refused):
+    first = HELD + np.array([0.0, -gap])
+    refusal = start_state_refusal(first, HELD, lead_in)
+    assert (refusal is not None) == refused
+    if refused:
+        assert refusal == (f'its first point is {gap:.4f} rad from the motor angles at its '
+                           f'start (at most 0.01 rad, or a lead-in slower than 5 rad/s): it '
+                           'was planned for an arm that is elsewhere; plan from where the arm '
+                           'is')
+
+
+@pytest.mark.parametrize('ahead, refused', [(MAX_START_AHEAD, False),
+                                            (MAX_START_AHEAD + 1.0, True)])
+def test_a_command_starting_over_an_hour_ahead_of_the_plant_clock_is_refused(ahead, refused):
+    refusal = start_time_refusal(10.0 + ahead, 10.0, '1234.000000000', 1234.5)
+    assert (refusal is not None) == refused
+    if refused:
+        assert refusal == ("header.stamp 1234.000000000 s is 3601 s ahead of the plant clock "
+                           "(1234.500 s): does the sender use the plant's clock "
+                           "(use_sim_time:=true with a fast-mode plant)?")
