@@ -66,8 +66,10 @@ def motor_ramp(r0: float, r1: float) -> TrajectoryArrays:
 def test_a_command_beyond_either_end_of_the_workspace_margin_is_a_violation(r, side):
     message = workspace_violation(motor_rest(r), workspace_phi_limits(MODEL), MODEL)
     assert message is not None, side
-    assert 'leaves the workspace' in message and f'r = {r:.4f}' in message
-    assert f'keep r in [{R_MIN:g}, {R_MAX:g}] m' in message
+    assert message.startswith('the command leaves the workspace: phi = ')
+    assert f'rad at time_from_start 0.000 s (r = {r:.4f} m), outside [' in message
+    assert message.endswith(f'(phi = (motor_1 - motor_2)/2); keep r in [{R_MIN:g}, '
+                            f'{R_MAX:g}] m')
 
 
 @pytest.mark.parametrize('r', [R_MIN - WORKSPACE_MARGIN + INSIDE, R_MIN, R_MAX,
@@ -87,7 +89,8 @@ def test_the_violation_is_stated_in_phi_without_a_model():
     message = workspace_violation(motor_rest(R_MIN - 0.05), workspace_phi_limits(MODEL))
     assert message is not None and 'r =' not in message and 'phi = ' in message
     low, high = workspace_phi_limits(MODEL)
-    assert f'outside [{low:.4f}, {high:.4f}] rad' in message
+    assert message.endswith(f'outside [{low:.4f}, {high:.4f}] rad (phi = (motor_1 - '
+                            'motor_2)/2)')
 
 
 # ---------------------------------------------------------------------- goals
