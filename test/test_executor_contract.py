@@ -119,3 +119,37 @@ def test_a_spline_the_caller_built_is_used_as_it_is():
     assert fresh.spline is not spline
     np.testing.assert_allclose(fresh.state(np.array([0.5]))[0],
                                interpolate(arrays.t, arrays.p, t_query=[0.5])[0], atol=1e-15)
+
+
+# ---------------------------------------------------------------------- clear, prune, busy
+@pytest.mark.parametrize('hold', [[1.0], [1.0, math.nan], [1.0, 2.0, 3.0]])
+def test_a_hold_position_that_is_not_one_finite_angle_per_joint_is_refused(hold):
+    ex = CommandExecutor(INITIAL)
+    with pytest.raises(ValueError, match=r'^hold position .* must be 2 finite angles$'):
+        ex.clear(hold)
+    np.testing.assert_array_equal(ex.held_position, INITIAL)   # nothing changed
+
+
+def test_clear_drops_every_trajectory_and_holds_where_asked():
+    ex = CommandExecutor(INITIAL)
+    ex.add(traj([0.0, 1.0], [INITIAL, INITIAL + 0.1], start=1.0), now=0.0)
+    ex.clear()
+    assert ex.trajectories == () and ex.end_time is None and not ex.busy(0.0)
+    np.testing.assert_array_equal(ex.held_position, INITIAL)
+    ex.clear([[1.2], [-1.2]])
+    np.testing.assert_array_equal(ex.motor_at([5.0]), [[1.2, -1.2]])
+
+
+def test_prune_keeps_the_trajectory_in_force_and_holds_the_last_one_after_it_ends():
+    ex = CommandExecutor(INITIAL)
+    a = traj([0.0, 1.0], [INITIAL, INITIAL + 0.1], start=0.0)
+    b = traj([0.0, 1.0], [INITIAL + 0.1, INITIAL + 0.2], start=2.0)
+    ex.add(a, now=0.0)
+    ex.add(b, now=0.0)
+    ex.prune(2.0)            # b has started exactly now: a can go, b stays
+    assert [s.start for s in ex.trajectories] == [2.0]
+    ex.prune(2.5)            # b still runs
+    assert len(ex.trajectories) == 1 and ex.busy(2.5) and not ex.busy(3.0)
+    ex.prune(3.0)            # b ended exactly now: its last point is held
+    assert ex.trajectories == ()
+    np.testing.assert_allclose(ex.held_position, INITIAL + 0.2, rtol=0, atol=1e-15)
