@@ -63,6 +63,10 @@ CONFIG = ROOT / 'config' / 'frogleg.yaml'
 TOLERANCE = 20e-6    # m: the blade at the end of the next goal's reference
 TIMEOUT = 90.0       # s: the longest any one wait may take (a loaded 2-core machine)
 NS = 1_000_000_000
+#: Most times one goal is sent: a process restarted a moment ago may not have matched its
+#: peers yet, and what it publishes first is lost (measured: 0-4 of 7 restarts in a run, 2 in a
+#: row once on a loaded machine)
+SENDS = 4
 
 
 class Suite:
@@ -245,8 +249,9 @@ class Suite:
     def move(self, label: str, r: float, theta: float = 0.0) -> float:
         """Send a goal and return the blade's error at its end. If the plant never hears of
         its command (a writer that restarted a moment ago had not matched the plant yet: a
-        lost message), the goal is sent once more, and that is recorded in ``lost``."""
-        for attempt in range(2):
+        lost message), the goal is sent again, up to :data:`SENDS` times, and each loss is
+        recorded in ``lost``."""
+        for attempt in range(SENDS):
             before = self.send(r, theta)
             stamp, _ = self.reference_for(before, r, theta)
             self.spin_until(lambda: self.accepted(stamp) or (

@@ -14,6 +14,10 @@
 
 """Tests for frogleg_ros.ros.node.run: short messages for configuration errors only."""
 
+import os
+import signal
+import time
+
 import pytest
 import rclpy
 from rclpy.node import Node
@@ -90,3 +94,46 @@ def test_an_executor_error_while_the_context_is_up_keeps_its_traceback():
     with pytest.raises(RuntimeError, match='a real executor failure'):
         run(_BuggyCallback, args=[], spin=spin)
     assert not rclpy.ok()
+
+
+def test_a_first_sigint_shuts_down_without_interrupting_the_running_callback():
+    # Python's default SIGINT handler raised KeyboardInterrupt wherever the code was: inside a
+    # bag write it left MCAP statistics one message ahead of the data (seen in the e2e test).
+    finished = []
+
+    def spin(node):
+        os.kill(os.getpid(), signal.SIGINT)
+        deadline = time.monotonic() + 0.3     # Python runs signal handlers between bytecodes
+        while time.monotonic() < deadline:
+            sum(range(100))
+        finished.append(rclpy.ok())
+
+    run(_BuggyCallback, args=[], spin=spin)
+    assert finished == [False]              # the loop ran to its end; the context was shut down
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_a_second_sigint_interrupts_a_node_stuck_in_a_callback():
+    finished = []
+
+    def spin(node):
+        os.kill(os.getpid(), signal.SIGINT)
+        sum(range(100))                     # the first one handled (signals pending coalesce)
+        os.kill(os.getpid(), signal.SIGINT)
+        deadline = time.monotonic() + 5.0
+        while time.monotonic() < deadline:
+            sum(range(100))
+        finished.append(True)
+
+    run(_BuggyCallback, args=[], spin=spin)  # interrupted, then the usual clean exit
+    assert finished == []
+    assert not rclpy.ok()
+
+
+def test_an_error_that_is_not_the_executor_s_keeps_its_traceback_after_a_signal():
+    def spin(node):
+        rclpy.shutdown()
+        raise ValueError('a bug that happened to follow a signal')
+
+    with pytest.raises(ValueError, match='a bug that happened to follow a signal'):
+        run(_BuggyCallback, args=[], spin=spin)

@@ -17,7 +17,9 @@ and a Jazzy-correct ``main``."""
 
 from __future__ import annotations
 
+import signal
 import sys
+import threading
 from typing import Any, Callable, Mapping, Sequence
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -156,19 +158,46 @@ class Diagnostics:
         self.report(DiagnosticStatus.OK, message, **values)
 
 
+class _SecondInterruptOnly:
+    """Python's SIGINT handler while a node runs: the first SIGINT only shuts the context down
+    (rclpy's own handler does that, then calls this one), the second raises KeyboardInterrupt.
+
+    Python's default handler raises KeyboardInterrupt at whatever bytecode runs when the signal
+    lands: in the middle of a bag write, between the MCAP writer counting a message and adding
+    it to its chunk, it left a bag whose statistics named one message more than it held.
+    """
+
+    def __init__(self) -> None:
+        self.count = 0
+
+    def __call__(self, signum: int, frame: object) -> None:
+        self.count += 1
+        if self.count > 1:
+            raise KeyboardInterrupt
+        # rclpy's handler, installed over this one by rclpy.init, has already shut the context
+        # down; where rclpy installed its handler earlier in this process (tests), this one
+        # replaced it and does that itself
+        rclpy.try_shutdown()
+
+
 def run(factory: Callable[[], Node], args: list[str] | None = None,
         spin: Callable[[Node], None] | None = None, *, name: str | None = None,
         errors: tuple[type[BaseException], ...] = ()) -> None:
     """Jazzy-correct main: init, spin until SIGINT/SIGTERM, destroy, shut down.
 
     SIGINT and SIGTERM both shut the context down, so the spin ends with
-    ExternalShutdownException and the node is destroyed (a recorder closes its bag there).
+    ExternalShutdownException and the node is destroyed (a recorder closes its bag there); a
+    first SIGINT never raises KeyboardInterrupt in the middle of a callback, a second one does
+    (to stop a node stuck in one).
     A configuration error while the node is built (a bad parameter, a missing file, or one of
     ``errors``) exits with status 1 and a one-line message, prefixed with ``name``, that says
     what to fix. While it spins, only ``errors`` (the node's own errors, which say what to do)
     are that short: anything else is a bug and keeps its traceback, unless the context is
     already shut down (a signal arrived in the middle of the executor's work).
     """
+    main_thread = threading.current_thread() is threading.main_thread()
+    if main_thread:
+        previous = signal.signal(signal.SIGINT, _SecondInterruptOnly())
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.ALL)
     node = None
     failure = None
@@ -185,7 +214,7 @@ def run(factory: Callable[[], Node], args: list[str] | None = None,
         pass
     except errors as exc:
         failure = f'{label}: {exc}'
-    except Exception:
+    except RuntimeError:
         if rclpy.ok():
             raise
         # The signal handler shut the context down while the executor was past its ok() check
@@ -195,5 +224,7 @@ def run(factory: Callable[[], Node], args: list[str] | None = None,
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        if main_thread:
+            signal.signal(signal.SIGINT, previous)
     if failure:
         sys.exit(failure)
