@@ -42,8 +42,9 @@ from frogleg_ros.model import FrogLegModel
 from frogleg_ros.reference import Points
 
 __all__ = ['JUMP_WARNING', 'MAX_LEAD_IN_SPEED', 'MAX_START_AHEAD', 'MAX_START_JUMP',
-           'MotorLimitError', 'WORKSPACE_MARGIN', 'check_motor_limits', 'start_state_refusal',
-           'start_time_refusal', 'workspace_phi_limits', 'workspace_violation']
+           'MotorLimitError', 'WORKSPACE_MARGIN', 'check_motor_limits', 'lead_in_violation',
+           'start_state_refusal', 'start_time_refusal', 'workspace_phi_limits',
+           'workspace_violation']
 
 #: How far [m] beyond [r_min, r_max] a command may take the blade (vibration and overshoot of
 #: a compensated command stay well inside it; the simulated arm's model reaches ~0.08 rad of
@@ -134,6 +135,38 @@ def workspace_violation(trajectory: TrajectoryArrays, phi_limits: tuple[float, f
         span_r = ''
     return (f'the command leaves the workspace: {where}, outside [{low:.4f}, {high:.4f}] rad '
             f'(phi = (motor_1 - motor_2)/2){span_r}')
+
+
+def lead_in_violation(trajectory: TrajectoryArrays, state: tuple[np.ndarray, np.ndarray,
+                                                                 np.ndarray],
+                      phi_limits: tuple[float, float], model: FrogLegModel | None = None,
+                      dt: float = 0.001) -> str | None:
+    """Check the lead-in the executor adds before a command whose first point is later than
+    its start (``time_from_start > 0``), as joint_trajectory_controller does: the spline from
+    the motors' state at the start to the first point, with the command's derivatives.
+
+    :func:`workspace_violation` checks the command's own points only; a lead-in that arrives
+    at the first point with a velocity can overshoot the workspace between the two (seen: from
+    r = 0.22 m to a first point inside, phi 1.561 rad against the limit 1.548 rad).
+
+    :param trajectory: the validated motor command.
+    :param state: the motors' (position, velocity, acceleration), each (J,), at its start.
+    :param phi_limits: (low, high) [rad], from :func:`workspace_phi_limits`.
+    :returns: None if the lead-in stays inside (or there is none), else the refusal's text.
+    """
+    t0 = float(trajectory.t[0])
+    if t0 <= 0.0:
+        return None
+    p0, v0, a0 = (np.asarray(x, dtype=np.float64).reshape(1, -1) for x in state)
+    v = None if trajectory.v is None else np.vstack((v0, trajectory.v[:1]))
+    a = None if trajectory.a is None or v is None else np.vstack((a0, trajectory.a[:1]))
+    lead_in = TrajectoryArrays(trajectory.start, np.array([0.0, t0]),
+                               np.vstack((p0, trajectory.p[:1])), v, a, trajectory.frame_id)
+    violation = workspace_violation(lead_in, phi_limits, model, dt)
+    if violation is None:
+        return None
+    return violation.replace('the command leaves', "the command's lead-in from the motors' "
+                             'state to its first point leaves', 1)
 
 
 # ---------------------------------------------------------------------- start time and state

@@ -110,6 +110,22 @@ def test_the_plant_refuses_a_command_leaving_either_end_of_the_workspace(r_goal)
     assert 'leaves the workspace' in error.message and 'keep r in [0.22, 0.58] m' in error.message
 
 
+@pytest.mark.parametrize('v2, refused', [(3.0, True), (0.0, False)])
+def test_the_plant_refuses_a_lead_in_that_overshoots_the_workspace(v2, refused):
+    # the arm at r = 0.22 m; one point inside, 1 s later, reached with motor_2 at v2 rad/s:
+    # at 3 rad/s the lead-in swings phi beyond its limit (test_refusals states the numbers)
+    fields = (np.array([1.0]), np.array([[1.0, -1.5]]), np.array([[0.0, v2]]))
+    with ros_graph() as (context, executor):
+        plant, listener = plant_and_listener(context, executor)
+        send(executor, plant, listener, fields)
+        errors = listener.levels(DiagnosticStatus.ERROR)
+        assert bool(errors) == refused
+        assert bool(plant.commands.trajectories) != refused
+    if refused:
+        assert "lead-in from the motors' state to its first point leaves the workspace" in \
+            errors[0].message
+
+
 @pytest.mark.parametrize('period', [0.05, 0.3])
 def test_the_recorder_flushes_at_its_flush_period(tmp_path, period):
     """The flush timer runs at the parameter's period, not at a fixed one: the period bounds

@@ -21,17 +21,19 @@ r_max side, so a check that lost one of its sides fails here. The workspace is
 """
 
 import math
+import re
 
 import numpy as np
 import pytest
 
-from frogleg_ros.execution_rules import (check_motor_limits, MAX_LEAD_IN_SPEED,
+from frogleg_ros.execution_rules import (check_motor_limits, lead_in_violation, MAX_LEAD_IN_SPEED,
                                          MAX_START_AHEAD, MAX_START_JUMP, MotorLimitError,
                                          start_state_refusal, start_time_refusal,
                                          WORKSPACE_MARGIN, workspace_phi_limits,
                                          workspace_violation)
 from frogleg_ros.fbs import FBSSettings
-from frogleg_ros.feedforward import command_points, compensator_settings, ControllerSpec
+from frogleg_ros.feedforward import (command_points, compensator_settings, CONTROLLERS,
+                                     ControllerSpec)
 from frogleg_ros.messages import TrajectoryArrays
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.reference import goal_to_polar, Points
@@ -59,6 +61,36 @@ def motor_ramp(r0: float, r1: float) -> TrajectoryArrays:
 
 
 # ---------------------------------------------------------------------- plant: workspace
+def _one_point_arriving_moving(v2: float) -> TrajectoryArrays:
+    """From rest at r = 0.22 m (phi near its upper limit) to one point at phi = 1.25 rad after
+    1 s, arriving with motor_2 at ``v2`` rad/s (found by the property test)."""
+    return TrajectoryArrays(0.0, np.array([1.0]), np.array([[1.0, -1.5]]),
+                            np.array([[0.0, v2]]), None)
+
+
+@pytest.mark.parametrize('v2, refused', [(3.0, True), (0.0, False)])
+def test_a_lead_in_that_overshoots_the_workspace_is_a_violation(v2, refused):
+    # the command's own point is inside; the cubic lead-in to it with v2 = 3 rad/s swings phi
+    # to 1.5607 rad, beyond the limit 1.5479 rad (measured); arriving at rest it stays inside
+    phi0 = MODEL.half_angle(R_MIN)
+    limits = workspace_phi_limits(MODEL)
+    traj = _one_point_arriving_moving(v2)
+    assert workspace_violation(traj, limits, MODEL) is None
+    state = (np.array([phi0, -phi0]), np.zeros(2), np.zeros(2))
+    violation = lead_in_violation(traj, state, limits, MODEL)
+    assert (violation is not None) == refused
+    if refused:
+        assert "the command's lead-in from the motors' state to its first point leaves the " \
+            'workspace' in violation
+
+
+def test_a_command_starting_at_its_first_point_has_no_lead_in_to_check():
+    traj = TrajectoryArrays(0.0, np.array([0.0, 1.0]), np.array([[3.0, -3.0], [1.0, -1.0]]),
+                            None, None)
+    assert lead_in_violation(traj, (np.zeros(2), np.zeros(2), np.zeros(2)),
+                             workspace_phi_limits(MODEL)) is None
+
+
 @pytest.mark.parametrize('r, side', [
     (R_MIN - WORKSPACE_MARGIN - OUTSIDE, 'r_min'),
     (R_MAX + WORKSPACE_MARGIN + OUTSIDE, 'r_max'),
@@ -195,8 +227,9 @@ def test_knots_finer_than_two_control_periods_are_refused(dt):
 
 
 def test_an_unknown_controller_is_refused_with_the_choices():
-    with pytest.raises(ValueError, match=r"use one of \['ltv', 'lti', 'none'\]"):
+    with pytest.raises(ValueError, match=re.escape(f'use one of {list(CONTROLLERS)}')):
         settings(controller='pid')
+    assert {'ltv', 'ltv_coriolis', 'lti', 'zv', 'zvd', 'ei', 'none'} == set(CONTROLLERS)
 
 
 def test_both_motor_limits_beyond_are_refused_together_naming_each_motor():

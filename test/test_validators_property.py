@@ -28,7 +28,7 @@ import pytest
 from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros.command_executor import CommandExecutor
-from frogleg_ros.execution_rules import (check_motor_limits, MotorLimitError,
+from frogleg_ros.execution_rules import (check_motor_limits, lead_in_violation, MotorLimitError,
                                          workspace_phi_limits, workspace_violation)
 from frogleg_ros.fbs import FBSSettings
 from frogleg_ros.feedforward import command_points, ControllerSpec
@@ -210,13 +210,16 @@ def test_a_command_is_executed_inside_the_workspace_or_refused_with_a_reason(msg
     traj = validated(msg, COMMAND_JOINTS)
     if traj is None:
         return
-    violation = workspace_violation(traj, LIMITS, MODEL)
+    executor = CommandExecutor(np.array([PHI0, -PHI0]))
+    # the plant's two workspace checks: the command's points, then its lead-in from the motors
+    violation = (workspace_violation(traj, LIMITS, MODEL)
+                 or lead_in_violation(traj, [x[0] for x in executor.state_at(np.zeros(1))],
+                                      LIMITS, MODEL))
     if violation is not None:
         assert 'leaves the workspace' in violation
         event('refused: workspace')
         return
     event('executed')
-    executor = CommandExecutor(np.array([PHI0, -PHI0]))
     scheduled = executor.add(traj, now=0.0)
     t = np.arange(0.0, float(scheduled.t[-1]) + 0.01, 0.001)
     motors = executor.motor_at(t)

@@ -80,9 +80,9 @@ from trajectory_msgs.msg import JointTrajectory
 from frogleg_ros.command_executor import CommandExecutor
 from frogleg_ros.command_identity import ExecutedCommands
 from frogleg_ros.diagnostics import format_stamp, stamp_ns
-from frogleg_ros.execution_rules import (JUMP_WARNING, start_state_refusal, start_time_refusal,
-                                         WORKSPACE_MARGIN, workspace_phi_limits,
-                                         workspace_violation)
+from frogleg_ros.execution_rules import (JUMP_WARNING, lead_in_violation, start_state_refusal,
+                                         start_time_refusal, WORKSPACE_MARGIN,
+                                         workspace_phi_limits, workspace_violation)
 from frogleg_ros.interpolation import JointSpline
 from frogleg_ros.messages import COMMAND_JOINTS, trajectory_to_arrays, TrajectoryError
 from frogleg_ros.model import FrogLegModel
@@ -351,8 +351,10 @@ class Plant(ConfiguredNode):
         start = now if stamp_ns == 0 else (stamp_ns - self._t0_ns) / _NS
         refusal = start_time_refusal(start, now, stamp, self.stamp_ns / _NS)
         if refusal is None:
-            held = self.commands.motor_at(np.array([max(start, now)]))[0]
-            refusal = start_state_refusal(traj.p[0], held, float(traj.t[0]))
+            state = [x[0] for x in self.commands.state_at(np.array([max(start, now)]))]
+            refusal = (start_state_refusal(traj.p[0], state[0], float(traj.t[0]))
+                       or lead_in_violation(traj, state, self._phi_limits, self.model,
+                                            self._dt))
         if refusal is not None:
             return refusal, None, now
         return (None, self.commands.add(dataclasses.replace(traj, start=start), now, spline),
