@@ -21,6 +21,7 @@ non-finite sample, no command that leaves the workspace after the check passed.
 """
 
 import math
+import os
 
 from hypothesis import event, given, HealthCheck, settings, strategies as st
 import numpy as np
@@ -42,7 +43,10 @@ D = MODEL.description
 LIMITS = workspace_phi_limits(MODEL)
 PHI0 = MODEL.half_angle(0.22)
 MAX_POINTS = 8
+# CI (CI=true) draws the same examples every run, so a landing never hangs on the luck of a
+# draw; elsewhere every run draws new ones, which is how a developer finds new failures
 SETTINGS = settings(max_examples=80, deadline=None, database=None,
+                    derandomize=bool(os.environ.get('CI')),
                     suppress_health_check=[HealthCheck.too_slow])
 
 # any float, the awkward ones included
