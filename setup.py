@@ -29,6 +29,7 @@ EXECUTABLES = {
     'identify': 'frogleg_ros.tools.identify:main',
     'experiment': 'frogleg_ros.tools.experiment:main',
     'report': 'frogleg_ros.tools.report:main',
+    'recover': 'frogleg_ros.tools.recover:main',
     'run_suite': 'frogleg_ros.tools.run_suite:main',
     'compensator': 'frogleg_ros.nodes.compensator:main',
     'trajectory_generator': 'frogleg_ros.nodes.trajectory_generator:main',

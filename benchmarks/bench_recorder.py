@@ -102,8 +102,9 @@ def publish(rate: float, duration: float, depth: int = 10,
         time.sleep(0.5)  # let reliable matching settle on both sides
         period = 1.0 / rate
         n = int(round(rate * duration))
-        print(json.dumps({'start': n}), flush=True)
-        begin = time.monotonic()
+        begin = time.monotonic()   # CLOCK_MONOTONIC: comparable with the parent's clock
+        print(json.dumps({'start': n, 'begin': begin, 'begin_wall_ns': time.time_ns()}),
+              flush=True)
         for i in range(n):
             deadline = begin + i * period
             delay = deadline - time.monotonic()

@@ -352,7 +352,7 @@ def test_flush_makes_messages_readable_before_close(tmp_path, payloads):
         # what a crash leaves behind: refused by default, salvaged on request
         crashed = tmp_path / 'crashed.mcap'
         shutil.copy(bag.mcap_path, crashed)
-        with pytest.raises(BagError, match='not a finished MCAP file.*recover=True'):
+        with pytest.raises(BagError, match='not a finished MCAP file.*frogleg_ros recover'):
             BagReader(crashed)
         with pytest.raises(BagError, match='no metadata.yaml'):
             BagReader(tmp_path / 'bag')
@@ -442,7 +442,7 @@ def test_reader_refuses_a_corrupt_summary(tmp_path, payloads):
     footer = len(data) - 8 - 29
     data[footer + 9:footer + 17] = (len(data) * 2).to_bytes(8, 'little')
     bag.mcap_path.write_bytes(bytes(data))
-    with pytest.raises(BagError, match='corrupt MCAP summary.*mcap recover'):
+    with pytest.raises(BagError, match='corrupt MCAP summary.*ros2 run frogleg_ros recover'):
         BagReader(tmp_path / 'bag')
 
 

@@ -51,7 +51,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from frogleg_ros.bag import BagError, BagReader, BagWriter
-from frogleg_ros.nodes.recorder import DEFAULT_TOPICS, Recorder
+from frogleg_ros.nodes.recorder import DEFAULT_TOPICS, FLUSH_PERIOD, Recorder
 from frogleg_ros.nodes.replay import Replay
 from frogleg_ros.ros.bag_qos import (MIN_PUBLISHER_DEPTH, MIN_SUBSCRIPTION_DEPTH, publisher_qos,
                                      qos_profile_from_dict, qos_profile_to_dict, subscription_qos)
@@ -219,10 +219,12 @@ def test_recorder_defaults_are_self_describing(tmp_path, monkeypatch):
         executor.add_node(recorder)
         assert recorder.bag_path.startswith('bags/frogleg_')
         assert recorder.get_parameter('topics').value == DEFAULT_TOPICS
-        assert recorder.get_parameter('flush_period').value == 1.0
+        assert recorder.get_parameter('flush_period').value == FLUSH_PERIOD == 0.25
+        assert recorder.get_parameter('max_bag_duration').value == 0.0   # no split
+        assert recorder.get_parameter('max_bag_size').value == 0
         assert sorted(recorder.counts) == sorted(
             '/' + t.lstrip('/') for t in DEFAULT_TOPICS)
-        for name in ('topics', 'output', 'flush_period'):
+        for name in ('topics', 'output', 'flush_period', 'max_bag_duration', 'max_bag_size'):
             descriptor = recorder.describe_parameter(name)
             assert descriptor.description and descriptor.read_only
     # nothing published: an empty, valid bag

@@ -13,7 +13,9 @@
 # limitations under the License.
 
 """Reading rosbag2 MCAP bags (no rclpy): :class:`BagReader`, over a bag directory or one
-``.mcap`` file, refusing (or with ``recover=True`` salvaging) a crashed recorder's file."""
+``.mcap`` file, refusing (or with ``recover=True`` salvaging, :mod:`frogleg_ros.bag.salvage`) a
+crashed recorder's bag: a file without its footer, or a file ``metadata.yaml`` does not list
+(the one a splitting recorder was writing). The refusal names ``ros2 run frogleg_ros recover``."""
 
 from __future__ import annotations
 
@@ -24,24 +26,39 @@ from typing import Any, Iterable, Iterator
 
 from mcap.reader import make_reader
 from mcap.records import Channel, Message, Schema
-from mcap.stream_reader import StreamReader
 import yaml
 
 from frogleg_ros.bag.format import BagError, MAGIC, TopicInfo
 from frogleg_ros.bag.qos import normalize_qos_profiles
+from frogleg_ros.bag.salvage import Salvage, salvage_mcap
 
-__all__ = ['BagReader']
+__all__ = ['BagReader', 'file_order', 'recover_hint']
+
+
+def recover_hint(path: str | os.PathLike) -> str:
+    """What to do with a bag (or file) at ``path`` whose recorder did not finish it."""
+    return (f'Make it a finished bag with `ros2 run frogleg_ros recover {path}` (keeps every '
+            'readable message and says what was lost)')
+
+
+def file_order(path: Path) -> tuple[int, str]:
+    """Sort key of a bag's files: the split index of ``<name>_<N>.mcap``, then the name."""
+    number = path.stem.rpartition('_')[2]
+    return (int(number) if number.isdigit() else -1, path.name)
 
 
 class _McapFile:
     """One MCAP file of a bag: its schemas, channels and counts, and a message iterator."""
 
-    def __init__(self, path: Path, recover: bool) -> None:
+    def __init__(self, path: Path, recover: bool, bag: Path | None = None) -> None:
         self.path = path
+        self.hint = recover_hint(bag or path)
         self.schemas: dict[int, Schema] = {}
         self.channels: dict[int, Channel] = {}
         self.counts: dict[int, int] = {}
         self.salvaged: list[Message] | None = None
+        #: what salvage read and lost, if the file was salvaged
+        self.salvage: Salvage | None = None
         try:
             size = path.stat().st_size
             with path.open('rb') as stream:
@@ -50,23 +67,24 @@ class _McapFile:
                 tail = stream.read(len(MAGIC))
         except OSError as exc:
             raise BagError(f'cannot read {path}: {exc.strerror}') from None
-        if head != MAGIC:
+        if head != MAGIC and not (recover and MAGIC.startswith(head)):
+            if MAGIC.startswith(head):   # cut before the writer got its header out
+                raise BagError(f'{path} is empty or cut short ({size} bytes): its writer did '
+                               f'not close it. {self.hint}')
             raise BagError(f'{path} is not an MCAP file (bad magic): pass a rosbag2 MCAP bag; '
                            'convert sqlite3 bags with `ros2 bag convert`')
         if tail != MAGIC or size < 2 * len(MAGIC):
             if not recover:
                 raise BagError(
                     f'{path} is not a finished MCAP file (no footer): its writer did not close '
-                    'it (crash or kill -9). Read what was flushed with BagReader(path, '
-                    'recover=True) or repair it with `mcap recover`')
+                    f'it (crash or kill -9). {self.hint}')
             self._salvage()
             return
         try:
             with path.open('rb') as stream:
                 summary = make_reader(stream).get_summary()
         except Exception as exc:  # noqa: BLE001 (mcap, struct, zstd errors on bad data)
-            raise BagError(f'{path}: corrupt MCAP summary ({exc}); repair it with `mcap '
-                           'recover` or read it with BagReader(path, recover=True)') from None
+            raise BagError(f'{path}: corrupt MCAP summary ({exc}). {self.hint}') from None
         if summary is None:
             # finished but written without a summary: scan it like a salvage
             self._salvage()
@@ -81,24 +99,15 @@ class _McapFile:
                 self.counts[channel.id] = self.counts.get(channel.id, 0) + 1
 
     def _salvage(self) -> None:
-        """Scan the data section record by record and keep what precedes the first bad one."""
-        messages: list[Message] = []
+        """Read every readable record (:func:`frogleg_ros.bag_salvage.salvage_mcap`)."""
         try:
-            with self.path.open('rb') as stream:
-                for record in StreamReader(stream, skip_magic=False).records:
-                    if isinstance(record, Schema):
-                        self.schemas.setdefault(record.id, record)
-                    elif isinstance(record, Channel):
-                        self.channels.setdefault(record.id, record)
-                    elif isinstance(record, Message) and record.channel_id in self.channels:
-                        messages.append(record)
-        except Exception:  # noqa: BLE001 (truncation shows up as many error types)
-            pass
-        messages.sort(key=lambda m: m.log_time)  # stable: file order within equal times
-        self.salvaged = messages
-        self.counts = {}
-        for message in messages:
-            self.counts[message.channel_id] = self.counts.get(message.channel_id, 0) + 1
+            self.salvage = salvage_mcap(self.path)
+        except OSError as exc:
+            raise BagError(f'cannot read {self.path}: {exc.strerror}') from None
+        self.schemas = dict(self.salvage.schemas)
+        self.channels = dict(self.salvage.channels)
+        self.salvaged = self.salvage.messages
+        self.counts = self.salvage.kept()
 
     def _iter_indexed(self, topics: list[str] | None
                       ) -> Iterator[tuple[Schema | None, Channel, Message]]:
@@ -120,8 +129,7 @@ class _McapFile:
                 yield (channel.topic, schema.name if schema else '', message.log_time,
                        message.data)
         except Exception as exc:  # noqa: BLE001 (mcap, zstd, struct errors on bad data)
-            raise BagError(f'{self.path}: corrupt data ({exc}); repair it with `mcap recover` '
-                           'or read it with BagReader(path, recover=True)') from None
+            raise BagError(f'{self.path}: corrupt data ({exc}). {self.hint}') from None
 
 
 class BagReader:
@@ -145,20 +153,19 @@ class BagReader:
             files = self._files_of_directory(recover)
         else:
             files = [self._path]
-        self._files = [_McapFile(f, recover) for f in files]
+        self._files = [_McapFile(f, recover, self._path) for f in files]
         self._topics = self._collect_topics()
 
     def _files_of_directory(self, recover: bool) -> list[Path]:
         meta_path = self._path / 'metadata.yaml'
         if not meta_path.is_file():
-            files = sorted(self._path.glob('*.mcap'))
+            files = sorted(self._path.glob('*.mcap'), key=file_order)
             if not files:
                 raise BagError(f'{self._path} holds neither metadata.yaml nor .mcap files: '
                                'it is not a rosbag2 MCAP bag')
             if not recover:
                 raise BagError(f'{self._path} has no metadata.yaml: its recorder did not '
-                               'finish (crash?). Read it with BagReader(path, recover=True) or '
-                               'pass the .mcap file itself')
+                               f'finish (crash?). {recover_hint(self._path)}')
             return files
         try:
             info = yaml.safe_load(meta_path.read_text(encoding='utf-8'))
@@ -178,6 +185,16 @@ class BagReader:
                 raise BagError(f'{meta_path} lists {rel!r}, which is missing: restore the file '
                                'or run `ros2 bag reindex`')
             files.append(f)
+        listed = {f.resolve() for f in files}
+        unlisted = [f for f in sorted(self._path.glob('*.mcap'), key=file_order)
+                    if f.resolve() not in listed]
+        if unlisted:
+            if not recover:
+                raise BagError(
+                    f'{self._path}: metadata.yaml does not list {[f.name for f in unlisted]}, '
+                    'the file(s) its recorder was writing when it stopped (crash?). '
+                    f'{recover_hint(self._path)}')
+            files += unlisted
         return files
 
     def _collect_topics(self) -> dict[str, TopicInfo]:
@@ -222,6 +239,12 @@ class BagReader:
     def files(self) -> list[Path]:
         """The MCAP files of the bag, in order."""
         return [f.path for f in self._files]
+
+    @property
+    def salvaged(self) -> list[Salvage]:
+        """What was read (and lost) from each unfinished file, read with ``recover=True``;
+        empty for a finished bag."""
+        return [f.salvage for f in self._files if f.salvage is not None]
 
     @property
     def metadata(self) -> dict[str, Any] | None:

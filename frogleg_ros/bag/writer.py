@@ -14,9 +14,10 @@
 
 """rosbag2 (Jazzy) MCAP bags, written and read without rosbag2 or rclpy.
 
-A bag is a directory ``<dir>/`` holding ``metadata.yaml`` and one MCAP file
-``<dir>/<dirname>_0.mcap``, laid out as ``rosbag2_storage_mcap`` on Jazzy lays it out, so that
-``ros2 bag info/play``, rosbags and Foxglove open it:
+A bag is a directory ``<dir>/`` holding ``metadata.yaml`` and MCAP files
+``<dir>/<dirname>_0.mcap`` (``_1``, ``_2``, ... when split by duration or size), laid out as
+``rosbag2_storage_mcap`` on Jazzy lays it out, so that ``ros2 bag info/play``, rosbags and
+Foxglove open it:
 
 * MCAP header profile ``ros2``;
 * one ``ros2msg`` schema per message type, named ``pkg/msg/Type``, whose text is the main
@@ -33,9 +34,13 @@ The ROS side (turning rclpy QoS profiles into the mappings used here, raw subscr
 :mod:`frogleg_ros.ros.bag_qos`, used by the recorder and replay nodes.
 
 Durability: :meth:`BagWriter.flush` ends the MCAP chunk in progress and fsyncs the file, so a
-crash (power loss, ``kill -9``) loses only the messages written since the last flush. A crashed
-file lacks its summary, footer and ``metadata.yaml``; :class:`BagReader` refuses it unless asked
-to salvage it with ``recover=True`` (or use ``mcap recover``).
+crash (power loss, ``kill -9``) loses only the messages written since the last flush. A split
+bag's finished files are listed in ``metadata.yaml`` as each closes, so they open as they are;
+the file being written when the recorder died lacks its summary and footer, and is not listed
+(a bag that never split has no ``metadata.yaml`` at all). :class:`~frogleg_ros.bag.BagReader`
+refuses such a bag unless asked to salvage it with ``recover=True``
+(:mod:`frogleg_ros.bag.salvage`); the ``recover`` executable makes it a finished bag
+(:mod:`frogleg_ros.bag.recovery`).
 """
 
 from __future__ import annotations
@@ -43,7 +48,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 import threading
-from typing import Any, Mapping, Sequence
+from typing import Any, Iterable, Mapping, Sequence
 
 from mcap.writer import CompressionType, LIBRARY_IDENTIFIER, Writer
 
@@ -52,7 +57,7 @@ from frogleg_ros.bag.format import (BagError, DEFAULT_CHUNK_SIZE, dump_yaml, MET
                                     ROS_DISTRO)
 from frogleg_ros.bag.qos import normalize_qos_profiles
 
-__all__ = ['BagWriter']
+__all__ = ['BagWriter', 'bag_metadata', 'write_metadata_yaml']
 
 _LIBRARY = f'frogleg_ros.bag; {LIBRARY_IDENTIFIER}'
 _COMPRESSION = {
@@ -63,11 +68,65 @@ _COMPRESSION = {
 }
 
 
+def bag_metadata(topics: Iterable[Mapping[str, Any]], counts: Mapping[str, int],
+                 files: Sequence[Mapping[str, Any]],
+                 custom_data: Mapping[str, str] | None = None) -> dict[str, Any]:
+    """Build the ``rosbag2_bagfile_information`` of a bag (the body of ``metadata.yaml``).
+
+    :param topics: per topic ``name``, ``type``, ``serialization_format``,
+        ``offered_qos_profiles`` (version-9 mappings) and ``type_description_hash``.
+    :param counts: messages per topic name.
+    :param files: per MCAP file ``path`` (relative), ``starting_time``, ``duration`` and
+        ``message_count``, as in ``metadata.yaml``'s ``files``.
+    :param custom_data: string key/value pairs, or ``None``.
+    :returns: the mapping; the bag's start and duration span its files' messages.
+    """
+    spans = [(f['starting_time']['nanoseconds_since_epoch'], f['duration']['nanoseconds'])
+             for f in files if f['message_count']]
+    start = min((s for s, _ in spans), default=0)
+    end = max((s + d for s, d in spans), default=start)
+    topics = list(topics)
+    return {
+        'version': METADATA_VERSION,
+        'storage_identifier': 'mcap',
+        'duration': {'nanoseconds': end - start},
+        'starting_time': {'nanoseconds_since_epoch': start},
+        'message_count': sum(counts.get(t['name'], 0) for t in topics),
+        'topics_with_message_count': [
+            {'topic_metadata': dict(t), 'message_count': counts.get(t['name'], 0)}
+            for t in topics],
+        'compression_format': '',  # chunk compression is inside the MCAP file
+        'compression_mode': '',
+        'relative_file_paths': [f['path'] for f in files],
+        'files': [dict(f) for f in files],
+        'custom_data': dict(custom_data or {}) or None,
+        'ros_distro': ROS_DISTRO,
+    }
+
+
+def write_metadata_yaml(directory: Path, metadata: Mapping[str, Any]) -> None:
+    """Write ``<directory>/metadata.yaml`` atomically (temporary file, fsync, rename).
+
+    :param metadata: the ``rosbag2_bagfile_information`` body.
+    """
+    tmp = directory / '.metadata.yaml.tmp'
+    with tmp.open('w', encoding='utf-8') as out:
+        out.write(dump_yaml({'rosbag2_bagfile_information': dict(metadata)}))
+        out.flush()
+        os.fsync(out.fileno())
+    os.replace(tmp, directory / 'metadata.yaml')
+
+
 class BagWriter:
     """Write a rosbag2 (Jazzy) MCAP bag directory.
 
-    Creates ``<directory>/<dirname>_0.mcap`` at once; ``metadata.yaml`` appears at
-    :meth:`close`. Use it as a context manager so the bag is finished even on an exception::
+    Creates ``<directory>/<dirname>_0.mcap`` at once. With ``max_bag_duration_ns`` or
+    ``max_bag_size`` (as ``ros2 bag record --max-bag-duration/--max-bag-size``) the bag is split:
+    when a message would make the current file span that long or grow that big, the file is
+    finished and ``<dirname>_1.mcap`` (then ``_2``, ...) started, and ``metadata.yaml`` is
+    rewritten to list the finished files, so after a crash only the file being written needs
+    recovery. :meth:`close` finishes the last file and lists it. Use it as a context manager so
+    the bag is finished even on an exception::
 
         with BagWriter('bags/run1') as bag:
             bag.add_topic('/joint_states', 'sensor_msgs/msg/JointState', [qos_profile_dict()])
@@ -79,18 +138,27 @@ class BagWriter:
     :param chunk_size: uncompressed MCAP chunk size in bytes at which a chunk is closed.
     :param compression: chunk compression, ``'zstd'``, ``'lz4'`` or ``'none'``.
     :param custom_data: string key/value pairs stored as ``custom_data`` in the metadata.
+    :param max_bag_duration_ns: longest span of log times in one file, ns; 0: no limit.
+    :param max_bag_size: size of one file, bytes: once its written chunks reach it, the next
+        message starts a new file (the chunk in progress, up to ``chunk_size`` before
+        compression, and the summary come on top, as in rosbag2); 0: no limit.
     :raises FileExistsError: if ``directory`` exists and is not an empty directory.
-    :raises ValueError: on an unknown compression or a non-positive chunk size.
+    :raises ValueError: on an unknown compression, a non-positive chunk size or a negative
+        split limit.
     """
 
     def __init__(self, directory: str | os.PathLike, *, chunk_size: int = DEFAULT_CHUNK_SIZE,
                  compression: str | None = 'zstd',
-                 custom_data: Mapping[str, str] | None = None) -> None:
+                 custom_data: Mapping[str, str] | None = None,
+                 max_bag_duration_ns: int = 0, max_bag_size: int = 0) -> None:
         key = (compression or 'none').lower()
         if key not in _COMPRESSION:
             raise ValueError(f"compression {compression!r} is not one of 'zstd', 'lz4', 'none'")
         if chunk_size <= 0:
             raise ValueError(f'chunk_size {chunk_size} must be a positive number of bytes')
+        if max_bag_duration_ns < 0 or max_bag_size < 0:
+            raise ValueError(f'max_bag_duration_ns {max_bag_duration_ns} and max_bag_size '
+                             f'{max_bag_size} must be >= 0 (0: do not split)')
         path = Path(directory)
         if path.exists():
             if not path.is_dir():
@@ -102,20 +170,81 @@ class BagWriter:
                     'directory name or move the old bag away (bags are never overwritten)')
         path.mkdir(parents=True, exist_ok=True)
         self._path = path
-        self._file_name = f'{path.resolve().name}_0.mcap'
+        self._base_name = path.resolve().name
         self._custom_data = {str(k): str(v) for k, v in (custom_data or {}).items()}
         self._lock = threading.Lock()
-        self._stream = open(path / self._file_name, 'xb')  # noqa: SIM115 (closed in close())
-        self._writer = Writer(self._stream, chunk_size=chunk_size,
-                              compression=_COMPRESSION[key])
-        self._writer.start(profile='ros2', library=_LIBRARY)
-        self._schemas: dict[str, int] = {}
+        self._chunk_size = chunk_size
+        self._compression = _COMPRESSION[key]
+        self._max_duration_ns = int(max_bag_duration_ns)
+        self._max_size = int(max_bag_size)
         self._topics: dict[str, dict[str, Any]] = {}
-        self._channels: dict[str, int] = {}
         self._counts: dict[str, int] = {}
-        self._first_ns: int | None = None
-        self._last_ns: int | None = None
+        #: the closed files, as metadata.yaml lists them
+        self._closed_files: list[dict[str, Any]] = []
         self._closed = False
+        self._open_file(0)
+
+    def _open_file(self, index: int) -> None:
+        """Start MCAP file ``<dirname>_<index>.mcap`` with every topic known so far."""
+        self._file_name = f'{self._base_name}_{index}.mcap'
+        self._stream = open(self._path / self._file_name, 'xb')  # noqa: SIM115 (closed later)
+        self._writer = Writer(self._stream, chunk_size=self._chunk_size,
+                              compression=self._compression)
+        self._writer.start(profile='ros2', library=_LIBRARY)
+        self._stream.flush()   # the header on disk at once: a crashed file is an MCAP file
+        self._schemas: dict[str, int] = {}
+        self._channels: dict[str, int] = {}
+        self._file_first_ns: int | None = None
+        self._file_last_ns: int | None = None
+        self._file_count = 0
+        for meta in self._topics.values():
+            self._register_locked(meta)
+
+    def _register_locked(self, meta: dict[str, Any]) -> None:
+        type_name = meta['type']
+        schema_id = self._schemas.get(type_name)
+        if schema_id is None:
+            schema_id = self._writer.register_schema(
+                name=type_name, encoding='ros2msg',
+                data=message_definition(type_name).encode('utf-8'))
+            self._schemas[type_name] = schema_id
+        self._channels[meta['name']] = self._writer.register_channel(
+            topic=meta['name'], message_encoding='cdr', schema_id=schema_id,
+            metadata={'offered_qos_profiles': dump_yaml(meta['offered_qos_profiles']),
+                      'topic_type_hash': meta['type_description_hash']})
+
+    def _file_entry_locked(self) -> dict[str, Any]:
+        start = self._file_first_ns if self._file_first_ns is not None else 0
+        end = self._file_last_ns if self._file_last_ns is not None else start
+        return {'path': self._file_name,
+                'starting_time': {'nanoseconds_since_epoch': start},
+                'duration': {'nanoseconds': end - start},
+                'message_count': self._file_count}
+
+    def _finish_file_locked(self, last: bool) -> None:
+        """Close the current MCAP file (summary, ``rosbag2`` record) and list it in
+        ``metadata.yaml``; unless ``last``, start the next file."""
+        self._closed_files.append(self._file_entry_locked())
+        metadata = self._metadata_locked(open_file=False)
+        try:
+            self._writer.add_metadata('rosbag2', {'serialized_metadata': dump_yaml(metadata)})
+            self._writer.finish()
+            self._stream.flush()
+            os.fsync(self._stream.fileno())
+        finally:
+            self._stream.close()
+        write_metadata_yaml(self._path, metadata)
+        if not last:
+            self._open_file(len(self._closed_files))
+
+    def _should_split_locked(self, log_time_ns: int) -> bool:
+        if self._file_count == 0:
+            return False
+        if (self._max_duration_ns and self._file_first_ns is not None
+                and log_time_ns - self._file_first_ns >= self._max_duration_ns):
+            return True
+        # as rosbag2: the size on disk (the chunk in progress is not there yet)
+        return bool(self._max_size and self._stream.tell() >= self._max_size)
 
     # -- properties --------------------------------------------------------------------------
 
@@ -126,8 +255,14 @@ class BagWriter:
 
     @property
     def mcap_path(self) -> Path:
-        """The MCAP file inside the bag directory."""
+        """The MCAP file being written (the last one once closed)."""
         return self._path / self._file_name
+
+    @property
+    def closed_files(self) -> list[Path]:
+        """The finished MCAP files, those ``metadata.yaml`` lists, in order."""
+        with self._lock:
+            return [self._path / entry['path'] for entry in self._closed_files]
 
     @property
     def counts(self) -> dict[str, int]:
@@ -180,7 +315,7 @@ class BagWriter:
         package, base = split_type_name(type_name)
         type_name = f'{package}/msg/{base}'
         profiles = normalize_qos_profiles(offered_qos_profiles)
-        definition = message_definition(type_name)
+        message_definition(type_name)  # outside the lock (cached): raises BagError if unknown
         if not type_hash or not str(type_hash).startswith('RIHS'):
             type_hash = type_description_hash(type_name)
         with self._lock:
@@ -192,18 +327,10 @@ class BagWriter:
                                      f'{known["type"]}, not {type_name}: record one type per '
                                      'topic')
                 return
-            schema_id = self._schemas.get(type_name)
-            if schema_id is None:
-                schema_id = self._writer.register_schema(
-                    name=type_name, encoding='ros2msg', data=definition.encode('utf-8'))
-                self._schemas[type_name] = schema_id
-            self._channels[name] = self._writer.register_channel(
-                topic=name, message_encoding='cdr', schema_id=schema_id,
-                metadata={'offered_qos_profiles': dump_yaml(profiles),
-                          'topic_type_hash': type_hash})
             self._topics[name] = {
                 'name': name, 'type': type_name, 'serialization_format': 'cdr',
                 'offered_qos_profiles': profiles, 'type_description_hash': type_hash}
+            self._register_locked(self._topics[name])
             self._counts[name] = 0
 
     def write(self, topic: str, log_time_ns: int, data: bytes | bytearray | memoryview,
@@ -226,18 +353,20 @@ class BagWriter:
         publish = log_time_ns if publish_time_ns is None else publish_time_ns
         with self._lock:
             self._check_open()
-            channel = self._channels.get(topic)
-            if channel is None:
+            if topic not in self._channels:
                 raise KeyError(f'topic {topic!r} is not in bag {self._path}: call add_topic() '
                                'first')
-            self._writer.add_message(channel_id=channel, log_time=int(log_time_ns),
+            if self._should_split_locked(log_time_ns):
+                self._finish_file_locked(last=False)
+            self._writer.add_message(channel_id=self._channels[topic], log_time=int(log_time_ns),
                                      data=bytes(data), publish_time=int(publish),
                                      sequence=int(sequence) & 0xFFFFFFFF)
+            self._file_count += 1
+            if self._file_first_ns is None or log_time_ns < self._file_first_ns:
+                self._file_first_ns = int(log_time_ns)
+            if self._file_last_ns is None or log_time_ns > self._file_last_ns:
+                self._file_last_ns = int(log_time_ns)
             self._counts[topic] += 1
-            if self._first_ns is None or log_time_ns < self._first_ns:
-                self._first_ns = int(log_time_ns)
-            if self._last_ns is None or log_time_ns > self._last_ns:
-                self._last_ns = int(log_time_ns)
 
     def flush(self) -> None:
         """Make everything written so far durable.
@@ -261,31 +390,11 @@ class BagWriter:
         with self._lock:
             return self._metadata_locked()
 
-    def _metadata_locked(self) -> dict[str, Any]:
-        total = sum(self._counts.values())
-        start = self._first_ns if self._first_ns is not None else 0
-        duration = (self._last_ns - start) if self._last_ns is not None else 0
-        return {
-            'version': METADATA_VERSION,
-            'storage_identifier': 'mcap',
-            'duration': {'nanoseconds': duration},
-            'starting_time': {'nanoseconds_since_epoch': start},
-            'message_count': total,
-            'topics_with_message_count': [
-                {'topic_metadata': dict(meta), 'message_count': self._counts[name]}
-                for name, meta in self._topics.items()],
-            'compression_format': '',  # chunk compression is inside the MCAP file
-            'compression_mode': '',
-            'relative_file_paths': [self._file_name],
-            'files': [{
-                'path': self._file_name,
-                'starting_time': {'nanoseconds_since_epoch': start},
-                'duration': {'nanoseconds': duration},
-                'message_count': total,
-            }],
-            'custom_data': dict(self._custom_data) or None,
-            'ros_distro': ROS_DISTRO,
-        }
+    def _metadata_locked(self, open_file: bool = True) -> dict[str, Any]:
+        files = list(self._closed_files)
+        if open_file and not self._closed:
+            files.append(self._file_entry_locked())
+        return bag_metadata(self._topics.values(), self._counts, files, self._custom_data)
 
     def close(self) -> None:
         """Finish the bag: summary, Statistics, ``rosbag2`` metadata record, ``metadata.yaml``.
@@ -296,21 +405,7 @@ class BagWriter:
             if self._closed:
                 return
             self._closed = True
-            metadata = self._metadata_locked()
-            try:
-                self._writer.add_metadata('rosbag2',
-                                          {'serialized_metadata': dump_yaml(metadata)})
-                self._writer.finish()
-                self._stream.flush()
-                os.fsync(self._stream.fileno())
-            finally:
-                self._stream.close()
-            tmp = self._path / '.metadata.yaml.tmp'
-            with tmp.open('w', encoding='utf-8') as out:
-                out.write(dump_yaml({'rosbag2_bagfile_information': metadata}))
-                out.flush()
-                os.fsync(out.fileno())
-            os.replace(tmp, self._path / 'metadata.yaml')
+            self._finish_file_locked(last=True)
 
     def __enter__(self) -> 'BagWriter':
         return self

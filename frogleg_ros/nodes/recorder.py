@@ -35,8 +35,10 @@ Run::
     python -m frogleg_ros.nodes.recorder --ros-args -p output:=bags/run1 \\
         -p "topics:=[joint_states, blade_imu]"
 
-SIGINT and SIGTERM end the spin and the bag is closed cleanly; a crash loses at most the last
-``flush_period`` seconds.
+SIGINT and SIGTERM end the spin and the bag is closed cleanly; a crash loses about the last
+``flush_period`` seconds (and what was still queued). With ``max_bag_duration`` or
+``max_bag_size`` the bag is split and ``metadata.yaml`` lists each file as it closes, so only the
+file being written needs ``ros2 run frogleg_ros recover`` after a crash.
 """
 
 from __future__ import annotations
@@ -46,7 +48,7 @@ import sys
 import time
 from typing import Any
 
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.subscription import Subscription
@@ -55,13 +57,17 @@ from frogleg_ros.bag import BagError, BagWriter
 from frogleg_ros.ros.bag_qos import import_message_type, qos_profile_to_dict, subscription_qos
 from frogleg_ros.ros.node import run
 
-__all__ = ['DEFAULT_TOPICS', 'MAX_BATCH', 'Recorder', 'main']
+__all__ = ['DEFAULT_TOPICS', 'FLUSH_PERIOD', 'MAX_BATCH', 'Recorder', 'main']
 
 #: Topics recorded by default; relative names resolve under the node namespace.
 DEFAULT_TOPICS = ['goal', 'reference', 'command', 'joint_states', 'blade_pose', 'blade_imu',
                   '/diagnostics']
 #: How often to look for publishers of topics not subscribed yet, s.
 DISCOVERY_PERIOD = 0.2
+#: Default longest time between flushes, s. A ``kill -9`` loses what was taken since the last
+#: flush plus what waits in the subscription queues: with 0.25 s the loss stays under 0.5 s
+#: at 4 topics x 1 kHz (benchmarks/bench_recorder_crash.py).
+FLUSH_PERIOD = 0.25
 #: Most messages one callback takes from its queue after the one it was called with, so that
 #: under overload the timers (flush) and the other topics still get their turn (~10 ms of work).
 MAX_BATCH = 500
@@ -128,7 +134,8 @@ class Recorder(Node):
     """Record topics into a rosbag2 MCAP bag.
 
     Parameters (read-only): ``topics`` (string array), ``output`` (bag directory),
-    ``flush_period`` (s). Keyword arguments go to :class:`rclpy.node.Node`.
+    ``flush_period`` (s), ``max_bag_duration`` (s) and ``max_bag_size`` (bytes) to split the
+    bag (0: never). Keyword arguments go to :class:`rclpy.node.Node`.
 
     :param node_name: the node name.
     :raises FileExistsError: if ``output`` is an existing non-empty directory.
@@ -155,8 +162,21 @@ class Recorder(Node):
             'output', time.strftime('bags/frogleg_%Y_%m_%d-%H_%M_%S'), ParameterDescriptor(
                 description='bag directory to create (must not exist or be empty)',
                 read_only=True)).value
+        max_duration = self.declare_parameter(
+            'max_bag_duration', 0.0, ParameterDescriptor(
+                description='split the bag into a new file after this many seconds of '
+                            'messages (as ros2 bag record --max-bag-duration); 0: no split',
+                read_only=True,
+                floating_point_range=[FloatingPointRange(
+                    from_value=0.0, to_value=1e9, step=0.0)])).value
+        max_size = self.declare_parameter(
+            'max_bag_size', 0, ParameterDescriptor(
+                description='split the bag into a new file when one reaches this many bytes '
+                            '(as ros2 bag record --max-bag-size); 0: no split',
+                read_only=True,
+                integer_range=[IntegerRange(from_value=0, to_value=2**62, step=1)])).value
         self._flush_period = self.declare_parameter(
-            'flush_period', 1.0, ParameterDescriptor(
+            'flush_period', FLUSH_PERIOD, ParameterDescriptor(
                 description='longest time between flushes to disk, s (what a crash can lose)',
                 read_only=True,
                 floating_point_range=[FloatingPointRange(
@@ -169,7 +189,8 @@ class Recorder(Node):
                 raise ValueError(f'topics: {name!r} is not a valid topic name ({exc})') from None
         if not self._pending:
             raise ValueError('topics is empty: list at least one topic to record')
-        self._bag = BagWriter(output)
+        self._bag = BagWriter(output, max_bag_duration_ns=int(round(max_duration * 1e9)),
+                              max_bag_size=int(max_size))
         self._ros_clock = self.get_clock()
         self._dirty = False
         self._subscribed: list[str] = []

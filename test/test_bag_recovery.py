@@ -1,0 +1,269 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Crash-safe bags: splitting, metadata.yaml kept current, salvage and ``recover``.
+
+A crash is made by copying a bag directory while its writer is still open (what ``kill -9``
+leaves on disk: the flushed chunks, no summary, no footer) or by cutting a file short. The
+results are read back with independent readers (rosbags, mcap's own reader).
+"""
+
+import json
+from pathlib import Path
+import shutil
+import struct
+
+from mcap.reader import make_reader
+from mcap.records import Chunk
+from mcap.stream_reader import StreamReader
+import pytest
+from rosbags.rosbag2 import Reader as RosbagsReader
+from rosbags.typesys import get_typestore, Stores
+import yaml
+
+from frogleg_ros.bag import BagError, BagReader, BagWriter, qos_profile_dict
+from frogleg_ros.bag.recovery import recover_bag, UNFINISHED_SUFFIX
+from frogleg_ros.bag.salvage import salvage_mcap
+from frogleg_ros.tools import recover as recover_tool
+from frogleg_ros.tools import report as report_tool
+
+NS = 1_000_000_000
+T0 = 1_800_000_000 * NS   # wall-clock stamps, as a realtime recording has them
+STRING = 'std_msgs/msg/String'
+TOPICS = ['/a', '/b']
+EXAMPLE_BAG = Path(__file__).resolve().parent.parent / 'bags' / 'example'
+
+
+def cdr_string(text: str) -> bytes:
+    """std_msgs/msg/String as CDR (little endian), no trailing padding."""
+    data = text.encode() + b'\0'
+    return b'\x00\x01\x00\x00' + struct.pack('<I', len(data)) + data
+
+
+def write(bag: BagWriter, first: int, last: int) -> None:
+    """Messages first..last-1, 1 ms apart, alternating over TOPICS; payload 'm<i>'."""
+    for i in range(first, last):
+        bag.write(TOPICS[i % 2], T0 + i * 1_000_000, cdr_string(f'm{i}'))
+
+
+def open_bag(path: Path, **kwargs) -> BagWriter:
+    bag = BagWriter(path, chunk_size=4096, **kwargs)
+    for topic in TOPICS:
+        bag.add_topic(topic, STRING, [qos_profile_dict()])
+    return bag
+
+
+def rosbags_payloads(path: Path) -> list[str]:
+    """Every message of a bag read by rosbags, decoded, in log-time order."""
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with RosbagsReader(path) as reader:
+        return [store.deserialize_cdr(raw, conn.msgtype).data
+                for conn, _, raw in reader.messages()]
+
+
+def crashed_bag(tmp_path: Path, flushed: int, unflushed: int = 0, **split) -> Path:
+    """What kill -9 leaves of a bag (its files as they are on disk): ``flushed`` messages
+    flushed, then ``unflushed`` more written but not flushed (lost). The bag is
+    ``tmp_path / 'crashed'``; its writer wrote (and closed) ``tmp_path / 'bag'``."""
+    bag = open_bag(tmp_path / 'bag', **split)
+    try:
+        write(bag, 0, flushed)
+        bag.flush()
+        write(bag, flushed, flushed + unflushed)
+        shutil.copytree(bag.path, tmp_path / 'crashed')
+    finally:
+        bag.close()
+    return tmp_path / 'crashed'
+
+
+def test_split_by_duration_lists_each_file_in_metadata_as_it_closes(tmp_path):
+    bag = open_bag(tmp_path / 'bag', max_bag_duration_ns=NS)
+    try:
+        write(bag, 0, 2500)   # 2.5 s: files 0 and 1 are full, file 2 is open
+        meta = yaml.safe_load((tmp_path / 'bag' / 'metadata.yaml').read_text())
+        info = meta['rosbag2_bagfile_information']
+        assert info['relative_file_paths'] == ['bag_0.mcap', 'bag_1.mcap']
+        assert [f['message_count'] for f in info['files']] == [1000, 1000]
+        assert info['files'][1]['starting_time']['nanoseconds_since_epoch'] == T0 + NS
+        assert info['message_count'] == 2000
+        # the closed files open as they are while the bag is still being written
+        assert rosbags_payloads(tmp_path / 'bag') == [f'm{i}' for i in range(2000)]
+        assert bag.closed_files == [tmp_path / 'bag' / 'bag_0.mcap',
+                                    tmp_path / 'bag' / 'bag_1.mcap']
+    finally:
+        bag.close()
+    info = BagReader(tmp_path / 'bag').metadata
+    assert info['relative_file_paths'] == ['bag_0.mcap', 'bag_1.mcap', 'bag_2.mcap']
+    assert info['message_count'] == 2500
+    assert info['duration']['nanoseconds'] == 2499 * 1_000_000
+    assert rosbags_payloads(tmp_path / 'bag') == [f'm{i}' for i in range(2500)]
+
+
+def test_split_by_size_keeps_files_near_the_limit(tmp_path):
+    with open_bag(tmp_path / 'bag', max_bag_size=20_000) as bag:
+        write(bag, 0, 3000)
+    reader = BagReader(tmp_path / 'bag')
+    assert len(reader.files) > 2
+    for f in reader.files[:-1]:
+        # a file is finished once it has reached the limit; its summary adds a little
+        assert 20_000 <= f.stat().st_size < 20_000 + 4096 + 4000, f
+    assert [m[3] for m in reader.messages()] == [cdr_string(f'm{i}') for i in range(3000)]
+
+
+def test_split_limits_must_not_be_negative(tmp_path):
+    with pytest.raises(ValueError, match='must be >= 0'):
+        BagWriter(tmp_path / 'bag', max_bag_size=-1)
+
+
+def test_crashed_split_bag_is_refused_with_the_recover_command_and_salvaged_on_request(
+        tmp_path):
+    crashed = crashed_bag(tmp_path, 2300, 100, max_bag_duration_ns=NS)
+    with pytest.raises(BagError, match=r"does not list \['bag_2.mcap'\].*"
+                                       rf"`ros2 run frogleg_ros recover {crashed}`"):
+        BagReader(crashed)
+    reader = BagReader(crashed, recover=True)
+    assert reader.message_count == 2300
+    assert [s.path.name for s in reader.salvaged] == ['bag_2.mcap']
+    assert reader.salvaged[0].kept_by_topic() == {'/a': 150, '/b': 150}
+
+
+def test_recover_in_place_keeps_every_flushed_message_and_rosbags_reads_it(tmp_path):
+    crashed = crashed_bag(tmp_path, 2300, 100, max_bag_duration_ns=NS)
+    closed_before = (crashed / 'bag_0.mcap').read_bytes()
+    result = recover_bag(crashed)
+    assert result.bag == crashed
+    assert [(f.path.name, f.was_finished) for f in result.files] == [
+        ('bag_0.mcap', True), ('bag_1.mcap', True), ('bag_2.mcap', False)]
+    assert result.kept_by_topic() == {'/a': 1150, '/b': 1150}
+    assert result.dropped_by_topic() == {}
+    assert (crashed / 'bag_0.mcap').read_bytes() == closed_before   # finished files untouched
+    assert (crashed / f'bag_2.mcap{UNFINISHED_SUFFIX}').is_file()  # the original is kept
+    assert rosbags_payloads(crashed) == [f'm{i}' for i in range(2300)]
+    info = BagReader(crashed).metadata
+    assert info['relative_file_paths'] == ['bag_0.mcap', 'bag_1.mcap', 'bag_2.mcap']
+    assert info['files'][2]['message_count'] == 300
+    with (crashed / 'bag_2.mcap').open('rb') as stream:
+        summary = make_reader(stream).get_summary()
+    assert summary.statistics.message_count == 300
+    assert {c.metadata['topic_type_hash'] for c in summary.channels.values()} == {
+        t['topic_metadata']['type_description_hash']
+        for t in info['topics_with_message_count']}
+    # recovering again finds nothing to do
+    again = recover_bag(crashed)
+    assert all(f.was_finished for f in again.files)
+    assert again.kept_by_topic() == result.kept_by_topic()
+
+
+def test_recover_a_bag_that_never_split_and_a_bare_file(tmp_path):
+    crashed = crashed_bag(tmp_path, 500)
+    assert not (crashed / 'metadata.yaml').exists()
+    single = shutil.copy(crashed / 'bag_0.mcap', tmp_path / 'lone.mcap')
+    result = recover_bag(single)
+    assert result.bag == tmp_path / 'lone_recovered'
+    assert rosbags_payloads(result.bag) == [f'm{i}' for i in range(500)]
+    assert (tmp_path / 'lone.mcap').stat().st_size == (crashed / 'bag_0.mcap').stat().st_size
+    recover_bag(crashed)
+    assert rosbags_payloads(crashed) == [f'm{i}' for i in range(500)]
+    with pytest.raises(BagError, match='not an empty directory'):
+        recover_bag(crashed, tmp_path / 'lone_recovered')
+
+
+def chunk_offsets(path: Path) -> list[tuple[int, int]]:
+    """(start, end) byte offsets of the Chunk records of an MCAP file."""
+    out = []
+    with path.open('rb') as stream:
+        reader = StreamReader(stream, emit_chunks=True)
+        start = 8
+        for record in reader.records:
+            end = stream.tell()
+            if isinstance(record, Chunk):
+                out.append((start, end))
+            start = end
+    return out
+
+
+def test_salvage_counts_a_corrupt_chunk_per_topic_and_keeps_the_rest(tmp_path):
+    with open_bag(tmp_path / 'bag', compression='none') as bag:
+        write(bag, 0, 1000)
+    path = tmp_path / 'bag' / 'bag_0.mcap'
+    chunks = chunk_offsets(path)
+    assert len(chunks) > 3
+    data = bytearray(path.read_bytes())
+    start, end = chunks[1]
+    data[end - 40:end - 30] = b'\xff' * 10   # inside the second chunk's messages: CRC fails
+    cut = chunks[-1][0] + (chunks[-1][1] - chunks[-1][0]) // 2
+    broken = tmp_path / 'broken.mcap'
+    broken.write_bytes(bytes(data[:cut]))   # and cut in the middle of the last chunk
+    salvage = salvage_mcap(broken)
+    assert not salvage.finished
+    assert salvage.corrupt_chunks == 1
+    lost = salvage.dropped_by_topic()
+    assert sum(lost.values()) > 0 and set(lost) == set(TOPICS)
+    assert salvage.tail_bytes == len(data[:cut]) - chunks[-1][0]
+    kept = [m.data for m in salvage.messages]
+    assert len(kept) + sum(lost.values()) < 1000
+    assert kept[0] == cdr_string('m0')
+    assert set(kept) < {cdr_string(f'm{i}') for i in range(1000)}
+
+    result = recover_bag(broken)
+    assert result.dropped_by_topic() == lost
+    lines = '\n'.join(result.summary_lines())
+    assert 'corrupt chunk' in lines and 'bytes cut off' in lines
+    assert len(rosbags_payloads(result.bag)) == len(kept)
+
+
+def test_recover_executable_prints_kept_and_dropped_per_topic(tmp_path, capsys):
+    crashed = crashed_bag(tmp_path, 40)
+    assert recover_tool.main([str(crashed)]) == 0
+    out = capsys.readouterr().out
+    assert 'bag_0.mcap: unfinished, rewritten, 40 messages' in out
+    assert any(line.split() == ['/a', '20', '0'] for line in out.splitlines())
+    assert recover_tool.main([str(crashed), '--json']) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report['kept'] == {'/a': 20, '/b': 20} and report['dropped'] == {}
+    assert recover_tool.main([str(tmp_path / 'missing')]) == 2
+    assert 'no bag at' in capsys.readouterr().err
+
+
+def test_report_reads_a_crashed_bag_with_a_warning_and_the_salvaged_count(tmp_path, capsys):
+    crashed = tmp_path / 'crashed'
+    crashed.mkdir()
+    source = EXAMPLE_BAG / 'bag_0.mcap'
+    chunks = chunk_offsets(source)
+    cut = chunks[-1][0] + 100   # the last chunk cut by the crash, no summary, no metadata.yaml
+    (crashed / 'crashed_0.mcap').write_bytes(source.read_bytes()[:cut])
+    status = report_tool.main([str(crashed), '--json'])
+    captured = capsys.readouterr()
+    assert 'was not finished by its recorder' in captured.err
+    assert f'ros2 run frogleg_ros recover {crashed}' in captured.err
+    out = json.loads(captured.out)
+    assert sum(out['salvaged']['messages'].values()) == BagReader(
+        crashed, recover=True).message_count > 0
+    assert status == 0
+    assert report_tool.main([str(EXAMPLE_BAG), '--json']) == 0
+    finished = json.loads(capsys.readouterr().out)
+    # the example's moves end before the cut: scored as from the finished bag
+    assert out['table2']['average_rms_um'] == finished['table2']['average_rms_um']
+
+
+def test_a_file_killed_before_its_header_was_written_is_recovered_empty(tmp_path):
+    crashed = crashed_bag(tmp_path, 1500, max_bag_duration_ns=NS)
+    (crashed / 'bag_1.mcap').write_bytes(b'\x89MC')   # what a kill at its opening leaves
+    with pytest.raises(BagError, match='cut short.*ros2 run frogleg_ros recover'):
+        BagReader(crashed / 'bag_1.mcap')
+    assert BagReader(crashed, recover=True).message_count == 1000
+    result = recover_bag(crashed)
+    assert result.kept_by_topic() == {'/a': 500, '/b': 500}
+    assert result.tail_bytes == 3
+    assert rosbags_payloads(crashed) == [f'm{i}' for i in range(1000)]
