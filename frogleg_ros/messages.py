@@ -106,8 +106,13 @@ def trajectory_to_arrays(msg: JointTrajectory, joints: Sequence[str],
     nj = len(joints)
     t = np.empty(n)
     p = np.empty((n, nj))
-    has_v = all(len(pt.velocities) for pt in msg.points)
-    has_a = has_v and all(len(pt.accelerations) for pt in msg.points)
+    # as joint_trajectory_controller: velocities (accelerations) on every point or on none, and
+    # no accelerations without velocities; anything else would be silently dropped here
+    has_v = any(len(pt.velocities) for pt in msg.points)
+    has_a = any(len(pt.accelerations) for pt in msg.points)
+    if has_a and not has_v:
+        raise TrajectoryError('trajectory has accelerations but no velocities: send velocities '
+                              'with them, or neither')
     v = np.empty((n, nj)) if has_v else None
     a = np.empty((n, nj)) if has_a else None
     for i, pt in enumerate(msg.points):

@@ -31,38 +31,65 @@ from pathlib import Path
 import numpy as np
 
 from frogleg_ros.bag import BagReader
-from frogleg_ros.diagnostics import parse_stamp
+from frogleg_ros.diagnostics import (COMMAND_STAMP, CONTROLLER, parse_stamp, REFERENCE_STAMP,
+                                     SHIFT, START)
 from frogleg_ros.identification import analyse_sweep, PoseIdentification, SweepSettings
 from frogleg_ros.messages import (COMMAND_JOINTS, REFERENCE_JOINTS, trajectory_to_arrays,
                                   TrajectoryArrays, TrajectoryError)
 from frogleg_ros.model import FrogLegModel
 
-__all__ = ['RecordedMove', 'Recording', 'cut_moves', 'read_recording', 'sweeps_from_recording']
+__all__ = ['RecordedMove', 'Recording', 'cut_moves', 'read_recording', 'stamps_ns',
+           'sweeps_from_recording']
 
 
 @dataclass
 class RecordedMove:
-    """One reference message and the controller that ran it."""
+    """One reference message and the controller that ran it.
+
+    :ivar stamp_ns: the reference's header stamp [ns] (exact: the key every join uses).
+    :ivar shift_ns: how much later the plant executed it than stamped [ns].
+    """
 
     reference: TrajectoryArrays
     controller: str | None = None
-    shift: float = 0.0
+    stamp_ns: int = 0
+    shift_ns: int = 0
+
+    @property
+    def start_ns(self) -> int:
+        """When it was executed [ns]: the reference's stamp plus the plant's shift."""
+        return self.stamp_ns + self.shift_ns
+
+    @property
+    def shift(self) -> float:
+        """The plant's shift [s]."""
+        return self.shift_ns * 1e-9
 
     @property
     def start(self) -> float:
-        """Start time [s]: the reference's, plus the plant's shift if its command was late."""
-        return self.reference.start + self.shift
+        """Start time [s] (for display; joins and selections use :attr:`start_ns`)."""
+        return self.start_ns * 1e-9
+
+    @property
+    def motion_duration(self) -> float:
+        """Time from the start until the move reaches the goal [s]."""
+        t = self.reference.t
+        return float(t[-2] if len(t) > 1 else t[-1])
 
     @property
     def motion_end(self) -> float:
         """Time the move reaches the goal [s]."""
-        t = self.reference.t
-        return self.start + (t[-2] if len(t) > 1 else t[-1])
+        return self.start + self.motion_duration
+
+    @property
+    def end_ns(self) -> int:
+        """End of the settle tail [ns]."""
+        return self.start_ns + int(round(float(self.reference.t[-1]) * 1e9))
 
     @property
     def end(self) -> float:
         """End of the settle tail [s]."""
-        return self.start + self.reference.t[-1]
+        return self.end_ns * 1e-9
 
     @property
     def r(self) -> tuple[float, float]:
@@ -79,7 +106,8 @@ class RecordedMove:
 
 @dataclass
 class Recording:
-    """Decoded streams [s, m, rad, m/s^2]."""
+    """Decoded streams [s, m, rad, m/s^2]; the exact stamps [ns] are in ``extras``
+    (``reference_ns``, ``pose_ns``, ``imu_ns``; see :func:`stamps_ns`)."""
 
     references: list[TrajectoryArrays]
     statuses: list[dict]
@@ -90,28 +118,51 @@ class Recording:
     extras: dict = field(default_factory=dict)
 
 
+def stamps_ns(rec: Recording, what: str) -> np.ndarray:
+    """The exact stamps [ns] of ``'pose'``, ``'imu'`` or ``'reference'`` samples: as read from
+    the bag (``extras['<what>_ns']``), else from the float seconds (a synthetic recording)."""
+    exact = rec.extras.get(f'{what}_ns')
+    if exact is not None:
+        return np.asarray(exact, dtype=np.int64)
+    seconds = {'pose': rec.pose_t, 'imu': rec.imu_t,
+               'reference': np.array([ref.start for ref in rec.references])}[what]
+    return np.round(np.asarray(seconds, dtype=float) * 1e9).astype(np.int64)
+
+
+def _stamp(status: dict, key: str) -> int | None:
+    try:
+        return parse_stamp(status[key]) if key in status else None
+    except ValueError:
+        return None
+
+
 def cut_moves(rec: Recording) -> list[RecordedMove]:
     """One :class:`RecordedMove` per reference, with its controller when recorded.
 
-    A command that reached the plant after its start time is executed late, shifted (the
-    plant reports the shift); the move is then scored from when it was executed.
+    Every join is on integer ns: a reference's stamp with the compensator's
+    ``reference_stamp``, the command's stamp (the reference's) with the plant's
+    ``command_stamp``. A command that reached the plant after its start time is executed late,
+    shifted (the plant reports when it started, ``start``, or by how much, ``shift``); the move
+    is then scored from when it was executed.
     """
-    by_stamp, shifts = {}, {}
+    by_stamp: dict[int, str] = {}
+    shifts: dict[int, int] = {}
     for st in rec.statuses:
-        try:
-            if 'controller' in st and 'reference_stamp' in st:
-                by_stamp[_microseconds(parse_stamp(st['reference_stamp']))] = st['controller']
-            if 'command_stamp' in st and 'shift' in st:
-                shifts[_microseconds(parse_stamp(st['command_stamp']))] = float(st['shift'])
-        except ValueError:
+        reference = _stamp(st, REFERENCE_STAMP)
+        if CONTROLLER in st and reference is not None:
+            by_stamp[reference] = st[CONTROLLER]
+        command, started = _stamp(st, COMMAND_STAMP), _stamp(st, START)
+        if command is None:
             continue
-    # a reference's stamp is matched to the microsecond: its start is float seconds
-    return [RecordedMove(ref, by_stamp.get(round(ref.start * 1e6)),
-                         shifts.get(round(ref.start * 1e6), 0.0)) for ref in rec.references]
-
-
-def _microseconds(ns: int) -> int:
-    return (ns + 500) // 1000
+        if started is not None:
+            shifts[command] = started - command
+        elif SHIFT in st:
+            try:
+                shifts[command] = int(round(float(st[SHIFT]) * 1e9))   # a duration: small
+            except ValueError:
+                continue
+    return [RecordedMove(ref, by_stamp.get(int(ns)), int(ns), shifts.get(int(ns), 0))
+            for ref, ns in zip(rec.references, stamps_ns(rec, 'reference'))]
 
 
 def _ns(stamp) -> int:
@@ -131,7 +182,8 @@ def read_recording(path: str | Path, namespace: str | None = None) -> Recording:
     from sensor_msgs.msg import Imu
     from trajectory_msgs.msg import JointTrajectory
 
-    reader = BagReader(path)
+    # a crashed recorder's bag is read as far as it is readable; the report warns with the counts
+    reader = BagReader(path, recover=True)
     topics = set(reader.topics)
     if namespace is None:
         refs = sorted(t for t in topics if t.endswith('/reference'))
@@ -139,7 +191,7 @@ def read_recording(path: str | Path, namespace: str | None = None) -> Recording:
     ns = namespace.rstrip('/')
     wanted = {f'{ns}/reference': 'reference', f'{ns}/blade_pose': 'pose',
               f'{ns}/blade_imu': 'imu', f'{ns}/command': 'command', '/diagnostics': 'diag'}
-    refs, statuses, commands = [], [], {}
+    refs, ref_ns, statuses, commands = [], [], [], {}
     pose_t, pose_r, imu_t, imu_a = [], [], [], []
     for topic, _, _, data in reader.messages(topics=[t for t in wanted if t in topics]):
         kind = wanted[topic]
@@ -152,8 +204,9 @@ def read_recording(path: str | Path, namespace: str | None = None) -> Recording:
             imu_t.append(_ns(m.header.stamp))
             imu_a.append(m.linear_acceleration.x)
         elif kind == 'reference':
-            refs.append(trajectory_to_arrays(deserialize_message(data, JointTrajectory),
-                                             REFERENCE_JOINTS))
+            m = deserialize_message(data, JointTrajectory)
+            refs.append(trajectory_to_arrays(m, REFERENCE_JOINTS))
+            ref_ns.append(_ns(m.header.stamp))
         elif kind == 'command':
             m = deserialize_message(data, JointTrajectory)
             try:
@@ -166,11 +219,21 @@ def read_recording(path: str | Path, namespace: str | None = None) -> Recording:
                 d['_name'] = st.name
                 statuses.append(d)
     imu_ns = np.array(imu_t, dtype=np.int64)
-    rec = Recording(refs, statuses, np.array(pose_t) * 1e-9, np.array(pose_r), imu_ns * 1e-9,
+    pose_ns = np.array(pose_t, dtype=np.int64)
+    rec = Recording(refs, statuses, pose_ns * 1e-9, np.array(pose_r), imu_ns * 1e-9,
                     np.array(imu_a))
-    rec.extras['imu_ns'] = imu_ns       # exact stamps, to pick a sweep's samples
+    rec.extras['imu_ns'] = imu_ns       # exact stamps: joins and selections use these
+    rec.extras['pose_ns'] = pose_ns
+    rec.extras['reference_ns'] = np.array(ref_ns, dtype=np.int64)
     rec.extras['commands'] = commands   # header stamp [ns] -> the command's arrays
     rec.extras['namespace'] = ns
+    salvaged: dict[str, int] = {}
+    for salvage in reader.salvaged:
+        for topic, n in salvage.kept_by_topic().items():
+            salvaged[topic] = salvaged.get(topic, 0) + n
+    if reader.salvaged:
+        rec.extras['salvaged'] = {'files': [str(s.path) for s in reader.salvaged],
+                                  'messages': salvaged}
     return rec
 
 
@@ -186,9 +249,10 @@ def sweeps_from_recording(rec: Recording, model: FrogLegModel,
     :param rec: from :func:`read_recording` (``extras['commands']`` and ``extras['imu_ns']``).
     :param model: the robot, for the pose's Jacobian.
     :returns: r [m] -> the pose's identification; sweeps whose samples were not all recorded
-        are left out.
+        are left out, and why is appended to ``rec.extras['sweep_problems']``.
     """
     results = {}
+    problems = rec.extras.setdefault('sweep_problems', [])
     executed = {}       # the plant's report of when it executed each command [ns]
     for st in rec.statuses:
         if 'command_stamp' in st and 'start' in st:
@@ -199,22 +263,31 @@ def sweeps_from_recording(rec: Recording, model: FrogLegModel,
     for st in rec.statuses:
         if st.get('kind') != 'sweep':
             continue
-        r = float(st['r'])
-        start_ns = parse_stamp(st['start'])
-        n = int(st['samples'])
+        try:
+            r = float(st['r'])
+            start_ns = parse_stamp(st['start'])
+            n = int(st['samples'])
+        except (KeyError, ValueError) as exc:
+            problems.append(f'a sweep status is unreadable ({exc!r})')
+            continue
         arr = rec.extras['commands'].get(start_ns)
         if arr is None:
+            problems.append(f'sweep at r = {r:g} m: no command stamped {st["start"]} was '
+                            'recorded')
             continue
         start_ns = executed.get(start_ns, start_ns)
         if arr.t.size < 2:
+            problems.append(f'sweep at r = {r:g} m: its command has {arr.t.size} point(s)')
             continue
         dt_ns = int(round(float(np.median(np.diff(arr.t))) * 1e9))
         phi = 0.5 * (arr.p[:, 0] - arr.p[:, 1])
-        imu_ns = rec.extras['imu_ns']
-        idx = np.searchsorted(imu_ns, start_ns + dt_ns * np.arange(n))
-        if idx.size == 0 or idx[-1] >= imu_ns.size:
-            continue
-        if not np.array_equal(imu_ns[idx], start_ns + dt_ns * np.arange(n)):
+        imu_ns = stamps_ns(rec, 'imu')
+        grid = start_ns + dt_ns * np.arange(n)
+        idx = np.minimum(np.searchsorted(imu_ns, grid), max(imu_ns.size - 1, 0))
+        missing = n if imu_ns.size == 0 else int(np.count_nonzero(imu_ns[idx] != grid))
+        if missing:
+            problems.append(f'sweep at r = {r:g} m: {missing} of its {n} blade_imu samples '
+                            'are not in the bag')
             continue
         y = rec.imu_a[idx]
         results[r] = analyse_sweep(model, r, phi[:n] - phi[0], y,

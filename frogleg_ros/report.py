@@ -29,7 +29,7 @@ import numpy as np
 from frogleg_ros.feedforward import ControllerSpec
 from frogleg_ros.interpolation import interpolate
 from frogleg_ros.model import FrogLegModel
-from frogleg_ros.recording import cut_moves, RecordedMove, Recording
+from frogleg_ros.recording import cut_moves, RecordedMove, Recording, stamps_ns
 from frogleg_ros.scoring import ExperimentResult, MoveResult, PAPER_MOVES, residual_rms
 
 __all__ = ['score', 'ReportError']
@@ -84,18 +84,22 @@ def score(rec: Recording, model: FrogLegModel, window: float = 0.5,
 
 
 def _score_move(rec: Recording, mv: RecordedMove, window: float) -> MoveResult | None:
-    sel = (rec.pose_t >= mv.start - 1e-9) & (rec.pose_t <= mv.end + 1e-9)
-    t = rec.pose_t[sel]
-    if t.size == 0 or t[-1] < mv.motion_end + window - 2e-3:
+    # select on integer ns, then work in seconds relative to the move's start (small floats)
+    pose_ns, imu_ns = stamps_ns(rec, 'pose'), stamps_ns(rec, 'imu')
+    sel = (pose_ns >= mv.start_ns) & (pose_ns <= mv.end_ns)
+    t = (pose_ns[sel] - mv.start_ns) * 1e-9
+    motion_end = mv.motion_duration
+    if t.size == 0 or t[-1] < motion_end + window - 2e-3:
         return None
     ref = mv.reference
     r_ref = interpolate(ref.t, ref.p[:, 0], None if ref.v is None else ref.v[:, 0],
-                        None if ref.a is None else ref.a[:, 0], t_query=t - mv.start)[0]
+                        None if ref.a is None else ref.a[:, 0], t_query=t)[0]
     r = rec.pose_r[sel]
     start, goal = mv.r
-    rms, peak = residual_rms(t, r, goal, mv.motion_end, window)
-    isel = (rec.imu_t >= mv.start - 1e-9) & (rec.imu_t <= mv.end + 1e-9)
-    acc = np.interp(t, rec.imu_t[isel], rec.imu_a[isel]) if isel.any() else np.zeros_like(t)
+    rms, peak = residual_rms(t, r, goal, motion_end, window)
+    isel = (imu_ns >= mv.start_ns) & (imu_ns <= mv.end_ns)
+    imu_t = (imu_ns[isel] - mv.start_ns) * 1e-9
+    acc = np.interp(t, imu_t, rec.imu_a[isel]) if isel.any() else np.zeros_like(t)
     spec = ControllerSpec.parse(mv.controller)
-    return MoveResult(start, goal, spec.key, spec.label, rms, peak, t - mv.start, r - r_ref, acc,
-                      mv.motion_end - mv.start, window)
+    return MoveResult(start, goal, spec.key, spec.label, rms, peak, t, r - r_ref, acc,
+                      motion_end, window)

@@ -28,6 +28,7 @@ import math
 import time
 from typing import Any
 
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 from rclpy.executors import SingleThreadedExecutor
@@ -36,7 +37,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros.diagnostics import format_stamp, parse_stamp
+from frogleg_ros.diagnostics import COMMAND_STAMP, format_stamp, parse_stamp, START
 from frogleg_ros.feedforward import blade_coordinates, motor_angles
 from frogleg_ros.messages import arrays_to_trajectory, COMMAND_JOINTS
 from frogleg_ros.model import FrogLegModel
@@ -73,7 +74,7 @@ class IdentifyClient(Node):
                                                 STATE_QOS)
         self._imu_sub = self.create_subscription(Imu, 'blade_imu', self._on_imu, SENSOR_QOS)
         # the plant reports when it executed each command (later than stamped if it was late)
-        self._executed: dict[str, int] = {}
+        self._executed: dict[int, int] = {}   # command stamp -> executed start [ns]
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 100)
         self._motor: tuple[float, float] | None = None
         self._last_ns: int | None = None
@@ -87,8 +88,11 @@ class IdentifyClient(Node):
     def _on_diag(self, msg: DiagnosticArray) -> None:
         for st in msg.status:
             kv = {v.key: v.value for v in st.values}
-            if 'command_stamp' in kv and 'start' in kv:
-                self._executed[kv['command_stamp']] = parse_stamp(kv['start'])
+            if COMMAND_STAMP in kv and START in kv:
+                try:
+                    self._executed[parse_stamp(kv[COMMAND_STAMP])] = parse_stamp(kv[START])
+                except ValueError:
+                    continue
 
     def _on_joints(self, msg: JointState) -> None:
         try:
@@ -157,11 +161,13 @@ class IdentifyClient(Node):
         """Publish; returns when the robot executes it (the plant reports a late command's
         shifted start; a driver that does not report: as stamped)."""
         t = np.arange(motor.shape[0]) * self.dt
-        self._cmd.publish(arrays_to_trajectory(start_ns * 1e-9, COMMAND_JOINTS, t, motor))
-        key = f'{start_ns // 1_000_000_000}.{start_ns % 1_000_000_000:09d}'
+        msg = arrays_to_trajectory(0.0, COMMAND_JOINTS, t, motor)
+        # the stamp in integer ns: through float seconds it would be ~100 ns off at 1.8e9 s
+        msg.header.stamp = Time(sec=start_ns // 1_000_000_000, nanosec=start_ns % 1_000_000_000)
+        self._cmd.publish(msg)
         try:
-            self._spin_until(lambda: key in self._executed, 'the plant\'s report', 3.0)
-            return self._executed[key]
+            self._spin_until(lambda: start_ns in self._executed, 'the plant\'s report', 3.0)
+            return self._executed[start_ns]
         except TimeoutError:
             return start_ns
 

@@ -29,6 +29,7 @@ from pathlib import Path
 import sys
 
 from frogleg_ros.bag import BagError
+from frogleg_ros.diagnostics import KIND, KIND_SWEEP
 from frogleg_ros.identification import IDENTIFICATION_POSES, summarise
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.recording import read_recording, sweeps_from_recording
@@ -54,6 +55,15 @@ def main(args: list[str] | None = None) -> int:
         print(f'report: error: {exc}', file=sys.stderr)
         return 2
     out: dict = {'bag': str(opts.bag), 'namespace': rec.extras['namespace'] or '/'}
+    salvaged = rec.extras.get('salvaged')
+    if salvaged:
+        out['salvaged'] = salvaged
+        names = ', '.join(Path(f).name for f in salvaged['files'])
+        print(f'report: warning: {opts.bag} was not finished by its recorder (crash?): read '
+              f'{sum(salvaged["messages"].values())} messages salvaged from {names} '
+              f'{salvaged["messages"]}; what it had not flushed is lost. '
+              f'`ros2 run frogleg_ros recover {opts.bag}` makes it a finished bag',
+              file=sys.stderr)
     sweeps = sweeps_from_recording(rec, model)
     ident = None
     if all(r in sweeps for r in IDENTIFICATION_POSES):
@@ -61,6 +71,27 @@ def main(args: list[str] | None = None) -> int:
         ident = summarise(sweeps, IDENTIFICATION_POSES, fig4)
         model = model.with_coupling(ident.radial_stiffness, ident.radial_damping)
         out['identification'] = ident.as_dict()
+        coupling = f'identified from the {len(sweeps)} recorded sweeps'
+    else:
+        announced = sum(1 for st in rec.statuses if st.get(KIND) == KIND_SWEEP)
+        found = sorted(round(r * 1e3, 1) for r in sweeps)
+        why = ('the bag has no identification sweeps' if not announced else
+               f'of its {announced} identification sweep(s), {len(found)} could be read '
+               f'(at r = {found} mm) and the poses {[r * 1e3 for r in IDENTIFICATION_POSES]} '
+               'mm are needed; record command, blade_imu and /diagnostics during `identify`')
+        problems = rec.extras.get('sweep_problems') or []
+        if problems:
+            why += f' ({"; ".join(problems)})'
+        coupling = (f'not identified: {why}; using the robot description\'s K_r = '
+                    f'{model.radial_stiffness:g} N m/rad, B_r = {model.radial_damping:g} '
+                    'N m s/rad')
+        out['identification'] = None
+    out['coupling'] = {'radial_stiffness': model.radial_stiffness,
+                       'radial_damping': model.radial_damping,
+                       'source': 'sweeps' if ident is not None else 'robot description',
+                       'note': coupling}
+    if ident is None and opts.json:
+        print(f'report: note: K_r, B_r {coupling}', file=sys.stderr)
     try:
         result = score(rec, model)
     except ReportError as exc:
@@ -89,6 +120,8 @@ def main(args: list[str] | None = None) -> int:
         for row in ident.fig4:
             print(f'{row["r"] * 1e3:7.0f} {row["measured_peak_hz"]:14.3f} '
                   f'{row["predicted_peak_hz"]:15.3f} {row["error_percent"]:10.3f}')
+    else:
+        print(f'K_r, B_r {coupling}')
     if result is not None:
         print(result.table())
     for path in plots:

@@ -1,0 +1,75 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The report's joins on integer ns at wall-clock times (~1.8e9 s), where float seconds are
+~240 ns coarse: moves to their controller and to the plant's execution, and the selection of a
+move's samples."""
+
+import numpy as np
+
+from frogleg_ros.diagnostics import format_stamp
+from frogleg_ros.messages import TrajectoryArrays
+from frogleg_ros.model import FrogLegModel
+from frogleg_ros.recording import cut_moves, Recording
+from frogleg_ros.report import score
+
+WALL = 1_800_000_000_123_456_789   # ns: a realtime stamp
+START, GOAL = 0.30, 0.50
+
+
+def reference(start_ns: int) -> TrajectoryArrays:
+    t = np.array([0.0, 1.0, 1.5])
+    p = np.array([[START, 0.0], [GOAL, 0.0], [GOAL, 0.0]])
+    return TrajectoryArrays(start_ns * 1e-9, t, p, None, None)
+
+
+def recording(stamps: list[int], statuses: list[dict], pose_ns=None, pose_r=None) -> Recording:
+    pose_ns = np.zeros(0, dtype=np.int64) if pose_ns is None else pose_ns
+    pose_r = np.zeros(0) if pose_r is None else pose_r
+    rec = Recording([reference(s) for s in stamps], statuses, pose_ns * 1e-9, pose_r,
+                    pose_ns * 1e-9, np.zeros(pose_ns.size))
+    rec.extras.update(reference_ns=np.array(stamps, dtype=np.int64), pose_ns=pose_ns,
+                      imu_ns=pose_ns)
+    return rec
+
+
+def test_moves_join_their_controller_and_shift_on_integer_ns_at_wall_clock_times():
+    # two references 300 ns apart: float seconds (and microseconds) cannot tell them apart
+    first, second = WALL, WALL + 300
+    assert round(first * 1e-9 * 1e6) == round(second * 1e-9 * 1e6)
+    statuses = [
+        {'controller': 'ltv', 'reference_stamp': format_stamp(first)},
+        {'controller': 'none', 'reference_stamp': format_stamp(second)},
+        {'command_stamp': format_stamp(second), 'start': format_stamp(second + 7_000_001)},
+        {'controller': 'lti400', 'reference_stamp': 'garbage'},   # ignored, not fatal
+    ]
+    moves = cut_moves(recording([first, second], statuses))
+    assert [m.controller for m in moves] == ['ltv', 'none']
+    assert [m.shift_ns for m in moves] == [0, 7_000_001]
+    assert moves[1].start_ns == second + 7_000_001
+    assert moves[1].end_ns == second + 7_000_001 + 1_500_000_000
+
+
+def test_a_move_at_wall_clock_time_is_scored_from_its_exact_samples():
+    # 1 kHz blade_pose from the reference's stamp; the residual at the goal is a 2 um sine
+    pose_ns = WALL + 1_000_000 * np.arange(1501, dtype=np.int64)
+    t = (pose_ns - WALL) * 1e-9
+    r = np.where(t < 1.0, START + (GOAL - START) * t, GOAL + 2e-6 * np.sin(40 * t))
+    rec = recording([WALL], [{'controller': 'ltv', 'reference_stamp': format_stamp(WALL)}],
+                    pose_ns, r)
+    cell = score(rec, FrogLegModel()).results[(START, GOAL)]['ltv']
+    window = (t >= 1.0 - 1e-9) & (t <= 1.5 + 1e-9)
+    assert window.sum() == 501   # every sample of the 0.5 s window, none lost to rounding
+    assert cell.rms == float(np.sqrt(np.mean((r[window] - GOAL) ** 2)))
+    assert cell.t[0] == 0.0 and cell.t[-1] == 1.5
