@@ -69,7 +69,9 @@ def test_report_identifies_from_the_sweeps_of_a_realtime_bag(tmp_path, capsys):
                                 '--command-subscribers', '2', '--ros-args', '-r', f'__ns:={ns}'])
         assert status == 0, (tmp_path / 'plant.log').read_text()[-3000:]
         procs['compensator'] = start('compensator', common, tmp_path / 'compensator.log', env)
-        assert run_goals([0.40, 0.22], ['ltv'], ['-r', f'__ns:={ns}'], lambda *a: None) == 0
+        said = []
+        assert run_goals([0.40, 0.22], ['ltv'], ['-r', f'__ns:={ns}'],
+                         lambda *a: said.append(' '.join(map(str, a)))) == 0, said
     finally:
         stop_processes(procs)
     capsys.readouterr()
