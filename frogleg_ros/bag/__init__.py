@@ -16,7 +16,9 @@
 
 :mod:`.format` (the layout's constants, :class:`TopicInfo`, :class:`BagError`),
 :mod:`.definitions` (message definitions, type hashes), :mod:`.qos` (offered QoS profiles as
-rosbag2 stores them), :mod:`.writer` (:class:`BagWriter`), :mod:`.reader` (:class:`BagReader`).
+rosbag2 stores them), :mod:`.writer` (:class:`BagWriter`, splitting by duration or size),
+:mod:`.reader` (:class:`BagReader`), :mod:`.salvage` (what an unfinished file still holds) and
+:mod:`.recovery` (a crashed bag made a finished one: the ``recover`` executable).
 The ROS side (rclpy QoS profiles, raw subscriptions) is :mod:`frogleg_ros.ros.bag_qos`.
 """
 
