@@ -253,6 +253,7 @@ def sweeps_from_recording(rec: Recording, model: FrogLegModel,
     """
     results = {}
     problems = rec.extras.setdefault('sweep_problems', [])
+    seen: set[tuple[str | None, str | None]] = set()
     executed = {}       # the plant's report of when it executed each command [ns]
     for st in rec.statuses:
         if 'command_stamp' in st and 'start' in st:
@@ -261,8 +262,9 @@ def sweeps_from_recording(rec: Recording, model: FrogLegModel,
             except ValueError:
                 continue
     for st in rec.statuses:
-        if st.get('kind') != 'sweep':
-            continue
+        if st.get('kind') != 'sweep' or (st.get('r'), st.get('start')) in seen:
+            continue   # identify announces each sweep twice (before and after): one is enough
+        seen.add((st.get('r'), st.get('start')))
         try:
             r = float(st['r'])
             start_ns = parse_stamp(st['start'])

@@ -78,7 +78,7 @@ def test_report_identifies_from_the_sweeps_of_a_realtime_bag(tmp_path, capsys):
     assert report_main([str(bag), '--json']) == 0
     out = json.loads(capsys.readouterr().out)
     ident = out['identification']
-    assert ident is not None, out.get('coupling')
+    assert ident is not None, out['coupling']['note']
     assert abs(ident['radial_stiffness'] - 153.0) < 0.02 * 153.0
     assert out['coupling']['source'] == 'sweeps'
     moves = out['table2']['moves']
@@ -87,4 +87,4 @@ def test_report_identifies_from_the_sweeps_of_a_realtime_bag(tmp_path, capsys):
 
     rec = read_recording(bag)
     assert min(rec.extras['reference_ns']) > 1_700_000_000 * 10**9   # wall-clock stamps
-    assert len([s for s in rec.statuses if s.get('kind') == 'sweep']) == 3
+    assert len({s['start'] for s in rec.statuses if s.get('kind') == 'sweep'}) == 3

@@ -21,7 +21,7 @@ import numpy as np
 from frogleg_ros.diagnostics import format_stamp
 from frogleg_ros.messages import TrajectoryArrays
 from frogleg_ros.model import FrogLegModel
-from frogleg_ros.recording import cut_moves, Recording
+from frogleg_ros.recording import cut_moves, Recording, sweeps_from_recording
 from frogleg_ros.report import score
 
 WALL = 1_800_000_000_123_456_789   # ns: a realtime stamp
@@ -73,3 +73,12 @@ def test_a_move_at_wall_clock_time_is_scored_from_its_exact_samples():
     assert window.sum() == 501   # every sample of the 0.5 s window, none lost to rounding
     assert cell.rms == float(np.sqrt(np.mean((r[window] - GOAL) ** 2)))
     assert cell.t[0] == 0.0 and cell.t[-1] == 1.5
+
+
+def test_a_sweep_announced_twice_is_one_sweep_and_a_missing_command_is_said():
+    status = {'kind': 'sweep', 'r': '0.400000', 'start': format_stamp(WALL), 'samples': '10'}
+    rec = recording([], [status, dict(status)])
+    rec.extras['commands'] = {}
+    assert sweeps_from_recording(rec, FrogLegModel()) == {}
+    assert rec.extras['sweep_problems'] == [
+        f'sweep at r = 0.4 m: no command stamped {format_stamp(WALL)} was recorded']

@@ -200,8 +200,8 @@ class IdentifyClient(Node):
         self._samples = {}
         # collect generously; the samples are picked once the plant says when it started
         self._window = (start, start + (n - 1) * self.dt_ns + int(30e9))
-        self._diag.ok('identification sweep', kind='sweep', r=f'{r:.6f}',
-                      start=format_stamp(start), samples=n)
+        announce = dict(kind='sweep', r=f'{r:.6f}', start=format_stamp(start), samples=n)
+        self._diag.ok('identification sweep', **announce)
         start = self._play(motor, start)
         end = start + (n - 1) * self.dt_ns
         self._wait_past(end, self.timeout + n * self.dt * 20)
@@ -214,4 +214,8 @@ class IdentifyClient(Node):
             raise RuntimeError(f'identify: {len(missing)} of the sweep\'s {n} blade_imu samples '
                                'did not arrive; the response cannot be estimated')
         y = np.array([self._samples[int(s)] for s in stamps])
+        # announced again: a recorder whose subscription had not yet matched this node's
+        # /diagnostics writer (discovery is slow on a busy machine) lost the first one, and a
+        # report needs it to find the sweep (the same values: a reader keeps one)
+        self._diag.ok('identification sweep done', **announce)
         return y, float(self.model.radial_jacobian(phi0))

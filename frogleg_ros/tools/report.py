@@ -29,7 +29,7 @@ from pathlib import Path
 import sys
 
 from frogleg_ros.bag import BagError
-from frogleg_ros.diagnostics import KIND, KIND_SWEEP
+from frogleg_ros.diagnostics import KIND, KIND_SWEEP, RADIUS, START
 from frogleg_ros.identification import IDENTIFICATION_POSES, summarise
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.recording import read_recording, sweeps_from_recording
@@ -73,7 +73,8 @@ def main(args: list[str] | None = None) -> int:
         out['identification'] = ident.as_dict()
         coupling = f'identified from the {len(sweeps)} recorded sweeps'
     else:
-        announced = sum(1 for st in rec.statuses if st.get(KIND) == KIND_SWEEP)
+        announced = len({(st.get(RADIUS), st.get(START)) for st in rec.statuses
+                         if st.get(KIND) == KIND_SWEEP})
         found = sorted(round(r * 1e3, 1) for r in sweeps)
         why = ('the bag has no identification sweeps' if not announced else
                f'of its {announced} identification sweep(s), {len(found)} could be read '
