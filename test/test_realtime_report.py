@@ -76,8 +76,10 @@ def test_report_identifies_from_the_sweeps_of_a_realtime_bag(tmp_path, capsys):
         assert status == 0, (tmp_path / 'plant.log').read_text()[-3000:]
         procs['compensator'] = start('compensator', common, tmp_path / 'compensator.log', env)
         said = []
+        # a long pause after each move: a command executed late (shifted) on a busy machine
+        # still has its settle window recorded before the recorder is stopped
         assert run_goals([0.40, 0.22], ['ltv'], ['-r', f'__ns:={ns}'],
-                         lambda *a: said.append(' '.join(map(str, a)))) == 0, said
+                         lambda *a: said.append(' '.join(map(str, a))), pause=3.0) == 0, said
     finally:
         stop_processes(procs)
     capsys.readouterr()
@@ -88,7 +90,7 @@ def test_report_identifies_from_the_sweeps_of_a_realtime_bag(tmp_path, capsys):
     assert abs(ident['radial_stiffness'] - 153.0) < 0.02 * 153.0
     assert out['coupling']['source'] == 'sweeps'
     moves = out['table2']['moves']
-    assert {(m['start_m'], m['goal_m']) for m in moves} >= {(0.4, 0.22)}
+    assert {(m['start_m'], m['goal_m']) for m in moves} == {(0.22, 0.4), (0.4, 0.22)}
     assert all(m['rms_um']['ltv'] < 20.0 for m in moves)
 
     rec = read_recording(bag)
