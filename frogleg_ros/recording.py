@@ -38,7 +38,8 @@ from frogleg_ros.messages import (COMMAND_JOINTS, REFERENCE_JOINTS, trajectory_t
                                   TrajectoryArrays, TrajectoryError)
 from frogleg_ros.model import FrogLegModel
 
-__all__ = ['RecordedMove', 'Recording', 'cut_moves', 'read_recording', 'stamps_ns',
+__all__ = ['MAX_MISSING_SWEEP_FRACTION', 'RecordedMove', 'Recording', 'cut_moves',
+           'read_recording', 'stamps_ns',
            'sweeps_from_recording']
 
 
@@ -116,6 +117,11 @@ class Recording:
     imu_t: np.ndarray
     imu_a: np.ndarray
     extras: dict = field(default_factory=dict)
+
+
+#: Largest share of a sweep's blade_imu samples that may be missing from a bag (a recorder that
+#: fell behind on a busy machine) and be interpolated; a sweep missing more is left out.
+MAX_MISSING_SWEEP_FRACTION = 0.001
 
 
 def stamps_ns(rec: Recording, what: str) -> np.ndarray:
@@ -249,10 +255,13 @@ def sweeps_from_recording(rec: Recording, model: FrogLegModel,
     :param rec: from :func:`read_recording` (``extras['commands']`` and ``extras['imu_ns']``).
     :param model: the robot, for the pose's Jacobian.
     :returns: r [m] -> the pose's identification; sweeps whose samples were not all recorded
-        are left out, and why is appended to ``rec.extras['sweep_problems']``.
+        are left out, and why is appended to ``rec.extras['sweep_problems']``; a sweep that
+        lacks at most :data:`MAX_MISSING_SWEEP_FRACTION` of its samples (none at its ends) has
+        them interpolated, noted in ``rec.extras['sweep_notes']``.
     """
     results = {}
     problems = rec.extras.setdefault('sweep_problems', [])
+    notes = rec.extras.setdefault('sweep_notes', [])
     seen: set[tuple[str | None, str | None]] = set()
     executed = {}       # the plant's report of when it executed each command [ns]
     for st in rec.statuses:
@@ -286,12 +295,19 @@ def sweeps_from_recording(rec: Recording, model: FrogLegModel,
         imu_ns = stamps_ns(rec, 'imu')
         grid = start_ns + dt_ns * np.arange(n)
         idx = np.minimum(np.searchsorted(imu_ns, grid), max(imu_ns.size - 1, 0))
-        missing = n if imu_ns.size == 0 else int(np.count_nonzero(imu_ns[idx] != grid))
-        if missing:
+        present = np.zeros(n, dtype=bool) if imu_ns.size == 0 else imu_ns[idx] == grid
+        missing = n - int(np.count_nonzero(present))
+        ends_present = bool(present[0] and present[-1])
+        if missing > MAX_MISSING_SWEEP_FRACTION * n or (missing and not ends_present):
             problems.append(f'sweep at r = {r:g} m: {missing} of its {n} blade_imu samples '
                             'are not in the bag')
             continue
         y = rec.imu_a[idx]
+        if missing:
+            # a recorder that fell behind lost a few samples: filled in linearly, and said
+            y = np.interp(grid, grid[present], y[present])
+            notes.append(f'sweep at r = {r:g} m: {missing} of its {n} blade_imu samples were '
+                         'not in the bag and were interpolated')
         results[r] = analyse_sweep(model, r, phi[:n] - phi[0], y,
                                    float(model.radial_jacobian(float(model.half_angle(r)))),
                                    SweepSettings(dt=dt_ns * 1e-9))

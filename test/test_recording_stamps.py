@@ -82,3 +82,26 @@ def test_a_sweep_announced_twice_is_one_sweep_and_a_missing_command_is_said():
     assert sweeps_from_recording(rec, FrogLegModel()) == {}
     assert rec.extras['sweep_problems'] == [
         f'sweep at r = 0.4 m: no command stamped {format_stamp(WALL)} was recorded']
+
+
+def test_a_sweep_missing_a_few_samples_is_interpolated_and_noted_more_is_left_out():
+    from frogleg_ros.identification import chirp_command, simulated_sweep, SweepSettings
+    from frogleg_ros.simulated_robot import PlantParameters
+    settings = SweepSettings(duration=8.0, settle=1.5)
+    dphi = chirp_command(settings)
+    y, _ = simulated_sweep(PlantParameters(), settings)(0.40, dphi)
+    n = dphi.size
+    phi0 = float(FrogLegModel().half_angle(0.40))
+    grid = WALL + 1_000_000 * np.arange(n, dtype=np.int64)
+    command = TrajectoryArrays(WALL * 1e-9, np.arange(n) * 1e-3,
+                               np.column_stack([phi0 + dphi, -(phi0 + dphi)]), None, None)
+    status = {'kind': 'sweep', 'r': '0.400000', 'start': format_stamp(WALL), 'samples': str(n)}
+    for lost, kept in ((2, True), (n // 100, False)):
+        keep = np.ones(n, dtype=bool)
+        keep[n // 2:n // 2 + lost] = False
+        rec = recording([], [status])
+        rec.extras.update(imu_ns=grid[keep], commands={WALL: command})
+        rec.imu_a = y[keep]
+        found = sweeps_from_recording(rec, FrogLegModel())
+        assert (0.4 in found) == kept
+        assert len(rec.extras['sweep_notes' if kept else 'sweep_problems']) == 1

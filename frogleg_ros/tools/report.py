@@ -72,6 +72,9 @@ def main(args: list[str] | None = None) -> int:
         model = model.with_coupling(ident.radial_stiffness, ident.radial_damping)
         out['identification'] = ident.as_dict()
         coupling = f'identified from the {len(sweeps)} recorded sweeps'
+        if rec.extras.get('sweep_notes'):
+            coupling += f' ({"; ".join(rec.extras["sweep_notes"])})'
+            out['sweep_notes'] = rec.extras['sweep_notes']
     else:
         announced = len({(st.get(RADIUS), st.get(START)) for st in rec.statuses
                          if st.get(KIND) == KIND_SWEEP})
@@ -115,6 +118,8 @@ def main(args: list[str] | None = None) -> int:
         print(json.dumps(out, indent=2))
         return 0
     if ident is not None:
+        for note in rec.extras.get('sweep_notes') or []:
+            print(f'note: {note}')
         print(f'Identification from {len(sweeps)} recorded sweeps: K_r = '
               f'{ident.radial_stiffness:.3f} N m/rad, B_r = {ident.radial_damping:.4f} N m s/rad')
         print(f'{"r [mm]":>7} {"measured [Hz]":>14} {"predicted [Hz]":>15} {"error [%]":>10}')
