@@ -74,6 +74,7 @@
     payload_mass: 0.0               # wafer at the blade now [kg] (300 mm wafer: 0.128); set it
                                     # at run time when a wafer is picked or placed:
                                     # `ros2 param set /compensator payload_mass 0.128`
+    base_frame: frogleg_base        # references in another frame (not empty) are refused
 
 /**/plant:
   ros__parameters:

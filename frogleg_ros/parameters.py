@@ -31,6 +31,7 @@ from typing import Any
 from frogleg_ros.arm_state import SyncRules
 from frogleg_ros.fbs import FBSSettings
 from frogleg_ros.feedforward import CONTROLLERS, DEGREES, DISCRETIZATIONS
+from frogleg_ros.frames import BASE_FRAME
 from frogleg_ros.messages import MAX_POINTS
 from frogleg_ros.robot_description import PARAMETER_RANGES, RobotDescription
 
@@ -40,7 +41,6 @@ __all__ = ['BASE_FRAME', 'BUSY_POLICIES', 'COMPENSATOR', 'DEFAULT_REALTIME_PRIOR
 #: trajectory_generator ``busy_policy``.
 BUSY_POLICIES = ('queue', 'refuse')
 #: the robot's base frame (``base_frame``): goals, references, commands and blade_pose are in it.
-BASE_FRAME = 'frogleg_base'
 #: plant ``mode``.
 MODES = ('realtime', 'fast')
 #: plant ``realtime_priority`` (ros2_control's default thread priority).
@@ -143,6 +143,8 @@ COMPENSATOR: dict[str, Param] = {
     'payload_mass': Param('payload_mass', 'payload (wafer) at the blade now [kg]; set it when a '
                           'wafer is picked or placed: the next command uses it',
                           *PARAMETER_RANGES['payload_mass'][:2]),
+    'base_frame': Param(BASE_FRAME, "the robot's base frame: references must be in it (or have "
+                        'an empty frame_id); commands carry it', read_only=True),
 }
 
 _K = PARAMETER_RANGES['coupling_stiffness']

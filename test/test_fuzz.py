@@ -61,7 +61,8 @@ def goal(x: float, y: float = 0.0, frame: str = 'frogleg_base') -> PoseStamped:
 def malformed_goals() -> dict[str, PoseStamped]:
     return {'nan x': goal(math.nan), 'inf y': goal(0.3, math.inf), '-inf x': goal(-math.inf),
             'outside the workspace': goal(2.0), 'at the centre': goal(0.0),
-            'nan y': goal(0.3, math.nan)}
+            'nan y': goal(0.3, math.nan), 'in the world frame': goal(0.3, frame='world'),
+            'in the map frame': goal(0.3, frame='map')}
 
 
 def trajectory(joints, times, positions, velocities=None, accelerations=None,
@@ -105,6 +106,7 @@ def malformed_trajectories(joints, at) -> dict[str, JointTrajectory]:
         'one position for two joints': trajectory(joints, t3, [[a]] * 3),
         'velocities of the wrong length': trajectory(joints, t3, p3, [[0.0]] * 3),
         f'{huge} points': trajectory(joints, [i * 1e-3 for i in range(huge)], [[a, b]] * huge),
+        'the world frame': trajectory(joints, t3, p3, frame='world'),   # else executable
     }
 
 
@@ -129,7 +131,8 @@ class Fuzzer:
                                       lambda m: self._count('reference'), qos)
         self.node.create_subscription(JointTrajectory, 'command',
                                       lambda m: self._count('command'), qos)
-        self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, qos)
+        self.diagnostics = self.node.create_subscription(DiagnosticArray, '/diagnostics',
+                                                         self._on_diag, qos)
         self.node.create_subscription(JointState, 'joint_states', self._on_joints, qos)
 
     def _count(self, topic: str) -> None:
@@ -205,8 +208,11 @@ def test_malformed_goals_references_and_commands_are_refused_and_nothing_moves(t
                         and node.count_subscribers('reference') >= 2
                         and node.count_subscribers('command') >= 2,
                         'the nodes to start and match', START_TIMEOUT)
-        settle = time.monotonic() + 3.0
-        fuzz.spin_until(lambda: time.monotonic() > settle, 'discovery to settle')
+        # matched, not only discovered: each of the fuzzer's writers with its node's reader, and
+        # the three nodes' /diagnostics writers with the fuzzer's reader
+        fuzz.spin_until(lambda: all(p.get_subscription_count() >= 1 for p in fuzz.pubs.values())
+                        and fuzz.diagnostics.get_publisher_count() >= 3,
+                        'the fuzzer and the nodes to match', START_TIMEOUT)
 
         fuzz.refused_one_by_one('goal', malformed_goals(), 'trajectory_generator')
         fuzz.burst('goal', malformed_goals())

@@ -342,13 +342,18 @@ def test_statuses_with_only_some_of_the_keys_are_skipped(model):
     assert (mv.controller, mv.shift) == ('ltv', 0.0)
 
 
-def test_stamps_are_matched_to_the_microsecond_whatever_their_nanoseconds(model):
+def test_stamps_are_joined_exactly_in_integer_nanoseconds(model):
+    # issue 9: every join on integer ns; a stamp 198 ns off is another message's (the old
+    # microsecond match would have taken it), the exact one is this move's
     ref = reference(STAMP, 0.22, 0.58)
+    (mv,) = cut_moves(recording([ref], [status(ref, 'ltv'), plant_status(ref, 0.2)],
+                                [ringing(1e-6)], [0.2]))
+    assert (mv.controller, mv.shift) == ('ltv', pytest.approx(0.2, abs=1e-12))
     shifted = dict(plant_status(ref, 0.2), command_stamp='2.250000456')
     (mv,) = cut_moves(recording([ref], [dict(status(ref, 'ltv'),
                                              reference_stamp='2.250000321'), shifted],
                                 [ringing(1e-6)], [0.2]))
-    assert (mv.controller, mv.shift) == ('ltv', pytest.approx(0.2, abs=1e-12))
+    assert (mv.controller, mv.shift) == (None, 0.0)
 
 
 def test_a_move_with_no_blade_samples_at_all_is_left_out(model):

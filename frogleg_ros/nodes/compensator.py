@@ -41,6 +41,7 @@ from frogleg_ros.diagnostics import format_stamp, stamp_ns
 from frogleg_ros.execution_rules import check_motor_limits, MotorLimitError
 from frogleg_ros.feedforward import (command_points, compensator_settings, CONTROLLERS,
                                      DISCRETIZATIONS, identified_model)
+from frogleg_ros.frames import frame_refusal
 from frogleg_ros.messages import (arrays_to_trajectory, COMMAND_JOINTS, REFERENCE_JOINTS,
                                   trajectory_to_arrays, TrajectoryError)
 from frogleg_ros.model import payload_model
@@ -59,8 +60,8 @@ class Compensator(ConfiguredNode):
 
     Parameters: ``controller``, ``lti_pose``, ``degree``, ``knot_spacing``, ``discretization``
     and ``payload_mass`` (changeable at run time, validated); ``identification_file``,
-    ``max_points``, ``motor_max_velocity``, ``motor_max_acceleration``, ``control_period`` and
-    ``robot.*`` (read-only). Keyword arguments go to :class:`rclpy.node.Node`.
+    ``max_points``, ``motor_max_velocity``, ``motor_max_acceleration``, ``control_period``,
+    ``base_frame`` and ``robot.*`` (read-only). Keyword arguments go to :class:`rclpy.node.Node`.
 
     :raises ConfigError: if the identification file is missing or malformed.
     :raises ValueError: if the parameters do not make a safe controller.
@@ -77,6 +78,10 @@ class Compensator(ConfiguredNode):
         self._max_points = values['max_points']
         self._max_velocity = values['motor_max_velocity']
         self._max_acceleration = values['motor_max_acceleration']
+        self._base_frame = values['base_frame']
+        if not self._base_frame:
+            raise ValueError("base_frame is empty; set it to the robot's base frame, e.g. "
+                             'frogleg_base')
         self._identified = identified_model(d, ident)
         self._model = payload_model(self._identified, values['payload_mass'])
         self._choices = ChoiceValidator({'controller': CONTROLLERS,
@@ -132,6 +137,11 @@ class Compensator(ConfiguredNode):
         t0 = time.perf_counter()
         stamp = format_stamp(stamp_ns(msg.header.stamp))
         spec = self._spec
+        refusal = frame_refusal(msg.header.frame_id, self._base_frame, 'reference')
+        if refusal:
+            self._diagnostics.refuse('reference', refusal, controller=spec.key,
+                                     reference_stamp=stamp)
+            return
         try:
             ref = trajectory_to_arrays(msg, REFERENCE_JOINTS, self._max_points)
             points = command_points(self._model, ref, spec, self._settings, self._dt,
@@ -145,7 +155,7 @@ class Compensator(ConfiguredNode):
             self._diagnostics.refuse('reference', str(exc), controller=spec.key,
                                      reference_stamp=stamp)
             return
-        cmd = arrays_to_trajectory(0.0, COMMAND_JOINTS, *points, frame_id=ref.frame_id)
+        cmd = arrays_to_trajectory(0.0, COMMAND_JOINTS, *points, frame_id=self._base_frame)
         cmd.header.stamp = msg.header.stamp
         self.command_pub.publish(cmd)
         compute_ms = (time.perf_counter() - t0) * 1e3

@@ -83,6 +83,7 @@ from frogleg_ros.diagnostics import format_stamp, stamp_ns
 from frogleg_ros.execution_rules import (JUMP_WARNING, lead_in_violation, start_state_refusal,
                                          start_time_refusal, WORKSPACE_MARGIN,
                                          workspace_phi_limits, workspace_violation)
+from frogleg_ros.frames import frame_refusal
 from frogleg_ros.interpolation import JointSpline
 from frogleg_ros.messages import COMMAND_JOINTS, trajectory_to_arrays, TrajectoryError
 from frogleg_ros.model import FrogLegModel
@@ -156,6 +157,7 @@ class Plant(ConfiguredNode):
         if not v['base_frame']:
             raise ConfigError("base_frame is empty; set it to the robot's base frame, e.g. "
                               'frogleg_base')
+        self._base_frame = v['base_frame']
         self.streams = SensorStreams(self, accel_noise, with_clock=self._fast,
                                      base_frame=v['base_frame'])
         # raw: read by frogleg_ros.wire in Python, which lets the sampling thread run while it
@@ -304,6 +306,10 @@ class Plant(ConfiguredNode):
                     'sent twice): executed once, this copy dropped')
             self.get_logger().warning(text)
             self._diagnostics.report(DiagnosticStatus.WARN, text, command_stamp=stamp)
+            return
+        refusal = frame_refusal(msg.header.frame_id, self._base_frame, 'command')
+        if refusal:
+            self._diagnostics.refuse('command', refusal, command_stamp=stamp)
             return
         try:
             traj = trajectory_to_arrays(msg, COMMAND_JOINTS, self._max_points)

@@ -49,6 +49,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros import diagnostics as diag
 from frogleg_ros.arm_state import arm_state, PlannedReference, Planner, SyncRules
+from frogleg_ros.frames import frame_refusal
 from frogleg_ros.messages import arrays_to_trajectory, REFERENCE_JOINTS
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.parameters import BASE_FRAME, BUSY_POLICIES, SYNC_RULES, TRAJECTORY_GENERATOR
@@ -173,11 +174,9 @@ class TrajectoryGenerator(ConfiguredNode):
     def _on_goal(self, msg: PoseStamped) -> None:
         x, y = msg.pose.position.x, msg.pose.position.y
         frame = msg.header.frame_id
-        if frame not in ('', self.base_frame):
-            self._diagnostics.refuse('goal', f'its frame_id {frame!r} is not the base frame '
-                                     f'{self.base_frame!r}; send the goal in {self.base_frame} '
-                                     '(or with an empty frame_id), transformed there by the '
-                                     'sender', x=x, y=y, frame_id=frame)
+        refusal = frame_refusal(frame, self.base_frame, 'goal')
+        if refusal:
+            self._diagnostics.refuse('goal', refusal, x=x, y=y, frame_id=frame)
             return
         try:
             goal = goal_to_polar(x, y, self._description)

@@ -31,7 +31,7 @@ from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import Imu, JointState
 
-from frogleg_ros.parameters import BASE_FRAME
+from frogleg_ros.frames import BASE_FRAME
 from frogleg_ros.wire import RawLayout
 
 __all__ = ['BASE_FRAME', 'BLADE_FRAME', 'JOINT_NAMES', 'SENSOR_DEPTH', 'SensorStreams',
