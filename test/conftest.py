@@ -65,3 +65,16 @@ def repo_root() -> Path:
 def config_path(repo_root) -> Path:
     """The package's ROS 2 params file, config/frogleg.yaml."""
     return repo_root / 'config' / 'frogleg.yaml'
+
+
+#: Test modules that kill and restart node processes and must observe them from a fresh pytest
+#: process: run after a thousand other tests, the observer of test_fault_recovery's fast-mode
+#: variant twice lost a restarted plant for 90 s (no parameter answer, or its command status
+#: never heard), while the same module passed on its own every time.
+FRESH_PROCESS_FIRST = ('test_fault_recovery',)
+
+
+def pytest_collection_modifyitems(session, config, items):
+    """Run :data:`FRESH_PROCESS_FIRST` before everything else (a stable sort)."""
+    items.sort(key=lambda item: item.module.__name__.rsplit('.', 1)[-1]
+               not in FRESH_PROCESS_FIRST)
