@@ -323,10 +323,17 @@ class Plant(ConfiguredNode):
             self._diagnostics.refuse('command', violation, command_stamp=stamp)
             return
         with self._lock:   # the sampling thread reads the executor between these lines
-            refusal, scheduled, now = self._schedule(traj, command_ns, stamp, spline)
+            refusal, start, state = self._admit(traj, command_ns, stamp)
+        # the lead-in's check builds a spline too: outside the lock. Only this callback adds
+        # commands (the executor runs one at a time), so the state at the start still holds.
+        refusal = refusal or lead_in_violation(traj, state, self._phi_limits, self.model,
+                                               self._dt)
         if refusal:
             self._diagnostics.refuse('command', refusal, command_stamp=stamp)
             return
+        with self._lock:
+            now = self.sim_time
+            scheduled = self.commands.add(dataclasses.replace(traj, start=start), now, spline)
         self._executed.add(command_ns)
         start_ns = self._t0_ns + int(round(scheduled.start * _NS))
         # start: when it is executed (ROS time); shift: how much later than its stamp
@@ -348,23 +355,19 @@ class Plant(ConfiguredNode):
                                    f'{scheduled.duration:.3f} s')
             self._diagnostics.ok('command accepted', **values)
 
-    def _schedule(self, traj, stamp_ns: int, stamp: str, spline: JointSpline):
-        """Check a validated command against the plant's clock and motor angles and schedule
-        it (with the lock held): (refusal or None, scheduled or None, now)."""
+    def _admit(self, traj, stamp_ns: int, stamp: str):
+        """Check a validated command against the plant's clock and motor angles (with the lock
+        held): (refusal or None, its start [s], the motors' (p, v, a) at that start)."""
         if not self._started:
             self._start_clock()
         now = self.sim_time
         start = now if stamp_ns == 0 else (stamp_ns - self._t0_ns) / _NS
         refusal = start_time_refusal(start, now, stamp, self.stamp_ns / _NS)
+        state = None
         if refusal is None:
             state = [x[0] for x in self.commands.state_at(np.array([max(start, now)]))]
-            refusal = (start_state_refusal(traj.p[0], state[0], float(traj.t[0]))
-                       or lead_in_violation(traj, state, self._phi_limits, self.model,
-                                            self._dt))
-        if refusal is not None:
-            return refusal, None, now
-        return (None, self.commands.add(dataclasses.replace(traj, start=start), now, spline),
-                now)
+            refusal = start_state_refusal(traj.p[0], state[0], float(traj.t[0]))
+        return refusal, start, state
 
     # -- the clocks --------------------------------------------------------------------------
 
