@@ -16,8 +16,9 @@
 
 rclpy ignores a key in a params file that no node declares, so a misspelt key in
 config/frogleg.yaml would silently leave its default in force: every key of a node's section
-must be a parameter that node declares, with the node's default as its value, and the node's
-bullet in doc/interfaces.md ("Node parameters") must name each of its parameters.
+must be a parameter that node declares, with the node's default as its value; the tables of
+doc/interfaces.md ("Node parameters") are written from frogleg_ros.parameters and must be
+current and list exactly what each node declares.
 """
 
 from pathlib import Path
@@ -29,6 +30,8 @@ import yaml
 from frogleg_ros.nodes.compensator import Compensator
 from frogleg_ros.nodes.plant import Plant
 from frogleg_ros.nodes.trajectory_generator import TrajectoryGenerator
+from frogleg_ros.tools import parameter_doc
+from frogleg_ros.tools.parameter_doc import render
 from ros_testing import ros_graph  # noqa: I100,I201 (the tests' own helper module)
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -36,8 +39,8 @@ CONFIG = yaml.safe_load((ROOT / 'config' / 'frogleg.yaml').read_text())
 DOC = (ROOT / 'doc' / 'interfaces.md').read_text()
 NODES = {'trajectory_generator': TrajectoryGenerator, 'compensator': Compensator,
          'plant': Plant}
-#: rclpy's own, and the control period of the shared section
-COMMON = {'use_sim_time', 'start_type_description_service', 'control_period'}
+#: declared by rclpy itself
+RCLPY = {'use_sim_time', 'start_type_description_service'}
 
 
 def _flatten(tree: dict, prefix: str = '') -> dict:
@@ -68,13 +71,6 @@ def declared() -> dict[str, dict]:
                 node.destroy_node()
 
 
-def _doc_section(node_name: str) -> str:
-    section = DOC[DOC.index('## Node parameters'):]
-    match = re.search(rf'^- {node_name}:(.*?)(?=^- |^#|\Z)', section, flags=re.M | re.S)
-    assert match, f'doc/interfaces.md has no "- {node_name}:" bullet under Node parameters'
-    return match.group(1)
-
-
 def test_the_config_file_has_a_section_for_every_node_and_no_other():
     sections = {key.rsplit('/', 1)[-1] for key in CONFIG if key != '/**'}
     assert sections == set(NODES)
@@ -102,15 +98,54 @@ def test_every_shared_key_is_declared_with_that_default(declared):
         assert {k for k in shared if k.startswith('robot.')} <= set(params), name
 
 
+def test_the_interfaces_doc_tables_are_written_from_the_parameter_tables():
+    assert render(DOC) == DOC, ('doc/interfaces.md\'s parameter tables are stale: run '
+                                'python -m frogleg_ros.tools.parameter_doc')
+
+
 @pytest.mark.parametrize('node_name', sorted(NODES))
-def test_the_interfaces_doc_names_every_parameter_of_a_node(declared, node_name):
-    text = _doc_section(node_name)
-    named = set(re.findall(r'`([a-z_0-9]+)`', text))
-    named |= {f'{n}_{i}' for n in re.findall(r'`([a-z_]+)_1/2`', text) for i in (1, 2)}
-    own = {n for n in declared[node_name] if not n.startswith('robot.')} - COMMON
-    assert not sorted(own - named), (f'doc/interfaces.md does not describe {node_name}\'s '
-                                     f'{sorted(own - named)}')
-    anywhere = {k for params in declared.values() for k in params}
-    stale = sorted(n for n in named - own - COMMON if '_' in n and n not in anywhere
-                   and not re.fullmatch(r'[a-z_]+_[12]', n) or n in anywhere - own - COMMON)
-    assert not stale, f'doc/interfaces.md names {stale} for {node_name}, which it does not declare'
+def test_the_interfaces_doc_table_lists_exactly_what_the_node_declares(declared, node_name):
+    block = DOC[DOC.index(f'<!-- parameters: {node_name} -->'):]
+    block = block[:block.index('<!-- end parameters -->')]
+    rows = re.findall(r'^\| `([a-z_0-9]+)` \| (\w+) \| ([^|]*) \|', block, flags=re.M)
+    own = {n: v for n, v in declared[node_name].items() if not n.startswith('robot.')}
+    assert {name for name, _, _ in rows} == set(own) - RCLPY
+    kinds = {bool: 'bool', int: 'integer', float: 'double', str: 'string'}
+    for name, kind, default in rows:
+        value = own[name]
+        assert kind == kinds[type(value)], name
+        shown = "''" if value == '' else ({True: 'true', False: 'false'}.get(value, value)
+                                         if isinstance(value, bool) else value)
+        assert default.strip() == (f'{shown:g}' if isinstance(shown, float) else str(shown)), name
+
+
+def test_the_robot_table_lists_every_robot_parameter_with_its_default(declared):
+    block = DOC[DOC.index('<!-- parameters: robot -->'):]
+    block = block[:block.index('<!-- end parameters -->')]
+    rows = dict(re.findall(r'^\| `(robot\.[a-z_]+)` \| double \| ([^|]*) \|', block,
+                           flags=re.M))
+    robot = {n: v for n, v in declared['plant'].items() if n.startswith('robot.')}
+    assert set(rows) == set(robot)
+    for name, value in robot.items():
+        assert float(rows[name]) == pytest.approx(value, rel=1e-5), name
+
+
+def test_a_stale_doc_table_is_rewritten_and_the_check_fails_on_it(tmp_path):
+    stale = DOC.replace('| `max_velocity` | double | 0.2 |', '| `max_velocity` | double | 0.3 |')
+    assert stale != DOC and render(stale) == DOC
+    path = tmp_path / 'interfaces.md'
+    path.write_text(stale)
+    assert parameter_doc.main(['--check', str(path)]) == 1
+    assert path.read_text() == stale            # --check writes nothing
+    assert parameter_doc.main([str(path)]) == 0
+    assert path.read_text() == DOC
+    assert parameter_doc.main(['--check', str(path)]) == 0
+
+
+def test_a_doc_block_for_an_unknown_node_or_a_missing_block_is_an_error():
+    with pytest.raises(ValueError, match="'planter'.*no table"):
+        render(DOC.replace('<!-- parameters: plant -->', '<!-- parameters: planter -->'))
+    start = DOC.index('<!-- parameters: compensator -->')
+    end = DOC.index('<!-- end parameters -->', start) + len('<!-- end parameters -->')
+    with pytest.raises(ValueError, match=r"no parameter block for \['compensator'\]"):
+        render(DOC[:start] + DOC[end:])
