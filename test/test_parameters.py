@@ -114,8 +114,10 @@ def test_the_interfaces_doc_table_lists_exactly_what_the_node_declares(declared,
     for name, kind, default in rows:
         value = own[name]
         assert kind == kinds[type(value)], name
-        shown = "''" if value == '' else ({True: 'true', False: 'false'}.get(value, value)
-                                         if isinstance(value, bool) else value)
+        if isinstance(value, bool):
+            shown = 'true' if value else 'false'
+        else:
+            shown = "''" if value == '' else value
         assert default.strip() == (f'{shown:g}' if isinstance(shown, float) else str(shown)), name
 
 
