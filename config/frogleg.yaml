@@ -52,6 +52,8 @@
     base_frame: frogleg_base        # goals in another frame (not empty) are refused
     # Planning from the arm's measured state (joint_states; frogleg_ros/arm_state.py):
     state_wait: 5.0                 # a goal with no usable arm state waits this long [s]
+    delivery_timeout: 5.0           # a goal waits this long for `reference` to match its
+                                    # subscribers, then is refused (frogleg_ros/ros/delivery.py) [s]
     state_timeout: 0.5              # joint_states older than this are not used [s]
     rest_velocity: 0.001            # at rest: both motor speeds below this [rad/s] ...
     rest_time: 0.05                 # ... for this long [s]
@@ -74,6 +76,8 @@
     payload_mass: 0.0               # wafer at the blade now [kg] (300 mm wafer: 0.128); set it
                                     # at run time when a wafer is picked or placed:
                                     # `ros2 param set /compensator payload_mass 0.128`
+    delivery_timeout: 5.0           # a command waits this long for `command` to match its
+                                    # subscribers (the plant), then is refused [s]
     base_frame: frogleg_base        # references in another frame (not empty) are refused
 
 /**/plant:

@@ -93,6 +93,10 @@ TRAJECTORY_GENERATOR: dict[str, Param] = {
     'state_wait': Param(5.0, 'a goal that arrives with no usable arm state (none yet, stale, '
                         'or the arm moving on another command) waits this long for one, then '
                         'is refused [s]', 0.0, 60.0),
+    'delivery_timeout': Param(5.0, 'a goal is planned only once the reference publisher has '
+                              'matched its subscribers (frogleg_ros.ros.delivery); it waits '
+                              'this long for them, then is refused and nothing moves [s]', 0.0,
+                              60.0),
     'base_frame': Param(BASE_FRAME, "the robot's base frame: goals must be in it (or have an "
                         'empty frame_id); references carry it', read_only=True),
     # the rules of frogleg_ros.arm_state (SyncRules), read-only
@@ -143,6 +147,10 @@ COMPENSATOR: dict[str, Param] = {
     'payload_mass': Param('payload_mass', 'payload (wafer) at the blade now [kg]; set it when a '
                           'wafer is picked or placed: the next command uses it',
                           *PARAMETER_RANGES['payload_mass'][:2]),
+    'delivery_timeout': Param(5.0, 'a command is published only once the command publisher '
+                              'has matched its subscribers (frogleg_ros.ros.delivery); it is '
+                              'held this long for them, then refused and nothing moves [s]', 0.0,
+                              60.0),
     'base_frame': Param(BASE_FRAME, "the robot's base frame: references must be in it (or have "
                         'an empty frame_id); commands carry it', read_only=True),
 }

@@ -143,7 +143,8 @@ def _stamp(status: dict, key: str) -> int | None:
 
 
 def cut_moves(rec: Recording) -> list[RecordedMove]:
-    """One :class:`RecordedMove` per reference, with its controller when recorded.
+    """One :class:`RecordedMove` per reference (copies of one, with its stamp, count once), with
+    its controller when recorded.
 
     Every join is on integer ns: a reference's stamp with the compensator's
     ``reference_stamp``, the command's stamp (the reference's) with the plant's
@@ -167,8 +168,13 @@ def cut_moves(rec: Recording) -> list[RecordedMove]:
                 shifts[command] = int(round(float(st[SHIFT]) * 1e9))   # a duration: small
             except ValueError:
                 continue
-    return [RecordedMove(ref, by_stamp.get(int(ns)), int(ns), shifts.get(int(ns), 0))
-            for ref, ns in zip(rec.references, stamps_ns(rec, 'reference'))]
+    moves, seen = [], set()
+    for ref, ns in zip(rec.references, stamps_ns(rec, 'reference')):
+        if int(ns) in seen:
+            continue   # a copy trajectory_generator published again (one move: its stamp)
+        seen.add(int(ns))
+        moves.append(RecordedMove(ref, by_stamp.get(int(ns)), int(ns), shifts.get(int(ns), 0)))
+    return moves
 
 
 def _ns(stamp) -> int:

@@ -19,12 +19,13 @@ from __future__ import annotations
 
 from typing import Any
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros.diagnostics import stamp_ns
+from frogleg_ros.diagnostics import COMMAND_STAMP, format_stamp, stamp_ns
 from frogleg_ros.feedforward import motor_angles
 from frogleg_ros.interpolation import interpolate
 from frogleg_ros.messages import REFERENCE_JOINTS, trajectory_to_arrays
@@ -39,7 +40,12 @@ class FakeArm(Node):
     """Publishes joint_states every ``period`` (node clock stamps): the motor angles of the
     reference in force, or of ``pose`` (r, theta) before any.
 
-    :ivar drop: how many of the next references to ignore (a lost reference or command).
+    Like the plant, it says on ``/diagnostics`` that it took each reference (an OK status with
+    its ``command_stamp``; a WARN for a copy of one it took, which it executes once), so that
+    trajectory_generator does not publish it again.
+
+    :ivar drop: how many of the next references to ignore (a lost reference or command: its
+        copies are lost too).
     :ivar publishing: set False to stop publishing (a dead driver).
     """
 
@@ -52,14 +58,27 @@ class FakeArm(Node):
         self.executed: list[int] = []    # stamps of the references executed
         self._refs: list[tuple[int, Any]] = []
         self.pub = self.create_publisher(JointState, 'joint_states', 10)
+        self.status_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.dropped: set[int] = set()
         self.create_subscription(JointTrajectory, 'reference', self._on_reference, 10)
         self.create_timer(period, self._tick)
 
     def _on_reference(self, msg: JointTrajectory) -> None:
-        if self.drop:
-            self.drop -= 1
-            return
         stamp = stamp_ns(msg.header.stamp)
+        if self.drop and stamp not in self.executed:
+            self.drop -= 1
+            self.dropped.add(stamp)
+        if stamp in self.dropped:
+            return
+        copy = stamp in self.executed
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.WARN if copy else DiagnosticStatus.OK,
+            name=self.get_fully_qualified_name(),
+            message='a copy: executed once' if copy else 'command accepted',
+            values=[KeyValue(key=COMMAND_STAMP, value=format_stamp(stamp))])
+        self.status_pub.publish(DiagnosticArray(status=[status]))
+        if copy:
+            return
         self.executed.append(stamp)
         self._refs.append((stamp, trajectory_to_arrays(msg, REFERENCE_JOINTS)))
 

@@ -77,8 +77,9 @@ class Probe(Node):
         return [s.message for s in self.statuses if s.level == DiagnosticStatus.ERROR]
 
     def oks(self) -> list[dict[str, str]]:
+        """The compensator's OK statuses (not the arm's word on the commands it took)."""
         return [{kv.key: kv.value for kv in s.values} for s in self.statuses
-                if s.level == DiagnosticStatus.OK]
+                if s.level == DiagnosticStatus.OK and s.name.endswith('/compensator')]
 
 
 @pytest.fixture
@@ -396,7 +397,10 @@ def test_namespaced_pair_talks_only_under_its_namespace(graph):
     graph.spin_until(lambda: len(probe.commands) == 2, 'two commands under /robot1')
     assert [m.header.stamp for m in probe.commands] == [
         m.header.stamp for m in probe.references]
-    assert {s.name for s in probe.statuses} == {'/robot1/compensator'}
+    graph.spin_until(lambda: '/robot1/compensator' in {s.name for s in probe.statuses},
+                     "the compensator's status")
+    # the arm (fake_arm) speaks of the commands it took, as the plant does
+    assert {s.name for s in probe.statuses} <= {'/robot1/compensator', '/robot1/fake_arm'}
     for node, name in ((gen, 'trajectory_generator'), (comp, 'compensator')):
         topics = [t for t, _ in node.get_publisher_names_and_types_by_node(name, '/robot1')]
         topics += [t for t, _ in node.get_subscriber_names_and_types_by_node(name, '/robot1')]

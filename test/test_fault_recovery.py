@@ -24,12 +24,13 @@ numbers are printed (``pytest -s``).
 Every wait is bounded and ends on a condition: a restarted node is up when it answers a
 parameter request (a killed one's endpoints stay in the others' discovery caches, so seeing
 its topics proves nothing), and each goal is followed until the plant reports its command
-accepted and the blade reaches the end of its reference. A restarted process's endpoints can
-take a moment longer to match the other processes than to answer this test, so the first
-reference or command after a restart is sometimes lost on the way (measured: about one goal
-in three after a restart on a loaded machine). That is a lost message like any other: the
-plant never reports the command, the generator re-synchronises, and the test sends the goal
-once more (listed in the printout as "sent again"); the goal that settles is the next one.
+accepted and the blade reaches the end of its reference. Each goal is sent ONCE: a restarted
+process's endpoints can take a moment longer to match the other processes than to answer this
+test, and the nodes' delivery rule (:mod:`frogleg_ros.ros.delivery`: trajectory_generator holds
+a goal, the compensator a command, until the publisher has matched its subscribers) is what
+keeps the first move after a restart from being lost. The test's own goal publisher follows
+the same rule, and after a trajectory_generator restart it also waits until it has matched a
+new subscription (the killed generator's stays matched for a while).
 """
 
 from __future__ import annotations
@@ -49,6 +50,7 @@ import pytest
 from rcl_interfaces.srv import GetParameters
 import rclpy
 from rclpy.context import Context
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
@@ -56,6 +58,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros import diagnostics
 from frogleg_ros.messages import REFERENCE_JOINTS, trajectory_to_arrays
+from frogleg_ros.ros.delivery import unmatched
 from frogleg_ros.tools.run_suite import write_overrides
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -63,10 +66,8 @@ CONFIG = ROOT / 'config' / 'frogleg.yaml'
 TOLERANCE = 20e-6    # m: the blade at the end of the next goal's reference
 TIMEOUT = 90.0       # s: the longest any one wait may take (a loaded 2-core machine)
 NS = 1_000_000_000
-#: Most times one goal is sent: a process restarted a moment ago may not have matched its
-#: peers yet, and what it publishes first is lost (measured: 0-4 of 7 restarts in a run, 2 in a
-#: row once on a loaded machine)
-SENDS = 4
+#: s of plant time after a command's start with no word on it from the plant: it was lost
+LOST_AFTER = 10.0
 
 
 class Suite:
@@ -98,11 +99,15 @@ class Suite:
                                       QoSProfile(depth=1000))
         self.node.create_subscription(DiagnosticArray, '/diagnostics',
                                       lambda m: self.statuses.extend(m.status), 100)
-        self.goal_pub = self.node.create_publisher(PoseStamped, 'goal', 10)
+        #: subscriptions the goal publisher has matched so far (a restarted generator's is new)
+        self.goal_matches = 0
+        self.matches_at_launch: dict[str, int] = {}
+        self.goal_pub = self.node.create_publisher(
+            PoseStamped, 'goal', 10, event_callbacks=PublisherEventCallbacks(
+                matched=lambda info: setattr(self, 'goal_matches', info.total_count)))
         self.executor = SingleThreadedExecutor(context=self.ctx)
         self.executor.add_node(self.node)
         self.results: list[tuple[str, float]] = []
-        self.lost: list[str] = []    # goals whose command the plant never heard of
 
     # -- observing ---------------------------------------------------------------------------
 
@@ -138,6 +143,14 @@ class Suite:
         return [s for s in self.statuses[self.status_from:] if s.name == f'{self.ns}/plant'
                 and any(kv.key == key and kv.value == value for kv in s.values)]
 
+    def lost_reported(self, stamp_ns: int) -> bool:
+        """Whether trajectory_generator reported the reference with this stamp lost."""
+        value = diagnostics.format_stamp(stamp_ns)
+        return any(s.name == f'{self.ns}/trajectory_generator'
+                   and s.level == DiagnosticStatus.ERROR and 'taken as lost' in s.message
+                   and any(kv.key == diagnostics.REFERENCE_STAMP and kv.value == value
+                           for kv in s.values) for s in self.statuses)
+
     def warnings(self, node: str) -> list[str]:
         return [s.message for s in self.statuses if s.name == f'{self.ns}/{node}'
                 and s.level == DiagnosticStatus.WARN]
@@ -156,6 +169,7 @@ class Suite:
         env = dict(os.environ,
                    PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get('PYTHONPATH', ''))
         args = ['-p', 'use_sim_time:=true'] if self.fast and name != 'plant' else []
+        self.matches_at_launch[node] = self.goal_matches
         with open(self.tmp / f'{node}.log', 'a') as log:
             self.procs[node] = subprocess.Popen(
                 [sys.executable, '-m', f'frogleg_ros.nodes.{name}', '--ros-args',
@@ -164,6 +178,7 @@ class Suite:
                 env=env, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
 
     def _wait_up(self, name: str, node: str) -> None:
+        matches = self.matches_at_launch.pop(node, 0)
         client = self.node.create_client(GetParameters, f'{self.ns}/{node}/get_parameters')
         try:
             futures = []
@@ -181,6 +196,11 @@ class Suite:
                 self.executor.spin_once(timeout_sec=0.05)
         finally:
             self.node.destroy_client(client)
+        if name == 'trajectory_generator':
+            # the killed generator's subscription stays matched for a while: a goal is sent
+            # once the new one's is matched too
+            self.spin_until(lambda: self.goal_matches > matches,
+                            "the goal publisher to match the new generator's subscription")
         if name == 'plant':
             # a fast-mode plant's time starts at 0 again: what the last one did must not be
             # taken for what this one does (stamps repeat)
@@ -216,7 +236,8 @@ class Suite:
         msg.pose.position.x, msg.pose.position.y = r * math.cos(theta), r * math.sin(theta)
         msg.pose.orientation.w = 1.0
         n = len(self.refs)
-        self.spin_until(lambda: self.goal_pub.get_subscription_count() >= 1, 'a generator')
+        self.spin_until(lambda: unmatched(self.node, self.goal_pub) is None,
+                        'the goal publisher to match the generator')
         self.goal_pub.publish(msg)
         return n
 
@@ -232,7 +253,13 @@ class Suite:
     def settle(self, label: str, before: int, r: float, theta: float = 0.0) -> float:
         """Wait for the goal's move to end; returns and records the blade's error there."""
         stamp, ref = self.reference_for(before, r, theta)
-        self.spin_until(lambda: self.accepted(stamp), f'the plant to take the command {stamp}')
+        self.spin_until(lambda: self.accepted(stamp) or (
+            self.pose and self.pose[-1][0] > stamp + LOST_AFTER * NS),
+            f'the plant to take the command {stamp}')
+        assert self.accepted(stamp), (
+            f'{label}: the goal was lost: the plant said nothing of its command {stamp} '
+            f'{LOST_AFTER} s after its start (the compensator '
+            f'{"published" if stamp in self.commands else "never published"} it)')
         refused = [st.message for st in self.accepted(stamp)
                    if st.level == DiagnosticStatus.ERROR]
         assert not refused, f'{label}: the plant refused the command: {refused}'
@@ -247,20 +274,8 @@ class Suite:
         return error
 
     def move(self, label: str, r: float, theta: float = 0.0) -> float:
-        """Send a goal and return the blade's error at its end. If the plant never hears of
-        its command (a writer that restarted a moment ago had not matched the plant yet: a
-        lost message), the goal is sent again, up to :data:`SENDS` times, and each loss is
-        recorded in ``lost``."""
-        for attempt in range(SENDS):
-            before = self.send(r, theta)
-            stamp, _ = self.reference_for(before, r, theta)
-            self.spin_until(lambda: self.accepted(stamp) or (
-                self.pose and self.pose[-1][0] > stamp + 2 * NS), 'the plant\'s word on it')
-            if self.accepted(stamp):
-                break
-            self.lost.append(f'{label} (the compensator '
-                             f'{"published" if stamp in self.commands else "never published"}'
-                             ' its command)')
+        """Send a goal once and return the blade's error at its end."""
+        before = self.send(r, theta)
         return self.settle(label, before, r, theta)
 
     def mid_move(self, r: float) -> tuple[int, int]:
@@ -284,7 +299,13 @@ def suite(request, tmp_path):
         print(f'\n{request.param} plant: blade error at the end of each goal after a fault:')
         for label, error in s.results:
             print(f'  {label:60s} {error * 1e6:8.3f} um')
-        print(f'  goals sent again (the plant never heard of the command): {s.lost}')
+        # what the delivery rule did (frogleg_ros/ros/delivery.py), from the nodes' logs
+        logs = {n: s.log(n) for n in ('trajectory_generator', 'compensator', 'compensator_b')
+                if (tmp_path / f'{n}.log').exists()}
+        gen = logs.get('trajectory_generator', '')
+        print(f"  goals held for reference to match: {gen.count('waits: /')}; references "
+              f"published again: {gen.count('published again')}; commands held for command to "
+              f"match: {sum(log.count(' held: ') for log in logs.values())}")
 
 
 @pytest.mark.slow
@@ -295,7 +316,10 @@ def test_every_fault_is_followed_by_a_goal_that_settles(suite):
     # 2. compensator killed, a goal lost, compensator back, a goal
     s.kill('compensator')
     lost = s.send(0.36)
-    s.reference_for(lost, 0.36)                 # planned and published: nobody executes it
+    stamp, _ = s.reference_for(lost, 0.36)      # planned and published: nobody executes it
+    # the generator publishes it again until delivery_timeout, then reports it lost: the
+    # compensator comes back after that, so this goal never runs
+    s.spin_until(lambda: s.lost_reported(stamp), 'the generator to report the goal lost')
     s.start('compensator')
     assert s.move('2 compensator killed, goal lost, back: to 0.40 m', 0.40) < TOLERANCE
     assert any('re-synchronised' in w for w in s.warnings('trajectory_generator'))

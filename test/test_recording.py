@@ -58,6 +58,15 @@ def test_cut_moves_matches_controller_and_plant_shift_by_stamp():
     assert cut_moves(recording(controller_stamp='7.0'))[0].controller is None
 
 
+def test_a_reference_recorded_twice_with_one_stamp_is_one_move():
+    # trajectory_generator publishes a reference again (the same stamp) until the plant speaks
+    # of its command (frogleg_ros/ros/delivery.py): the bag then holds copies of one move
+    rec = recording(shift='0.250000000')
+    rec.references.append(radial_reference(1.0))
+    (move,) = cut_moves(rec)
+    assert move.start == pytest.approx(1.25)
+
+
 def test_score_uses_the_scoring_formula_of_the_experiment():
     rec = recording()
     result = score(rec, MODEL)

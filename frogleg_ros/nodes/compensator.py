@@ -20,7 +20,10 @@ OK status on ``/diagnostics`` with ``controller``, ``reference_stamp``, ``comput
 ``points`` (doc/interfaces.md). The controller is LTV FBS (the paper's Section 3), LTI FBS at
 ``lti_pose``, or ``none``; the maths is :mod:`frogleg_ros.reference`. K_r and B_r come from
 ``identification_file``. A malformed reference, or a command beyond the motors' limits, is
-refused with an ERROR status and nothing is published.
+refused with an ERROR status and nothing is published. A command is published only once
+``command`` has matched its subscribers (:mod:`frogleg_ros.ros.delivery`: a restarted plant,
+or a restarted compensator, is still being discovered); it is held up to ``delivery_timeout``,
+then refused with an ERROR naming ``reference_stamp`` and nothing moves.
 
 Run::
 
@@ -34,6 +37,7 @@ import time
 from typing import Any
 
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock, ClockType
 from rclpy.qos import QoSProfile
 from trajectory_msgs.msg import JointTrajectory
 
@@ -46,10 +50,14 @@ from frogleg_ros.messages import (arrays_to_trajectory, COMMAND_JOINTS, REFERENC
                                   trajectory_to_arrays, TrajectoryError)
 from frogleg_ros.model import payload_model
 from frogleg_ros.parameters import COMPENSATOR
+from frogleg_ros.ros.delivery import HeldMessages, unmatched
 from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare_robot_description,
                                   declare_table, Diagnostics, run)
 
 __all__ = ['Compensator', 'main']
+
+#: How often held commands are looked at again [s].
+_HOLD_PERIOD = 0.02
 
 #: Parameters that may change at run time; validated together by compensator_settings.
 _DYNAMIC = ('controller', 'lti_pose', 'degree', 'knot_spacing', 'discretization')
@@ -61,6 +69,7 @@ class Compensator(ConfiguredNode):
     Parameters: ``controller``, ``lti_pose``, ``degree``, ``knot_spacing``, ``discretization``
     and ``payload_mass`` (changeable at run time, validated); ``identification_file``,
     ``max_points``, ``motor_max_velocity``, ``motor_max_acceleration``, ``control_period``,
+    ``delivery_timeout``,
     ``base_frame`` and ``robot.*`` (read-only). Keyword arguments go to :class:`rclpy.node.Node`.
 
     :raises ConfigError: if the identification file is missing or malformed.
@@ -91,6 +100,10 @@ class Compensator(ConfiguredNode):
         self.add_post_set_parameters_callback(self._apply)
         self._diagnostics = Diagnostics(self)
         self.command_pub = self.create_publisher(JointTrajectory, 'command', QoSProfile(depth=10))
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        #: commands waiting for ``command`` to match its subscribers (frogleg_ros.ros.delivery)
+        self.held = HeldMessages(self, self.command_pub, lambda: steady.now().nanoseconds)
+        self.create_timer(_HOLD_PERIOD, self._serve_held, clock=steady)
         self.create_subscription(JointTrajectory, 'reference', self._on_reference,
                                  QoSProfile(depth=10))
         self.get_logger().info(
@@ -157,12 +170,34 @@ class Compensator(ConfiguredNode):
             return
         cmd = arrays_to_trajectory(0.0, COMMAND_JOINTS, *points, frame_id=self._base_frame)
         cmd.header.stamp = msg.header.stamp
-        self.command_pub.publish(cmd)
         compute_ms = (time.perf_counter() - t0) * 1e3
-        self.get_logger().debug(f'command for reference {stamp}: {spec.key}, '
-                                f'{len(cmd.points)} points in {compute_ms:.1f} ms')
-        self._diagnostics.ok('command published', controller=spec.key, reference_stamp=stamp,
-                             compute_ms=f'{compute_ms:.3f}', points=len(cmd.points))
+
+        def published() -> None:
+            self.get_logger().debug(f'command for reference {stamp}: {spec.key}, '
+                                    f'{len(cmd.points)} points in {compute_ms:.1f} ms')
+            self._diagnostics.ok('command published', controller=spec.key,
+                                 reference_stamp=stamp, compute_ms=f'{compute_ms:.3f}',
+                                 points=len(cmd.points))
+
+        def expired(reason: str) -> None:
+            topic = self.command_pub.topic_name
+            self._diagnostics.refuse(
+                'command', f'{reason} after {timeout:g} s (delivery_timeout): it was not '
+                'published and nothing moves; check that the plant (the robot\'s driver) runs '
+                f'in this namespace and subscribes {topic} with reliable, volatile QoS (ros2 '
+                f'topic info -v {topic})', controller=spec.key, reference_stamp=stamp,
+                topic=topic)
+
+        timeout = self.get_parameter('delivery_timeout').value
+        reason = 'commands before it are held' if len(self.held) else unmatched(
+            self, self.command_pub)
+        if reason is not None:
+            self.get_logger().info(f'command for reference {stamp} held: {reason}')
+        self.held.offer(cmd, timeout, published, expired)
+
+    def _serve_held(self) -> None:
+        if len(self.held):
+            self.held.serve()
 
 
 def main(args: list[str] | None = None) -> None:

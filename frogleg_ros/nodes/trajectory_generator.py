@@ -26,7 +26,13 @@ re-sync is logged and published as a WARN on ``/diagnostics``. A goal in another
 the workspace or not finite is refused with an ERROR on ``/diagnostics``; with
 ``busy_policy: refuse`` so is a goal that arrives while a reference is still executing. With
 no usable arm state (none yet, stale, or the arm moving on someone else's command) a goal
-waits up to ``state_wait`` and is then refused with the reason.
+waits up to ``state_wait`` and is then refused with the reason. A goal is planned only once
+``reference`` has matched its subscribers (:mod:`frogleg_ros.ros.delivery`), so that the move
+is not lost while a restarted compensator is being discovered; it waits up to
+``delivery_timeout`` for that, then is refused with an ERROR and nothing moves. A reference the
+plant says nothing of (no status with its ``command_stamp``: a subscriber not discovered yet)
+is published again, the same message, until it does or ``delivery_timeout`` has passed; then
+it is taken as lost (ERROR) and dropped from the plan.
 
 Run::
 
@@ -49,11 +55,13 @@ from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros import diagnostics as diag
 from frogleg_ros.arm_state import arm_state, PlannedReference, Planner, SyncRules
+from frogleg_ros.diagnostics import format_stamp
 from frogleg_ros.frames import frame_refusal
 from frogleg_ros.messages import arrays_to_trajectory, REFERENCE_JOINTS
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.parameters import BASE_FRAME, BUSY_POLICIES, SYNC_RULES, TRAJECTORY_GENERATOR
 from frogleg_ros.reference import goal_to_polar, plan_goal, reference_points
+from frogleg_ros.ros.delivery import Redelivery, RESEND_PERIOD, unmatched
 from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare_robot_description,
                                   declare_table, Diagnostics, run)
 from frogleg_ros.trajectory import MotionLimits
@@ -65,6 +73,8 @@ _LIMITS = ('max_velocity', 'max_acceleration', 'max_jerk', 'max_angular_velocity
            'max_angular_acceleration', 'max_angular_jerk')
 #: How often waiting goals are looked at again [s].
 _WAIT_PERIOD = 0.02
+#: How often unacknowledged references are looked at [s].
+_RESEND_CHECK = 0.1
 
 
 class TrajectoryGenerator(ConfiguredNode):
@@ -72,7 +82,8 @@ class TrajectoryGenerator(ConfiguredNode):
     publishes its moves.
 
     Parameters (:data:`frogleg_ros.parameters.TRAJECTORY_GENERATOR`): the limits in
-    ``_LIMITS``, ``settle_time``, ``start_delay``, ``busy_policy`` and ``state_wait``
+    ``_LIMITS``, ``settle_time``, ``start_delay``, ``busy_policy``, ``state_wait`` and
+    ``delivery_timeout``
     (changeable at run time, validated); ``base_frame`` and the arm-state rules
     (:data:`~frogleg_ros.parameters.SYNC_RULES`, read-only) and the shared ``robot.*``.
     Keyword arguments go to :class:`rclpy.node.Node`.
@@ -93,7 +104,8 @@ class TrajectoryGenerator(ConfiguredNode):
         self.add_on_set_parameters_callback(self._validate)
         self.planner = Planner(FrogLegModel(d), rules)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
-        #: goals waiting for a usable arm state: (r, theta, x, y, deadline on the steady clock)
+        #: goals waiting for a usable arm state and for ``reference`` to match its subscribers:
+        #: (r, theta, x, y, arrival on the steady clock [ns])
         self._waiting: list[tuple[float, float, float, float, int]] = []
         self._diagnostics = Diagnostics(self)
         self.reference_pub = self.create_publisher(JointTrajectory, 'reference',
@@ -104,6 +116,10 @@ class TrajectoryGenerator(ConfiguredNode):
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics,
                                  QoSProfile(depth=100))
         self.create_timer(_WAIT_PERIOD, self._serve_waiting, clock=self._steady)
+        #: references awaiting the plant's word on their command, by stamp
+        self.redelivery = Redelivery(self.reference_pub.publish,
+                                     lambda: self._steady.now().nanoseconds)
+        self.create_timer(_RESEND_CHECK, self._redeliver, clock=self._steady)
         ns = self.get_namespace()
         self._peers = ns if ns != '/' else ''
         self._bad_state: str | None = None
@@ -157,15 +173,22 @@ class TrajectoryGenerator(ConfiguredNode):
 
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
         for status in msg.status:
-            if status.level != DiagnosticStatus.ERROR \
-                    or status.name.rpartition('/')[0] != self._peers:
-                continue   # only refusals by the nodes of this namespace
+            if status.name.rpartition('/')[0] != self._peers:
+                continue   # only the nodes of this namespace
             values = {kv.key: kv.value for kv in status.values}
+            if diag.COMMAND_STAMP in values:
+                try:   # the plant's word on a command (any level): its reference arrived
+                    self.redelivery.acknowledged(diag.parse_stamp(values[diag.COMMAND_STAMP]))
+                except ValueError:
+                    pass
+            if status.level != DiagnosticStatus.ERROR:
+                continue   # below: refusals
             for key in (diag.REFERENCE_STAMP, diag.COMMAND_STAMP):
                 try:
                     stamp = diag.parse_stamp(values[key])
                 except (KeyError, ValueError):
                     continue
+                self.redelivery.acknowledged(stamp)
                 dropped = self.planner.refused(stamp)
                 if dropped:
                     self._resync(f'{dropped} ({status.name}: {status.message})')
@@ -183,18 +206,35 @@ class TrajectoryGenerator(ConfiguredNode):
         except ValueError as exc:
             self._diagnostics.refuse('goal', str(exc), x=x, y=y)
             return
-        deadline = self._steady.now().nanoseconds + round(
-            self.get_parameter('state_wait').value * 1e9)
-        self._waiting.append((*goal, x, y, deadline))
+        self._waiting.append((*goal, x, y, self._steady.now().nanoseconds))
         self._serve_waiting()
 
     # -- planning ----------------------------------------------------------------------------
 
     def _serve_waiting(self) -> None:
-        """Plan the waiting goals, in order, while the arm state allows; refuse the first
-        one whose wait ran out."""
+        """Plan the waiting goals, in order, while ``reference`` is matched and the arm state
+        allows; refuse the first one whose wait ran out."""
         while self._waiting:
-            r, theta, x, y, deadline = self._waiting[0]
+            r, theta, x, y, arrival = self._waiting[0]
+            waited = (self._steady.now().nanoseconds - arrival) * 1e-9
+            undelivered = unmatched(self, self.reference_pub)
+            if undelivered is not None:
+                timeout = self.get_parameter('delivery_timeout').value
+                if waited < timeout:
+                    if undelivered != self._wait_reason:
+                        self._wait_reason = undelivered
+                        self.get_logger().info(f'goal r={r:.4f} m, theta={theta:.4f} rad '
+                                               f'waits: {undelivered}')
+                    return
+                self._waiting.pop(0)
+                self._wait_reason = None
+                self._diagnostics.refuse(
+                    'goal', f'{undelivered} after {timeout:g} s (delivery_timeout): nothing '
+                    'was planned and nothing moves; check that the compensator runs in this '
+                    f'namespace and subscribes {self.reference_pub.topic_name} with reliable, '
+                    f'volatile QoS (ros2 topic info -v {self.reference_pub.topic_name})',
+                    x=x, y=y, topic=self.reference_pub.topic_name)
+                continue
             now = self.get_clock().now()
             jumped = self.planner.observe_time(now.nanoseconds)
             if jumped:
@@ -203,7 +243,7 @@ class TrajectoryGenerator(ConfiguredNode):
             if decision.resync:
                 self._resync(decision.resync)
             if decision.start is None:
-                if self._steady.now().nanoseconds < deadline:
+                if waited < self.get_parameter('state_wait').value:
                     if decision.reason != self._wait_reason:   # once, not every 20 ms
                         self._wait_reason = decision.reason
                         self.get_logger().info(f'goal r={r:.4f} m, theta={theta:.4f} rad '
@@ -218,6 +258,30 @@ class TrajectoryGenerator(ConfiguredNode):
             self._waiting.pop(0)
             self._wait_reason = None
             self._plan((r, theta), decision.start, decision.not_before_ns, now, x, y)
+
+    def _redeliver(self) -> None:
+        """Publish again the references the plant has said nothing of; drop those it never
+        did within ``delivery_timeout``."""
+        if not len(self.redelivery):
+            return
+        expired, again = self.redelivery.serve()
+        for stamp in again:
+            self.get_logger().warning(
+                f'reference stamped {format_stamp(stamp)} s published again (copy '
+                f'{self.redelivery.copies(stamp) - 1}): the plant has said nothing of its '
+                'command yet')
+        for stamp, copies, waited in expired:
+            text = format_stamp(stamp)
+            self._diagnostics.refuse(
+                'reference', f'the plant said nothing of the command of the reference stamped '
+                f'{text} s in {waited:.1f} s (published {copies} times, delivery_timeout): '
+                'taken as lost and dropped from the plan; check that the compensator and the '
+                f'plant run in this namespace and match {self.reference_pub.topic_name} and '
+                'command (ros2 topic info -v)', reference_stamp=text,
+                topic=self.reference_pub.topic_name)
+            dropped = self.planner.refused(stamp)
+            if dropped:
+                self._resync(dropped)
 
     def _resync(self, text: str) -> None:
         self.get_logger().warning(text)
@@ -255,6 +319,8 @@ class TrajectoryGenerator(ConfiguredNode):
             self.planner.published(PlannedReference(start_ns, motion_end.nanoseconds,
                                                     end.nanoseconds, move.start, move.end))
             self.reference_pub.publish(ref)
+            self.redelivery.sent(start_ns, ref, max(
+                self.get_parameter('delivery_timeout').value, RESEND_PERIOD))
             self.get_logger().info(
                 f'reference {move.joint} {move.profile.start:.4f} -> {move.profile.goal:.4f} '
                 f'in {move.profile.duration:.3f} s (+{settle:g} s settle), '
