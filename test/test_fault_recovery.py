@@ -35,7 +35,7 @@ new subscription (the killed generator's stays matched for a while).
 
 from __future__ import annotations
 
-from collections import deque
+from collections import Counter, deque
 import math
 import os
 from pathlib import Path
@@ -108,6 +108,7 @@ class Suite:
         self.executor = SingleThreadedExecutor(context=self.ctx)
         self.executor.add_node(self.node)
         self.results: list[tuple[str, float]] = []
+        self.lost_stamp: int | None = None   # the reference of the goal lost in step 2
 
     # -- observing ---------------------------------------------------------------------------
 
@@ -303,9 +304,13 @@ def suite(request, tmp_path):
         logs = {n: s.log(n) for n in ('trajectory_generator', 'compensator', 'compensator_b')
                 if (tmp_path / f'{n}.log').exists()}
         gen = logs.get('trajectory_generator', '')
-        print(f"  goals held for reference to match: {gen.count('waits: /')}; references "
-              f"published again: {gen.count('published again')}; commands held for command to "
-              f"match: {sum(log.count(' held: ') for log in logs.values())}")
+        copies = Counter(stamp for stamp, _ in s.refs)
+        lost = copies.pop(s.lost_stamp, 1) - 1
+        again = {stamp: n - 1 for stamp, n in copies.items() if n > 1}
+        print(f"  goals held for reference to match: {gen.count('waits: /')}; commands held "
+              f"for command to match: {sum(log.count(' held: ') for log in logs.values())}; "
+              f'references published again: {lost} of the goal lost in step 2, '
+              f'{sum(again.values())} of {len(again)} references after a restart')
 
 
 @pytest.mark.slow
@@ -317,6 +322,7 @@ def test_every_fault_is_followed_by_a_goal_that_settles(suite):
     s.kill('compensator')
     lost = s.send(0.36)
     stamp, _ = s.reference_for(lost, 0.36)      # planned and published: nobody executes it
+    s.lost_stamp = stamp
     # the generator publishes it again until delivery_timeout, then reports it lost: the
     # compensator comes back after that, so this goal never runs
     s.spin_until(lambda: s.lost_reported(stamp), 'the generator to report the goal lost')
