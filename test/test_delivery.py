@@ -253,6 +253,12 @@ def test_redelivery_republishes_the_same_message_until_acknowledged_or_out_of_ti
     assert r.serve() == ([], [7]) and sent == ['ref7', 'ref9', 'ref7'] and r.copies(7) == 3
     clock[0] = 2_500_000_000
     assert r.serve() == ([(7, 3, 2.5)], []) and 7 not in r and len(r) == 0
+    r.sent(11, 'ref11', timeout=2.5)
+    r.sent(12, 'ref12', timeout=2.5)
+    clock[0] = 3_000_000_000
+    assert r.keys() == [11, 12] and r.give_up(11) == (11, 1, 0.5)   # e.g. it ended
+    clock[0] = 3_500_000_000
+    assert r.serve() == ([], [12]) and 11 not in r
 
 
 def test_an_unacknowledged_reference_is_published_again_then_reported_lost(graph):

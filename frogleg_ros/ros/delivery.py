@@ -165,6 +165,15 @@ class Redelivery:
         pending."""
         return self._pending.pop(key, None) is not None
 
+    def keys(self) -> list[int]:
+        """The keys of the pending messages."""
+        return list(self._pending)
+
+    def give_up(self, key: int) -> tuple[int, int, float]:
+        """Stop republishing a pending message: (key, copies, seconds since the first)."""
+        _, first, _, copies, _ = self._pending.pop(key)
+        return key, copies, (self.now_ns() - first) * 1e-9
+
     def copies(self, key: int) -> int:
         """How many times a pending message was published."""
         return self._pending[key][3]
