@@ -254,11 +254,9 @@ def test_redelivery_republishes_the_same_message_until_acknowledged_or_out_of_ti
     clock[0] = 2_500_000_000
     assert r.serve() == ([(7, 3, 2.5)], []) and 7 not in r and len(r) == 0
     r.sent(11, 'ref11', timeout=2.5)
-    r.sent(12, 'ref12', timeout=2.5)
-    clock[0] = 3_000_000_000
-    assert r.keys() == [11, 12] and r.give_up(11) == (11, 1, 0.5)   # e.g. it ended
+    r.clear()                                         # a re-sync: no more copies of anything
     clock[0] = 3_500_000_000
-    assert r.serve() == ([], [12]) and 11 not in r
+    assert r.serve() == ([], []) and 11 not in r
 
 
 def test_an_unacknowledged_reference_is_published_again_then_reported_lost(graph):

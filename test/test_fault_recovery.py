@@ -358,9 +358,9 @@ def test_every_fault_is_followed_by_a_goal_that_settles(suite):
         s.settle(f'8 two compensators, one command arrived: to {r} m', before, r)
     else:
         pytest.fail('no command arrived twice from two compensators')
-    levels = sorted(st.level for st in s.accepted(stamp))
-    assert levels == [DiagnosticStatus.OK, DiagnosticStatus.WARN], s.accepted(stamp)
-    assert 'executed once' in next(st.message for st in s.accepted(stamp)
-                                   if st.level == DiagnosticStatus.WARN)
+    # one copy executed (OK, or a WARN if it came late and was shifted), the other dropped
+    said = s.accepted(stamp)
+    assert not [st for st in said if st.level == DiagnosticStatus.ERROR], said
+    assert sum('executed once, this copy dropped' in st.message for st in said) == 1, said
     assert s.settle(f'8 two compensators, both commands arrived: to {r} m', before, r) \
         < TOLERANCE

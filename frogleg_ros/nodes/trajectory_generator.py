@@ -31,8 +31,8 @@ waits up to ``state_wait`` and is then refused with the reason. A goal is planne
 is not lost while a restarted compensator is being discovered; it waits up to
 ``delivery_timeout`` for that, then is refused with an ERROR and nothing moves. A reference the
 plant says nothing of (no status with its ``command_stamp``: a subscriber not discovered yet)
-is published again, the same message, until it does or ``delivery_timeout`` has passed; then
-it is taken as lost (ERROR) and dropped from the plan.
+is published again, the same message, until it does or ``delivery_timeout`` has passed (then
+it is taken as lost, ERROR, and dropped from the plan), or until a re-sync rebuilds the plan.
 
 Run::
 
@@ -260,33 +260,21 @@ class TrajectoryGenerator(ConfiguredNode):
             self._plan((r, theta), decision.start, decision.not_before_ns, now, x, y)
 
     def _redeliver(self) -> None:
-        """Publish again the references of the plan the plant has said nothing of; drop
-        those it never did within ``delivery_timeout``."""
+        """Publish again the references the plant has said nothing of; drop those it never
+        did within ``delivery_timeout``."""
         if not len(self.redelivery):
             return
-        # copies only of references still in the plan and not ended: one the planner dropped
-        # (refused, or lost and planned around) or whose time is over never reaches the arm
-        now = self.get_clock().now().nanoseconds
-        planned = {ref.stamp_ns: ref for ref in self.planner.references}
-        ended = []
-        for stamp in self.redelivery.keys():
-            ref = planned.get(stamp)
-            if ref is None:
-                self.redelivery.acknowledged(stamp)
-            elif ref.end_ns <= now:
-                ended.append(self.redelivery.give_up(stamp))
         expired, again = self.redelivery.serve()
         for stamp in again:
             self.get_logger().warning(
                 f'reference stamped {format_stamp(stamp)} s published again (copy '
                 f'{self.redelivery.copies(stamp) - 1}): the plant has said nothing of its '
                 'command yet')
-        for stamp, copies, waited in ended + expired:
+        for stamp, copies, waited in expired:
             text = format_stamp(stamp)
             self._diagnostics.refuse(
                 'reference', f'the plant said nothing of the command of the reference stamped '
-                f'{text} s in {waited:.1f} s (published {copies} times; delivery_timeout, or '
-                'its end): '
+                f'{text} s in {waited:.1f} s (published {copies} times, delivery_timeout): '
                 'taken as lost and dropped from the plan; check that the compensator and the '
                 f'plant run in this namespace and match {self.reference_pub.topic_name} and '
                 'command (ros2 topic info -v)', reference_stamp=text,
@@ -296,6 +284,9 @@ class TrajectoryGenerator(ConfiguredNode):
                 self._resync(dropped)
 
     def _resync(self, text: str) -> None:
+        # the plan is rebuilt from the arm: no copy of a reference published before may reach
+        # it now (it would run against a plan that no longer expects it)
+        self.redelivery.clear()
         self.get_logger().warning(text)
         self._diagnostics.report(DiagnosticStatus.WARN, f're-synchronised: {text}')
 

@@ -165,14 +165,9 @@ class Redelivery:
         pending."""
         return self._pending.pop(key, None) is not None
 
-    def keys(self) -> list[int]:
-        """The keys of the pending messages."""
-        return list(self._pending)
-
-    def give_up(self, key: int) -> tuple[int, int, float]:
-        """Stop republishing a pending message: (key, copies, seconds since the first)."""
-        _, first, _, copies, _ = self._pending.pop(key)
-        return key, copies, (self.now_ns() - first) * 1e-9
+    def clear(self) -> None:
+        """Stop republishing every pending message."""
+        self._pending.clear()
 
     def copies(self, key: int) -> int:
         """How many times a pending message was published."""
