@@ -274,6 +274,10 @@ def report(opts, moves, checkers, diagnostics, output, usage) -> None:
         counts[levels.get(s.level, s.level)] = counts.get(levels.get(s.level, s.level), 0) + 1
     print(f'plant diagnostics: {counts or "none"}')
     print(summary)
+    # the plant's own account of each late iteration: when (s from its first sample), where
+    # the time went, and what else ran then (gc passes, command callbacks)
+    late = [line for line in stdout.splitlines() if line.startswith('plant late')]
+    print('\n'.join(late) if late else 'plant late: none')
 
 
 def report_fast(fields, checkers, diagnostics, summary, usage) -> None:

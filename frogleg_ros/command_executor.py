@@ -248,6 +248,17 @@ class CommandExecutor:
             p[mask], v[mask], a[mask] = traj.state(t[mask] - traj.start)
         return p, v, a
 
+    def motor_state_one(self, t: float) -> tuple[list[float], list[float]]:
+        """Commanded motor ``(p, v)`` at one sample time ``t`` [s], one float per joint: the
+        realtime plant's every sample, without numpy (the values equal
+        ``state_at([t])``'s)."""
+        if self._trajectories:
+            i = bisect.bisect_right(self._starts, t) - 1
+            if i >= 0:
+                traj = self._trajectories[i]
+                return traj.spline.at(t - traj.start)
+        return self._hold.tolist(), [0.0] * self._joints
+
     def _state_before(self, i: int, time: float) -> _State:
         """(p, v, a) at ``time`` from the trajectories before index ``i`` (or the hold)."""
         if i == 0:

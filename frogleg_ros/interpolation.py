@@ -36,6 +36,7 @@ Every function takes ``p`` of shape (K,) or (K, J) for J joints and queries of a
 returns arrays of shape ``t_query.shape + p.shape[1:]``. Times are in seconds.
 """
 
+import bisect
 from typing import Optional
 
 import numpy as np
@@ -160,6 +161,12 @@ class JointSpline:
             3 - len(columns))
         self._t0 = float(t_knots[0])
         self._joint_shape = p_arr.shape[1:]
+        # for one query at a time (at): the breakpoints and, per piece and joint, the
+        # coefficients in ascending powers, as floats
+        self._x = x.tolist()
+        self._pieces = np.ascontiguousarray(c[::-1].transpose(1, 2, 0)).tolist()
+        self._first_p = columns[0][0].tolist()
+        self._first_v = columns[1][0].tolist() if len(columns) > 1 else [0.0] * pk.shape[1]
 
     @property
     def start(self) -> float:
@@ -180,6 +187,32 @@ class JointSpline:
                 values[before] = first
         shape = t_query.shape + self._joint_shape
         return tuple(values.reshape(shape) for values in state)
+
+    def at(self, s: float) -> tuple[list[float], list[float]]:
+        """``(p, v)`` at one query time ``s`` (s), one float per joint: the realtime plant's
+        every sample. Floats in Python, where a numpy call on one element costs more than the
+        arithmetic; the same operations in the same order as :class:`scipy.interpolate.PPoly`
+        (powers of ``s - x_i`` summed from the lowest), so the values equal ``self(s)``'s.
+        """
+        if s < self._t0:
+            return list(self._first_p), list(self._first_v)
+        x = self._x
+        i = min(max(bisect.bisect_right(x, s) - 1, 0), len(x) - 2)
+        ds = s - x[i]
+        p, v = [], []
+        for coefficients in self._pieces[i]:
+            z, value = 1.0, 0.0
+            for c in coefficients:
+                value = value + c * z
+                z *= ds
+            z, rate, order = 1.0, 0.0, len(coefficients)
+            for k in range(1, order):
+                rate = rate + coefficients[k] * z * float(k)
+                if k < order - 1:
+                    z *= ds
+            p.append(value)
+            v.append(rate)
+        return p, v
 
 
 def linear(t_knots: ArrayLike, p: ArrayLike, t_query: ArrayLike) -> _State:

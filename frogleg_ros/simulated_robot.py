@@ -306,46 +306,84 @@ class SimulatedRobot:
         if not np.all(np.isfinite(motor)):
             raise ValueError('motor command has non-finite values; nothing was applied')
         n = motor.shape[0]
+        out_q = np.empty((n, 2))
+        out_v = np.empty((n, 2))
+        out_a = np.empty((n, 2))
+        period = self._period
+        state = self.x
+        m1, m2 = self.motor
+        for k, (n1, n2) in enumerate(motor.tolist()):
+            state, acc = period(state, m1, m2, n1, n2)
+            m1, m2 = n1, n2
+            out_q[k] = state[0], state[1]
+            out_v[k] = state[2], state[3]
+            out_a[k] = acc
+        self.x = state
+        self.motor = [m1, m2]
+        t = self.time + self.params.dt * np.arange(1, n + 1)
+        self.time = float(t[-1]) if n else self.time
+        return self._measure(t, motor, out_q, out_v, out_a)
+
+    def step(self, n1: float, n2: float) -> tuple[float, ...]:
+        """One control period to the motor angles (n1, n2) [rad], in floats: the realtime
+        plant's every sample, without :meth:`run`'s arrays (the values, and the noise drawn,
+        equal ``run([[n1, n2]])``'s).
+
+        :returns: (q1, q2, qdot1, qdot2, r, theta, accel_radial, accel_tangential) at the end
+            of the period (the retainers, their rates, the blade; noise as in :meth:`run`).
+        :raises ValueError: on a non-finite command.
+        """
+        if not (math.isfinite(n1) and math.isfinite(n2)):
+            raise ValueError('motor command has non-finite values; nothing was applied')
+        m1, m2 = self.motor
+        state, (a1, a2) = self._period(self.x, m1, m2, n1, n2)
+        self.x = state
+        self.motor = [n1, n2]
+        self.time = self.time + self.params.dt * 1.0
+        q1, q2, v1, v2 = state
+        theta = 0.5 * (q1 + q2)
+        r, acc_r, acc_t = self._blade(0.5 * (q1 - q2), 0.5 * (v1 - v2), 0.5 * (v1 + v2),
+                                      0.5 * (a1 - a2), 0.5 * (a1 + a2))
+        r, acc_r, acc_t = float(r), float(acc_r), float(acc_t)
+        p = self.params
+        if p.position_noise or p.angle_noise or p.accel_noise:
+            # the draws of run(1): r, then q (1, 2), then the two accelerations
+            e = self._rng.standard_normal(5).tolist()
+            r += p.position_noise * e[0]
+            q1, q2 = q1 + p.angle_noise * e[1], q2 + p.angle_noise * e[2]
+            acc_r += p.accel_noise * e[3]
+            acc_t += p.accel_noise * e[4]
+        return q1, q2, v1, v2, r, theta, acc_r, acc_t
+
+    def _period(self, state, m1: float, m2: float, n1: float, n2: float):
+        """RK4 over one control period (``substeps`` steps) with the motors moving linearly
+        from (m1, m2) to (n1, n2): the new state [q1, q2, qdot1, qdot2] and the retainer
+        accelerations at its end."""
         c = self._c
         dt = self.params.dt
         sub = int(self.params.substeps)
         h = dt / sub
-        out_q = np.empty((n, 2))
-        out_v = np.empty((n, 2))
-        out_a = np.empty((n, 2))
-        q1, q2, v1, v2 = self.x
-        m1, m2 = self.motor
+        q1, q2, v1, v2 = state
         rhs = _rhs
-        cmd = motor.tolist()
-        for k in range(n):
-            n1, n2 = cmd[k]
-            vd1, vd2 = (n1 - m1) / dt, (n2 - m2) / dt
-            for j in range(sub):
-                t0 = j * h
-                a1, a2 = m1 + vd1 * t0, m2 + vd2 * t0
-                hh = 0.5 * h
-                k1a, k1b = rhs(c, q1, q2, v1, v2, a1, a2, vd1, vd2)
-                ma, mb = a1 + vd1 * hh, a2 + vd2 * hh
-                k2a, k2b = rhs(c, q1 + hh * v1, q2 + hh * v2, v1 + hh * k1a, v2 + hh * k1b,
-                               ma, mb, vd1, vd2)
-                k3a, k3b = rhs(c, q1 + hh * (v1 + hh * k1a), q2 + hh * (v2 + hh * k1b),
-                               v1 + hh * k2a, v2 + hh * k2b, ma, mb, vd1, vd2)
-                k4a, k4b = rhs(c, q1 + h * (v1 + hh * k2a), q2 + h * (v2 + hh * k2b),
-                               v1 + h * k3a, v2 + h * k3b, a1 + vd1 * h, a2 + vd2 * h, vd1, vd2)
-                h6 = h / 6.0
-                q1 += h * v1 + h * h6 * (k1a + k2a + k3a)
-                q2 += h * v2 + h * h6 * (k1b + k2b + k3b)
-                v1 += h6 * (k1a + 2 * k2a + 2 * k3a + k4a)
-                v2 += h6 * (k1b + 2 * k2b + 2 * k3b + k4b)
-            m1, m2 = n1, n2
-            out_q[k] = q1, q2
-            out_v[k] = v1, v2
-            out_a[k] = rhs(c, q1, q2, v1, v2, m1, m2, vd1, vd2)
-        self.x = [q1, q2, v1, v2]
-        self.motor = [m1, m2]
-        t = self.time + dt * np.arange(1, n + 1)
-        self.time = float(t[-1]) if n else self.time
-        return self._measure(t, motor, out_q, out_v, out_a)
+        vd1, vd2 = (n1 - m1) / dt, (n2 - m2) / dt
+        for j in range(sub):
+            t0 = j * h
+            a1, a2 = m1 + vd1 * t0, m2 + vd2 * t0
+            hh = 0.5 * h
+            k1a, k1b = rhs(c, q1, q2, v1, v2, a1, a2, vd1, vd2)
+            ma, mb = a1 + vd1 * hh, a2 + vd2 * hh
+            k2a, k2b = rhs(c, q1 + hh * v1, q2 + hh * v2, v1 + hh * k1a, v2 + hh * k1b,
+                           ma, mb, vd1, vd2)
+            k3a, k3b = rhs(c, q1 + hh * (v1 + hh * k1a), q2 + hh * (v2 + hh * k1b),
+                           v1 + hh * k2a, v2 + hh * k2b, ma, mb, vd1, vd2)
+            k4a, k4b = rhs(c, q1 + h * (v1 + hh * k2a), q2 + h * (v2 + hh * k2b),
+                           v1 + h * k3a, v2 + h * k3b, a1 + vd1 * h, a2 + vd2 * h, vd1, vd2)
+            h6 = h / 6.0
+            q1 += h * v1 + h * h6 * (k1a + k2a + k3a)
+            q2 += h * v2 + h * h6 * (k1b + k2b + k3b)
+            v1 += h6 * (k1a + 2 * k2a + 2 * k3a + k4a)
+            v2 += h6 * (k1b + 2 * k2b + 2 * k3b + k4b)
+        return [q1, q2, v1, v2], rhs(c, q1, q2, v1, v2, n1, n2, vd1, vd2)
 
     def _measure(self, t, motor, q, v, a) -> Measurements:
         """Sensor readings from the states: kinematics of the blade reference point."""

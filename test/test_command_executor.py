@@ -249,3 +249,15 @@ def test_long_sparse_command_is_checked_per_segment_and_still_catches_overshoot(
     v = np.array([[-0.01, 0.01], [0.0, 0.0], [0.0, 0.0]])   # phi dips 0.1 rad in segment 1
     assert workspace_violation(TrajectoryArrays(0.0, t, p, v, np.zeros((3, 2))), limits,
                                model) is not None
+
+
+def test_one_sample_motor_state_equals_state_at_before_during_between_and_after():
+    rng = np.random.default_rng(5)
+    ex = CommandExecutor(INITIAL)
+    for start in (0.5, 2.0):
+        t = np.concatenate(([0.0], np.cumsum(rng.uniform(0.01, 0.05, 20))))
+        p = INITIAL + 0.01 * rng.standard_normal((t.size, 2))
+        ex.add(TrajectoryArrays(start, t, p, np.zeros_like(p), None), now=0.0)
+    for s in np.linspace(0.0, 4.0, 801):
+        p, v, _ = ex.state_at(np.array([s]))
+        assert ex.motor_state_one(float(s)) == (p[0].tolist(), v[0].tolist()), s

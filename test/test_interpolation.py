@@ -250,3 +250,17 @@ def test_a_single_point_spline_holds_it():
     np.testing.assert_array_equal(p, [[1.0, -2.0]] * 3)
     np.testing.assert_array_equal(v, [[0.3, 0.1], [0.0, 0.0], [0.0, 0.0]])
     np.testing.assert_array_equal(a, [[0.0, 0.2], [0.0, 0.0], [0.0, 0.0]])
+
+
+@pytest.mark.parametrize('kind', ['linear', 'cubic', 'quintic'])
+def test_one_query_in_floats_equals_the_array_query_bit_for_bit(kind):
+    rng = np.random.default_rng(2)
+    t = 0.1 + np.concatenate(([0.0], np.cumsum(rng.uniform(0.005, 0.02, 40))))
+    p = rng.standard_normal((t.size, 2))
+    v = None if kind == 'linear' else rng.standard_normal((t.size, 2))
+    a = rng.standard_normal((t.size, 2)) if kind == 'quintic' else None
+    spline = JointSpline(t, p, v, a)
+    # before the first knot, inside, on every knot, past the hold piece's end
+    for s in np.concatenate((rng.uniform(-0.1, t[-1] + 2.0, 500), t, [t[-1] + 1.0, 9.0])):
+        pa, va, _ = spline(np.array([s]))
+        assert spline.at(float(s)) == (pa[0].tolist(), va[0].tolist()), s

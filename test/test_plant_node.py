@@ -644,13 +644,17 @@ def test_command_data_that_cannot_be_read_is_refused():
 def test_a_plant_that_cannot_keep_up_still_publishes_every_sample_and_says_so():
     with ros_graph() as (context, executor):
         plant = make_plant(context, 'realtime', realtime_priority=0)
-        run = plant.robot.run
+        run, step = plant.robot.run, plant.robot.step
 
         def slow(motor):   # 1.5 periods of work per call, whatever the batch
             time.sleep(1.5 * DT)
             return run(motor)
 
-        plant.robot.run = slow
+        def slow_one(n1, n2):   # the same for a one-sample step
+            time.sleep(1.5 * DT)
+            return step(n1, n2)
+
+        plant.robot.run, plant.robot.step = slow, slow_one
         listener = Listener(context=context)
         start(executor, plant, listener)
         spin_until(executor, lambda: plant.behind_warning is not None, 'the warning')

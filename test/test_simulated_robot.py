@@ -372,3 +372,26 @@ def test_inertia_table_refuses_phi_just_below_its_range():
     with pytest.raises(FloatingPointError, match='left the arm'):
         table(table.phi0 - 0.5 * table.h)
     table(table.phi0)   # its first node is inside
+
+
+@pytest.mark.parametrize('noise', [0.0, 1e-3])
+def test_a_one_sample_step_in_floats_equals_run_of_one_sample_bit_for_bit(noise):
+    params = PlantParameters(position_noise=noise, angle_noise=noise, accel_noise=noise, seed=3)
+    batch, single = SimulatedRobot(params, r=0.3), SimulatedRobot(params, r=0.3)
+    rng = np.random.default_rng(1)
+    m1, m2 = batch.motor
+    for k in range(300):
+        n1, n2 = m1 + 5e-4 * k + 2e-3 * rng.standard_normal(), m2 - 5e-4 * k
+        m = batch.run(np.array([[n1, n2]]))
+        expected = (*m.retainer[0], *m.velocity[0], m.r[0], m.theta[0], m.accel_radial[0],
+                    m.accel_tangential[0])
+        assert single.step(n1, n2) == tuple(float(x) for x in expected)
+    assert (single.x, single.motor, single.time) == (batch.x, batch.motor, batch.time)
+
+
+def test_a_one_sample_step_refuses_a_non_finite_command_and_leaves_the_state():
+    robot = SimulatedRobot(PlantParameters(), r=0.4)
+    before = list(robot.x)
+    with pytest.raises(ValueError, match='non-finite'):
+        robot.step(math.nan, 0.0)
+    assert robot.x == before

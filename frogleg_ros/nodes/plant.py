@@ -24,6 +24,8 @@ one whose half angle phi = (motor_1 - motor_2)/2 leaves the workspace widened by
 refused with an ERROR status and nothing is executed. A command whose nonzero
 ``header.stamp`` is that of one already accepted (two compensators running, or sent twice) is
 dropped with a WARN: each command is executed once (:mod:`frogleg_ros.command_identity`).
+Commands are read, checked and scheduled by :class:`frogleg_ros.ros.plant_commands.
+PlantCommands`.
 
 Two clocks (parameter ``mode``):
 
@@ -45,11 +47,15 @@ Two clocks (parameter ``mode``):
 
 The executable (``main``) spins with :func:`frogleg_ros.ros.sampling.spin_process`: a short
 thread switch interval, and in realtime mode the process's other threads at ``SCHED_FIFO`` one
-below ``realtime_priority``.
+below ``realtime_priority``, its memory locked and the cyclic garbage collector run by the
+sampling thread between samples.
 
 Each batch of due samples is simulated by one :meth:`SimulatedRobot.run` call on the motor
 angles that :meth:`CommandExecutor.motor_at` gives for all their times at once and published
-pre-serialized (:class:`frogleg_ros.ros.plant_streams.SensorStreams`). If the simulated arm
+pre-serialized (:class:`frogleg_ros.ros.plant_streams.SensorStreams`); a single due sample
+(the realtime plant's every step) goes the same way in floats, without numpy calls
+(:meth:`CommandExecutor.motor_state_one`, :meth:`SimulatedRobot.step`). Late samples, and what
+coincided with them, are printed after the summary (:mod:`frogleg_ros.lag_trace`). If the simulated arm
 leaves its modelled range (a violent command), the commands are dropped, the arm is stopped
 where it is (ERROR status) and publishing goes on. On shutdown the node prints one summary
 line to stdout (samples, messages per topic, lag in realtime mode, speed-up in fast mode).
@@ -61,7 +67,6 @@ Run::
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import os
 import sys
@@ -69,33 +74,21 @@ import threading
 import time
 from typing import Any
 
-from diagnostic_msgs.msg import DiagnosticStatus
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
-from rclpy.qos import QoSProfile
-from rclpy.serialization import deserialize_message
-from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros.command_executor import CommandExecutor
-from frogleg_ros.command_identity import ExecutedCommands
-from frogleg_ros.diagnostics import format_stamp, stamp_ns
-from frogleg_ros.execution_rules import (JUMP_WARNING, lead_in_violation, start_state_refusal,
-                                         start_time_refusal, WORKSPACE_MARGIN,
-                                         workspace_phi_limits, workspace_violation)
-from frogleg_ros.frames import frame_refusal
-from frogleg_ros.interpolation import JointSpline
-from frogleg_ros.messages import COMMAND_JOINTS, trajectory_to_arrays, TrajectoryError
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.pacing import FastPacer, LagStatistics
 from frogleg_ros.parameters import MODES, PLANT
 from frogleg_ros.robot_description import ConfigError
 from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare_robot_description,
                                   declare_table, Diagnostics, run)
+from frogleg_ros.ros.plant_commands import PlantCommands
 from frogleg_ros.ros.plant_streams import SensorStreams
 from frogleg_ros.ros.sampling import RealtimeSampler, spin_process
 from frogleg_ros.simulated_robot import PlantParameters, SimulatedRobot
-from frogleg_ros.wire import CdrError, read_joint_trajectory
 
 __all__ = ['Plant', 'main', 'FAST_BATCH']
 
@@ -147,23 +140,19 @@ class Plant(ConfiguredNode):
         self.robot.set_payload(v['payload_mass'])
         self.model = FrogLegModel(d)
         self.commands = CommandExecutor(self.robot.motor)
-        self._executed = ExecutedCommands()
-        self._phi_limits = workspace_phi_limits(self.model, WORKSPACE_MARGIN)
         self._dt = dt
         self._dt_ns = int(round(dt * _NS))
         self._fast = self.mode == 'fast'
-        self._diagnostics = Diagnostics(self)
+        #: the plant's /diagnostics status
+        self.diagnostics = Diagnostics(self)
 
         if not v['base_frame']:
             raise ConfigError("base_frame is empty; set it to the robot's base frame, e.g. "
                               'frogleg_base')
-        self._base_frame = v['base_frame']
         self.streams = SensorStreams(self, accel_noise, with_clock=self._fast,
                                      base_frame=v['base_frame'])
-        # raw: read by frogleg_ros.wire in Python, which lets the sampling thread run while it
-        # reads, where rclpy's conversion of a long message would hold the GIL for ms
-        self.create_subscription(JointTrajectory, 'command', self._on_command,
-                                 QoSProfile(depth=10), raw=True)
+        self.sampler = None
+        self.command_intake = PlantCommands(self, v['base_frame'], v['max_points'], dt)
 
         #: samples simulated and published so far (sample k has time k * control_period)
         self.samples = 0
@@ -177,19 +166,19 @@ class Plant(ConfiguredNode):
         self._pacer = FastPacer(self._dt_ns, FAST_BATCH)
         self._pacer.anchor(self._steady0_ns)
         self._faults = 0
-        # commands arrive on the executor's thread, samples are simulated on the sampling
-        # thread (realtime mode): this guards the executor, the robot and the counters
-        self._lock = threading.Lock()
+        #: commands arrive on the executor's thread, samples are simulated on the sampling
+        #: thread (realtime mode): this guards the executor, the robot and the counters
+        self.lock = threading.Lock()
         self._stopped = False
         self._timer = None
-        #: realtime mode: the sampling thread (None in fast mode)
-        self.sampler = (None if self._fast else
-                        RealtimeSampler(self, self._dt_ns, self._priority, self._step_realtime,
-                                        self._lock))
         if self._fast:
             steady = Clock(clock_type=ClockType.STEADY_TIME)
             self._timer = self.create_timer(dt, self._step_fast, clock=steady)
         else:
+            #: realtime mode: the sampling thread (None in fast mode)
+            self.sampler = RealtimeSampler(self, self._dt_ns, self._priority,
+                                           self._step_realtime, self.lock)
+            self.streams.trace = self.sampler.trace
             # the thread starts when an executor first spins the node, so that what the
             # process does between construction and spinning (the executable's garbage
             # collection, a test's other nodes) neither delays samples nor is a backlog
@@ -212,7 +201,7 @@ class Plant(ConfiguredNode):
     def _apply(self, params) -> None:
         for p in params:
             if p.name == 'payload_mass':
-                with self._lock:     # the sampling thread advances the robot under it
+                with self.lock:     # the sampling thread advances the robot under it
                     self.robot.set_payload(p.value)
                 self.get_logger().info(f'payload_mass {p.value:g} kg')
             if p.name == 'real_time_factor':
@@ -286,90 +275,12 @@ class Plant(ConfiguredNode):
                      f' p99_lag_ms={lag["p99"] * 1e3:.1f} late_2ms={int(lag["late_2ms"])}')
         return line + (f' faults={self._faults}' if self._faults else '')
 
-    # -- commands ----------------------------------------------------------------------------
+    # -- the clocks --------------------------------------------------------------------------
 
-    def _on_command(self, data: bytes) -> None:
-        try:
-            msg = read_joint_trajectory(data)
-        except CdrError as exc:   # an encoding frogleg_ros.wire does not read: rclpy's
-            try:
-                msg = deserialize_message(data, JointTrajectory)
-            except Exception:   # noqa: BLE001 (rclpy raises several kinds for bad data)
-                self._diagnostics.refuse('command', f'its data could not be read ({exc}); '
-                                         'send a trajectory_msgs/msg/JointTrajectory')
-                return
-        command_ns = stamp_ns(msg.header.stamp)
-        stamp = format_stamp(command_ns)
-        if self._executed.seen(command_ns):
-            # its identity is its stamp (frogleg_ros.command_identity): executed once
-            text = (f'command stamped {stamp} s was accepted before (two compensators, or '
-                    'sent twice): executed once, this copy dropped')
-            self.get_logger().warning(text)
-            self._diagnostics.report(DiagnosticStatus.WARN, text, command_stamp=stamp)
-            return
-        refusal = frame_refusal(msg.header.frame_id, self._base_frame, 'command')
-        if refusal:
-            self._diagnostics.refuse('command', refusal, command_stamp=stamp)
-            return
-        try:
-            traj = trajectory_to_arrays(msg, COMMAND_JOINTS, self._max_points)
-        except TrajectoryError as exc:
-            self._diagnostics.refuse('command', str(exc), command_stamp=stamp)
-            return
-        # the costly part, built once for the check and the executor, before the lock
-        spline = JointSpline(traj.t, traj.p, traj.v, traj.a)
-        violation = workspace_violation(traj, self._phi_limits, self.model, self._dt, spline)
-        if violation:
-            self._diagnostics.refuse('command', violation, command_stamp=stamp)
-            return
-        with self._lock:   # the sampling thread reads the executor between these lines
-            refusal, start, state = self._admit(traj, command_ns, stamp)
-        # the lead-in's check builds a spline too: outside the lock. Only this callback adds
-        # commands (the executor runs one at a time), so the state at the start still holds.
-        refusal = refusal or lead_in_violation(traj, state, self._phi_limits, self.model,
-                                               self._dt)
-        if refusal:
-            self._diagnostics.refuse('command', refusal, command_stamp=stamp)
-            return
-        with self._lock:
-            now = self.sim_time
-            scheduled = self.commands.add(dataclasses.replace(traj, start=start), now, spline)
-        self._executed.add(command_ns)
-        start_ns = self._t0_ns + int(round(scheduled.start * _NS))
-        # start: when it is executed (ROS time); shift: how much later than its stamp
-        values = dict(command_stamp=stamp, start=format_stamp(start_ns),
-                      shift=f'{scheduled.start - scheduled.requested_start:.9f}',
-                      points=len(msg.points), duration=f'{scheduled.duration:.6f}')
-        if scheduled.shifted:
-            text = (f'command stamped {stamp} s arrived {now - scheduled.requested_start:.4f} s '
-                    'after its start: executing it from now, shifted')
-            self.get_logger().warning(text)
-            self._diagnostics.report(DiagnosticStatus.WARN, text, **values)
-        elif scheduled.jump > JUMP_WARNING:
-            text = (f'command stamped {stamp} s starts {scheduled.jump:.4f} rad away from the '
-                    'motor angles: the motors jump')
-            self.get_logger().warning(text)
-            self._diagnostics.report(DiagnosticStatus.WARN, text, **values)
-        else:
-            self.get_logger().info(f'command stamped {stamp} s: {len(msg.points)} points, '
-                                   f'{scheduled.duration:.3f} s')
-            self._diagnostics.ok('command accepted', **values)
-
-    def _admit(self, traj, stamp_ns: int, stamp: str):
-        """Check a validated command against the plant's clock and motor angles (with the lock
-        held): (refusal or None, its start [s], the motors' (p, v, a) at that start)."""
+    def start_clock(self) -> None:
+        """Start the plant's clock if it has not started (the first sample, or command)."""
         if not self._started:
             self._start_clock()
-        now = self.sim_time
-        start = now if stamp_ns == 0 else (stamp_ns - self._t0_ns) / _NS
-        refusal = start_time_refusal(start, now, stamp, self.stamp_ns / _NS)
-        state = None
-        if refusal is None:
-            state = [x[0] for x in self.commands.state_at(np.array([max(start, now)]))]
-            refusal = start_state_refusal(traj.p[0], state[0], float(traj.t[0]))
-        return refusal, start, state
-
-    # -- the clocks --------------------------------------------------------------------------
 
     def _start_clock(self) -> None:
         """Sample k is due k periods from now (fast mode: from the timer's last nominal
@@ -414,7 +325,7 @@ class Plant(ConfiguredNode):
         return self._steady0_ns + (self.samples + 1) * self._dt_ns
 
     def _step_fast(self) -> None:
-        with self._lock:
+        with self.lock:
             self._step_fast_locked()
 
     def _step_fast_locked(self) -> None:
@@ -433,6 +344,12 @@ class Plant(ConfiguredNode):
 
     def _advance(self, n: int) -> None:
         """Simulate the next ``n`` samples and publish them."""
+        if n == 1 and not self._fast:
+            self._advance_one()
+        else:
+            self._advance_arrays(n)
+
+    def _advance_arrays(self, n: int) -> None:
         k0 = self.samples
         rel_ns = np.arange(k0 + 1, k0 + n + 1, dtype=np.int64) * self._dt_ns
         t = rel_ns / _NS
@@ -452,24 +369,47 @@ class Plant(ConfiguredNode):
         self.samples = k0 + n
         ex.prune(float(t[-1]))
 
+    def _advance_one(self) -> None:
+        """The realtime plant's every sample: :meth:`_advance` (1) in floats, no numpy call
+        (the same values; a fault goes the array way)."""
+        k = self.samples + 1
+        rel_ns = k * self._dt_ns
+        t = rel_ns / _NS
+        p, v = self.commands.motor_state_one(t)
+        try:
+            sample = self.robot.step(p[0], p[1])
+        except FloatingPointError:   # the robot is unchanged: again, to _fault
+            self._advance_arrays(1)
+            return
+        try:
+            self.streams.publish_one(rel_ns + self._t0_ns, p, v, sample)
+        except Exception:
+            if self.context.ok():
+                raise
+            return   # SIGINT/SIGTERM shut the context down from the signal thread
+        self.samples = k
+        self.commands.prune(t)
+
     def _fault(self, exc: Exception, t: np.ndarray):
         """The simulated arm left its modelled range: drop the commands, hold, go on."""
         self._faults += 1
         q = self.robot.state[:2]
-        phi = float(np.clip(0.5 * (q[0] - q[1]), *self._phi_limits))
+        phi = float(np.clip(0.5 * (q[0] - q[1]), *self.command_intake.phi_limits))
         d = self.model.description
         r = float(np.clip(self.model.radial_position(phi), d.r_min, d.r_max))
         self.robot.reset(r, 0.5 * float(q[0] + q[1]))
         self.commands.clear(hold=self.robot.motor)
-        self._diagnostics.refuse('the running command', f'{exc}; the arm was stopped at '
-                                 f'r = {r:.4f} m and the commands dropped')
+        self.diagnostics.refuse('the running command', f'{exc}; the arm was stopped at '
+                                f'r = {r:.4f} m and the commands dropped')
         return self.robot.run(self.commands.motor_at(t))
 
     def destroy_node(self) -> None:
         """Stop sampling, print the summary line, then destroy the node."""
-        if getattr(self, '_lock', None) is not None:
+        if getattr(self, 'lock', None) is not None:
             self.stop_sampling()
-            print(self.summary(), file=sys.stdout, flush=True)
+            lines = [self.summary()] + (self.sampler.trace.lines('plant late')
+                                        if self.sampler else [])
+            print('\n'.join(lines), file=sys.stdout, flush=True)
         super().destroy_node()
 
 

@@ -24,6 +24,9 @@ unknown).
 
 from __future__ import annotations
 
+import math
+import time
+
 from geometry_msgs.msg import PoseStamped
 import numpy as np
 from rclpy.node import Node
@@ -41,6 +44,8 @@ _NS = 1_000_000_000
 #: joint_states names: the commanded motor angles, then the outer magnet retainers.
 JOINT_NAMES = ['motor_1', 'motor_2', 'retainer_1', 'retainer_2']
 BLADE_FRAME = 'blade'
+#: A one-sample publish (three messages) longer than this is marked in the trace [ns].
+SLOW_PUBLISH_NS = 500_000
 #: Sensor topics and /clock keep this many messages (doc/interfaces.md: 1000 at 1 kHz).
 SENSOR_DEPTH = 1000
 
@@ -61,6 +66,8 @@ class SensorStreams:
         self._pub_pose = node.create_publisher(PoseStamped, 'blade_pose', qos)
         self._pub_imu = node.create_publisher(Imu, 'blade_imu', qos)
         self._pub_clock = node.create_publisher(ClockMsg, '/clock', qos) if with_clock else None
+        #: a :class:`frogleg_ros.lag_trace.LagTrace` that slow publishes are marked in
+        self.trace = None
         #: messages published per topic
         self.published = {'joint_states': 0, 'blade_pose': 0, 'blade_imu': 0, 'clock': 0}
         # serialized layouts of the published messages: only stamps and values change
@@ -94,7 +101,10 @@ class SensorStreams:
         velocities (N, 2) and the robot's :class:`~frogleg_ros.simulated_robot.Measurements`."""
         n = stamps_ns.size
         if n == 1 and self._pub_clock is None:
-            self._one(int(stamps_ns[0]), motor, motor_velocity, m)
+            (q1, q2), (w1, w2) = m.retainer[0].tolist(), m.velocity[0].tolist()
+            self.publish_one(int(stamps_ns[0]), motor[0].tolist(), motor_velocity[0].tolist(),
+                             (q1, q2, w1, w2, float(m.r[0]), float(m.theta[0]),
+                              float(m.accel_radial[0]), float(m.accel_tangential[0])))
             return
         sec, nsec = stamps_ns // _NS, stamps_ns % _NS
         js = self._js.batch(n)
@@ -133,18 +143,37 @@ class SensorStreams:
         published['blade_pose'] += n
         published['blade_imu'] += n
 
-    def _one(self, stamp_ns: int, motor: np.ndarray, motor_velocity: np.ndarray,
-             m) -> None:
-        """One realtime sample: the messages of :meth:`publish`, packed field by field."""
+    def publish_one(self, stamp_ns: int, motor: list[float], motor_velocity: list[float],
+                    sample: tuple[float, ...]) -> None:
+        """One realtime sample from floats: the messages of :meth:`publish`, packed field by
+        field (no numpy call per sample).
+
+        :param stamp_ns: its stamp [ns, ROS time].
+        :param motor: the commanded motor angles; :param motor_velocity: their rates.
+        :param sample: :meth:`frogleg_ros.simulated_robot.SimulatedRobot.step`'s (q1, q2,
+            qdot1, qdot2, r, theta, accel_radial, accel_tangential).
+        """
         sec, nsec = divmod(stamp_ns, _NS)
-        self._pub_js.publish(self._js.message(sec, nsec, *motor[0].tolist(),
-                                              *m.retainer[0].tolist(),
-                                              *motor_velocity[0].tolist(),
-                                              *m.velocity[0].tolist()))
-        self._pub_pose.publish(self._pose.message(
-            sec, nsec, *planar_pose(float(m.r[0]), float(m.theta[0]))))
-        self._pub_imu.publish(self._imu.message(sec, nsec, float(m.accel_radial[0]),
-                                                float(m.accel_tangential[0])))
+        q1, q2, w1, w2, r, theta, acc_r, acc_t = sample
+        half = 0.5 * theta
+        self.send_one(
+            self._js.message(sec, nsec, motor[0], motor[1], q1, q2, motor_velocity[0],
+                             motor_velocity[1], w1, w2),
+            self._pose.message(sec, nsec, r * math.cos(theta), r * math.sin(theta),
+                               math.sin(half), math.cos(half)),
+            self._imu.message(sec, nsec, acc_r, acc_t))
+
+    def send_one(self, js: bytes, pose: bytes, imu: bytes) -> None:
+        """Publish one sample's serialized messages; a publish that blocks (the middleware
+        holding the writer, e.g. to resend to a reader that lost samples) longer than
+        :data:`SLOW_PUBLISH_NS` goes to :attr:`trace`."""
+        start = time.monotonic_ns()
+        self._pub_js.publish(js)
+        self._pub_pose.publish(pose)
+        self._pub_imu.publish(imu)
+        end = time.monotonic_ns()
+        if end - start > SLOW_PUBLISH_NS and self.trace is not None:
+            self.trace.event(start, end, 'publish of one sample blocked')
         published = self.published
         published['joint_states'] += 1
         published['blade_pose'] += 1

@@ -29,8 +29,10 @@ gives a process's other threads SCHED_FIFO too, and
 
 from __future__ import annotations
 
+import ctypes
 import gc
 import os
+import resource
 import sys
 import threading
 import time
@@ -39,14 +41,22 @@ from typing import Callable
 import rclpy
 from rclpy.node import Node
 
-__all__ = ['MAX_BEHIND', 'RealtimeSampler', 'SWITCH_INTERVAL', 'raise_other_threads',
-           'spin_process']
+from frogleg_ros.lag_trace import LagTrace
+
+__all__ = ['COLLECT_SLACK_NS', 'collect_young', 'lock_memory', 'MAX_BEHIND',
+           'RealtimeSampler', 'SWITCH_INTERVAL', 'raise_other_threads', 'spin_process']
 
 _NS = 1_000_000_000
+_MCL_CURRENT, _MCL_FUTURE, _MCL_ONFAULT = 1, 2, 4   # <sys/mman.h>
 #: After this many samples in a row found due at once (the machine cannot keep up), the
 #: sampling thread sleeps one period anyway, so that at SCHED_FIFO it cannot take a CPU from
 #: every other thread.
 MAX_BEHIND = 100
+#: The sampling thread collects the young generations (:func:`collect_young`) only when the
+#: next sample is due at least this much later [ns].
+COLLECT_SLACK_NS = 500_000
+#: Python's default collection thresholds for generations 0 and 1.
+GC_YOUNG, GC_MIDDLE = 700, 10
 #: The interpreter's thread switch interval for a sampling process [s] (Python's default:
 #: 5 ms), so the sampling thread waits at most about that long for the GIL.
 SWITCH_INTERVAL = 2e-4
@@ -79,10 +89,13 @@ class RealtimeSampler:
         self.priority_warning: str | None = None
         #: set once if the thread could not keep up with the period
         self.behind_warning: str | None = None
+        #: the late iterations and what coincided with them (gc passes, marked callbacks)
+        self.trace = LagTrace()
 
     def start(self) -> None:
         """Start the thread (once; not after :meth:`stop`)."""
         if self.thread is None and not self._stop.is_set():
+            self.trace.install_gc_callback()
             self.thread = threading.Thread(target=self._loop,
                                            name=f'{self._node.get_name()}_sampling',
                                            daemon=True)
@@ -93,28 +106,50 @@ class RealtimeSampler:
         self._stop.set()
         if self.thread is not None and self.thread is not threading.current_thread():
             self.thread.join(timeout=5.0)
+        self.trace.uninstall_gc_callback()
 
     def _loop(self) -> None:
-        """Sleep until the next sample is due, step, until :meth:`stop` or shutdown."""
+        """Sleep until the next sample is due, step, until :meth:`stop` or shutdown. A late
+        iteration goes to :attr:`trace` with its wake-up, lock wait, step, and the thread's
+        CPU time and context switches since it went to sleep."""
         self._set_priority()
         context = self._node.context
+        trace = self.trace
+        trace.origin_ns = time.monotonic_ns()
+        period, late_ns = self._period_ns, trace.late_ns
+        clock = time.monotonic_ns
         behind = 0   # iterations in a row that found the next sample already due
+        due_ns = woke_ns = clock()
+        slept = _thread_usage()
         try:
             while not self._stop.is_set() and context.ok():
                 with self._lock:
+                    locked_ns = clock()
                     next_ns = self._step()
-                delay = next_ns - time.monotonic_ns()
+                done_ns = clock()
+                if done_ns - due_ns > late_ns:
+                    trace.iteration(due_ns, woke_ns, locked_ns, done_ns,
+                                    max((next_ns - due_ns) // period, 0), slept,
+                                    _thread_usage())
+                due_ns = next_ns
+                if next_ns - done_ns > COLLECT_SLACK_NS:
+                    collect_young()   # in the slack before the next sample, not in a step
+                delay = next_ns - clock()
                 if delay > 0:
                     behind = 0
+                    slept = _thread_usage()
                     time.sleep(delay / _NS)
+                    woke_ns = clock()
                     continue
+                woke_ns = 0   # no sleep: the stall that made it due is traced already
                 behind += 1
                 if behind >= MAX_BEHIND:
                     # a machine too slow for the control period: give the CPU back for a
                     # period; the next iteration catches up in one batch
                     behind = 0
                     self._warn_behind()
-                    time.sleep(self._period_ns / _NS)
+                    time.sleep(period / _NS)
+                    woke_ns = clock()
         except BaseException as exc:   # noqa: BLE001 (reported, and it ends the node)
             if not context.ok() or self._stop.is_set():
                 return   # shut down mid-batch
@@ -147,6 +182,43 @@ class RealtimeSampler:
                 '/etc/security/limits.conf and log in again), or set realtime_priority:=0 '
                 'to run at normal priority without this warning')
             self._node.get_logger().warning(self.priority_warning)
+
+
+def _thread_usage() -> tuple[int, int, int]:
+    """The calling thread's (CPU time [ns], voluntary, involuntary context switches)."""
+    u = resource.getrusage(resource.RUSAGE_THREAD)
+    return int((u.ru_utime + u.ru_stime) * 1e9), u.ru_nvcsw, u.ru_nivcsw
+
+
+def collect_young() -> None:
+    """With automatic collection off (:func:`spin_process`), collect the youngest
+    generations once they hold what Python's default thresholds would have collected at
+    (700 new objects; every 10th pass also generation 1, every 100th all the unfrozen
+    objects, so cyclic garbage is still freed). Objects made after start-up that
+    live on (commands kept, statistics) are few, so the passes are short (the trace times
+    them) and the oldest generation, frozen at start-up, is never scanned."""
+    if gc.isenabled():
+        return
+    young, middle, old = gc.get_count()
+    if young >= GC_YOUNG:
+        gc.collect(2 if old >= GC_MIDDLE else 1 if middle >= GC_MIDDLE else 0)
+
+
+def lock_memory() -> bool:
+    """``mlockall(MCL_CURRENT | MCL_FUTURE | MCL_ONFAULT)``: the process's pages, once
+    touched, stay in memory, so neither the sampling thread nor a thread holding the
+    interpreter lock waits for a page to come back from disk (code pages of numpy, scipy or
+    the middleware evicted while others load the machine). ONFAULT: nothing is faulted in
+    ahead (thread stacks stay small). Refused (no CAP_IPC_LOCK, a low ``ulimit -l``), the
+    process runs unlocked.
+
+    :returns: whether the memory is locked.
+    """
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        return libc.mlockall(_MCL_CURRENT | _MCL_FUTURE | _MCL_ONFAULT) == 0
+    except (OSError, AttributeError):
+        return False
 
 
 def raise_other_threads(priority: int) -> None:
@@ -185,6 +257,11 @@ def spin_process(node: Node, other_threads_priority: int = 0) -> None:
     gc.collect()
     gc.freeze()
     sys.setswitchinterval(SWITCH_INTERVAL)
+    if other_threads_priority > 0:
+        # a pass runs on whichever thread allocates, holding the interpreter lock: the
+        # sampling thread runs them itself, between samples (collect_young)
+        gc.disable()
+        lock_memory()
     raise_other_threads(other_threads_priority)
     try:
         from rclpy.experimental import EventsExecutor

@@ -1,0 +1,70 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+import gc
+
+from frogleg_ros.lag_trace import LagTrace, LATE_KEPT
+
+MS = 1_000_000
+
+
+def test_an_iteration_on_time_is_not_kept_and_a_late_one_is_with_what_overlapped_it():
+    trace = LagTrace(origin_ns=0)
+    trace.iteration(10 * MS, 10 * MS, 10 * MS, 11 * MS, 1, (0, 0, 0), (100, 1, 0))
+    assert trace.late == [] and trace.late_count == 0
+    trace.event(19 * MS, 24 * MS, 'command callback (900 bytes)')
+    trace.event(1 * MS, 2 * MS, 'long before')
+    trace.iteration(20 * MS, 20 * MS, 20 * MS, 25 * MS, 1, (0, 0, 0), (int(0.2 * MS), 2, 0))
+    assert trace.late_count == 1
+    (it,) = trace.late
+    assert it.lag_ns == 5 * MS and it.verdict() == 'waited'
+    assert [e[2] for e in trace.coinciding(it)] == ['command callback (900 bytes)']
+    line = trace.lines()[0]
+    assert 'at 0.020 s lag 5.00 ms' in line and 'command callback' in line
+    assert 'long before' not in line
+
+
+def test_the_verdict_tells_preempted_computing_woke_late_and_not_running_apart():
+    def verdict(woke, cpu, voluntary, involuntary):
+        trace = LagTrace(origin_ns=0)
+        trace.iteration(0, woke, woke, 5 * MS, 1, (0, 0, 0), (cpu, voluntary, involuntary))
+        return trace.late[0].verdict()
+
+    assert verdict(0, 0, 1, 1) == 'preempted'
+    assert verdict(0, 4 * MS, 1, 0) == 'computing'
+    assert verdict(4 * MS, 0, 1, 0) == 'woke late'
+    assert verdict(0, 0, 1, 0) == 'not running'
+
+
+def test_a_catching_up_iteration_is_the_same_stall_and_only_the_first_ones_are_kept():
+    trace = LagTrace(origin_ns=0)
+    trace.iteration(10 * MS, 0, 0, 15 * MS, 4, (0, 0, 0), (0, 1, 0))   # did not sleep
+    assert trace.late_count == 0
+    for k in range(LATE_KEPT + 3):
+        due = (k + 1) * 10 * MS
+        trace.iteration(due, due, due, due + 3 * MS, 1, (0, 0, 0), (0, 1, 0))
+    assert len(trace.late) == LATE_KEPT and trace.late_count == LATE_KEPT + 3
+    assert '3 more late iterations not kept' in trace.lines()[-2]
+
+
+def test_collector_passes_are_timed_while_installed():
+    trace = LagTrace()
+    trace.install_gc_callback()
+    try:
+        gc.collect(0)
+    finally:
+        trace.uninstall_gc_callback()
+    gc.collect(0)
+    assert trace.gc_passes == [1, 0, 0]
+    assert 'gc passes per generation [1, 0, 0]' in trace.lines()[-1]
