@@ -15,8 +15,10 @@
 """The wire format in one place: CDR read in Python, and messages pre-serialized for writing.
 
 Reading: :func:`read_joint_trajectory`, a ``trajectory_msgs/msg/JointTrajectory`` from its
-serialized (CDR) bytes in Python. Writing: :class:`RawLayout`, a message type serialized once
-whose fixed-size fields (stamps, values) are filled in per sample, for raw publishing.
+serialized (CDR) bytes in Python, and :func:`read_joint_state` a
+``sensor_msgs/msg/JointState`` (the trajectory generator's 1 kHz input). Writing:
+:class:`RawLayout`, a message type serialized once whose fixed-size fields (stamps, values)
+are filled in per sample, for raw publishing.
 
 Why not ``rclpy.serialization.deserialize_message``: it converts the whole message in one C
 call that holds the interpreter lock, ~3 ms for 200 points, and the plant's sampling thread
@@ -41,8 +43,8 @@ import struct
 
 import numpy as np
 
-__all__ = ['CdrError', 'RawLayout', 'read_joint_trajectory', 'TrajectoryView', 'PointView',
-           'HeaderView', 'TimeView']
+__all__ = ['CdrError', 'JointStateView', 'RawLayout', 'read_joint_state',
+           'read_joint_trajectory', 'TrajectoryView', 'PointView', 'HeaderView', 'TimeView']
 
 #: encapsulation kind (second byte of the header) -> (little endian, largest alignment)
 _ENCAPSULATIONS = {0x00: (False, 8), 0x01: (True, 8)}     # CDR_BE, CDR_LE (XCDR1)
@@ -86,6 +88,17 @@ class TrajectoryView:
     header: HeaderView = field(default_factory=HeaderView)
     joint_names: list[str] = field(default_factory=list)
     points: list[PointView] = field(default_factory=list)
+
+
+@dataclass
+class JointStateView:
+    """A sensor_msgs/msg/JointState read by :func:`read_joint_state` (its field names)."""
+
+    header: HeaderView
+    name: list[str]
+    position: tuple[float, ...]
+    velocity: tuple[float, ...]
+    effort: tuple[float, ...]
 
 
 class _Reader:
@@ -165,6 +178,26 @@ def read_joint_trajectory(data: bytes) -> TrajectoryView:
 
 
 # ---------------------------------------------------------------------- writing
+def read_joint_state(data: bytes) -> JointStateView:
+    """Read a serialized JointState (the bytes a raw subscription delivers): for a 1 kHz
+    subscriber, a few microseconds in Python where rclpy's conversion to a message object
+    costs several times that.
+
+    :raises CdrError: if the bytes are not a JointState in plain CDR.
+    """
+    r = _Reader(data)
+    try:
+        stamp = r.time_value()
+        header = HeaderView(stamp, r.string())
+        count = r.uint32()
+        if count > len(r.data):
+            raise CdrError(f'{count} names cannot fit in {len(data)} bytes')
+        names = [r.string() for _ in range(count)]
+        return JointStateView(header, names, r.float64s(), r.float64s(), r.float64s())
+    except (struct.error, UnicodeDecodeError) as exc:
+        raise CdrError(f'JointState data cut short or corrupt: {exc}') from None
+
+
 class RawLayout:
     """A message type serialized once, whose fixed-size fields are filled in per sample.
 

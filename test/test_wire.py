@@ -135,3 +135,21 @@ def test_a_message_cut_anywhere_raises_cdr_error():
     for cut in range(4, needed):
         with pytest.raises(CdrError):
             read_joint_trajectory(data[:cut])
+
+
+@pytest.mark.parametrize('velocities', [[0.1, -0.2, 0.3, 4.5], []])
+def test_reads_a_joint_state_as_rclpy_serializes_it(velocities):
+    from sensor_msgs.msg import JointState
+
+    from frogleg_ros.wire import read_joint_state
+    msg = JointState(name=['motor_1', 'motor_2', 'retainer_1', 'retainer_2'],
+                     position=[1.25, -1.25, 1.2, -1.3], velocity=velocities)
+    msg.header.stamp.sec, msg.header.stamp.nanosec = 1797, 123_456_789
+    msg.header.frame_id = 'frogleg_base'
+    view = read_joint_state(bytes(serialize_message(msg)))
+    assert (view.header.stamp.sec, view.header.stamp.nanosec) == (1797, 123_456_789)
+    assert view.header.frame_id == 'frogleg_base' and view.name == list(msg.name)
+    assert list(view.position) == list(msg.position)
+    assert list(view.velocity) == list(msg.velocity) and view.effort == ()
+    with pytest.raises(CdrError, match='cut short'):
+        read_joint_state(bytes(serialize_message(msg))[:30])

@@ -54,11 +54,12 @@ Each batch of due samples is simulated by one :meth:`SimulatedRobot.run` call on
 angles that :meth:`CommandExecutor.motor_at` gives for all their times at once and published
 pre-serialized (:class:`frogleg_ros.ros.plant_streams.SensorStreams`); a single due sample
 (the realtime plant's every step) goes the same way in floats, without numpy calls
-(:meth:`CommandExecutor.motor_state_one`, :meth:`SimulatedRobot.step`). Late samples, and what
-coincided with them, are printed after the summary (:mod:`frogleg_ros.lag_trace`). If the simulated arm
-leaves its modelled range (a violent command), the commands are dropped, the arm is stopped
-where it is (ERROR status) and publishing goes on. On shutdown the node prints one summary
-line to stdout (samples, messages per topic, lag in realtime mode, speed-up in fast mode).
+(:meth:`CommandExecutor.motor_state_one`, :meth:`SimulatedRobot.step`). Late samples, and
+what coincided with them, are printed after the summary (:mod:`frogleg_ros.lag_trace`). If
+the simulated arm leaves its modelled range (a violent command), the commands are dropped,
+the arm is stopped where it is (ERROR status) and publishing goes on. On shutdown the node
+prints one summary line to stdout (samples, messages per topic, lag in realtime mode,
+speed-up in fast mode).
 
 Run::
 

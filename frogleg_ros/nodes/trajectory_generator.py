@@ -43,6 +43,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.qos import QoSProfile
+from rclpy.serialization import deserialize_message
 from rclpy.time import Time
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
@@ -56,7 +57,9 @@ from frogleg_ros.parameters import BASE_FRAME, BUSY_POLICIES, SYNC_RULES, TRAJEC
 from frogleg_ros.reference import goal_to_polar, plan_goal, reference_points
 from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare_robot_description,
                                   declare_table, Diagnostics, run)
+from frogleg_ros.ros.sampling import spin_process
 from frogleg_ros.trajectory import MotionLimits
+from frogleg_ros.wire import CdrError, read_joint_state
 
 __all__ = ['TrajectoryGenerator', 'main']
 
@@ -99,8 +102,10 @@ class TrajectoryGenerator(ConfiguredNode):
         self.reference_pub = self.create_publisher(JointTrajectory, 'reference',
                                                    QoSProfile(depth=10))
         self.create_subscription(PoseStamped, 'goal', self._on_goal, QoSProfile(depth=10))
+        # raw, read by frogleg_ros.wire: at 1 kHz, rclpy's conversion to a message object was
+        # most of this node's CPU time while idle
         self.create_subscription(JointState, 'joint_states', self._on_joint_states,
-                                 QoSProfile(depth=10))
+                                 QoSProfile(depth=10), raw=True)
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics,
                                  QoSProfile(depth=100))
         self.create_timer(_WAIT_PERIOD, self._serve_waiting, clock=self._steady)
@@ -142,18 +147,29 @@ class TrajectoryGenerator(ConfiguredNode):
 
     # -- inputs ------------------------------------------------------------------------------
 
-    def _on_joint_states(self, msg: JointState) -> None:
+    def _on_joint_states(self, data: bytes) -> None:
+        try:
+            msg = read_joint_state(data)
+        except CdrError:   # an encoding frogleg_ros.wire does not read: rclpy's
+            try:
+                msg = deserialize_message(data, JointState)
+            except Exception as exc:   # noqa: BLE001 (rclpy raises several kinds)
+                self._bad_state_warning(f'its data could not be read ({exc})')
+                return
         try:
             state = arm_state(msg.name, msg.position, msg.velocity,
                               diag.stamp_ns(msg.header.stamp), self._steady.now().nanoseconds)
         except ValueError as exc:
-            if str(exc) != self._bad_state:   # once per kind of bad message, not at 1 kHz
-                self._bad_state = str(exc)
-                self.get_logger().warning(f'joint_states not used: {exc}')
+            self._bad_state_warning(str(exc))
             return
         self.planner.observe(state)
         if self._waiting:
             self._serve_waiting()
+
+    def _bad_state_warning(self, why: str) -> None:
+        if why != self._bad_state:   # once per kind of bad message, not at 1 kHz
+            self._bad_state = why
+            self.get_logger().warning(f'joint_states not used: {why}')
 
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
         for status in msg.status:
@@ -264,7 +280,7 @@ class TrajectoryGenerator(ConfiguredNode):
 
 def main(args: list[str] | None = None) -> None:
     """Run the trajectory generator until SIGINT or SIGTERM."""
-    run(TrajectoryGenerator, args)
+    run(TrajectoryGenerator, args, spin=spin_process)
 
 
 if __name__ == '__main__':

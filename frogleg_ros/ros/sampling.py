@@ -244,7 +244,8 @@ def spin_process(node: Node, other_threads_priority: int = 0) -> None:
     """Spin with the events executor where rclpy has it (Jazzy: experimental): in fast mode
     its 1 kHz timer wakes within ~0.2 ms, where the wait-set executor's overhead makes a
     steady 1 kHz timer miss periods. In realtime mode the executor serves only commands and
-    parameters (the sampling thread does the rest).
+    parameters (the sampling thread does the rest). The trajectory generator spins with it
+    too: its 1 kHz joint_states cost about half as much CPU as with the wait-set executor.
 
     ``spin_once`` with a timeout, in a loop: the events executor's untimed ``spin_once``
     (what ``rclpy.spin`` calls) does not return when SIGINT/SIGTERM shut the context down.
