@@ -132,7 +132,9 @@ def drive(n: int, opts) -> dict:
     def on_diagnostics(msg):
         for s in msg.status:
             robot = re.fullmatch(r'/robot(\d+)/plant', s.name)
-            if robot and s.level == DiagnosticStatus.OK and s.message == 'command accepted':
+            # a scheduled command's status (OK, or WARN when shifted or jumping) has its start
+            if robot and s.level != DiagnosticStatus.ERROR \
+                    and any(kv.key == 'start' for kv in s.values):
                 executed[int(robot.group(1))] += 1
 
     node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 100)
