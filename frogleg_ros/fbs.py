@@ -53,7 +53,7 @@ from scipy.interpolate import BSpline
 
 __all__ = ['FBSSettings', 'FBSResult', 'zoh_coefficients', 'foh_coefficients', 'discretize',
            'force_coefficients', 'forced_response', 'knot_vector', 'basis_matrix',
-           'filter_ltv', 'FilteredBasis', 'filtered_basis', 'fbs', 'predict']
+           'filter_ltv', 'BasisSupports', 'FilteredBasis', 'filtered_basis', 'fbs', 'predict']
 
 
 @dataclass(frozen=True)
@@ -238,6 +238,15 @@ def _basis_cached(n: int, dt: float, duration: float, degree: int, spacing: floa
     return BSpline.design_matrix(t, knots, degree).tocsc(), knots
 
 
+@functools.lru_cache(maxsize=8)
+def _supports_cached(n: int, dt: float, duration: float, degree: int, spacing: float,
+                     rows: tuple[int, int], cols: tuple[int, int]) -> BasisSupports:
+    """The supports of one solve window's columns of the cached basis (single-window solves:
+    every move of the same length has the same ones)."""
+    psi, _ = _basis_cached(n, dt, duration, degree, spacing)
+    return BasisSupports(psi[rows[0]:rows[1], cols[0]:cols[1]])
+
+
 def basis_matrix(t: np.ndarray, knots: np.ndarray, degree: int):
     """Psi of Eq. 7: the sparse (CSR) B-spline design matrix at times t."""
     return BSpline.design_matrix(t, knots, degree)
@@ -256,6 +265,20 @@ def _tri_solve(a1, a2, rhs):
     if info != 0:
         raise linalg.LinAlgError(f'banded solve failed (info={info})')
     return y
+
+
+def _cholesky_solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Solve the symmetric positive definite a x = b (Eq. 8's normal equations) by LAPACK's
+    Cholesky (``dpotrf``, ``dpotrs``), what :func:`scipy.linalg.cho_solve` runs, called
+    directly: for a 100 x 100 system scipy's checks cost as much as the factorisation."""
+    c, info = linalg.lapack.dpotrf(a, lower=0, clean=0)
+    if info != 0:
+        raise linalg.LinAlgError(f'{info}-th leading minor of the normal equations (Eq. 8) '
+                                 'is not positive definite')
+    x, info = linalg.lapack.dpotrs(c, b, lower=0)
+    if info != 0:
+        raise linalg.LinAlgError(f'Cholesky solve failed (info={info})')
+    return x
 
 
 def filter_ltv(u: np.ndarray, a1, a2, b1, b2, b0=0.0) -> np.ndarray:
@@ -278,6 +301,61 @@ def filter_ltv(u: np.ndarray, a1, a2, b1, b2, b0=0.0) -> np.ndarray:
                       np.asfortranarray(rhs)).reshape(u.shape)
 
 
+class BasisSupports:
+    """Where each column of a sparse basis Psi is non-zero, and the index arrays that
+    :class:`FilteredBasis` needs for it: everything about Psi-tilde that does not depend on
+    the model's coefficients.
+
+    It depends only on Psi (the knots and the sample times), so :func:`fbs` builds it once per
+    basis and reuses it for every trajectory of the same length; only the coefficients of
+    Eq. 10, i.e. M_r along the trajectory, change between moves.
+
+    :param psi: (N, n) sparse basis (any scipy sparse format).
+    """
+
+    def __init__(self, psi) -> None:
+        psi = psi.tocsc()
+        psi.sort_indices()
+        self.psi = psi
+        n_rows, n_cols = psi.shape
+        self.shape = (n_rows, n_cols)
+        counts = np.diff(psi.indptr)
+        #: False: some column is empty; FilteredBasis then filters the dense basis
+        self.structured = bool(n_cols > 0 and counts.min() > 0)
+        if not self.structured:
+            return
+        first = psi.indices[psi.indptr[:-1]]
+        offsets = psi.indices - np.repeat(first, counts)
+        lseg = int(offsets.max()) + 1 + 2     # the support and the filter's two-sample memory
+        self.first, self.lseg, self.pad = first, lseg, lseg + 2
+        self.n_ext = n_rows + self.pad
+        v = np.zeros((n_cols, lseg + 2))  # v[j, i + 2] = psi[first_j + i, j]
+        v[np.repeat(np.arange(n_cols), counts), offsets + 2] = psi.data
+        self.v = v
+        rows = first[:, None] + np.arange(lseg)[None, :]
+        self.rows = rows
+        #: support samples beyond the last row (flat indices into an (n, lseg) array)
+        self.beyond = np.flatnonzero(rows >= n_rows)
+        self.rows_clipped = np.minimum(rows, n_rows - 1)
+        self.rows_flat = self.rows_clipped.ravel()
+        e = first + lseg
+        self.e = np.minimum(e, n_rows)
+        # The gram's band, one diagonal offset d at a time: column i's padded row (2 lseg
+        # samples) from shift = first[i + d] - first[i] on lines up with column i + d's
+        # support; `diagonals` holds, per d, where those windows start in the flattened
+        # padded rows and where their products go in G's lower triangle (flat indices).
+        row0 = np.arange(n_cols) * (2 * lseg)
+        diag = np.arange(n_cols)
+        self.diagonals = []
+        for d in range(n_cols):
+            shift = first[d:] - first[:n_cols - d]
+            if shift.min() >= lseg:
+                break
+            self.diagonals.append((d, row0[:n_cols - d] + np.minimum(shift, lseg),
+                                   diag[d:] * n_cols + diag[:n_cols - d]))
+        self.lower_mask = diag[:, None] >= diag[None, :]
+
+
 class FilteredBasis:
     """Psi-tilde: the columns of a sparse basis Psi filtered by Eq. 10 from rest, in a
     structured form.
@@ -294,37 +372,33 @@ class FilteredBasis:
     If the free response decays below double precision within the rows (a very long window),
     it falls back to filtering the dense basis directly.
 
-    :param psi: (N, n) sparse basis; :param a1, a2, b1, b2: (N,) coefficients of Eq. 10;
+    :param psi: (N, n) sparse basis, or its :class:`BasisSupports` (built once, reused);
+    :param a1, a2, b1, b2: (N,) coefficients of Eq. 10;
     :param b0: (N,) direct term (first-order hold), None for Eq. 10's zero.
     """
 
     def __init__(self, psi, a1, a2, b1, b2, b0=None) -> None:
         b0 = np.zeros_like(a1) if b0 is None else np.broadcast_to(b0, np.shape(a1))
-        psi = psi.tocsc()
-        psi.sort_indices()
-        n_rows, n_cols = psi.shape
-        self.shape = (n_rows, n_cols)
+        sup = psi if isinstance(psi, BasisSupports) else BasisSupports(psi)
+        self.supports = sup
+        n_rows, n_cols = self.shape = sup.shape
         self._dense = None
-        counts = np.diff(psi.indptr)
-        if n_cols == 0 or counts.min() == 0:
-            self._dense = np.asfortranarray(filter_ltv(psi.toarray(), a1, a2, b1, b2, b0))
+        if not sup.structured:
+            self._dense = np.asfortranarray(filter_ltv(sup.psi.toarray(), a1, a2, b1, b2, b0))
             return
-        first = psi.indices[psi.indptr[:-1]]
-        lseg = int(counts.max()) + 2
-        pad = lseg + 2
+        first, lseg, pad, v = sup.first, sup.lseg, sup.pad, sup.v
         a1p, a2p, b0p, b1p, b2p = (np.concatenate([x, np.full(pad, x[-1])])
                                    for x in (a1, a2, b0, b1, b2))
-        v = np.zeros((n_cols, lseg + 2))  # v[j, i + 2] = psi[first_j + i, j]
-        pos = np.arange(psi.nnz) - np.repeat(psi.indptr[:-1], counts)
-        v[np.repeat(np.arange(n_cols), counts), pos + 2] = psi.data
-        rows = first[:, None] + np.arange(lseg)[None, :]
-        rhs = b0p[rows] * v[:, 2:] + b1p[rows] * v[:, 1:-1] + b2p[rows] * v[:, :-2]
+        rows = sup.rows
+        rhs = b1p[rows] * v[:, 1:-1] + b2p[rows] * v[:, :-2]
+        if b0.any():     # the first-order hold's direct term (zero-order hold: none)
+            rhs += b0p[rows] * v[:, 2:]
         # Fundamental solutions of the homogeneous recursion, h1 = (1, 0, ...) and
         # h2 = (0, 1, ...); with X(k) = [[h1(k), h2(k)], [h1(k-1), h2(k-1)]] the response to an
         # input r from rest is y[k] = h(k)^T sum_{i <= k} X(i)^-1 e1 r[i] (variation of
         # constants), so every support is a cumulative sum and every tail is
         # alpha_j h1 + beta_j h2 with (alpha_j, beta_j) the sum over the whole support.
-        n_ext = n_rows + pad
+        n_ext = sup.n_ext
         init = np.zeros((n_ext, 2))
         init[0, 0], init[1, 0], init[1, 1] = 1.0, a1p[1], 1.0
         h = _tri_solve(a1p[:n_ext], a2p[:n_ext], init)
@@ -334,7 +408,7 @@ class FilteredBasis:
         wr[1:] = h1[1:] * h2[:-1] - h2[1:] * h1[:-1]
         if not np.all(np.isfinite(wr)) or np.min(np.abs(wr)) < 1e-250:
             # the free response decays below double precision in this window: filter directly
-            self._dense = np.asfortranarray(filter_ltv(psi.toarray(), a1, a2, b1, b2, b0))
+            self._dense = np.asfortranarray(filter_ltv(sup.psi.toarray(), a1, a2, b1, b2, b0))
             return
         w1 = np.zeros(n_ext)
         w2 = np.zeros(n_ext)
@@ -343,13 +417,14 @@ class FilteredBasis:
         w1[0], w2[0] = 1.0, -a1p[1]
         c1 = np.cumsum(w1[rows] * rhs, axis=1)
         c2 = np.cumsum(w2[rows] * rhs, axis=1)
-        seg = h1[rows] * c1 + h2[rows] * c2
-        e = first + lseg
+        h1_seg, h2_seg = h1[rows], h2[rows]
+        seg = h1_seg * c1 + h2_seg * c2
         self.alpha, self.beta = c1[:, -1], c2[:, -1]
-        seg[rows >= n_rows] = 0.0           # support samples beyond the last row do not count
-        self.first, self.e, self.lseg = first, np.minimum(e, n_rows), lseg
-        self.seg, self.rows = seg, np.minimum(rows, n_rows - 1)
+        seg.ravel()[sup.beyond] = 0.0      # support samples beyond the last row do not count
+        self.first, self.e, self.lseg = first, sup.e, lseg
+        self.seg, self.rows = seg, sup.rows_clipped
         self.h1, self.h2 = h[:n_rows, 0], h[:n_rows, 1]
+        self._h_seg = h1_seg, h2_seg
 
     def _suffix(self, x: np.ndarray) -> np.ndarray:
         """Suffix sums s[m] = sum_{k >= m} x[k], with s[N] = 0."""
@@ -376,12 +451,11 @@ class FilteredBasis:
         if self._dense is not None:
             return self._dense @ gamma
         n_rows = self.shape[0]
-        out = np.zeros(n_rows)
-        np.add.at(out, self.rows.ravel(), (self.seg * gamma[:, None]).ravel())
-        ca = np.zeros(n_rows + 1)
-        cb = np.zeros(n_rows + 1)
-        np.add.at(ca, self.e, gamma * self.alpha)
-        np.add.at(cb, self.e, gamma * self.beta)
+        # bincount adds in the order of its input, as a loop over the supports would
+        out = np.bincount(self.supports.rows_flat, (self.seg * gamma[:, None]).ravel(),
+                          minlength=n_rows)
+        ca = np.bincount(self.e, gamma * self.alpha, minlength=n_rows + 1)
+        cb = np.bincount(self.e, gamma * self.beta, minlength=n_rows + 1)
         return out + self.h1 * np.cumsum(ca)[:-1] + self.h2 * np.cumsum(cb)[:-1]
 
     def tdot(self, y: np.ndarray) -> np.ndarray:
@@ -393,46 +467,46 @@ class FilteredBasis:
                 + self.beta * y2[self.e])
 
     def gram(self) -> np.ndarray:
-        """Psi-tilde^T Psi-tilde (n, n)."""
+        """Psi-tilde^T Psi-tilde (n, n).
+
+        Column j is ``T_j = alpha_j h1 + beta_j h2`` from its first sample on, plus
+        ``D_j = seg_j - T_j`` on its support only. For j <= i (so first_j <= first_i), column
+        i is zero before first_i, hence ``G[i, j] = <psi~_i, D_j> + alpha_j <psi~_i, h1> +
+        beta_j <psi~_i, h2>``: the first term is banded (D_j meets column i only where the
+        supports overlap, and there psi~_i is seg_i), the rest is rank 2, with
+        ``<psi~_i, h> = <seg_i, h> + (alpha_i, beta_i) . (suffix sums of h1 h, h2 h at e_i)``.
+        """
         if self._dense is not None:
             return self._dense.T @ self._dense
         n_cols = self.shape[1]
-        seg, rows, first, e = self.seg, self.rows, self.first, self.e
-        lseg = self.lseg
-        # S^T S: overlapping supports only (banded), one diagonal offset d at a time:
-        # sum_l seg[i, l + shift] seg[i + d, l] with shift = first[i + d] - first[i]
-        g = np.zeros((n_cols, n_cols))
+        sup = self.supports
+        seg, lseg = self.seg, self.lseg
+        al, be = self.alpha, self.beta
+        h1_seg, h2_seg = self._h_seg
+        # D_j = seg_j - T_j on the support, padded with zeros (windows of it line up with
+        # later supports)
         padded = np.zeros((n_cols, 2 * lseg))
-        padded[:, :lseg] = seg
+        padded[:, :lseg] = seg - (al[:, None] * h1_seg + be[:, None] * h2_seg)
         # windows of lseg samples starting anywhere in the padded rows (a view, no copy)
-        windows = np.lib.stride_tricks.sliding_window_view(padded.ravel(), lseg)
-        row0 = np.arange(n_cols) * (2 * lseg)
-        diag = np.arange(n_cols)
-        for d in range(n_cols):
-            shift = first[d:] - first[:n_cols - d]
-            if shift.min() >= lseg:
-                break
-            acc = np.einsum('ij,ij->i', windows[row0[:n_cols - d] + np.minimum(shift, lseg)],
-                            seg[d:])
-            g[diag[:n_cols - d], diag[d:]] = acc
-            g[diag[d:], diag[:n_cols - d]] = acc
-        # T^T T = c_i^T P(max(e_i, e_j)) c_j, P the suffix sums of h h^T
+        windows = np.lib.stride_tricks.as_strided(
+            padded, (padded.size - lseg + 1, lseg), (padded.itemsize, padded.itemsize),
+            writeable=False)
+        # the banded part, one diagonal offset d at a time:
+        # sum_l seg[i + d, l] D[i, l + shift] with shift = first[i + d] - first[i]
+        lower = np.empty((n_cols, n_cols))
+        band = [np.einsum('ij,ij->i', windows[start], seg[d:]) for d, start, _ in sup.diagonals]
+        # <psi~_i, h1>, <psi~_i, h2>
         p11, p12, p22 = (self._suffix(self.h1 * self.h1), self._suffix(self.h1 * self.h2),
                          self._suffix(self.h2 * self.h2))
-        em = e[np.maximum.outer(np.arange(n_cols), np.arange(n_cols))]
-        al, be = self.alpha, self.beta
-        g += (np.outer(al, al) * p11[em] + (np.outer(al, be) + np.outer(be, al)) * p12[em]
-              + np.outer(be, be) * p22[em])
-        # S^T T: support of i against the tails of j that start before the support ends
-        q1 = np.zeros((n_cols, lseg + 1))
-        q2 = np.zeros((n_cols, lseg + 1))
-        q1[:, :-1] = np.cumsum((seg * self.h1[rows])[:, ::-1], axis=1)[:, ::-1]
-        q2[:, :-1] = np.cumsum((seg * self.h2[rows])[:, ::-1], axis=1)[:, ::-1]
-        idx = np.clip(e[None, :] - first[:, None], 0, lseg)
-        ii = np.arange(n_cols)[:, None]
-        st = q1[ii, idx] * al[None, :] + q2[ii, idx] * be[None, :]
-        g += st + st.T
-        return g
+        e = self.e
+        s1 = np.einsum('ij,ij->i', seg, h1_seg) + al * p11[e] + be * p12[e]
+        s2 = np.einsum('ij,ij->i', seg, h2_seg) + al * p12[e] + be * p22[e]
+        np.multiply.outer(s1, al, out=lower)
+        lower += np.multiply.outer(s2, be)
+        flat = lower.ravel()
+        for values, (_, _, index) in zip(band, sup.diagonals):
+            flat[index] += values
+        return np.where(sup.lower_mask, lower, lower.T)
 
 
 def filtered_basis(psi, a1, a2, b1, b2, b0=None) -> np.ndarray:
@@ -501,7 +575,8 @@ def fbs(desired: np.ndarray, inertia, k: float, b: float, dt: float,
         raise ValueError(f'trajectory of {duration:.4f} s is too short for degree {p} with '
                          f'knot spacing {s.knot_spacing} s: use a finer knot spacing')
     # The basis depends only on the trajectory's length: moves of equal duration share it.
-    psi, knots = _basis_cached(n_s, float(dt), float(duration), p, float(s.knot_spacing))
+    basis_key = (n_s, float(dt), float(duration), p, float(s.knot_spacing))
+    psi, knots = _basis_cached(*basis_key)
     gamma = np.zeros(n_c)
     gamma[n_c - fixed:] = goal
     # first sample of each basis function's support
@@ -525,8 +600,11 @@ def fbs(desired: np.ndarray, inertia, k: float, b: float, dt: float,
         r0 = int(first_row[j0]) if j0 < n_c else n_s
         r1 = n_s if last else min(n_s, int(first_row[min(j1 + p + 1, n_c - 1)]) +
                                   int(round(s.overlap / dt)))
-        # carry the committed columns' free response up to r1 (homogeneous LTV recursion)
-        if valid < r1:
+        # carry the committed columns' free response up to r1 (homogeneous LTV recursion;
+        # nothing is committed before the first window)
+        if valid == 0:
+            valid = r1
+        elif valid < r1:
             seg = slice(valid, r1)
             rhs = np.zeros(r1 - valid)
             if valid >= 1:
@@ -538,16 +616,20 @@ def fbs(desired: np.ndarray, inertia, k: float, b: float, dt: float,
             known[seg] = _tri_solve(a1[seg], a2[seg], rhs[:, None])[:, 0]
             valid = r1
         rows = slice(r0, r1)
-        fb = FilteredBasis(psi[r0:r1, :][:, cols_all], a1[rows], a2[rows], b1[rows], b2[rows],
-                           b0[rows])
+        # the window's columns are contiguous: j0 .. j1, and the end-fixed ones in the last
+        c1 = n_c if last else j1
+        if j0 == fixed and last:      # one window: its supports are the same for every move
+            supports = _supports_cached(*basis_key, (r0, r1), (j0, c1))
+        else:
+            supports = BasisSupports(psi[r0:r1, j0:c1])
+        fb = FilteredBasis(supports, a1[rows], a2[rows], b1[rows], b2[rows], b0[rows])
         target = dev[rows] - known[rows]
         gram = fb.gram()
         rhs = fb.tdot(target)
         nf = len(cols)
         if last:
             rhs = rhs[:nf] - gram[:nf, nf:] @ gamma[end_fixed]
-        sol = linalg.cho_solve(linalg.cho_factor(gram[:nf, :nf], check_finite=False),
-                               rhs[:nf], check_finite=False)
+        sol = _cholesky_solve(gram[:nf, :nf], rhs[:nf])
         if last:
             gamma[cols] = sol
             known[rows] += fb.dot(gamma[cols_all])
