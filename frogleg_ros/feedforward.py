@@ -58,8 +58,10 @@ SI units: m, rad, s.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import partial
 import math
 from pathlib import Path
+from typing import Any, Callable
 
 import numpy as np
 from scipy.interpolate import BSpline
@@ -67,7 +69,7 @@ from scipy.interpolate import BSpline
 from frogleg_ros.coriolis_feedforward import coriolis_channels
 from frogleg_ros.fbs import fbs, FBSResult, FBSSettings
 from frogleg_ros.input_shaping import scheduled_shaper, shaped_channels, SHAPERS
-from frogleg_ros.interpolation import interpolate
+from frogleg_ros.interpolation import interpolate, JointSpline
 from frogleg_ros.messages import MAX_POINTS, TrajectoryArrays
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.reference import Points, WORKSPACE_TOLERANCE
@@ -209,19 +211,23 @@ class FeedforwardController:
         if self.spec.kind in SHAPERS:
             return shaped_channels(self.model, self.spec.kind, phi_d, theta, float(r[-1]),
                                    self.dt)
+        model = self.model
         if self.spec.kind == 'ltv':
-            pose = r                         # M_r at q_r,d, every step (Eq. 9)
+            # M_r at q_r,d, every step (Eq. 9), from phi_d = half_angle(r) already solved
+            radial = partial(model.effective_inertia_at_phi, phi_d)
+            angular = partial(model.theta_inertia, r)
         else:
             pose = self.spec.lti_pose if self.spec.kind == 'lti' else float(r[0])
+            radial = partial(model.effective_inertia, pose)
+            angular = partial(model.theta_inertia, pose)
 
-        def channel(desired: np.ndarray, inertia) -> FBSResult | np.ndarray:
+        def channel(desired: np.ndarray, inertia: Callable[[], Any]) -> FBSResult | np.ndarray:
             if self.spec.kind == 'none' or np.ptp(desired) == 0.0:
                 return desired
-            return fbs(desired, inertia(pose), self.model.radial_stiffness,
-                       self.model.radial_damping, self.dt, self.settings)
+            return fbs(desired, inertia(), model.radial_stiffness, model.radial_damping,
+                       self.dt, self.settings)
 
-        return (channel(phi_d, self.model.effective_inertia),
-                channel(theta, self.model.theta_inertia))
+        return channel(phi_d, radial), channel(theta, angular)
 
     def delay(self, r_goal: float, channel: str = 'r') -> float:
         """The delay this controller adds to a move of ``channel`` ending at ``r_goal`` [s]:
@@ -271,7 +277,7 @@ def sample_reference(reference: TrajectoryArrays, dt: float, max_samples: int = 
     """
     n = _sample_count(float(reference.t[-1]), dt, max_samples)
     t = np.arange(n) * dt
-    p, _, _ = interpolate(reference.t, reference.p, reference.v, reference.a, t_query=t)
+    p = JointSpline(reference.t, reference.p, reference.v, reference.a).position(t)
     return t, p[:, 0].copy(), p[:, 1].copy()
 
 

@@ -168,12 +168,19 @@ class JointSpline:
 
     def __call__(self, t_query: ArrayLike) -> _State:
         """``(p, v, a)`` at the queries, each of shape ``t_query.shape + p.shape[1:]``."""
+        return self._evaluate(t_query, (0, 1, 2))
+
+    def position(self, t_query: ArrayLike) -> NDArray[np.float64]:
+        """``p`` at the queries (the first of :meth:`__call__`'s three, a third of the work)."""
+        return self._evaluate(t_query, (0,))[0]
+
+    def _evaluate(self, t_query: ArrayLike, orders: tuple[int, ...]) -> tuple:
         t_query = np.asarray(t_query, dtype=np.float64)
         if np.isnan(t_query).any():
             raise ValueError('t_query contains NaN; pass times in s')
         flat = t_query.reshape(-1)
         poly = self._poly
-        state = [poly(flat, nu) for nu in (0, 1, 2)]
+        state = [poly(flat, nu) for nu in orders]
         before = flat < self._t0
         if before.any():
             for values, first in zip(state, self._first):

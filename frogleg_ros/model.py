@@ -296,6 +296,33 @@ class FrogLegModel:
         m = self._bar_diagonal(np.asarray(self.half_angle(r), dtype=float))[0]
         return m if np.ndim(r) else float(m)
 
+    def effective_inertia_at_phi(self, phi):
+        """Eq. 5's M_r at half angle(s) phi [rad] (``effective_inertia(r)`` at
+        ``phi = half_angle(r)``, to the last bit) -> [kg m^2].
+
+        The same sum as :meth:`_bar_diagonal` over the bodies in the same order, without the
+        terms that are zero (upper arms: dP/dphi = 0, dbeta/dphi = +-1; blade and payload:
+        dbeta/dphi = 0) and without M_theta: the LTV controller evaluates it at every sample
+        of a move, where inverse kinematics has already given phi.
+        """
+        d = self.description
+        phi = np.asarray(phi, dtype=float)
+        a = d.upper_arm_length
+        k = self._kin(phi)
+        dfx, dfy = 0.5 * (-a * np.sin(phi) + k.drw), 0.5 * a * np.cos(phi)
+        forearm = d.forearm_mass * (dfx * dfx + dfy * dfy)
+        forearm_turn = d.forearm_inertia * k.dbeta2 * k.dbeta2
+        blade = k.drw * k.drw
+        m_r = np.full(phi.shape, d.upper_arm_inertia)           # upper arm 1
+        m_r = m_r + forearm + forearm_turn                      # forearm 1
+        m_r = m_r + d.upper_arm_inertia                         # upper arm 2
+        m_r = m_r + forearm + forearm_turn                      # forearm 2, the mirror image
+        m_r = m_r + d.blade_mass * blade
+        if d.payload_mass > 0 or d.payload_inertia > 0:
+            m_r = m_r + d.payload_mass * blade
+        m = 0.5 * m_r
+        return m if m.ndim else float(m)
+
     def theta_inertia(self, r):
         """The theta-direction counterpart of Eq. 5: M_theta(r) = M_bar[1, 1] [kg m^2]."""
         m = self._bar_diagonal(np.asarray(self.half_angle(r), dtype=float))[1]

@@ -16,7 +16,9 @@
 
 Reading: :func:`read_joint_trajectory`, a ``trajectory_msgs/msg/JointTrajectory`` from its
 serialized (CDR) bytes in Python. Writing: :class:`RawLayout`, a message type serialized once
-whose fixed-size fields (stamps, values) are filled in per sample, for raw publishing.
+whose fixed-size fields (stamps, values) are filled in per sample, for raw publishing; and
+:func:`write_joint_trajectory`, a JointTrajectory's CDR bytes straight from arrays (building
+the Python message of a 120-point command and serializing it costs ~1 ms; this ~0.05 ms).
 
 Why not ``rclpy.serialization.deserialize_message``: it converts the whole message in one C
 call that holds the interpreter lock, ~3 ms for 200 points, and the plant's sampling thread
@@ -41,8 +43,8 @@ import struct
 
 import numpy as np
 
-__all__ = ['CdrError', 'RawLayout', 'read_joint_trajectory', 'TrajectoryView', 'PointView',
-           'HeaderView', 'TimeView']
+__all__ = ['CdrError', 'RawLayout', 'read_joint_trajectory', 'write_joint_trajectory',
+           'TrajectoryView', 'PointView', 'HeaderView', 'TimeView']
 
 #: encapsulation kind (second byte of the header) -> (little endian, largest alignment)
 _ENCAPSULATIONS = {0x00: (False, 8), 0x01: (True, 8)}     # CDR_BE, CDR_LE (XCDR1)
@@ -257,3 +259,133 @@ def _without_end_padding(data: bytes, msg) -> bytes:
             break
         size -= 1
     return data[:size]
+
+
+# ---------------------------------------------------------------------- JointTrajectory
+def _point_offsets(start: int, counts: tuple[int, ...]) -> tuple[list[tuple[int, int]], int, int]:
+    """Where a JointTrajectoryPoint's fields go when it starts at ``start`` (bytes from the end
+    of the encapsulation header, a multiple of 4).
+
+    :param counts: the lengths of positions, velocities, accelerations, effort.
+    :returns: per sequence (offset of its length, offset of its first double), the offset of
+        time_from_start and the end of the point.
+    """
+    pos = start
+    sequences = []
+    for n in counts:
+        pos += -pos % 4
+        length_at = pos
+        pos += 4
+        if n:
+            pos += -pos % 8          # doubles align to 8 (XCDR1's largest alignment)
+        sequences.append((length_at, pos))
+        pos += 8 * n
+    pos += -pos % 4
+    return sequences, pos, pos + 8
+
+
+def _points_dtype(start: int, counts: tuple[int, ...], n_points: int) -> tuple[np.dtype, int]:
+    """A structured dtype over ``n_points`` consecutive points from ``start`` (fields
+    ``n{q}_{i}`` the lengths, ``d{q}_{i}`` the doubles of sequence q of point i, ``sec_{i}``,
+    ``nanosec_{i}``), and the offset where they end."""
+    names, formats, offsets = [], [], []
+    pos = start
+    for i in range(n_points):
+        sequences, time_at, end = _point_offsets(pos, counts)
+        for q, ((length_at, data_at), n) in enumerate(zip(sequences, counts)):
+            names.append(f'n{q}_{i}')
+            formats.append('<u4')
+            offsets.append(length_at - start)
+            if n:
+                names.append(f'd{q}_{i}')
+                formats.append(('<f8', (n,)))
+                offsets.append(data_at - start)
+        names += [f'sec_{i}', f'nanosec_{i}']
+        formats += ['<i4', '<u4']
+        offsets += [time_at - start, time_at + 4 - start]
+        pos = end
+    return np.dtype({'names': names, 'formats': formats, 'offsets': offsets,
+                     'itemsize': pos - start}), pos
+
+
+def write_joint_trajectory(stamp: tuple[int, int], frame_id: str, joint_names, t_ns, p,
+                           v=None, a=None) -> bytes:
+    """A ``trajectory_msgs/msg/JointTrajectory`` as the CDR bytes a publisher sends (XCDR1,
+    little endian, no padding after the last field), from arrays, for ``publish(bytes)``.
+
+    The same bytes as :func:`frogleg_ros.messages.arrays_to_trajectory`'s message serialized
+    (``test/test_fast_paths.py`` holds them equal), without building that message: the points
+    are written as columns of a structured array. After the first point or two, every point
+    starts at the same offset modulo 8, so the points repeat with one layout.
+
+    :param stamp: header.stamp as (sec, nanosec).
+    :param t_ns: (K,) time_from_start of the points [integer ns, >= 0].
+    :param p: (K, J) positions; :param v, a: (K, J) velocities, accelerations, or None.
+    :raises ValueError: if the shapes disagree.
+    """
+    p = np.asarray(p, dtype=float)
+    t_ns = np.asarray(t_ns, dtype=np.int64)
+    if p.ndim != 2 or t_ns.shape != p.shape[:1]:
+        raise ValueError(f'positions {p.shape} and times {t_ns.shape} must be (K, J) and (K,)')
+    names = list(joint_names)
+    sequences = [p] + [None if x is None else np.asarray(x, dtype=float) for x in (v, a)]
+    for x in sequences[1:]:
+        if x is not None and x.shape != p.shape:
+            raise ValueError(f'velocities/accelerations {x.shape} must be shaped like the '
+                             f'positions {p.shape}')
+    n_points, n_joints = p.shape
+    counts = tuple(n_joints if x is not None else 0 for x in sequences) + (0,)   # no effort
+    head = bytearray(b'\x00\x01\x00\x00')      # CDR_LE encapsulation
+
+    def u32(value: int) -> None:
+        head.extend(b'\x00' * (-(len(head) - 4) % 4))
+        head.extend(struct.pack('<I', value))
+
+    def string(text: str) -> None:
+        data = text.encode('utf-8') + b'\x00'
+        u32(len(data))
+        head.extend(data)
+
+    head.extend(struct.pack('<iI', int(stamp[0]), int(stamp[1])))
+    string(frame_id)
+    u32(len(names))
+    for name in names:
+        string(name)
+    u32(n_points)
+    start = len(head) - 4
+    # the first point, then the rest in units of one point (or two, if the offsets alternate)
+    first, after_first = _points_dtype(start, counts, 1)
+    unit, after_unit = _points_dtype(after_first, counts, 1)
+    if _point_offsets(after_unit, counts)[2] - after_unit != unit.itemsize:
+        unit, after_unit = _points_dtype(after_first, counts, 2)
+    per_unit = 2 if 'sec_1' in unit.names else 1
+    rest = max(n_points - 1, 0)
+    whole, extra = divmod(rest, per_unit)
+    tail, _ = _points_dtype(after_first + whole * unit.itemsize, counts, 1)
+    size = start + (first.itemsize if n_points else 0) + whole * unit.itemsize \
+        + extra * tail.itemsize
+    out = np.zeros(4 + size, dtype=np.uint8)
+    out[:len(head)] = np.frombuffer(bytes(head), dtype=np.uint8)
+    sec, nanosec = t_ns // 1_000_000_000, t_ns % 1_000_000_000
+
+    def fill(view: np.ndarray, rows: slice, step: int, i: int) -> None:
+        idx = np.arange(rows.start, rows.stop, step)
+        for q, (x, n) in enumerate(zip(sequences + [None], counts)):
+            view[f'n{q}_{i}'] = n
+            if n:
+                view[f'd{q}_{i}'] = x[idx]
+        view[f'sec_{i}'] = sec[idx]
+        view[f'nanosec_{i}'] = nanosec[idx]
+
+    pos = 4 + start
+    if n_points:
+        fill(out[pos:pos + first.itemsize].view(first), slice(0, 1), 1, 0)
+        pos += first.itemsize
+    if whole:
+        view = out[pos:pos + whole * unit.itemsize].view(unit)
+        for i in range(per_unit):
+            fill(view, slice(1 + i, 1 + i + whole * per_unit, per_unit), per_unit, i)
+        pos += whole * unit.itemsize
+    if extra:
+        fill(out[pos:pos + tail.itemsize].view(tail), slice(n_points - 1, n_points), 1, 0)
+    return out.tobytes()

@@ -42,7 +42,7 @@ from frogleg_ros.execution_rules import check_motor_limits, MotorLimitError
 from frogleg_ros.feedforward import (command_points, compensator_settings, CONTROLLERS,
                                      DISCRETIZATIONS, identified_model)
 from frogleg_ros.frames import frame_refusal
-from frogleg_ros.messages import (arrays_to_trajectory, COMMAND_JOINTS, REFERENCE_JOINTS,
+from frogleg_ros.messages import (COMMAND_JOINTS, REFERENCE_JOINTS, trajectory_bytes,
                                   trajectory_to_arrays, TrajectoryError)
 from frogleg_ros.model import payload_model
 from frogleg_ros.parameters import COMPENSATOR
@@ -155,14 +155,15 @@ class Compensator(ConfiguredNode):
             self._diagnostics.refuse('reference', str(exc), controller=spec.key,
                                      reference_stamp=stamp)
             return
-        cmd = arrays_to_trajectory(0.0, COMMAND_JOINTS, *points, frame_id=self._base_frame)
-        cmd.header.stamp = msg.header.stamp
+        # the message's CDR bytes, written from the arrays (no Python message of every point)
+        cmd = trajectory_bytes(msg.header.stamp, COMMAND_JOINTS, *points,
+                               frame_id=self._base_frame)
         self.command_pub.publish(cmd)
         compute_ms = (time.perf_counter() - t0) * 1e3
         self.get_logger().debug(f'command for reference {stamp}: {spec.key}, '
-                                f'{len(cmd.points)} points in {compute_ms:.1f} ms')
+                                f'{len(points.t)} points in {compute_ms:.1f} ms')
         self._diagnostics.ok('command published', controller=spec.key, reference_stamp=stamp,
-                             compute_ms=f'{compute_ms:.3f}', points=len(cmd.points))
+                             compute_ms=f'{compute_ms:.3f}', points=len(points.t))
 
 
 def main(args: list[str] | None = None) -> None:
