@@ -23,11 +23,14 @@ installed the benchmark limits BLAS to one thread itself, so both agree).
    sample (``FeedforwardController('ltv').command(r, 0.0)``), and of LTI FBS at 400 mm
    (``FeedforwardController('lti400')``), measured in the same loop, their ratio and the
    real-time factor, for the zero- and first-order hold; and of ``ltv_coriolis`` (LTV FBS that
-   also fits the velocity terms) against LTV.
+   also fits the velocity terms) against LTV. Moves of the same length share the B-spline basis
+   and its supports (cached); the time with nothing cached, as for a move of a new length, is
+   printed too.
 2. 30 back-and-forth full-range moves (about 72 s) compensated in one call with LTV FBS: the
    median time against one move's, and the peak memory of both (tracemalloc).
 
-Prints numbers only, next to the targets; no asserts.
+Prints numbers only, next to the targets, and the load average at the start and the end (the
+times are wall times of this process: other work on the machine inflates them); no asserts.
 """
 
 import os
@@ -38,6 +41,7 @@ import tracemalloc
 
 import numpy as np
 
+from frogleg_ros import fbs as fbs_module
 from frogleg_ros.fbs import FBSSettings, knot_vector
 from frogleg_ros.feedforward import FeedforwardController
 from frogleg_ros.model import FrogLegModel
@@ -52,7 +56,7 @@ WARMUP = 5
 RUNS = 60
 CHAIN_MOVES = 30
 CHAIN_RUNS = 5
-TARGET_LTV_MS = 5.0
+TARGET_LTV_MS = 2.0
 TARGET_RATIO = 2.0
 TARGET_CORIOLIS_RATIO = 1.5
 TARGET_CHAIN_RATIO = 40.0
@@ -110,10 +114,15 @@ def _check(value: float, target: float) -> str:
     return 'meets' if value <= target else 'MISSES'
 
 
+def _load() -> str:
+    return ' '.join(f'{v:.1f}' for v in os.getloadavg()) + f' on {os.cpu_count()} CPUs'
+
+
 def main() -> None:
     """Print the benchmark results."""
     limiter, blas = _limit_blas_threads()
     print(blas)
+    print(f'load average (1, 5, 15 min) at the start: {_load()} (other work inflates the times)')
     model = FrogLegModel.from_params_file(CONFIG / 'frogleg.yaml', CONFIG / 'identified.yaml')
     move = sample(plan_move(0.22, 0.58), DT, SETTLE)
     r = move.position
@@ -145,6 +154,17 @@ def main() -> None:
               f'{RUNS}, {t_cor / t_ltv:.2f}x LTV (target <= {TARGET_CORIOLIS_RATIO:g}x: '
               f'{_check(t_cor / t_ltv, TARGET_CORIOLIS_RATIO)})')
 
+    # a move of a length not seen before: the B-spline basis and its supports are built too
+    ltv = FeedforwardController(model, 'ltv', FBSSettings(), DT)
+
+    def cold():
+        fbs_module._basis_cached.cache_clear()
+        fbs_module._supports_cached.cache_clear()
+        ltv.command(r, 0.0)
+    t_cold = _median_time(cold, RUNS // 4)
+    print(f'[zoh] LTV FBS, nothing cached (a move of a new length): {t_cold * 1e3:6.2f} ms median '
+          f'of {RUNS // 4}')
+
     out, back = plan_move(0.22, 0.58), plan_move(0.58, 0.22)
     long = chain([out, back] * (CHAIN_MOVES // 2), DT, SETTLE)
     ltv = FeedforwardController(model, 'ltv', FBSSettings(), DT)
@@ -171,6 +191,7 @@ def main() -> None:
           f'equations (banded support blocks plus rank-2 free-response tails), so no dense '
           f'N x n Psi-tilde is formed (for the chain it would be {long.position.size} x '
           f'{n_coef} = {dense / 2 ** 30:.1f} GiB)')
+    print(f'load average (1, 5, 15 min) at the end: {_load()}')
     if limiter is not None:
         limiter.restore_original_limits()
 

@@ -17,10 +17,18 @@
 Starts plant (realtime mode: trajectory_generator plans from its joint_states),
 trajectory_generator and compensator (LTV FBS) as processes, then publishes goals
 alternating between 220 and 580 mm (full-range moves, ~2,400 samples each) and times, on the
-wall clock, from publishing each goal to receiving the command it causes. Goals are sent
+wall clock, from publishing each goal to the arrival of the command it causes. Goals are sent
 with busy_policy queue; each waits for the previous command so the compensator is idle.
 
-    python -m benchmarks.bench_latency [--goals 40]
+The command is taken as the plant takes it, raw (its CDR bytes, read afterwards with
+:func:`frogleg_ros.wire.read_joint_trajectory`); ``--typed`` subscribes with the message type
+instead, so the time also includes rclpy building this process's Python message of every
+point (~0.5-1 ms for 121 points). It prints the load average before and after (the machine's
+other work inflates wall times), the compensator's own ``compute_ms`` from /diagnostics, and
+the CPU time of each stage of the path measured in this process (the same calls the nodes
+make, ``time.thread_time``, so other processes' load inflates them less than wall times).
+
+    python -m benchmarks.bench_latency [--goals 40] [--typed]
 """
 
 from __future__ import annotations
@@ -36,13 +44,72 @@ import time
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
+TARGET_P95_MS = 5.0
+
+
+def _stage_cpu(runs: int = 60) -> list[tuple[str, float, float]]:
+    """CPU time [ms] (median, 95th percentile) of each stage between a goal and its command,
+    run in this process with the nodes' calls and default parameters, alternating the
+    benchmark's two moves."""
+    from rclpy.serialization import deserialize_message, serialize_message
+    from trajectory_msgs.msg import JointTrajectory
+
+    from frogleg_ros.execution_rules import check_motor_limits
+    from frogleg_ros.feedforward import (command_points, command_splines, compensator_settings,
+                                         identified_model, sample_reference)
+    from frogleg_ros.messages import (arrays_to_trajectory, COMMAND_JOINTS, REFERENCE_JOINTS,
+                                      trajectory_bytes, trajectory_to_arrays)
+    from frogleg_ros.reference import goal_to_polar, plan_goal, reference_points
+    from frogleg_ros.robot_description import RobotDescription
+    from frogleg_ros.wire import read_joint_trajectory
+    description = RobotDescription.from_params_file(ROOT / 'config' / 'frogleg.yaml')
+    model = identified_model(description, ROOT / 'config' / 'identified.yaml')
+    spec, settings = compensator_settings(model, 'ltv', 0.40, 5, 0.02, 'zoh', 0.001)
+    times: dict[str, list[float]] = {}
+
+    def timed(name, fn):
+        begin = time.thread_time()
+        out = fn()
+        times.setdefault(name, []).append((time.thread_time() - begin) * 1e3)
+        return out
+
+    for i in range(runs + 5):
+        start, goal = (0.22, 0.58) if i % 2 == 0 else (0.58, 0.22)
+        polar = timed('generator: goal_to_polar', lambda: goal_to_polar(goal, 0.0, description))
+        moves = timed('generator: plan_goal (ruckig)', lambda: plan_goal((start, 0.0), polar))
+        points = timed('generator: reference_points', lambda: reference_points(moves[0], 0.5))
+        msg = timed('generator: reference message', lambda: arrays_to_trajectory(
+            0.0, REFERENCE_JOINTS, *points, frame_id='frogleg_base'))
+        data = timed('generator: serialize (publish)', lambda: serialize_message(msg))
+        got = timed('compensator: deserialize (take)',
+                    lambda: deserialize_message(data, JointTrajectory))
+        ref = timed('compensator: trajectory_to_arrays',
+                    lambda: trajectory_to_arrays(got, REFERENCE_JOINTS))
+        _, r, theta = timed('compensator:   sample_reference',
+                            lambda: sample_reference(ref, 0.001))
+        timed('compensator:   FBS (command_splines)',
+              lambda: command_splines(model, r, theta, spec, settings, 0.001))
+        cmd = timed('compensator: command_points (the two above + knots)',
+                    lambda: command_points(model, ref, spec, settings, 0.001))
+        timed('compensator: check_motor_limits', lambda: check_motor_limits(cmd, 5.0, 200.0))
+        raw = timed('compensator: command bytes', lambda: trajectory_bytes(
+            got.header.stamp, COMMAND_JOINTS, *cmd, frame_id='frogleg_base'))
+        timed('plant: read_joint_trajectory', lambda: read_joint_trajectory(raw))
+        timed('(--typed) deserialize the command',
+              lambda: deserialize_message(raw, JointTrajectory))
+    return [(name, float(np.median(v[5:])), float(np.percentile(v[5:], 95)))
+            for name, v in times.items()]
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--goals', type=int, default=40)
     ap.add_argument('--controller', default='ltv')
+    ap.add_argument('--typed', action='store_true',
+                    help='subscribe to the command with its message type (rclpy deserializes '
+                    'it before the time is taken) instead of raw')
     opts = ap.parse_args()
+    load_before = os.getloadavg()
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get('PYTHONPATH', ''))
     env.setdefault('ROS_DOMAIN_ID', str(os.getpid() % 100 + 1))
@@ -60,14 +127,31 @@ def main() -> None:
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
              for name in ('plant', 'trajectory_generator', 'compensator')]
     import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import PoseStamped
     from rclpy.executors import SingleThreadedExecutor
     from trajectory_msgs.msg import JointTrajectory
+
+    from frogleg_ros.wire import read_joint_trajectory
     rclpy.init()
     node = rclpy.create_node('bench_latency', namespace=ns)
     got = []
-    node.create_subscription(JointTrajectory, 'command',
-                             lambda m: got.append((time.perf_counter(), len(m.points))), 10)
+    compute_ms = []
+    if opts.typed:
+        node.create_subscription(JointTrajectory, 'command',
+                                 lambda m: got.append((time.perf_counter(), len(m.points))), 10)
+    else:
+        def on_command(data: bytes) -> None:
+            arrived = time.perf_counter()
+            got.append((arrived, len(read_joint_trajectory(data).points)))
+        node.create_subscription(JointTrajectory, 'command', on_command, 10, raw=True)
+
+    def on_diagnostics(msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            if status.name == f'{ns}/compensator':
+                compute_ms.extend(float(kv.value) for kv in status.values
+                                  if kv.key == 'compute_ms')
+    node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 100)
     pub = node.create_publisher(PoseStamped, 'goal', 10)
     ex = SingleThreadedExecutor()
     ex.add_node(node)
@@ -100,12 +184,23 @@ def main() -> None:
             if i >= 2:          # the first two warm the nodes up
                 lat.append(got[-1][0] - t0)
                 points.append(got[-1][1])
+        end = time.monotonic() + 0.5      # the last command's /diagnostics status
+        while time.monotonic() < end and len(compute_ms) < opts.goals + 2:
+            ex.spin_once(timeout_sec=0.01)
+        load_after = os.getloadavg()
         lat_ms = np.array(lat) * 1e3
+        how = 'typed subscription' if opts.typed else 'raw subscription, as the plant takes it'
         print(f'goal -> first command ({opts.controller}, full-range moves, {len(lat)} goals, '
-              f'{int(np.median(points))} points per command, separate processes):')
+              f'{int(np.median(points))} points per command, separate processes, {how}):')
         print(f'  median {np.median(lat_ms):.1f} ms, 95th percentile '
               f'{np.percentile(lat_ms, 95):.1f} ms, max {lat_ms.max():.1f} ms '
-              f'(target: 95th percentile < 50 ms)')
+              f'(target: 95th percentile <= {TARGET_P95_MS:g} ms)')
+        if compute_ms:
+            c = np.array(compute_ms[2:] or compute_ms)
+            print(f'  compensator compute_ms (its callback, wall): median {np.median(c):.2f} ms, '
+                  f'95th percentile {np.percentile(c, 95):.2f} ms')
+        print(f'  load average (1, 5, 15 min) before {_load(load_before)}, after '
+              f'{_load(load_after)} on {os.cpu_count()} CPUs')
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
@@ -116,6 +211,13 @@ def main() -> None:
                 p.wait(10)
             except subprocess.TimeoutExpired:
                 p.kill()
+    print('CPU time per stage, in this process (ms, median and 95th percentile of 60):')
+    for name, median, p95 in _stage_cpu():
+        print(f'  {name:52s} {median:6.3f} {p95:6.3f}')
+
+
+def _load(values) -> str:
+    return ' '.join(f'{v:.1f}' for v in values)
 
 
 if __name__ == '__main__':

@@ -119,7 +119,9 @@ class FBSResult:
 
     def spline(self) -> BSpline:
         """The command as a :class:`scipy.interpolate.BSpline` of time [s]."""
-        return BSpline(self.knots, self.coefficients, self.degree, extrapolate=False)
+        # construct_fast: the knots are fbs's own clamped vector, nothing to check
+        return BSpline.construct_fast(self.knots, self.coefficients, self.degree,
+                                      extrapolate=False)
 
 
 def _poles(m, k: float, b: float, dt: float):
