@@ -88,15 +88,18 @@ def _median_time(fn, runs: int) -> float:
     return statistics.median(times)
 
 
-def _interleaved_medians(fns, runs: int) -> list:
-    """Median time of each function, run alternately so that load affects all alike."""
+def _interleaved_medians(fns, runs: int) -> tuple[list, list]:
+    """Median wall time and median CPU time (this thread's) of each function, run alternately
+    so that load affects all alike; on a loaded machine the CPU time is the steadier one."""
     times = [[] for _ in fns]
+    cpu = [[] for _ in fns]
     for _ in range(runs):
-        for fn, out in zip(fns, times):
-            begin = time.perf_counter()
+        for fn, out, out_cpu in zip(fns, times, cpu):
+            begin, begin_cpu = time.perf_counter(), time.thread_time()
             fn()
             out.append(time.perf_counter() - begin)
-    return [statistics.median(t) for t in times]
+            out_cpu.append(time.thread_time() - begin_cpu)
+    return [statistics.median(t) for t in times], [statistics.median(t) for t in cpu]
 
 
 def _peak_memory(fn) -> int:
@@ -141,18 +144,18 @@ def main() -> None:
                lambda c=cor: c.command(r, 0.0)]
         for fn in fns * WARMUP:
             fn()
-        t_ltv, t_lti, t_cor = _interleaved_medians(fns, RUNS)
+        (t_ltv, t_lti, t_cor), (c_ltv, c_lti, c_cor) = _interleaved_medians(fns, RUNS)
         single[disc] = t_ltv
         print(f'[{disc}] LTV FBS (M_r at every sample): {t_ltv * 1e3:6.2f} ms median of {RUNS} '
               f'(target <= {TARGET_LTV_MS:g} ms: {_check(t_ltv * 1e3, TARGET_LTV_MS)}), '
-              f'real-time factor {length / t_ltv:.0f}x')
+              f'real-time factor {length / t_ltv:.0f}x; CPU {c_ltv * 1e3:.2f} ms')
         print(f'[{disc}] LTI FBS (400 mm):              {t_lti * 1e3:6.2f} ms median of {RUNS}, '
-              f'real-time factor {length / t_lti:.0f}x')
+              f'real-time factor {length / t_lti:.0f}x; CPU {c_lti * 1e3:.2f} ms')
         print(f'[{disc}] LTV / LTI: {t_ltv / t_lti:.2f} (target <= {TARGET_RATIO:g}: '
               f'{_check(t_ltv / t_lti, TARGET_RATIO)})')
         print(f'[{disc}] LTV FBS + Coriolis (ltv_coriolis): {t_cor * 1e3:6.2f} ms median of '
               f'{RUNS}, {t_cor / t_ltv:.2f}x LTV (target <= {TARGET_CORIOLIS_RATIO:g}x: '
-              f'{_check(t_cor / t_ltv, TARGET_CORIOLIS_RATIO)})')
+              f'{_check(t_cor / t_ltv, TARGET_CORIOLIS_RATIO)}); CPU {c_cor * 1e3:.2f} ms')
 
     # a move of a length not seen before: the B-spline basis and its supports are built too
     ltv = FeedforwardController(model, 'ltv', FBSSettings(), DT)

@@ -168,7 +168,10 @@ def main() -> None:
             ex.spin_once(timeout_sec=0.05)
         lat = []
         points = []
+        cpu_before = None
         for i in range(opts.goals + 2):
+            if i == 2:
+                cpu_before = [_process_cpu(p.pid) for p in procs]
             msg = PoseStamped()
             msg.header.frame_id = 'frogleg_base'
             msg.pose.position.x = 0.58 if i % 2 == 0 else 0.22
@@ -184,6 +187,7 @@ def main() -> None:
             if i >= 2:          # the first two warm the nodes up
                 lat.append(got[-1][0] - t0)
                 points.append(got[-1][1])
+        cpu_used = [_process_cpu(p.pid) - c for p, c in zip(procs, cpu_before)]
         end = time.monotonic() + 0.5      # the last command's /diagnostics status
         while time.monotonic() < end and len(compute_ms) < opts.goals + 2:
             ex.spin_once(timeout_sec=0.01)
@@ -199,6 +203,10 @@ def main() -> None:
             c = np.array(compute_ms[2:] or compute_ms)
             print(f'  compensator compute_ms (its callback, wall): median {np.median(c):.2f} ms, '
                   f'95th percentile {np.percentile(c, 95):.2f} ms')
+        per_goal = ', '.join(f'{name} {used / len(lat) * 1e3:.2f} ms' for name, used in
+                             zip(('plant', 'trajectory_generator', 'compensator'), cpu_used))
+        print('  CPU time of each process while the goals ran, per goal (/proc; the plant '
+              f'samples at 1 kHz throughout, the generator takes its joint_states): {per_goal}')
         print(f'  load average (1, 5, 15 min) before {_load(load_before)}, after '
               f'{_load(load_after)} on {os.cpu_count()} CPUs')
     finally:
@@ -214,6 +222,13 @@ def main() -> None:
     print('CPU time per stage, in this process (ms, median and 95th percentile of 60):')
     for name, median, p95 in _stage_cpu():
         print(f'  {name:52s} {median:6.3f} {p95:6.3f}')
+
+
+def _process_cpu(pid: int) -> float:
+    """User + system CPU time [s] of a process so far, from /proc/<pid>/stat."""
+    with open(f'/proc/{pid}/stat') as f:
+        fields = f.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
 def _load(values) -> str:
