@@ -23,11 +23,14 @@ installed the benchmark limits BLAS to one thread itself, so both agree).
    sample (``FeedforwardController('ltv').command(r, 0.0)``), and of LTI FBS at 400 mm
    (``FeedforwardController('lti400')``), measured in the same loop, their ratio and the
    real-time factor, for the zero- and first-order hold; and of ``ltv_coriolis`` (LTV FBS that
-   also fits the velocity terms) against LTV.
+   also fits the velocity terms) against LTV. Moves of the same length share the B-spline basis
+   and its supports (cached); the time with nothing cached, as for a move of a new length, is
+   printed too.
 2. 30 back-and-forth full-range moves (about 72 s) compensated in one call with LTV FBS: the
    median time against one move's, and the peak memory of both (tracemalloc).
 
-Prints numbers only, next to the targets; no asserts.
+Prints numbers only, next to the targets, and the load average at the start and the end (the
+times are wall times of this process: other work on the machine inflates them); no asserts.
 """
 
 import os
@@ -38,6 +41,7 @@ import tracemalloc
 
 import numpy as np
 
+from frogleg_ros import fbs as fbs_module
 from frogleg_ros.fbs import FBSSettings, knot_vector
 from frogleg_ros.feedforward import FeedforwardController
 from frogleg_ros.model import FrogLegModel
@@ -52,7 +56,7 @@ WARMUP = 5
 RUNS = 60
 CHAIN_MOVES = 30
 CHAIN_RUNS = 5
-TARGET_LTV_MS = 5.0
+TARGET_LTV_MS = 2.0
 TARGET_RATIO = 2.0
 TARGET_CORIOLIS_RATIO = 1.5
 TARGET_CHAIN_RATIO = 40.0
@@ -84,15 +88,18 @@ def _median_time(fn, runs: int) -> float:
     return statistics.median(times)
 
 
-def _interleaved_medians(fns, runs: int) -> list:
-    """Median time of each function, run alternately so that load affects all alike."""
+def _interleaved_medians(fns, runs: int) -> tuple[list, list]:
+    """Median wall time and median CPU time (this thread's) of each function, run alternately
+    so that load affects all alike; on a loaded machine the CPU time is the steadier one."""
     times = [[] for _ in fns]
+    cpu = [[] for _ in fns]
     for _ in range(runs):
-        for fn, out in zip(fns, times):
-            begin = time.perf_counter()
+        for fn, out, out_cpu in zip(fns, times, cpu):
+            begin, begin_cpu = time.perf_counter(), time.thread_time()
             fn()
             out.append(time.perf_counter() - begin)
-    return [statistics.median(t) for t in times]
+            out_cpu.append(time.thread_time() - begin_cpu)
+    return [statistics.median(t) for t in times], [statistics.median(t) for t in cpu]
 
 
 def _peak_memory(fn) -> int:
@@ -110,10 +117,15 @@ def _check(value: float, target: float) -> str:
     return 'meets' if value <= target else 'MISSES'
 
 
+def _load() -> str:
+    return ' '.join(f'{v:.1f}' for v in os.getloadavg()) + f' on {os.cpu_count()} CPUs'
+
+
 def main() -> None:
     """Print the benchmark results."""
     limiter, blas = _limit_blas_threads()
     print(blas)
+    print(f'load average (1, 5, 15 min) at the start: {_load()} (other work inflates the times)')
     model = FrogLegModel.from_params_file(CONFIG / 'frogleg.yaml', CONFIG / 'identified.yaml')
     move = sample(plan_move(0.22, 0.58), DT, SETTLE)
     r = move.position
@@ -132,18 +144,29 @@ def main() -> None:
                lambda c=cor: c.command(r, 0.0)]
         for fn in fns * WARMUP:
             fn()
-        t_ltv, t_lti, t_cor = _interleaved_medians(fns, RUNS)
+        (t_ltv, t_lti, t_cor), (c_ltv, c_lti, c_cor) = _interleaved_medians(fns, RUNS)
         single[disc] = t_ltv
         print(f'[{disc}] LTV FBS (M_r at every sample): {t_ltv * 1e3:6.2f} ms median of {RUNS} '
               f'(target <= {TARGET_LTV_MS:g} ms: {_check(t_ltv * 1e3, TARGET_LTV_MS)}), '
-              f'real-time factor {length / t_ltv:.0f}x')
+              f'real-time factor {length / t_ltv:.0f}x; CPU {c_ltv * 1e3:.2f} ms')
         print(f'[{disc}] LTI FBS (400 mm):              {t_lti * 1e3:6.2f} ms median of {RUNS}, '
-              f'real-time factor {length / t_lti:.0f}x')
+              f'real-time factor {length / t_lti:.0f}x; CPU {c_lti * 1e3:.2f} ms')
         print(f'[{disc}] LTV / LTI: {t_ltv / t_lti:.2f} (target <= {TARGET_RATIO:g}: '
               f'{_check(t_ltv / t_lti, TARGET_RATIO)})')
         print(f'[{disc}] LTV FBS + Coriolis (ltv_coriolis): {t_cor * 1e3:6.2f} ms median of '
               f'{RUNS}, {t_cor / t_ltv:.2f}x LTV (target <= {TARGET_CORIOLIS_RATIO:g}x: '
-              f'{_check(t_cor / t_ltv, TARGET_CORIOLIS_RATIO)})')
+              f'{_check(t_cor / t_ltv, TARGET_CORIOLIS_RATIO)}); CPU {c_cor * 1e3:.2f} ms')
+
+    # a move of a length not seen before: the B-spline basis and its supports are built too
+    ltv = FeedforwardController(model, 'ltv', FBSSettings(), DT)
+
+    def cold():
+        fbs_module._basis_cached.cache_clear()
+        fbs_module._supports_cached.cache_clear()
+        ltv.command(r, 0.0)
+    t_cold = _median_time(cold, RUNS // 4)
+    print(f'[zoh] LTV FBS, nothing cached (a move of a new length): {t_cold * 1e3:6.2f} ms median '
+          f'of {RUNS // 4}')
 
     out, back = plan_move(0.22, 0.58), plan_move(0.58, 0.22)
     long = chain([out, back] * (CHAIN_MOVES // 2), DT, SETTLE)
@@ -171,6 +194,7 @@ def main() -> None:
           f'equations (banded support blocks plus rank-2 free-response tails), so no dense '
           f'N x n Psi-tilde is formed (for the chain it would be {long.position.size} x '
           f'{n_coef} = {dense / 2 ** 30:.1f} GiB)')
+    print(f'load average (1, 5, 15 min) at the end: {_load()}')
     if limiter is not None:
         limiter.restore_original_limits()
 
