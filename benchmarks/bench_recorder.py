@@ -12,10 +12,10 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Does the recorder keep up with the plant's topics at 1 kHz and 2 kHz each?
+"""Does the recorder keep up with the plant's topics at 1 kHz and 5 kHz each, and at what CPU cost?
 
 Run from the repository root with ``python -m benchmarks.bench_recorder``. For each rate R
-(default 1000 and 2000 Hz) it starts two processes on loopback:
+(default 1000 and 5000 Hz) it starts two processes on loopback:
 
 * a publisher (this module with ``publish``) sending ``joint_states`` (JointState, 4 joints),
   ``blade_pose`` (PoseStamped), ``blade_imu`` (Imu) and ``/clock`` (Clock), each at R Hz, i.e.
@@ -27,8 +27,12 @@ Run from the repository root with ``python -m benchmarks.bench_recorder``. For e
 
 When the publisher is done and the recorder has had a moment to drain, the recorder gets
 SIGINT; the bag is then read with :class:`frogleg_ros.bag.BagReader`. Printed per topic:
-published and recorded counts, and the recording rate; also the CPU use of the recorder and of
-the publisher while it published (of one core; over 100 % is more than one thread). ``--load N``
+published, recorded and lost counts, and the recording rate; also the CPU use of the recorder
+and of the publisher while it published (of one core; over 100 % is more than one thread), and
+the recorder's CPU time per recorded message (all its threads, the middleware's included, from
+the first message published until it is stopped, divided by the messages in the bag). CPU per
+message depends less on the machine's other load than wall times do, but not at all: a starved
+recorder takes bigger batches, and a busy machine slows every instruction a little. ``--load N``
 runs N busy-looping processes alongside, stand-ins for a plant simulation competing for the
 CPUs. Nothing is asserted; the machine's other load shows in the figures, so compare runs made
 side by side. ROS traffic stays on loopback (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``) in
@@ -165,6 +169,7 @@ def run(rate: float, duration: float, workdir: Path, module: str, load: int = 0,
         wall = time.monotonic() - wall_before
         cpu = [(_cpu_seconds(p.pid) - before) / wall
                for p, before in zip((recorder, publisher), cpu_before)]
+        load_average = os.getloadavg()[0]
         publisher.communicate(timeout=30)
         for hog in hogs:
             hog.kill()
@@ -177,6 +182,7 @@ def run(rate: float, duration: float, workdir: Path, module: str, load: int = 0,
             return
         published = json.loads(line)
         time.sleep(DRAIN)
+        recorder_cpu_s = _cpu_seconds(recorder.pid) - cpu_before[0]
         recorder.send_signal(signal.SIGINT)
         log, _ = recorder.communicate(timeout=30)
     finally:
@@ -195,7 +201,8 @@ def run(rate: float, duration: float, workdir: Path, module: str, load: int = 0,
     total_recorded = 0
     print(f'R = {rate:g} Hz per topic, {total_published / elapsed:.0f} msg/s published for '
           f'{elapsed:.2f} s (publisher depth {depth}), {load} busy process(es) alongside; '
-          f'CPU of one core: recorder {cpu[0]:.0%}, publisher {cpu[1]:.0%}')
+          f'CPU of one core: recorder {cpu[0]:.0%}, publisher {cpu[1]:.0%}; load average '
+          f'{load_average:.1f} on {os.cpu_count()} CPUs')
     print(f'  {"topic":<16}{"published":>10}{"recorded":>10}{"lost":>8}{"recorded/s":>12}')
     for topic, sent in published['counts'].items():
         info = reader.topics.get(topic)
@@ -204,13 +211,17 @@ def run(rate: float, duration: float, workdir: Path, module: str, load: int = 0,
         print(f'  {topic:<16}{sent:>10}{got:>10}{sent - got:>8}{got / elapsed:>12.0f}')
     print(f'  {"total":<16}{total_published:>10}{total_recorded:>10}'
           f'{total_published - total_recorded:>8}{total_recorded / elapsed:>12.0f}')
+    per_message = recorder_cpu_s / total_recorded * 1e6 if total_recorded else float('nan')
+    print(f'  recorder CPU per recorded message: {per_message:.1f} us '
+          f'({recorder_cpu_s:.2f} s of CPU for {total_recorded} messages, {DRAIN:g} s idle '
+          f'after publishing included)')
 
 
 def main(argv: list[str] | None = None) -> None:
     """Run the benchmark (or, with ``publish``, be its publisher process)."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('mode', nargs='?', choices=['bench', 'publish'], default='bench')
-    parser.add_argument('--rate', type=float, nargs='+', default=[1000.0, 2000.0],
+    parser.add_argument('--rate', type=float, nargs='+', default=[1000.0, 5000.0],
                         help='messages per second per topic (publish: one value)')
     parser.add_argument('--duration', type=float, default=10.0, help='publishing time, s')
     parser.add_argument('--module', default='frogleg_ros.nodes.recorder',

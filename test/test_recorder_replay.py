@@ -475,9 +475,9 @@ def test_recorder_keeps_publish_time_and_sequence_under_every_executor(tmp_path,
     assert all(before <= r.publish_time <= r.log_time for r in records)
 
 
-def test_recorder_takes_a_burst_in_batches_of_at_most_max_batch(tmp_path):
+def test_recorder_takes_a_burst_in_order_with_each_message_s_receipt_time(tmp_path):
     from frogleg_ros.nodes.recorder import MAX_BATCH
-    n = 3 * MAX_BATCH
+    n = 2 * MAX_BATCH + 7   # more than two drains' worth
     with ros_graph() as (context, executor):
         talker = Talker(context=context)
         recorder = Recorder(context=context, parameter_overrides=[
@@ -494,13 +494,77 @@ def test_recorder_takes_a_burst_in_batches_of_at_most_max_batch(tmp_path):
                    'the burst to be recorded')
     records = mcap_messages(tmp_path / 'burst')
     assert [r.sequence for r in records] == list(range(1, n + 1))
-    # a batch shares one log time: few wake-ups, none taking more than 1 + MAX_BATCH
-    batches: dict[int, int] = {}
-    for r in records:
-        batches[r.log_time] = batches.get(r.log_time, 0) + 1
-    assert len(batches) <= n // 10
-    assert max(batches.values()) <= 1 + MAX_BATCH
-    assert [r.log_time for r in records] == sorted(r.log_time for r in records)
+    log_times = [r.log_time for r in records]
+    assert log_times == sorted(log_times)
+    # receipt times, one per message, not one per drain (a drain takes at most MAX_BATCH)
+    assert len(set(log_times)) > n // 2
+    assert all(r.publish_time <= r.log_time for r in records)
+
+
+class FakeHandle:
+    """A raw subscription handle holding queued ``(data, info)`` pairs, as rclpy takes them."""
+
+    def __init__(self, queued: list) -> None:
+        self.queued = list(queued)
+
+    def __enter__(self) -> 'FakeHandle':
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        pass
+
+    def take_message(self, msg_type: type, raw: bool):
+        assert raw
+        return self.queued.pop(0) if self.queued else None
+
+
+class FakeSubscription:
+    def __init__(self, queued: list) -> None:
+        self.handle = FakeHandle(queued)
+
+
+def tap_over(tmp_path: Path, queued: list):
+    """A recorder tap of ``/joint_states`` over a fake queue, writing to a new bag."""
+    from frogleg_ros.nodes.recorder import _TopicTap
+    bag = BagWriter(tmp_path / 'bag')
+    bag.add_topic('/joint_states', 'sensor_msgs/msg/JointState')
+    tap = _TopicTap(bag, '/joint_states', JointState, lambda: 0)
+    tap.subscription = FakeSubscription(queued)
+    return bag, tap
+
+
+def queued_message(i: int, received_ns: int) -> tuple[bytes, dict[str, int]]:
+    from rclpy.serialization import serialize_message
+    return serialize_message(make_joint_state(i)), {
+        'source_timestamp': received_ns - 1000, 'received_timestamp': received_ns,
+        'publication_sequence_number': i + 1, 'reception_sequence_number': i + 1}
+
+
+def test_a_drain_takes_at_most_max_batch_messages_of_a_topic(tmp_path):
+    from frogleg_ros.nodes.recorder import MAX_BATCH
+    n = 2 * MAX_BATCH + 3
+    bag, tap = tap_over(tmp_path, [queued_message(i, 10**9 + i) for i in range(n)])
+    with bag:
+        assert [tap.drain(0), tap.drain(0), tap.drain(0), tap.drain(0)] == [
+            MAX_BATCH, MAX_BATCH, 3, 0]
+    records = mcap_messages(tmp_path / 'bag')
+    assert [(r.log_time, r.publish_time, r.sequence) for r in records] == [
+        (10**9 + i, 10**9 + i - 1000, i + 1) for i in range(n)]
+
+
+def test_simulated_time_log_times_are_receipts_on_the_node_clock_never_going_back(tmp_path):
+    # receipts at system times 1000.2, 1010, 1020 s with the simulated clock 1000.5 s behind
+    # (the first came before simulated time 0), then 1011.5 s behind (a clock that runs slower
+    # than the system's): receipt 1030 s would go back to 18.5 s, 1040 s is at 28.5 s
+    s = 10**9
+    first = [queued_message(i, t) for i, t in enumerate([1000 * s + s // 5, 1010 * s, 1020 * s])]
+    bag, tap = tap_over(tmp_path, first)
+    with bag:
+        tap.drain(-int(1000.5 * s))
+        tap.subscription.handle.queued = [queued_message(3, 1030 * s), queued_message(4, 1040 * s)]
+        tap.drain(-int(1011.5 * s))
+    assert [r.log_time for r in mcap_messages(tmp_path / 'bag')] == [
+        0, int(9.5 * s), int(19.5 * s), int(19.5 * s), int(28.5 * s)]
 
 
 def test_subscription_depth_is_the_largest_offer_above_the_minimum():

@@ -17,18 +17,23 @@
 Each configured topic is resolved under the node namespace (so ``goal`` becomes
 ``/robot1/goal`` under ``/robot1``), its type is taken from the ROS graph once a publisher
 appears, and it is subscribed raw with a QoS adapted to the publishers' offers, which are also
-stored as the topic's ``offered_qos_profiles``. The log time of a message is the time the
-recorder takes it (its batch, see below), on the node clock (simulated time under
-``use_sim_time``). The bag logic is :class:`frogleg_ros.bag.BagWriter`; this node only
-feeds it.
+stored as the topic's ``offered_qos_profiles``. The log time of a message is when
+the middleware received it (rmw's ``received_timestamp``, as ``ros2 bag record`` stores it), on
+the node clock (under ``use_sim_time`` the receipt's age is taken off the simulated time when
+the message is taken); the publish time and sequence number are the publisher's. The bag logic
+is :class:`frogleg_ros.bag.BagWriter`; this node only feeds it.
 
-Throughput: an rclpy executor wake-up costs far more than writing a message does, so a callback
-also takes whatever else is waiting in its subscription's queue (up to :data:`MAX_BATCH`
-messages, stamped with one clock read): the busier the topics, the more messages per wake-up.
-Queues hold at least :data:`~frogleg_ros.ros.bag_qos.MIN_SUBSCRIPTION_DEPTH` messages, so a
-stall of the Python thread (a chunk being compressed and fsynced, a busy CPU) is buffered
-rather than dropped. The node works with any executor; :func:`main` spins a
-``SingleThreadedExecutor``.
+Throughput: the subscriptions are not in the executor's wait set (their callback group never
+lets an executor run them), so a message costs no executor wake-up. A timer takes every
+:data:`DRAIN_PERIOD` whatever each subscription's queue holds (up to :data:`MAX_BATCH` per topic),
+raw, and writes it as one batch (:meth:`frogleg_ros.bag.BagWriter.write_batch`): the executor
+work is per period, not per message. Queues hold at least
+:data:`~frogleg_ros.ros.bag_qos.MIN_SUBSCRIPTION_DEPTH` messages, so a stall of the Python
+thread (a chunk being compressed and fsynced, a busy CPU) is buffered rather than dropped. The
+node works with any executor (an executor that ignores callback groups, such as rclpy 7.1's
+``EventsExecutor``, calls the subscriptions' callbacks, which take the rest of the queue too);
+:func:`main` spins a ``SingleThreadedExecutor``. Where the CPU goes is in README's recorder
+section (``benchmarks/bench_recorder.py`` prints it per message).
 
 Run::
 
@@ -46,10 +51,12 @@ from __future__ import annotations
 import inspect
 import sys
 import time
-from typing import Any
+from typing import Any, Callable
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.callback_groups import CallbackGroup
 from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.subscription import Subscription
 
@@ -57,7 +64,7 @@ from frogleg_ros.bag import BagError, BagWriter
 from frogleg_ros.ros.bag_qos import import_message_type, qos_profile_to_dict, subscription_qos
 from frogleg_ros.ros.node import run
 
-__all__ = ['DEFAULT_TOPICS', 'FLUSH_PERIOD', 'MAX_BATCH', 'Recorder', 'main']
+__all__ = ['DEFAULT_TOPICS', 'DRAIN_PERIOD', 'FLUSH_PERIOD', 'MAX_BATCH', 'Recorder', 'main']
 
 #: Topics recorded by default; relative names resolve under the node namespace.
 DEFAULT_TOPICS = ['goal', 'reference', 'command', 'joint_states', 'blade_pose', 'blade_imu',
@@ -68,22 +75,42 @@ DISCOVERY_PERIOD = 0.2
 #: flush plus what waits in the subscription queues: with 0.25 s the loss stays under 0.5 s
 #: at 4 topics x 1 kHz (benchmarks/bench_recorder_crash.py).
 FLUSH_PERIOD = 0.25
-#: Most messages one callback takes from its queue after the one it was called with, so that
-#: under overload the timers (flush) and the other topics still get their turn (~10 ms of work).
-MAX_BATCH = 500
+#: How often the subscription queues are taken, s: one executor wake-up per period whatever the
+#: message rate (a few hundred us of rclpy executor work each: about 2 % of a core at 50 Hz),
+#: and a message waits at most this long in its queue (log times are receipt times, so the
+#: period does not show in the bag).
+DRAIN_PERIOD = 0.02
+#: Most messages one drain takes from one topic's queue, so that under overload the flush timer
+#: still gets its turn (about 7 ms of work per topic; 50,000 messages/s per topic at
+#: :data:`DRAIN_PERIOD`).
+MAX_BATCH = 1000
+
+
+class _NotByExecutor(CallbackGroup):
+    """The callback group of the recorded subscriptions: an executor never waits on them or
+    runs them (rclpy's executors leave out of their wait set what ``can_execute`` refuses); the
+    recorder's drain timer takes their messages instead."""
+
+    def can_execute(self, entity: object) -> bool:
+        return False
+
+    def beginning_execution(self, entity: object) -> bool:
+        return False
+
+    def ending_execution(self, entity: object) -> None:
+        pass
 
 
 class _TopicTap:
-    """Subscription callback of one topic: writes its message and the rest of the queue.
+    """Takes one topic's queued messages, raw, and writes them to the bag as one batch.
 
-    rclpy chooses how to call a subscription callback from its signature: with two parameters
-    it passes the message info too. rclpy's own executors then call ``tap(data, info)``; the
-    ``EventsExecutor`` of rclpy 7.1 calls ``tap((data, info))``. ``__call__`` takes both, so the
-    node works with either.
+    :meth:`drain` is what the recorder's timer calls. The tap is also the subscription's
+    callback, for executors that ignore callback groups: rclpy chooses how to call a callback
+    from its signature, and with two parameters passes the message info too; its own executors
+    then call ``tap(data, info)``, rclpy 7.1's ``EventsExecutor`` calls ``tap((data, info))``.
+    ``__call__`` takes both, writes that message and drains the rest.
 
-    :param recorder: the node, whose ``_dirty`` flag is set after a write.
     :param bag: the bag to write to.
-    :param clock: the node clock, read once per call for the log time.
     :param topic: the resolved topic name.
     :param msg_type: the message class (for taking raw messages).
     """
@@ -92,42 +119,63 @@ class _TopicTap:
         inspect.Parameter('data', inspect.Parameter.POSITIONAL_ONLY),
         inspect.Parameter('info', inspect.Parameter.POSITIONAL_ONLY)])
 
-    def __init__(self, recorder: 'Recorder', bag: BagWriter, clock: Clock, topic: str,
-                 msg_type: type) -> None:
-        self._recorder = recorder
+    def __init__(self, bag: BagWriter, topic: str, msg_type: type,
+                 clock_offset: Callable[[], int]) -> None:
         self._bag = bag
-        self._clock = clock
         self._topic = topic
         self._msg_type = msg_type
+        self._clock_offset = clock_offset
+        #: the last log time written, ns: log times never go back within a topic
+        self._last_ns = 0
         #: The subscription to drain; set once it exists.
         self.subscription: Subscription | None = None
 
     def __call__(self, *args: Any) -> None:
         data, info = args if len(args) == 2 else args[0]
-        bag = self._bag
-        if bag.closed:
-            return
-        topic = self._topic
-        write = bag.write
-        # one clock read for the batch: the queued messages were taken within ~10 ms of it
-        now = self._clock.now().nanoseconds
-        write(topic, now, data, info.get('source_timestamp'),
-              info.get('publication_sequence_number') or 0)
+        self._write([(data, info)], self._clock_offset())
+        self.drain(self._clock_offset())
+
+    def drain(self, offset_ns: int) -> int:
+        """Take up to :data:`MAX_BATCH` queued messages and write them.
+
+        :param offset_ns: node clock minus system clock, ns (0 unless simulated time is
+            active): the receipt stamps are system time.
+        :returns: how many messages were written.
+        """
         subscription = self.subscription
-        if subscription is not None:
-            # take the rest of the queue now instead of paying an executor wake-up for each;
-            # the call and its (data, info) result are what rclpy's executors use
-            handle = subscription.handle
-            msg_type = self._msg_type
-            with handle:
-                for _ in range(MAX_BATCH):
-                    taken = handle.take_message(msg_type, True)
-                    if taken is None:
-                        break
-                    data, info = taken
-                    write(topic, now, data, info.get('source_timestamp'),
-                          info.get('publication_sequence_number') or 0)
-        self._recorder._dirty = True
+        if subscription is None or self._bag.closed:
+            return 0
+        handle = subscription.handle
+        msg_type = self._msg_type
+        taken = []
+        append = taken.append
+        with handle:
+            take = handle.take_message
+            for _ in range(MAX_BATCH):
+                message = take(msg_type, True)
+                if message is None:
+                    break
+                append(message)
+        return self._write(taken, offset_ns)
+
+    def _write(self, taken: list[tuple[bytes, dict[str, int]]], offset_ns: int) -> int:
+        """Write ``(data, info)`` pairs as rclpy's raw take returns them."""
+        if not taken or self._bag.closed:
+            return 0
+        records = [(info['received_timestamp'] + offset_ns, info['source_timestamp'],
+                    info['publication_sequence_number'] or 0, data) for data, info in taken]
+        floor = self._last_ns
+        if offset_ns or records[0][0] < floor:
+            # simulated time: receipt age taken off a clock that may run slower, pause or
+            # start after the message; keep the topic's log times non-decreasing and >= 0
+            clamped = []
+            for log_ns, publish_ns, sequence, data in records:
+                floor = max(floor, log_ns)
+                clamped.append((floor, publish_ns, sequence, data))
+            records = clamped
+        self._last_ns = records[-1][0]
+        self._bag.write_batch(self._topic, records)
+        return len(records)
 
 
 class Recorder(Node):
@@ -192,11 +240,14 @@ class Recorder(Node):
         self._bag = BagWriter(output, max_bag_duration_ns=int(round(max_duration * 1e9)),
                               max_bag_size=int(max_size))
         self._ros_clock = self.get_clock()
-        self._dirty = False
+        self._flushed_count = 0   # messages written when the bag was last flushed
         self._subscribed: list[str] = []
+        self._taps: list[_TopicTap] = []
+        self._not_by_executor = _NotByExecutor()
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._discovery_timer = self.create_timer(DISCOVERY_PERIOD, self._discover,
                                                   clock=steady)
+        self._drain_timer = self.create_timer(DRAIN_PERIOD, self._drain, clock=steady)
         self._flush_timer = self.create_timer(self._flush_period, self._flush, clock=steady)
         self.get_logger().info(
             f'recording {list(self._pending)} into {self._bag.path} '
@@ -253,24 +304,49 @@ class Recorder(Node):
                 self.get_logger().error(f'not recording {topic}: {exc}')
                 del self._pending[topic]
                 continue
-            tap = _TopicTap(self, self._bag, self._ros_clock, topic, msg_type)
-            tap.subscription = self.create_subscription(msg_type, topic, tap,
-                                                        subscription_qos(offers), raw=True)
+            tap = _TopicTap(self._bag, topic, msg_type, self._clock_offset)
+            # no QoS event handlers: in a wait set, an event of a Fast DDS subscription wakes
+            # the executor on every message of its topic too (a wake-up per message again)
+            tap.subscription = self.create_subscription(
+                msg_type, topic, tap, subscription_qos(offers), raw=True,
+                callback_group=self._not_by_executor,
+                event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
+            self._taps.append(tap)
             del self._pending[topic]
             self._subscribed.append(topic)
             self.get_logger().info(f'subscribed to {topic} [{type_name}]')
         if not self._pending:
             self._discovery_timer.cancel()
 
+    def _clock_offset(self) -> int:
+        """Node clock minus system clock, ns: 0 unless simulated time is active."""
+        clock = self._ros_clock
+        if not clock.ros_time_is_active:
+            return 0
+        return clock.now().nanoseconds - time.time_ns()
+
+    def _drain(self) -> None:
+        """Take and write what every subscription's queue holds."""
+        if not self._taps or self._bag.closed:
+            return
+        offset = self._clock_offset()
+        for tap in self._taps:
+            tap.drain(offset)
+
     def _flush(self) -> None:
-        if self._dirty and not self._bag.closed:
-            self._dirty = False
+        if self._bag.closed:
+            return
+        count = self._bag.message_count
+        if count != self._flushed_count:
+            self._flushed_count = count
             self._bag.flush()
 
     def close_bag(self) -> None:
         """Finish the bag (idempotent); recording stops."""
         if self._bag.closed:
             return
+        if self.context.ok():
+            self._drain()   # what arrived since the last drain (not after a signal: no context)
         self._bag.close()
         message = f'closed {self._bag.path}: {self._bag.message_count} messages {self._bag.counts}'
         if self.context.ok():
