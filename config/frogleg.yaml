@@ -96,3 +96,19 @@
     seed: 0                         # noise seed
     max_points: 100000              # most points a command may have
     base_frame: frogleg_base        # blade_pose's frame_id
+
+/**/recorder:
+  ros__parameters:
+    # output (the bag directory) is per run: default bags/frogleg_<date>-<time>
+    topics: [goal, reference, command, joint_states, blade_pose, blade_imu, /diagnostics]
+    max_bag_duration: 0.0           # split into a new file after this long [s]; 0: never
+    max_bag_size: 0                 # split when a file reaches this size [bytes]; 0: never
+    flush_period: 0.25              # longest time between flushes: what a crash can lose [s]
+
+/**/replay:
+  ros__parameters:
+    # bag (what to play) is per run; topics not set: every recorded topic
+    rate: 1.0                       # speed factor
+    loop: false                     # start over at the end
+    clock: false                    # publish /clock from bag time
+    wait_for_subscribers: false     # hold playback until every topic has a subscriber

@@ -18,14 +18,19 @@ config/frogleg.yaml (test/test_parameters.py checks that the three agree).
 
 A bound or default given as a string names an attribute of the robot description
 (:class:`~frogleg_ros.robot_description.RobotDescription`), e.g. ``'r_min'``: the node's own
-description decides it. ``robot.*`` is declared from
-:data:`~frogleg_ros.robot_description.PARAMETER_RANGES`.
+description decides it. A default given as a function is computed when the node declares it
+(the recorder's ``output`` is named for the time it starts). ``array_of=str`` makes a string
+array: the default is a tuple of strings, or None to declare the type with no value (as the
+replay's ``topics``: not set means every topic). ``robot.*`` is declared from
+:data:`~frogleg_ros.robot_description.PARAMETER_RANGES`; the recorder and replay have no robot
+description.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 import math
+import time
 from typing import Any
 
 from frogleg_ros.arm_state import SyncRules
@@ -35,8 +40,10 @@ from frogleg_ros.frames import BASE_FRAME
 from frogleg_ros.messages import MAX_POINTS
 from frogleg_ros.robot_description import PARAMETER_RANGES, RobotDescription
 
-__all__ = ['BASE_FRAME', 'BUSY_POLICIES', 'COMPENSATOR', 'DEFAULT_REALTIME_PRIORITY', 'MODES',
-           'PLANT', 'Param', 'SYNC_RULES', 'TABLES', 'TRAJECTORY_GENERATOR']
+__all__ = ['BASE_FRAME', 'BUSY_POLICIES', 'CLOCK_FREQUENCY', 'COMPENSATOR',
+           'DEFAULT_REALTIME_PRIORITY', 'FLUSH_PERIOD', 'MODES', 'PLANT', 'Param',
+           'RECORDED_TOPICS', 'RECORDER', 'REPLAY', 'SYNC_RULES', 'TABLES',
+           'TRAJECTORY_GENERATOR', 'bag_directory_name']
 
 #: trajectory_generator ``busy_policy``.
 BUSY_POLICIES = ('queue', 'refuse')
@@ -54,6 +61,8 @@ class Param:
     :ivar low, high: a numeric range (rclpy enforces it), or None.
     :ivar choices: the strings it may be, or None.
     :ivar read_only: fixed once the node runs.
+    :ivar array_of: ``str`` for a string array (default a tuple of strings, or None: the type
+        with no value), else None.
     """
 
     default: Any
@@ -62,15 +71,31 @@ class Param:
     high: float | str | None = None
     choices: tuple[str, ...] | None = None
     read_only: bool = False
+    array_of: type | None = None
 
-    def resolve(self, description: RobotDescription) -> Param:
-        """This parameter with the description's values for bounds named by attribute."""
+    def resolve(self, description: RobotDescription | None) -> Param:
+        """This parameter with its default computed (a function's value, or the
+        description's value of a default or bound named by attribute).
+
+        :param description: the node's robot description; None for a node without one.
+        :raises ValueError: if a bound or default names an attribute and there is no
+            description.
+        """
         def value(v):
-            return float(getattr(description, v)) if isinstance(v, str) else v
-        named = isinstance(self.default, str) and hasattr(description, self.default)
-        default = value(self.default) if named else self.default
+            if not isinstance(v, str):
+                return v
+            if description is None:
+                raise ValueError(f'{v!r} names a robot description attribute: declare this '
+                                 'table with the robot description')
+            return float(getattr(description, v))
+        default = self.default
+        if callable(default):
+            default = default()
+        elif (isinstance(default, str) and description is not None
+              and hasattr(description, default)):
+            default = value(default)
         return Param(default, self.description, value(self.low), value(self.high),
-                     self.choices, self.read_only)
+                     self.choices, self.read_only, self.array_of)
 
 
 TRAJECTORY_GENERATOR: dict[str, Param] = {
@@ -192,6 +217,52 @@ PLANT: dict[str, Param] = {
                         read_only=True),
 }
 
+#: recorder ``topics`` by default; relative names resolve under the node namespace.
+RECORDED_TOPICS = ('goal', 'reference', 'command', 'joint_states', 'blade_pose', 'blade_imu',
+                   '/diagnostics')
+#: recorder ``flush_period`` by default, s. A ``kill -9`` loses what was taken since the last
+#: flush plus what waits in the subscription queues: with 0.25 s the loss stays under 0.5 s
+#: at 4 topics x 1 kHz (benchmarks/bench_recorder_crash.py).
+FLUSH_PERIOD = 0.25
+#: replay ``clock``: ``/clock`` publishing frequency between messages, Hz (``ros2 bag play
+#: --clock`` default).
+CLOCK_FREQUENCY = 40.0
+
+
+def bag_directory_name() -> str:
+    """The recorder's default ``output``: ``bags/frogleg_<local date and time>`` (as
+    ``ros2 bag record`` names its ``rosbag2_YYYY_MM_DD-HH_MM_SS``), computed when declared."""
+    return time.strftime('bags/frogleg_%Y_%m_%d-%H_%M_%S')
+
+
+RECORDER: dict[str, Param] = {
+    'topics': Param(RECORDED_TOPICS, 'topics to record; relative names resolve under the node '
+                    'namespace, remaps apply', read_only=True, array_of=str),
+    'output': Param(bag_directory_name, 'bag directory to create (must not exist or be empty)',
+                    read_only=True),
+    'max_bag_duration': Param(0.0, 'split the bag into a new file after this many seconds of '
+                              'messages (as ros2 bag record --max-bag-duration); 0: no split',
+                              0.0, 1e9, read_only=True),
+    'max_bag_size': Param(0, 'split the bag into a new file when one reaches this many bytes '
+                          '(as ros2 bag record --max-bag-size); 0: no split', 0, 2**62,
+                          read_only=True),
+    'flush_period': Param(FLUSH_PERIOD, 'longest time between flushes to disk, s (what a crash '
+                          'can lose)', 0.001, 10.0, read_only=True),
+}
+
+REPLAY: dict[str, Param] = {
+    'bag': Param('', 'bag directory or .mcap file to play', read_only=True),
+    'rate': Param(1.0, 'playback speed factor (2.0 = twice as fast)', 0.001, 1000.0,
+                  read_only=True),
+    'topics': Param(None, 'topics to play (as recorded, e.g. /joint_states); empty for all',
+                    read_only=True, array_of=str),
+    'loop': Param(False, 'start over at the end of the bag', read_only=True),
+    'clock': Param(False, f'publish /clock from bag time ({CLOCK_FREQUENCY:g} Hz and before '
+                   'every message)', read_only=True),
+    'wait_for_subscribers': Param(False, 'hold playback until every topic has a subscriber',
+                                  read_only=True),
+}
+
 #: node name -> its table.
 TABLES = {'trajectory_generator': TRAJECTORY_GENERATOR, 'compensator': COMPENSATOR,
-          'plant': PLANT}
+          'plant': PLANT, 'recorder': RECORDER, 'replay': REPLAY}

@@ -53,7 +53,6 @@ import sys
 import time
 from typing import Any, Callable
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.callback_groups import CallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
@@ -61,20 +60,16 @@ from rclpy.node import Node
 from rclpy.subscription import Subscription
 
 from frogleg_ros.bag import BagError, BagWriter
+from frogleg_ros.parameters import FLUSH_PERIOD, RECORDED_TOPICS, RECORDER
 from frogleg_ros.ros.bag_qos import import_message_type, qos_profile_to_dict, subscription_qos
-from frogleg_ros.ros.node import run
+from frogleg_ros.ros.node import declare_table, run
 
 __all__ = ['DEFAULT_TOPICS', 'DRAIN_PERIOD', 'FLUSH_PERIOD', 'MAX_BATCH', 'Recorder', 'main']
 
 #: Topics recorded by default; relative names resolve under the node namespace.
-DEFAULT_TOPICS = ['goal', 'reference', 'command', 'joint_states', 'blade_pose', 'blade_imu',
-                  '/diagnostics']
+DEFAULT_TOPICS = list(RECORDED_TOPICS)
 #: How often to look for publishers of topics not subscribed yet, s.
 DISCOVERY_PERIOD = 0.2
-#: Default longest time between flushes, s. A ``kill -9`` loses what was taken since the last
-#: flush plus what waits in the subscription queues: with 0.25 s the loss stays under 0.5 s
-#: at 4 topics x 1 kHz (benchmarks/bench_recorder_crash.py).
-FLUSH_PERIOD = 0.25
 #: How often the subscription queues are taken, s: one executor wake-up per period whatever the
 #: message rate (a few hundred us of rclpy executor work each: about 2 % of a core at 50 Hz),
 #: and a message waits at most this long in its queue (log times are receipt times, so the
@@ -181,9 +176,10 @@ class _TopicTap:
 class Recorder(Node):
     """Record topics into a rosbag2 MCAP bag.
 
-    Parameters (read-only): ``topics`` (string array), ``output`` (bag directory),
-    ``flush_period`` (s), ``max_bag_duration`` (s) and ``max_bag_size`` (bytes) to split the
-    bag (0: never). Keyword arguments go to :class:`rclpy.node.Node`.
+    Parameters (read-only, :data:`frogleg_ros.parameters.RECORDER`): ``topics`` (string array),
+    ``output`` (bag directory), ``flush_period`` (s), ``max_bag_duration`` (s) and
+    ``max_bag_size`` (bytes) to split the bag (0: never). Keyword arguments go to
+    :class:`rclpy.node.Node`.
 
     :param node_name: the node name.
     :raises FileExistsError: if ``output`` is an existing non-empty directory.
@@ -202,33 +198,10 @@ class Recorder(Node):
             raise
 
     def _setup(self) -> None:
-        topics = self.declare_parameter(
-            'topics', DEFAULT_TOPICS, ParameterDescriptor(
-                description='topics to record; relative names resolve under the node '
-                            'namespace, remaps apply', read_only=True)).value
-        output = self.declare_parameter(
-            'output', time.strftime('bags/frogleg_%Y_%m_%d-%H_%M_%S'), ParameterDescriptor(
-                description='bag directory to create (must not exist or be empty)',
-                read_only=True)).value
-        max_duration = self.declare_parameter(
-            'max_bag_duration', 0.0, ParameterDescriptor(
-                description='split the bag into a new file after this many seconds of '
-                            'messages (as ros2 bag record --max-bag-duration); 0: no split',
-                read_only=True,
-                floating_point_range=[FloatingPointRange(
-                    from_value=0.0, to_value=1e9, step=0.0)])).value
-        max_size = self.declare_parameter(
-            'max_bag_size', 0, ParameterDescriptor(
-                description='split the bag into a new file when one reaches this many bytes '
-                            '(as ros2 bag record --max-bag-size); 0: no split',
-                read_only=True,
-                integer_range=[IntegerRange(from_value=0, to_value=2**62, step=1)])).value
-        self._flush_period = self.declare_parameter(
-            'flush_period', FLUSH_PERIOD, ParameterDescriptor(
-                description='longest time between flushes to disk, s (what a crash can lose)',
-                read_only=True,
-                floating_point_range=[FloatingPointRange(
-                    from_value=0.001, to_value=10.0, step=0.0)])).value
+        values = declare_table(self, RECORDER)
+        topics, output = values['topics'], values['output']
+        max_duration, max_size = values['max_bag_duration'], values['max_bag_size']
+        self._flush_period = values['flush_period']
         self._pending: dict[str, None] = {}
         for name in topics:
             try:

@@ -32,19 +32,18 @@ from __future__ import annotations
 
 from typing import Any
 
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from frogleg_ros.bag import BagError, BagReader
+from frogleg_ros.parameters import CLOCK_FREQUENCY, REPLAY
 from frogleg_ros.ros.bag_qos import import_message_type, MIN_PUBLISHER_DEPTH, publisher_qos
-from frogleg_ros.ros.node import run
+from frogleg_ros.ros.node import declare_table, run
 
 __all__ = ['Replay', 'main']
 
@@ -53,8 +52,6 @@ TICK_PERIOD = 0.001
 #: Most messages published in one tick, so a late executor catches up without starving others;
 #: a publisher's history holds a full burst (:data:`~frogleg_ros.ros.bag_qos.MIN_PUBLISHER_DEPTH`).
 MAX_BURST = MIN_PUBLISHER_DEPTH
-#: ``/clock`` publishing frequency between messages, Hz (``ros2 bag play --clock`` default).
-CLOCK_FREQUENCY = 40.0
 #: How long main() waits for reliable subscribers to acknowledge the last messages, s.
 ACK_TIMEOUT = 2.0
 
@@ -62,8 +59,9 @@ ACK_TIMEOUT = 2.0
 class Replay(Node):
     """Play a rosbag2 MCAP bag back onto its topics.
 
-    Parameters (read-only): ``bag`` (directory or ``.mcap``), ``rate`` (speed factor),
-    ``topics`` (only these; empty for all), ``loop``, ``clock`` (publish ``/clock``),
+    Parameters (read-only, :data:`frogleg_ros.parameters.REPLAY`): ``bag`` (directory or
+    ``.mcap``), ``rate`` (speed factor), ``topics`` (only these; empty for all), ``loop``,
+    ``clock`` (publish ``/clock``),
     ``wait_for_subscribers`` (start once every topic has a subscriber). Keyword arguments go to
     :class:`rclpy.node.Node`. :attr:`finished` completes with the number of published messages
     when the bag has been played (never with ``loop``).
@@ -83,24 +81,10 @@ class Replay(Node):
             raise
 
     def _setup(self) -> None:
-        bag = self.declare_parameter('bag', '', ParameterDescriptor(
-            description='bag directory or .mcap file to play', read_only=True)).value
-        self._rate = self.declare_parameter('rate', 1.0, ParameterDescriptor(
-            description='playback speed factor (2.0 = twice as fast)', read_only=True,
-            floating_point_range=[FloatingPointRange(
-                from_value=0.001, to_value=1000.0, step=0.0)])).value
-        wanted = self.declare_parameter('topics', Parameter.Type.STRING_ARRAY,
-                                        ParameterDescriptor(
-                                            description='topics to play (as recorded, e.g. '
-                                                        '/joint_states); empty for all',
-                                            read_only=True)).value or []
-        self._loop = self.declare_parameter('loop', False, ParameterDescriptor(
-            description='start over at the end of the bag', read_only=True)).value
-        clock = self.declare_parameter('clock', False, ParameterDescriptor(
-            description=f'publish /clock from bag time ({CLOCK_FREQUENCY:g} Hz and before '
-                        'every message)', read_only=True)).value
-        self._wait = self.declare_parameter('wait_for_subscribers', False, ParameterDescriptor(
-            description='hold playback until every topic has a subscriber', read_only=True)).value
+        values = declare_table(self, REPLAY)
+        bag, self._rate, wanted = values['bag'], values['rate'], values['topics'] or []
+        self._loop, clock = values['loop'], values['clock']
+        self._wait = values['wait_for_subscribers']
         if not bag:
             raise ValueError("parameter 'bag' is empty: pass -p bag:=<bag directory or .mcap>")
         self._reader = BagReader(bag)

@@ -29,6 +29,7 @@ import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 
 from frogleg_ros.parameters import Param
@@ -97,18 +98,23 @@ class ChoiceValidator:
         return SetParametersResult(successful=True)
 
 
-def declare_table(node: Node, table: Mapping[str, Param], description: RobotDescription,
-                  ) -> dict[str, Any]:
+def declare_table(node: Node, table: Mapping[str, Param],
+                  description: RobotDescription | None = None) -> dict[str, Any]:
     """Declare every parameter of a node's table (:mod:`frogleg_ros.parameters`), in order.
 
-    :param description: resolves bounds and defaults the table names by attribute.
-    :returns: name -> value.
+    :param description: resolves bounds and defaults the table names by attribute; None for a
+        node without a robot description (recorder, replay).
+    :returns: name -> value (a string array as a list; one declared with no value: None).
     :raises ParameterException: if a value is out of its range or choices.
     """
     values = {}
     for name, param in table.items():
         p = param.resolve(description)
-        values[name] = declare(node, name, p.default, p.description, low=p.low, high=p.high,
+        default = p.default
+        if p.array_of is str:
+            # a string array: the type alone when there is no default (the value is not set)
+            default = Parameter.Type.STRING_ARRAY if default is None else list(default)
+        values[name] = declare(node, name, default, p.description, low=p.low, high=p.high,
                                read_only=p.read_only, choices=p.choices)
     return values
 
