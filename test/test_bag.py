@@ -463,3 +463,48 @@ def test_qos_profiles_normalize_from_yaml_and_version_8_integers():
         qos_profile_dict(reliability='sometimes')
     with pytest.raises(ValueError, match='not a mapping'):
         normalize_qos_profiles(['keep_last'])
+
+
+@pytest.mark.parametrize('split', [{}, {'max_bag_duration_ns': 200_000_000}],
+                         ids=['one file', 'split by duration'])
+def test_write_batch_writes_what_write_does(tmp_path, payloads, split):
+    t0 = 1000 * 10**9
+    records = []
+    for i in range(N_MESSAGES):
+        records.append((JOINT_STATES, t0 + 10_000_000 * i, t0 + 10_000_000 * i - 1000, i + 1,
+                        payloads[JOINT_STATES][i]))
+        records.append((BLADE_POSE, t0 + 10_000_000 * i + 5_000_000, t0 + 10_000_000 * i, 0,
+                        payloads[BLADE_POSE][i]))
+    for name, write in (('one_by_one', lambda bag: [
+            bag.write(t, log, data, publish, seq) for t, log, publish, seq, data in records]),
+            ('batches', lambda bag: [bag.write_batch(records[k:k + 7])
+                                     for k in range(0, len(records), 7)])):
+        with BagWriter(tmp_path / name, **split) as bag:
+            bag.add_topic(JOINT_STATES, JS_TYPE)
+            bag.add_topic(BLADE_POSE, POSE_TYPE)
+            write(bag)
+        check_bag(tmp_path / name)
+    one, batched = (yaml.safe_load((tmp_path / n / 'metadata.yaml').read_text())
+                    for n in ('one_by_one', 'batches'))
+    for info in (one, batched):
+        for f in info['rosbag2_bagfile_information']['files']:
+            f['path'] = f['path'].split('_')[-1]   # the files are named for their directory
+        info['rosbag2_bagfile_information']['relative_file_paths'] = None
+    assert one == batched
+    assert len(one['rosbag2_bagfile_information']['files']) == (3 if split else 1)  # 0.5 s
+
+    def messages(name: str) -> list:
+        files = sorted((tmp_path / name).glob('*.mcap'))
+        return [(c.topic, m.log_time, m.publish_time, m.sequence, m.data) for f in files
+                for _, c, m in make_reader(f.open('rb')).iter_messages()]
+    assert messages('batches') == messages('one_by_one') == records
+
+
+def test_write_batch_refuses_an_unknown_topic_or_negative_time_and_writes_nothing(tmp_path):
+    with BagWriter(tmp_path / 'bag') as bag:
+        bag.add_topic(JOINT_STATES, JS_TYPE)
+        with pytest.raises(KeyError, match="'/nope'.*add_topic"):
+            bag.write_batch([(JOINT_STATES, 1, 1, 0, b'\0\1\0\0'), ('/nope', 2, 2, 0, b'')])
+        with pytest.raises(ValueError, match='negative'):
+            bag.write_batch([(JOINT_STATES, 1, 1, 0, b'\0\1\0\0'), (JOINT_STATES, -1, 0, 0, b'')])
+        assert bag.message_count == 0

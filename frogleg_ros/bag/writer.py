@@ -368,57 +368,58 @@ class BagWriter:
                 self._file_last_ns = int(log_time_ns)
             self._counts[topic] += 1
 
-    def write_batch(self, topic: str,
-                    records: Sequence[tuple[int, int, int, bytes | bytearray | memoryview]],
-                    ) -> None:
-        """Append several serialized messages of one topic (what a recorder took in one go).
+    def write_batch(
+            self, records: Sequence[tuple[str, int, int, int, bytes | bytearray | memoryview]],
+    ) -> None:
+        """Append several serialized messages (what a recorder took in one go), in order.
 
-        The same as calling :meth:`write` for each record, in order, with the lock, the checks
-        and the bookkeeping done once per batch rather than per message (a split still happens
-        at the message that crosses the limit).
+        The same as calling :meth:`write` for each record, with the lock and the checks done
+        once per batch rather than per message (a split still happens at the message that
+        crosses the limit). Pass them in log-time order, so that the file is in that order too.
 
-        :param topic: a topic declared with :meth:`add_topic`.
-        :param records: ``(log_time_ns, publish_time_ns, sequence, data)`` per message, log
-            times non-decreasing (see :meth:`write`).
-        :raises KeyError: if the topic was not added.
+        :param records: ``(topic, log_time_ns, publish_time_ns, sequence, data)`` per message;
+            see :meth:`write`.
+        :raises KeyError: if a topic was not added (nothing of the batch is written).
         :raises ValueError: on a negative log time (nothing of the batch is written).
         :raises BagError: if the bag is closed.
         """
         if not records:
             return
-        log_times = [r[0] for r in records]
+        log_times = [r[1] for r in records]
         first, last = min(log_times), max(log_times)
         if first < 0:
             raise ValueError(f'log time {first} ns is negative: pass ns since the epoch '
                              '(or since sim start)')
         with self._lock:
             self._check_open()
-            channel = self._channels.get(topic)
-            if channel is None:
-                raise KeyError(f'topic {topic!r} is not in bag {self._path}: call add_topic() '
-                               'first')
-            add = self._writer.add_message
+            unknown = {r[0] for r in records} - self._channels.keys()
+            if unknown:
+                raise KeyError(f'topics {sorted(unknown)} are not in bag {self._path}: call '
+                               'add_topic() first')
+            counts = self._counts
             if self._max_duration_ns or self._max_size:
-                for log_time, publish_time, sequence, data in records:
+                for topic, log_time, publish_time, sequence, data in records:
                     if self._should_split_locked(log_time):
                         self._finish_file_locked(last=False)
-                        channel = self._channels[topic]
-                        add = self._writer.add_message
-                    add(channel, log_time, data, publish_time, sequence & 0xFFFFFFFF)
+                    self._writer.add_message(self._channels[topic], log_time, data,
+                                             publish_time, sequence & 0xFFFFFFFF)
+                    counts[topic] += 1
                     self._file_count += 1
                     if self._file_first_ns is None or log_time < self._file_first_ns:
                         self._file_first_ns = log_time
                     if self._file_last_ns is None or log_time > self._file_last_ns:
                         self._file_last_ns = log_time
-            else:
-                for log_time, publish_time, sequence, data in records:
-                    add(channel, log_time, data, publish_time, sequence & 0xFFFFFFFF)
-                self._file_count += len(records)
-                if self._file_first_ns is None or first < self._file_first_ns:
-                    self._file_first_ns = first
-                if self._file_last_ns is None or last > self._file_last_ns:
-                    self._file_last_ns = last
-            self._counts[topic] += len(records)
+                return
+            add = self._writer.add_message
+            channels = self._channels
+            for topic, log_time, publish_time, sequence, data in records:
+                add(channels[topic], log_time, data, publish_time, sequence & 0xFFFFFFFF)
+                counts[topic] += 1
+            self._file_count += len(records)
+            if self._file_first_ns is None or first < self._file_first_ns:
+                self._file_first_ns = first
+            if self._file_last_ns is None or last > self._file_last_ns:
+                self._file_last_ns = last
 
     def flush(self) -> None:
         """Make everything written so far durable.

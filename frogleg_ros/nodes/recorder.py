@@ -26,8 +26,8 @@ is :class:`frogleg_ros.bag.BagWriter`; this node only feeds it.
 Throughput: the subscriptions are not in the executor's wait set (their callback group never
 lets an executor run them), so a message costs no executor wake-up. A timer takes every
 :data:`DRAIN_PERIOD` whatever each subscription's queue holds (up to :data:`MAX_BATCH` per topic),
-raw, and writes it as one batch (:meth:`frogleg_ros.bag.BagWriter.write_batch`): the executor
-work is per period, not per message. Queues hold at least
+raw, and writes it as one batch in log-time order (:meth:`frogleg_ros.bag.BagWriter.write_batch`):
+the executor work is per period, not per message. Queues hold at least
 :data:`~frogleg_ros.ros.bag_qos.MIN_SUBSCRIPTION_DEPTH` messages, so a stall of the Python
 thread (a chunk being compressed and fsynced, a busy CPU) is buffered rather than dropped. The
 node works with any executor (an executor that ignores callback groups, such as rclpy 7.1's
@@ -49,6 +49,7 @@ file being written needs ``ros2 run frogleg_ros recover`` after a crash.
 from __future__ import annotations
 
 import inspect
+from operator import itemgetter
 import sys
 import time
 from typing import Any, Callable
@@ -81,6 +82,9 @@ DRAIN_PERIOD = 0.02
 MAX_BATCH = 1000
 
 
+_log_time = itemgetter(1)
+
+
 class _NotByExecutor(CallbackGroup):
     """The callback group of the recorded subscriptions: an executor never waits on them or
     runs them (rclpy's executors leave out of their wait set what ``can_execute`` refuses); the
@@ -97,9 +101,10 @@ class _NotByExecutor(CallbackGroup):
 
 
 class _TopicTap:
-    """Takes one topic's queued messages, raw, and writes them to the bag as one batch.
+    """Takes one topic's queued messages, raw, as bag records.
 
-    :meth:`drain` is what the recorder's timer calls. The tap is also the subscription's
+    :meth:`take` is what the recorder's timer calls (it writes every topic's take as one batch
+    in log-time order); :meth:`drain` takes and writes. The tap is also the subscription's
     callback, for executors that ignore callback groups: rclpy chooses how to call a callback
     from its signature, and with two parameters passes the message info too; its own executors
     then call ``tap(data, info)``, rclpy 7.1's ``EventsExecutor`` calls ``tap((data, info))``.
@@ -127,19 +132,30 @@ class _TopicTap:
 
     def __call__(self, *args: Any) -> None:
         data, info = args if len(args) == 2 else args[0]
-        self._write([(data, info)], self._clock_offset())
-        self.drain(self._clock_offset())
+        offset = self._clock_offset()
+        self._bag.write_batch(self._records([(data, info)], offset) + self.take(offset))
 
     def drain(self, offset_ns: int) -> int:
         """Take up to :data:`MAX_BATCH` queued messages and write them.
 
+        :param offset_ns: see :meth:`take`.
+        :returns: how many messages were written.
+        """
+        records = self.take(offset_ns)
+        self._bag.write_batch(records)
+        return len(records)
+
+    def take(self, offset_ns: int) -> list[tuple[str, int, int, int, bytes]]:
+        """Take up to :data:`MAX_BATCH` queued messages.
+
         :param offset_ns: node clock minus system clock, ns (0 unless simulated time is
             active): the receipt stamps are system time.
-        :returns: how many messages were written.
+        :returns: ``(topic, log_time_ns, publish_time_ns, sequence, data)`` per message, as
+            :meth:`frogleg_ros.bag.BagWriter.write_batch` takes them, in log-time order.
         """
         subscription = self.subscription
         if subscription is None or self._bag.closed:
-            return 0
+            return []
         handle = subscription.handle
         msg_type = self._msg_type
         taken = []
@@ -151,26 +167,27 @@ class _TopicTap:
                 if message is None:
                     break
                 append(message)
-        return self._write(taken, offset_ns)
+        return self._records(taken, offset_ns)
 
-    def _write(self, taken: list[tuple[bytes, dict[str, int]]], offset_ns: int) -> int:
-        """Write ``(data, info)`` pairs as rclpy's raw take returns them."""
-        if not taken or self._bag.closed:
-            return 0
-        records = [(info['received_timestamp'] + offset_ns, info['source_timestamp'],
+    def _records(self, taken: list[tuple[bytes, dict[str, int]]],
+                 offset_ns: int) -> list[tuple[str, int, int, int, bytes]]:
+        """Bag records of ``(data, info)`` pairs as rclpy's raw take returns them."""
+        if not taken:
+            return []
+        topic = self._topic
+        records = [(topic, info['received_timestamp'] + offset_ns, info['source_timestamp'],
                     info['publication_sequence_number'] or 0, data) for data, info in taken]
         floor = self._last_ns
-        if offset_ns or records[0][0] < floor:
+        if offset_ns or records[0][1] < floor:
             # simulated time: receipt age taken off a clock that may run slower, pause or
             # start after the message; keep the topic's log times non-decreasing and >= 0
             clamped = []
-            for log_ns, publish_ns, sequence, data in records:
+            for _, log_ns, publish_ns, sequence, data in records:
                 floor = max(floor, log_ns)
-                clamped.append((floor, publish_ns, sequence, data))
+                clamped.append((topic, floor, publish_ns, sequence, data))
             records = clamped
-        self._last_ns = records[-1][0]
-        self._bag.write_batch(self._topic, records)
-        return len(records)
+        self._last_ns = records[-1][1]
+        return records
 
 
 class Recorder(Node):
@@ -303,8 +320,12 @@ class Recorder(Node):
         if not self._taps or self._bag.closed:
             return
         offset = self._clock_offset()
+        records = []
         for tap in self._taps:
-            tap.drain(offset)
+            records += tap.take(offset)
+        # one batch in log-time order across the topics (each topic's part is sorted already)
+        records.sort(key=_log_time)
+        self._bag.write_batch(records)
 
     def _flush(self) -> None:
         if self._bag.closed:
