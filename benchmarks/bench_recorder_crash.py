@@ -24,12 +24,13 @@ the recorder gets SIGKILL; the publisher goes on to the end. The bag is then rea
 would after a crash, salvaged (:class:`frogleg_ros.bag.BagReader` with ``recover=True``, the
 same salvage as ``ros2 run frogleg_ros recover``), and per topic printed: messages published
 before the kill, recovered, lost among those, and the lost time (the kill time minus the
-stamp of the last message recovered), split into how long that message had waited in the
-recorder's queue (the recorder is behind: CPU) and how long from when the recorder took it to
-the kill (not flushed yet: what ``flush_period`` bounds). Also the recorder's CPU use (of one
-core) from the start of publishing to the kill and the load average. Nothing is asserted; the
-machine's other load shows in the figures (a recorder starved of CPU falls behind, and what is
-queued is lost with it).
+stamp of the last message recovered), split into how long that message took from its publisher
+to the recorder's middleware (its log time is its receipt time) and how long from its receipt
+to the kill (waiting in the recorder's queue, at most a drain period unless the recorder is
+behind, then taken but not flushed yet: what ``flush_period`` bounds). Also the recorder's CPU
+use (of one core) from the start of publishing to the kill and the load average. Nothing is
+asserted; the machine's other load shows in the figures (a recorder starved of CPU falls
+behind, and what is queued is lost with it).
 """
 
 from __future__ import annotations
@@ -112,8 +113,8 @@ def run(rate: float, duration: float, kill_at: float, flush_period: float,
     for topic, indices in found.items():
         before = {i for i in indices if i < published_by_kill}
         last = max(before) if before else -1
-        # the loss is the last recovered message's wait in the queue (the recorder took it
-        # late: CPU) plus the time from when it took it to the kill (not flushed yet)
+        # the loss is the last recovered message's way to the recorder (publish to receipt,
+        # its log time) plus the time from its receipt to the kill (queued, then not flushed)
         log_ns = taken[topic].get(last, killed_wall_ns)
         published_ns = begin_wall_ns + int(last * 1e9 / rate)
         per_topic[topic] = {
@@ -122,7 +123,7 @@ def run(rate: float, duration: float, kill_at: float, flush_period: float,
             'lost': published_by_kill - len(before),
             'lost_s': (published_by_kill - 1 - last) / rate,
             'unflushed_s': (killed_wall_ns - log_ns) * 1e-9,
-            'queue_lag_s': (log_ns - published_ns) * 1e-9,
+            'delivery_s': (log_ns - published_ns) * 1e-9,
         }
     return {'kill_at_s': killed - begin, 'recorder_cpu': cpu, 'topics': per_topic,
             'files': [p.name for p in reader.files],
@@ -164,8 +165,8 @@ def main(argv: list[str] | None = None) -> None:
                 for topic, t in result['topics'].items():
                     print(f'    {topic:<16} published {t["published_before_kill"]:>6}  '
                           f'recovered {t["recovered"]:>6}  lost {t["lost"]:>5} '
-                          f'({t["lost_s"]:.3f} s = {t["queue_lag_s"]:.3f} s queued + '
-                          f'{t["unflushed_s"]:.3f} s taken, not flushed)')
+                          f'({t["lost_s"]:.3f} s = {t["delivery_s"]:.3f} s to receipt + '
+                          f'{t["unflushed_s"]:.3f} s received, not on disk)')
             print(f'flush_period {flush_period:g} s: worst loss {worst:.3f} s over '
                   f'{args.runs} runs')
 
