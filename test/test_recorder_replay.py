@@ -32,6 +32,7 @@ from typing import Callable, Iterator
 
 from bag_checks import check_bag, plain
 from geometry_msgs.msg import PoseStamped
+from mcap.reader import make_reader
 from mcap.records import Message
 from mcap.stream_reader import StreamReader
 import pytest
@@ -481,19 +482,30 @@ def test_recorder_takes_a_burst_in_order_with_each_message_s_receipt_time(tmp_pa
     with ros_graph() as (context, executor):
         talker = Talker(context=context)
         recorder = Recorder(context=context, parameter_overrides=[
-            Parameter('topics', value=['joint_states']),
+            Parameter('topics', value=['joint_states', 'blade_pose']),
             Parameter('output', value=str(tmp_path / 'burst'))])
         executor.add_node(talker)
         executor.add_node(recorder)
         spin_until(executor, lambda: talker.joint_states.get_subscription_count() == 1
+                   and talker.blade_pose.get_subscription_count() == 1
                    and not recorder.pending_topics, 'the recorder to subscribe')
         # far more than the publisher's depth of 100, all queued before the recorder runs
         for i in range(n):
             talker.joint_states.publish(make_joint_state(i))
-        spin_until(executor, lambda: recorder.counts['/joint_states'] == n,
+            if i < 300:
+                talker.blade_pose.publish(make_pose(i))
+        spin_until(executor, lambda: recorder.counts == {'/joint_states': n, '/blade_pose': 300},
                    'the burst to be recorded')
     records = mcap_messages(tmp_path / 'burst')
-    assert [r.sequence for r in records] == list(range(1, n + 1))
+    channels = {}
+    with (tmp_path / 'burst' / 'burst_0.mcap').open('rb') as stream:
+        for _, channel, message in make_reader(stream).iter_messages(log_time_order=False):
+            channels[channel.id] = channel.topic
+    by_topic = {topic: [r for r in records if channels[r.channel_id] == topic]
+                for topic in ('/joint_states', '/blade_pose')}
+    assert [r.sequence for r in by_topic['/joint_states']] == list(range(1, n + 1))
+    assert [r.sequence for r in by_topic['/blade_pose']] == list(range(1, 301))
+    # the file is in log-time order across the topics, as rosbag2 writes it
     log_times = [r.log_time for r in records]
     assert log_times == sorted(log_times)
     # receipt times, one per message, not one per drain (a drain takes at most MAX_BATCH)

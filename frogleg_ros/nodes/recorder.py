@@ -26,8 +26,9 @@ is :class:`frogleg_ros.bag.BagWriter`; this node only feeds it.
 Throughput: the subscriptions are not in the executor's wait set (their callback group never
 lets an executor run them), so a message costs no executor wake-up. A timer takes every
 :data:`DRAIN_PERIOD` whatever each subscription's queue holds (up to :data:`MAX_BATCH` per topic),
-raw, and writes it as one batch in log-time order (:meth:`frogleg_ros.bag.BagWriter.write_batch`):
-the executor work is per period, not per message. Queues hold at least
+raw, and writes it as one batch in log-time order (:meth:`frogleg_ros.bag.BagWriter.write_batch`;
+what was received while the topics were being taken waits for the next drain): the executor
+work is per period, not per message. Queues hold at least
 :data:`~frogleg_ros.ros.bag_qos.MIN_SUBSCRIPTION_DEPTH` messages, so a stall of the Python
 thread (a chunk being compressed and fsynced, a busy CPU) is buffered rather than dropped. The
 node works with any executor (an executor that ignores callback groups, such as rclpy 7.1's
@@ -48,6 +49,7 @@ file being written needs ``ros2 run frogleg_ros recover`` after a crash.
 
 from __future__ import annotations
 
+import bisect
 import inspect
 from operator import itemgetter
 import sys
@@ -73,8 +75,8 @@ DEFAULT_TOPICS = list(RECORDED_TOPICS)
 DISCOVERY_PERIOD = 0.2
 #: How often the subscription queues are taken, s: one executor wake-up per period whatever the
 #: message rate (a few hundred us of rclpy executor work each: about 2 % of a core at 50 Hz),
-#: and a message waits at most this long in its queue (log times are receipt times, so the
-#: period does not show in the bag).
+#: and a message waits about one to two periods before it is written (log times are receipt
+#: times, so the period does not show in the bag).
 DRAIN_PERIOD = 0.02
 #: Most messages one drain takes from one topic's queue, so that under overload the flush timer
 #: still gets its turn (about 7 ms of work per topic; 50,000 messages/s per topic at
@@ -233,6 +235,8 @@ class Recorder(Node):
         self._flushed_count = 0   # messages written when the bag was last flushed
         self._subscribed: list[str] = []
         self._taps: list[_TopicTap] = []
+        #: records taken but received after the last drain began, written by the next one
+        self._held: list[tuple[str, int, int, int, bytes]] = []
         self._not_by_executor = _NotByExecutor()
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._discovery_timer = self.create_timer(DISCOVERY_PERIOD, self._discover,
@@ -320,12 +324,18 @@ class Recorder(Node):
         if not self._taps or self._bag.closed:
             return
         offset = self._clock_offset()
-        records = []
+        # the topics are taken one after the other: a message received after this instant may
+        # be taken from one topic and not yet from another, so it waits for the next drain
+        # (everything received before it is in its queue already); the file stays in log-time
+        # order across topics
+        cutoff = time.time_ns() + offset
+        records = self._held
         for tap in self._taps:
             records += tap.take(offset)
-        # one batch in log-time order across the topics (each topic's part is sorted already)
-        records.sort(key=_log_time)
-        self._bag.write_batch(records)
+        records.sort(key=_log_time)   # sorted runs: the held ones and each topic's
+        due = bisect.bisect_right(records, cutoff, key=_log_time)
+        self._held = records[due:]
+        self._bag.write_batch(records[:due])
 
     def _flush(self) -> None:
         if self._bag.closed:
@@ -341,6 +351,8 @@ class Recorder(Node):
             return
         if self.context.ok():
             self._drain()   # what arrived since the last drain (not after a signal: no context)
+        self._bag.write_batch(self._held)
+        self._held = []
         self._bag.close()
         message = f'closed {self._bag.path}: {self._bag.message_count} messages {self._bag.counts}'
         if self.context.ok():
