@@ -327,13 +327,14 @@ class Recorder(Node):
         # the topics are taken one after the other: a message received after this instant may
         # be taken from one topic and not yet from another, so it waits for the next drain
         # (everything received before it is in its queue already); the file stays in log-time
-        # order across topics
-        cutoff = time.time_ns() + offset
+        # order across topics. Not under simulated time: a paused clock would hold everything
+        cutoff = time.time_ns()
         records = self._held
         for tap in self._taps:
             records += tap.take(offset)
         records.sort(key=_log_time)   # sorted runs: the held ones and each topic's
-        due = bisect.bisect_right(records, cutoff, key=_log_time)
+        due = (bisect.bisect_right(records, cutoff, key=_log_time) if not offset
+               else len(records))
         self._held = records[due:]
         self._bag.write_batch(records[:due])
 
