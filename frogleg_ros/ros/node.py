@@ -220,12 +220,14 @@ def run(factory: Callable[[], Node], args: list[str] | None = None,
         pass
     except errors as exc:
         failure = f'{label}: {exc}'
-    except RuntimeError:
+    except (RuntimeError, AttributeError):
         if rclpy.ok():
             raise
         # The signal handler shut the context down while the executor was past its ok() check
         # (building its wait set, taking a message): rclpy raises RCLError or RuntimeError
-        # there instead of ExternalShutdownException. That is the shutdown asked for.
+        # there instead of ExternalShutdownException, or, when a callback was running,
+        # AttributeError from its handler waking the guard condition that shutdown set to None
+        # (rclpy 7.1 executors.py `gc.trigger()`). That is the shutdown asked for.
     finally:
         if node is not None:
             node.destroy_node()
