@@ -46,11 +46,26 @@ def _cell(text: str) -> str:
     return text.replace('|', '\\|')
 
 
+def _shown(default, kind: str) -> str:
+    """A default as the doc shows it."""
+    if callable(default):   # computed when the node declares it: its documented form
+        return getattr(default, 'shown', f'{default.__name__}()')
+    if default is None:
+        return 'not set'
+    if kind == 'string[]':
+        return '[' + ', '.join(default) + ']'
+    if kind == 'bool':
+        return 'true' if default else 'false'
+    return "''" if default == '' else _number(default)
+
+
 def _row(name: str, param: Param) -> str:
     default = param.default
-    kind = _TYPES[type(default)]
-    shown = {True: 'true', False: 'false'}.get(default, default) if kind == 'bool' else default
-    shown = f"'{shown}'" if kind == 'string' and shown == '' else _number(shown)
+    if param.array_of is str:
+        kind = 'string[]'
+    else:
+        kind = 'string' if callable(default) else _TYPES[type(default)]
+    shown = _shown(default, kind)
     if param.choices:
         allowed = ' \\| '.join(param.choices)
     elif param.low is not None or param.high is not None:
@@ -68,7 +83,8 @@ def markdown_table(node_name: str, description: RobotDescription | None = None) 
     :raises KeyError: if the node has no table.
     """
     description = description or RobotDescription()
-    rows = [_row(name, param.resolve(description))
+    # a computed default is shown in its documented form, not computed
+    rows = [_row(name, param if callable(param.default) else param.resolve(description))
             for name, param in TABLES[node_name].items()]
     head = ('| parameter | type | default | allowed | set | meaning |\n'
             '| --- | --- | --- | --- | --- | --- |\n')
