@@ -39,7 +39,7 @@ from frogleg_ros.messages import (COMMAND_JOINTS, REFERENCE_JOINTS, trajectory_t
 from frogleg_ros.model import FrogLegModel
 
 __all__ = ['MAX_MISSING_SWEEP_FRACTION', 'RecordedMove', 'Recording', 'cut_moves',
-           'read_recording', 'stamps_ns',
+           'missing_samples', 'read_recording', 'stamps_ns',
            'sweeps_from_recording']
 
 
@@ -133,6 +133,22 @@ def stamps_ns(rec: Recording, what: str) -> np.ndarray:
     seconds = {'pose': rec.pose_t, 'imu': rec.imu_t,
                'reference': np.array([ref.start for ref in rec.references])}[what]
     return np.round(np.asarray(seconds, dtype=float) * 1e9).astype(np.int64)
+
+
+def missing_samples(rec: Recording, what: str = 'pose') -> int:
+    """How many samples of a 1-sample-per-period stream are missing between its first and last
+    recorded stamp (a recorder or a plant that fell behind lost them; 0 for a complete
+    record). The period is the most common spacing of the stamps.
+
+    :param what: ``'pose'`` or ``'imu'`` (:func:`stamps_ns`).
+    """
+    ns = np.unique(stamps_ns(rec, what))
+    if ns.size < 3:
+        return 0
+    steps = np.diff(ns)
+    values, counts = np.unique(steps, return_counts=True)
+    period = int(values[np.argmax(counts)])
+    return int(np.sum(steps // period - 1))
 
 
 def _stamp(status: dict, key: str) -> int | None:

@@ -322,9 +322,10 @@ def test_realtime_mode_stamps_are_the_ros_clock_and_every_sample_is_published():
                                atol=1e-9)
 
 
-def test_fast_mode_publishes_clock_for_every_sample_idle_and_busy():
+def test_fast_mode_publishes_clock_once_per_batch_idle_and_busy():
     """The pace itself (real time when idle, real_time_factor while busy) is the pacer's
-    (test_pacing.py, on a fake clock) and bench_plant's; here: /clock for every sample."""
+    (test_pacing.py, on a fake clock) and bench_plant's; here: /clock once per batch, at its
+    last sample, so busy batches of several samples publish fewer clocks than samples."""
     t, p, v, a = motor_move(0.22, 0.40)
     with ros_graph() as (context, executor):
         plant = make_plant(context, 'fast', real_time_factor=0.0)
@@ -341,8 +342,13 @@ def test_fast_mode_publishes_clock_for_every_sample_idle_and_busy():
         speed = plant.speed_summary()
         # the pacer counted the samples it ran busy and idle (simulated time, in periods)
         assert speed['busy_sim'] >= t[-1] - 1e-9 and speed['idle_sim'] >= idle_samples * DT
-        assert plant.published['clock'] == plant.samples == plant.published['joint_states']
+        assert plant.samples == plant.published['joint_states']
+        # as fast as it can while busy: batches of up to FAST_BATCH samples, one clock each
+        busy_samples = round(speed['busy_sim'] / DT)
+        assert plant.published['clock'] <= plant.samples - busy_samples + busy_samples // 2
+        assert all(c % DT_NS == 0 for c in listener.clock)   # each a sample's time
         assert np.all(np.diff(listener.clock) > 0)   # (the listener may miss some)
+        assert listener.clock[-1] <= plant.stamp_ns
 
 
 def test_command_stamped_in_the_past_starts_on_arrival_with_a_warning():

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Any
+from typing import Any, Callable, Sequence
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
@@ -42,6 +42,7 @@ from frogleg_ros.feedforward import blade_coordinates, motor_angles
 from frogleg_ros.messages import arrays_to_trajectory, COMMAND_JOINTS
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.ros.node import Diagnostics
+from frogleg_ros.sweep_timeline import Segment
 from frogleg_ros.trajectory import plan_move, RADIAL_LIMITS, sample
 
 __all__ = ['IdentifyClient']
@@ -52,6 +53,9 @@ STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 #: Most queued messages one callback takes after the one it was called with: an executor
 #: wake-up per 1 kHz sample costs more than the sample's work (see nodes/recorder.py).
 MAX_BATCH = 500
+#: Commands of a timeline sent ahead of the plant's reports: fewer than the depth (10) of the
+#: plant's command subscription, so none is overwritten there before it is taken.
+COMMANDS_AHEAD = 4
 
 
 class IdentifyClient(Node):
@@ -157,19 +161,22 @@ class IdentifyClient(Node):
         # long enough to build, send and parse a sweep of ~10^4 points before it starts
         return self._last_ns + int(math.ceil(lead / self.dt)) * self.dt_ns
 
-    def _play(self, motor: np.ndarray, start_ns: int) -> int:
+    def _play(self, motor: np.ndarray, start_ns: int, wall: float = 3.0) -> int:
         """Publish; returns when the robot executes it (the plant reports a late command's
-        shifted start; a driver that does not report: as stamped)."""
+        shifted start; a driver that does not report within ``wall`` s: as stamped)."""
+        self._publish(motor, start_ns)
+        try:
+            self._spin_until(lambda: start_ns in self._executed, 'the plant\'s report', wall)
+            return self._executed[start_ns]
+        except TimeoutError:
+            return start_ns
+
+    def _publish(self, motor: np.ndarray, start_ns: int) -> None:
         t = np.arange(motor.shape[0]) * self.dt
         msg = arrays_to_trajectory(0.0, COMMAND_JOINTS, t, motor)
         # the stamp in integer ns: through float seconds it would be ~100 ns off at 1.8e9 s
         msg.header.stamp = Time(sec=start_ns // 1_000_000_000, nanosec=start_ns % 1_000_000_000)
         self._cmd.publish(msg)
-        try:
-            self._spin_until(lambda: start_ns in self._executed, 'the plant\'s report', 3.0)
-            return self._executed[start_ns]
-        except TimeoutError:
-            return start_ns
 
     def _wait_past(self, end_ns: int, wall: float) -> None:
         self._spin_until(lambda: self._last_ns is not None and self._last_ns >= end_ns,
@@ -185,6 +192,101 @@ class IdentifyClient(Node):
         start = self._play(motor, self._start_ns())
         self._wait_past(start + (motor.shape[0] - 1) * self.dt_ns,
                         self.timeout + traj.t[-1] * 20)
+
+    def play_timeline(self, segments: Sequence[Segment], lead: float = 1.0,
+                      progress: Callable[[int, int, float], None] | None = None,
+                      on_sweep: Callable[[Segment, np.ndarray], None] | None = None
+                      ) -> list[np.ndarray]:
+        """Play a :func:`frogleg_ros.sweep_timeline.timeline` back to back; returns each
+        sweep's radial acceleration per sample.
+
+        The first command starts ``lead`` after the last sample seen; the others follow it
+        back to back, each stamped one control period after the previous one's last point
+        (from the start the plant reports for the first: later than stamped if it came late),
+        at most :data:`COMMANDS_AHEAD` of them not yet reported by the plant, so the plant
+        has the next ones queued and never idles (in fast mode it runs at
+        ``real_time_factor`` throughout). Each sweep is
+        announced on /diagnostics (``kind: sweep``, ``r``, ``start``: its command's stamp,
+        ``samples``) before and after, as :meth:`sweep` does, so a report finds it in a bag.
+
+        :param progress: called as progress(i, n, r) when the plant is to start sweep i.
+        :param on_sweep: called with each sweep's segment and response once it has all
+            arrived, while the next segments run.
+        :raises TimeoutError: if the plant stops reporting or publishing.
+        :raises RuntimeError: if blade_imu samples of a sweep did not arrive, or the plant
+            executed a command later than stamped (after the first).
+        """
+        self.wait_for_robot()
+        n_sweeps = sum(1 for s in segments if s.kind == 'sweep')
+        self._samples = {}
+        stamp = self._start_ns(lead)
+        total = sum(s.motor.shape[0] for s in segments)
+        self._window = (stamp, stamp + total * self.dt_ns + int(30e9))
+        starts: list[int] = []      # when the plant executes each segment [ns]
+        stamps: list[int] = []      # each segment's command stamp [ns]
+        out: list[np.ndarray] = []
+
+        def finish(i: int) -> None:
+            # segment i has run (the plant is past its last point)
+            seg = segments[i]
+            n = seg.motor.shape[0]
+            self._wait_past(starts[i] + (n - 1) * self.dt_ns, self.timeout + n * self.dt * 20)
+            executed = self._executed.get(stamps[i], stamps[i])
+            if executed != starts[i]:
+                raise RuntimeError(f'identify: the plant executed the command stamped '
+                                   f'{format_stamp(stamps[i])} s at {format_stamp(executed)} s: '
+                                   'it arrived late and the timeline is broken (a loaded '
+                                   'machine? lower the plant\'s real_time_factor)')
+            if seg.kind != 'sweep':
+                return
+            y = self._collect(seg, starts[i])
+            # announced again: a recorder whose subscription had not yet matched this node's
+            # /diagnostics writer (discovery is slow on a busy machine) lost the first one
+            # (the same values)
+            self._diag.ok('identification sweep done', kind='sweep', r=f'{seg.r:.6f}',
+                          start=format_stamp(stamps[i]), samples=n)
+            out.append(y)
+            if on_sweep:
+                on_sweep(seg, y)
+
+        for i, seg in enumerate(segments):
+            if seg.kind == 'sweep':
+                self._diag.ok('identification sweep', kind='sweep', r=f'{seg.r:.6f}',
+                              start=format_stamp(stamp), samples=seg.motor.shape[0])
+            stamps.append(stamp)
+            if i == 0:
+                # the first may come late (shifted): the others follow the start it gets
+                starts.append(self._play(seg.motor, stamp, wall=self.timeout))
+            else:
+                # at most COMMANDS_AHEAD waiting in the plant's subscription (depth 10)
+                self._spin_until(lambda: sum(s not in self._executed for s in stamps[:-1])
+                                 < COMMANDS_AHEAD, 'the plant\'s reports', self.timeout)
+                self._publish(seg.motor, stamp)
+                starts.append(stamp)
+            stamp = starts[-1] + seg.motor.shape[0] * self.dt_ns
+        done = 0
+        for i, seg in enumerate(segments):
+            if seg.kind == 'sweep' and progress:
+                progress(done, n_sweeps, seg.r)
+            finish(i)
+            done += seg.kind == 'sweep'
+        self._window = None
+        self._samples = {}
+        return out
+
+    def _collect(self, seg: Segment, start_ns: int) -> np.ndarray:
+        """A sweep's blade_imu samples, from the ones kept since the timeline started."""
+        n = seg.motor.shape[0]
+        stamps = start_ns + self.dt_ns * np.arange(n)
+        self._spin_until(lambda: all(int(s) in self._samples for s in stamps[-3:]),
+                         'blade_imu samples', self.timeout)
+        missing = [s for s in stamps if int(s) not in self._samples]
+        if missing:
+            raise RuntimeError(f'identify: {len(missing)} of the sweep\'s {n} blade_imu '
+                               f'samples at r = {seg.r:g} m did not arrive; the response '
+                               'cannot be estimated')
+        y = np.array([self._samples.pop(int(s)) for s in stamps])
+        return y
 
     def sweep(self, r: float, dphi: np.ndarray) -> tuple[np.ndarray, float]:
         """Play delta q_r,d = dphi about pose r; returns the radial acceleration per sample.

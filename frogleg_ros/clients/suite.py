@@ -16,8 +16,12 @@
 
 Used by ``run_suite``: for each controller it sets the running compensator's ``controller``
 and ``lti_pose`` parameters (through its parameter service, validated there), then sends the
-goals one after another, each once the previous reference's settle tail has run out (plus a
-pause), so that every move starts with the arm at rest.
+goals one after another so that the robot never idles and every move still starts at rest:
+each goal is sent :data:`AHEAD` before the previous reference reaches its goal (simulated
+time), and the trajectory generator, run with ``start_delay`` = :data:`START_DELAY`, queues
+it to start :data:`REST` after that instant. The compensator has the next command out while
+the previous one runs, so in fast mode the plant runs at ``real_time_factor`` throughout.
+Before switching controllers it waits until the plant accepted every command sent so far.
 """
 
 from __future__ import annotations
@@ -33,14 +37,24 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
-from rclpy.qos import QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
+from frogleg_ros.diagnostics import COMMAND_STAMP, parse_stamp, stamp_ns, START
 from frogleg_ros.feedforward import ControllerSpec
-from frogleg_ros.messages import REFERENCE_JOINTS, to_seconds, trajectory_to_arrays
+from frogleg_ros.messages import REFERENCE_JOINTS, trajectory_to_arrays
 
-__all__ = ['SuiteClient', 'run_goals']
+__all__ = ['AHEAD', 'REST', 'START_DELAY', 'SuiteClient', 'run_goals']
+
+#: From a reference reaching its goal to the next move's start [s] (the previous run's 0.5 s
+#: settle tail, 1 s pause and 0.2 s start delay): the residual vibration decays by
+#: exp(-zeta omega t) with zeta omega >= 7.6 /s over the workspace, to < 1e-5 of itself, so
+#: Table 2's cells do not depend on the previous move.
+REST = 1.7
+#: A goal is sent this long before the previous reference reaches its goal [s, simulated]:
+#: the time the generator, the compensator and the plant have for it while the arm moves.
+AHEAD = 0.8
+#: The trajectory generator's ``start_delay`` for this protocol [s]: REST + AHEAD.
+START_DELAY = REST + AHEAD
 
 
 class SuiteClient(Node):
@@ -51,12 +65,14 @@ class SuiteClient(Node):
         self.goal_pub = self.create_publisher(PoseStamped, 'goal', 10)
         self.create_subscription(JointTrajectory, 'reference', self._on_ref, 10)
         self.create_subscription(JointTrajectory, 'command', self._on_cmd, 10)
-        self.create_subscription(JointState, 'joint_states', self._on_js,
-                                 QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 100)
-        self.refs: list[tuple[float, float, float]] = []   # (start, end, goal r)
+        #: (start, motion end, end, goal r) of each reference [s, ROS time]
+        self.refs: list[tuple[float, float, float, float]] = []
+        #: header stamps of the references [ns], which their commands carry
+        self.ref_stamps: list[int] = []
         self.commands = 0
-        self.now = None
+        #: stamps [ns] of the commands the plant accepted
+        self.accepted: set[int] = set()
         self.errors: list[str] = []
         self.params = AsyncParameterClient(self, 'compensator')
         self.executor_ = SingleThreadedExecutor(context=self.context)
@@ -64,18 +80,29 @@ class SuiteClient(Node):
 
     def _on_ref(self, msg: JointTrajectory) -> None:
         arr = trajectory_to_arrays(msg, REFERENCE_JOINTS)
-        self.refs.append((arr.start, arr.start + arr.t[-1], float(arr.p[-1, 0])))
+        self.refs.append((arr.start, arr.start + arr.t[-2], arr.start + arr.t[-1],
+                          float(arr.p[-1, 0])))
+        self.ref_stamps.append(stamp_ns(msg.header.stamp))
 
     def _on_cmd(self, msg: JointTrajectory) -> None:
         self.commands += 1
 
-    def _on_js(self, msg: JointState) -> None:
-        self.now = to_seconds(msg.header.stamp)
+    @property
+    def now(self) -> float:
+        """The node's clock (simulated time from the plant's /clock) [s]."""
+        return self.get_clock().now().nanoseconds * 1e-9
 
     def _on_diag(self, msg: DiagnosticArray) -> None:
         for st in msg.status:
             if st.level == DiagnosticStatus.ERROR:
                 self.errors.append(f'{st.name}: {st.message}')
+                continue
+            values = {kv.key: kv.value for kv in st.values}
+            if COMMAND_STAMP in values and START in values:
+                try:
+                    self.accepted.add(parse_stamp(values[COMMAND_STAMP]))
+                except ValueError:
+                    continue
 
     def spin_until(self, cond: Callable[[], bool], what: str, timeout: float) -> None:
         """Spin until cond() (wall-clock timeout)."""
@@ -100,9 +127,13 @@ class SuiteClient(Node):
             if not res.successful:
                 raise RuntimeError(f'compensator refused {spec.key}: {res.reason}')
 
-    def send_goal(self, r: float, pause: float, timeout: float = 120.0) -> None:
-        """Send one goal and wait until its reference (and settle tail, + pause) is over."""
+    def send_goal(self, r: float, timeout: float = 120.0) -> None:
+        """Send one goal :data:`AHEAD` before the previous reference reaches its goal (at
+        once if there is none) and wait for its reference."""
         n_refs = len(self.refs)
+        if self.refs:
+            due = self.refs[-1][1] - AHEAD
+            self.spin_until(lambda: self.now >= due, f'simulated time {due:.3f} s', timeout)
         msg = PoseStamped()
         msg.header.frame_id = 'frogleg_base'
         msg.header.stamp = self.get_clock().now().to_msg()
@@ -111,37 +142,53 @@ class SuiteClient(Node):
         self.goal_pub.publish(msg)
         self.spin_until(lambda: len(self.refs) > n_refs, f'the reference for r = {r:g} m',
                         timeout)
-        end = self.refs[-1][1] + pause
-        self.spin_until(lambda: self.now is not None and self.now >= end,
-                        f'the move to r = {r:g} m to end', timeout)
+
+    def wait_accepted(self, timeout: float = 60.0) -> None:
+        """Wait until the plant accepted a command for every reference so far (their stamps
+        are the references')."""
+        def done() -> bool:
+            return all(stamp in self.accepted for stamp in self.ref_stamps)
+        self.spin_until(done, 'the plant to accept the commands of every reference', timeout)
+
+    def wait_until_done(self, timeout: float = 120.0) -> None:
+        """Wait until simulated time passes the end of the last reference."""
+        if self.refs:
+            end = max(ref[2] for ref in self.refs)
+            self.spin_until(lambda: self.now >= end, 'the last move to end', timeout)
 
 
 def run_goals(goals: Sequence[float], controllers: Sequence[str], ros_args: list[str],
-              say: Callable[..., None], pause: float = 1.0, home: float = 0.22) -> int:
-    """For each controller, home the arm and send the goals. Returns an exit status."""
+              say: Callable[..., None], home: float = 0.22) -> int:
+    """For each controller, home the arm and send the goals. Returns an exit status.
+
+    The trajectory generator must run with ``start_delay`` = :data:`START_DELAY`.
+    """
     ctx = Context()
     rclpy.init(args=['suite', '--ros-args'] + ros_args, context=ctx)
     node = None
     try:
         node = SuiteClient(context=ctx)
-        node.spin_until(lambda: node.now is not None, 'joint_states from the plant', 60.0)
+        node.spin_until(lambda: node.get_clock().now().nanoseconds > 0,
+                        'the simulated clock from the plant', 60.0)
         node.spin_until(lambda: node.count_subscribers('reference') >= 2
-                        and node.count_publishers('command') >= 1,
+                        and node.count_publishers('command') >= 1
+                        and node.count_subscribers('goal') >= 2,
                         'the compensator to subscribe to reference', 60.0)
-        # This node sees the compensator; the compensator's command publisher and the plant's
-        # subscription must also have matched, or the first command is lost. Give discovery
-        # time to settle (measured: ~1-2 s for a freshly started process on a loaded machine).
-        settle = time.monotonic() + 3.0
-        node.spin_until(lambda: time.monotonic() > settle, 'discovery to settle', 10.0)
+        if not node.params.wait_for_services(timeout_sec=60.0):
+            raise TimeoutError('the compensator\'s parameter service did not appear')
+        last = home
         for name in controllers:
             spec = ControllerSpec.parse(name)
+            node.wait_accepted()
             node.set_controller(spec)
             say(f'{spec.label}: {len(goals)} goals')
-            last = node.refs[-1][2] if node.refs else home
             if abs(last - home) > 1e-9:
-                node.send_goal(home, pause)
+                node.send_goal(home)
             for r in goals:
-                node.send_goal(r, pause)
+                node.send_goal(r)
+            last = node.refs[-1][3]
+        node.wait_accepted()
+        node.wait_until_done()
         return 0
     except (TimeoutError, RuntimeError) as exc:
         say(f'error: {exc}')

@@ -36,8 +36,9 @@ Two clocks (parameter ``mode``):
   The thread asks for ``SCHED_FIFO`` at ``realtime_priority`` (as ros2_control's
   ``thread_priority``; 0: normal scheduling) and, refused, warns and runs at normal priority.
   :meth:`Plant.stop_sampling` ends it.
-* ``fast``: simulated time starts at 0 and every sample is also published on ``/clock``; the
-  other nodes run with ``use_sim_time:=true`` (the plant is the time source and refuses it).
+* ``fast``: simulated time starts at 0 and is published on ``/clock`` once per batch of
+  samples (the batch's last sample time, before the batch's messages); the other nodes run
+  with ``use_sim_time:=true`` (the plant is the time source and refuses it).
   While no command is active or pending the simulation advances at real-time pace, so timers
   elsewhere keep running and goals can arrive; while one is, it runs up to
   ``real_time_factor`` times real time (0: as fast as it can), in batches of at most

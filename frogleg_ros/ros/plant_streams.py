@@ -15,7 +15,8 @@
 """The plant's sensor topics, published raw from pre-serialized messages.
 
 :class:`SensorStreams` publishes ``joint_states``, ``blade_pose``, ``blade_imu`` (and ``/clock``
-in fast mode) for a batch of samples, each message a :class:`frogleg_ros.wire.RawLayout` copy
+in fast mode: once per batch, at its last sample's time, first) for a batch of samples, each
+message a :class:`frogleg_ros.wire.RawLayout` copy
 with its stamp and values filled in: no Python-to-C message conversion per sample.
 ``joint_states`` velocities are the command's interpolated motor velocities and the retainer
 rates; ``blade_imu`` has no gravity (z = 0) and its x, y covariance is ``accel_noise``^2 (0:
@@ -114,16 +115,15 @@ class SensorStreams:
                                      self._pub_imu.publish)
         published = self.published
         if self._pub_clock is not None:
-            clock = self._clock_layout.batch(n)
-            clock['sec'], clock['nanosec'] = sec, nsec
-            clock_raw = self._clock_layout.messages(clock)
-            pub_clock = self._pub_clock.publish
+            # one /clock per batch, at its last sample's time, before the batch: no sample
+            # is stamped after the clock, and the nodes on simulated time handle one clock
+            # message per step instead of one per sample
+            self._pub_clock.publish(self._clock_layout.message(int(sec[-1]), int(nsec[-1])))
+            published['clock'] += 1
             for i in range(n):
-                pub_clock(clock_raw[i])      # the time first, then what happened at it
                 pub_js(js_raw[i])
                 pub_pose(pose_raw[i])
                 pub_imu(imu_raw[i])
-            published['clock'] += n
         else:
             for i in range(n):
                 pub_js(js_raw[i])

@@ -31,11 +31,13 @@ import time
 
 import numpy as np
 
-from frogleg_ros.identification import (eq6_bias, FIG4_POSES, IDENTIFICATION_POSES, identify,
-                                        simulated_sweep, SweepSettings, write_params)
+from frogleg_ros.identification import (analyse_sweep, eq6_bias, FIG4_POSES,
+                                        IDENTIFICATION_POSES, identify, simulated_sweep,
+                                        summarise, SweepSettings, write_params)
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.robot_description import ConfigError, default_params_file, RobotDescription
 from frogleg_ros.simulated_robot import PlantParameters
+from frogleg_ros.sweep_timeline import MOVE_SETTLE, sweep_poses, timeline
 
 __all__ = ['main', 'build_parser']
 
@@ -88,6 +90,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--f-stop', type=float, default=SweepSettings.f_stop, help='[Hz]')
     p.add_argument('--settle', type=float, default=SweepSettings.settle,
                    help='rest after each sweep [s]')
+    p.add_argument('--move-settle', type=float, default=MOVE_SETTLE,
+                   help='topics: rest after each move between poses [s] (default: %(default)s)')
     p.add_argument('--timeout', type=float, default=60.0,
                    help='topics: longest wait for the robot [s]')
     p.add_argument('--command-subscribers', type=int, default=1,
@@ -106,8 +110,13 @@ def _pair(vals, name):
     return tuple(vals)
 
 
-def main(args: list[str] | None = None) -> int:
-    """Entry point; returns the exit status. ROS arguments (``--ros-args ...``) go to rclpy."""
+def main(args: list[str] | None = None, on_identified=None) -> int:
+    """Entry point; returns the exit status. ROS arguments (``--ros-args ...``) go to rclpy.
+
+    :param on_identified: over topics, called with the params file once K_r, B_r are written
+        from the identification poses, while the Fig. 4 sweeps still run (``run_suite``
+        starts the compensator then).
+    """
     argv = list(sys.argv[1:] if args is None else args)
     ros_args: list[str] = []
     if '--ros-args' in argv:
@@ -123,6 +132,9 @@ def main(args: list[str] | None = None) -> int:
         settings = SweepSettings(amplitude=opts.amplitude, averages=opts.averages,
                                  response=opts.response, duration=opts.sweep_duration,
                                  f_start=opts.f_start, f_stop=opts.f_stop, settle=opts.settle)
+        if opts.move_settle < 0:
+            raise ConfigError(f'--move-settle {opts.move_settle:g} s is negative; give the rest '
+                              'after each move in seconds, e.g. 1.0')
         if opts.source == 'topics' and opts.response != 'accelerometer':
             raise ConfigError('--response retainer needs --source simulate (over topics the '
                               'response is the blade accelerometer)')
@@ -148,7 +160,7 @@ def main(args: list[str] | None = None) -> int:
     else:
         try:
             ident = _identify_over_topics(model, settings, opts, fig4_poses, progress,
-                                          ros_args)
+                                          ros_args, on_identified)
         except (TimeoutError, RuntimeError) as exc:
             print(f'\nidentify: error: {exc}', file=sys.stderr)
             return 1
@@ -171,7 +183,11 @@ def main(args: list[str] | None = None) -> int:
     return 0
 
 
-def _identify_over_topics(model, settings, opts, fig4_poses, progress, ros_args):
+def _identify_over_topics(model, settings, opts, fig4_poses, progress, ros_args,
+                          on_identified=None):
+    """The sweeps over the topics as one timeline (:mod:`frogleg_ros.sweep_timeline`),
+    analysed while it runs; K_r, B_r are written (and ``on_identified(path)`` called) as soon
+    as the identification poses are done, before the Fig. 4 sweeps end."""
     import rclpy
     from rclpy.context import Context
 
@@ -179,14 +195,25 @@ def _identify_over_topics(model, settings, opts, fig4_poses, progress, ros_args)
     ctx = Context()
     rclpy.init(args=['identify'] + ros_args, context=ctx)
     node = None
+    results: dict = {}
+    wanted = [float(p) for p in opts.poses]
+
+    def on_sweep(seg, y):
+        phi0 = float(model.half_angle(seg.r))
+        results[seg.r] = analyse_sweep(model, seg.r, seg.dphi, y,
+                                       float(model.radial_jacobian(phi0)), settings)
+        if on_identified is not None and seg.r in wanted and all(r in results for r in wanted):
+            early = summarise(results, wanted, (), opts.estimator)
+            on_identified(write_params(early, opts.output, source='topics'))
+
     try:
         node = IdentifyClient(model, dt=settings.dt, timeout=opts.timeout,
                               command_subscribers=opts.command_subscribers, context=ctx)
-        node.wait_for_robot()
-        result = identify(model, node.sweep, settings, poses=opts.poses,
-                          fig4_poses=fig4_poses, estimator=opts.estimator, progress=progress)
-        node.return_home()
-        return result
+        r0, theta = node.wait_for_robot()
+        segments = timeline(model, sweep_poses(wanted, fig4_poses), settings, start_r=r0,
+                            theta=theta, move_settle=opts.move_settle, return_to=r0)
+        node.play_timeline(segments, progress=progress, on_sweep=on_sweep)
+        return summarise(results, wanted, fig4_poses, opts.estimator)
     finally:
         if node is not None:
             node.destroy_node()

@@ -32,7 +32,7 @@ from frogleg_ros.bag import BagError
 from frogleg_ros.diagnostics import KIND, KIND_SWEEP, RADIUS, START
 from frogleg_ros.identification import IDENTIFICATION_POSES, summarise
 from frogleg_ros.model import FrogLegModel
-from frogleg_ros.recording import read_recording, sweeps_from_recording
+from frogleg_ros.recording import missing_samples, read_recording, sweeps_from_recording
 from frogleg_ros.report import ReportError, score
 from frogleg_ros.robot_description import ConfigError, default_params_file
 
@@ -64,6 +64,13 @@ def main(args: list[str] | None = None) -> int:
               f'{salvaged["messages"]}; what it had not flushed is lost. '
               f'`ros2 run frogleg_ros recover {opts.bag}` makes it a finished bag',
               file=sys.stderr)
+    lost = {what: missing_samples(rec, what) for what in ('pose', 'imu')}
+    if any(lost.values()):
+        out['missing_samples'] = lost
+        print(f'report: warning: {lost["pose"]} blade_pose and {lost["imu"]} blade_imu samples '
+              'are missing between the first and the last recorded one (the recorder or the '
+              'plant fell behind: in fast mode lower real_time_factor); the moves and sweeps '
+              'they fall in are scored on what is left', file=sys.stderr)
     sweeps = sweeps_from_recording(rec, model)
     ident = None
     if all(r in sweeps for r in IDENTIFICATION_POSES):

@@ -34,6 +34,7 @@ import subprocess
 import sys
 import time
 
+from frogleg_ros.clients.suite import START_DELAY
 from frogleg_ros.experiment import DEFAULT_CONTROLLERS
 from frogleg_ros.robot_description import default_params_file
 
@@ -44,6 +45,11 @@ __all__ = ['main', 'GOALS']
 #: the arm.
 GOALS = (0.40, 0.22, 0.58, 0.22, 0.40, 0.58, 0.40, 0.30, 0.50, 0.30)
 NODES = ('plant', 'recorder', 'trajectory_generator', 'compensator')
+#: The identification sweeps (benchmarks/study_sweeps.py: a 2 s chirp of 3-15 Hz, 1 s of rest
+#: after it and after each move between poses identifies K_r within 0.06 % and B_r within
+#: 0.13 % of the truth and Fig. 4 within 0.07 % on the simulated robot, as well as the 6 s
+#: sweeps with 1.5 s of rest did; 0.5 s of rest after the moves leaves 0.47 % in Fig. 4).
+SWEEP = {'duration': 2.0, 'f_start': 3.0, 'f_stop': 15.0, 'settle': 1.0, 'move_settle': 1.0}
 
 
 def _start(name: str, ros_args: list[str], logs: Path, env: dict) -> subprocess.Popen:
@@ -85,7 +91,7 @@ def main(args: list[str] | None = None) -> int:
     ap.add_argument('--out', default='bags', help='where the run directory goes')
     ap.add_argument('--params-file', default=None, help='robot description and node params')
     ap.add_argument('--controllers', default=','.join(DEFAULT_CONTROLLERS))
-    ap.add_argument('--real-time-factor', type=float, default=2.0,
+    ap.add_argument('--real-time-factor', type=float, default=5.0,
                     help='plant speed-up while executing (fast mode); the recorder must keep '
                          'up with 4 topics at 1 kHz times this (default: %(default)s)')
     ap.add_argument('--no-fig4', action='store_true', help='identify at 3 poses only')
@@ -117,6 +123,7 @@ def main(args: list[str] | None = None) -> int:
         return 2
     overrides = write_overrides(run_dir / 'overrides.yaml', {
         'plant': {'mode': 'fast', 'real_time_factor': float(opts.real_time_factor)},
+        'trajectory_generator': {'start_delay': START_DELAY},
         'compensator': {'identification_file': str(ident_file)}})
     common = ['--params-file', params, '--params-file', str(overrides)] + ns
     say = lambda *a: print('run_suite:', *a, file=sys.stderr, flush=True)  # noqa: E731
@@ -129,20 +136,35 @@ def main(args: list[str] | None = None) -> int:
         procs['trajectory_generator'] = _start('trajectory_generator', common + sim, logs,
                                                env)
         say(f'nodes started (logs in {logs})')
-        from frogleg_ros.tools.identify import main as identify_main
-        ident_args = ['--params-file', params, '-o', str(ident_file), '--sweep-duration', '6',
-                      '--f-start', '3', '--f-stop', '15', '--settle', '1.5',
-                      '--command-subscribers', '2',
-                      '--plot', str(run_dir / 'plots' / 'fig4_identify.png')]
-        if opts.no_fig4:
-            ident_args.append('--no-fig4')
-        if not opts.identification:
+
+        def start_compensator(path=None) -> None:
+            # K_r, B_r are known once the identification poses are swept: the compensator
+            # starts (and is discovered) while the Fig. 4 sweeps run
+            if 'compensator' not in procs:
+                say('K_r, B_r identified: starting the compensator')
+                procs['compensator'] = _start('compensator', common + sim, logs, env)
+
+        if opts.identification:
+            start_compensator()
+        else:
+            from frogleg_ros.tools.identify import main as identify_main
+            ident_args = ['--params-file', params, '-o', str(ident_file),
+                          '--sweep-duration', str(SWEEP['duration']),
+                          '--f-start', str(SWEEP['f_start']), '--f-stop', str(SWEEP['f_stop']),
+                          '--settle', str(SWEEP['settle']),
+                          '--move-settle', str(SWEEP['move_settle']),
+                          '--command-subscribers', '2',
+                          '--plot', str(run_dir / 'plots' / 'fig4_identify.png')]
+            if opts.no_fig4:
+                ident_args.append('--no-fig4')
             say('identifying K_r, B_r by sine sweeps over the topics')
-            status = identify_main(ident_args + ['--ros-args'] + sim + ns)
+            status = identify_main(ident_args + ['--ros-args'] + sim + ns,
+                                   on_identified=start_compensator)
             if status != 0:
                 say('identification failed; see the logs')
                 return 1
-        procs['compensator'] = _start('compensator', common + sim, logs, env)
+            say(f'identification done at {time.monotonic() - t0:.1f} s')
+            start_compensator()
         from frogleg_ros.clients.suite import run_goals
         status = run_goals(goals, [c.strip() for c in opts.controllers.split(',')
                                    if c.strip()], sim + ns, say)
@@ -150,7 +172,7 @@ def main(args: list[str] | None = None) -> int:
             return status
     finally:
         _stop(procs)
-    say(f'experiment done in {time.monotonic() - t0:.0f} s; bag: {bag}')
+    say(f'experiment done in {time.monotonic() - t0:.1f} s; bag: {bag}')
     from frogleg_ros.tools.report import main as report_main
     return report_main([str(bag), '--params-file', params, '--plot', str(run_dir / 'plots')]
                        + (['--namespace', opts.namespace] if opts.namespace else []))
