@@ -191,6 +191,66 @@ def _ns(stamp) -> int:
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
+#: Offsets [bytes] after a stamped message's header (8-aligned) of the fields read: blade_pose's
+#: position x, y; blade_imu's linear_acceleration x (after orientation, its covariance,
+#: angular_velocity and its covariance: 4 + 9 + 3 + 9 float64).
+_POSE_XY = (0, 8)
+_IMU_AX = (200,)
+
+
+def _decode_stamped(datas: list[bytes], msg_type, offsets: tuple[int, ...], values
+                    ) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
+    """Stamps [ns] and float64 fields of many serialized messages of one stamped type at once.
+
+    Little-endian CDR: the 4-byte encapsulation, then header.stamp (int32 sec, uint32
+    nanosec), header.frame_id (uint32 length, bytes), then the body, 8-aligned. Messages of
+    the same length with the same frame_id share one layout and are read as one numpy array;
+    the first of each such group is checked against rclpy's deserialization, and any group
+    that does not match (another encoding) is deserialized message by message.
+
+    :param offsets: of the float64 fields after the 8-aligned body start.
+    :param values: message -> the same fields, for the check and the fallback.
+    """
+    from rclpy.serialization import deserialize_message
+    n_fields = len(offsets)
+    if not datas:
+        return np.zeros(0, dtype=np.int64), tuple(np.zeros(0) for _ in range(n_fields))
+    stamps = np.empty(len(datas), dtype=np.int64)
+    fields = np.empty((n_fields, len(datas)))
+    groups: dict[bytes, list[int]] = {}
+    for i, d in enumerate(datas):
+        # length and the bytes up to the end of frame_id's length field identify a layout
+        groups.setdefault(bytes(d[:2]) + len(d).to_bytes(4, 'little') + bytes(d[12:16]),
+                          []).append(i)
+    for key, idx in groups.items():
+        first = datas[idx[0]]
+        size = len(first)
+        ok = key[:2] == b'\x00\x01' and size >= 16
+        if ok:
+            name_len = int.from_bytes(first[12:16], 'little')
+            body = 4 + ((8 + 4 + name_len + 7) // 8) * 8
+            ok = body + max(offsets) + 8 <= size
+        if ok:
+            arr = np.frombuffer(b''.join(datas[i] for i in idx), dtype=np.uint8)
+            arr = arr.reshape(len(idx), size)
+            sec = arr[:, 4:8].copy().view('<i4')[:, 0].astype(np.int64)
+            nsec = arr[:, 8:12].copy().view('<u4')[:, 0].astype(np.int64)
+            got = [arr[:, body + o:body + o + 8].copy().view('<f8')[:, 0] for o in offsets]
+            m = deserialize_message(first, msg_type)
+            ok = (int(sec[0]) * 1_000_000_000 + int(nsec[0]) == _ns(m.header.stamp)
+                  and all(float(g[0]) == v for g, v in zip(got, values(m))))
+        if ok:
+            stamps[idx] = sec * 1_000_000_000 + nsec
+            for k in range(n_fields):
+                fields[k, idx] = got[k]
+            continue
+        for i in idx:   # not the layout assumed: rclpy, one by one
+            m = deserialize_message(datas[i], msg_type)
+            stamps[i] = _ns(m.header.stamp)
+            fields[:, i] = values(m)
+    return stamps, tuple(fields)
+
+
 def read_recording(path: str | Path, namespace: str | None = None) -> Recording:
     """Decode the topics the report needs from a bag (the message packages, not rclpy's
     graph: the only function here that needs ROS).
@@ -214,17 +274,11 @@ def read_recording(path: str | Path, namespace: str | None = None) -> Recording:
     wanted = {f'{ns}/reference': 'reference', f'{ns}/blade_pose': 'pose',
               f'{ns}/blade_imu': 'imu', f'{ns}/command': 'command', '/diagnostics': 'diag'}
     refs, ref_ns, statuses, commands = [], [], [], {}
-    pose_t, pose_r, imu_t, imu_a = [], [], [], []
+    raw: dict[str, list[bytes]] = {'pose': [], 'imu': []}
     for topic, _, _, data in reader.messages(topics=[t for t in wanted if t in topics]):
         kind = wanted[topic]
-        if kind == 'pose':
-            m = deserialize_message(data, PoseStamped)
-            pose_t.append(_ns(m.header.stamp))
-            pose_r.append(np.hypot(m.pose.position.x, m.pose.position.y))
-        elif kind == 'imu':
-            m = deserialize_message(data, Imu)
-            imu_t.append(_ns(m.header.stamp))
-            imu_a.append(m.linear_acceleration.x)
+        if kind in raw:
+            raw[kind].append(data)   # decoded below, all at once
         elif kind == 'reference':
             m = deserialize_message(data, JointTrajectory)
             refs.append(trajectory_to_arrays(m, REFERENCE_JOINTS))
@@ -240,10 +294,11 @@ def read_recording(path: str | Path, namespace: str | None = None) -> Recording:
                 d = {kv.key: kv.value for kv in st.values}
                 d['_name'] = st.name
                 statuses.append(d)
-    imu_ns = np.array(imu_t, dtype=np.int64)
-    pose_ns = np.array(pose_t, dtype=np.int64)
-    rec = Recording(refs, statuses, pose_ns * 1e-9, np.array(pose_r), imu_ns * 1e-9,
-                    np.array(imu_a))
+    pose_ns, (x, y) = _decode_stamped(raw['pose'], PoseStamped, _POSE_XY,
+                                      lambda m: (m.pose.position.x, m.pose.position.y))
+    imu_ns, (imu_a,) = _decode_stamped(raw['imu'], Imu, _IMU_AX,
+                                       lambda m: (m.linear_acceleration.x,))
+    rec = Recording(refs, statuses, pose_ns * 1e-9, np.hypot(x, y), imu_ns * 1e-9, imu_a)
     rec.extras['imu_ns'] = imu_ns       # exact stamps: joins and selections use these
     rec.extras['pose_ns'] = pose_ns
     rec.extras['reference_ns'] = np.array(ref_ns, dtype=np.int64)

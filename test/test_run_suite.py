@@ -28,11 +28,13 @@ import subprocess
 import sys
 
 from bag_checks import check_bag
+import numpy as np
 import pytest
 
+from frogleg_ros.clients.suite import REST
 from frogleg_ros.experiment import make_plant, run_experiment
 from frogleg_ros.model import FrogLegModel
-from frogleg_ros.recording import read_recording
+from frogleg_ros.recording import read_recording, stamps_ns
 from frogleg_ros.report import score
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -88,3 +90,23 @@ def test_run_suite_table_2_agrees_with_the_in_process_experiment(run):
             # same command samples and integrator; what differs is the bag's float64 x, y
             assert recorded.rms_um(move, key) == pytest.approx(expected.rms_um(move, key),
                                                                rel=0, abs=2e-5), (move, key)
+
+
+@pytest.mark.slow
+def test_run_suite_starts_each_move_rest_after_the_previous_one_reached_its_goal(run):
+    """The goals are sent ahead, queued by the generator: each move starts at least REST after
+    the previous reference reached its goal, so it starts at rest (the cells above agree
+    with the in-process experiment, whose moves start at rest)."""
+    res, run_dir = run
+    assert res.returncode == 0, res.stderr[-3000:]
+    rec = read_recording(run_dir / 'bag')
+    starts = stamps_ns(rec, 'reference')
+    order = np.argsort(starts)
+    refs = [rec.references[i] for i in order]
+    starts = starts[order]
+    assert len(refs) == 2 * len(CONTROLLERS)
+    for prev, ref, start, start_prev in zip(refs, refs[1:], starts[1:], starts):
+        motion_end_ns = start_prev + round(prev.t[-2] * 1e9)
+        # less only by how far the generator's simulated clock was behind the client's when
+        # the goal arrived (a few fast-mode batches; 0.1 s leaves the cells unchanged)
+        assert start - motion_end_ns >= round((REST - 0.1) * 1e9)

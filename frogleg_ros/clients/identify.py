@@ -55,7 +55,7 @@ STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 MAX_BATCH = 500
 #: Commands of a timeline sent ahead of the plant's reports: fewer than the depth (10) of the
 #: plant's command subscription, so none is overwritten there before it is taken.
-COMMANDS_AHEAD = 4
+COMMANDS_AHEAD = 2
 
 
 class IdentifyClient(Node):
@@ -209,7 +209,7 @@ class IdentifyClient(Node):
         announced on /diagnostics (``kind: sweep``, ``r``, ``start``: its command's stamp,
         ``samples``) before and after, as :meth:`sweep` does, so a report finds it in a bag.
 
-        :param progress: called as progress(i, n, r) when the plant is to start sweep i.
+        :param progress: called as progress(i, n, r) when sweep i has run.
         :param on_sweep: called with each sweep's segment and response once it has all
             arrived, while the next segments run.
         :raises TimeoutError: if the plant stops reporting or publishing.
@@ -217,6 +217,10 @@ class IdentifyClient(Node):
             executed a command later than stamped (after the first).
         """
         self.wait_for_robot()
+        # from here the time is the sensors' stamps and where the arm is the timeline's: a
+        # callback per joint_states sample would only take CPU from blade_imu's
+        self.destroy_subscription(self._js_sub)
+        self._js_sub = None
         n_sweeps = sum(1 for s in segments if s.kind == 'sweep')
         self._samples = {}
         stamp = self._start_ns(lead)
@@ -249,6 +253,19 @@ class IdentifyClient(Node):
             if on_sweep:
                 on_sweep(seg, y)
 
+        finished = 0
+
+        def finish_ended(block: bool) -> None:
+            nonlocal finished
+            while finished < len(starts):
+                end = starts[finished] + (segments[finished].motor.shape[0] - 1) * self.dt_ns
+                if not block and (self._last_ns is None or self._last_ns < end):
+                    return
+                if segments[finished].kind == 'sweep' and progress:
+                    progress(len(out), n_sweeps, segments[finished].r)
+                finish(finished)
+                finished += 1
+
         for i, seg in enumerate(segments):
             if seg.kind == 'sweep':
                 self._diag.ok('identification sweep', kind='sweep', r=f'{seg.r:.6f}',
@@ -264,12 +281,11 @@ class IdentifyClient(Node):
                 self._publish(seg.motor, stamp)
                 starts.append(stamp)
             stamp = starts[-1] + seg.motor.shape[0] * self.dt_ns
-        done = 0
-        for i, seg in enumerate(segments):
-            if seg.kind == 'sweep' and progress:
-                progress(done, n_sweeps, seg.r)
-            finish(i)
-            done += seg.kind == 'sweep'
+            finish_ended(block=False)   # analyse what has run while the rest is sent
+        finish_ended(block=True)
+        self._motor = None   # where the arm is now: from the next joint_states
+        self._js_sub = self.create_subscription(JointState, 'joint_states', self._on_joints,
+                                                STATE_QOS)
         self._window = None
         self._samples = {}
         return out
