@@ -110,13 +110,8 @@ def _pair(vals, name):
     return tuple(vals)
 
 
-def main(args: list[str] | None = None, on_identified=None) -> int:
-    """Entry point; returns the exit status. ROS arguments (``--ros-args ...``) go to rclpy.
-
-    :param on_identified: over topics, called with the params file once K_r, B_r are written
-        from the identification poses, while the Fig. 4 sweeps still run (``run_suite``
-        starts the compensator then).
-    """
+def main(args: list[str] | None = None) -> int:
+    """Entry point; returns the exit status. ROS arguments (``--ros-args ...``) go to rclpy."""
     argv = list(sys.argv[1:] if args is None else args)
     ros_args: list[str] = []
     if '--ros-args' in argv:
@@ -160,7 +155,7 @@ def main(args: list[str] | None = None, on_identified=None) -> int:
     else:
         try:
             ident = _identify_over_topics(model, settings, opts, fig4_poses, progress,
-                                          ros_args, on_identified)
+                                          ros_args)
         except (TimeoutError, RuntimeError) as exc:
             print(f'\nidentify: error: {exc}', file=sys.stderr)
             return 1
@@ -183,11 +178,9 @@ def main(args: list[str] | None = None, on_identified=None) -> int:
     return 0
 
 
-def _identify_over_topics(model, settings, opts, fig4_poses, progress, ros_args,
-                          on_identified=None):
+def _identify_over_topics(model, settings, opts, fig4_poses, progress, ros_args):
     """The sweeps over the topics as one timeline (:mod:`frogleg_ros.sweep_timeline`),
-    analysed while it runs; K_r, B_r are written (and ``on_identified(path)`` called) as soon
-    as the identification poses are done, before the Fig. 4 sweeps end."""
+    each analysed once it has run, while the next ones run."""
     import rclpy
     from rclpy.context import Context
 
@@ -202,9 +195,6 @@ def _identify_over_topics(model, settings, opts, fig4_poses, progress, ros_args,
         phi0 = float(model.half_angle(seg.r))
         results[seg.r] = analyse_sweep(model, seg.r, seg.dphi, y,
                                        float(model.radial_jacobian(phi0)), settings)
-        if on_identified is not None and seg.r in wanted and all(r in results for r in wanted):
-            early = summarise(results, wanted, (), opts.estimator)
-            on_identified(write_params(early, opts.output, source='topics'))
 
     try:
         node = IdentifyClient(model, dt=settings.dt, timeout=opts.timeout,

@@ -91,7 +91,7 @@ def main(args: list[str] | None = None) -> int:
     ap.add_argument('--out', default='bags', help='where the run directory goes')
     ap.add_argument('--params-file', default=None, help='robot description and node params')
     ap.add_argument('--controllers', default=','.join(DEFAULT_CONTROLLERS))
-    ap.add_argument('--real-time-factor', type=float, default=5.0,
+    ap.add_argument('--real-time-factor', type=float, default=4.0,
                     help='plant speed-up while executing (fast mode); the recorder must keep '
                          'up with 4 topics at 1 kHz times this (default: %(default)s)')
     ap.add_argument('--no-fig4', action='store_true', help='identify at 3 poses only')
@@ -137,16 +137,7 @@ def main(args: list[str] | None = None) -> int:
                                                env)
         say(f'nodes started (logs in {logs})')
 
-        def start_compensator(path=None) -> None:
-            # K_r, B_r are known once the identification poses are swept: the compensator
-            # starts (and is discovered) while the Fig. 4 sweeps run
-            if 'compensator' not in procs:
-                say('K_r, B_r identified: starting the compensator')
-                procs['compensator'] = _start('compensator', common + sim, logs, env)
-
-        if opts.identification:
-            start_compensator()
-        else:
+        if not opts.identification:
             from frogleg_ros.tools.identify import main as identify_main
             ident_args = ['--params-file', params, '-o', str(ident_file),
                           '--sweep-duration', str(SWEEP['duration']),
@@ -158,13 +149,14 @@ def main(args: list[str] | None = None) -> int:
             if opts.no_fig4:
                 ident_args.append('--no-fig4')
             say('identifying K_r, B_r by sine sweeps over the topics')
-            status = identify_main(ident_args + ['--ros-args'] + sim + ns,
-                                   on_identified=start_compensator)
+            status = identify_main(ident_args + ['--ros-args'] + sim + ns)
             if status != 0:
                 say('identification failed; see the logs')
                 return 1
             say(f'identification done at {time.monotonic() - t0:.1f} s')
-            start_compensator()
+        # started after the sweeps: a process starting up (imports, discovery) while the plant
+        # streams takes the CPU that the recorder needs on a busy machine
+        procs['compensator'] = _start('compensator', common + sim, logs, env)
         from frogleg_ros.clients.suite import run_goals
         status = run_goals(goals, [c.strip() for c in opts.controllers.split(',')
                                    if c.strip()], sim + ns, say)
