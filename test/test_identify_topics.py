@@ -24,7 +24,10 @@ import sys
 
 import pytest
 
+from frogleg_ros.identification import analyse_sweep, SweepSettings
 from frogleg_ros.model import FrogLegModel
+from frogleg_ros.simulated_robot import PlantParameters, SimulatedRobot
+from frogleg_ros.sweep_timeline import simulate_timeline, timeline
 from frogleg_ros.tools.identify import main as identify_main
 from frogleg_ros.tools.run_suite import write_overrides
 
@@ -63,3 +66,15 @@ def test_identify_over_topics_recovers_the_coupling_of_the_plant_node(tmp_path, 
     assert abs(result['fit']['radial_damping'] / 1.12 - 1) < 0.10
     model = FrogLegModel.from_params_file(CONFIG, identification=out)
     assert model.radial_stiffness == pytest.approx(result['radial_stiffness'])
+    # the same timeline (move 220 -> 300 mm, rest, sweep, move back) played in-process on the
+    # simulated robot: the plant node executed the same samples with the same integrator
+    desc = FrogLegModel.from_params_file(CONFIG).description
+    settings = SweepSettings(duration=3.0, f_start=4.0, f_stop=14.0, settle=1.0)
+    segments = timeline(FrogLegModel(desc), [0.30], settings, start_r=0.22, return_to=0.22)
+    (y,) = simulate_timeline(SimulatedRobot(PlantParameters(description=desc), r=0.22),
+                             segments)
+    m = FrogLegModel(desc)
+    pose = analyse_sweep(m, 0.30, segments[1].dphi, y,
+                         float(m.radial_jacobian(m.half_angle(0.30))), settings)
+    assert result['fit']['radial_stiffness'] == pytest.approx(pose.fit_stiffness, rel=1e-6)
+    assert result['fit']['radial_damping'] == pytest.approx(pose.fit_damping, rel=1e-6)
