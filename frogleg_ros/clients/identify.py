@@ -87,6 +87,8 @@ class IdentifyClient(Node):
         self._executor = None
         self._need_subscribers = command_subscribers
         self.home: float | None = None
+        #: why sweeps of :meth:`play_timeline` were left out
+        self.lost: list[str] = []
 
     # -- callbacks
     def _on_diag(self, msg: DiagnosticArray) -> None:
@@ -213,8 +215,9 @@ class IdentifyClient(Node):
         :param on_sweep: called with each sweep's segment and response once it has all
             arrived, while the next segments run.
         :raises TimeoutError: if the plant stops reporting or publishing.
-        :raises RuntimeError: if blade_imu samples of a sweep did not arrive, or the plant
-            executed a command later than stamped (after the first).
+        :raises RuntimeError: if the plant executed a command later than stamped (after the
+            first). A sweep whose blade_imu samples did not all arrive is left out of the
+            result and said in :attr:`lost`.
         """
         self.wait_for_robot()
         # from here the time is the sensors' stamps and where the arm is the timeline's: a
@@ -244,6 +247,8 @@ class IdentifyClient(Node):
             if seg.kind != 'sweep':
                 return
             y = self._collect(seg, starts[i])
+            if y is None:
+                return
             # announced again: a recorder whose subscription had not yet matched this node's
             # /diagnostics writer (discovery is slow on a busy machine) lost the first one
             # (the same values)
@@ -290,19 +295,17 @@ class IdentifyClient(Node):
         self._samples = {}
         return out
 
-    def _collect(self, seg: Segment, start_ns: int) -> np.ndarray:
-        """A sweep's blade_imu samples, from the ones kept since the timeline started."""
+    def _collect(self, seg: Segment, start_ns: int) -> np.ndarray | None:
+        """A sweep's blade_imu samples, from the ones kept since the timeline started; None
+        if some did not arrive (blade_imu has passed its end: in order, they never will)."""
         n = seg.motor.shape[0]
         stamps = start_ns + self.dt_ns * np.arange(n)
-        self._spin_until(lambda: all(int(s) in self._samples for s in stamps[-3:]),
-                         'blade_imu samples', self.timeout)
-        missing = [s for s in stamps if int(s) not in self._samples]
+        missing = sum(int(s) not in self._samples for s in stamps)
         if missing:
-            raise RuntimeError(f'identify: {len(missing)} of the sweep\'s {n} blade_imu '
-                               f'samples at r = {seg.r:g} m did not arrive; the response '
-                               'cannot be estimated')
-        y = np.array([self._samples.pop(int(s)) for s in stamps])
-        return y
+            self.lost.append(f'{missing} of the {n} blade_imu samples of the sweep at '
+                             f'r = {seg.r:g} m did not arrive')
+            return None
+        return np.array([self._samples.pop(int(s)) for s in stamps])
 
     def sweep(self, r: float, dphi: np.ndarray) -> tuple[np.ndarray, float]:
         """Play delta q_r,d = dphi about pose r; returns the radial acceleration per sample.

@@ -39,7 +39,10 @@ from frogleg_ros.robot_description import ConfigError, default_params_file, Robo
 from frogleg_ros.simulated_robot import PlantParameters
 from frogleg_ros.sweep_timeline import MOVE_SETTLE, sweep_poses, timeline
 
-__all__ = ['main', 'build_parser']
+__all__ = ['main', 'build_parser', 'SWEEP_RETRIES']
+
+#: Over topics, a sweep whose blade_imu samples did not all arrive is done again this often.
+SWEEP_RETRIES = 2
 
 
 def _floats(text: str) -> list[float]:
@@ -200,9 +203,22 @@ def _identify_over_topics(model, settings, opts, fig4_poses, progress, ros_args)
         node = IdentifyClient(model, dt=settings.dt, timeout=opts.timeout,
                               command_subscribers=opts.command_subscribers, context=ctx)
         r0, theta = node.wait_for_robot()
-        segments = timeline(model, sweep_poses(wanted, fig4_poses), settings, start_r=r0,
-                            theta=theta, move_settle=opts.move_settle, return_to=r0)
-        node.play_timeline(segments, progress=progress, on_sweep=on_sweep)
+        poses = sweep_poses(wanted, fig4_poses)
+        for attempt in range(1 + SWEEP_RETRIES):
+            todo = [r for r in poses if r not in results]
+            if not todo:
+                break
+            if attempt:
+                print(f'\nidentify: {"; ".join(node.lost)} (a busy machine?): sweeping '
+                      f'{len(todo)} pose(s) again', file=sys.stderr)
+                node.lost.clear()
+            segments = timeline(model, todo, settings, start_r=r0, theta=theta,
+                                move_settle=opts.move_settle, return_to=r0)
+            node.play_timeline(segments, progress=progress, on_sweep=on_sweep)
+        if node.lost:
+            raise RuntimeError(f'identify: {"; ".join(node.lost)}, {SWEEP_RETRIES + 1} times: '
+                               'the responses cannot be estimated (is the machine too busy, '
+                               'or the plant too fast for it?)')
         return summarise(results, wanted, fig4_poses, opts.estimator)
     finally:
         if node is not None:
