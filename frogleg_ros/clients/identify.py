@@ -267,7 +267,8 @@ class IdentifyClient(Node):
                 if not block and (self._last_ns is None or self._last_ns < end):
                     return
                 if segments[finished].kind == 'sweep' and progress:
-                    progress(len(out), n_sweeps, segments[finished].r)
+                    progress(sum(seg.kind == 'sweep' for seg in segments[:finished]), n_sweeps,
+                             segments[finished].r)
                 finish(finished)
                 finished += 1
 

@@ -55,6 +55,9 @@ REST = 1.7
 AHEAD = 0.8
 #: The trajectory generator's ``start_delay`` for this protocol [s]: REST + AHEAD.
 START_DELAY = REST + AHEAD
+#: The first command not accepted by this long after its reference should have started
+#: [s, simulated]: the reference was lost (the generator re-synchronises after 0.2 s at rest).
+LOST_AFTER = 0.5
 
 
 class SuiteClient(Node):
@@ -143,6 +146,24 @@ class SuiteClient(Node):
         self.spin_until(lambda: len(self.refs) > n_refs, f'the reference for r = {r:g} m',
                         timeout)
 
+    def send_first_goal(self, r: float, tries: int = 3, timeout: float = 120.0) -> None:
+        """Send the first goal and make sure its command reached the plant: a compensator
+        that has just started may not have matched the generator's reference publisher yet
+        (discovery), and then the reference is lost; the generator re-synchronises once the
+        arm stays at rest past the reference's start, and the goal is sent again."""
+        for _ in range(tries):
+            self.send_goal(r, timeout)
+            stamp, start = self.ref_stamps[-1], self.refs[-1][0]
+            lost = start + LOST_AFTER
+            self.spin_until(lambda: stamp in self.accepted or self.now >= lost,
+                            'the plant to accept the first command', timeout)
+            if stamp in self.accepted:
+                return
+            self.refs.pop()
+            self.ref_stamps.pop()
+        raise TimeoutError(f'the first {tries} references got no command to the plant: is '
+                           'the compensator running in this namespace and domain?')
+
     def wait_accepted(self, timeout: float = 60.0) -> None:
         """Wait until the plant accepted a command for every reference so far (their stamps
         are the references')."""
@@ -185,7 +206,10 @@ def run_goals(goals: Sequence[float], controllers: Sequence[str], ros_args: list
             if abs(last - home) > 1e-9:
                 node.send_goal(home)
             for r in goals:
-                node.send_goal(r)
+                if node.refs:
+                    node.send_goal(r)
+                else:
+                    node.send_first_goal(r)
             last = node.refs[-1][3]
         node.wait_accepted()
         node.wait_until_done()
