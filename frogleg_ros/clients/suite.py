@@ -43,7 +43,7 @@ from frogleg_ros.diagnostics import COMMAND_STAMP, parse_stamp, stamp_ns, START
 from frogleg_ros.feedforward import ControllerSpec
 from frogleg_ros.messages import REFERENCE_JOINTS, trajectory_to_arrays
 
-__all__ = ['AHEAD', 'REST', 'START_DELAY', 'SuiteClient', 'run_goals']
+__all__ = ['AHEAD', 'GENERATOR_LOST_AFTER', 'REST', 'START_DELAY', 'SuiteClient', 'run_goals']
 
 #: From a reference reaching its goal to the next move's start [s] (the previous run's 0.5 s
 #: settle tail, 1 s pause and 0.2 s start delay): the residual vibration decays by
@@ -55,9 +55,14 @@ REST = 1.7
 AHEAD = 0.8
 #: The trajectory generator's ``start_delay`` for this protocol [s]: REST + AHEAD.
 START_DELAY = REST + AHEAD
+#: The trajectory generator's ``lost_after`` for this protocol [s, simulated] (default 0.2):
+#: on a busy machine its joint_states lag its /clock by more than 0.2 s of fast-mode time, it
+#: saw the arm still at rest after a reference's start, took the reference for lost and
+#: re-planned the next goal from the wrong place.
+GENERATOR_LOST_AFTER = 1.0
 #: The first command not accepted by this long after its reference should have started
-#: [s, simulated]: the reference was lost (the generator re-synchronises after 0.2 s at rest).
-LOST_AFTER = 0.5
+#: [s, simulated]: the reference was lost (the generator re-synchronises by then).
+LOST_AFTER = GENERATOR_LOST_AFTER + 0.5
 
 
 class SuiteClient(Node):
@@ -182,7 +187,8 @@ def run_goals(goals: Sequence[float], controllers: Sequence[str], ros_args: list
               say: Callable[..., None], home: float = 0.22) -> int:
     """For each controller, home the arm and send the goals. Returns an exit status.
 
-    The trajectory generator must run with ``start_delay`` = :data:`START_DELAY`.
+    The trajectory generator must run with ``start_delay`` = :data:`START_DELAY` and
+    ``lost_after`` = :data:`GENERATOR_LOST_AFTER`.
     """
     ctx = Context()
     rclpy.init(args=['suite', '--ros-args'] + ros_args, context=ctx)

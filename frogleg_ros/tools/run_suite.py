@@ -34,7 +34,7 @@ import subprocess
 import sys
 import time
 
-from frogleg_ros.clients.suite import START_DELAY
+from frogleg_ros.clients.suite import GENERATOR_LOST_AFTER, START_DELAY
 from frogleg_ros.experiment import DEFAULT_CONTROLLERS
 from frogleg_ros.robot_description import default_params_file
 
@@ -123,7 +123,8 @@ def main(args: list[str] | None = None) -> int:
         return 2
     overrides = write_overrides(run_dir / 'overrides.yaml', {
         'plant': {'mode': 'fast', 'real_time_factor': float(opts.real_time_factor)},
-        'trajectory_generator': {'start_delay': START_DELAY},
+        'trajectory_generator': {'start_delay': START_DELAY,
+                                 'lost_after': GENERATOR_LOST_AFTER},
         'compensator': {'identification_file': str(ident_file)}})
     common = ['--params-file', params, '--params-file', str(overrides)] + ns
     say = lambda *a: print('run_suite:', *a, file=sys.stderr, flush=True)  # noqa: E731
