@@ -47,7 +47,8 @@ from frogleg_ros.trajectory import plan_move, RADIAL_LIMITS, sample
 
 __all__ = ['IdentifyClient']
 
-SENSOR_QOS = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
+#: blade_imu: deep enough for a second of fast mode at its highest speed-up (20 kHz)
+SENSOR_QOS = QoSProfile(depth=20000, reliability=ReliabilityPolicy.RELIABLE)
 #: joint_states: only the latest matters (where the arm is, what time it is)
 STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 #: Most queued messages one callback takes after the one it was called with: an executor
