@@ -23,7 +23,7 @@ from frogleg_ros.identification import (chirp_command, identify_pose, simulated_
                                         SweepSettings)
 from frogleg_ros.messages import TrajectoryArrays
 from frogleg_ros.model import FrogLegModel
-from frogleg_ros.recording import cut_moves, Recording, sweeps_from_recording
+from frogleg_ros.recording import cut_moves, missing_samples, Recording, sweeps_from_recording
 from frogleg_ros.report import ReportError, score
 from frogleg_ros.scoring import residual_rms
 from frogleg_ros.simulated_robot import PlantParameters
@@ -114,3 +114,12 @@ def test_sweep_whose_samples_were_not_all_recorded_is_left_out():
                     np.zeros(imu_ns.size))
     rec.extras.update(imu_ns=imu_ns, commands={10_000_000_000: command})
     assert sweeps_from_recording(rec, MODEL) == {}
+
+
+def test_missing_samples_counts_the_gaps_between_the_first_and_the_last_stamp():
+    ns = np.arange(2000, dtype=np.int64) * 1_000_000 + 5_000_000_000
+    kept = np.delete(ns, np.r_[100:1100, 1500])   # the recorder lost 1000 and then 1
+    rec = Recording([], [], kept * 1e-9, np.zeros(kept.size), ns * 1e-9, np.zeros(ns.size),
+                    extras={'pose_ns': kept, 'imu_ns': ns})
+    assert missing_samples(rec, 'pose') == 1001
+    assert missing_samples(rec, 'imu') == 0
