@@ -176,16 +176,19 @@ class SuiteClient(Node):
             return all(stamp in self.accepted for stamp in self.ref_stamps)
         self.spin_until(done, 'the plant to accept the commands of every reference', timeout)
 
-    def wait_until_done(self, timeout: float = 120.0) -> None:
-        """Wait until simulated time passes the end of the last reference."""
+    def wait_until_done(self, pause: float = 0.0, timeout: float = 120.0) -> None:
+        """Wait until the clock passes the end of the last reference, plus ``pause`` [s]."""
         if self.refs:
-            end = max(ref[2] for ref in self.refs)
+            end = max(ref[2] for ref in self.refs) + pause
             self.spin_until(lambda: self.now >= end, 'the last move to end', timeout)
 
 
 def run_goals(goals: Sequence[float], controllers: Sequence[str], ros_args: list[str],
-              say: Callable[..., None], home: float = 0.22) -> int:
+              say: Callable[..., None], home: float = 0.22, pause: float = 0.0) -> int:
     """For each controller, home the arm and send the goals. Returns an exit status.
+
+    :param pause: how long to wait after the last reference ends before returning [s] (a
+        command that came late ends later than its reference).
 
     The trajectory generator must run with ``start_delay`` = :data:`START_DELAY` and
     ``lost_after`` = :data:`GENERATOR_LOST_AFTER`.
@@ -218,7 +221,7 @@ def run_goals(goals: Sequence[float], controllers: Sequence[str], ros_args: list
                     node.send_first_goal(r)
             last = node.refs[-1][3]
         node.wait_accepted()
-        node.wait_until_done()
+        node.wait_until_done(pause)
         return 0
     except (TimeoutError, RuntimeError) as exc:
         say(f'error: {exc}')
