@@ -31,13 +31,18 @@ import time
 
 import numpy as np
 
-from frogleg_ros.identification import (eq6_bias, FIG4_POSES, IDENTIFICATION_POSES, identify,
-                                        simulated_sweep, SweepSettings, write_params)
+from frogleg_ros.identification import (analyse_sweep, eq6_bias, FIG4_POSES,
+                                        IDENTIFICATION_POSES, identify, simulated_sweep,
+                                        summarise, SweepSettings, write_params)
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.robot_description import ConfigError, default_params_file, RobotDescription
 from frogleg_ros.simulated_robot import PlantParameters
+from frogleg_ros.sweep_timeline import MOVE_SETTLE, sweep_poses, timeline
 
-__all__ = ['main', 'build_parser']
+__all__ = ['main', 'build_parser', 'SWEEP_RETRIES']
+
+#: Over topics, a sweep whose blade_imu samples did not all arrive is done again this often.
+SWEEP_RETRIES = 2
 
 
 def _floats(text: str) -> list[float]:
@@ -88,6 +93,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--f-stop', type=float, default=SweepSettings.f_stop, help='[Hz]')
     p.add_argument('--settle', type=float, default=SweepSettings.settle,
                    help='rest after each sweep [s]')
+    p.add_argument('--move-settle', type=float, default=MOVE_SETTLE,
+                   help='topics: rest after each move between poses [s] (default: %(default)s)')
     p.add_argument('--timeout', type=float, default=60.0,
                    help='topics: longest wait for the robot [s]')
     p.add_argument('--command-subscribers', type=int, default=1,
@@ -123,6 +130,9 @@ def main(args: list[str] | None = None) -> int:
         settings = SweepSettings(amplitude=opts.amplitude, averages=opts.averages,
                                  response=opts.response, duration=opts.sweep_duration,
                                  f_start=opts.f_start, f_stop=opts.f_stop, settle=opts.settle)
+        if opts.move_settle < 0:
+            raise ConfigError(f'--move-settle {opts.move_settle:g} s is negative; give the rest '
+                              'after each move in seconds, e.g. 1.0')
         if opts.source == 'topics' and opts.response != 'accelerometer':
             raise ConfigError('--response retainer needs --source simulate (over topics the '
                               'response is the blade accelerometer)')
@@ -172,6 +182,8 @@ def main(args: list[str] | None = None) -> int:
 
 
 def _identify_over_topics(model, settings, opts, fig4_poses, progress, ros_args):
+    """The sweeps over the topics as one timeline (:mod:`frogleg_ros.sweep_timeline`),
+    each analysed once it has run, while the next ones run."""
     import rclpy
     from rclpy.context import Context
 
@@ -179,14 +191,35 @@ def _identify_over_topics(model, settings, opts, fig4_poses, progress, ros_args)
     ctx = Context()
     rclpy.init(args=['identify'] + ros_args, context=ctx)
     node = None
+    results: dict = {}
+    wanted = [float(p) for p in opts.poses]
+
+    def on_sweep(seg, y):
+        phi0 = float(model.half_angle(seg.r))
+        results[seg.r] = analyse_sweep(model, seg.r, seg.dphi, y,
+                                       float(model.radial_jacobian(phi0)), settings)
+
     try:
         node = IdentifyClient(model, dt=settings.dt, timeout=opts.timeout,
                               command_subscribers=opts.command_subscribers, context=ctx)
-        node.wait_for_robot()
-        result = identify(model, node.sweep, settings, poses=opts.poses,
-                          fig4_poses=fig4_poses, estimator=opts.estimator, progress=progress)
-        node.return_home()
-        return result
+        r0, theta = node.wait_for_robot()
+        poses = sweep_poses(wanted, fig4_poses)
+        for attempt in range(1 + SWEEP_RETRIES):
+            todo = [r for r in poses if r not in results]
+            if not todo:
+                break
+            if attempt:
+                print(f'\nidentify: {"; ".join(node.lost)} (a busy machine?): sweeping '
+                      f'{len(todo)} pose(s) again', file=sys.stderr)
+                node.lost.clear()
+            segments = timeline(model, todo, settings, start_r=r0, theta=theta,
+                                move_settle=opts.move_settle, return_to=r0)
+            node.play_timeline(segments, progress=progress, on_sweep=on_sweep)
+        if node.lost:
+            raise RuntimeError(f'identify: {"; ".join(node.lost)}, {SWEEP_RETRIES + 1} times: '
+                               'the responses cannot be estimated (is the machine too busy, '
+                               'or the plant too fast for it?)')
+        return summarise(results, wanted, fig4_poses, opts.estimator)
     finally:
         if node is not None:
             node.destroy_node()
