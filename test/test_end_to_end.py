@@ -29,6 +29,7 @@ import sys
 import time
 
 from bag_checks import check_bag
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 import pytest
 import rclpy
@@ -38,6 +39,8 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
+from frogleg_ros.clients.suite import probe_discovery
+from frogleg_ros.diagnostics import COMMAND_STAMP, parse_stamp, stamp_ns
 from frogleg_ros.messages import REFERENCE_JOINTS, to_seconds, trajectory_to_arrays
 from frogleg_ros.tools.report import main as report_main
 from frogleg_ros.tools.run_suite import write_overrides
@@ -74,13 +77,22 @@ def test_goals_through_the_node_processes_are_recorded_and_reported(tmp_path, ca
     rclpy.init(context=ctx)
     node = rclpy.create_node('e2e', namespace=ns, context=ctx,
                              parameter_overrides=[Parameter('use_sim_time', value=True)])
-    refs, cmds, now = [], [], []
-    node.create_subscription(JointTrajectory, 'reference',
-                             lambda m: refs.append(trajectory_to_arrays(m, REFERENCE_JOINTS)),
-                             10)
-    node.create_subscription(JointTrajectory, 'command', lambda m: cmds.append(m), 10)
-    node.create_subscription(JointState, 'joint_states',
-                             lambda m: now.append(to_seconds(m.header.stamp)), 100)
+    refs, cmds, now, taken, errors = [], [], [], set(), []
+
+    def on_diagnostics(msg):
+        for st in msg.status:
+            if st.level == DiagnosticStatus.ERROR:
+                errors.append(st.message)
+            taken.update(parse_stamp(kv.value) for kv in st.values if kv.key == COMMAND_STAMP)
+
+    subs = [
+        node.create_subscription(JointTrajectory, 'reference',
+                                 lambda m: refs.append(trajectory_to_arrays(m, REFERENCE_JOINTS)),
+                                 10),
+        node.create_subscription(JointTrajectory, 'command', lambda m: cmds.append(m), 10),
+        node.create_subscription(JointState, 'joint_states',
+                                 lambda m: now.append(to_seconds(m.header.stamp)), 100),
+        node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 100)]
     goal_pub = node.create_publisher(PoseStamped, 'goal', 10)
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(node)
@@ -88,6 +100,7 @@ def test_goals_through_the_node_processes_are_recorded_and_reported(tmp_path, ca
     def spin_until(cond, what, timeout=60.0):
         deadline = time.monotonic() + timeout
         while not cond():
+            assert not errors, errors
             dead = [n for n, p in procs.items() if p.poll() is not None]
             assert not dead, f'{dead} exited: ' + ''.join(
                 (tmp_path / f'{n}.log').read_text()[-2000:] for n in dead)
@@ -97,17 +110,22 @@ def test_goals_through_the_node_processes_are_recorded_and_reported(tmp_path, ca
             ex.spin_once(timeout_sec=0.05)
 
     try:
-        # every node up and matched: goal (generator + recorder), reference (compensator +
-        # recorder + this test), command (plant + recorder + this test), sensors (recorder)
+        # every node up, in the graph: goal (generator + recorder), reference (compensator +
+        # recorder + this test), command (plant + recorder + this test), sensors (recorder);
+        # matched with this node: its goal writer (generator + recorder), the reference,
+        # command, joint_states writers and the three nodes' /diagnostics writers. No fixed
+        # wait: each command is also confirmed by the plant's status below (a command lost
+        # between two other processes fails the test, it is not hoped away).
         spin_until(lambda: now and node.count_subscribers('goal') >= 2
                    and node.count_subscribers('reference') >= 3
                    and node.count_subscribers('command') >= 3
                    and node.count_subscribers('blade_pose') >= 1
-                   and node.count_subscribers('blade_imu') >= 1, 'the nodes to come up', 120)
-        # This node's graph view is complete; give the other processes' endpoints time to
-        # match each other too (a command published before the plant matches is lost).
-        t_ready = time.monotonic() + 3.0
-        spin_until(lambda: time.monotonic() > t_ready, 'discovery to settle')
+                   and node.count_subscribers('blade_imu') >= 1
+                   and goal_pub.get_subscription_count() >= 2
+                   and all(s.get_publisher_count() >= 1 for s in subs[:3])
+                   and subs[3].get_publisher_count() >= 3, 'the nodes to come up', 120)
+        # and each node has found the others, not only this one (clients/suite.py)
+        probe_discovery(['-r', f'__ns:={ns}'], lambda: ex.spin_once(timeout_sec=0.05), 60.0)
         for r in (0.58, 0.40):
             msg = PoseStamped()
             msg.header.frame_id = 'frogleg_base'
@@ -116,6 +134,8 @@ def test_goals_through_the_node_processes_are_recorded_and_reported(tmp_path, ca
             n = len(refs)
             goal_pub.publish(msg)
             spin_until(lambda: len(refs) > n and len(cmds) > n, f'reference+command for {r}')
+            stamp = stamp_ns(cmds[-1].header.stamp)
+            spin_until(lambda: stamp in taken, f'the plant to report the command for {r}')
             end = refs[-1].start + refs[-1].t[-1] + 0.3
             spin_until(lambda: now[-1] >= end, f'the move to {r} to end')
     finally:

@@ -37,10 +37,11 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
+from frogleg_ros.diagnostics import COMMAND_STAMP, format_stamp, parse_stamp, stamp_ns
 from frogleg_ros.feedforward import ControllerSpec
 from frogleg_ros.messages import REFERENCE_JOINTS, to_seconds, trajectory_to_arrays
 
-__all__ = ['SuiteClient', 'run_goals']
+__all__ = ['SuiteClient', 'probe_discovery', 'run_goals']
 
 
 class SuiteClient(Node):
@@ -49,13 +50,19 @@ class SuiteClient(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('suite', **kwargs)
         self.goal_pub = self.create_publisher(PoseStamped, 'goal', 10)
-        self.create_subscription(JointTrajectory, 'reference', self._on_ref, 10)
-        self.create_subscription(JointTrajectory, 'command', self._on_cmd, 10)
-        self.create_subscription(JointState, 'joint_states', self._on_js,
-                                 QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
-        self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 100)
+        self._subs = {
+            'reference': self.create_subscription(JointTrajectory, 'reference', self._on_ref,
+                                                  10),
+            'command': self.create_subscription(JointTrajectory, 'command', self._on_cmd, 10),
+            'joint_states': self.create_subscription(
+                JointState, 'joint_states', self._on_js,
+                QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)),
+            '/diagnostics': self.create_subscription(DiagnosticArray, '/diagnostics',
+                                                     self._on_diag, 100)}
         self.refs: list[tuple[float, float, float]] = []   # (start, end, goal r)
         self.commands = 0
+        self.command_stamps: list[int] = []   # header.stamp [ns] of each command seen
+        self.executed: set[int] = set()       # command stamps [ns] the plant reported taking
         self.now = None
         self.errors: list[str] = []
         self.params = AsyncParameterClient(self, 'compensator')
@@ -68,6 +75,7 @@ class SuiteClient(Node):
 
     def _on_cmd(self, msg: JointTrajectory) -> None:
         self.commands += 1
+        self.command_stamps.append(stamp_ns(msg.header.stamp))
 
     def _on_js(self, msg: JointState) -> None:
         self.now = to_seconds(msg.header.stamp)
@@ -76,6 +84,22 @@ class SuiteClient(Node):
         for st in msg.status:
             if st.level == DiagnosticStatus.ERROR:
                 self.errors.append(f'{st.name}: {st.message}')
+                continue
+            # the plant's OK ('command accepted') or WARN (shifted, jump) names the command
+            for kv in st.values:
+                if kv.key == COMMAND_STAMP:
+                    self.executed.add(parse_stamp(kv.value))
+
+    def matched(self) -> bool:
+        """Every endpoint the goals need is up and matched with this node's: the goal reader
+        (trajectory_generator), the reference and command writers (generator, compensator),
+        joint_states (plant), the three nodes' /diagnostics writers, and, in the graph, the
+        compensator's reference reader and the plant's command reader."""
+        writers = {'reference': 1, 'command': 1, 'joint_states': 1, '/diagnostics': 3}
+        return (self.now is not None and self.goal_pub.get_subscription_count() >= 1
+                and all(self._subs[t].get_publisher_count() >= n for t, n in writers.items())
+                and self.count_subscribers('reference') >= 2
+                and self.count_subscribers('command') >= 2)
 
     def spin_until(self, cond: Callable[[], bool], what: str, timeout: float) -> None:
         """Spin until cond() (wall-clock timeout)."""
@@ -86,6 +110,10 @@ class SuiteClient(Node):
             if time.monotonic() > deadline:
                 raise TimeoutError(f'timed out after {timeout:.0f} s waiting for {what}')
             self.executor_.spin_once(timeout_sec=0.05)
+
+    def probe_discovery(self, ros_args: list[str], timeout: float) -> None:
+        """:func:`probe_discovery`, spinning this node meanwhile."""
+        probe_discovery(ros_args, lambda: self.executor_.spin_once(timeout_sec=0.05), timeout)
 
     def set_controller(self, spec: ControllerSpec, timeout: float = 30.0) -> None:
         """Set the compensator's controller parameters; raises if refused."""
@@ -102,7 +130,7 @@ class SuiteClient(Node):
 
     def send_goal(self, r: float, pause: float, timeout: float = 120.0) -> None:
         """Send one goal and wait until its reference (and settle tail, + pause) is over."""
-        n_refs = len(self.refs)
+        n_refs, n_cmds = len(self.refs), len(self.command_stamps)
         msg = PoseStamped()
         msg.header.frame_id = 'frogleg_base'
         msg.header.stamp = self.get_clock().now().to_msg()
@@ -111,9 +139,55 @@ class SuiteClient(Node):
         self.goal_pub.publish(msg)
         self.spin_until(lambda: len(self.refs) > n_refs, f'the reference for r = {r:g} m',
                         timeout)
+        # delivered, not hoped for: the plant reports the command it took by its stamp (a
+        # command lost between the compensator and the plant ends the run here)
+        self.spin_until(lambda: len(self.command_stamps) > n_cmds,
+                        f'the compensator\'s command for r = {r:g} m', timeout)
+        stamp = self.command_stamps[-1]
+        self.spin_until(lambda: stamp in self.executed,
+                        f'the plant to report taking the command stamped {format_stamp(stamp)}'
+                        f' for r = {r:g} m (was it lost?)', timeout)
         end = self.refs[-1][1] + pause
         self.spin_until(lambda: self.now is not None and self.now >= end,
                         f'the move to r = {r:g} m to end', timeout)
+
+
+def probe_discovery(ros_args: list[str], spin: Callable[[], None], timeout: float) -> None:
+    """Wait until the plant, the recorder, the generator and the compensator have each
+    discovered a participant that appeared after the compensator's endpoints were seen.
+
+    Discovery is pairwise and only the two ends see a match: this node can see the
+    compensator and the plant but not whether they have found each other (measured: with
+    nothing after :meth:`SuiteClient.matched`, a compensator started just before the goals
+    lost its first command in each of four runs of run_suite on a loaded machine; the
+    fast-mode plant and the recorder answer discovery late). A participant's announcements
+    are handled in the order they arrive, so a node that has matched a probe participant
+    created now has also handled the compensator's. The probe has readers of joint_states
+    (the plant's writer) and command (the compensator's) and a writer of goal (the
+    generator's and the recorder's readers); it publishes nothing.
+
+    :param ros_args: the ``--ros-args`` of the nodes' namespace (``-r __ns:=...``).
+    :param spin: called while waiting (spins the caller's own node).
+    :raises TimeoutError: if they have not after ``timeout`` s (wall clock).
+    """
+    ctx = Context()
+    rclpy.init(args=['suite_probe', '--ros-args'] + ros_args, context=ctx)
+    try:
+        probe = rclpy.create_node('suite_probe', context=ctx)
+        readers = [probe.create_subscription(JointState, 'joint_states', lambda _m: None,
+                                             QoSProfile(depth=1)),
+                   probe.create_subscription(JointTrajectory, 'command', lambda _m: None,
+                                             QoSProfile(depth=1))]
+        goal = probe.create_publisher(PoseStamped, 'goal', 10)
+        deadline = time.monotonic() + timeout
+        while not (all(r.get_publisher_count() >= 1 for r in readers)
+                   and goal.get_subscription_count() >= 2):
+            if time.monotonic() > deadline:
+                raise TimeoutError(f'timed out after {timeout:.0f} s waiting for the nodes '
+                                   'to discover a new participant')
+            spin()
+    finally:
+        rclpy.try_shutdown(context=ctx)
 
 
 def run_goals(goals: Sequence[float], controllers: Sequence[str], ros_args: list[str],
@@ -125,14 +199,11 @@ def run_goals(goals: Sequence[float], controllers: Sequence[str], ros_args: list
     try:
         node = SuiteClient(context=ctx)
         node.spin_until(lambda: node.now is not None, 'joint_states from the plant', 60.0)
-        node.spin_until(lambda: node.count_subscribers('reference') >= 2
-                        and node.count_publishers('command') >= 1,
-                        'the compensator to subscribe to reference', 60.0)
-        # This node sees the compensator; the compensator's command publisher and the plant's
-        # subscription must also have matched, or the first command is lost. Give discovery
-        # time to settle (measured: ~1-2 s for a freshly started process on a loaded machine).
-        settle = time.monotonic() + 3.0
-        node.spin_until(lambda: time.monotonic() > settle, 'discovery to settle', 10.0)
+        # no fixed wait for discovery: every endpoint matched with this node, then every node
+        # caught up with the graph (probe_discovery), and each goal's command is confirmed by
+        # the plant (send_goal), so a lost one fails the run instead of being slept away
+        node.spin_until(node.matched, 'the generator, compensator and plant to match', 60.0)
+        node.probe_discovery(ros_args, 60.0)
         for name in controllers:
             spec = ControllerSpec.parse(name)
             node.set_controller(spec)
