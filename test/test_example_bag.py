@@ -20,6 +20,7 @@ from pathlib import Path
 import time
 
 from bag_checks import check_bag
+import pytest
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
@@ -96,8 +97,11 @@ def test_recorded_moves_report_settle_time_and_delay():
     cell = result.results[(0.22, 0.58)]
     assert cell['ltv'].delay == 0.0 and cell['none'].delay == 0.0
     ltv, none = cell['ltv'].settle, cell['none'].settle
-    assert ltv is not None and ltv < 0.05          # LTV FBS is settled when the move ends
-    assert none is None or none > 0.3              # the uncompensated arm rings for long
+    # LTV FBS is settled when the move ends (measured 0.0 s); the uncompensated arm rings at
+    # its radial mode for 0.469 s more (measured 0.469333 s): the bag is fixed data,
+    # so within one 1 ms sample
+    assert ltv == 0.0
+    assert none == pytest.approx(0.4693, abs=1e-3)
     err = cell['ltv'].error[cell['ltv'].t >= cell['ltv'].motion_end + ltv]
     assert abs(err).max() <= SETTLE_BAND
     assert 'settle_s' in result.as_dict()['moves'][0]

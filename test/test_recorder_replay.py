@@ -365,6 +365,36 @@ def messages_in(path: Path) -> int:
     return found
 
 
+def test_the_flush_period_is_how_long_taken_messages_may_wait_for_the_disk(tmp_path):
+    # Two recorders take the same 20 messages: one flushing every 50 ms, one every 10 s (the
+    # longest allowed). The first has them on disk (a crash loses nothing) while the second,
+    # created before it, still has none there: each flushes on its own period, not on one of
+    # the recorder's own (both at 5 s, the one created first would flush first). Nothing is
+    # timed: the slow one is looked at the moment the fast one has flushed, well inside its
+    # first 10 s (this exchange is in-process, no discovery between processes).
+    with ros_graph() as (context, executor):
+        slow = Recorder(context=context, parameter_overrides=[
+            Parameter('output', value=str(tmp_path / 'slow')),
+            Parameter('topics', value=['chatter']), Parameter('flush_period', value=10.0)])
+        fast = Recorder(context=context, parameter_overrides=[
+            Parameter('output', value=str(tmp_path / 'fast')),
+            Parameter('topics', value=['chatter']), Parameter('flush_period', value=0.05)])
+        node = rclpy.create_node('chatter', context=context)
+        for n in (slow, fast, node):
+            executor.add_node(n)
+        publisher = node.create_publisher(String, 'chatter', QOS)
+        spin_until(executor, lambda: publisher.get_subscription_count() == 2,
+                   'both recorders to subscribe')
+        for i in range(20):
+            publisher.publish(String(data=f'hello {i}'))
+        spin_until(executor, lambda: slow.counts.get('/chatter') == 20
+                   and fast.counts.get('/chatter') == 20, 'both recorders to take all 20')
+        spin_until(executor, lambda: messages_in(tmp_path / 'fast' / 'fast_0.mcap') == 20,
+                   'the 50 ms recorder to flush')
+        assert (tmp_path / 'slow' / 'slow_0.mcap').is_file()
+        assert messages_in(tmp_path / 'slow' / 'slow_0.mcap') == 0
+
+
 @pytest.mark.parametrize('signum', [signal.SIGTERM, signal.SIGINT], ids=['SIGTERM', 'SIGINT'])
 def test_signal_to_recorder_process_closes_a_valid_bag(tmp_path, signum):
     output = tmp_path / 'bag'

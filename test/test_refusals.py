@@ -84,6 +84,57 @@ def test_a_lead_in_that_overshoots_the_workspace_is_a_violation(v2, refused):
             'workspace' in violation
 
 
+def test_a_lead_in_is_a_quintic_to_the_first_point_s_acceleration():
+    # arriving at rest (v = 0) the cubic lead-in stays inside (the case above); with the
+    # command's acceleration at its first point (motor_2: 100 rad/s^2) the lead-in is the
+    # quintic through it, which swings phi to 0.6565 rad, beyond the lower limit 0.7195 rad
+    # (measured; r = 0.6252 m), and is named in r; at 50 rad/s^2 it stays inside
+    phi0 = MODEL.half_angle(R_MIN)
+    limits = workspace_phi_limits(MODEL)
+    state = (np.array([phi0, -phi0]), np.zeros(2), np.zeros(2))
+
+    def arriving(a2):
+        return TrajectoryArrays(0.0, np.array([1.0, 1.5]), np.array([[1.0, -1.5], [1.0, -1.5]]),
+                                np.zeros((2, 2)), np.array([[0.0, a2], [0.0, 0.0]]))
+
+    assert lead_in_violation(arriving(50.0), state, limits, MODEL) is None
+    violation = lead_in_violation(arriving(100.0), state, limits, MODEL)
+    assert violation is not None
+    assert violation.startswith("the command's lead-in from the motors' state to its first "
+                                'point leaves the workspace: phi = 0.6565 rad at '
+                                'time_from_start 0.471 s (r = 0.6252 m)')
+
+
+def test_a_lead_in_is_checked_at_the_plant_s_control_period():
+    # the overshooting lead-in above (peak between 0 and 1 s): sampled every 1 ms it is
+    # refused; with a control period as long as the lead-in only its two ends are samples
+    phi0 = MODEL.half_angle(R_MIN)
+    limits = workspace_phi_limits(MODEL)
+    state = (np.array([phi0, -phi0]), np.zeros(2), np.zeros(2))
+    traj = _one_point_arriving_moving(3.0)
+    assert lead_in_violation(traj, state, limits, MODEL, dt=0.001) is not None
+    assert lead_in_violation(traj, state, limits, MODEL, dt=1.0) is None
+
+
+@pytest.mark.parametrize('t', [(2.0, 2.5, 3.0), (2.0, 52.0, 102.0)])
+def test_an_overshoot_in_a_later_segment_of_a_late_starting_command_is_caught(t):
+    # three points 5 mrad inside the upper phi limit, at rest but the last, which arrives at
+    # -1 rad/s (-0.002 rad/s over the 50 s segments): the cubic Hermite of the second segment
+    # rises 74 mrad (15 mrad) above the points, beyond the limit; the first segment is
+    # constant. Dense (1 ms samples from t[0] = 2 s) and per-segment (long sparse) sampling
+    # both find it, first at 2.559 s and 66.706 s (measured), phi 1.5490 rad
+    low, high = limits = workspace_phi_limits(MODEL)
+    phi = high - 0.005
+    v2 = -1.0 if t[-1] - t[0] < 10.0 else -0.002
+    traj = TrajectoryArrays(0.0, np.array(t), np.array([[phi, -phi]] * 3),
+                            np.array([[0.0, 0.0], [0.0, 0.0], [v2, -v2]]), None)
+    assert all(low < (p[0] - p[1]) / 2 < high for p in traj.p)
+    message = workspace_violation(traj, limits, MODEL)
+    assert message is not None
+    at = 2.559 if t[-1] < 10.0 else 66.706
+    assert f'phi = 1.5490 rad at time_from_start {at:.3f} s' in message
+
+
 def test_a_command_starting_at_its_first_point_has_no_lead_in_to_check():
     traj = TrajectoryArrays(0.0, np.array([0.0, 1.0]), np.array([[3.0, -3.0], [1.0, -1.0]]),
                             None, None)

@@ -75,8 +75,7 @@ def test_ros2_run_finds_executable(venv_prefix, exe):
 
 def test_identify_help_through_lib_wrapper(venv_prefix):
     module = EXECUTABLES['identify'].split(':')[0]
-    if importlib.util.find_spec(module) is None:
-        pytest.skip(f'{module} is not written yet')
+    assert importlib.util.find_spec(module) is not None, f'{module} is missing'
     done = subprocess.run([str(venv_prefix / 'lib' / 'frogleg_ros' / 'identify'), '--help'],
                           capture_output=True, text=True, timeout=120, stdin=subprocess.DEVNULL)
     assert done.returncode == 0, done.stderr
