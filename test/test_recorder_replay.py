@@ -365,6 +365,17 @@ def messages_in(path: Path) -> int:
     return found
 
 
+def chatter_20(context: Context, executor: SingleThreadedExecutor, recorders: int,
+               what: str) -> None:
+    """Publish 'hello 0' .. 'hello 19' on /chatter once ``recorders`` subscriptions matched."""
+    node = rclpy.create_node('chatter', context=context)
+    executor.add_node(node)
+    publisher = node.create_publisher(String, 'chatter', QOS)
+    spin_until(executor, lambda: publisher.get_subscription_count() == recorders, what)
+    for i in range(20):
+        publisher.publish(String(data=f'hello {i}'))
+
+
 def test_the_flush_period_is_how_long_taken_messages_may_wait_for_the_disk(tmp_path):
     # Two recorders take the same 20 messages: one flushing every 50 ms, one every 10 s (the
     # longest allowed). The first has them on disk (a crash loses nothing) while the second,
@@ -379,14 +390,9 @@ def test_the_flush_period_is_how_long_taken_messages_may_wait_for_the_disk(tmp_p
         fast = Recorder(context=context, parameter_overrides=[
             Parameter('output', value=str(tmp_path / 'fast')),
             Parameter('topics', value=['chatter']), Parameter('flush_period', value=0.05)])
-        node = rclpy.create_node('chatter', context=context)
-        for n in (slow, fast, node):
-            executor.add_node(n)
-        publisher = node.create_publisher(String, 'chatter', QOS)
-        spin_until(executor, lambda: publisher.get_subscription_count() == 2,
-                   'both recorders to subscribe')
-        for i in range(20):
-            publisher.publish(String(data=f'hello {i}'))
+        executor.add_node(slow)
+        executor.add_node(fast)
+        chatter_20(context, executor, 2, 'both recorders to subscribe')
         spin_until(executor, lambda: slow.counts.get('/chatter') == 20
                    and fast.counts.get('/chatter') == 20, 'both recorders to take all 20')
         spin_until(executor, lambda: messages_in(tmp_path / 'fast' / 'fast_0.mcap') == 20,
@@ -406,13 +412,7 @@ def test_signal_to_recorder_process_closes_a_valid_bag(tmp_path, signum):
         env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         with ros_graph() as (context, executor):
-            node = rclpy.create_node('chatter', context=context)
-            executor.add_node(node)
-            publisher = node.create_publisher(String, 'chatter', QOS)
-            spin_until(executor, lambda: publisher.get_subscription_count() == 1,
-                       'the recorder process to subscribe')
-            for i in range(20):
-                publisher.publish(String(data=f'hello {i}'))
+            chatter_20(context, executor, 1, 'the recorder process to subscribe')
             # the recorder flushes every 50 ms: wait until all 20 are on disk
             spin_until(executor, lambda: messages_in(output / 'bag_0.mcap') == 20,
                        'the recorder to flush')
