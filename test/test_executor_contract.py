@@ -153,3 +153,34 @@ def test_prune_keeps_the_trajectory_in_force_and_holds_the_last_one_after_it_end
     ex.prune(3.0)            # b ended exactly now: its last point is held
     assert ex.trajectories == ()
     np.testing.assert_allclose(ex.held_position, INITIAL + 0.2, rtol=0, atol=1e-15)
+
+
+def test_a_time_is_the_same_state_asked_alone_or_in_any_batch():
+    # three back-to-back positions-only commands (linear between their points, each starting
+    # where the one before ends), the hold before them and the last point held after: a time
+    # is the same (p, v, a) asked alone (the realtime plant asks one sample at a time), in a
+    # batch, or in a pair that straddles a command's start
+    ex = CommandExecutor(INITIAL)
+    for k in range(3):
+        ex.add(traj([0.0, 1.0], [INITIAL + 0.1 * k, INITIAL + 0.1 * (k + 1)], start=1.0 + k),
+               now=0.0)
+    times = np.array([0.5, 1.25, 1.9, 2.1, 2.5, 3.75, 5.0])
+    p, v, a = ex.state_at(times)
+    offset = np.clip(times - 1.0, 0.0, 3.0) * 0.1
+    np.testing.assert_allclose(p, INITIAL + offset[:, None], rtol=0, atol=1e-12)
+    for i, t in enumerate(times):
+        alone = ex.state_at(float(t))
+        for got, want in zip(alone, (p, v, a)):
+            np.testing.assert_array_equal(got, want[i:i + 1])
+    pair = ex.state_at(times[2:4])          # 1.9 s in the first command, 2.1 s in the second
+    for got, want in zip(pair, (p, v, a)):
+        np.testing.assert_array_equal(got, want[2:4])
+    assert [x.shape for x in ex.state_at([])] == [(0, 2)] * 3
+
+
+@pytest.mark.parametrize('bad', [math.nan, math.inf])
+def test_a_sample_time_that_is_not_finite_is_refused(bad):
+    ex = CommandExecutor(INITIAL)
+    ex.add(traj([0.0, 1.0], [INITIAL, INITIAL + 0.1]), now=0.0)
+    with pytest.raises(ValueError, match='^sample times must be finite$'):
+        ex.state_at([0.5, bad])
