@@ -172,9 +172,10 @@ def test_a_time_is_the_same_state_asked_alone_or_in_any_batch():
         alone = ex.state_at(float(t))
         for got, want in zip(alone, (p, v, a)):
             np.testing.assert_array_equal(got, want[i:i + 1])
-    pair = ex.state_at(times[2:4])          # 1.9 s in the first command, 2.1 s in the second
-    for got, want in zip(pair, (p, v, a)):
-        np.testing.assert_array_equal(got, want[2:4])
+    # 1.9 s in the first command, 2.1 s in the second; 1.25 s and 3.75 s with one between
+    for pick in ([2, 3], [1, 5]):
+        for got, want in zip(ex.state_at(times[pick]), (p, v, a)):
+            np.testing.assert_array_equal(got, want[pick])
     assert [x.shape for x in ex.state_at([])] == [(0, 2)] * 3
 
 

@@ -135,6 +135,21 @@ def test_an_overshoot_in_a_later_segment_of_a_late_starting_command_is_caught(t)
     assert f'phi = 1.5490 rad at time_from_start {at:.3f} s' in message
 
 
+def test_a_positions_only_lead_in_is_the_straight_line_to_the_first_point():
+    # no velocities: the lead-in is linear in the motor angles, so from r = 0.22 m to a first
+    # point inside it stays inside (phi between the two); to one beyond r_max it is refused
+    # there, at the first point itself
+    phi0 = MODEL.half_angle(R_MIN)
+    limits = workspace_phi_limits(MODEL)
+    state = (np.array([phi0, -phi0]), np.zeros(2), np.zeros(2))
+    inside = TrajectoryArrays(0.0, np.array([1.0]), np.array([[1.0, -1.0]]), None, None)
+    assert lead_in_violation(inside, state, limits, MODEL) is None
+    phi = MODEL.half_angle(R_MAX + WORKSPACE_MARGIN + OUTSIDE)
+    beyond = TrajectoryArrays(0.0, np.array([1.0]), np.array([[phi, -phi]]), None, None)
+    violation = lead_in_violation(beyond, state, limits, MODEL)
+    assert violation is not None and 'time_from_start 1.000 s' in violation
+
+
 def test_a_command_starting_at_its_first_point_has_no_lead_in_to_check():
     traj = TrajectoryArrays(0.0, np.array([0.0, 1.0]), np.array([[3.0, -3.0], [1.0, -1.0]]),
                             None, None)
