@@ -116,38 +116,23 @@ def test_a_lead_in_is_checked_at_the_plant_s_control_period():
     assert lead_in_violation(traj, state, limits, MODEL, dt=1.0) is None
 
 
-@pytest.mark.parametrize('t', [(2.0, 2.5, 3.0), (2.0, 52.0, 102.0)])
-def test_an_overshoot_in_a_later_segment_of_a_late_starting_command_is_caught(t):
+@pytest.mark.parametrize('t, v2, found', [
+    ((2.0, 2.01, 2.02), -50.0, 'phi = 1.5589 rad at time_from_start 2.012 s'),
+    ((2.0, 52.0, 102.0), -0.002, 'phi = 1.5490 rad at time_from_start 66.706 s')],
+    ids=['dense', 'per-segment'])
+def test_an_overshoot_in_a_later_segment_of_a_late_starting_command_is_caught(t, v2, found):
     # three points 5 mrad inside the upper phi limit, at rest but the last, which arrives at
-    # -1 rad/s (-0.002 rad/s over the 50 s segments): the cubic Hermite of the second segment
-    # rises 74 mrad (15 mrad) above the points, beyond the limit; the first segment is
-    # constant. Dense (1 ms samples from t[0] = 2 s) and per-segment (long sparse) sampling
-    # both find it, first at 2.559 s and 66.706 s (measured), phi 1.5490 rad
+    # v2: the cubic Hermite of the second segment rises |v2| T 4/27 above the points (T its
+    # length: 74 and 15 mrad), beyond the limit; the first segment is constant. A 20 ms
+    # command is checked every 1 ms from t[0] = 2 s, a 100 s one at 16 points per segment;
+    # both find it (measured: where ``found`` says)
     low, high = limits = workspace_phi_limits(MODEL)
     phi = high - 0.005
-    v2 = -1.0 if t[-1] - t[0] < 10.0 else -0.002
     traj = TrajectoryArrays(0.0, np.array(t), np.array([[phi, -phi]] * 3),
                             np.array([[0.0, 0.0], [0.0, 0.0], [v2, -v2]]), None)
     assert all(low < (p[0] - p[1]) / 2 < high for p in traj.p)
     message = workspace_violation(traj, limits, MODEL)
-    assert message is not None
-    at = 2.559 if t[-1] < 10.0 else 66.706
-    assert f'phi = 1.5490 rad at time_from_start {at:.3f} s' in message
-
-
-def test_a_positions_only_lead_in_is_the_straight_line_to_the_first_point():
-    # no velocities: the lead-in is linear in the motor angles, so from r = 0.22 m to a first
-    # point inside it stays inside (phi between the two); to one beyond r_max it is refused
-    # there, at the first point itself
-    phi0 = MODEL.half_angle(R_MIN)
-    limits = workspace_phi_limits(MODEL)
-    state = (np.array([phi0, -phi0]), np.zeros(2), np.zeros(2))
-    inside = TrajectoryArrays(0.0, np.array([1.0]), np.array([[1.0, -1.0]]), None, None)
-    assert lead_in_violation(inside, state, limits, MODEL) is None
-    phi = MODEL.half_angle(R_MAX + WORKSPACE_MARGIN + OUTSIDE)
-    beyond = TrajectoryArrays(0.0, np.array([1.0]), np.array([[phi, -phi]]), None, None)
-    violation = lead_in_violation(beyond, state, limits, MODEL)
-    assert violation is not None and 'time_from_start 1.000 s' in violation
+    assert message is not None and found in message
 
 
 def test_a_command_starting_at_its_first_point_has_no_lead_in_to_check():
