@@ -27,6 +27,7 @@ from typing import Any, Callable, Sequence
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
+from rcl_interfaces.srv import GetParameters
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
@@ -174,17 +175,28 @@ def probe_discovery(ros_args: list[str], spin: Callable[[], None], timeout: floa
     rclpy.init(args=['suite_probe', '--ros-args'] + ros_args, context=ctx)
     try:
         probe = rclpy.create_node('suite_probe', context=ctx)
-        readers = [probe.create_subscription(JointState, 'joint_states', lambda _m: None,
-                                             QoSProfile(depth=1)),
-                   probe.create_subscription(JointTrajectory, 'command', lambda _m: None,
-                                             QoSProfile(depth=1))]
+        executor = SingleThreadedExecutor(context=ctx)
+        executor.add_node(probe)
+        samples: list[bool] = []
+        # a sample, not only a match seen here: the plant's writer has matched this reader
+        probe.create_subscription(JointState, 'joint_states', lambda _m: samples.append(True),
+                                  QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
+        command = probe.create_subscription(JointTrajectory, 'command', lambda _m: None,
+                                            QoSProfile(depth=1))
         goal = probe.create_publisher(PoseStamped, 'goal', 10)
+        # an answer, not only a service seen here: the compensator has matched this node
+        params = probe.create_client(GetParameters, 'compensator/get_parameters')
+        answer = None
         deadline = time.monotonic() + timeout
-        while not (all(r.get_publisher_count() >= 1 for r in readers)
+        while not (samples and answer is not None and answer.done()
+                   and command.get_publisher_count() >= 1
                    and goal.get_subscription_count() >= 2):
             if time.monotonic() > deadline:
                 raise TimeoutError(f'timed out after {timeout:.0f} s waiting for the nodes '
                                    'to discover a new participant')
+            if answer is None and params.service_is_ready():
+                answer = params.call_async(GetParameters.Request(names=['controller']))
+            executor.spin_once(timeout_sec=0.02)
             spin()
     finally:
         rclpy.try_shutdown(context=ctx)
