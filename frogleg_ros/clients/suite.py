@@ -161,11 +161,14 @@ def probe_discovery(ros_args: list[str], spin: Callable[[], None], timeout: floa
     compensator and the plant but not whether they have found each other (measured: with
     nothing after :meth:`SuiteClient.matched`, a compensator started just before the goals
     lost its first command in each of four runs of run_suite on a loaded machine; the
-    fast-mode plant and the recorder answer discovery late). A participant's announcements
-    are handled in the order they arrive, so a node that has matched a probe participant
-    created now has also handled the compensator's. The probe has readers of joint_states
-    (the plant's writer) and command (the compensator's) and a writer of goal (the
-    generator's and the recorder's readers); it publishes nothing.
+    fast-mode plant and the recorder answer discovery late; with a probe that only saw its
+    own matches, once more in the full test suite at load average 30). A participant's
+    announcements are handled in the order they arrive, so a node that has matched a probe
+    participant created now has also handled the compensator's. Evidence from each node's
+    own side: a joint_states sample (the plant's writer matched the probe) and an answer from
+    the compensator's parameter service (the compensator matched it); and, seen by the
+    probe, the compensator's command writer and the goal readers (generator, recorder). It
+    publishes nothing. A command lost all the same is caught by :meth:`SuiteClient.send_goal`.
 
     :param ros_args: the ``--ros-args`` of the nodes' namespace (``-r __ns:=...``).
     :param spin: called while waiting (spins the caller's own node).
