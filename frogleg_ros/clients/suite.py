@@ -31,19 +31,23 @@ from typing import Any, Callable, Sequence
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
+from rcl_interfaces.srv import GetParameters
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros.diagnostics import COMMAND_STAMP, parse_stamp, stamp_ns, START
 from frogleg_ros.feedforward import ControllerSpec
 from frogleg_ros.messages import REFERENCE_JOINTS, trajectory_to_arrays
 
-__all__ = ['AHEAD', 'GENERATOR_LOST_AFTER', 'REST', 'START_DELAY', 'SuiteClient', 'run_goals']
+__all__ = ['AHEAD', 'GENERATOR_LOST_AFTER', 'REST', 'START_DELAY', 'SuiteClient',
+           'probe_discovery', 'run_goals']
 
 #: From a reference reaching its goal to the next move's start [s] (the previous run's 0.5 s
 #: settle tail, 1 s pause and 0.2 s start delay): the residual vibration decays by
@@ -94,6 +98,7 @@ class SuiteClient(Node):
 
     def _on_cmd(self, msg: JointTrajectory) -> None:
         self.commands += 1
+        self.command_stamps.append(stamp_ns(msg.header.stamp))
 
     @property
     def now(self) -> float:
@@ -121,6 +126,10 @@ class SuiteClient(Node):
             if time.monotonic() > deadline:
                 raise TimeoutError(f'timed out after {timeout:.0f} s waiting for {what}')
             self.executor_.spin_once(timeout_sec=0.05)
+
+    def probe_discovery(self, ros_args: list[str], timeout: float) -> None:
+        """:func:`probe_discovery`, spinning this node meanwhile."""
+        probe_discovery(ros_args, lambda: self.executor_.spin_once(timeout_sec=0.05), timeout)
 
     def set_controller(self, spec: ControllerSpec, timeout: float = 30.0) -> None:
         """Set the compensator's controller parameters; raises if refused."""
@@ -183,6 +192,58 @@ class SuiteClient(Node):
             self.spin_until(lambda: self.now >= end, 'the last move to end', timeout)
 
 
+def probe_discovery(ros_args: list[str], spin: Callable[[], None], timeout: float) -> None:
+    """Wait until the plant, the recorder, the generator and the compensator have each
+    discovered a participant that appeared after the compensator's endpoints were seen.
+
+    Discovery is pairwise and only the two ends see a match: this node can see the
+    compensator and the plant but not whether they have found each other (measured: with
+    nothing after :meth:`SuiteClient.matched`, a compensator started just before the goals
+    lost its first command in each of four runs of run_suite on a loaded machine; the
+    fast-mode plant and the recorder answer discovery late; with a probe that only saw its
+    own matches, once more in the full test suite at load average 30). A participant's
+    announcements are handled in the order they arrive, so a node that has matched a probe
+    participant created now has also handled the compensator's. Evidence from each node's
+    own side: a joint_states sample (the plant's writer matched the probe) and an answer from
+    the compensator's parameter service (the compensator matched it); and, seen by the
+    probe, the compensator's command writer and the goal readers (generator, recorder). It
+    publishes nothing. A command lost all the same is caught by :meth:`SuiteClient.send_goal`.
+
+    :param ros_args: the ``--ros-args`` of the nodes' namespace (``-r __ns:=...``).
+    :param spin: called while waiting (spins the caller's own node).
+    :raises TimeoutError: if they have not after ``timeout`` s (wall clock).
+    """
+    ctx = Context()
+    rclpy.init(args=['suite_probe', '--ros-args'] + ros_args, context=ctx)
+    try:
+        probe = rclpy.create_node('suite_probe', context=ctx)
+        executor = SingleThreadedExecutor(context=ctx)
+        executor.add_node(probe)
+        samples: list[bool] = []
+        # a sample, not only a match seen here: the plant's writer has matched this reader
+        probe.create_subscription(JointState, 'joint_states', lambda _m: samples.append(True),
+                                  QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
+        command = probe.create_subscription(JointTrajectory, 'command', lambda _m: None,
+                                            QoSProfile(depth=1))
+        goal = probe.create_publisher(PoseStamped, 'goal', 10)
+        # an answer, not only a service seen here: the compensator has matched this node
+        params = probe.create_client(GetParameters, 'compensator/get_parameters')
+        answer = None
+        deadline = time.monotonic() + timeout
+        while not (samples and answer is not None and answer.done()
+                   and command.get_publisher_count() >= 1
+                   and goal.get_subscription_count() >= 2):
+            if time.monotonic() > deadline:
+                raise TimeoutError(f'timed out after {timeout:.0f} s waiting for the nodes '
+                                   'to discover a new participant')
+            if answer is None and params.service_is_ready():
+                answer = params.call_async(GetParameters.Request(names=['controller']))
+            executor.spin_once(timeout_sec=0.02)
+            spin()
+    finally:
+        rclpy.try_shutdown(context=ctx)
+
+
 def run_goals(goals: Sequence[float], controllers: Sequence[str], ros_args: list[str],
               say: Callable[..., None], home: float = 0.22, pause: float = 0.0) -> int:
     """For each controller, home the arm and send the goals. Returns an exit status.
@@ -206,6 +267,9 @@ def run_goals(goals: Sequence[float], controllers: Sequence[str], ros_args: list
                         'the compensator to subscribe to reference', 60.0)
         if not node.params.wait_for_services(timeout_sec=60.0):
             raise TimeoutError('the compensator\'s parameter service did not appear')
+        # every node has found the others, not only this one (no fixed wait for discovery);
+        # a first command lost all the same is sent again (send_first_goal)
+        node.probe_discovery(ros_args, 60.0)
         last = home
         for name in controllers:
             spec = ControllerSpec.parse(name)
