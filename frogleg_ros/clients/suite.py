@@ -98,7 +98,6 @@ class SuiteClient(Node):
 
     def _on_cmd(self, msg: JointTrajectory) -> None:
         self.commands += 1
-        self.command_stamps.append(stamp_ns(msg.header.stamp))
 
     @property
     def now(self) -> float:
