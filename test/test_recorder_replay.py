@@ -609,6 +609,47 @@ def test_simulated_time_log_times_are_receipts_on_the_node_clock_never_going_bac
         0, int(9.5 * s), int(19.5 * s), int(19.5 * s), int(28.5 * s)]
 
 
+def test_clamp_log_times_raises_only_what_is_below_the_floor():
+    from frogleg_ros.nodes.recorder import clamp_log_times
+    records = [('/a', 5, 0, 1, b''), ('/b', 7, 0, 1, b''), ('/a', 9, 0, 2, b'')]
+    assert [r[1] for r in clamp_log_times(records, 8)] == [8, 8, 9]
+    assert clamp_log_times(records, 0) == records
+    assert [r[:4] for r in clamp_log_times(records, 8)] == [
+        ('/a', 8, 0, 1), ('/b', 8, 0, 1), ('/a', 9, 0, 2)]
+
+
+def test_under_simulated_time_the_file_stays_in_log_time_order_across_topics(tmp_path):
+    # two topics drained twice; the simulated clock's offset falls by 30 ms between the
+    # drains (/clock waiting for its next batch), so /blade_pose's second-drain receipt maps
+    # before /joint_states' first-drain one: it is written at that time instead
+    from types import SimpleNamespace
+
+    from geometry_msgs.msg import PoseStamped
+    from rclpy.serialization import serialize_message
+
+    from frogleg_ros.nodes.recorder import _TopicTap, Recorder
+    s = 10**9
+    bag = BagWriter(tmp_path / 'bag')
+    bag.add_topic('/joint_states', 'sensor_msgs/msg/JointState')
+    bag.add_topic('/blade_pose', 'geometry_msgs/msg/PoseStamped')
+    joints = _TopicTap(bag, '/joint_states', JointState, lambda: 0)
+    joints.subscription = FakeSubscription([queued_message(0, 100 * s)])
+    pose = _TopicTap(bag, '/blade_pose', PoseStamped, lambda: 0)
+    pose.subscription = FakeSubscription([])
+    offsets = [-90 * s, -90 * s - 30_000_000]
+    rec = SimpleNamespace(_taps=[joints, pose], _bag=bag, _held=[], _written_ns=0,
+                          _clock_offset=lambda: offsets.pop(0))
+    with bag:
+        Recorder._drain(rec)                      # /joint_states at 10 s
+        pose.subscription.handle.queued = [(serialize_message(PoseStamped()), {
+            'source_timestamp': 0, 'received_timestamp': 100 * s + 10_000_000,
+            'publication_sequence_number': 1, 'reception_sequence_number': 1})]
+        Recorder._drain(rec)                      # 10.01 s - 0.03 s would be 9.98 s
+    records = mcap_messages(tmp_path / 'bag')
+    assert [r.log_time for r in records] == [10 * s, 10 * s]
+    assert rec._written_ns == 10 * s
+
+
 def test_subscription_depth_is_the_largest_offer_above_the_minimum():
     offers = [QoSProfile(depth=10), QoSProfile(depth=MIN_SUBSCRIPTION_DEPTH + 1)]
     assert subscription_qos(offers).depth == MIN_SUBSCRIPTION_DEPTH + 1

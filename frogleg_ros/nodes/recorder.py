@@ -67,7 +67,8 @@ from frogleg_ros.parameters import FLUSH_PERIOD, RECORDED_TOPICS, RECORDER
 from frogleg_ros.ros.bag_qos import import_message_type, qos_profile_to_dict, subscription_qos
 from frogleg_ros.ros.node import declare_table, run
 
-__all__ = ['DEFAULT_TOPICS', 'DRAIN_PERIOD', 'FLUSH_PERIOD', 'MAX_BATCH', 'Recorder', 'main']
+__all__ = ['DEFAULT_TOPICS', 'DRAIN_PERIOD', 'FLUSH_PERIOD', 'MAX_BATCH', 'Recorder',
+           'clamp_log_times', 'main']
 
 #: Topics recorded by default; relative names resolve under the node namespace.
 DEFAULT_TOPICS = list(RECORDED_TOPICS)
@@ -85,6 +86,18 @@ MAX_BATCH = 1000
 
 
 _log_time = itemgetter(1)
+
+
+def clamp_log_times(records: list[tuple[str, int, int, int, bytes]], floor_ns: int,
+                    ) -> list[tuple[str, int, int, int, bytes]]:
+    """Sorted bag records with every log time below ``floor_ns`` raised to it.
+
+    :param records: ``(topic, log_time_ns, publish_time_ns, sequence, data)`` in log-time
+        order.
+    :returns: the same records, still in log-time order, none before ``floor_ns``.
+    """
+    below = bisect.bisect_left(records, floor_ns, key=_log_time)
+    return [(t, floor_ns, p, q, d) for t, _, p, q, d in records[:below]] + records[below:]
 
 
 class _NotByExecutor(CallbackGroup):
@@ -237,6 +250,8 @@ class Recorder(Node):
         self._taps: list[_TopicTap] = []
         #: records taken but received after the last drain began, written by the next one
         self._held: list[tuple[str, int, int, int, bytes]] = []
+        #: the last log time written across the topics, ns (simulated time: see _drain)
+        self._written_ns = 0
         self._not_by_executor = _NotByExecutor()
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._discovery_timer = self.create_timer(DISCOVERY_PERIOD, self._discover,
@@ -333,9 +348,17 @@ class Recorder(Node):
         for tap in self._taps:
             records += tap.take(offset)
         records.sort(key=_log_time)   # sorted runs: the held ones and each topic's
+        if offset:
+            # each drain maps receipts onto the simulated clock with its own offset, which
+            # falls while /clock waits for its next batch: a drain's first records can land
+            # before the previous drain's last of another topic; they are written at that
+            # time instead, so the file stays in log-time order across topics
+            records = clamp_log_times(records, self._written_ns)
         due = (bisect.bisect_right(records, cutoff, key=_log_time) if not offset
                else len(records))
         self._held = records[due:]
+        if due:
+            self._written_ns = max(self._written_ns, records[due - 1][1])
         self._bag.write_batch(records[:due])
 
     def _flush(self) -> None:
