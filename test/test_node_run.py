@@ -137,3 +137,51 @@ def test_an_error_that_is_not_the_executor_s_keeps_its_traceback_after_a_signal(
 
     with pytest.raises(ValueError, match='a bug that happened to follow a signal'):
         run(_BuggyCallback, args=[], spin=spin)
+
+
+class _Busy(Node):
+    """A node whose timer callback runs most of the time (as the recorder's drain at 4 kHz):
+    each tick busy-waits 20 ms and records whether the context was still up at its end."""
+
+    def __init__(self) -> None:
+        super().__init__('busy')
+        self.ticks: list[bool] = []
+        self.destroyed_with_context_up: list[bool] = []
+        self.create_timer(0.001, self._tick)
+
+    def _tick(self) -> None:
+        if len(self.ticks) == 3:
+            os.kill(os.getpid(), self.signal_to_send)
+        deadline = time.monotonic() + 0.02
+        while time.monotonic() < deadline:
+            sum(range(100))
+        self.ticks.append(rclpy.ok(context=self.context))
+
+    def destroy_node(self) -> None:
+        # a recorder closes its bag here: the context must still be up
+        self.destroyed_with_context_up.append(rclpy.ok(context=self.context))
+        super().destroy_node()
+
+
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
+def test_a_graceful_node_stops_on_a_signal_between_callbacks_and_is_destroyed_before_shutdown(
+        signum):
+    # rclpy's own handler shut the context down from the signal, under the running callback:
+    # the recorder then died with SIGSEGV in rcl_guard_condition_get_options (2 of 4 stops)
+    nodes = []
+
+    def factory():
+        node = _Busy()
+        node.signal_to_send = signum
+        nodes.append(node)
+        return node
+
+    term = signal.getsignal(signal.SIGTERM)
+    run(factory, args=[], graceful=True)
+    node = nodes[0]
+    assert node.ticks and all(node.ticks)     # no callback saw the context shut down
+    assert 4 <= len(node.ticks) <= 5          # the loop stopped after the running callback
+    assert node.destroyed_with_context_up == [True]
+    assert not rclpy.ok()
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGTERM) is term

@@ -402,7 +402,9 @@ def main(args: list[str] | None = None) -> None:
     # rclpy.spin uses a SingleThreadedExecutor: the EventsExecutor of rclpy 7.1.6 takes about
     # a third of its CPU time per message, but twice in about 100 starts it never fired the
     # node's timers (the recorder never subscribed), and its spin() never returns.
-    run(Recorder, args, name='recorder', errors=(BagError,))
+    # graceful: the signal stops the spin loop and the bag is closed before the context is
+    # shut down (see frogleg_ros.ros.node.run)
+    run(Recorder, args, name='recorder', errors=(BagError,), graceful=True)
 
 
 if __name__ == '__main__':

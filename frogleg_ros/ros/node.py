@@ -27,7 +27,7 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
                                 SetParametersResult)
 import rclpy
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
@@ -186,9 +186,39 @@ class _SecondInterruptOnly:
         rclpy.try_shutdown()
 
 
+class _StopRequest:
+    """Python-level SIGINT/SIGTERM handler for :func:`spin_until_signal`: the first signal only
+    asks the spin loop to stop (nothing is shut down under a running callback), a second SIGINT
+    raises KeyboardInterrupt (to stop a node stuck in a callback)."""
+
+    def __init__(self) -> None:
+        self.event = threading.Event()
+        self.interrupts = 0
+
+    def __call__(self, signum: int, frame: object) -> None:
+        if signum == signal.SIGINT:
+            self.interrupts += 1
+            if self.interrupts > 1:
+                raise KeyboardInterrupt
+        self.event.set()
+
+
+def spin_until_signal(node: Node, stop: threading.Event) -> None:
+    """Spin ``node`` on a single-threaded executor until ``stop`` is set (or the context is
+    shut down), checking every 50 ms."""
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+    try:
+        while not stop.is_set() and node.context.ok():
+            executor.spin_once(timeout_sec=0.05)
+    finally:
+        executor.remove_node(node)
+        executor.shutdown(timeout_sec=1.0)
+
+
 def run(factory: Callable[[], Node], args: list[str] | None = None,
         spin: Callable[[Node], None] | None = None, *, name: str | None = None,
-        errors: tuple[type[BaseException], ...] = ()) -> None:
+        errors: tuple[type[BaseException], ...] = (), graceful: bool = False) -> None:
     """Jazzy-correct main: init, spin until SIGINT/SIGTERM, destroy, shut down.
 
     SIGINT and SIGTERM both shut the context down, so the spin ends with
@@ -202,9 +232,25 @@ def run(factory: Callable[[], Node], args: list[str] | None = None,
     already shut down (a signal arrived in the middle of the executor's work).
     """
     main_thread = threading.current_thread() is threading.main_thread()
-    if main_thread:
-        previous = signal.signal(signal.SIGINT, _SecondInterruptOnly())
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.ALL)
+    graceful = graceful and main_thread and spin is None
+    if graceful:
+        # no rclpy signal handler: it shuts the context down from the signal, under whatever
+        # callback runs, and the executor then wakes a guard condition already finalized (a
+        # recorder draining at 4 kHz died with SIGSEGV in rcl_guard_condition_get_options in
+        # 2 of 4 stops); here the signal only stops the loop, then the node is destroyed (the
+        # bag closed) and the context shut down, in that order, on this thread
+        request = _StopRequest()
+        previous = signal.signal(signal.SIGINT, request)
+        previous_term = signal.signal(signal.SIGTERM, request)
+
+        def spin(node: Node) -> None:
+            spin_until_signal(node, request.event)
+        options = SignalHandlerOptions.NO
+    else:
+        if main_thread:
+            previous = signal.signal(signal.SIGINT, _SecondInterruptOnly())
+        options = SignalHandlerOptions.ALL
+    rclpy.init(args=args, signal_handler_options=options)
     node = None
     failure = None
     label = name or 'frogleg_ros'
@@ -234,5 +280,7 @@ def run(factory: Callable[[], Node], args: list[str] | None = None,
         rclpy.try_shutdown()
         if main_thread:
             signal.signal(signal.SIGINT, previous)
+        if graceful:
+            signal.signal(signal.SIGTERM, previous_term)
     if failure:
         sys.exit(failure)
