@@ -66,6 +66,8 @@ def parse_args(argv):
     p.add_argument('--goal-period', type=float, default=3.0,
                    help='seconds between two goals to one robot (default 3)')
     p.add_argument('--controller', default='ltv', help="the compensators' controller (ltv)")
+    p.add_argument('--host-baseline', type=float, default=20.0, metavar='SECONDS',
+                   help='first measure the host\'s own timer jitter this long (0: skip)')
     p.add_argument('--late', action='store_true',
                    help="also print the plants' late-sample lines")
     return p.parse_args(argv)
@@ -216,6 +218,9 @@ def report(n: int, run: dict, show_late: bool) -> bool:
 def main(argv=None) -> None:
     """Run the fleets and print their figures."""
     opts = parse_args(argv)
+    if opts.host_baseline > 0:
+        from benchmarks.host_timer import describe, timer_jitter
+        print(describe(timer_jitter(opts.host_baseline), opts.host_baseline), flush=True)
     best = 0
     for n in opts.robots:
         if report(n, drive(n, opts), opts.late):

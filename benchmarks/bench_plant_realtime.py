@@ -125,6 +125,9 @@ class StampChecker:
 
 def parse_args(argv):
     p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    p.add_argument('--host-baseline', type=float, default=0.0, metavar='SECONDS',
+                   help='after the run, measure the host\'s own timer jitter this long '
+                        '(benchmarks.host_timer; 0: skip)')
     p.add_argument('--duration', type=float, default=60.0,
                    help='seconds to run from the first sample (default 60)')
     p.add_argument('--mode', choices=('realtime', 'fast'), default='realtime',
@@ -245,6 +248,9 @@ def report(opts, moves, checkers, diagnostics, output, usage) -> None:
               + (f', plant niceness {opts.nice:+d}' if opts.nice else ''))
     print(f'load average at the end: {os.getloadavg()[0]:.2f} (1 min) on {os.cpu_count()} '
           'CPUs')
+    if opts.host_baseline > 0:
+        from benchmarks.host_timer import describe, timer_jitter
+        print(describe(timer_jitter(opts.host_baseline), opts.host_baseline))
     if summary is None:
         print('the plant printed no summary line; its stderr:\n' + stderr[-3000:])
         return

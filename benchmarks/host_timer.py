@@ -1,0 +1,89 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""The host's own timer jitter: what a 1 kHz loop with no ROS in it sees on this machine.
+
+``python -m benchmarks.host_timer [--duration 30]`` runs one thread at ``SCHED_FIFO`` 60 (as
+the plant's sampling thread, at 50, would be; normal priority without the permission) that
+sleeps until each millisecond is due and measures how late it woke. It is the floor under
+every realtime plant figure: a plant cannot publish a sample earlier than the host lets its
+thread run. ``bench_plant_realtime`` and ``bench_fleet`` print it beside their own lag, with
+``--host-baseline SECONDS``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+__all__ = ['describe', 'timer_jitter']
+
+PERIOD_NS = 1_000_000
+
+
+def timer_jitter(duration: float, priority: int = 60) -> dict:
+    """Wake-up lateness of a 1 kHz sleep loop for ``duration`` s.
+
+    :returns: ``samples``, ``max_ms``, ``p99_ms``, ``late_2ms`` (woke more than 2 ms after
+        due), ``late_1ms`` and ``fifo`` (whether SCHED_FIFO was granted).
+    """
+    fifo = True
+    try:
+        previous = os.sched_getscheduler(0), os.sched_getparam(0)
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except (OSError, AttributeError):
+        fifo = False
+    try:
+        start = time.monotonic_ns()
+        due = start + PERIOD_NS
+        lateness = []
+        while due - start < duration * 1e9:
+            now = time.monotonic_ns()
+            if due > now:
+                time.sleep((due - now) * 1e-9)
+            lateness.append(time.monotonic_ns() - due)
+            due += PERIOD_NS
+    finally:
+        if fifo:
+            os.sched_setscheduler(0, previous[0], previous[1])
+    lateness.sort()
+    n = len(lateness)
+    return {'samples': n, 'max_ms': lateness[-1] * 1e-6,
+            'p99_ms': lateness[int(0.99 * n)] * 1e-6,
+            'late_2ms': sum(1 for v in lateness if v > 2_000_000),
+            'late_1ms': sum(1 for v in lateness if v > 1_000_000), 'fifo': fifo}
+
+
+def describe(result: dict, duration: float) -> str:
+    """One line for the benchmarks' output."""
+    policy = 'SCHED_FIFO 60' if result['fifo'] else 'normal priority (SCHED_FIFO refused)'
+    return (f'host timer baseline (a 1 kHz sleep loop, no ROS, {policy}, {duration:g} s): '
+            f'woke late by max {result["max_ms"]:.3f} ms, p99 {result["p99_ms"]:.3f} ms; later '
+            f'than 1 ms: {result["late_1ms"]}, later than 2 ms: {result["late_2ms"]} of '
+            f'{result["samples"]}')
+
+
+def main(argv=None) -> None:
+    """Measure and print the host's timer jitter."""
+    p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    p.add_argument('--duration', type=float, default=30.0, help='seconds (default 30)')
+    opts = p.parse_args(argv)
+    print(describe(timer_jitter(opts.duration), opts.duration))
+    print(f'load average at the end: {os.getloadavg()[0]:.2f} (1 min) on {os.cpu_count()} CPUs')
+
+
+if __name__ == '__main__':
+    main()
