@@ -115,6 +115,11 @@ def workspace_violation(trajectory: TrajectoryArrays, phi_limits: tuple[float, f
         samples = np.concatenate((t, inner.ravel()))
     if spline is None:
         spline = JointSpline(t, trajectory.p, trajectory.v, trajectory.a)
+    if samples.size < n:
+        # sparse samples can step over a short overshoot (seen: 0.4 mrad below the limit for
+        # 15 ms after a point with a velocity, between samples 30 ms apart): add the
+        # segments' turning points of phi, where its extrema are
+        samples = np.concatenate((samples, spline.combination_extrema((0.5, -0.5))))
     p, _, _ = spline(samples)
     phi = 0.5 * (p[:, 0] - p[:, 1])
     low, high = phi_limits

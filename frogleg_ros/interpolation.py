@@ -173,6 +173,24 @@ class JointSpline:
         """The first knot time (s)."""
         return self._t0
 
+    def combination_extrema(self, weights: ArrayLike) -> NDArray[np.float64]:
+        """Times in [first knot, last knot] where ``sum(weights[j] * position_j(t))`` has a
+        turning point (its derivative's roots; segments along which it is constant add
+        none). With the knots, these are all the places its extrema can be.
+
+        :param weights: one weight per joint (e.g. (0.5, -0.5) for phi = (m1 - m2)/2).
+        """
+        w = np.asarray(weights, dtype=np.float64)
+        poly = self._poly
+        combined = PPoly(poly.c[:, :-1] @ w, poly.x[:-1], extrapolate=False)
+        if combined.c.shape[0] < 2:
+            return np.empty(0)
+        roots = combined.derivative().roots(extrapolate=False)
+        # scipy lists a segment where the derivative is identically zero as its start
+        # followed by nan: neither is a turning point
+        gap = np.isnan(roots)
+        return roots[~(gap | np.append(gap[1:], False))]
+
     def __call__(self, t_query: ArrayLike) -> _State:
         """``(p, v, a)`` at the queries, each of shape ``t_query.shape + p.shape[1:]``."""
         return self._evaluate(t_query, (0, 1, 2))

@@ -264,3 +264,12 @@ def test_one_query_in_floats_equals_the_array_query_bit_for_bit(kind):
     for s in np.concatenate((rng.uniform(-0.1, t[-1] + 2.0, 500), t, [t[-1] + 1.0, 9.0])):
         pa, va, _ = spline(np.array([s]))
         assert spline.at(float(s)) == (pa[0].tolist(), va[0].tolist()), s
+
+
+def test_combination_extrema_are_the_turning_points_of_a_weighted_sum_of_joints():
+    # cubic Hermite from p = 0, v = 1 to p = 0, v = 1 over 1 s: p = 2 t^3 - 3 t^2 + t, turning
+    # where 6 t^2 - 6 t + 1 = 0, at 1/2 -+ sqrt(3)/6 s; the second joint is constant
+    spline = JointSpline([0.0, 1.0], [[0.0, 2.0], [0.0, 2.0]], [[1.0, 0.0], [1.0, 0.0]])
+    turning = np.sort(spline.combination_extrema((0.5, -0.5)))
+    np.testing.assert_allclose(turning, [0.5 - 3**0.5 / 6, 0.5 + 3**0.5 / 6], atol=1e-12)
+    assert spline.combination_extrema((0.0, 1.0)).size == 0        # constant: no turning point

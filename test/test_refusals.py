@@ -327,3 +327,21 @@ def test_a_command_starting_over_an_hour_ahead_of_the_plant_clock_is_refused(ahe
         assert refusal == ("header.stamp 1234.000000000 s is 3601 s ahead of the plant clock "
                            "(1234.500 s): does the sender use the plant's clock "
                            "(use_sim_time:=true with a fast-mode plant)?")
+
+
+def test_a_sparse_command_that_dips_out_between_its_samples_is_refused():
+    # found by hypothesis (test_validators_property): a point 0.18 mrad inside the r_max + 20
+    # mm limit with a phi velocity of -0.125 rad/s dips 0.40 mrad beyond it for ~15 ms after
+    # it (cubic segment to a point 0.5 s later); the sparse check (16 samples per segment,
+    # 30 ms apart there) stepped over it and the plant executed it. The segments' turning
+    # points of phi are checked too.
+    low, high = workspace_phi_limits(MODEL)
+    t = np.array([0.0, 1.0, 1.5, 2.5, 3.5, 4.5, 5.5, 6.5])
+    p = np.array([[1.0, -1.0], [0.708984375, -0.73046875], [1.0, -1.5]] + [[1.0, -1.0]] * 5)
+    v = np.zeros_like(p)
+    v[1] = [0.0, 0.25]
+    traj = TrajectoryArrays(0.0, t, p, v, None)
+    assert 0.5 * (p[1, 0] - p[1, 1]) - low == pytest.approx(1.79e-4, abs=1e-6)  # points inside
+    reason = workspace_violation(traj, (low, high), MODEL)
+    assert reason is not None and 'leaves the workspace' in reason
+    assert 'phi = 0.7192 rad at time_from_start 1.009 s' in reason   # the dip's bottom
