@@ -90,7 +90,8 @@ def _fake(matched: int, durabilities: list[DurabilityPolicy]):
                                 get_subscription_count=lambda: matched)
     infos = [SimpleNamespace(qos_profile=QoSProfile(depth=10, durability=d))
              for d in durabilities]
-    node = SimpleNamespace(get_subscriptions_info_by_topic=lambda topic: infos)
+    node = SimpleNamespace(get_subscriptions_info_by_topic=lambda topic: infos,
+                           count_subscribers=lambda topic: len(infos))
     return node, publisher
 
 
@@ -107,6 +108,14 @@ def _fake(matched: int, durabilities: list[DurabilityPolicy]):
 ])
 def test_unmatched_counts_the_compatible_subscriptions_the_graph_lists(matched, listed, reason):
     assert unmatched(*_fake(matched, listed)) == reason
+
+
+@pytest.mark.parametrize('matched, listed', [(1, 1), (2, 1), (2, 2)])
+def test_unmatched_reads_no_qos_when_the_graph_lists_no_more_than_are_matched(matched, listed):
+    # the fast path: every listed subscription matched, so every compatible one is
+    node, publisher = _fake(matched, [DurabilityPolicy.VOLATILE] * listed)
+    node.get_subscriptions_info_by_topic = None   # calling it would raise
+    assert unmatched(node, publisher) is None
 
 
 def test_unmatched_on_a_real_graph(graph):

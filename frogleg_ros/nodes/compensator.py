@@ -191,11 +191,11 @@ class Compensator(ConfiguredNode):
                 topic=topic)
 
         timeout = self.get_parameter('delivery_timeout').value
-        reason = 'commands before it are held' if len(self.held) else unmatched(
-            self, self.command_pub)
-        if reason is not None:
+        if self.held.offer(cmd, timeout, published, expired):
+            # why, said after the offer: a command that can go is not kept waiting for the
+            # graph query and the log call (~0.3 ms of CPU)
+            reason = unmatched(self, self.command_pub) or 'commands before it are held'
             self.get_logger().info(f'command for reference {stamp} held: {reason}')
-        self.held.offer(cmd, timeout, published, expired)
 
     def _serve_held(self) -> None:
         if len(self.held):

@@ -45,9 +45,9 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
+import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
-from rclpy.duration import Duration
 from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message
 from rclpy.time import Time
@@ -58,7 +58,7 @@ from frogleg_ros import diagnostics as diag
 from frogleg_ros.arm_state import arm_state, PlannedReference, Planner, SyncRules
 from frogleg_ros.diagnostics import format_stamp
 from frogleg_ros.frames import frame_refusal
-from frogleg_ros.messages import arrays_to_trajectory, REFERENCE_JOINTS
+from frogleg_ros.messages import REFERENCE_JOINTS, trajectory_bytes
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.parameters import BASE_FRAME, BUSY_POLICIES, SYNC_RULES, TRAJECTORY_GENERATOR
 from frogleg_ros.reference import goal_to_polar, plan_goal, reference_points
@@ -327,24 +327,27 @@ class TrajectoryGenerator(ConfiguredNode):
         if not_before_ns is not None and not_before_ns > start_ns:
             start_ns = not_before_ns
         settle = self.get_parameter('settle_time').value
+        timeout = max(self.get_parameter('delivery_timeout').value, RESEND_PERIOD)
+        published = []
         for move in moves:
-            points = reference_points(move, settle)
-            ref = arrays_to_trajectory(0.0, REFERENCE_JOINTS, *points,
-                                       frame_id=self.base_frame)
-            start = Time(nanoseconds=start_ns, clock_type=now.clock_type)
-            ref.header.stamp = start.to_msg()    # exact ns; float seconds would round
-            end = start + Duration.from_msg(ref.points[-1].time_from_start)
-            motion_end = start + Duration.from_msg(ref.points[-2].time_from_start)
-            self.planner.published(PlannedReference(start_ns, motion_end.nanoseconds,
-                                                    end.nanoseconds, move.start, move.end))
+            t, p, v, a = reference_points(move, settle)
+            # the message's CDR bytes, written from the arrays: the compensator's input sooner
+            stamp = Time(nanoseconds=start_ns, clock_type=now.clock_type).to_msg()   # exact ns
+            ref = trajectory_bytes(stamp, REFERENCE_JOINTS, t, p, v, a,
+                                   frame_id=self.base_frame)
+            offsets = np.round(np.asarray(t[-2:], dtype=float) * 1e9).astype(np.int64)
+            motion_end_ns, end_ns = start_ns + int(offsets[0]), start_ns + int(offsets[1])
+            self.planner.published(PlannedReference(start_ns, motion_end_ns, end_ns,
+                                                    move.start, move.end))
             self.reference_pub.publish(ref)
-            self.redelivery.sent(start_ns, ref, max(
-                self.get_parameter('delivery_timeout').value, RESEND_PERIOD))
+            self.redelivery.sent(start_ns, ref, timeout)
+            published.append((move, len(t), start_ns))
+            start_ns = end_ns
+        for move, n_points, start_ns in published:   # logged after (~0.3 ms of CPU each)
             self.get_logger().info(
                 f'reference {move.joint} {move.profile.start:.4f} -> {move.profile.goal:.4f} '
                 f'in {move.profile.duration:.3f} s (+{settle:g} s settle), '
-                f'{len(ref.points)} points, starts at {start_ns * 1e-9:.3f} s')
-            start_ns = end.nanoseconds
+                f'{n_points} points, starts at {start_ns * 1e-9:.3f} s')
 
 
 def main(args: list[str] | None = None) -> None:

@@ -74,6 +74,10 @@ def unmatched(node: Node, publisher: Publisher) -> str | None:
     """
     topic = publisher.topic_name
     matched = publisher.get_subscription_count()
+    if matched >= 1 and matched >= node.count_subscribers(topic):
+        # every subscription the graph lists is matched, so every compatible one is: the
+        # QoS of each (a Python object per endpoint, ~10x the cost) need not be read
+        return None
     offered = publisher.qos_profile
     known = 0
     for info in node.get_subscriptions_info_by_topic(topic):
@@ -106,15 +110,18 @@ class HeldMessages:
         return len(self._held)
 
     def offer(self, msg, timeout: float, published: Callable[[], None],
-              expired: Callable[[str], None]) -> None:
+              expired: Callable[[str], None]) -> bool:
         """Publish ``msg`` now if the rule allows and nothing is held before it, else hold it
         for up to ``timeout`` s.
 
         :param published: called once the message is published.
         :param expired: called with the reason if the wait runs out (it is then dropped).
+        :returns: whether ``msg`` is held (not yet published).
         """
-        self._held.append((msg, self.now_ns() + round(timeout * 1e9), published, expired))
+        entry = (msg, self.now_ns() + round(timeout * 1e9), published, expired)
+        self._held.append(entry)
         self.serve()
+        return any(held is entry for held in self._held)
 
     def serve(self) -> None:
         """Publish the held messages while the rule allows; drop those whose wait ran out."""
