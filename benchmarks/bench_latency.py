@@ -19,6 +19,9 @@ trajectory_generator and compensator (LTV FBS) as processes, then publishes goal
 alternating between 220 and 580 mm (full-range moves, ~2,400 samples each) and times, on the
 wall clock, from publishing each goal to the arrival of the command it causes. Goals are sent
 with busy_policy queue; each waits for the previous command so the compensator is idle.
+These two station moves repeat, so after the first two the compensator's command cache
+(``command_cache_size``) answers them; ``--moves new`` makes every goal a move never seen
+(each 0.5 mm shorter), which times the FBS solve itself.
 
 The command is taken as the plant takes it, raw (its CDR bytes, read afterwards with
 :func:`frogleg_ros.wire.read_joint_trajectory`); ``--typed`` subscribes with the message type
@@ -28,7 +31,7 @@ other work inflates wall times), the compensator's own ``compute_ms`` from /diag
 the CPU time of each stage of the path measured in this process (the same calls the nodes
 make, ``time.thread_time``, so other processes' load inflates them less than wall times).
 
-    python -m benchmarks.bench_latency [--goals 40] [--typed]
+    python -m benchmarks.bench_latency [--goals 40] [--moves stations|new] [--typed]
 """
 
 from __future__ import annotations
@@ -105,6 +108,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--goals', type=int, default=40)
     ap.add_argument('--controller', default='ltv')
+    ap.add_argument('--moves', choices=('stations', 'new'), default='stations',
+                    help='stations: back and forth between 220 and 580 mm, every move one the '
+                    'compensator has seen (its command cache answers after the first two); '
+                    'new: each goal 0.5 mm further in, a move never seen (nothing cached, the '
+                    'B-spline basis built for a new length too)')
     ap.add_argument('--typed', action='store_true',
                     help='subscribe to the command with its message type (rclpy deserializes '
                     'it before the time is taken) instead of raw')
@@ -137,6 +145,7 @@ def main() -> None:
     node = rclpy.create_node('bench_latency', namespace=ns)
     got = []
     compute_ms = []
+    cached = []
     if opts.typed:
         node.create_subscription(JointTrajectory, 'command',
                                  lambda m: got.append((time.perf_counter(), len(m.points))), 10)
@@ -151,6 +160,7 @@ def main() -> None:
             if status.name == f'{ns}/compensator':
                 compute_ms.extend(float(kv.value) for kv in status.values
                                   if kv.key == 'compute_ms')
+                cached.extend(kv.value == 'true' for kv in status.values if kv.key == 'cached')
     node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 100)
     pub = node.create_publisher(PoseStamped, 'goal', 10)
     ex = SingleThreadedExecutor()
@@ -174,7 +184,8 @@ def main() -> None:
                 cpu_before = [_process_cpu(p.pid) for p in procs]
             msg = PoseStamped()
             msg.header.frame_id = 'frogleg_base'
-            msg.pose.position.x = 0.58 if i % 2 == 0 else 0.22
+            step = 0.0005 * i if opts.moves == 'new' else 0.0
+            msg.pose.position.x = 0.58 - step if i % 2 == 0 else 0.22 + step
             msg.pose.orientation.w = 1.0
             n = len(got)
             t0 = time.perf_counter()
@@ -194,8 +205,12 @@ def main() -> None:
         load_after = os.getloadavg()
         lat_ms = np.array(lat) * 1e3
         how = 'typed subscription' if opts.typed else 'raw subscription, as the plant takes it'
-        print(f'goal -> first command ({opts.controller}, full-range moves, {len(lat)} goals, '
-              f'{int(np.median(points))} points per command, separate processes, {how}):')
+        moves = ('between two stations, 220 <-> 580 mm' if opts.moves == 'stations' else
+                 'each a new one, 220-580 mm shrinking by 0.5 mm a goal')
+        hit = sum(cached[2:])
+        print(f'goal -> first command ({opts.controller}, moves {moves}, {len(lat)} goals, '
+              f'{int(np.median(points))} points per command, separate processes, {how}; '
+              f'{hit} of {len(cached[2:])} commands from the compensator\'s cache):')
         print(f'  median {np.median(lat_ms):.1f} ms, 95th percentile '
               f'{np.percentile(lat_ms, 95):.1f} ms, max {lat_ms.max():.1f} ms '
               f'(target: 95th percentile <= {TARGET_P95_MS:g} ms)')

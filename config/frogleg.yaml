@@ -71,6 +71,8 @@
     knot_spacing: 0.02              # [s], at least 2 control periods
     discretization: zoh             # zoh (Eq. 10) | foh
     max_points: 100000              # most reference points, and most control periods spanned
+    command_cache_size: 32          # commands of recent references kept by content: a move
+                                    # seen before is not solved again; 0: off
     motor_max_velocity: 5.0         # [rad/s]
     motor_max_acceleration: 200.0   # [rad/s^2]
     payload_mass: 0.0               # wafer at the blade now [kg] (300 mm wafer: 0.128); set it

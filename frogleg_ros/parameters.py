@@ -34,6 +34,7 @@ import time
 from typing import Any
 
 from frogleg_ros.arm_state import SyncRules
+from frogleg_ros.command_cache import DEFAULT_SIZE as DEFAULT_CACHE_SIZE
 from frogleg_ros.fbs import FBSSettings
 from frogleg_ros.feedforward import CONTROLLERS, DEGREES, DISCRETIZATIONS
 from frogleg_ros.frames import BASE_FRAME
@@ -165,6 +166,10 @@ COMPENSATOR: dict[str, Param] = {
                             'that move linearly between samples)', choices=DISCRETIZATIONS),
     'max_points': Param(MAX_POINTS, 'most points of a reference, and most control periods it '
                         'may span', 2, 10_000_000, read_only=True),
+    'command_cache_size': Param(DEFAULT_CACHE_SIZE, 'commands of recent references kept by '
+                                'content, so a move seen before (a station to station move) is '
+                                'commanded without solving Eq. 8 again; 0: off', 0, 4096,
+                                read_only=True),
     'motor_max_velocity': Param(5.0, 'largest motor speed a command may need [rad/s]', 0.001,
                                 1000.0, read_only=True),
     'motor_max_acceleration': Param(200.0, 'largest motor acceleration a command may need '

@@ -347,6 +347,35 @@ def test_payload_mass_set_at_run_time_is_used_by_the_next_command(graph):
     assert np.max(np.abs(got - expected_samples(ref)[1])) > 1e-5   # not the bare arm's
 
 
+def test_a_move_seen_before_is_commanded_from_the_cache_stamped_for_its_own_start(graph):
+    comp, probe = start(graph)
+    for stamp in (STAMP, 40.0):           # the same move, planned again to start later
+        probe.reference_pub.publish(reference(stamp=stamp))
+    graph.spin_until(lambda: len(probe.commands) == 2 and len(probe.oks()) == 2,
+                     'both commands and their statuses')
+    first, again = probe.commands
+    assert [s['cached'] for s in probe.oks()] == ['false', 'true']
+    assert again.header.stamp == to_time(40.0) and first.header.stamp == to_time(STAMP)
+    a, b = (trajectory_to_arrays(c, COMMAND_JOINTS) for c in (first, again))
+    for x, y in zip((a.t, a.p, a.v, a.a), (b.t, b.p, b.v, b.a)):
+        np.testing.assert_array_equal(x, y)
+    # a wafer picked: the next command of that move is computed for the new payload
+    assert comp.set_parameters([Parameter('payload_mass', value=0.128)])[0].successful
+    probe.reference_pub.publish(reference(stamp=60.0))
+    graph.spin_until(lambda: len(probe.oks()) == 3, 'the third status')
+    assert probe.oks()[2]['cached'] == 'false'
+    c = trajectory_to_arrays(probe.commands[2], COMMAND_JOINTS)
+    assert np.max(np.abs(c.p - a.p)) > 1e-5
+
+
+def test_command_cache_size_zero_computes_every_command(graph):
+    comp, probe = start(graph, command_cache_size=0)
+    for stamp in (STAMP, 40.0):
+        probe.reference_pub.publish(reference(stamp=stamp))
+    graph.spin_until(lambda: len(probe.oks()) == 2, 'both statuses')
+    assert [s['cached'] for s in probe.oks()] == ['false', 'false']
+
+
 def test_controller_switched_at_run_time_runs_the_next_reference(graph):
     comp, probe = start(graph)
     results = comp.set_parameters([Parameter('controller', value='lti'),

@@ -41,6 +41,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.qos import QoSProfile
 from trajectory_msgs.msg import JointTrajectory
 
+from frogleg_ros.command_cache import CommandCache
 from frogleg_ros.diagnostics import format_stamp, stamp_ns
 from frogleg_ros.execution_rules import check_motor_limits, MotorLimitError
 from frogleg_ros.feedforward import (command_points, compensator_settings, CONTROLLERS,
@@ -68,7 +69,8 @@ class Compensator(ConfiguredNode):
 
     Parameters: ``controller``, ``lti_pose``, ``degree``, ``knot_spacing``, ``discretization``
     and ``payload_mass`` (changeable at run time, validated); ``identification_file``,
-    ``max_points``, ``motor_max_velocity``, ``motor_max_acceleration``, ``control_period``,
+    ``max_points``, ``command_cache_size``, ``motor_max_velocity``,
+    ``motor_max_acceleration``, ``control_period``,
     ``delivery_timeout``,
     ``base_frame`` and ``robot.*`` (read-only). Keyword arguments go to :class:`rclpy.node.Node`.
 
@@ -85,6 +87,8 @@ class Compensator(ConfiguredNode):
         self._dt = values['control_period']
         ident = values['identification_file']
         self._max_points = values['max_points']
+        #: the commands of recent references, by content (frogleg_ros.command_cache)
+        self.commands = CommandCache(values['command_cache_size'])
         self._max_velocity = values['motor_max_velocity']
         self._max_acceleration = values['motor_max_acceleration']
         self._base_frame = values['base_frame']
@@ -157,8 +161,9 @@ class Compensator(ConfiguredNode):
             return
         try:
             ref = trajectory_to_arrays(msg, REFERENCE_JOINTS, self._max_points)
-            points = command_points(self._model, ref, spec, self._settings, self._dt,
-                                    self._max_points)
+            hits = self.commands.hits
+            points = self.commands.command(command_points, self._model, ref, spec,
+                                           self._settings, self._dt, self._max_points)
             check_motor_limits(points, self._max_velocity, self._max_acceleration)
         except MotorLimitError as exc:
             self._diagnostics.refuse('command', str(exc), controller=spec.key,
@@ -172,6 +177,7 @@ class Compensator(ConfiguredNode):
         cmd = trajectory_bytes(msg.header.stamp, COMMAND_JOINTS, *points,
                                frame_id=self._base_frame)
         n_points = len(points.t)
+        cached = self.commands.hits > hits
         compute_ms = (time.perf_counter() - t0) * 1e3
 
         def published() -> None:
@@ -179,7 +185,7 @@ class Compensator(ConfiguredNode):
                                     f'{n_points} points in {compute_ms:.1f} ms')
             self._diagnostics.ok('command published', controller=spec.key,
                                  reference_stamp=stamp, compute_ms=f'{compute_ms:.3f}',
-                                 points=n_points)
+                                 points=n_points, cached=str(cached).lower())
 
         def expired(reason: str) -> None:
             topic = self.command_pub.topic_name

@@ -1,0 +1,163 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The command cache (frogleg_ros.command_cache): a move seen before gets the command it got
+then, bit for bit; anything that would change the command (the reference's content, the model,
+the controller, its settings, the control period) computes it again. ROS-free."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from frogleg_ros.command_cache import CommandCache, reference_key
+from frogleg_ros.feedforward import command_points, compensator_settings, identified_model
+from frogleg_ros.messages import TrajectoryArrays
+from frogleg_ros.model import payload_model
+from frogleg_ros.reference import plan_goal, reference_points
+from frogleg_ros.robot_description import RobotDescription
+
+DT = 0.001
+MODEL = identified_model(RobotDescription())
+SPEC, SETTINGS = compensator_settings(MODEL, 'ltv', 0.40, 5, 0.02, 'zoh', DT)
+
+
+def reference(start=0.22, goal=0.58, stamp=0.0) -> TrajectoryArrays:
+    (move,) = plan_goal((start, 0.0), (goal, 0.0))
+    return TrajectoryArrays(stamp, *reference_points(move, 0.5))
+
+
+class Counting:
+    """command_points, counting its calls."""
+
+    def __init__(self) -> None:
+        self.calls = 0
+
+    def __call__(self, *args):
+        self.calls += 1
+        return command_points(*args)
+
+
+def test_a_move_seen_before_gets_the_same_command_without_computing_it():
+    cache, compute = CommandCache(), Counting()
+    first = cache.command(compute, MODEL, reference(stamp=3.0), SPEC, SETTINGS, DT, 10_000)
+    # the same move planned again, to start at another time: its stamp is not its content
+    again = cache.command(compute, MODEL, reference(stamp=17.5), SPEC, SETTINGS, DT, 10_000)
+    assert compute.calls == 1 and (cache.hits, cache.misses) == (1, 1)
+    fresh = command_points(MODEL, reference(), SPEC, SETTINGS, DT, 10_000)
+    for got, want in zip(again, fresh):
+        np.testing.assert_array_equal(got, want)    # bit for bit
+    assert all(a is b for a, b in zip(first, again))
+    assert not any(a.flags.writeable for a in again)   # nobody can change what is kept
+
+
+def test_another_move_or_one_changed_bit_is_computed():
+    cache, compute = CommandCache(), Counting()
+    ref = reference()
+    cache.command(compute, MODEL, ref, SPEC, SETTINGS, DT, 10_000)
+    back = cache.command(compute, MODEL, reference(0.58, 0.22), SPEC, SETTINGS, DT, 10_000)
+    p = ref.p.copy()
+    p[3, 0] = np.nextafter(p[3, 0], np.inf)        # one position one ulp further
+    nudged = cache.command(compute, MODEL, dataclasses.replace(ref, p=p), SPEC, SETTINGS, DT,
+                           10_000)
+    assert compute.calls == 3
+    assert back.p[0, 0] != nudged.p[0, 0]
+
+
+def test_absent_velocities_are_not_zero_velocities():
+    ref = reference()
+    assert reference_key(ref) != reference_key(dataclasses.replace(ref, v=None))
+    zeros = dataclasses.replace(ref, v=np.zeros_like(ref.v), a=None)
+    assert reference_key(zeros) != reference_key(dataclasses.replace(ref, v=None, a=None))
+    # the shape is part of it: the same numbers as one column or as two are different points
+    flat = dataclasses.replace(ref, p=ref.p.reshape(-1, 1))
+    assert reference_key(flat) != reference_key(ref)
+
+
+@pytest.mark.parametrize('change', ['model', 'controller', 'settings', 'dt', 'max_samples'])
+def test_a_new_model_controller_or_setting_starts_the_cache_over(change):
+    cache, compute = CommandCache(), Counting()
+    ref = reference()
+    args = dict(model=MODEL, spec=SPEC, settings=SETTINGS, dt=DT, max_samples=10_000)
+    cache.command(compute, args['model'], ref, args['spec'], args['settings'], args['dt'],
+                  args['max_samples'])
+    if change == 'model':     # a wafer picked: payload_mass set at run time
+        args['model'] = payload_model(MODEL, 0.128)
+    elif change == 'controller':
+        args['spec'] = compensator_settings(MODEL, 'lti', 0.40, 5, 0.02, 'zoh', DT)[0]
+    elif change == 'settings':
+        args['settings'] = compensator_settings(MODEL, 'ltv', 0.40, 4, 0.02, 'zoh', DT)[1]
+    elif change == 'dt':
+        args['dt'] = 0.002
+        args['settings'] = compensator_settings(MODEL, 'ltv', 0.40, 5, 0.02, 'zoh', 0.002)[1]
+    else:
+        args['max_samples'] = 9_999
+    got = cache.command(compute, args['model'], ref, args['spec'], args['settings'],
+                        args['dt'], args['max_samples'])
+    assert compute.calls == 2 and len(cache) == 1
+    want = command_points(args['model'], ref, args['spec'], args['settings'], args['dt'],
+                          args['max_samples'])
+    for a, b in zip(got, want):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_equal_but_new_settings_objects_are_taken_as_a_change():
+    # a parameter change builds new objects even when the values come back the same: the cache
+    # is keyed on the objects, so it never reuses a command across a reconfiguration
+    cache, compute = CommandCache(), Counting()
+    ref = reference()
+    cache.command(compute, MODEL, ref, SPEC, SETTINGS, DT, 10_000)
+    spec, settings = compensator_settings(MODEL, 'ltv', 0.40, 5, 0.02, 'zoh', DT)
+    assert settings == SETTINGS
+    cache.command(compute, MODEL, ref, spec, settings, DT, 10_000)
+    assert compute.calls == 2
+
+
+def test_the_least_recently_used_command_is_dropped_first():
+    cache, compute = CommandCache(size=2), Counting()
+    a, b, c = reference(0.22, 0.58), reference(0.58, 0.22), reference(0.30, 0.50)
+    for ref in (a, b, a, c):        # a used again after b, so b is the oldest when c comes
+        cache.command(compute, MODEL, ref, SPEC, SETTINGS, DT, 10_000)
+    assert compute.calls == 3 and len(cache) == 2
+    cache.command(compute, MODEL, a, SPEC, SETTINGS, DT, 10_000)
+    assert compute.calls == 3
+    cache.command(compute, MODEL, b, SPEC, SETTINGS, DT, 10_000)
+    assert compute.calls == 4
+
+
+def test_size_zero_computes_every_command():
+    cache, compute = CommandCache(size=0), Counting()
+    for _ in range(3):
+        cache.command(compute, MODEL, reference(), SPEC, SETTINGS, DT, 10_000)
+    assert compute.calls == 3 and len(cache) == 0 and cache.hits == 0
+
+
+def test_a_refused_reference_is_not_kept():
+    cache = CommandCache()
+    ref = reference()
+    outside = dataclasses.replace(ref, p=ref.p + np.array([0.5, 0.0]))   # beyond r_max
+
+    def compute(*args):
+        return command_points(*args)
+    for _ in range(2):   # refused each time, with the module's own reason
+        with pytest.raises(ValueError, match='workspace'):
+            cache.command(compute, MODEL, outside, SPEC, SETTINGS, DT, 10_000)
+    assert len(cache) == 0 and cache.hits == 0
+
+
+def test_a_negative_size_is_refused_saying_what_to_use():
+    with pytest.raises(ValueError, match='use 0 \\(off\\) or more'):
+        CommandCache(size=-1)
