@@ -52,6 +52,10 @@ __all__ = ['JUMP_WARNING', 'MAX_LEAD_IN_SPEED', 'MAX_START_AHEAD', 'MAX_START_JU
 WORKSPACE_MARGIN = 0.02
 #: Points per segment at which :func:`workspace_violation` checks a sparse trajectory.
 _SEGMENT_SAMPLES = 16
+#: Control periods up to which :func:`workspace_violation` checks every one, however few the
+#: points (20 s at 1 kHz: ~0.3 ms of positions; a full-range command, 2,400 periods over 121
+#: points, costs a tenth of the per-segment check with its turning points).
+_DENSE_SAMPLES = 20_000
 #: A command starting further ahead than this [s] is refused: its sender's clock is not the
 #: plant's (e.g. wall-clock stamps sent to a fast-mode plant whose time starts at 0).
 MAX_START_AHEAD = 3600.0
@@ -94,9 +98,10 @@ def workspace_violation(trajectory: TrajectoryArrays, phi_limits: tuple[float, f
 
     The interpolated command is checked at its points and every ``dt`` in between (the
     samples the plant applies), so an overshooting spline between in-range points is caught;
-    when that is more than :data:`_SEGMENT_SAMPLES` per segment (long, sparse trajectories),
-    at that many evenly spaced points of each segment instead, so the check costs no more than
-    the number of points warrants.
+    when that is more than :data:`_DENSE_SAMPLES` and more than :data:`_SEGMENT_SAMPLES` per
+    segment (long, sparse trajectories), at that many evenly spaced points of each segment and
+    at the segments' turning points of phi instead, so the check costs no more than the number
+    of points warrants.
 
     :param trajectory: motor trajectory, joints (motor_1, motor_2).
     :param phi_limits: (low, high) [rad], from :func:`workspace_phi_limits`.
@@ -107,7 +112,7 @@ def workspace_violation(trajectory: TrajectoryArrays, phi_limits: tuple[float, f
     t = np.asarray(trajectory.t, dtype=np.float64)
     span = float(t[-1] - t[0])
     n = int(math.floor(span / dt)) + 1
-    if n <= _SEGMENT_SAMPLES * max(t.size - 1, 1):
+    if n <= max(_SEGMENT_SAMPLES * max(t.size - 1, 1), _DENSE_SAMPLES):
         samples = np.concatenate((t, t[0] + dt * np.arange(n)))
     else:
         fractions = np.arange(1, _SEGMENT_SAMPLES + 1) / (_SEGMENT_SAMPLES + 1)
@@ -120,7 +125,7 @@ def workspace_violation(trajectory: TrajectoryArrays, phi_limits: tuple[float, f
         # 15 ms after a point with a velocity, between samples 30 ms apart): add the
         # segments' turning points of phi, where its extrema are
         samples = np.concatenate((samples, spline.combination_extrema((0.5, -0.5))))
-    p, _, _ = spline(samples)
+    p = spline.position(samples)
     phi = 0.5 * (p[:, 0] - p[:, 1])
     low, high = phi_limits
     bad = (phi < low) | (phi > high)

@@ -87,8 +87,9 @@ def test_a_lead_in_that_overshoots_the_workspace_is_a_violation(v2, refused):
 def test_a_lead_in_is_a_quintic_to_the_first_point_s_acceleration():
     # arriving at rest (v = 0) the cubic lead-in stays inside (the case above); with the
     # command's acceleration at its first point (motor_2: 100 rad/s^2) the lead-in is the
-    # quintic through it, which swings phi to 0.6565 rad, beyond the lower limit 0.7195 rad
-    # (measured; r = 0.6252 m), and is named in r; at 50 rad/s^2 it stays inside
+    # quintic through it, which swings phi to 0.6565 rad (r = 0.6252 m), beyond the lower
+    # limit 0.7195 rad; the refusal names the first 1 ms sample beyond it, 0.446 s in
+    # (measured), also in r; at 50 rad/s^2 it stays inside
     phi0 = MODEL.half_angle(R_MIN)
     limits = workspace_phi_limits(MODEL)
     state = (np.array([phi0, -phi0]), np.zeros(2), np.zeros(2))
@@ -101,8 +102,8 @@ def test_a_lead_in_is_a_quintic_to_the_first_point_s_acceleration():
     violation = lead_in_violation(arriving(100.0), state, limits, MODEL)
     assert violation is not None
     assert violation.startswith("the command's lead-in from the motors' state to its first "
-                                'point leaves the workspace: phi = 0.6565 rad at '
-                                'time_from_start 0.471 s (r = 0.6252 m)')
+                                'point leaves the workspace: phi = 0.7172 rad at '
+                                'time_from_start 0.446 s (r = 0.6010 m)')
 
 
 def test_a_lead_in_is_checked_at_the_plant_s_control_period():
@@ -329,19 +330,24 @@ def test_a_command_starting_over_an_hour_ahead_of_the_plant_clock_is_refused(ahe
                            "(use_sim_time:=true with a fast-mode plant)?")
 
 
-def test_a_sparse_command_that_dips_out_between_its_samples_is_refused():
+@pytest.mark.parametrize('scale, found', [
+    (1.0, 'phi = 0.7195 rad at time_from_start 1.002 s'),     # dense: the first 1 ms beyond
+    (10.0, 'phi = 0.7192 rad at time_from_start 10.093 s')],  # sparse: the dip's bottom
+    ids=['dense', 'per-segment'])
+def test_a_command_that_dips_out_between_its_points_is_refused(scale, found):
     # found by hypothesis (test_validators_property): a point 0.18 mrad inside the r_max + 20
     # mm limit with a phi velocity of -0.125 rad/s dips 0.40 mrad beyond it for ~15 ms after
-    # it (cubic segment to a point 0.5 s later); the sparse check (16 samples per segment,
-    # 30 ms apart there) stepped over it and the plant executed it. The segments' turning
-    # points of phi are checked too.
+    # it (cubic segment to a point 0.5 s later). The sparse check (16 samples per segment,
+    # 30 ms apart there) stepped over it and the plant executed it: the segments' turning
+    # points of phi are checked too. At 6.5 s the command is now checked every 1 ms; ten times
+    # slower (65 s, 65,000 periods) it is checked per segment, and the turning point finds it
     low, high = workspace_phi_limits(MODEL)
-    t = np.array([0.0, 1.0, 1.5, 2.5, 3.5, 4.5, 5.5, 6.5])
+    t = scale * np.array([0.0, 1.0, 1.5, 2.5, 3.5, 4.5, 5.5, 6.5])
     p = np.array([[1.0, -1.0], [0.708984375, -0.73046875], [1.0, -1.5]] + [[1.0, -1.0]] * 5)
     v = np.zeros_like(p)
-    v[1] = [0.0, 0.25]
+    v[1] = [0.0, 0.25 / scale]
     traj = TrajectoryArrays(0.0, t, p, v, None)
     assert 0.5 * (p[1, 0] - p[1, 1]) - low == pytest.approx(1.79e-4, abs=1e-6)  # points inside
     reason = workspace_violation(traj, (low, high), MODEL)
     assert reason is not None and 'leaves the workspace' in reason
-    assert 'phi = 0.7192 rad at time_from_start 1.009 s' in reason   # the dip's bottom
+    assert found in reason
