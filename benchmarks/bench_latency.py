@@ -146,13 +146,18 @@ def main() -> None:
     got = []
     compute_ms = []
     cached = []
+    accepted = {}      # command stamp -> the plant's 'command accepted' status stamp [ns]
+
+    def stamp_of(m) -> str:
+        return f'{m.header.stamp.sec}.{m.header.stamp.nanosec:09d}'
     if opts.typed:
-        node.create_subscription(JointTrajectory, 'command',
-                                 lambda m: got.append((time.perf_counter(), len(m.points))), 10)
+        node.create_subscription(JointTrajectory, 'command', lambda m: got.append(
+            (time.perf_counter(), len(m.points), stamp_of(m))), 10)
     else:
         def on_command(data: bytes) -> None:
             arrived = time.perf_counter()
-            got.append((arrived, len(read_joint_trajectory(data).points)))
+            m = read_joint_trajectory(data)
+            got.append((arrived, len(m.points), stamp_of(m)))
         node.create_subscription(JointTrajectory, 'command', on_command, 10, raw=True)
 
     def on_diagnostics(msg: DiagnosticArray) -> None:
@@ -161,6 +166,10 @@ def main() -> None:
                 compute_ms.extend(float(kv.value) for kv in status.values
                                   if kv.key == 'compute_ms')
                 cached.extend(kv.value == 'true' for kv in status.values if kv.key == 'cached')
+            elif status.name == f'{ns}/plant' and status.message == 'command accepted':
+                values = {kv.key: kv.value for kv in status.values}
+                accepted[values['command_stamp']] = (msg.header.stamp.sec * 1_000_000_000
+                                                     + msg.header.stamp.nanosec)
     node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 100)
     pub = node.create_publisher(PoseStamped, 'goal', 10)
     ex = SingleThreadedExecutor()
@@ -178,6 +187,7 @@ def main() -> None:
             ex.spin_once(timeout_sec=0.05)
         lat = []
         points = []
+        sent = []          # (goal published [ns, system clock], its command's stamp)
         cpu_before = None
         for i in range(opts.goals + 2):
             if i == 2:
@@ -189,6 +199,7 @@ def main() -> None:
             msg.pose.orientation.w = 1.0
             n = len(got)
             t0 = time.perf_counter()
+            t0_ns = time.time_ns()
             pub.publish(msg)
             deadline = time.monotonic() + 10
             while len(got) == n and time.monotonic() < deadline:
@@ -198,9 +209,11 @@ def main() -> None:
             if i >= 2:          # the first two warm the nodes up
                 lat.append(got[-1][0] - t0)
                 points.append(got[-1][1])
+                sent.append((t0_ns, got[-1][2]))
         cpu_used = [_process_cpu(p.pid) - c for p, c in zip(procs, cpu_before)]
-        end = time.monotonic() + 0.5      # the last command's /diagnostics status
-        while time.monotonic() < end and len(compute_ms) < opts.goals + 2:
+        end = time.monotonic() + 2.0      # the last command's /diagnostics statuses
+        while time.monotonic() < end and (len(compute_ms) < opts.goals + 2 or any(
+                stamp not in accepted for _, stamp in sent)):
             ex.spin_once(timeout_sec=0.01)
         load_after = os.getloadavg()
         lat_ms = np.array(lat) * 1e3
@@ -214,6 +227,13 @@ def main() -> None:
         print(f'  median {np.median(lat_ms):.1f} ms, 95th percentile '
               f'{np.percentile(lat_ms, 95):.1f} ms, max {lat_ms.max():.1f} ms '
               f'(target: 95th percentile <= {TARGET_P95_MS:g} ms)')
+        took = np.array([(accepted[stamp] - t0_ns) * 1e-6 for t0_ns, stamp in sent
+                         if stamp in accepted])
+        if took.size:
+            print(f'  goal -> command checked and scheduled by the plant (its status\'s stamp, '
+                  f'the system clock, {took.size} of {len(sent)}): median '
+                  f'{np.median(took):.1f} ms, 95th percentile {np.percentile(took, 95):.1f} ms, '
+                  f'max {took.max():.1f} ms')
         if compute_ms:
             c = np.array(compute_ms[2:] or compute_ms)
             print(f'  compensator compute_ms (its callback, wall): median {np.median(c):.2f} ms, '
