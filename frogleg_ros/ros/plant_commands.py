@@ -147,10 +147,10 @@ class PlantCommands:
                     'motor angles: the motors jump')
             plant.get_logger().warning(text)
             plant.diagnostics.report(DiagnosticStatus.WARN, text, **values)
-        else:
+        else:   # the status first: the sender waits for it, the log line costs ~0.3 ms
+            plant.diagnostics.ok('command accepted', **values)
             plant.get_logger().info(f'command stamped {stamp} s: {len(msg.points)} points, '
                                     f'{scheduled.duration:.3f} s')
-            plant.diagnostics.ok('command accepted', **values)
 
     def _admit(self, traj, stamp_ns: int, stamp: str):
         """Check a validated command against the plant's clock and motor angles (with the lock
