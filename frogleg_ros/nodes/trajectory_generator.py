@@ -129,6 +129,8 @@ class TrajectoryGenerator(ConfiguredNode):
         self._peers = ns if ns != '/' else ''
         self._bad_state: str | None = None
         self._wait_reason: str | None = None
+        #: whether the first waiting goal waits for ``reference`` to match (not the arm)
+        self._waiting_for_delivery = False
 
     @property
     def end_state(self) -> tuple[float, float] | None:
@@ -179,7 +181,10 @@ class TrajectoryGenerator(ConfiguredNode):
             self._bad_state_warning(str(exc))
             return
         self.planner.observe(state)
-        if self._waiting:
+        if self._waiting and not self._waiting_for_delivery:
+            # a new arm state may be what the first goal waits for; a goal waiting for
+            # `reference` to match is looked at by the 20 ms timer (not a graph query per
+            # joint_states message)
             self._serve_waiting()
 
     def _bad_state_warning(self, why: str) -> None:
@@ -234,6 +239,7 @@ class TrajectoryGenerator(ConfiguredNode):
             r, theta, x, y, arrival = self._waiting[0]
             waited = (self._steady.now().nanoseconds - arrival) * 1e-9
             undelivered = unmatched(self, self.reference_pub)
+            self._waiting_for_delivery = undelivered is not None
             if undelivered is not None:
                 timeout = self.get_parameter('delivery_timeout').value
                 if waited < timeout:
