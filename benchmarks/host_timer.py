@@ -21,6 +21,14 @@ sleeps until each millisecond is due and measures how late it woke. It is the fl
 every realtime plant figure: a plant cannot publish a sample earlier than the host lets its
 thread run. ``bench_plant_realtime`` and ``bench_fleet`` print it beside their own lag, with
 ``--host-baseline SECONDS``.
+
+It also prints where in a 100 ms period (of the monotonic clock) the late wake-ups were due,
+and the steal time the guest kernel counted (``/proc/stat``). On this machine (a Firecracker
+VM, 2 vCPUs) the late wake-ups of a loop that needs a few percent of one CPU cluster at one
+phase of every 100 ms, which is what CPU bandwidth control of the virtual machine on its host
+(a CFS quota per 100 ms period) does when the quota runs out: every vCPU waits for the next
+period, whatever runs inside. A stall that comes from inside the guest (a lock, the collector)
+has no such phase.
 """
 
 from __future__ import annotations
@@ -32,14 +40,22 @@ import time
 __all__ = ['describe', 'timer_jitter']
 
 PERIOD_NS = 1_000_000
+#: The period the late wake-ups' phases are counted in [ns] (CFS bandwidth control's default).
+QUOTA_PERIOD_NS = 100_000_000
+#: Phase bins of :data:`QUOTA_PERIOD_NS` in the histogram.
+PHASE_BINS = 10
 
 
 def timer_jitter(duration: float, priority: int = 60) -> dict:
     """Wake-up lateness of a 1 kHz sleep loop for ``duration`` s.
 
     :returns: ``samples``, ``max_ms``, ``p99_ms``, ``late_2ms`` (woke more than 2 ms after
-        due), ``late_1ms`` and ``fifo`` (whether SCHED_FIFO was granted).
+        due), ``late_1ms``, ``fifo`` (whether SCHED_FIFO was granted), ``phases`` (of the
+        wake-ups more than 1 ms late, how many were due in each tenth of a 100 ms period of
+        the monotonic clock) and ``steal_ms`` (steal time the kernel counted over all CPUs
+        during the run, None where /proc/stat has none).
     """
+    steal_before = _steal_ticks()
     fifo = True
     try:
         previous = os.sched_getscheduler(0), os.sched_getparam(0)
@@ -50,11 +66,15 @@ def timer_jitter(duration: float, priority: int = 60) -> dict:
         start = time.monotonic_ns()
         due = start + PERIOD_NS
         lateness = []
+        phases = [0] * PHASE_BINS
         while due - start < duration * 1e9:
             now = time.monotonic_ns()
             if due > now:
                 time.sleep((due - now) * 1e-9)
-            lateness.append(time.monotonic_ns() - due)
+            late = time.monotonic_ns() - due
+            lateness.append(late)
+            if late > 1_000_000:
+                phases[(due % QUOTA_PERIOD_NS) * PHASE_BINS // QUOTA_PERIOD_NS] += 1
             due += PERIOD_NS
     finally:
         if fifo:
@@ -64,7 +84,25 @@ def timer_jitter(duration: float, priority: int = 60) -> dict:
     return {'samples': n, 'max_ms': lateness[-1] * 1e-6,
             'p99_ms': lateness[int(0.99 * n)] * 1e-6,
             'late_2ms': sum(1 for v in lateness if v > 2_000_000),
-            'late_1ms': sum(1 for v in lateness if v > 1_000_000), 'fifo': fifo}
+            'late_1ms': sum(1 for v in lateness if v > 1_000_000), 'fifo': fifo,
+            'phases': phases, 'steal_ms': _steal_ms(steal_before)}
+
+
+def _steal_ticks() -> int | None:
+    """The steal time of all CPUs so far, in clock ticks (``/proc/stat``), or None."""
+    try:
+        with open('/proc/stat') as f:
+            fields = f.readline().split()
+        return int(fields[8])
+    except (OSError, IndexError, ValueError):
+        return None
+
+
+def _steal_ms(before: int | None) -> float | None:
+    after = _steal_ticks()
+    if before is None or after is None:
+        return None
+    return (after - before) * 1e3 / os.sysconf('SC_CLK_TCK')
 
 
 def describe(result: dict, duration: float) -> str:
@@ -73,7 +111,9 @@ def describe(result: dict, duration: float) -> str:
     return (f'host timer baseline (a 1 kHz sleep loop, no ROS, {policy}, {duration:g} s): '
             f'woke late by max {result["max_ms"]:.3f} ms, p99 {result["p99_ms"]:.3f} ms; later '
             f'than 1 ms: {result["late_1ms"]}, later than 2 ms: {result["late_2ms"]} of '
-            f'{result["samples"]}')
+            f'{result["samples"]}; those later than 1 ms by when they were due within a '
+            f'100 ms period, tenths: {result["phases"]}; steal time counted: '
+            + ('n/a' if result['steal_ms'] is None else f'{result["steal_ms"]:.0f} ms'))
 
 
 def main(argv=None) -> None:
