@@ -36,12 +36,18 @@ import time
 
 from frogleg_ros.pacing import LATE_NS
 
-__all__ = ['EVENTS_KEPT', 'LATE_KEPT', 'LagTrace', 'LateIteration']
+__all__ = ['EVENTS_KEPT', 'LATE_KEPT', 'LagTrace', 'LateIteration', 'PHASE_BINS',
+           'PHASE_PERIOD_NS']
 
 #: Events (gc passes, callbacks) kept, the oldest dropped first.
 EVENTS_KEPT = 16384
 #: Late iterations kept with their events (more are only counted).
 LATE_KEPT = 50
+#: The period [ns] late iterations are placed in by when they were due (the default period of
+#: Linux CFS bandwidth control, which a virtual machine's host may apply to its vCPUs: its
+#: stalls come at one phase of every period), and the bins of that period.
+PHASE_PERIOD_NS = 100_000_000
+PHASE_BINS = 10
 
 
 class LateIteration:
@@ -110,6 +116,9 @@ class LagTrace:
         self.late: list[LateIteration] = []
         #: late iterations seen, kept or not
         self.late_count = 0
+        #: late iterations seen by when they were due within :data:`PHASE_PERIOD_NS` of the
+        #: steady clock, in :data:`PHASE_BINS` bins
+        self.phases = [0] * PHASE_BINS
         #: gc passes seen per generation, and the longest of each [ns]
         self.gc_passes = [0, 0, 0]
         self.gc_longest_ns = [0, 0, 0]
@@ -160,6 +169,7 @@ class LagTrace:
         if done_ns - due_ns <= self.late_ns or woke_ns < due_ns:
             return
         self.late_count += 1
+        self.phases[(due_ns % PHASE_PERIOD_NS) * PHASE_BINS // PHASE_PERIOD_NS] += 1
         if len(self.late) < LATE_KEPT:
             cpu, vol, invol = (b - a for a, b in zip(before, after))
             self.late.append(LateIteration(due_ns, woke_ns, locked_ns, done_ns, samples, cpu,
@@ -197,6 +207,11 @@ class LagTrace:
         if self.late_count > len(self.late):
             out.append(f'{prefix}: {self.late_count - len(self.late)} more late iterations '
                        'not kept')
+        if self.late_count:
+            out.append(f'{prefix}: late iterations by when they were due within a '
+                       f'{PHASE_PERIOD_NS / 1e6:g} ms period of the steady clock, in '
+                       f'{PHASE_BINS} bins: {self.phases} (one cluster: a periodic stall of '
+                       'the host, not of this process)')
         out.append(f'{prefix}: gc passes per generation {self.gc_passes}, longest '
                    + ' / '.join(f'{ns / 1e6:.2f}' for ns in self.gc_longest_ns) + ' ms')
         return out

@@ -55,7 +55,23 @@ def test_a_catching_up_iteration_is_the_same_stall_and_only_the_first_ones_are_k
         due = (k + 1) * 10 * MS
         trace.iteration(due, due, due, due + 3 * MS, 1, (0, 0, 0), (0, 1, 0))
     assert len(trace.late) == LATE_KEPT and trace.late_count == LATE_KEPT + 3
-    assert '3 more late iterations not kept' in trace.lines()[-2]
+    assert '3 more late iterations not kept' in trace.lines()[-3]
+
+
+def test_late_iterations_are_counted_by_their_phase_in_a_100_ms_period():
+    # a host that stalls its virtual CPUs at one phase of every 100 ms period (CFS bandwidth
+    # control) makes late iterations due at that phase; a stall of the process has no phase
+    trace = LagTrace(origin_ns=0)
+    for period in range(7):
+        due = period * 100 * MS + 7 * MS          # 7 ms into each period: the first tenth
+        trace.iteration(due, due + 3 * MS, due + 3 * MS, due + 4 * MS, 1, (0, 0, 0), (0, 1, 0))
+    due = 5 * 100 * MS + 95 * MS                  # one in the last tenth
+    trace.iteration(due, due, due, due + 3 * MS, 1, (0, 0, 0), (0, 1, 0))
+    assert trace.phases == [7, 0, 0, 0, 0, 0, 0, 0, 0, 1]
+    assert '[7, 0, 0, 0, 0, 0, 0, 0, 0, 1]' in trace.lines()[-2]
+    on_time = LagTrace(origin_ns=0)
+    on_time.iteration(7 * MS, 7 * MS, 7 * MS, 8 * MS, 1, (0, 0, 0), (0, 1, 0))
+    assert on_time.phases == [0] * 10 and len(on_time.lines()) == 1   # only the gc line
 
 
 def test_collector_passes_are_timed_while_installed():
