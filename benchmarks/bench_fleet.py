@@ -27,8 +27,12 @@ Printed per N: every plant's lag over its whole run (published - due on the wall
 p99, max, samples later than 2 ms, from the summary line it prints at shutdown), the goals
 sent and commands it executed, the CPU share of each kind of process (mean over the robots,
 over the driven window), the load average, and then the largest N with no sample later than
-2 ms. The plants' own account of their late samples (when, where the time went, what
-coincided) is printed with ``--late``. No asserts: the reader compares (target: N >= 4).
+2 ms. The host's own 1 kHz timer loop (benchmarks.host_timer, ``--host-baseline``) is measured
+first: on this VM it stalls at one phase of every 100 ms, and each plant's late iterations are
+counted by whether they were due in that tenth of the period; the last line is the largest N
+whose plants had no late sample anywhere else (none of their own making). The plants' own
+account of their late samples (when, where the time went, what coincided) is printed with
+``--late``. No asserts: the reader compares (target: N >= 4).
 """
 
 from __future__ import annotations
@@ -183,11 +187,24 @@ def drive(n: int, opts) -> dict:
     return {'outputs': outputs, 'cpu': cpu, 'sent': sent, 'executed': executed, 'load': load}
 
 
-def report(n: int, run: dict, show_late: bool) -> bool:
-    """Print one fleet's figures; whether no plant had a sample later than 2 ms."""
+_PHASES = re.compile(r'late iterations by when they were due .*?: \[([\d, ]+)\]')
+
+
+def _phases(text: str) -> list[int] | None:
+    """The plant's late iterations per tenth of a 100 ms period (its 'plant late' line)."""
+    m = _PHASES.search(text)
+    return None if m is None else [int(v) for v in m.group(1).split(',')]
+
+
+def report(n: int, run: dict, show_late: bool, host_tenth: int | None = None
+           ) -> tuple[bool, bool]:
+    """Print one fleet's figures: whether no plant had a sample later than 2 ms, and whether
+    every plant's late iterations were due in the tenth of the 100 ms period where the host's
+    own timer loop stalls (``host_tenth``, from benchmarks.host_timer; None: not measured)."""
     print(f'N = {n}: {n} robot(s), load average {run["load"]:.2f} (1 min) on '
           f'{os.cpu_count()} CPUs')
     clean = True
+    host_only = host_tenth is not None
     for k in range(1, n + 1):
         text = run['outputs'].get(k, '')
         summary = next((line for line in text.splitlines()
@@ -199,9 +216,15 @@ def report(n: int, run: dict, show_late: bool) -> bool:
         f = dict(re.findall(r'(\w+)=([-\d.]+)', summary))
         late = int(f['late_2ms'])
         clean = clean and late == 0
+        phases = _phases(text) or [0] * 10
+        elsewhere = sum(phases) - (phases[host_tenth] if host_tenth is not None else 0)
+        host_only = host_only and elsewhere == 0
+        where = '' if host_tenth is None else (
+            f'; late iterations {sum(phases)}, {sum(phases) - elsewhere} of them due in the '
+            f"host's stall tenth of the 100 ms period, {elsewhere} elsewhere")
         print(f'  /robot{k}: lag mean {f["mean_lag_ms"]} ms, p99 {f["p99_lag_ms"]} ms, max '
               f'{f["max_lag_ms"]} ms, later than 2 ms: {late} of {f["samples"]} samples; '
-              f'goals {run["sent"][k]}, commands executed {run["executed"][k]}')
+              f'goals {run["sent"][k]}, commands executed {run["executed"][k]}{where}')
         if show_late:
             for line in text.splitlines():
                 if line.startswith('plant late'):
@@ -212,20 +235,31 @@ def report(n: int, run: dict, show_late: bool) -> bool:
               f'{len(shares)})')
     print(f'  N = {n}: ' + ('no sample later than 2 ms' if clean else
                             'samples later than 2 ms'), flush=True)
-    return clean
+    return clean, host_only
 
 
 def main(argv=None) -> None:
     """Run the fleets and print their figures."""
     opts = parse_args(argv)
+    host_tenth = None
     if opts.host_baseline > 0:
         from benchmarks.host_timer import describe, timer_jitter
-        print(describe(timer_jitter(opts.host_baseline), opts.host_baseline), flush=True)
-    best = 0
+        host = timer_jitter(opts.host_baseline)
+        print(describe(host, opts.host_baseline), flush=True)
+        if sum(host['phases']):
+            host_tenth = max(range(len(host['phases'])), key=host['phases'].__getitem__)
+    best = best_own = 0
     for n in opts.robots:
-        if report(n, drive(n, opts), opts.late):
+        clean, host_only = report(n, drive(n, opts), opts.late, host_tenth)
+        if clean:
             best = max(best, n)
+        if clean or host_only:
+            best_own = max(best_own, n)
     print(f'largest N with no sample later than 2 ms: {best} (of {opts.robots})')
+    if host_tenth is not None:
+        print("largest N whose plants' late samples all came when the host's own timer loop "
+              f'stalls (its tenth {host_tenth} of every 100 ms): {best_own} (not the target\'s '
+              'count, which the host itself fails)')
 
 
 if __name__ == '__main__':
