@@ -40,8 +40,11 @@ def test_identify_over_topics_recovers_the_coupling_of_the_plant_node(tmp_path, 
     ns = f'/ident{os.getpid()}'
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get('PYTHONPATH', ''))
     log = open(tmp_path / 'plant.log', 'w')
+    # at most 4x real time, as the main job runs it: unbounded (0), the plant ran a sweep at
+    # 11.8x and the next command, sent ahead, arrived 50 ms (of simulated time) late once on a
+    # machine at load 6, which identify rightly refuses as a broken timeline
     ov = write_overrides(tmp_path / 'overrides.yaml',
-                         {'plant': {'mode': 'fast', 'real_time_factor': 0.0}})
+                         {'plant': {'mode': 'fast', 'real_time_factor': 4.0}})
     plant = subprocess.Popen(
         [sys.executable, '-m', 'frogleg_ros.nodes.plant', '--ros-args', '--params-file',
          str(CONFIG), '--params-file', str(ov), '-r', f'__ns:={ns}'],
