@@ -83,9 +83,29 @@ def test_model_from_params_file_takes_k_r_and_b_r_from_the_identification():
     np.testing.assert_allclose(model.radial_damping, 1.12, rtol=0.1)
 
 
-def test_identification_file_without_a_model_section_is_rejected(tmp_path):
-    bad = write_params(tmp_path / 'identified.yaml', extra={'model': {'radial_stiffness': 150}})
-    with pytest.raises(ConfigError, match='radial_damping'):
+@pytest.mark.parametrize('identified', [None, {'radial_stiffness': 140.5, 'radial_damping': 0.9}])
+def test_model_from_params_file_is_the_arm_the_file_describes(tmp_path, identified):
+    # another arm than the default, with K_r and B_r from a file holding only those two keys
+    arm = robot_section(upper_arm_length=0.3, forearm_length=0.4, wrist_half_spacing=0.02,
+                        r_min=0.36, r_max=0.7, coupling_stiffness=120.0, coupling_damping=0.8)
+    path = write_params(tmp_path / 'robot.yaml', arm)
+    ident = None
+    if identified is not None:
+        ident = write_params(tmp_path / 'identified.yaml', extra={'model': identified})
+    model = FrogLegModel.from_params_file(path, identification=ident)
+    assert model.description == RobotDescription(**arm)
+    expected = identified or {'radial_stiffness': 120.0, 'radial_damping': 0.8}
+    assert (model.radial_stiffness, model.radial_damping) == (expected['radial_stiffness'],
+                                                              expected['radial_damping'])
+
+
+@pytest.mark.parametrize('model_section', [{'radial_stiffness': 150}, 'fit', None])
+def test_identification_file_without_a_model_section_is_rejected(tmp_path, model_section):
+    extra = {} if model_section is None else {'model': model_section}
+    bad = write_params(tmp_path / 'identified.yaml', extra=extra)
+    with pytest.raises(ConfigError, match=r'identified.yaml: expected /\*\*: ros__parameters: '
+                                          r'model: \{radial_stiffness, radial_damping\}; run '
+                                          r'`ros2 run frogleg_ros identify` to write it$'):
         FrogLegModel.from_params_file(FROGLEG_YAML, identification=bad)
 
 

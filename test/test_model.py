@@ -24,8 +24,8 @@ import math
 import numpy as np
 import pytest
 
-from frogleg_ros.model import FrogLegModel, T, T_INV
-from frogleg_ros.robot_description import RobotDescription
+from frogleg_ros.model import FrogLegModel, payload_model, T, T_INV
+from frogleg_ros.robot_description import ConfigError, RobotDescription
 
 # Central differences: truncation ~h^2, rounding ~1e-16/h; both are far below the tolerances.
 FD_STEP = 1e-6
@@ -44,6 +44,10 @@ LONG_UPPER_ARM = RobotDescription(upper_arm_length=0.4, forearm_length=0.3,
 # A 300 mm wafer (0.128 kg, a disc: I = m R^2 / 2) centred on the blade reference point.
 WAFER = DEFAULT.replace(payload_mass=0.128, payload_inertia=0.5 * 0.128 * 0.15 ** 2)
 WAFER_OFFSET = WAFER.replace(payload_offset_x=0.04, payload_offset_y=0.01)
+# A payload given by its mass alone (a point mass), and one by its inertia alone: either makes
+# it a body of its own.
+POINT_MASS = DEFAULT.replace(payload_mass=0.128)
+INERTIA_ONLY = DEFAULT.replace(payload_inertia=1.44e-3)
 
 GEOMETRIES = [
     pytest.param(DEFAULT, id='default arm'),
@@ -110,6 +114,17 @@ def body_inertias(desc: RobotDescription) -> list[tuple[float, float]]:
     return out
 
 
+def body_energy(desc: RobotDescription, q: np.ndarray, qdot: np.ndarray) -> float:
+    """Kinetic energy [J] of the bodies at q moving at qdot: sum m |v|^2 / 2 + I w^2 / 2.
+
+    v and w by central differences of body_poses along q(t) = q + qdot t.
+    """
+    vel = (body_poses(desc, *(q + FD_STEP * qdot))
+           - body_poses(desc, *(q - FD_STEP * qdot))) / (2 * FD_STEP)
+    return sum(0.5 * m * (v[0] ** 2 + v[1] ** 2) + 0.5 * i * v[2] ** 2
+               for v, (m, i) in zip(vel, body_inertias(desc)))
+
+
 def numeric_jacobians(desc: RobotDescription, q1: float, q2: float) -> np.ndarray:
     """d(body poses)/dq by central differences: (n_bodies, 3, 2)."""
     cols = []
@@ -173,8 +188,53 @@ def test_opening_the_arms_retracts_the_blade_monotonically(desc):
 
 def test_blade_beyond_reach_is_rejected_by_the_inverse_kinematics():
     model = FrogLegModel()
-    with pytest.raises(ValueError, match='beyond the arm'):
+    with pytest.raises(ValueError, match=r"r = \[0\.9\] m is beyond the arm's reach; keep r in "
+                                         r'\[0\.22, 0\.58\] m'):
         model.half_angle(0.9)
+
+
+@pytest.mark.parametrize('r', [math.nan, math.inf, -math.inf])
+def test_a_blade_position_that_is_not_a_number_is_refused_not_solved(r):
+    with pytest.raises(ValueError, match='beyond the arm'):
+        FrogLegModel().half_angle(r)
+
+
+def test_the_refusal_names_the_positions_beyond_reach_and_at_most_three():
+    model = FrogLegModel()
+    with pytest.raises(ValueError, match=r'^r = \[0\.9\] m is beyond'):
+        model.half_angle([0.3, 0.9, 0.4])
+    with pytest.raises(ValueError, match=r'r = \[0\.9  0\.95 1\.  \] m is beyond'):
+        model.half_angle([0.9, 0.95, 1.0, 1.1])
+
+
+def test_the_straight_arm_is_the_edge_of_reach_not_beyond_it():
+    # a = b, c = 0, d = 0: the straight arm puts the blade at r = a + b with phi = 0 exactly
+    # (every number on the way is a power of two), the farthest reach, still reachable.
+    straight = FrogLegModel(RobotDescription(upper_arm_length=0.25, forearm_length=0.25,
+                                             wrist_half_spacing=0.0, blade_offset=0.0,
+                                             r_min=0.15, r_max=0.45))
+    assert straight.half_angle(0.5) == 0.0
+    with pytest.raises(ValueError, match=r'r = \[0\.6\] m is beyond'):
+        straight.half_angle([0.5, 0.6])
+
+
+@pytest.mark.parametrize('method, arguments', [
+    ('radial_position', 'phi'), ('radial_jacobian', 'phi'), ('radial_hessian', 'phi'),
+    ('half_angle', 'r'), ('inertia_matrix_derivative', 'phi'), ('transformed_inertia', 'phi'),
+    ('effective_inertia_at_phi', 'phi'), ('coriolis', 'q, qdot')])
+def test_single_precision_input_is_computed_in_double_precision(method, arguments):
+    # Computed in float32, r(phi) moves by up to 68 nm (measured): a tenth of the micrometre
+    # residuals the compensator is scored on. Every entry point computes in float64 whatever
+    # it is given, so a float32 array gives the float64 result of the same numbers.
+    model = FrogLegModel(WAFER_OFFSET)
+    phi = np.linspace(*model.phi_range(), 11).astype(np.float32)
+    q = np.stack([0.3 + phi, 0.3 - phi], -1)
+    given = {'phi': (phi,), 'r': (np.linspace(0.22, 0.58, 11, dtype=np.float32),),
+             'q, qdot': (q, np.float32([0.7, -1.3]))}[arguments]
+    single = getattr(model, method)(*given)
+    double = getattr(model, method)(*(np.asarray(x, np.float64) for x in given))
+    assert single.dtype == np.float64
+    np.testing.assert_array_equal(single, double)
 
 
 # ---------------------------------------------------------------------- Jacobians
@@ -237,7 +297,9 @@ def test_eq2_from_the_base_frame_jacobians_does_not_depend_on_theta(r, theta):
 
 @pytest.mark.parametrize('desc', [pytest.param(DEFAULT, id='default'),
                                   pytest.param(WAFER, id='wafer'),
-                                  pytest.param(WAFER_OFFSET, id='offset wafer')])
+                                  pytest.param(WAFER_OFFSET, id='offset wafer'),
+                                  pytest.param(POINT_MASS, id='point mass'),
+                                  pytest.param(INERTIA_ONLY, id='inertia only')])
 @pytest.mark.parametrize('r, theta', POSES)
 def test_inertia_matrix_is_twice_the_kinetic_energy_of_the_bodies(desc, r, theta):
     # T = sum 1/2 m |v|^2 + 1/2 I w^2 with v, w from finite differences along q(t) = q + qdot t.
@@ -245,10 +307,7 @@ def test_inertia_matrix_is_twice_the_kinetic_energy_of_the_bodies(desc, r, theta
     q = np.array(retainer_angles(model, min(r, desc.r_max), theta))
     for qdot in ([1.0, -1.0], [1.0, 1.0], [0.7, -0.2], [-0.3, 1.1]):
         qdot = np.array(qdot)
-        vel = (body_poses(desc, *(q + FD_STEP * qdot))
-               - body_poses(desc, *(q - FD_STEP * qdot))) / (2 * FD_STEP)
-        energy = sum(0.5 * m * (v[0] ** 2 + v[1] ** 2) + 0.5 * i * v[2] ** 2
-                     for v, (m, i) in zip(vel, body_inertias(desc)))
+        energy = body_energy(desc, q, qdot)
         m_q = model.inertia_matrix(*q)
         np.testing.assert_allclose(0.5 * qdot @ m_q @ qdot, energy, rtol=1e-8)
         np.testing.assert_allclose(model.kinetic_energy(q, qdot), energy, rtol=1e-8)
@@ -357,8 +416,140 @@ def test_damping_ratio_is_b_over_twice_sqrt_k_m():
     assert np.all((zeta > 0.15) & (zeta < 0.2))
 
 
-@pytest.mark.parametrize('k_r, b_r', [(0.0, 1.0), (-1.0, 1.0), (math.nan, 1.0), (153.0, -0.1),
-                                      (153.0, math.inf)])
-def test_nonphysical_radial_stiffness_or_damping_is_rejected(k_r, b_r):
-    with pytest.raises(ValueError, match='radial_'):
+@pytest.mark.parametrize('k_r, b_r, refusal', [
+    (0.0, 1.0, 'radial_stiffness = 0.0 N m/rad must be finite and > 0'),
+    (-1.0, 1.0, 'radial_stiffness = -1.0 N m/rad must be finite and > 0'),
+    (math.nan, 1.0, 'radial_stiffness = nan N m/rad must be finite and > 0'),
+    (153.0, -0.1, r'radial_damping = -0.1 N m s/rad must be finite and >= 0'),
+    (153.0, math.inf, r'radial_damping = inf N m s/rad must be finite and >= 0')])
+def test_nonphysical_radial_stiffness_or_damping_is_rejected(k_r, b_r, refusal):
+    with pytest.raises(ValueError, match=f'^{refusal}$'):
         FrogLegModel(radial_stiffness=k_r, radial_damping=b_r)
+
+
+@pytest.mark.parametrize('k_r, b_r', [(0.5, 1.12), (153.0, 0.0), (153.0, 0.5)])
+def test_a_soft_or_undamped_coupling_is_a_model(k_r, b_r):
+    # robot.coupling_stiffness may be as low as 1e-3 N m/rad and the damping 0: any K_r > 0
+    # and B_r >= 0 is a physical coupling (an undamped one never settles: zeta = 0).
+    model = FrogLegModel(radial_stiffness=k_r, radial_damping=b_r)
+    assert (model.radial_stiffness, model.radial_damping) == (k_r, b_r)
+    np.testing.assert_allclose(model.damping_ratio(0.4),
+                               b_r / (2 * math.sqrt(k_r * model.effective_inertia(0.4))),
+                               rtol=1e-15)
+
+
+def test_with_coupling_is_the_same_arm_with_other_k_r_and_b_r():
+    arm = FrogLegModel(LONG_FOREARM)
+    identified = arm.with_coupling(152.94, 1.118)
+    assert identified.description == LONG_FOREARM
+    assert (identified.radial_stiffness, identified.radial_damping) == (152.94, 1.118)
+    assert (arm.radial_stiffness, arm.radial_damping) == (153.0, 1.12)
+    with pytest.raises(ValueError, match='radial_damping = -1'):
+        arm.with_coupling(152.94, -1.0)
+
+
+def test_payload_model_puts_the_mass_on_the_blade_and_keeps_the_couplings():
+    # a point mass m at the blade reference point adds m (dr/dphi)^2 / 2 to M_r
+    identified = FrogLegModel(LONG_FOREARM, radial_stiffness=152.94, radial_damping=1.118)
+    loaded = payload_model(identified, 0.128)
+    assert loaded.description == LONG_FOREARM.replace(payload_mass=0.128)
+    assert (loaded.radial_stiffness, loaded.radial_damping) == (152.94, 1.118)
+    r = np.linspace(LONG_FOREARM.r_min, LONG_FOREARM.r_max, 7)
+    dr = identified.radial_jacobian(identified.half_angle(r))
+    np.testing.assert_allclose(loaded.effective_inertia(r) - identified.effective_inertia(r),
+                               0.5 * 0.128 * dr ** 2, rtol=1e-12)
+    # the same payload again, or none on an arm without one, is the model itself
+    assert payload_model(identified, 0) is identified
+    assert payload_model(loaded, 0.128) is loaded
+    unloaded = payload_model(loaded, 0.0)
+    assert unloaded.description == LONG_FOREARM
+
+
+@pytest.mark.parametrize('mass, error, refusal', [
+    (-0.1, ConfigError, r'robot.payload_mass = -0.1 kg'), (101.0, ConfigError, 'payload_mass'),
+    ('heavy', ValueError, r"^payload_mass = 'heavy' is not a number; give the payload in kg$"),
+    (True, ValueError, r'^payload_mass = True is not a number'),
+    (None, ValueError, r'^payload_mass = None is not a number')])
+def test_a_payload_that_is_not_a_mass_in_range_is_refused(mass, error, refusal):
+    with pytest.raises(error, match=refusal):
+        payload_model(FrogLegModel(), mass)
+
+
+# ---------------------------------------------------------------------- Eqs. 4-5 from energies
+def bar_energies(desc: RobotDescription, phi: float) -> tuple[float, float, float]:
+    """(M_r, M_theta, M_rtheta) of Eq. 4 from the bodies' kinetic energy at half angle phi.
+
+    M_bar = T M T^-1 = M_c / 2, M_c the kinetic-energy matrix in (phi, theta), so M_r is the
+    energy at phi_dot = 1 rad/s (qdot = T^-1 (1, 0) = (1, -1)), M_theta the energy at
+    theta_dot = 1 rad/s (qdot = (1, 1)), and the cross term is what both at once add.
+    """
+    q = np.array([0.4 + phi, 0.4 - phi])
+    m_r = body_energy(desc, q, np.array([1.0, -1.0]))
+    m_t = body_energy(desc, q, np.array([1.0, 1.0]))
+    both = body_energy(desc, q, np.array([2.0, 0.0]))
+    return m_r, m_t, 0.5 * (both - m_r - m_t)
+
+
+@pytest.mark.parametrize('desc', [pytest.param(DEFAULT, id='default'),
+                                  pytest.param(LONG_UPPER_ARM, id='a>b'),
+                                  pytest.param(WAFER_OFFSET, id='offset wafer')])
+def test_bar_inertia_terms_are_the_kinetic_energies_and_their_derivatives(desc):
+    model = FrogLegModel(desc)
+    phi = workspace_phis(model, 9)
+    m_r, m_t, m_rt, dm_r, dm_t, dm_rt = model.bar_inertia_terms(phi)
+    expected = np.array([bar_energies(desc, p) for p in phi]).T
+    # against the finite-difference energies: 7.4e-10 relative at most (measured), the cross
+    # term within 2.1e-10 of M_theta
+    np.testing.assert_allclose(m_r, expected[0], rtol=3e-9)
+    np.testing.assert_allclose(m_t, expected[1], rtol=3e-9)
+    np.testing.assert_allclose(m_rt, expected[2], rtol=0, atol=1e-9 * expected[1].max())
+    # the complex-step derivatives against central differences: 3.2e-9 relative at most
+    # (measured; d2r/dphi2 of the a > b arm near its singular pose), 1.8e-12 kg m^2/rad absolute
+    h = FD_STEP
+    ahead, behind = model.bar_inertia_terms(phi + h), model.bar_inertia_terms(phi - h)
+    for k, got in enumerate((dm_r, dm_t, dm_rt)):
+        np.testing.assert_allclose(got, (ahead[k] - behind[k]) / (2 * h), rtol=1e-8,
+                                   atol=1e-10)
+    assert m_r.shape == m_t.shape == dm_rt.shape == phi.shape
+
+
+def test_only_an_off_axis_payload_couples_r_and_theta():
+    phi = np.linspace(*FrogLegModel().phi_range(), 5)
+    assert np.max(np.abs(FrogLegModel().bar_inertia_terms(phi)[2])) < 1e-15
+    assert np.max(np.abs(FrogLegModel().bar_inertia_terms(phi)[5])) < 1e-14
+    # a wafer 10 mm off the axis: M_rtheta = -m y0 (dr/dphi) / 2 (0.26e-3 to 0.34e-3 kg m^2)
+    m_rt = FrogLegModel(WAFER_OFFSET).bar_inertia_terms(phi)[2]
+    np.testing.assert_allclose(m_rt, 0.5 * 0.128 * -0.01 * FrogLegModel().radial_jacobian(phi),
+                               rtol=1e-12)
+
+
+@pytest.mark.parametrize('desc', [pytest.param(DEFAULT, id='default'),
+                                  pytest.param(LONG_FOREARM, id='a<b'),
+                                  pytest.param(WAFER_OFFSET, id='offset wafer')])
+def test_the_whole_arm_turning_about_o_has_the_theta_inertia_and_frequency(desc):
+    # Turning everything about O at 1 rad/s stores M_theta; a turn delta twists both couplings
+    # by delta (theta stiffness 2 K), against 2 M_theta: f_theta = sqrt(K / M_theta) / 2 pi.
+    model = FrogLegModel(desc)
+    r = np.linspace(desc.r_min, desc.r_max, 7)
+    energy = np.array([bar_energies(desc, p)[1] for p in model.half_angle(r)])
+    # 1.7e-10 relative at most (measured)
+    np.testing.assert_allclose(model.theta_inertia(r), energy, rtol=1e-9)
+    np.testing.assert_allclose(model.theta_natural_frequency(r),
+                               np.sqrt(2 * 153.0 / (2 * energy)) / (2 * np.pi), rtol=1e-9)
+    assert isinstance(model.theta_inertia(0.4), float)
+    assert model.theta_inertia(0.4) == model.theta_inertia(np.array([0.4]))[0]
+
+
+@pytest.mark.parametrize('desc', [pytest.param(d, id=i) for d, i in (
+    (DEFAULT, 'default'), (LONG_UPPER_ARM, 'a>b'), (EQUAL_ARMS, 'a=b, c=0'),
+    (WAFER, 'wafer'), (WAFER_OFFSET, 'offset wafer'), (POINT_MASS, 'point mass'),
+    (INERTIA_ONLY, 'inertia only'))])
+def test_effective_inertia_from_phi_is_the_one_from_r_to_the_last_bit(desc):
+    # The LTV controller's fast path: the same sum over the same bodies, exactly.
+    model = FrogLegModel(desc)
+    r = np.linspace(desc.r_min, desc.r_max, 101)
+    phi = model.half_angle(r)
+    assert np.array_equal(model.effective_inertia_at_phi(phi), model.effective_inertia(r))
+    assert model.effective_inertia_at_phi(phi[40]) == model.effective_inertia(r[40])
+    assert isinstance(model.effective_inertia_at_phi(phi[40]), float)
+    assert model.effective_inertia_at_phi(phi.reshape(1, -1, 1)).shape == (1, 101, 1)
