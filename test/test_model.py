@@ -221,7 +221,8 @@ def test_the_straight_arm_is_the_edge_of_reach_not_beyond_it():
 @pytest.mark.parametrize('method, arguments', [
     ('radial_position', 'phi'), ('radial_jacobian', 'phi'), ('radial_hessian', 'phi'),
     ('half_angle', 'r'), ('inertia_matrix_derivative', 'phi'), ('transformed_inertia', 'phi'),
-    ('effective_inertia_at_phi', 'phi'), ('coriolis', 'q, qdot')])
+    ('effective_inertia_at_phi', 'phi'), ('bar_inertia_terms', 'phi'),
+    ('coriolis', 'q, qdot')])
 def test_single_precision_input_is_computed_in_double_precision(method, arguments):
     # Computed in float32, r(phi) moves by up to 68 nm (measured): a tenth of the micrometre
     # residuals the compensator is scored on. Every entry point computes in float64 whatever
@@ -231,8 +232,8 @@ def test_single_precision_input_is_computed_in_double_precision(method, argument
     q = np.stack([0.3 + phi, 0.3 - phi], -1)
     given = {'phi': (phi,), 'r': (np.linspace(0.22, 0.58, 11, dtype=np.float32),),
              'q, qdot': (q, np.float32([0.7, -1.3]))}[arguments]
-    single = getattr(model, method)(*given)
-    double = getattr(model, method)(*(np.asarray(x, np.float64) for x in given))
+    single = np.asarray(getattr(model, method)(*given))
+    double = np.asarray(getattr(model, method)(*(np.asarray(x, np.float64) for x in given)))
     assert single.dtype == np.float64
     np.testing.assert_array_equal(single, double)
 
