@@ -24,7 +24,8 @@ import math
 import numpy as np
 import pytest
 
-from frogleg_ros.model import FrogLegModel
+from frogleg_ros.model import FrogLegModel, payload_model
+from frogleg_ros.robot_description import ConfigError, RobotDescription
 from frogleg_ros.simulated_robot import dynamics, InertiaTable, PlantParameters, SimulatedRobot
 
 MODEL = FrogLegModel()
@@ -32,6 +33,10 @@ DT = 0.001
 
 POSES = [pytest.param(0.22, id='r=220mm'), pytest.param(0.40, id='r=400mm'),
          pytest.param(0.58, id='r=580mm')]
+# Another arm than Table 1's default (a longer forearm, a wrist spacing): its kinematics and
+# inertia, not the default's, must be the plant's.
+OTHER_ARM = RobotDescription(upper_arm_length=0.3, forearm_length=0.4, wrist_half_spacing=0.02,
+                             blade_offset=0.05, r_min=0.36, r_max=0.7)
 
 
 def deflected_robot(params: PlantParameters, r: float, dphi: float, dtheta: float = 0.0
@@ -103,23 +108,100 @@ def test_without_coriolis_terms_the_arm_does_not_conserve_energy():
     assert drift > 1e-4
 
 
+@pytest.mark.parametrize('pole_pairs', [16, 1])
+def test_the_magnetic_coupling_torque_is_k_over_p_sin_p_delta(pole_pairs):
+    # At rest the retainers accelerate as M(q)^-1 tau (Eq. 1 with qdot = 0: no damping, no
+    # Coriolis torque); deflections of 50 and -20 mrad put p delta well into the softening
+    # (sin(0.8) / 0.8 = 0.897 at 16 pole pairs). M(q) is the model's Eq. 2.
+    params = PlantParameters(magnetic_law=True, pole_pairs=pole_pairs, stiffness=(150.0, 156.0))
+    robot = SimulatedRobot(params, r=0.35, theta=0.2)
+    q = np.array(robot.motor) + [0.05, -0.02]
+    u = np.concatenate([robot.motor, [0.0, 0.0]])
+    xdot = dynamics(0.0, [*q, 0.0, 0.0], u, params)
+    p, delta = pole_pairs, np.array(robot.motor) - q
+    tau = np.array([150.0, 156.0]) / p * np.sin(p * delta)
+    # the table's M differs from Eq. 2 by 1e-12 relative (measured: 1.0e-12 on qddot)
+    np.testing.assert_allclose(xdot[2:], np.linalg.solve(MODEL.inertia_matrix(*q), tau),
+                               rtol=5e-12)
+
+
+@pytest.mark.parametrize('magnetic_law', [False, True], ids=['linear coupling', 'magnetic law'])
+def test_energy_is_the_couplings_potential_at_rest(magnetic_law):
+    # the potential of the torque k delta is k delta^2 / 2, of (k/p) sin(p delta) it is
+    # (k/p^2) (1 - cos(p delta)); nothing moves, so there is no kinetic energy
+    params = PlantParameters(magnetic_law=magnetic_law, stiffness=(150.0, 156.0))
+    robot = SimulatedRobot(params, r=0.35)
+    motor = list(robot.motor)
+    assert robot.energy() == 0.0
+    robot.set_state([motor[0] + 0.05, motor[1] + 0.02, 0.0, 0.0], motor=motor)
+    k, delta = np.array([150.0, 156.0]), np.array([0.05, 0.02])
+    expected = (np.sum(k / 256.0 * (1.0 - np.cos(16.0 * delta))) if magnetic_law
+                else np.sum(0.5 * k * delta ** 2))
+    np.testing.assert_allclose(robot.energy(), expected, rtol=1e-14)   # measured 1.6e-15
+
+
 # ---------------------------------------------------------------------- free vibration
+def ring_frequency(robot: SimulatedRobot, r: float, f_model: float) -> float:
+    """Frequency [Hz] of the blade's free oscillation about r over about 21 periods."""
+    meas = robot.run(hold(robot, int(round(21.5 / f_model / DT))))
+    crossings = upward_crossings(meas.t, meas.r - r)
+    assert len(crossings) >= 20
+    return (len(crossings) - 1) / (crossings[-1] - crossings[0])
+
+
 @pytest.mark.parametrize('r', POSES)
 def test_free_undamped_oscillation_rings_at_the_model_natural_frequency(r):
     robot = deflected_robot(PlantParameters(damping=(0.0, 0.0)), r, 1e-4)
     f_model = MODEL.natural_frequency(r)
-    n = int(round(21.5 / f_model / DT))                   # about 21 periods
-    meas = robot.run(hold(robot, n))
-    crossings = upward_crossings(meas.t, meas.r - r)
-    assert len(crossings) >= 20
-    f_measured = (len(crossings) - 1) / (crossings[-1] - crossings[0])
     # measured: within 1e-7 of the model at all three poses
-    np.testing.assert_allclose(f_measured, f_model, rtol=0.005)
+    np.testing.assert_allclose(ring_frequency(robot, r, f_model), f_model, rtol=0.005)
 
 
+def test_another_arm_is_simulated_with_its_own_kinematics_and_inertia():
+    # OTHER_ARM's M_r at 500 mm is not the default arm's: 9.16 Hz there against 7.79 Hz
+    other = FrogLegModel(OTHER_ARM)
+    robot = SimulatedRobot(PlantParameters(description=OTHER_ARM, damping=(0.0, 0.0)), r=0.5)
+    phi = other.half_angle(0.5)
+    np.testing.assert_allclose(robot.state, [phi, -phi, 0.0, 0.0], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(robot.run(hold(robot, 1)).r, 0.5, rtol=0, atol=1e-15)
+    q1, q2 = robot.motor
+    robot.set_state([q1 + 1e-4, q2 - 1e-4, 0.0, 0.0], motor=[q1, q2])
+    f_model = other.natural_frequency(0.5)
+    # measured: 7e-8 below the model
+    np.testing.assert_allclose(ring_frequency(robot, 0.5, f_model), f_model, rtol=3e-7)
+    assert abs(f_model - MODEL.natural_frequency(0.5)) > 0.1 * f_model
+
+
+def test_a_payload_taken_mid_run_keeps_the_state_and_lowers_the_frequency():
+    # a 0.128 kg wafer on OTHER_ARM's blade: from the next sample the arm rings at the loaded
+    # model's frequency, 8.38 Hz instead of 9.16 Hz (measured: 7e-8 below it)
+    params = PlantParameters(description=OTHER_ARM, damping=(0.0, 0.0))
+    robot = SimulatedRobot(params, r=0.5)
+    q1, q2 = robot.motor
+    robot.set_state([q1 + 1e-4, q2 - 1e-4, 0.0, 0.0], motor=[q1, q2])
+    robot.run(hold(robot, 37))
+    before = (list(robot.x), list(robot.motor), robot.time)
+    robot.set_payload(0.128)
+    assert (list(robot.x), list(robot.motor), robot.time) == before
+    assert robot.params.description == OTHER_ARM.replace(payload_mass=0.128)
+    assert robot.model.description == OTHER_ARM.replace(payload_mass=0.128)
+    loaded = payload_model(FrogLegModel(OTHER_ARM), 0.128).natural_frequency(0.5)
+    assert loaded < 0.95 * FrogLegModel(OTHER_ARM).natural_frequency(0.5)
+    np.testing.assert_allclose(ring_frequency(robot, 0.5, loaded), loaded, rtol=3e-7)
+    # the same mass again changes nothing; a mass out of range is refused and changes nothing
+    params = robot.params
+    robot.set_payload(0.128)
+    assert robot.params is params
+    with pytest.raises(ConfigError, match='payload_mass'):
+        robot.set_payload(-1.0)
+    assert robot.params is params
+
+
+@pytest.mark.parametrize('magnetic_law', [False, True], ids=['linear coupling', 'magnetic law'])
 @pytest.mark.parametrize('r', POSES)
-def test_coupling_damping_decays_free_oscillation_at_the_model_damping_ratio(r):
-    robot = deflected_robot(PlantParameters(), r, 1e-3)
+def test_coupling_damping_decays_free_oscillation_at_the_model_damping_ratio(r, magnetic_law):
+    # 1 mrad: p delta = 0.016 rad, where the magnetic law is linear to 4e-5
+    robot = deflected_robot(PlantParameters(magnetic_law=magnetic_law), r, 1e-3)
     meas = robot.run(hold(robot, 800))
     y = meas.r - r
     i = np.flatnonzero((y[1:-1] > y[:-2]) & (y[1:-1] >= y[2:]) & (y[1:-1] > 0)) + 1
@@ -228,32 +310,109 @@ def test_sensor_noise_is_reproducible_from_its_seed():
     quiet = SimulatedRobot(PlantParameters(), r=0.4).run(cosine_move(0.40, 0.41, 0.2, 0.5))
     # noise is added to the readings, not to the plant: the true states agree
     np.testing.assert_array_equal(first.velocity, quiet.velocity)
+    # 500 draws each: the sample std is within 3 % of sigma (1 sigma), 10 % is 3 sigma
     np.testing.assert_allclose(np.std(first.r - quiet.r), 1e-6, rtol=0.1)
+    np.testing.assert_allclose(np.std(first.retainer - quiet.retainer), 1e-6, rtol=0.1)
     np.testing.assert_allclose(np.std(first.accel_radial - quiet.accel_radial), 0.01, rtol=0.1)
+    np.testing.assert_allclose(np.std(first.accel_tangential - quiet.accel_tangential), 0.01,
+                               rtol=0.1)
 
 
-@pytest.mark.parametrize('command', [
-    pytest.param(np.zeros((5, 3)), id='three columns'),
-    pytest.param(np.zeros(2), id='one sample as a vector'),
-    pytest.param(np.zeros((5, 2, 1)), id='three dimensions'),
-    pytest.param([[0.1, math.nan]], id='NaN'),
-    pytest.param([[0.1, -0.1], [math.inf, 0.0]], id='inf'),
-    pytest.param([['a', 'b']], id='text'),
+READINGS = {'position_noise': ('r',), 'angle_noise': ('retainer',),
+            'accel_noise': ('accel_radial', 'accel_tangential')}
+
+
+@pytest.mark.parametrize('noise', list(READINGS))
+@pytest.mark.parametrize('one_sample', [False, True], ids=['run', 'step'])
+def test_each_sensor_noise_alone_reaches_its_own_readings_only(noise, one_sample):
+    motor = cosine_move(0.40, 0.41, 0.2, 0.5)
+    readings = ('r', 'retainer', 'accel_radial', 'accel_tangential')
+
+    def read(params):
+        robot = SimulatedRobot(params, r=0.4)
+        if not one_sample:
+            meas = robot.run(motor)
+            return {name: getattr(meas, name) for name in readings}
+        steps = np.array([robot.step(*m) for m in motor.tolist()])
+        return dict(zip(readings, (steps[:, 4], steps[:, :2], steps[:, 6], steps[:, 7])))
+
+    quiet = read(PlantParameters())
+    noisy = read(PlantParameters(**{noise: NOISY[noise]}))
+    for name in readings:
+        if name in READINGS[noise]:
+            np.testing.assert_allclose(np.std(noisy[name] - quiet[name]), NOISY[noise],
+                                       rtol=0.1, err_msg=name)
+        else:
+            np.testing.assert_array_equal(noisy[name], quiet[name], err_msg=name)
+
+
+NON_FINITE = r'^motor command has non-finite values; nothing was applied$'
+
+
+@pytest.mark.parametrize('command, refusal', [
+    pytest.param(np.zeros((5, 3)), r'^motor command must have shape \(N, 2\), got \(5, 3\)$',
+                 id='three columns'),
+    pytest.param(np.zeros(2), r'must have shape \(N, 2\), got \(2,\)$',
+                 id='one sample as a vector'),
+    pytest.param(np.zeros((5, 2, 1)), r'got \(5, 2, 1\)$', id='three dimensions'),
+    pytest.param([[0.1, math.nan]], NON_FINITE, id='NaN'),
+    pytest.param([[0.1, -0.1], [math.inf, 0.0]], NON_FINITE, id='inf'),
+    pytest.param([['a', 'b']], 'could not convert', id='text'),
 ])
-def test_bad_motor_command_raises_and_leaves_the_robot_untouched(command):
+def test_bad_motor_command_raises_and_leaves_the_robot_untouched(command, refusal):
     robot = deflected_robot(PlantParameters(), 0.4, 1e-3)
     robot.run(hold(robot, 10))
     before = (robot.state, list(robot.motor), robot.time, robot.energy())
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match=refusal):
         robot.run(command)
     np.testing.assert_array_equal(robot.state, before[0])
     assert (list(robot.motor), robot.time, robot.energy()) == before[1:]
 
 
-@pytest.mark.parametrize('r', [0.1, 0.7, math.nan])
+@pytest.mark.parametrize('r', [0.1, 0.7, math.nan, 0.22 - 2e-9, 0.58 + 2e-9])
 def test_robot_cannot_start_outside_the_workspace(r):
-    with pytest.raises(ValueError, match='outside the workspace'):
+    with pytest.raises(ValueError, match=r'^initial r = .* m is outside the workspace '
+                                         r'\[0\.22, 0\.58\] m$'):
         SimulatedRobot(r=r)
+
+
+@pytest.mark.parametrize('r', [0.22 - 1e-9, 0.22, 0.58, 0.58 + 1e-9])
+def test_a_start_at_either_end_of_the_workspace_is_allowed_1_nm_of_rounding(r):
+    robot = SimulatedRobot(r=r)
+    np.testing.assert_allclose(robot.run(hold(robot, 1)).r, r, rtol=0, atol=1e-15)
+
+
+def test_the_robot_starts_and_resets_at_rest_mid_travel_facing_theta_0():
+    # the documented defaults: r = 0.4 m, theta = 0, motors on the retainers
+    phi = MODEL.half_angle(0.4)
+    robot = SimulatedRobot()
+    np.testing.assert_array_equal(robot.state, [phi, -phi, 0.0, 0.0])
+    robot.run(cosine_move(0.40, 0.45, 0.2, 0.3) + 0.5)
+    robot.reset()
+    np.testing.assert_array_equal(robot.state, [phi, -phi, 0.0, 0.0])
+    assert (robot.motor, robot.time, robot.energy()) == ([phi, -phi], 0.0, 0.0)
+
+
+def test_set_state_without_motors_puts_them_on_the_retainers():
+    # the couplings unloaded: only the kinetic energy of the given rates is left
+    robot = SimulatedRobot(r=0.4)
+    x = [1.2, -0.3, 0.5, -0.5]
+    robot.set_state(x)
+    assert robot.motor == [1.2, -0.3]
+    m = MODEL.inertia_matrix(1.2, -0.3)
+    # the table's M against Eq. 2: 3e-14 apart here (measured)
+    np.testing.assert_allclose(robot.energy(), 0.5 * np.array(x[2:]) @ m @ x[2:], rtol=2e-13)
+    assert robot.run(hold(robot, 2)).r.shape == (2,)
+
+
+def test_an_empty_command_reads_nothing_and_changes_nothing():
+    robot = deflected_robot(PlantParameters(), 0.4, 1e-3)
+    robot.run(hold(robot, 10))
+    before = (list(robot.x), list(robot.motor), robot.time)
+    meas = robot.run(np.zeros((0, 2)))
+    assert meas.t.shape == meas.r.shape == meas.accel_tangential.shape == (0,)
+    assert meas.retainer.shape == meas.motor.shape == (0, 2)
+    assert (list(robot.x), list(robot.motor), robot.time) == before
 
 
 # ---------------------------------------------------------------------- internals
@@ -339,17 +498,33 @@ def test_dynamics_is_time_invariant_and_in_equilibrium_at_rest():
 
 
 @pytest.mark.parametrize('changes, match', [
-    (dict(stiffness=(153.0, -1.0)), 'stiffness'),
-    (dict(damping=(1.0,)), 'damping'),
-    (dict(dt=0.0), 'dt'),
-    (dict(substeps=0), 'substeps'),
-    (dict(substeps=1.5), 'substeps'),
-    (dict(pole_pairs=0), 'pole_pairs'),
-    (dict(accel_noise=-0.1), 'accel_noise'),
+    (dict(stiffness=(153.0, -1.0)),
+     r'^plant stiffness = \(153\.0, -1\.0\) must be two finite values >= 0\.001$'),
+    (dict(stiffness=(153.0, 0.0009)), r'^plant stiffness = .* >= 0\.001$'),
+    (dict(damping=(1.0,)), r'^plant damping = \(1\.0,\) must be two finite values >= 0$'),
+    (dict(dt=0.0), r'^plant dt = 0\.0 s must be in \[1e-5, 0\.1\] s$'),
+    (dict(dt=0.2), r'^plant dt = 0\.2 s'),
+    (dict(dt=9e-6), r'^plant dt = 9e-06 s'),
+    (dict(substeps=0), r'^plant substeps = 0 must be an integer in \[1, 1000\]$'),
+    (dict(substeps=1001), r'^plant substeps = 1001 '),
+    (dict(substeps=1.5), r'^plant substeps = 1\.5 '),
+    (dict(pole_pairs=0), r'^plant pole_pairs = 0 must be an integer >= 1$'),
+    (dict(accel_noise=-0.1), r'^plant accel_noise = -0\.1 must be finite and >= 0$'),
 ])
 def test_nonphysical_plant_parameters_are_rejected(changes, match):
     with pytest.raises(ValueError, match=match):
         PlantParameters(**changes)
+
+
+@pytest.mark.parametrize('changes', [
+    dict(stiffness=(0.5, 0.001)), dict(damping=(0.0, 0.0)), dict(dt=1e-5), dict(dt=0.1),
+    dict(substeps=1000), dict(pole_pairs=1, magnetic_law=True)])
+def test_plant_parameters_at_the_ends_of_their_ranges_are_a_plant(changes):
+    # the bounds are inclusive, as the refusals say: a 10 us or a 100 ms period, 1000 substeps,
+    # a single pole pair, a coupling as soft as robot.coupling_stiffness allows (1e-3 N m/rad)
+    params = PlantParameters(**changes)
+    for name, value in changes.items():
+        assert getattr(params, name) == value
 
 
 def test_one_sample_at_a_time_reads_the_same_as_one_batch():
@@ -358,7 +533,9 @@ def test_one_sample_at_a_time_reads_the_same_as_one_batch():
     batch, single = SimulatedRobot(r=0.3), SimulatedRobot(r=0.3)
     command = np.array(batch.motor) + np.cumsum(rng.normal(0.0, 1e-4, (300, 2)), axis=0)
     want = batch.run(command)
-    got = [single.run(command[k:k + 1]) for k in range(len(command))]
+    # one sample a call, then two and three (the batch path on short batches)
+    cuts = [*range(0, 100), *range(100, 200, 2), *range(200, 300, 3), 300]
+    got = [single.run(command[a:b]) for a, b in zip(cuts[:-1], cuts[1:])]
     # (t accumulates one period per call, so it differs in the last bits)
     np.testing.assert_allclose(np.concatenate([m.t for m in got]), want.t, rtol=1e-12)
     for name in ('motor', 'retainer', 'velocity', 'r', 'theta', 'accel_radial',
@@ -372,6 +549,26 @@ def test_inertia_table_refuses_phi_just_below_its_range():
     with pytest.raises(FloatingPointError, match='left the arm'):
         table(table.phi0 - 0.5 * table.h)
     table(table.phi0)   # its first node is inside
+
+
+def test_inertia_table_spans_the_workspace_and_80_mrad_beyond_either_end():
+    # an overshoot of up to 0.08 rad (4.6 degrees) past the workspace is simulated, a larger one
+    # is refused with the range in the message
+    model = FrogLegModel()
+    table = InertiaTable(model)
+    lo, hi = model.phi_range()
+    assert table.phi0 == lo - 0.08
+    assert -1e-12 <= table.phi_max - (hi + 0.08) < table.h
+    last = table.phi_max - 0.5 * table.h                  # inside the last interval
+    # measured: 2.0e-12 relative (m12), 5e-13 (m11, m22)
+    exact = model.inertia_matrix_phi(last)
+    np.testing.assert_allclose(table(last)[:3], [exact[0, 0], exact[0, 1], exact[1, 1]],
+                               rtol=1e-11)
+    with pytest.raises(FloatingPointError, match=(
+            rf"^phi = {table.phi_max + 0.5 * table.h:.4f} rad left the arm's modelled range "
+            rf"\[{lo - 0.08:.3f}, {table.phi_max:.3f}\] rad: the simulated robot was driven "
+            'out of its workspace$')):
+        table(table.phi_max + 0.5 * table.h)
 
 
 @pytest.mark.parametrize('noise', [0.0, 1e-3])
@@ -392,6 +589,6 @@ def test_a_one_sample_step_in_floats_equals_run_of_one_sample_bit_for_bit(noise)
 def test_a_one_sample_step_refuses_a_non_finite_command_and_leaves_the_state():
     robot = SimulatedRobot(PlantParameters(), r=0.4)
     before = list(robot.x)
-    with pytest.raises(ValueError, match='non-finite'):
+    with pytest.raises(ValueError, match=NON_FINITE):
         robot.step(math.nan, 0.0)
     assert robot.x == before
