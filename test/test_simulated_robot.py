@@ -387,7 +387,7 @@ def test_the_robot_starts_and_resets_at_rest_mid_travel_facing_theta_0():
     phi = MODEL.half_angle(0.4)
     robot = SimulatedRobot()
     np.testing.assert_array_equal(robot.state, [phi, -phi, 0.0, 0.0])
-    robot.run(cosine_move(0.40, 0.45, 0.2, 0.3) + 0.5)
+    robot.run(cosine_move(0.40, 0.45, 0.2, 0.3))
     robot.reset()
     np.testing.assert_array_equal(robot.state, [phi, -phi, 0.0, 0.0])
     assert (robot.motor, robot.time, robot.energy()) == ([phi, -phi], 0.0, 0.0)
