@@ -37,6 +37,7 @@ declare -A TESTS=(
     [command_executor]='test/test_command_executor.py test/test_executor_contract.py test/test_validators_property.py'
     [execution_rules]='test/test_refusals.py test/test_command_executor.py test/test_validators_property.py'
     [identification]='test/test_identification.py'
+    [sweep_timeline]='test/test_sweep_timeline.py'
     [trajectory]='test/test_trajectory.py test/test_trajectory_contract.py'
     [interpolation]='test/test_interpolation.py test/test_interpolation_refusals.py'
     [reference]='test/test_command.py test/test_refusals.py test/test_validators_property.py'
