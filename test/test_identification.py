@@ -208,7 +208,7 @@ def test_identify_tool_rejects_a_pose_outside_the_workspace(tmp_path, capsys):
 
 
 # ---------------------------------------------------------------------- the sweep's settings
-@pytest.mark.parametrize('kwargs, match', [
+SETTING_REFUSALS = [
     (dict(amplitude=0.0), r'amplitude = 0.0 rad must be in \(0, 0.05\]'),
     (dict(amplitude=0.0501), r'amplitude = 0.0501 rad'),
     (dict(f_start=0.0), r'band \[0.0, 30.0\] Hz must satisfy 0 < f_start < f_stop < '
@@ -222,7 +222,11 @@ def test_identify_tool_rejects_a_pose_outside_the_workspace(tmp_path, capsys):
     (dict(averages=0), 'averages an integer >= 1'),
     (dict(averages=1.5), 'averages an integer >= 1'),
     (dict(response='encoder'), r"response = 'encoder'; use 'accelerometer' or 'retainer'"),
-], ids=lambda v: v if isinstance(v, str) and len(v) < 20 else None)
+]
+
+
+@pytest.mark.parametrize('kwargs, match', SETTING_REFUSALS, ids=[
+    ','.join(f'{k}={v}' for k, v in kwargs.items()) for kwargs, _ in SETTING_REFUSALS])
 def test_a_sweep_setting_beyond_its_limit_is_refused_with_the_limit(kwargs, match):
     with pytest.raises(ValueError, match=match):
         SweepSettings(**kwargs)
@@ -421,7 +425,7 @@ def test_the_summary_is_plain_numbers_and_names_both_estimators():
                               'eq6_damping': 1.03, 'fit_stiffness': 153.0, 'fit_damping': 1.12}
 
 
-@pytest.mark.parametrize('source', ['', 'simulated robot'])
+@pytest.mark.parametrize('source', ['', 'simulated robot'], ids=['no-source', 'source'])
 def test_the_params_file_holds_the_chosen_estimate_for_the_compensator(tmp_path, source):
     import yaml
     ident = summarise(fake_results(), IDENTIFICATION_POSES, estimator='eq6')
