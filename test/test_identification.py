@@ -428,14 +428,17 @@ def test_the_summary_is_plain_numbers_and_names_both_estimators():
 @pytest.mark.parametrize('source', ['', 'simulated robot'], ids=['no-source', 'source'])
 def test_the_params_file_holds_the_chosen_estimate_for_the_compensator(tmp_path, source):
     import yaml
-    ident = summarise(fake_results(), IDENTIFICATION_POSES, estimator='eq6')
+    results = fake_results()
+    results[0.2200004] = results.pop(0.22)
+    ident = summarise(results, (0.2200004, 0.4, 0.58), estimator='eq6')
     ident.radial_stiffness, ident.radial_damping = 144.12345678, 1.0312345678
-    out = write_params(ident, tmp_path / 'new' / 'dir' / 'identified.yaml', source=source)
+    kwargs = {'source': source} if source else {}
+    out = write_params(ident, tmp_path / 'new' / 'dir' / 'identified.yaml', **kwargs)
     assert out == tmp_path / 'new' / 'dir' / 'identified.yaml'
     text = out.read_text()
     assert yaml.safe_load(text) == {'/**': {'ros__parameters': {'model': {
         'radial_stiffness': 144.123457, 'radial_damping': 1.031235, 'estimator': 'eq6',
-        'identification_poses': [0.22, 0.4, 0.58]}}}}
+        'identification_poses': [0.22, 0.4, 0.58]}}}}   # to the micrometre, like K_r, B_r
     header = [line for line in text.splitlines() if line.startswith('#')]
     assert header[:2] == ['# Copyright 2026 The frogleg_ros Authors',
                           '# SPDX-License-Identifier: Apache-2.0']
