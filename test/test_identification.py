@@ -517,6 +517,9 @@ def test_the_sweep_analysis_looks_only_inside_the_swept_band():
     pose = analyse_sweep(MODEL, 0.4, x, y, 1.0, settings)
     np.testing.assert_allclose([pose.fit_stiffness, pose.fit_damping],
                                [MODEL.radial_stiffness, MODEL.radial_damping], rtol=1e-6)
+    m_r = float(MODEL.effective_inertia(0.4))
+    f_pk = float(predicted_resonance(m_r, MODEL.radial_stiffness, MODEL.radial_damping))
+    assert pose.peak_frequency == pytest.approx(f_pk, rel=1e-4)
 
 
 def test_the_peak_and_the_fit_keep_to_their_bands_around_the_resonance():
@@ -544,3 +547,30 @@ def test_the_peak_and_the_fit_keep_to_their_bands_around_the_resonance():
     assert pose.eq6_stiffness / MODEL.radial_stiffness - 1 == pytest.approx(k_bias, abs=1e-4)
     assert pose.eq6_damping / MODEL.radial_damping - 1 == pytest.approx(b_bias, abs=1e-4)
     assert (pose.r, pose.m_r) == (0.4, m_r)
+    peak_magnitude = abs(eq9_response(f_pk, m_r, MODEL.radial_stiffness, MODEL.radial_damping))
+    assert pose.peak_magnitude == pytest.approx(peak_magnitude, rel=1e-4)
+
+
+def test_identify_pose_fits_over_the_band_it_is_given():
+    """A response wrong between 2 and 2.5 times the resonance: the default fit band (0.4 .. 2.5
+    f_pk) takes it in, a band to 1.8 f_pk leaves it out and gives the exact K_r, B_r."""
+    settings = SweepSettings(response='retainer')
+    m_r = float(MODEL.effective_inertia(0.4))
+    f_pk = float(predicted_resonance(m_r, MODEL.radial_stiffness, MODEL.radial_damping))
+    x, y = retainer_sweep(settings, 0.4,
+                          lambda f: np.where((f > 2.0 * f_pk) & (f < 2.45 * f_pk), 0.5, 0))
+    exact = [MODEL.radial_stiffness, MODEL.radial_damping]
+    narrow = identify_pose(MODEL, 0.4, lambda r, dphi: (y, 1.0), settings, (0.4, 1.8))
+    np.testing.assert_allclose([narrow.fit_stiffness, narrow.fit_damping], exact, rtol=1e-6)
+    default = identify_pose(MODEL, 0.4, lambda r, dphi: (y, 1.0), settings)
+    assert abs(default.fit_stiffness / MODEL.radial_stiffness - 1) > 1e-4
+
+
+def test_a_sweep_from_a_higher_frequency_is_fitted_from_1_5_times_its_start():
+    """f_start = 4 Hz: the fit takes 6 .. 13.5 Hz around the 7.3 Hz resonance and gives Table
+    1's couplings; from 10 Hz (above the peak) it would be 0.4 % high on K_r, 1 % low on B_r."""
+    settings = SweepSettings(f_start=4.0, f_stop=15.0)
+    pose = identify_pose(MODEL, 0.4, simulated_sweep(PlantParameters(), settings), settings)
+    # measured: K_r -0.046 %, B_r -0.13 %
+    np.testing.assert_allclose(pose.fit_stiffness, K_TABLE1, rtol=FIT_K_RTOL)
+    np.testing.assert_allclose(pose.fit_damping, B_TABLE1, rtol=FIT_B_RTOL)
