@@ -218,7 +218,7 @@ SETTING_REFUSALS = [
     (dict(f_stop=250.0, dt=0.002), r'band \[1.0, 250.0\] Hz .* Nyquist 250 Hz'),
     (dict(taper=-0.1), r'taper = -0.1 s must be under half the duration'),
     (dict(taper=10.0), r'taper = 10.0 s must be under half'),
-    (dict(settle=-0.001), 'settle must be >= 0 s and averages an integer >= 1'),
+    (dict(settle=-0.001), '^sweep settle must be >= 0 s and averages an integer >= 1$'),
     (dict(averages=0), 'averages an integer >= 1'),
     (dict(averages=1.5), 'averages an integer >= 1'),
     (dict(response='encoder'), r"response = 'encoder'; use 'accelerometer' or 'retainer'"),
@@ -285,18 +285,20 @@ def test_h1_averages_the_segments_cross_spectra_and_the_coherence_shows_their_sp
     np.testing.assert_allclose(frf.coherence, 0.0, atol=1e-9)
 
 
-def test_h1_of_an_accelerometer_undoes_the_double_derivative_and_the_gain():
-    """y = g d^2x/dt^2 exactly (by FFT on a periodic x): with differentiate=2 and gain g, H = 1
-    at every frequency but 0 Hz, where it is not finite, silently, and the coherence 0."""
+@pytest.mark.parametrize('offset', [0.0, 0.3], ids=['no-offset', 'offset'])
+def test_h1_of_an_accelerometer_undoes_the_double_derivative_and_the_gain(offset):
+    """y = g d^2x/dt^2 exactly (by FFT on a periodic x), plus the accelerometer's constant
+    offset: with differentiate=2 and gain g, H = 1 at every frequency but 0 Hz, where it is not
+    finite (0 / 0, or the offset / 0), silently."""
     dt, n, gain = 0.002, 500, 0.37
     x = np.random.default_rng(4).standard_normal(n)
     jw = 2j * np.pi * np.fft.rfftfreq(n, dt)
-    y = gain * np.fft.irfft(jw ** 2 * np.fft.rfft(x), n)
+    y = gain * np.fft.irfft(jw ** 2 * np.fft.rfft(x), n) + offset
     with warnings.catch_warnings():
         warnings.simplefilter('error')
         frf = estimate_frf(x, y, dt, n, differentiate=2, gain=gain)
         raw = estimate_frf(x, y, dt, n)
-    assert not np.isfinite(frf.response[0]) and frf.coherence[0] == 0.0
+    assert not np.isfinite(frf.response[0]) and np.isfinite(frf.coherence[0])
     np.testing.assert_allclose(frf.response[1:], 1.0, rtol=1e-9)
     np.testing.assert_allclose(frf.coherence[1:], 1.0, rtol=1e-9)
     np.testing.assert_allclose(raw.response[1:], gain * jw[1:] ** 2, rtol=1e-9)
@@ -329,6 +331,23 @@ def test_the_band_includes_both_edge_bins_and_a_peak_on_an_edge_is_refused():
 
 
 # ---------------------------------------------------------------------- the fit of Eq. 9
+@pytest.mark.parametrize('edge', [0, 1], ids=['low-edge', 'high-edge'])
+def test_the_fit_band_includes_its_edge_bins(edge):
+    """A bin 50 % off exactly at either edge of the band moves the fit; one just outside it
+    does not."""
+    m_r = 0.0699
+    frf = exact_frf(m_r, K_TABLE1, B_TABLE1, f_max=40.0, df=0.05)
+    band = (frf.frequency[60], frf.frequency[400])
+    exact = [K_TABLE1, B_TABLE1]
+    outside = frf.response.copy()
+    outside[[59, 401]] *= 1.5
+    fit = fit_frf(FrequencyResponse(frf.frequency, outside, frf.coherence), m_r, band)
+    np.testing.assert_allclose(fit, exact, rtol=1e-6)
+    frf.response[[60, 400][edge]] *= 1.5
+    fit = fit_frf(frf, m_r, band)
+    assert np.max(np.abs(np.array(fit) / exact - 1)) > 1e-5   # measured: 4.6e-5, 2.7e-5
+
+
 def test_the_fit_skips_bins_that_are_not_finite():
     m_r = 0.0699
     frf = exact_frf(m_r, K_TABLE1, B_TABLE1, f_max=40.0, df=0.05)
