@@ -41,7 +41,8 @@ from scipy import optimize, signal
 from frogleg_ros.model import FrogLegModel
 
 __all__ = ['SweepSettings', 'FrequencyResponse', 'PoseIdentification', 'Identification',
-           'chirp_command', 'estimate_frf', 'peak', 'eq6', 'fit_frf', 'eq9_response',
+           'chirp_command', 'estimate_frf', 'peak', 'eq6', 'levy_estimate', 'fit_frf',
+           'eq9_response',
            'predicted_resonance', 'eq6_bias', 'identify_pose', 'identify', 'write_params',
            'simulated_sweep', 'analyse_sweep', 'summarise',
            'IDENTIFICATION_POSES', 'FIG4_POSES']
@@ -162,19 +163,37 @@ def eq6(m_r: float, f_pk: float, m_pk: float) -> tuple[float, float]:
     return float(m_r * w * w), float(m_r * w * np.sqrt(1.0 / (m_pk * m_pk - 1.0)))
 
 
-def fit_frf(frf: FrequencyResponse, m_r: float, band: tuple[float, float]
-            ) -> tuple[float, float]:
-    """Least-squares fit of Eq. 9 (M_r known) to the FRF over ``band``: returns (K_r, B_r)."""
+def _band_bins(frf: FrequencyResponse, band: tuple[float, float]):
+    """The finite bins in ``band`` (edges included): frequency, H, sqrt(coherence) weights."""
     f = frf.frequency
     sel = (f >= band[0]) & (f <= band[1]) & np.isfinite(frf.response)
-    f, h, w = f[sel], frf.response[sel], np.sqrt(np.clip(frf.coherence[sel], 1e-6, 1))
+    return f[sel], frf.response[sel], np.sqrt(np.clip(frf.coherence[sel], 1e-6, 1))
+
+
+def levy_estimate(frf: FrequencyResponse, m_r: float, band: tuple[float, float]
+                  ) -> tuple[float, float]:
+    """Levy's linearisation of Eq. 9 (M_r known) over ``band``, weighted by coherence: (K_r,
+    B_r), exact on an exact Eq. 9 FRF and the start of :func:`fit_frf`'s refinement."""
+    f, h, w = _band_bins(frf, band)
     s = 2j * np.pi * f
-    # Levy: H (M s^2 + B s + K) = B s + K  ->  K (H - 1) + B s (H - 1) = -H M s^2
+    # H (M s^2 + B s + K) = B s + K  ->  K (H - 1) + B s (H - 1) = -H M s^2
     a = np.stack([h - 1, s * (h - 1)], axis=1)
     rhs = -h * m_r * s * s
     a_ri = np.concatenate([(w[:, None] * a).real, (w[:, None] * a).imag])
     b_ri = np.concatenate([(w * rhs).real, (w * rhs).imag])
     k0, b0 = np.linalg.lstsq(a_ri, b_ri, rcond=None)[0]
+    return float(k0), float(b0)
+
+
+def fit_frf(frf: FrequencyResponse, m_r: float, band: tuple[float, float]
+            ) -> tuple[float, float]:
+    """Least-squares fit of Eq. 9 (M_r known) to the FRF over ``band``: returns (K_r, B_r).
+
+    Starts from :func:`levy_estimate` and minimises the coherence-weighted error of H itself,
+    K_r and B_r kept >= 0.
+    """
+    f, h, w = _band_bins(frf, band)
+    k0, b0 = levy_estimate(frf, m_r, band)
 
     def residual(p):
         e = w * (eq9_response(f, m_r, p[0], p[1]) - h)

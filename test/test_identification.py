@@ -27,9 +27,10 @@ import pytest
 
 from frogleg_ros.identification import (analyse_sweep, chirp_command, eq6, eq6_bias, eq9_response,
                                         estimate_frf, FIG4_POSES, fit_frf, FrequencyResponse,
-                                        IDENTIFICATION_POSES, identify, identify_pose, peak,
-                                        PoseIdentification, predicted_resonance, simulated_sweep,
-                                        summarise, SweepSettings, write_params)
+                                        IDENTIFICATION_POSES, identify, identify_pose,
+                                        levy_estimate, peak, PoseIdentification,
+                                        predicted_resonance, simulated_sweep, summarise,
+                                        SweepSettings, write_params)
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.simulated_robot import PlantParameters
 from frogleg_ros.tools.identify import main as identify_main
@@ -158,6 +159,23 @@ def test_fit_recovers_k_and_b_from_an_exact_eq9_frf(m_r, k_r, b_r):
     frf = exact_frf(m_r, k_r, b_r, f_max=40.0, df=0.05)
     k_fit, b_fit = fit_frf(frf, m_r, (0.4 * f_n, 2.5 * f_n))
     np.testing.assert_allclose([k_fit, b_fit], [k_r, b_r], rtol=1e-6)
+    # Levy's linearisation is exact here too (measured: within 5e-16)
+    np.testing.assert_allclose(levy_estimate(frf, m_r, (0.4 * f_n, 2.5 * f_n)), [k_r, b_r],
+                               rtol=1e-12)
+
+
+def test_the_refinement_of_the_fit_removes_levys_bias_on_the_simulated_robot(
+        default_identification):
+    """The simulated robot is not exactly Eq. 9 (two couplings, the r-theta terms): Levy's
+    linearisation weights the error by |M s^2 + B s + K| and comes out biased, the nonlinear
+    refinement of the error of H itself does not."""
+    for pose in default_identification.poses:
+        band = (1.5, min(27.0, 2.5 * pose.peak_frequency))
+        k_levy, b_levy = levy_estimate(pose.frf, pose.m_r, band)
+        # measured: K_r +0.47 .. +0.64 %, B_r -0.85 .. -1.15 % (the fit: within 0.05, 0.21 %)
+        assert 0.003 < k_levy / K_TABLE1 - 1 < 0.009
+        assert -0.016 < b_levy / B_TABLE1 - 1 < -0.006
+        assert abs(pose.fit_stiffness / K_TABLE1 - 1) < 0.2 * abs(k_levy / K_TABLE1 - 1)
 
 
 @pytest.mark.parametrize('b_r', [0.3, B_TABLE1, 3.0])
@@ -366,14 +384,18 @@ def test_the_fit_weighs_each_bins_squared_error_by_its_coherence():
     odd = np.arange(true.frequency.size) % 2 == 1
     mixed = np.where(odd, wrong, true.response)
 
-    def k_error(c):
+    def k_error(c, estimator=fit_frf):
         frf = FrequencyResponse(true.frequency, mixed, np.where(odd, c, 1.0))
-        return fit_frf(frf, m_r, (3.0, 20.0))[0] / K_TABLE1 - 1
+        return estimator(frf, m_r, (3.0, 20.0))[0] / K_TABLE1 - 1
 
     # measured: +10.005 %, +0.171 %, +1.7e-7
     assert k_error(1.0) == pytest.approx(0.10, abs=0.002)
     assert k_error(0.01) == pytest.approx(0.00198, abs=0.0005)
     assert 0 < k_error(0.0) < 5e-7
+    # Levy's start weighs them the same way (measured: +10.58 %, +0.222 %, +2.2e-7)
+    assert k_error(1.0, levy_estimate) == pytest.approx(0.10, abs=0.008)
+    assert k_error(0.01, levy_estimate) == pytest.approx(0.00198, abs=0.0005)
+    assert 0 < k_error(0.0, levy_estimate) < 5e-7
 
 
 # ---------------------------------------------------------------------- averaging and Fig. 4
