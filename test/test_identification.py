@@ -150,6 +150,13 @@ def test_eq6_is_exact_for_a_peak_at_the_natural_frequency():
     np.testing.assert_allclose([k6, b6], [k_r, b_r], rtol=1e-13)
     with pytest.raises(ValueError, match='resonant peak'):
         eq6(m_r, 8.0, 0.9)
+    # M_pk = 1 exactly is no resonance either; any M_pk above it is one (a heavily damped
+    # mode peaks barely above 1: B = M w_pk / sqrt(M_pk^2 - 1))
+    with pytest.raises(ValueError, match=r'peak magnitude 1.000 <= 1: Eq. 6 needs a resonant'):
+        eq6(m_r, 8.0, 1.0)
+    w_pk = 2 * np.pi * 8.0
+    np.testing.assert_allclose(eq6(m_r, 8.0, 1.5), [m_r * w_pk ** 2, m_r * w_pk / np.sqrt(1.25)],
+                               rtol=1e-13)
 
 
 @pytest.mark.parametrize('m_r', M_R_VALUES)
