@@ -24,7 +24,8 @@ from frogleg_ros.feedforward import blade_coordinates
 from frogleg_ros.identification import analyse_sweep, chirp_command, summarise, SweepSettings
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.simulated_robot import PlantParameters, SimulatedRobot
-from frogleg_ros.sweep_timeline import simulate_timeline, sweep_poses, timeline
+from frogleg_ros.sweep_timeline import MOVE_SETTLE, simulate_timeline, sweep_poses, timeline
+from frogleg_ros.trajectory import MotionLimits, plan_move, RADIAL_LIMITS
 
 CONFIG = Path(__file__).resolve().parent.parent / 'config' / 'frogleg.yaml'
 SETTINGS = SweepSettings(duration=2.0, settle=1.0, f_start=3.0, f_stop=15.0)
@@ -90,3 +91,52 @@ def test_the_played_timeline_identifies_the_simulated_robot(model):
     assert ident.radial_stiffness == pytest.approx(153.0, rel=2e-3)
     assert ident.radial_damping == pytest.approx(1.12, rel=2e-3)
     assert max(abs(r['error_percent']) for r in ident.fig4) < 0.1
+
+
+def radial_positions(model, segment):
+    return np.asarray(model.radial_position(blade_coordinates(segment.motor)[0]))
+
+
+@pytest.mark.parametrize('limits, move_settle', [
+    (RADIAL_LIMITS, None), (MotionLimits(max_velocity=0.1, max_acceleration=1.0,
+                                         max_jerk=50.0), 0.3), (RADIAL_LIMITS, 0.0)],
+    ids=['defaults', 'slower-0.3s', 'no-rest'])
+def test_a_move_keeps_to_its_limits_and_rests_move_settle_at_the_pose(
+        model, limits, move_settle):
+    """The 180 mm move to the pose is jerk-limited: its top radial speed is the limit's (it is
+    long enough to reach it), on the sweep's control period, then at rest for move_settle
+    (default MOVE_SETTLE) before the sweep."""
+    settings = SweepSettings(duration=2.0, settle=1.0, f_start=3.0, f_stop=15.0, dt=0.002)
+    kwargs = {} if move_settle is None else {'move_settle': move_settle}
+    move = timeline(model, [0.40], settings, start_r=0.22, limits=limits, **kwargs)[0]
+    assert move.kind == 'move' and move.dphi is None
+    r = radial_positions(model, move)
+    speed = np.diff(r) / settings.dt
+    # measured: the top speed within 0.05 % of the limit on a 2 ms grid
+    assert np.max(speed) == pytest.approx(limits.max_velocity, rel=0.005)
+    assert np.min(speed) > -1e-9
+    rest = round((MOVE_SETTLE if move_settle is None else move_settle) / settings.dt)
+    duration = plan_move(0.22, 0.40, limits).duration
+    # the pose is reached within one period of the planned duration, then held rest periods
+    arrived = r.size - rest - 1
+    np.testing.assert_allclose(r[arrived:], 0.40, rtol=0, atol=1e-12)
+    assert abs(r[arrived - 1] - 0.40) > 1e-9
+    assert abs(arrived * settings.dt - duration) <= settings.dt
+
+
+def test_averaged_sweeps_play_the_chirp_back_to_back_at_theta_zero(model):
+    settings = SweepSettings(duration=2.0, settle=1.0, f_start=3.0, f_stop=15.0, averages=2)
+    segs = timeline(model, [0.30], settings, start_r=0.30)
+    assert [s.kind for s in segs] == ['sweep']
+    one = chirp_command(settings)
+    np.testing.assert_array_equal(segs[0].dphi, np.concatenate([one, one]))
+    phi, theta = blade_coordinates(segs[0].motor)
+    np.testing.assert_allclose(phi, float(model.half_angle(0.30)) + segs[0].dphi, atol=1e-15)
+    np.testing.assert_array_equal(theta, 0.0)
+
+
+def test_a_pose_within_a_nanometre_needs_no_move_and_one_a_micrometre_away_does(model):
+    near = timeline(model, [0.22 + 5e-10], SETTINGS, start_r=0.22, return_to=0.22 + 4e-10)
+    assert [s.kind for s in near] == ['sweep']
+    far = timeline(model, [0.22 + 1e-6], SETTINGS, start_r=0.22, return_to=0.22)
+    assert [s.kind for s in far] == ['move', 'sweep', 'move']
