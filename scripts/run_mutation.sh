@@ -31,7 +31,7 @@ root=$(cd -- "$(dirname -- "${BASH_SOURCE[0]}")/.." && pwd)
 
 # module (frogleg_ros/<path>.py) -> its fast, ROS-free test files
 declare -A TESTS=(
-    [fbs]='test/test_fbs.py'
+    [fbs]='test/test_fbs.py test/test_fast_paths.py'
     [model]='test/test_model.py'
     [simulated_robot]='test/test_simulated_robot.py'
     [command_executor]='test/test_command_executor.py test/test_executor_contract.py test/test_validators_property.py'
