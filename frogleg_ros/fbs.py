@@ -118,7 +118,8 @@ class FBSResult:
     degree: int
 
     def spline(self) -> BSpline:
-        """The command as a :class:`scipy.interpolate.BSpline` of time [s]."""
+        """The command as a :class:`scipy.interpolate.BSpline` of time [s], NaN outside
+        [0, (N - 1) dt] (it does not extrapolate)."""
         # construct_fast: the knots are fbs's own clamped vector, nothing to check
         return BSpline.construct_fast(self.knots, self.coefficients, self.degree,
                                       extrapolate=False)

@@ -22,10 +22,11 @@ dense matrix products for the structured normal equations.
 import numpy as np
 import pytest
 from scipy import signal
+from scipy.integrate import solve_ivp
 
 from frogleg_ros.fbs import (basis_matrix, discretize, fbs, FBSSettings, filter_ltv,
-                             filtered_basis, FilteredBasis, foh_coefficients, knot_vector,
-                             predict, zoh_coefficients)
+                             filtered_basis, FilteredBasis, foh_coefficients, force_coefficients,
+                             forced_response, knot_vector, predict, zoh_coefficients)
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.trajectory import chain, plan_move, sample
 
@@ -133,6 +134,22 @@ def test_zoh_step_response_is_the_sampled_continuous_step_response(model):
     np.testing.assert_allclose(y, exact, rtol=0, atol=1e-12)
 
 
+def test_predict_by_default_is_eq10_as_the_paper_writes_it(model):
+    # predict's default hold is the zero-order hold, exact for a command that steps at one
+    # sample and is held: the output is the continuous step response one period late.
+    # Measured 3.8e-14 (the first-order hold misses it by 2.1e-2).
+    k, b = k_b(model)
+    m, n = 0.0620, 800
+    command = np.ones(n)
+    command[0] = 0.0
+    t = (np.arange(n) - 1) * DT
+    sigma = b / (2.0 * m)
+    wd = np.sqrt(k / m - sigma ** 2)
+    exact = np.where(t >= 0, 1.0 - np.exp(-sigma * t) * (np.cos(wd * t)
+                                                         - sigma / wd * np.sin(wd * t)), 0.0)
+    np.testing.assert_allclose(predict(command, m, k, b, DT), exact, rtol=0, atol=1e-12)
+
+
 @pytest.mark.parametrize('bad', [0.0, -0.06, np.nan, np.inf])
 def test_non_physical_inertia_is_rejected(model, bad):
     k, b = k_b(model)
@@ -146,6 +163,67 @@ def test_unknown_discretisation_is_rejected_by_name():
         discretize(0.06, 153.0, 1.12, DT, 'tustin')
     with pytest.raises(ValueError, match='zoh'):
         FBSSettings(discretization='tustin')
+
+
+# ------------------------------------------------------------------ Eq. 5 driven by a force
+@pytest.mark.parametrize('m', INERTIAS)
+def test_force_coefficients_are_scipy_zero_order_hold_of_eq5(model, m):
+    # H(s) = 1 / (M_r s^2 + B_r s + K_r): the retainer pushed by a force, not by the motors
+    k, b = k_b(model)
+    m = _inertia(m, k, b)
+    num, den, _ = signal.cont2discrete(([1.0], [m, b, k]), DT, method='zoh')
+    a1, a2, b1, b2 = force_coefficients(m, k, b, DT)
+    np.testing.assert_allclose([1.0, a1, a2], np.ravel(den), rtol=0, atol=1e-13)
+    # measured: within 3.5e-10 of the largest numerator term (M_r = 0.5, where b1 ~ 1e-6)
+    num = np.ravel(num)
+    np.testing.assert_allclose([0.0, b1, b2], num, rtol=0, atol=1e-9 * np.abs(num).max())
+    # a constant force F deflects the spring by F / K_r
+    np.testing.assert_allclose((b1 + b2) / (1.0 + a1 + a2), 1.0 / k, rtol=1e-9)
+
+
+def _force(t):
+    """A smooth force [N m] that is still acting at the end of the record."""
+    return np.sin(7.0 * t) + 0.5 * t
+
+
+def _forced_reference(t, inertia, k, b):
+    """M_r(t) q'' + B_r q' + K_r q = f(t) from rest, by scipy's 8th-order integrator."""
+    def rhs(tt, x):
+        return [x[1], (_force(tt) - b * x[1] - k * x[0]) / inertia(tt)]
+    return solve_ivp(rhs, (0.0, t[-1]), [0.0, 0.0], t_eval=t, method='DOP853', rtol=1e-12,
+                     atol=1e-15).y[0]
+
+
+def test_forced_response_is_eq5_to_second_order_in_the_period(model):
+    # The force held at the mean of each period's end samples: the error falls 4x when the
+    # period halves. Measured with M_r = 0.06: 6.25e-7 rad at 2 ms, 1.56e-7 rad at 1 ms (the
+    # response peaks at 7.5e-3 rad), a ratio of 4.00.
+    k, b = k_b(model)
+    errors = []
+    for dt in (0.002, 0.001):
+        t = np.arange(0.0, 0.4 + dt / 2, dt)
+        q = forced_response(_force(t), 0.06, k, b, dt)
+        ref = _forced_reference(t, lambda tt: 0.06, k, b)
+        assert q.shape == t.shape and q[0] == 0.0
+        errors.append(np.max(np.abs(q - ref)))
+    assert errors[1] < 5e-7
+    assert 3.5 < errors[0] / errors[1] < 4.5
+
+
+def test_forced_response_steps_with_each_samples_inertia(model):
+    # M_r along the samples (as it varies along a move): each step with that step's M_r, the
+    # same to the bit as a scalar when M_r is constant. Measured against the ODE with M_r(t):
+    # 9.5e-7 rad at 1 ms (the frozen M_r per period makes it first order in the period).
+    k, b = k_b(model)
+    t = np.arange(401) * DT
+
+    def inertia(tt):
+        return 0.0535 + 0.04 * np.sin(3.0 * tt) ** 2
+    q = forced_response(_force(t), inertia(t), k, b, DT)
+    ref = _forced_reference(t, inertia, k, b)
+    assert np.max(np.abs(q - ref)) < 3e-6
+    assert np.array_equal(forced_response(_force(t), np.full(t.size, 0.06), k, b, DT),
+                          forced_response(_force(t), 0.06, k, b, DT))
 
 
 # ------------------------------------------------------------------ Eq. 10 as a filter
@@ -224,6 +302,7 @@ def ltv_basis(request, model, full_move):
 def test_structured_ltv_basis_densifies_to_the_filtered_dense_basis(ltv_basis):
     fb, dense = ltv_basis
     np.testing.assert_allclose(fb.dense(), dense, rtol=0, atol=1e-12 * np.abs(dense).max())
+    assert fb.dense().flags.f_contiguous, 'dense() documents a Fortran-ordered array'
 
 
 def test_structured_gram_is_the_dense_normal_matrix(ltv_basis):
@@ -290,6 +369,8 @@ def test_command_spline_samples_are_the_command(ltv_solution):
     result, _ = ltv_solution
     t = np.arange(result.command.size) * DT
     np.testing.assert_allclose(result.spline()(t), result.command, rtol=0, atol=1e-12)
+    # beyond its span the command is not defined (NaN), never an extrapolated polynomial
+    assert np.all(np.isnan(result.spline()([-DT, t[-1] + DT])))
 
 
 def test_model_output_tracks_the_desired_half_angle(full_move, ltv_solution):
@@ -320,6 +401,30 @@ def test_command_starts_and_ends_exactly_at_rest(full_move, ltv_solution):
     for order in (1, 2):
         d = spline.derivative(order)
         np.testing.assert_allclose([d(0.0), d(t_end)], [0.0, 0.0], rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize('method', METHODS)
+def test_a_known_response_is_fitted_around_and_part_of_the_prediction(model, full_move, method):
+    # A known torque on the retainer (a 0.05 N m sin^2 pulse over the move) deflects it by up
+    # to 3.3e-4 rad; Eq. 8 then fits q_r,d minus that deflection, and the prediction is the
+    # command through the model plus it. Measured (zoh / foh): prediction against
+    # predict(command) + w 1.3e-13 rad; tracking 4.2e-5 / 3.5e-5 rad, as without the torque;
+    # the command moves by 3.27e-4 rad to take the deflection out.
+    _, phi, m_r = full_move
+    k, b = k_b(model)
+    settings = FBSSettings(discretization=method)
+    t = np.arange(phi.size) * DT
+    w = forced_response(0.05 * np.sin(np.pi * t / t[-1]) ** 2, m_r, k, b, DT)
+    plain = fbs(phi, m_r, k, b, DT, settings)
+    known = fbs(phi, m_r, k, b, DT, settings, known_response=w)
+    np.testing.assert_allclose(known.prediction, predict(known.command, m_r, k, b, DT, method)
+                               + w, rtol=0, atol=1e-12)
+    assert known.command[0] == phi[0] and known.command[-1] == phi[-1]
+    assert np.max(np.abs(known.prediction - phi)) <= 1.01 * np.max(np.abs(plain.prediction - phi))
+    assert np.max(np.abs(known.command - plain.command)) > 0.9 * np.max(np.abs(w))
+    for bad in (w[:-1], np.where(t > 0.3, np.nan, w)):
+        with pytest.raises(ValueError, match='known_response'):
+            fbs(phi, m_r, k, b, DT, settings, known_response=bad)
 
 
 # A chain of 30 back-and-forth full-range moves, 72 s: longer than the default window (6 s),
