@@ -258,6 +258,10 @@ def basis_matrix(t: np.ndarray, knots: np.ndarray, degree: int):
 def _tri_solve(a1, a2, rhs):
     """Solve A y = rhs, A unit lower banded with A[k, k-1] = a1[k], A[k, k-2] = a2[k]."""
     n = a1.shape[0]
+    if rhs.shape[1] == 0:
+        # nothing to solve for; scipy's dtbtrs with no right-hand side corrupts the heap
+        # (SIGSEGV at the next garbage collection, scipy 1.17)
+        return np.zeros(rhs.shape)
     ab = np.empty((3, n))
     ab[0] = 1.0
     ab[1, :-1] = a1[1:]

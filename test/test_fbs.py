@@ -19,9 +19,11 @@ discretisation, ``scipy.signal.lfilter`` and a plain Python loop over Eq. 10 for
 dense matrix products for the structured normal equations.
 """
 
+import gc
+
 import numpy as np
 import pytest
-from scipy import signal
+from scipy import signal, sparse
 from scipy.integrate import solve_ivp
 
 from frogleg_ros.fbs import (basis_matrix, discretize, fbs, FBSSettings, filter_ltv,
@@ -240,6 +242,14 @@ def test_constant_coefficient_filter_is_lfilter_on_random_inputs(model, method, 
                                rtol=0, atol=1e-12 * np.abs(expected).max())
 
 
+def test_filtering_no_columns_gives_no_columns(model):
+    # an (N, 0) input once crashed the process: LAPACK's banded solve with no right-hand side
+    a1, a2, b0, b1, b2 = discretize(0.0620, *k_b(model), DT, 'foh')
+    for _ in range(3):
+        assert filter_ltv(np.zeros((50, 0)), a1, a2, b1, b2, b0).shape == (50, 0)
+    gc.collect()
+
+
 def eq10_loop(u, a1, a2, b0, b1, b2):
     """Eq. 10 one time step at a time with that step's coefficients, from rest."""
     y = np.zeros_like(u)
@@ -332,6 +342,63 @@ def test_filtered_basis_function_is_filter_ltv_of_the_dense_basis(model, full_mo
     expected = filter_ltv(psi.toarray(), a1, a2, b1, b2, b0)
     np.testing.assert_allclose(filtered_basis(psi, a1, a2, b1, b2, b0), expected, rtol=0,
                                atol=1e-12 * np.abs(expected).max())
+
+
+def _banded_basis(rng, n):
+    """A sparse basis like a B-spline's (columns ordered by their first sample, supports
+    overlapping) but with supports of 1-8 samples, one column on the first sample only and one
+    on the last."""
+    firsts = np.sort(np.concatenate([[0, n - 1], rng.integers(0, n, 20)]))
+    lengths = rng.integers(1, 9, firsts.size)
+    lengths[0] = 1
+    rows, cols = [], []
+    for j, (f, n_j) in enumerate(zip(firsts, lengths)):
+        rows += range(f, min(n, f + n_j))
+        cols += [j] * (min(n, f + n_j) - f)
+    return sparse.csc_matrix((rng.uniform(0.1, 1.0, len(rows)), (rows, cols)),
+                             shape=(n, firsts.size))
+
+
+@pytest.mark.parametrize('method', METHODS)
+def test_structured_filtering_holds_for_any_banded_basis(model, method):
+    # Supports of any length down to one sample, and at the very last row, with M_r varying:
+    # measured within 3e-13 of the largest entry for Psi~, its gram and both products.
+    k, b = k_b(model)
+    rng = np.random.default_rng(5)
+    n = 300
+    psi = _banded_basis(rng, n)
+    a1, a2, b0, b1, b2 = discretize(0.0535 + 0.02 * np.sin(0.02 * np.arange(n)), k, b, DT,
+                                    method)
+    fb = FilteredBasis(psi, a1, a2, b1, b2, b0)
+    assert fb._dense is None, 'expected the structured (support + rank-2 tail) form'
+    dense = filter_ltv(psi.toarray(), a1, a2, b1, b2, b0)
+    gamma, y = rng.standard_normal(psi.shape[1]), rng.standard_normal(n)
+    for got, want in ((fb.dense(), dense), (fb.gram(), dense.T @ dense),
+                      (fb.dot(gamma), dense @ gamma), (fb.tdot(y), dense.T @ y)):
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 * np.abs(want).max())
+
+
+def test_filtered_basis_falls_back_to_dense_filtering_where_the_structure_fails(model, full_move):
+    # An empty column has no support to start a tail from; with M_r = 1e-4 (over-damped,
+    # sigma = 5,600 1/s) the free response h1, h2 underflows within 0.1 s of the 2.4 s move,
+    # so no tail can be scaled from it. Both are filtered directly, to the same Psi~.
+    k, b = k_b(model)
+    psi = move_basis(full_move)
+    n = psi.shape[0]
+    holed = psi.tolil()
+    holed[:, 40] = 0.0
+    for basis, m in ((holed.tocsc(), 0.0620), (psi, 1e-4)):
+        coefficients = discretize(np.full(n, m), k, b, DT, 'foh')
+        a1, a2, b0, b1, b2 = coefficients
+        fb = FilteredBasis(basis, a1, a2, b1, b2, b0)
+        assert fb._dense is not None
+        dense = filter_ltv(basis.toarray(), a1, a2, b1, b2, b0)
+        assert np.array_equal(fb.dense(), dense)
+        y = np.random.default_rng(2).standard_normal(n)
+        np.testing.assert_allclose(fb.gram(), dense.T @ dense, rtol=1e-12)
+        np.testing.assert_allclose(fb.tdot(y), dense.T @ y, rtol=1e-12)
+    # no columns at all: an empty Psi~ with the basis's rows
+    assert FilteredBasis(psi[:, :0], a1, a2, b1, b2, b0).dense().shape == (n, 0)
 
 
 # ------------------------------------------------------------------ Eqs. 7-8
