@@ -47,7 +47,7 @@ declare -A TESTS=(
     [report]='test/test_scoring.py'
     [bag/writer]='test/test_bag.py'
     [bag/reader]='test/test_bag.py'
-    [wire]='test/test_wire.py'
+    [wire]='test/test_wire.py test/test_fast_paths.py'
 )
 
 usage() {

@@ -566,12 +566,31 @@ def test_command_starts_and_ends_with_zero_acceleration_as_documented(model, ful
 
 def test_bad_desired_trajectories_are_rejected(model):
     k, b = k_b(model)
-    with pytest.raises(ValueError, match='non-finite'):
+    with pytest.raises(ValueError, match='^desired trajectory has non-finite samples$'):
         fbs(np.array([0.0, np.nan, 1.0, 1.0]), 0.06, k, b, DT)
     with pytest.raises(ValueError, match='at least 3 samples'):
         fbs(np.array([0.0, 1.0]), 0.06, k, b, DT)
     with pytest.raises(ValueError, match='finer knot spacing'):
         fbs(np.linspace(0.0, 1.0, 20), 0.06, k, b, DT)
+
+
+def test_three_samples_at_rest_are_the_shortest_command(model):
+    # knots as close as the samples: 3 samples give 7 coefficients, 3 fixed at each end and one
+    # free; a robot at rest is commanded to stay where it is
+    k, b = k_b(model)
+    result = fbs(np.full(3, 0.8), 0.06, k, b, DT, FBSSettings(knot_spacing=DT))
+    np.testing.assert_array_equal(result.command, np.full(3, 0.8))
+    np.testing.assert_array_equal(result.prediction, np.full(3, 0.8))
+
+
+def test_knots_closer_than_the_samples_leave_eq8_singular(model):
+    # with 10 knots per sample most basis functions meet no sample: Eq. 8's normal equations
+    # are singular, and the error says which system failed
+    k, b = k_b(model)
+    with pytest.raises(np.linalg.LinAlgError,
+                       match=r'^1-th leading minor of the normal equations \(Eq. 8\) is not '
+                             r'positive definite$'):
+        fbs(np.linspace(0.0, 1.0, 200), 0.06, k, b, DT, FBSSettings(knot_spacing=DT / 10))
 
 
 @pytest.mark.parametrize('kwargs, match', [

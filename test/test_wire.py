@@ -153,3 +153,56 @@ def test_reads_a_joint_state_as_rclpy_serializes_it(velocities):
     assert list(view.velocity) == list(msg.velocity) and view.effort == ()
     with pytest.raises(CdrError, match='cut short'):
         read_joint_state(bytes(serialize_message(msg))[:30])
+
+
+# ---------------------------------------------------------------------- RawLayout
+def _joint_state_prototype():
+    from sensor_msgs.msg import JointState
+    msg = JointState(name=['motor_1', 'motor_2'], velocity=[0.25, -0.5])
+    msg.header.frame_id = 'frogleg_base'
+    return msg
+
+
+def _layout():
+    from frogleg_ros.wire import RawLayout
+    return RawLayout(_joint_state_prototype(), {'sec': ('header.stamp.sec', '<i4', 1),
+                                                'nanosec': ('header.stamp.nanosec', '<u4', 1),
+                                                'position': ('position', '<f8', 2)})
+
+
+def test_raw_layout_messages_are_the_messages_as_a_publisher_sends_them():
+    # the strict reader (rosbags) takes no padding after the last field (the empty effort's
+    # length), as a publisher sends none; rclpy's serialize_message pads the end to 8 bytes
+    from rclpy.serialization import deserialize_message
+    typesys = pytest.importorskip('rosbags.typesys')
+    store = typesys.get_typestore(typesys.Stores.ROS2_JAZZY)
+    layout = _layout()
+    batch = layout.batch(3)
+    batch['sec'] = [1_797, -3, 2**31 - 1]
+    batch['nanosec'] = [123_456_789, 0, 999_999_999]
+    batch['position'] = [[1.25, -1.25], [0.0, -0.0], [1e-300, 3.5e12]]
+    messages = layout.messages(batch)
+    assert len(messages) == 3
+    for i, raw in enumerate(messages):
+        want = _joint_state_prototype()
+        want.header.stamp.sec, want.header.stamp.nanosec = int(batch['sec'][i]), int(
+            batch['nanosec'][i])
+        want.position = batch['position'][i].tolist()
+        assert deserialize_message(raw, type(want)) == want
+        theirs = store.deserialize_cdr(raw, 'sensor_msgs/msg/JointState')
+        assert len(store.serialize_cdr(theirs, 'sensor_msgs/msg/JointState')) == len(raw)
+        assert theirs.position.tolist() == list(want.position)
+        assert layout.message(int(batch['sec'][i]), int(batch['nanosec'][i]),
+                              *batch['position'][i].tolist()) == raw
+        assert len(raw) == layout.size < len(serialize_message(want))
+
+
+@pytest.mark.parametrize('fields, match', [
+    ({'frame': ('header.frame_id', '<f8', 1)}, 'header.frame_id is a string'),
+    # big-endian values in little-endian data: the sentinel is not where the field is
+    ({'sec': ('header.stamp.sec', '>i4', 1)}, 'header.stamp.sec not found once'),
+])
+def test_raw_layout_refuses_fields_it_cannot_place(fields, match):
+    from frogleg_ros.wire import RawLayout
+    with pytest.raises(ValueError, match=f'^JointState.{match}.*only fixed-size fields can vary'):
+        RawLayout(_joint_state_prototype(), fields)
