@@ -551,7 +551,7 @@ def fbs(desired: np.ndarray, inertia, k: float, b: float, dt: float,
         ``q_r,d - known_response`` instead of q_r,d. None: zero (the paper's Eq. 8).
     :returns: the command, its prediction through the model (including ``known_response``)
         and the spline.
-    :raises ValueError: on non-finite or too short input.
+    :raises ValueError: on non-finite or too short input, or a period that is not > 0.
     """
     s = settings or FBSSettings()
     y_d = np.asarray(desired, dtype=float)
@@ -561,6 +561,8 @@ def fbs(desired: np.ndarray, inertia, k: float, b: float, dt: float,
                          f'{y_d.shape}')
     if not np.all(np.isfinite(y_d)):
         raise ValueError('desired trajectory has non-finite samples')
+    if not (math.isfinite(dt) and dt > 0):
+        raise ValueError(f'period dt = {dt!r} s must be finite and > 0 (the control period)')
     m = np.broadcast_to(np.asarray(inertia, dtype=float), (n_s,))
     a1, a2, b0, b1, b2 = (np.ascontiguousarray(x)
                           for x in discretize(m, k, b, dt, s.discretization))

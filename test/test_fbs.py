@@ -432,6 +432,20 @@ def test_prediction_is_the_command_filtered_through_the_model(model, full_move, 
         rtol=0, atol=1e-10)
 
 
+@pytest.mark.parametrize('window, overlap', [(0.5, 0.005), (1.0, 0.25)])
+def test_the_prediction_is_the_commands_output_however_it_is_windowed(
+        model, full_move, window, overlap):
+    # Windows far shorter than the 2.4 s move, down to an overlap under one knot interval:
+    # such windows track badly (0.52 / 0.011 rad), but every committed coefficient's output is
+    # carried to the end, so the prediction is still the command through the model (measured
+    # 1.3e-13 / 1.5e-13 rad).
+    _, phi, m_r = full_move
+    k, b = k_b(model)
+    result = fbs(phi, m_r, k, b, DT, FBSSettings(window=window, overlap=overlap))
+    np.testing.assert_allclose(predict(result.command, m_r, k, b, DT), result.prediction,
+                               rtol=0, atol=1e-11)
+
+
 def test_command_spline_samples_are_the_command(ltv_solution):
     result, _ = ltv_solution
     t = np.arange(result.command.size) * DT
@@ -572,6 +586,9 @@ def test_bad_desired_trajectories_are_rejected(model):
         fbs(np.array([0.0, 1.0]), 0.06, k, b, DT)
     with pytest.raises(ValueError, match='finer knot spacing'):
         fbs(np.linspace(0.0, 1.0, 20), 0.06, k, b, DT)
+    for dt in (0.0, -DT, np.nan, np.inf):
+        with pytest.raises(ValueError, match='period dt = .* s must be finite and > 0'):
+            fbs(np.linspace(0.0, 1.0, 200), 0.06, k, b, dt)
 
 
 def test_three_samples_at_rest_are_the_shortest_command(model):
