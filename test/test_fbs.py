@@ -401,6 +401,21 @@ def test_filtered_basis_falls_back_to_dense_filtering_where_the_structure_fails(
     assert FilteredBasis(psi[:, :0], a1, a2, b1, b2, b0).dense().shape == (n, 0)
 
 
+def test_filtered_basis_without_a_direct_term_is_eq10(model, full_move):
+    # b0 left out is Eq. 10's zero-order hold (no direct term), structured or dense
+    k, b = k_b(model)
+    psi = move_basis(full_move)
+    a1, a2, b0, b1, b2 = discretize(0.0620, k, b, DT, 'zoh')
+    holed = psi.tolil()
+    holed[:, 40] = 0.0
+    for basis in (psi, holed.tocsc()):
+        n = basis.shape[0]
+        coef = [np.full(n, c) for c in (a1, a2, b1, b2)]
+        expected = signal.lfilter([0.0, b1, b2], [1.0, a1, a2], basis.toarray(), axis=0)
+        np.testing.assert_allclose(FilteredBasis(basis, *coef).dense(), expected, rtol=0,
+                                   atol=1e-12 * np.abs(expected).max())
+
+
 # ------------------------------------------------------------------ Eqs. 7-8
 @pytest.fixture(scope='module', params=METHODS)
 def ltv_solution(request, model, full_move):
@@ -611,12 +626,27 @@ def test_knots_closer_than_the_samples_leave_eq8_singular(model):
 
 
 @pytest.mark.parametrize('kwargs, match', [
-    (dict(degree=1), 'degree'),
-    (dict(degree=3.5), 'degree'),
-    (dict(knot_spacing=0.0), 'knot_spacing'),
-    (dict(knot_spacing=float('nan')), 'knot_spacing'),
-    (dict(window=2.0, overlap=2.0), 'overlap'),
+    (dict(degree=1), r'^FBS degree = 1 must be an integer in \[2, 9\]$'),
+    (dict(degree=10), r'^FBS degree = 10 must be an integer in \[2, 9\]$'),
+    (dict(degree=3.5), r'^FBS degree = 3.5 must be an integer in \[2, 9\]$'),
+    (dict(knot_spacing=0.0), r'^FBS knot_spacing = 0.0 s must be in \[1e-4, 1\] s$'),
+    (dict(knot_spacing=1.5), r'^FBS knot_spacing = 1.5 s must be in \[1e-4, 1\] s$'),
+    (dict(knot_spacing=float('nan')), r'^FBS knot_spacing = nan s must be in \[1e-4, 1\] s$'),
+    (dict(window=2.0, overlap=2.0),
+     r'^FBS window = 2.0 s and overlap = 2.0 s must satisfy 0 < overlap < window$'),
+    (dict(window=2.0, overlap=0.0),
+     r'^FBS window = 2.0 s and overlap = 0.0 s must satisfy 0 < overlap < window$'),
+    (dict(discretization='tustin'),
+     r"^FBS discretization = 'tustin'; use 'zoh' \(Eq. 10\) or 'foh'$"),
 ])
 def test_bad_settings_are_rejected_by_name(kwargs, match):
     with pytest.raises(ValueError, match=match):
         FBSSettings(**kwargs)
+
+
+@pytest.mark.parametrize('kwargs', [
+    dict(degree=2), dict(degree=9), dict(knot_spacing=1e-4), dict(knot_spacing=1.0),
+    dict(window=0.5, overlap=0.25), dict(window=2.0, overlap=1.5)])
+def test_settings_at_the_ends_of_their_ranges_are_taken(kwargs):
+    settings = FBSSettings(**kwargs)
+    assert all(getattr(settings, name) == value for name, value in kwargs.items())
