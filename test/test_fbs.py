@@ -275,6 +275,21 @@ def test_ltv_filter_is_eq10_stepped_with_each_rows_coefficients(model, full_move
                                atol=1e-12 * np.abs(expected).max())
 
 
+@pytest.mark.parametrize('duration, spacing, intervals', [
+    (1.2, 0.02, 60), (2.4, 0.02, 120), (0.3, 0.1, 3), (1.21, 0.02, 61), (0.005, 0.02, 1)])
+def test_knot_vector_is_clamped_with_the_spacing_or_just_under_it(duration, spacing, intervals):
+    # a whole number of intervals (up to rounding: 0.3 / 0.1 = 2.9999999999999996) keeps the
+    # spacing; otherwise one interval more, each a little shorter; never none
+    settings = FBSSettings(knot_spacing=spacing)
+    knots = knot_vector(duration, settings)
+    p = settings.degree
+    np.testing.assert_array_equal(knots[:p + 1], 0.0)
+    np.testing.assert_array_equal(knots[-p - 1:], duration)
+    inner = knots[p:-p]
+    assert inner.size == intervals + 1
+    np.testing.assert_allclose(np.diff(inner), duration / intervals, rtol=1e-12)
+
+
 def move_basis(full_move, settings=FBSSettings()):
     traj, _, _ = full_move
     t = np.arange(traj.position.size) * DT
