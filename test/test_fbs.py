@@ -71,13 +71,18 @@ INERTIAS = [
     pytest.param(0.5, id='heavy, zeta 0.06'),
     pytest.param(0.003, id='heavily damped, zeta 0.83'),
     pytest.param('critical', id='critically damped'),
+    pytest.param('w_d 0.5', id='just over-damped, |w_d| = 0.5 rad/s'),
     pytest.param(1e-4, id='over-damped, zeta 4.5'),
     pytest.param(2e-6, id='over-damped, zeta 32'),
 ]
 
 
 def _inertia(value, k, b):
-    return b * b / (4.0 * k) if value == 'critical' else value
+    if value == 'critical':
+        return b * b / (4.0 * k)
+    if value == 'w_d 0.5':     # sigma^2 - K/M = 0.25 1/s^2: B^2/4 - K M - 0.25 M^2 = 0
+        return (np.sqrt(k * k + 0.25 * b * b) - k) / 0.5
+    return value
 
 
 @pytest.mark.parametrize('m', INERTIAS)
@@ -107,6 +112,8 @@ def test_vectorised_discretisation_equals_scipy_elementwise(model, method):
     m = np.array([0.0535, 0.0620, 0.0699, 0.003, 1e-4, 0.5])
     a1, a2, b0, b1, b2 = discretize(m, k, b, DT, method)
     assert a1.shape == m.shape
+    # over-damped values among them take the complex w_d path; the coefficients stay real
+    assert all(c.dtype == np.float64 for c in (a1, a2, b0, b1, b2))
     for i, mi in enumerate(m):
         num, den = continuous_reference(mi, k, b, method)
         np.testing.assert_allclose([1.0, a1[i], a2[i]], den, rtol=0, atol=1e-13)
@@ -152,11 +159,18 @@ def test_predict_by_default_is_eq10_as_the_paper_writes_it(model):
     np.testing.assert_allclose(predict(command, m, k, b, DT), exact, rtol=0, atol=1e-12)
 
 
+def test_discretize_by_default_is_the_zero_order_hold_of_eq10(model):
+    k, b = k_b(model)
+    a1, a2, b0, b1, b2 = discretize(0.0620, k, b, DT)
+    assert b0 == 0.0
+    assert (a1, a2, b1, b2) == zoh_coefficients(0.0620, k, b, DT)
+
+
 @pytest.mark.parametrize('bad', [0.0, -0.06, np.nan, np.inf])
 def test_non_physical_inertia_is_rejected(model, bad):
     k, b = k_b(model)
     for method in METHODS:
-        with pytest.raises(ValueError, match='M_r'):
+        with pytest.raises(ValueError, match='^M_r must be finite and > 0$'):
             discretize(np.array([0.06, bad]), k, b, DT, method)
 
 
