@@ -204,5 +204,66 @@ def test_raw_layout_messages_are_the_messages_as_a_publisher_sends_them():
 ])
 def test_raw_layout_refuses_fields_it_cannot_place(fields, match):
     from frogleg_ros.wire import RawLayout
-    with pytest.raises(ValueError, match=f'^JointState.{match}.*only fixed-size fields can vary'):
+    with pytest.raises(ValueError,
+                       match=f'^JointState.{match}.*only fixed-size fields can vary$'):
         RawLayout(_joint_state_prototype(), fields)
+
+
+def test_raw_layout_refuses_a_prototype_that_already_holds_a_sentinel():
+    # a constant field equal to the value the layout plants would make the offset ambiguous
+    from frogleg_ros.wire import RawLayout
+    prototype = _joint_state_prototype()
+    prototype.velocity = [-12345.678, -12345.678 - 0.03125]
+    with pytest.raises(ValueError, match='^JointState.position not found once'):
+        RawLayout(prototype, {'position': ('position', '<f8', 2)})
+
+
+# ---------------------------------------------------------------------- writing a JointTrajectory
+def test_written_trajectory_carries_times_and_stamps_at_the_ends_of_their_ranges():
+    # time_from_start split at whole seconds (1 ns either side), up to Duration's largest
+    # second; a stamp before the epoch (Time.sec is signed); accelerations without velocities
+    from frogleg_ros.wire import write_joint_trajectory
+    t_ns = np.array([0, 999_999_999, 1_000_000_000, 1_000_000_001, 2_000_000_000,
+                     (2**31 - 1) * 1_000_000_000 + 999_999_999], dtype=np.int64)
+    p = np.arange(12.0).reshape(6, 2)
+    data = write_joint_trajectory((-5, 999_999_999), 'base', ['j1', 'j2'], t_ns, p, a=-p)
+    msg = JointTrajectory()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = -5, 999_999_999
+    msg.header.frame_id = 'base'
+    msg.joint_names = ['j1', 'j2']
+    msg.points = [JointTrajectoryPoint(positions=row.tolist(), accelerations=(-row).tolist(),
+                                       time_from_start=Duration(sec=int(t // 10**9),
+                                                                nanosec=int(t % 10**9)))
+                  for row, t in zip(p, t_ns)]
+    assert_same(read_joint_trajectory(data), msg)
+    from rclpy.serialization import deserialize_message
+    assert deserialize_message(data, JointTrajectory) == msg
+
+
+@pytest.mark.parametrize('shapes, match', [
+    (dict(t=(3,), p=(3,)), r'^positions \(3,\) and times \(3,\) must be \(K, J\) and \(K,\)$'),
+    (dict(t=(2,), p=(3, 2)),
+     r'^positions \(3, 2\) and times \(2,\) must be \(K, J\) and \(K,\)$'),
+    (dict(t=(3,), p=(3, 2), v=(3, 1)),
+     r'^velocities/accelerations \(3, 1\) must be shaped like the positions \(3, 2\)$'),
+    (dict(t=(3,), p=(3, 2), a=(2, 2)),
+     r'^velocities/accelerations \(2, 2\) must be shaped like the positions \(3, 2\)$'),
+])
+def test_writing_arrays_that_disagree_is_refused(shapes, match):
+    from frogleg_ros.wire import write_joint_trajectory
+    arrays = {name: np.zeros(shape) for name, shape in shapes.items()}
+    t = arrays.pop('t').astype(np.int64)
+    with pytest.raises(ValueError, match=match):
+        write_joint_trajectory((0, 0), '', ['j1', 'j2'], t, **arrays)
+
+
+def test_a_joint_state_whose_name_count_is_corrupt_raises_cdr_error():
+    from frogleg_ros.wire import read_joint_state
+    head = b'\x00\x01\x00\x00' + bytes(8) + b'\x01\x00\x00\x00\x00\x00\x00\x00'   # stamp, ''
+    body = bytes(8)
+    with pytest.raises(CdrError, match='^4294967295 names cannot fit in 32 bytes$'):
+        read_joint_state(head + b'\xff\xff\xff\xff' + body)
+    # a count as large as the bytes after the header (each name takes at least 4) is read,
+    # and runs out
+    with pytest.raises(CdrError, match='^string runs past the end of the data$'):
+        read_joint_state(head + (28).to_bytes(4, 'little') + body)
