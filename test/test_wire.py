@@ -105,14 +105,25 @@ def test_the_view_gives_the_same_arrays_as_the_message():
 
 
 @pytest.mark.parametrize('data, match', [
-    (b'', 'no encapsulation header'),
-    (b'\x01\x01\x00\x00' + bytes(16), 'no encapsulation header'),
-    (b'\x00\x0a\x00\x00' + bytes(16), 'not plain CDR'),
+    (b'', '^not CDR data: no encapsulation header$'),
+    (b'\x01\x01\x00\x00' + bytes(16), '^not CDR data: no encapsulation header$'),
+    (b'\x00\x0a\x00\x00' + bytes(16), r'^encapsulation 0x0a is not plain CDR \(XCDR1\)$'),
     (b'\x00\x07\x00\x00' + bytes(16), 'not plain CDR'),     # PLAIN_CDR2_LE: rclpy reads it
+    (b'\x00\x01\x00\x00', 'cut short'),                     # the header and nothing else
     (b'\x00\x01\x00\x00' + bytes(6), 'cut short'),
-    (b'\x00\x01\x00\x00' + bytes(8) + b'\x05\x00\x00\x00ab', 'past the end'),
+    (b'\x00\x01\x00\x00' + bytes(8) + b'\x03\x00\x00\x00ab\x00', 'cut short'),  # at a string's end
+    (b'\x00\x01\x00\x00' + bytes(8) + b'\x05\x00\x00\x00ab',
+     '^string runs past the end of the data$'),
     (b'\x00\x01\x00\x00' + bytes(8) + b'\x01\x00\x00\x00\x00\x00\x00\x00'
      + b'\x00\x00\x00\x00' + b'\xff\xff\xff\x7f', 'cannot fit'),
+    # counts of 2^32 - 1 (names, then points) are corrupt, not negative
+    (b'\x00\x01\x00\x00' + bytes(8) + b'\x01\x00\x00\x00\x00\x00\x00\x00'
+     + b'\xff\xff\xff\xff' + bytes(4), 'string runs past the end'),
+    (b'\x00\x01\x00\x00' + bytes(8) + b'\x01\x00\x00\x00\x00\x00\x00\x00'
+     + b'\x00\x00\x00\x00' + b'\xff\xff\xff\xff', '^4294967295 points cannot fit in 28 bytes$'),
+    # as many points as bytes after the header (each takes at least 4): read, and cut short
+    (b'\x00\x01\x00\x00' + bytes(8) + b'\x01\x00\x00\x00\x00\x00\x00\x00'
+     + b'\x00\x00\x00\x00' + (24).to_bytes(4, 'little'), 'cut short'),
 ])
 def test_data_it_cannot_read_raises_cdr_error(data, match):
     with pytest.raises(CdrError, match=match):
