@@ -226,6 +226,22 @@ def test_forced_response_is_eq5_to_second_order_in_the_period(model):
     assert 3.5 < errors[0] / errors[1] < 4.5
 
 
+def test_forced_response_is_causal_and_takes_a_force_given_as_integers(model):
+    # the response up to a sample depends on the force up to that sample only: a record cut
+    # short gives the same samples as the long one (the last period's hold included); and a
+    # step of 1 N m written as integers is that step
+    k, b = k_b(model)
+    t = np.arange(401) * DT
+    f = _force(t)
+    long = forced_response(f, 0.06, k, b, DT)
+    for n in (400, 250, 3):
+        np.testing.assert_array_equal(forced_response(f[:n], 0.06, k, b, DT), long[:n])
+    step = np.ones(200, dtype=int)
+    step[:50] = 0
+    np.testing.assert_array_equal(forced_response(step, 0.06, k, b, DT),
+                                  forced_response(step.astype(float), 0.06, k, b, DT))
+
+
 def test_forced_response_steps_with_each_samples_inertia(model):
     # M_r along the samples (as it varies along a move): each step with that step's M_r, the
     # same to the bit as a scalar when M_r is constant. Measured against the ODE with M_r(t):
