@@ -118,7 +118,8 @@ class FBSResult:
     degree: int
 
     def spline(self) -> BSpline:
-        """The command as a :class:`scipy.interpolate.BSpline` of time [s]."""
+        """The command as a :class:`scipy.interpolate.BSpline` of time [s], NaN outside
+        [0, (N - 1) dt] (it does not extrapolate)."""
         # construct_fast: the knots are fbs's own clamped vector, nothing to check
         return BSpline.construct_fast(self.knots, self.coefficients, self.degree,
                                       extrapolate=False)
@@ -257,6 +258,10 @@ def basis_matrix(t: np.ndarray, knots: np.ndarray, degree: int):
 def _tri_solve(a1, a2, rhs):
     """Solve A y = rhs, A unit lower banded with A[k, k-1] = a1[k], A[k, k-2] = a2[k]."""
     n = a1.shape[0]
+    if rhs.shape[1] == 0:
+        # nothing to solve for; scipy's dtbtrs with no right-hand side corrupts the heap
+        # (SIGSEGV at the next garbage collection, scipy 1.17)
+        return np.zeros(rhs.shape)
     ab = np.empty((3, n))
     ab[0] = 1.0
     ab[1, :-1] = a1[1:]
@@ -546,7 +551,7 @@ def fbs(desired: np.ndarray, inertia, k: float, b: float, dt: float,
         ``q_r,d - known_response`` instead of q_r,d. None: zero (the paper's Eq. 8).
     :returns: the command, its prediction through the model (including ``known_response``)
         and the spline.
-    :raises ValueError: on non-finite or too short input.
+    :raises ValueError: on non-finite or too short input, or a period that is not > 0.
     """
     s = settings or FBSSettings()
     y_d = np.asarray(desired, dtype=float)
@@ -556,6 +561,8 @@ def fbs(desired: np.ndarray, inertia, k: float, b: float, dt: float,
                          f'{y_d.shape}')
     if not np.all(np.isfinite(y_d)):
         raise ValueError('desired trajectory has non-finite samples')
+    if not (math.isfinite(dt) and dt > 0):
+        raise ValueError(f'period dt = {dt!r} s must be finite and > 0 (the control period)')
     m = np.broadcast_to(np.asarray(inertia, dtype=float), (n_s,))
     a1, a2, b0, b1, b2 = (np.ascontiguousarray(x)
                           for x in discretize(m, k, b, dt, s.discretization))

@@ -31,7 +31,7 @@ root=$(cd -- "$(dirname -- "${BASH_SOURCE[0]}")/.." && pwd)
 
 # module (frogleg_ros/<path>.py) -> its fast, ROS-free test files
 declare -A TESTS=(
-    [fbs]='test/test_fbs.py'
+    [fbs]='test/test_fbs.py test/test_fast_paths.py'
     [model]='test/test_model.py test/test_config.py'
     [simulated_robot]='test/test_simulated_robot.py'
     [command_executor]='test/test_command_executor.py test/test_executor_contract.py test/test_validators_property.py'
@@ -48,7 +48,7 @@ declare -A TESTS=(
     [report]='test/test_scoring.py'
     [bag/writer]='test/test_bag.py'
     [bag/reader]='test/test_bag.py'
-    [wire]='test/test_wire.py'
+    [wire]='test/test_wire.py test/test_fast_paths.py'
 )
 
 usage() {

@@ -19,13 +19,16 @@ discretisation, ``scipy.signal.lfilter`` and a plain Python loop over Eq. 10 for
 dense matrix products for the structured normal equations.
 """
 
+import gc
+
 import numpy as np
 import pytest
-from scipy import signal
+from scipy import signal, sparse
+from scipy.integrate import solve_ivp
 
 from frogleg_ros.fbs import (basis_matrix, discretize, fbs, FBSSettings, filter_ltv,
-                             filtered_basis, FilteredBasis, foh_coefficients, knot_vector,
-                             predict, zoh_coefficients)
+                             filtered_basis, FilteredBasis, foh_coefficients, force_coefficients,
+                             forced_response, knot_vector, predict, zoh_coefficients)
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.trajectory import chain, plan_move, sample
 
@@ -68,13 +71,18 @@ INERTIAS = [
     pytest.param(0.5, id='heavy, zeta 0.06'),
     pytest.param(0.003, id='heavily damped, zeta 0.83'),
     pytest.param('critical', id='critically damped'),
+    pytest.param('w_d 0.5', id='just over-damped, |w_d| = 0.5 rad/s'),
     pytest.param(1e-4, id='over-damped, zeta 4.5'),
     pytest.param(2e-6, id='over-damped, zeta 32'),
 ]
 
 
 def _inertia(value, k, b):
-    return b * b / (4.0 * k) if value == 'critical' else value
+    if value == 'critical':
+        return b * b / (4.0 * k)
+    if value == 'w_d 0.5':     # sigma^2 - K/M = 0.25 1/s^2: B^2/4 - K M - 0.25 M^2 = 0
+        return (np.sqrt(k * k + 0.25 * b * b) - k) / 0.5
+    return value
 
 
 @pytest.mark.parametrize('m', INERTIAS)
@@ -104,6 +112,8 @@ def test_vectorised_discretisation_equals_scipy_elementwise(model, method):
     m = np.array([0.0535, 0.0620, 0.0699, 0.003, 1e-4, 0.5])
     a1, a2, b0, b1, b2 = discretize(m, k, b, DT, method)
     assert a1.shape == m.shape
+    # over-damped values among them take the complex w_d path; the coefficients stay real
+    assert all(c.dtype == np.float64 for c in (a1, a2, b0, b1, b2))
     for i, mi in enumerate(m):
         num, den = continuous_reference(mi, k, b, method)
         np.testing.assert_allclose([1.0, a1[i], a2[i]], den, rtol=0, atol=1e-13)
@@ -133,11 +143,34 @@ def test_zoh_step_response_is_the_sampled_continuous_step_response(model):
     np.testing.assert_allclose(y, exact, rtol=0, atol=1e-12)
 
 
+def test_predict_by_default_is_eq10_as_the_paper_writes_it(model):
+    # predict's default hold is the zero-order hold, exact for a command that steps at one
+    # sample and is held: the output is the continuous step response one period late.
+    # Measured 3.8e-14 (the first-order hold misses it by 2.1e-2).
+    k, b = k_b(model)
+    m, n = 0.0620, 800
+    command = np.ones(n)
+    command[0] = 0.0
+    t = (np.arange(n) - 1) * DT
+    sigma = b / (2.0 * m)
+    wd = np.sqrt(k / m - sigma ** 2)
+    exact = np.where(t >= 0, 1.0 - np.exp(-sigma * t) * (np.cos(wd * t)
+                                                         - sigma / wd * np.sin(wd * t)), 0.0)
+    np.testing.assert_allclose(predict(command, m, k, b, DT), exact, rtol=0, atol=1e-12)
+
+
+def test_discretize_by_default_is_the_zero_order_hold_of_eq10(model):
+    k, b = k_b(model)
+    a1, a2, b0, b1, b2 = discretize(0.0620, k, b, DT)
+    assert b0 == 0.0
+    assert (a1, a2, b1, b2) == zoh_coefficients(0.0620, k, b, DT)
+
+
 @pytest.mark.parametrize('bad', [0.0, -0.06, np.nan, np.inf])
 def test_non_physical_inertia_is_rejected(model, bad):
     k, b = k_b(model)
     for method in METHODS:
-        with pytest.raises(ValueError, match='M_r'):
+        with pytest.raises(ValueError, match='^M_r must be finite and > 0$'):
             discretize(np.array([0.06, bad]), k, b, DT, method)
 
 
@@ -146,6 +179,83 @@ def test_unknown_discretisation_is_rejected_by_name():
         discretize(0.06, 153.0, 1.12, DT, 'tustin')
     with pytest.raises(ValueError, match='zoh'):
         FBSSettings(discretization='tustin')
+
+
+# ------------------------------------------------------------------ Eq. 5 driven by a force
+@pytest.mark.parametrize('m', INERTIAS)
+def test_force_coefficients_are_scipy_zero_order_hold_of_eq5(model, m):
+    # H(s) = 1 / (M_r s^2 + B_r s + K_r): the retainer pushed by a force, not by the motors
+    k, b = k_b(model)
+    m = _inertia(m, k, b)
+    num, den, _ = signal.cont2discrete(([1.0], [m, b, k]), DT, method='zoh')
+    a1, a2, b1, b2 = force_coefficients(m, k, b, DT)
+    np.testing.assert_allclose([1.0, a1, a2], np.ravel(den), rtol=0, atol=1e-13)
+    # measured: within 3.5e-10 of the largest numerator term (M_r = 0.5, where b1 ~ 1e-6)
+    num = np.ravel(num)
+    np.testing.assert_allclose([0.0, b1, b2], num, rtol=0, atol=1e-9 * np.abs(num).max())
+    # a constant force F deflects the spring by F / K_r
+    np.testing.assert_allclose((b1 + b2) / (1.0 + a1 + a2), 1.0 / k, rtol=1e-9)
+
+
+def _force(t):
+    """A smooth force [N m] that is still acting at the end of the record."""
+    return np.sin(7.0 * t) + 0.5 * t
+
+
+def _forced_reference(t, inertia, k, b):
+    """M_r(t) q'' + B_r q' + K_r q = f(t) from rest, by scipy's 8th-order integrator."""
+    def rhs(tt, x):
+        return [x[1], (_force(tt) - b * x[1] - k * x[0]) / inertia(tt)]
+    return solve_ivp(rhs, (0.0, t[-1]), [0.0, 0.0], t_eval=t, method='DOP853', rtol=1e-12,
+                     atol=1e-15).y[0]
+
+
+def test_forced_response_is_eq5_to_second_order_in_the_period(model):
+    # The force held at the mean of each period's end samples: the error falls 4x when the
+    # period halves. Measured with M_r = 0.06: 6.25e-7 rad at 2 ms, 1.56e-7 rad at 1 ms (the
+    # response peaks at 7.5e-3 rad), a ratio of 4.00.
+    k, b = k_b(model)
+    errors = []
+    for dt in (0.002, 0.001):
+        t = np.arange(0.0, 0.4 + dt / 2, dt)
+        q = forced_response(_force(t), 0.06, k, b, dt)
+        ref = _forced_reference(t, lambda tt: 0.06, k, b)
+        assert q.shape == t.shape and q[0] == 0.0
+        errors.append(np.max(np.abs(q - ref)))
+    assert errors[1] < 5e-7
+    assert 3.5 < errors[0] / errors[1] < 4.5
+
+
+def test_forced_response_is_causal_and_takes_a_force_given_as_integers(model):
+    # the response up to a sample depends on the force up to that sample only: a record cut
+    # short gives the same samples as the long one (the last period's hold included); and a
+    # step of 1 N m written as integers is that step
+    k, b = k_b(model)
+    t = np.arange(401) * DT
+    f = _force(t)
+    long = forced_response(f, 0.06, k, b, DT)
+    for n in (400, 250, 3):
+        np.testing.assert_array_equal(forced_response(f[:n], 0.06, k, b, DT), long[:n])
+    step = np.ones(200, dtype=int)
+    step[:50] = 0
+    np.testing.assert_array_equal(forced_response(step, 0.06, k, b, DT),
+                                  forced_response(step.astype(float), 0.06, k, b, DT))
+
+
+def test_forced_response_steps_with_each_samples_inertia(model):
+    # M_r along the samples (as it varies along a move): each step with that step's M_r, the
+    # same to the bit as a scalar when M_r is constant. Measured against the ODE with M_r(t):
+    # 9.5e-7 rad at 1 ms (the frozen M_r per period makes it first order in the period).
+    k, b = k_b(model)
+    t = np.arange(401) * DT
+
+    def inertia(tt):
+        return 0.0535 + 0.04 * np.sin(3.0 * tt) ** 2
+    q = forced_response(_force(t), inertia(t), k, b, DT)
+    ref = _forced_reference(t, inertia, k, b)
+    assert np.max(np.abs(q - ref)) < 3e-6
+    assert np.array_equal(forced_response(_force(t), np.full(t.size, 0.06), k, b, DT),
+                          forced_response(_force(t), 0.06, k, b, DT))
 
 
 # ------------------------------------------------------------------ Eq. 10 as a filter
@@ -160,6 +270,14 @@ def test_constant_coefficient_filter_is_lfilter_on_random_inputs(model, method, 
                                atol=1e-12 * np.abs(expected).max())
     np.testing.assert_allclose(filter_ltv(u[:, 0], a1, a2, b1, b2, b0), expected[:, 0],
                                rtol=0, atol=1e-12 * np.abs(expected).max())
+
+
+def test_filtering_no_columns_gives_no_columns(model):
+    # an (N, 0) input once crashed the process: LAPACK's banded solve with no right-hand side
+    a1, a2, b0, b1, b2 = discretize(0.0620, *k_b(model), DT, 'foh')
+    for _ in range(3):
+        assert filter_ltv(np.zeros((50, 0)), a1, a2, b1, b2, b0).shape == (50, 0)
+    gc.collect()
 
 
 def eq10_loop(u, a1, a2, b0, b1, b2):
@@ -185,6 +303,21 @@ def test_ltv_filter_is_eq10_stepped_with_each_rows_coefficients(model, full_move
     a1, a2, b0, b1, b2 = coef
     np.testing.assert_allclose(filter_ltv(u, a1, a2, b1, b2, b0), expected, rtol=0,
                                atol=1e-12 * np.abs(expected).max())
+
+
+@pytest.mark.parametrize('duration, spacing, intervals', [
+    (1.2, 0.02, 60), (2.4, 0.02, 120), (0.3, 0.1, 3), (1.21, 0.02, 61), (0.005, 0.02, 1)])
+def test_knot_vector_is_clamped_with_the_spacing_or_just_under_it(duration, spacing, intervals):
+    # a whole number of intervals (up to rounding: 0.3 / 0.1 = 2.9999999999999996) keeps the
+    # spacing; otherwise one interval more, each a little shorter; never none
+    settings = FBSSettings(knot_spacing=spacing)
+    knots = knot_vector(duration, settings)
+    p = settings.degree
+    np.testing.assert_array_equal(knots[:p + 1], 0.0)
+    np.testing.assert_array_equal(knots[-p - 1:], duration)
+    inner = knots[p:-p]
+    assert inner.size == intervals + 1
+    np.testing.assert_allclose(np.diff(inner), duration / intervals, rtol=1e-12)
 
 
 def move_basis(full_move, settings=FBSSettings()):
@@ -224,6 +357,7 @@ def ltv_basis(request, model, full_move):
 def test_structured_ltv_basis_densifies_to_the_filtered_dense_basis(ltv_basis):
     fb, dense = ltv_basis
     np.testing.assert_allclose(fb.dense(), dense, rtol=0, atol=1e-12 * np.abs(dense).max())
+    assert fb.dense().flags.f_contiguous, 'dense() documents a Fortran-ordered array'
 
 
 def test_structured_gram_is_the_dense_normal_matrix(ltv_basis):
@@ -253,6 +387,78 @@ def test_filtered_basis_function_is_filter_ltv_of_the_dense_basis(model, full_mo
     expected = filter_ltv(psi.toarray(), a1, a2, b1, b2, b0)
     np.testing.assert_allclose(filtered_basis(psi, a1, a2, b1, b2, b0), expected, rtol=0,
                                atol=1e-12 * np.abs(expected).max())
+
+
+def _banded_basis(rng, n):
+    """A sparse basis like a B-spline's (columns ordered by their first sample, supports
+    overlapping) but with supports of 1-8 samples, one column on the first sample only and one
+    on the last."""
+    firsts = np.sort(np.concatenate([[0, n - 1], rng.integers(0, n, 20)]))
+    lengths = rng.integers(1, 9, firsts.size)
+    lengths[0] = 1
+    rows, cols = [], []
+    for j, (f, n_j) in enumerate(zip(firsts, lengths)):
+        rows += range(f, min(n, f + n_j))
+        cols += [j] * (min(n, f + n_j) - f)
+    return sparse.csc_matrix((rng.uniform(0.1, 1.0, len(rows)), (rows, cols)),
+                             shape=(n, firsts.size))
+
+
+@pytest.mark.parametrize('method', METHODS)
+def test_structured_filtering_holds_for_any_banded_basis(model, method):
+    # Supports of any length down to one sample, and at the very last row, with M_r varying:
+    # measured within 3e-13 of the largest entry for Psi~, its gram and both products.
+    k, b = k_b(model)
+    rng = np.random.default_rng(5)
+    n = 300
+    psi = _banded_basis(rng, n)
+    a1, a2, b0, b1, b2 = discretize(0.0535 + 0.02 * np.sin(0.02 * np.arange(n)), k, b, DT,
+                                    method)
+    fb = FilteredBasis(psi, a1, a2, b1, b2, b0)
+    assert fb._dense is None, 'expected the structured (support + rank-2 tail) form'
+    dense = filter_ltv(psi.toarray(), a1, a2, b1, b2, b0)
+    gamma, y = rng.standard_normal(psi.shape[1]), rng.standard_normal(n)
+    for got, want in ((fb.dense(), dense), (fb.gram(), dense.T @ dense),
+                      (fb.dot(gamma), dense @ gamma), (fb.tdot(y), dense.T @ y)):
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 * np.abs(want).max())
+
+
+def test_filtered_basis_falls_back_to_dense_filtering_where_the_structure_fails(model, full_move):
+    # An empty column has no support to start a tail from; with M_r = 1e-4 (over-damped,
+    # sigma = 5,600 1/s) the free response h1, h2 underflows within 0.1 s of the 2.4 s move,
+    # so no tail can be scaled from it. Both are filtered directly, to the same Psi~.
+    k, b = k_b(model)
+    psi = move_basis(full_move)
+    n = psi.shape[0]
+    holed = psi.tolil()
+    holed[:, 40] = 0.0
+    for basis, m in ((holed.tocsc(), 0.0620), (psi, 1e-4)):
+        coefficients = discretize(np.full(n, m), k, b, DT, 'foh')
+        a1, a2, b0, b1, b2 = coefficients
+        fb = FilteredBasis(basis, a1, a2, b1, b2, b0)
+        assert fb._dense is not None
+        dense = filter_ltv(basis.toarray(), a1, a2, b1, b2, b0)
+        assert np.array_equal(fb.dense(), dense)
+        y = np.random.default_rng(2).standard_normal(n)
+        np.testing.assert_allclose(fb.gram(), dense.T @ dense, rtol=1e-12)
+        np.testing.assert_allclose(fb.tdot(y), dense.T @ y, rtol=1e-12)
+    # no columns at all: an empty Psi~ with the basis's rows
+    assert FilteredBasis(psi[:, :0], a1, a2, b1, b2, b0).dense().shape == (n, 0)
+
+
+def test_filtered_basis_without_a_direct_term_is_eq10(model, full_move):
+    # b0 left out is Eq. 10's zero-order hold (no direct term), structured or dense
+    k, b = k_b(model)
+    psi = move_basis(full_move)
+    a1, a2, b0, b1, b2 = discretize(0.0620, k, b, DT, 'zoh')
+    holed = psi.tolil()
+    holed[:, 40] = 0.0
+    for basis in (psi, holed.tocsc()):
+        n = basis.shape[0]
+        coef = [np.full(n, c) for c in (a1, a2, b1, b2)]
+        expected = signal.lfilter([0.0, b1, b2], [1.0, a1, a2], basis.toarray(), axis=0)
+        np.testing.assert_allclose(FilteredBasis(basis, *coef).dense(), expected, rtol=0,
+                                   atol=1e-12 * np.abs(expected).max())
 
 
 # ------------------------------------------------------------------ Eqs. 7-8
@@ -286,10 +492,26 @@ def test_prediction_is_the_command_filtered_through_the_model(model, full_move, 
         rtol=0, atol=1e-10)
 
 
+@pytest.mark.parametrize('window, overlap', [(0.5, 0.005), (1.0, 0.25)])
+def test_the_prediction_is_the_commands_output_however_it_is_windowed(
+        model, full_move, window, overlap):
+    # Windows far shorter than the 2.4 s move, down to an overlap under one knot interval:
+    # such windows track badly (0.52 / 0.011 rad), but every committed coefficient's output is
+    # carried to the end, so the prediction is still the command through the model (measured
+    # 1.3e-13 / 1.5e-13 rad).
+    _, phi, m_r = full_move
+    k, b = k_b(model)
+    result = fbs(phi, m_r, k, b, DT, FBSSettings(window=window, overlap=overlap))
+    np.testing.assert_allclose(predict(result.command, m_r, k, b, DT), result.prediction,
+                               rtol=0, atol=1e-11)
+
+
 def test_command_spline_samples_are_the_command(ltv_solution):
     result, _ = ltv_solution
     t = np.arange(result.command.size) * DT
     np.testing.assert_allclose(result.spline()(t), result.command, rtol=0, atol=1e-12)
+    # beyond its span the command is not defined (NaN), never an extrapolated polynomial
+    assert np.all(np.isnan(result.spline()([-DT, t[-1] + DT])))
 
 
 def test_model_output_tracks_the_desired_half_angle(full_move, ltv_solution):
@@ -320,6 +542,30 @@ def test_command_starts_and_ends_exactly_at_rest(full_move, ltv_solution):
     for order in (1, 2):
         d = spline.derivative(order)
         np.testing.assert_allclose([d(0.0), d(t_end)], [0.0, 0.0], rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize('method', METHODS)
+def test_a_known_response_is_fitted_around_and_part_of_the_prediction(model, full_move, method):
+    # A known torque on the retainer (a 0.05 N m sin^2 pulse over the move) deflects it by up
+    # to 3.3e-4 rad; Eq. 8 then fits q_r,d minus that deflection, and the prediction is the
+    # command through the model plus it. Measured (zoh / foh): prediction against
+    # predict(command) + w 1.3e-13 rad; tracking 4.2e-5 / 3.5e-5 rad, as without the torque;
+    # the command moves by 3.27e-4 rad to take the deflection out.
+    _, phi, m_r = full_move
+    k, b = k_b(model)
+    settings = FBSSettings(discretization=method)
+    t = np.arange(phi.size) * DT
+    w = forced_response(0.05 * np.sin(np.pi * t / t[-1]) ** 2, m_r, k, b, DT)
+    plain = fbs(phi, m_r, k, b, DT, settings)
+    known = fbs(phi, m_r, k, b, DT, settings, known_response=w)
+    np.testing.assert_allclose(known.prediction, predict(known.command, m_r, k, b, DT, method)
+                               + w, rtol=0, atol=1e-12)
+    assert known.command[0] == phi[0] and known.command[-1] == phi[-1]
+    assert np.max(np.abs(known.prediction - phi)) <= 1.01 * np.max(np.abs(plain.prediction - phi))
+    assert np.max(np.abs(known.command - plain.command)) > 0.9 * np.max(np.abs(w))
+    for bad in (w[:-1], np.where(t > 0.3, np.nan, w)):
+        with pytest.raises(ValueError, match='known_response'):
+            fbs(phi, m_r, k, b, DT, settings, known_response=bad)
 
 
 # A chain of 30 back-and-forth full-range moves, 72 s: longer than the default window (6 s),
@@ -394,21 +640,58 @@ def test_command_starts_and_ends_with_zero_acceleration_as_documented(model, ful
 
 def test_bad_desired_trajectories_are_rejected(model):
     k, b = k_b(model)
-    with pytest.raises(ValueError, match='non-finite'):
+    with pytest.raises(ValueError, match='^desired trajectory has non-finite samples$'):
         fbs(np.array([0.0, np.nan, 1.0, 1.0]), 0.06, k, b, DT)
     with pytest.raises(ValueError, match='at least 3 samples'):
         fbs(np.array([0.0, 1.0]), 0.06, k, b, DT)
     with pytest.raises(ValueError, match='finer knot spacing'):
         fbs(np.linspace(0.0, 1.0, 20), 0.06, k, b, DT)
+    for dt in (0.0, -DT, np.nan, np.inf):
+        with pytest.raises(ValueError, match='period dt = .* s must be finite and > 0'):
+            fbs(np.linspace(0.0, 1.0, 200), 0.06, k, b, dt)
+
+
+def test_three_samples_at_rest_are_the_shortest_command(model):
+    # knots as close as the samples: 3 samples give 7 coefficients, 3 fixed at each end and one
+    # free; a robot at rest is commanded to stay where it is
+    k, b = k_b(model)
+    result = fbs(np.full(3, 0.8), 0.06, k, b, DT, FBSSettings(knot_spacing=DT))
+    np.testing.assert_array_equal(result.command, np.full(3, 0.8))
+    np.testing.assert_array_equal(result.prediction, np.full(3, 0.8))
+
+
+def test_knots_closer_than_the_samples_leave_eq8_singular(model):
+    # with 10 knots per sample most basis functions meet no sample: Eq. 8's normal equations
+    # are singular, and the error says which system failed
+    k, b = k_b(model)
+    with pytest.raises(np.linalg.LinAlgError,
+                       match=r'^1-th leading minor of the normal equations \(Eq. 8\) is not '
+                             r'positive definite$'):
+        fbs(np.linspace(0.0, 1.0, 200), 0.06, k, b, DT, FBSSettings(knot_spacing=DT / 10))
 
 
 @pytest.mark.parametrize('kwargs, match', [
-    (dict(degree=1), 'degree'),
-    (dict(degree=3.5), 'degree'),
-    (dict(knot_spacing=0.0), 'knot_spacing'),
-    (dict(knot_spacing=float('nan')), 'knot_spacing'),
-    (dict(window=2.0, overlap=2.0), 'overlap'),
+    (dict(degree=1), r'^FBS degree = 1 must be an integer in \[2, 9\]$'),
+    (dict(degree=10), r'^FBS degree = 10 must be an integer in \[2, 9\]$'),
+    (dict(degree=3.5), r'^FBS degree = 3.5 must be an integer in \[2, 9\]$'),
+    (dict(knot_spacing=0.0), r'^FBS knot_spacing = 0.0 s must be in \[1e-4, 1\] s$'),
+    (dict(knot_spacing=1.5), r'^FBS knot_spacing = 1.5 s must be in \[1e-4, 1\] s$'),
+    (dict(knot_spacing=float('nan')), r'^FBS knot_spacing = nan s must be in \[1e-4, 1\] s$'),
+    (dict(window=2.0, overlap=2.0),
+     r'^FBS window = 2.0 s and overlap = 2.0 s must satisfy 0 < overlap < window$'),
+    (dict(window=2.0, overlap=0.0),
+     r'^FBS window = 2.0 s and overlap = 0.0 s must satisfy 0 < overlap < window$'),
+    (dict(discretization='tustin'),
+     r"^FBS discretization = 'tustin'; use 'zoh' \(Eq. 10\) or 'foh'$"),
 ])
 def test_bad_settings_are_rejected_by_name(kwargs, match):
     with pytest.raises(ValueError, match=match):
         FBSSettings(**kwargs)
+
+
+@pytest.mark.parametrize('kwargs', [
+    dict(degree=2), dict(degree=9), dict(knot_spacing=1e-4), dict(knot_spacing=1.0),
+    dict(window=0.5, overlap=0.25), dict(window=2.0, overlap=1.5)])
+def test_settings_at_the_ends_of_their_ranges_are_taken(kwargs):
+    settings = FBSSettings(**kwargs)
+    assert all(getattr(settings, name) == value for name, value in kwargs.items())

@@ -105,14 +105,25 @@ def test_the_view_gives_the_same_arrays_as_the_message():
 
 
 @pytest.mark.parametrize('data, match', [
-    (b'', 'no encapsulation header'),
-    (b'\x01\x01\x00\x00' + bytes(16), 'no encapsulation header'),
-    (b'\x00\x0a\x00\x00' + bytes(16), 'not plain CDR'),
+    (b'', '^not CDR data: no encapsulation header$'),
+    (b'\x01\x01\x00\x00' + bytes(16), '^not CDR data: no encapsulation header$'),
+    (b'\x00\x0a\x00\x00' + bytes(16), r'^encapsulation 0x0a is not plain CDR \(XCDR1\)$'),
     (b'\x00\x07\x00\x00' + bytes(16), 'not plain CDR'),     # PLAIN_CDR2_LE: rclpy reads it
+    (b'\x00\x01\x00\x00', 'cut short'),                     # the header and nothing else
     (b'\x00\x01\x00\x00' + bytes(6), 'cut short'),
-    (b'\x00\x01\x00\x00' + bytes(8) + b'\x05\x00\x00\x00ab', 'past the end'),
+    (b'\x00\x01\x00\x00' + bytes(8) + b'\x03\x00\x00\x00ab\x00', 'cut short'),  # at a string's end
+    (b'\x00\x01\x00\x00' + bytes(8) + b'\x05\x00\x00\x00ab',
+     '^string runs past the end of the data$'),
     (b'\x00\x01\x00\x00' + bytes(8) + b'\x01\x00\x00\x00\x00\x00\x00\x00'
      + b'\x00\x00\x00\x00' + b'\xff\xff\xff\x7f', 'cannot fit'),
+    # counts of 2^32 - 1 (names, then points) are corrupt, not negative
+    (b'\x00\x01\x00\x00' + bytes(8) + b'\x01\x00\x00\x00\x00\x00\x00\x00'
+     + b'\xff\xff\xff\xff' + bytes(4), 'string runs past the end'),
+    (b'\x00\x01\x00\x00' + bytes(8) + b'\x01\x00\x00\x00\x00\x00\x00\x00'
+     + b'\x00\x00\x00\x00' + b'\xff\xff\xff\xff', '^4294967295 points cannot fit in 28 bytes$'),
+    # as many points as bytes after the header (each takes at least 4): read, and cut short
+    (b'\x00\x01\x00\x00' + bytes(8) + b'\x01\x00\x00\x00\x00\x00\x00\x00'
+     + b'\x00\x00\x00\x00' + (24).to_bytes(4, 'little'), 'cut short'),
 ])
 def test_data_it_cannot_read_raises_cdr_error(data, match):
     with pytest.raises(CdrError, match=match):
@@ -153,3 +164,117 @@ def test_reads_a_joint_state_as_rclpy_serializes_it(velocities):
     assert list(view.velocity) == list(msg.velocity) and view.effort == ()
     with pytest.raises(CdrError, match='cut short'):
         read_joint_state(bytes(serialize_message(msg))[:30])
+
+
+# ---------------------------------------------------------------------- RawLayout
+def _joint_state_prototype():
+    from sensor_msgs.msg import JointState
+    msg = JointState(name=['motor_1', 'motor_2'], velocity=[0.25, -0.5])
+    msg.header.frame_id = 'frogleg_base'
+    return msg
+
+
+def _layout():
+    from frogleg_ros.wire import RawLayout
+    return RawLayout(_joint_state_prototype(), {'sec': ('header.stamp.sec', '<i4', 1),
+                                                'nanosec': ('header.stamp.nanosec', '<u4', 1),
+                                                'position': ('position', '<f8', 2)})
+
+
+def test_raw_layout_messages_are_the_messages_as_a_publisher_sends_them():
+    # the strict reader (rosbags) takes no padding after the last field (the empty effort's
+    # length), as a publisher sends none; rclpy's serialize_message pads the end to 8 bytes
+    from rclpy.serialization import deserialize_message
+    typesys = pytest.importorskip('rosbags.typesys')
+    store = typesys.get_typestore(typesys.Stores.ROS2_JAZZY)
+    layout = _layout()
+    batch = layout.batch(3)
+    batch['sec'] = [1_797, -3, 2**31 - 1]
+    batch['nanosec'] = [123_456_789, 0, 999_999_999]
+    batch['position'] = [[1.25, -1.25], [0.0, -0.0], [1e-300, 3.5e12]]
+    messages = layout.messages(batch)
+    assert len(messages) == 3
+    for i, raw in enumerate(messages):
+        want = _joint_state_prototype()
+        want.header.stamp.sec, want.header.stamp.nanosec = int(batch['sec'][i]), int(
+            batch['nanosec'][i])
+        want.position = batch['position'][i].tolist()
+        assert deserialize_message(raw, type(want)) == want
+        theirs = store.deserialize_cdr(raw, 'sensor_msgs/msg/JointState')
+        assert len(store.serialize_cdr(theirs, 'sensor_msgs/msg/JointState')) == len(raw)
+        assert theirs.position.tolist() == list(want.position)
+        assert layout.message(int(batch['sec'][i]), int(batch['nanosec'][i]),
+                              *batch['position'][i].tolist()) == raw
+        assert len(raw) == layout.size < len(serialize_message(want))
+
+
+@pytest.mark.parametrize('fields, match', [
+    ({'frame': ('header.frame_id', '<f8', 1)}, 'header.frame_id is a string'),
+    # big-endian values in little-endian data: the sentinel is not where the field is
+    ({'sec': ('header.stamp.sec', '>i4', 1)}, 'header.stamp.sec not found once'),
+])
+def test_raw_layout_refuses_fields_it_cannot_place(fields, match):
+    from frogleg_ros.wire import RawLayout
+    with pytest.raises(ValueError,
+                       match=f'^JointState.{match}.*only fixed-size fields can vary$'):
+        RawLayout(_joint_state_prototype(), fields)
+
+
+def test_raw_layout_refuses_a_prototype_that_already_holds_a_sentinel():
+    # a constant field equal to the value the layout plants would make the offset ambiguous
+    from frogleg_ros.wire import RawLayout
+    prototype = _joint_state_prototype()
+    prototype.velocity = [-12345.678, -12345.678 - 0.03125]
+    with pytest.raises(ValueError, match='^JointState.position not found once'):
+        RawLayout(prototype, {'position': ('position', '<f8', 2)})
+
+
+# ---------------------------------------------------------------------- writing a JointTrajectory
+def test_written_trajectory_carries_times_and_stamps_at_the_ends_of_their_ranges():
+    # time_from_start split at whole seconds (1 ns either side), up to Duration's largest
+    # second; a stamp before the epoch (Time.sec is signed); accelerations without velocities
+    from frogleg_ros.wire import write_joint_trajectory
+    t_ns = np.array([0, 999_999_999, 1_000_000_000, 1_000_000_001, 2_000_000_000,
+                     (2**31 - 1) * 1_000_000_000 + 999_999_999], dtype=np.int64)
+    p = np.arange(12.0).reshape(6, 2)
+    data = write_joint_trajectory((-5, 999_999_999), 'base', ['j1', 'j2'], t_ns, p, a=-p)
+    msg = JointTrajectory()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = -5, 999_999_999
+    msg.header.frame_id = 'base'
+    msg.joint_names = ['j1', 'j2']
+    msg.points = [JointTrajectoryPoint(positions=row.tolist(), accelerations=(-row).tolist(),
+                                       time_from_start=Duration(sec=int(t // 10**9),
+                                                                nanosec=int(t % 10**9)))
+                  for row, t in zip(p, t_ns)]
+    assert_same(read_joint_trajectory(data), msg)
+    from rclpy.serialization import deserialize_message
+    assert deserialize_message(data, JointTrajectory) == msg
+
+
+@pytest.mark.parametrize('shapes, match', [
+    (dict(t=(3,), p=(3,)), r'^positions \(3,\) and times \(3,\) must be \(K, J\) and \(K,\)$'),
+    (dict(t=(2,), p=(3, 2)),
+     r'^positions \(3, 2\) and times \(2,\) must be \(K, J\) and \(K,\)$'),
+    (dict(t=(3,), p=(3, 2), v=(3, 1)),
+     r'^velocities/accelerations \(3, 1\) must be shaped like the positions \(3, 2\)$'),
+    (dict(t=(3,), p=(3, 2), a=(2, 2)),
+     r'^velocities/accelerations \(2, 2\) must be shaped like the positions \(3, 2\)$'),
+])
+def test_writing_arrays_that_disagree_is_refused(shapes, match):
+    from frogleg_ros.wire import write_joint_trajectory
+    arrays = {name: np.zeros(shape) for name, shape in shapes.items()}
+    t = arrays.pop('t').astype(np.int64)
+    with pytest.raises(ValueError, match=match):
+        write_joint_trajectory((0, 0), '', ['j1', 'j2'], t, **arrays)
+
+
+def test_a_joint_state_whose_name_count_is_corrupt_raises_cdr_error():
+    from frogleg_ros.wire import read_joint_state
+    head = b'\x00\x01\x00\x00' + bytes(8) + b'\x01\x00\x00\x00\x00\x00\x00\x00'   # stamp, ''
+    body = bytes(8)
+    with pytest.raises(CdrError, match='^4294967295 names cannot fit in 32 bytes$'):
+        read_joint_state(head + b'\xff\xff\xff\xff' + body)
+    # a count as large as the bytes after the header (each name takes at least 4) is read,
+    # and runs out
+    with pytest.raises(CdrError, match='^string runs past the end of the data$'):
+        read_joint_state(head + (28).to_bytes(4, 'little') + body)
