@@ -25,6 +25,12 @@ points, the same bytes.
 A cached command is only reused while the model, the controller and the settings are the very
 objects it was computed with (a parameter change builds new ones, so the cache starts over),
 and for the same control period and sample limit.
+
+The compensator also keeps the command's bytes by the reference's bytes (:meth:`CommandCache.
+stamped`): a JointTrajectory in little-endian CDR starts with its encapsulation (4 bytes) and
+its header's stamp (8 bytes), so two references whose bytes differ only there are the same
+reference starting at another time, and the command is the one sent before with the new stamp
+in the same place: no message is read, no array built.
 """
 
 from __future__ import annotations
@@ -41,6 +47,10 @@ __all__ = ['CommandCache', 'DEFAULT_SIZE', 'reference_key']
 
 #: Commands kept by default: the moves between a handful of stations, both ways.
 DEFAULT_SIZE = 32
+#: Plain little-endian CDR's encapsulation header (XCDR1, options 0).
+_CDR_LE = b'\x00\x01\x00\x00'
+#: A JointTrajectory's header.stamp (int32 sec, uint32 nanosec), right after the encapsulation.
+_STAMP = slice(4, 12)
 
 
 def reference_key(reference: TrajectoryArrays) -> bytes:
@@ -78,6 +88,8 @@ class CommandCache:
         self.size = size
         self._context: tuple = ()
         self._entries: OrderedDict[bytes, Points] = OrderedDict()
+        #: reference bytes but the stamp -> (command bytes, its point count)
+        self._stamped: OrderedDict[bytes, tuple[bytes, int]] = OrderedDict()
         #: how many commands were reused and computed since the start
         self.hits = 0
         self.misses = 0
@@ -88,6 +100,47 @@ class CommandCache:
     def clear(self) -> None:
         """Forget every command kept."""
         self._entries.clear()
+        self._stamped.clear()
+
+    def _use(self, model, spec, settings, dt: float, max_samples: int) -> None:
+        """Start over unless these are the objects (and values) the kept commands used."""
+        context = (model, spec, settings, float(dt), int(max_samples))
+        if len(context) != len(self._context) or any(
+                a is not b for a, b in zip(context[:3], self._context[:3])) or (
+                context[3:] != self._context[3:]):
+            self.clear()
+            self._context = context
+
+    def stamped(self, reference: bytes, model, spec, settings, dt: float,
+                max_samples: int) -> tuple[bytes, int] | None:
+        """The command's bytes for a reference (its serialized JointTrajectory) whose bytes
+        but its stamp are those of one commanded before with these objects: that command
+        with this reference's stamp copied into its header, and its point count; None if
+        none was (or the data is not little-endian plain CDR, or the cache is off).
+        """
+        self._use(model, spec, settings, dt, max_samples)
+        if self.size == 0 or len(reference) < _STAMP.stop or reference[:4] != _CDR_LE:
+            return None
+        key = reference[:_STAMP.start] + reference[_STAMP.stop:]
+        kept = self._stamped.get(key)
+        if kept is None:
+            return None
+        self._stamped.move_to_end(key)
+        self.hits += 1
+        command, points = kept
+        return command[:_STAMP.start] + reference[_STAMP] + command[_STAMP.stop:], points
+
+    def keep_stamped(self, reference: bytes, command: bytes, points: int) -> None:
+        """Keep ``command`` (bytes, ``points`` points), computed for ``reference`` (bytes)
+        with the objects of the last :meth:`stamped` or :meth:`command` call, whose stamp it
+        carries; not kept unless both are little-endian plain CDR."""
+        if (self.size == 0 or not self._context or len(reference) < _STAMP.stop
+                or reference[:4] != _CDR_LE
+                or command[:4] != _CDR_LE or command[_STAMP] != reference[_STAMP]):
+            return
+        self._stamped[reference[:_STAMP.start] + reference[_STAMP.stop:]] = (command, points)
+        while len(self._stamped) > self.size:
+            self._stamped.popitem(last=False)
 
     def command(self, compute: Callable[..., Points], model, reference: TrajectoryArrays,
                 spec, settings, dt: float, max_samples: int) -> Points:
@@ -96,12 +149,7 @@ class CommandCache:
 
         Whatever ``compute`` raises is raised and nothing is kept.
         """
-        context = (model, spec, settings, float(dt), int(max_samples))
-        if len(context) != len(self._context) or any(
-                a is not b for a, b in zip(context[:3], self._context[:3])) or (
-                context[3:] != self._context[3:]):
-            self._entries.clear()
-            self._context = context
+        self._use(model, spec, settings, dt, max_samples)
         if self.size == 0:
             self.misses += 1
             return compute(model, reference, spec, settings, dt, max_samples)

@@ -161,3 +161,84 @@ def test_a_refused_reference_is_not_kept():
 def test_a_negative_size_is_refused_saying_what_to_use():
     with pytest.raises(ValueError, match='use 0 \\(off\\) or more'):
         CommandCache(size=-1)
+
+
+# ---------------------------------------------------------------------- by the bytes
+def serialized(stamp_s: float, start=0.22, goal=0.58, frame='frogleg_base') -> bytes:
+    from frogleg_ros.messages import REFERENCE_JOINTS, to_time, trajectory_bytes
+    (move,) = plan_goal((start, 0.0), (goal, 0.0))
+    return trajectory_bytes(to_time(stamp_s), REFERENCE_JOINTS, *reference_points(move, 0.5),
+                            frame_id=frame)
+
+
+def command_for(reference: bytes) -> bytes:
+    """The command bytes a compensator writes for it, stamped as it is."""
+    from rclpy.serialization import deserialize_message
+    from trajectory_msgs.msg import JointTrajectory
+
+    from frogleg_ros.messages import (COMMAND_JOINTS, REFERENCE_JOINTS, trajectory_bytes,
+                                      trajectory_to_arrays)
+    from frogleg_ros.wire import read_joint_trajectory
+    msg = deserialize_message(reference, JointTrajectory)
+    points = command_points(MODEL, trajectory_to_arrays(msg, REFERENCE_JOINTS), SPEC, SETTINGS,
+                            DT, 10_000)
+    assert read_joint_trajectory(reference).header.stamp.sec == msg.header.stamp.sec
+    return trajectory_bytes(msg.header.stamp, COMMAND_JOINTS, *points, frame_id='frogleg_base')
+
+
+def test_a_reference_whose_bytes_differ_only_in_the_stamp_gets_the_command_restamped():
+    cache = CommandCache()
+    first = serialized(3.0)
+    command = command_for(first)
+    assert cache.stamped(first, MODEL, SPEC, SETTINGS, DT, 10_000) is None
+    cache.keep_stamped(first, command, 121)
+    later = serialized(17.5)
+    got, points = cache.stamped(later, MODEL, SPEC, SETTINGS, DT, 10_000)
+    assert points == 121 and cache.hits == 1
+    assert got == command_for(later)     # what computing it again writes, byte for byte
+    assert got != command
+
+
+def test_another_frame_move_or_encoding_is_not_taken_from_the_bytes():
+    cache = CommandCache()
+    first = serialized(3.0)
+    assert cache.stamped(first, MODEL, SPEC, SETTINGS, DT, 10_000) is None
+    cache.keep_stamped(first, command_for(first), 121)
+    assert cache.stamped(serialized(4.0), MODEL, SPEC, SETTINGS, DT, 10_000) is not None
+    for other in (serialized(4.0, frame='world'), serialized(4.0, goal=0.5),
+                  b'\x00\x00\x00\x00' + serialized(4.0)[4:],      # big-endian header
+                  first[:10]):                                   # cut short
+        assert cache.stamped(other, MODEL, SPEC, SETTINGS, DT, 10_000) is None
+    # a big-endian reference is never kept (its stamp bytes are not the command's)
+    big = b'\x00\x00\x00\x00' + first[4:]
+    cache.keep_stamped(big, command_for(first), 121)
+    assert cache.stamped(big, MODEL, SPEC, SETTINGS, DT, 10_000) is None
+
+
+def test_the_bytes_are_forgotten_with_a_new_model_and_with_size_zero():
+    cache = CommandCache()
+    first = serialized(3.0)
+    assert cache.stamped(first, MODEL, SPEC, SETTINGS, DT, 10_000) is None
+    cache.keep_stamped(first, command_for(first), 121)
+    assert cache.stamped(serialized(4.0), MODEL, SPEC, SETTINGS, DT, 10_000) is not None
+    wafer = payload_model(MODEL, 0.128)
+    assert cache.stamped(serialized(5.0), wafer, SPEC, SETTINGS, DT, 10_000) is None
+    assert cache.stamped(serialized(5.0), MODEL, SPEC, SETTINGS, DT, 10_000) is None   # gone
+    off = CommandCache(size=0)
+    assert off.stamped(first, MODEL, SPEC, SETTINGS, DT, 10_000) is None
+    off.keep_stamped(first, command_for(first), 121)
+    assert off.stamped(serialized(5.0), MODEL, SPEC, SETTINGS, DT, 10_000) is None
+
+
+def test_the_bytes_keep_the_last_size_references():
+    cache = CommandCache(size=1)
+    a, b = serialized(1.0), serialized(2.0, 0.58, 0.22)
+    assert cache.stamped(a, MODEL, SPEC, SETTINGS, DT, 10_000) is None
+    fresh = CommandCache()     # kept only with the objects of a call before: none here
+    fresh.keep_stamped(a, command_for(a), 121)
+    assert not fresh._stamped
+    cache.keep_stamped(a, command_for(a), 121)
+    cache.keep_stamped(b, command_for(b), 121)
+    assert cache.stamped(serialized(3.0), MODEL, SPEC, SETTINGS, DT, 10_000) is None
+    assert cache.stamped(serialized(3.0, 0.58, 0.22), MODEL, SPEC, SETTINGS, DT,
+                         10_000) is not None

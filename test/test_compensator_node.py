@@ -368,6 +368,16 @@ def test_a_move_seen_before_is_commanded_from_the_cache_stamped_for_its_own_star
     assert np.max(np.abs(c.p - a.p)) > 1e-5
 
 
+def test_reference_bytes_that_are_no_joint_trajectory_are_refused_saying_so(graph):
+    comp, probe = start(graph)
+    probe.reference_pub.publish(b'\x00\x01\x00\x00' + b'\xff' * 6)   # cut short
+    probe.reference_pub.publish(reference())
+    graph.spin_until(lambda: probe.commands, 'the good reference\'s command')
+    (error,) = probe.errors()
+    assert 'could not be read' in error and 'trajectory_msgs/msg/JointTrajectory' in error
+    assert len(probe.commands) == 1
+
+
 def test_command_cache_size_zero_computes_every_command(graph):
     comp, probe = start(graph, command_cache_size=0)
     for stamp in (STAMP, 40.0):

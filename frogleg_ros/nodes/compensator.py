@@ -33,12 +33,14 @@ Run::
 
 from __future__ import annotations
 
+import struct
 import time
 from typing import Any
 
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.qos import QoSProfile
+from rclpy.serialization import deserialize_message
 from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros.command_cache import CommandCache
@@ -108,8 +110,9 @@ class Compensator(ConfiguredNode):
         #: commands waiting for ``command`` to match its subscribers (frogleg_ros.ros.delivery)
         self.held = HeldMessages(self, self.command_pub, lambda: steady.now().nanoseconds)
         self.create_timer(_HOLD_PERIOD, self._serve_held, clock=steady)
-        self.create_subscription(JointTrajectory, 'reference', self._on_reference,
-                                 QoSProfile(depth=10))
+        # raw: a reference seen before (but for its stamp) is commanded from its bytes
+        self.create_subscription(JointTrajectory, 'reference', self._on_reference_data,
+                                 QoSProfile(depth=10), raw=True)
         self.get_logger().info(
             f'controller {self._spec.key}, K_r = {self._model.radial_stiffness:g} N m/rad, '
             f'B_r = {self._model.radial_damping:g} N m s/rad')
@@ -150,8 +153,26 @@ class Compensator(ConfiguredNode):
         """The running controller: ``ltv``, ``lti400``, ``none``."""
         return self._spec.key
 
-    def _on_reference(self, msg: JointTrajectory) -> None:
+    def _on_reference_data(self, data: bytes) -> None:
         t0 = time.perf_counter()
+        spec = self._spec
+        kept = self.commands.stamped(data, self._model, spec, self._settings, self._dt,
+                                     self._max_points)
+        if kept is not None:   # the same reference as one commanded before, another start
+            cmd, n_points = kept
+            sec, nanosec = struct.unpack_from('<iI', data, 4)
+            stamp = format_stamp(sec * 1_000_000_000 + nanosec)
+            self._send(cmd, stamp, spec, n_points, (time.perf_counter() - t0) * 1e3, True)
+            return
+        try:
+            msg = deserialize_message(data, JointTrajectory)
+        except Exception as exc:   # noqa: BLE001 (rclpy raises several kinds for bad data)
+            self._diagnostics.refuse('reference', f'its data could not be read ({exc}); send '
+                                     'a trajectory_msgs/msg/JointTrajectory', controller=spec.key)
+            return
+        self._on_reference(msg, data, t0)
+
+    def _on_reference(self, msg: JointTrajectory, data: bytes, t0: float) -> None:
         stamp = format_stamp(stamp_ns(msg.header.stamp))
         spec = self._spec
         refusal = frame_refusal(msg.header.frame_id, self._base_frame, 'reference')
@@ -177,8 +198,13 @@ class Compensator(ConfiguredNode):
         cmd = trajectory_bytes(msg.header.stamp, COMMAND_JOINTS, *points,
                                frame_id=self._base_frame)
         n_points = len(points.t)
+        self.commands.keep_stamped(data, cmd, n_points)
         cached = self.commands.hits > hits
-        compute_ms = (time.perf_counter() - t0) * 1e3
+        self._send(cmd, stamp, spec, n_points, (time.perf_counter() - t0) * 1e3, cached)
+
+    def _send(self, cmd: bytes, stamp: str, spec, n_points: int, compute_ms: float,
+              cached: bool) -> None:
+        """Publish a command now, or hold it until ``command`` matches its subscribers."""
 
         def published() -> None:
             self.get_logger().debug(f'command for reference {stamp}: {spec.key}, '
