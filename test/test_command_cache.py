@@ -199,12 +199,18 @@ def test_a_reference_whose_bytes_differ_only_in_the_stamp_gets_the_command_resta
     assert got != command
 
 
-def test_another_frame_move_or_encoding_is_not_taken_from_the_bytes():
+def kept_once() -> tuple[CommandCache, bytes]:
+    """A cache that commanded one reference (stamped 3 s) and answers it stamped 4 s."""
     cache = CommandCache()
     first = serialized(3.0)
     assert cache.stamped(first, MODEL, SPEC, SETTINGS, DT, 10_000) is None
     cache.keep_stamped(first, command_for(first), 121)
     assert cache.stamped(serialized(4.0), MODEL, SPEC, SETTINGS, DT, 10_000) is not None
+    return cache, first
+
+
+def test_another_frame_move_or_encoding_is_not_taken_from_the_bytes():
+    cache, first = kept_once()
     for other in (serialized(4.0, frame='world'), serialized(4.0, goal=0.5),
                   b'\x00\x00\x00\x00' + serialized(4.0)[4:],      # big-endian header
                   first[:10]):                                   # cut short
@@ -216,11 +222,7 @@ def test_another_frame_move_or_encoding_is_not_taken_from_the_bytes():
 
 
 def test_the_bytes_are_forgotten_with_a_new_model_and_with_size_zero():
-    cache = CommandCache()
-    first = serialized(3.0)
-    assert cache.stamped(first, MODEL, SPEC, SETTINGS, DT, 10_000) is None
-    cache.keep_stamped(first, command_for(first), 121)
-    assert cache.stamped(serialized(4.0), MODEL, SPEC, SETTINGS, DT, 10_000) is not None
+    cache, first = kept_once()
     wafer = payload_model(MODEL, 0.128)
     assert cache.stamped(serialized(5.0), wafer, SPEC, SETTINGS, DT, 10_000) is None
     assert cache.stamped(serialized(5.0), MODEL, SPEC, SETTINGS, DT, 10_000) is None   # gone
