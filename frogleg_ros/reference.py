@@ -26,6 +26,7 @@ SI units: m, rad, s.
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import NamedTuple
 
@@ -36,14 +37,16 @@ from frogleg_ros.robot_description import RobotDescription
 from frogleg_ros.trajectory import (ANGULAR_LIMITS, breakpoint_states, MotionLimits, plan_move,
                                     Profile1D, RADIAL_LIMITS)
 
-__all__ = ['Move', 'Points', 'WORKSPACE_TOLERANCE', 'ZERO_MOVE', 'goal_to_polar', 'plan_goal',
-           'reference_points']
+__all__ = ['Move', 'PLANS_KEPT', 'Points', 'WORKSPACE_TOLERANCE', 'ZERO_MOVE', 'goal_to_polar',
+           'plan_goal', 'planned_references', 'reference_points']
 
 #: Moves shorter than this (m or rad) are not made: a goal sent as x = r cos(theta), ...
 #: comes back with r off by ~1e-16, which must not become a move.
 ZERO_MOVE = 1e-9
 #: A goal this far outside [r_min, r_max] (m) is rounding, not a mistake: it is clamped.
 WORKSPACE_TOLERANCE = 1e-9
+#: Plans :func:`planned_references` keeps (a handful of stations, every pair, both ways).
+PLANS_KEPT = 64
 
 
 class Points(NamedTuple):
@@ -154,3 +157,25 @@ def reference_points(move: Move, settle_time: float) -> Points:
     p, v, a = ((np.column_stack([m, s]) if col == 0 else np.column_stack([s, m]))
                for m, s in zip(moving, still))
     return Points(t, p, v, a)
+
+
+@functools.lru_cache(maxsize=PLANS_KEPT)
+def planned_references(start: tuple[float, float], goal: tuple[float, float],
+                       radial: MotionLimits = RADIAL_LIMITS,
+                       angular: MotionLimits = ANGULAR_LIMITS,
+                       settle_time: float = 0.5) -> tuple[tuple[Move, Points], ...]:
+    """:func:`plan_goal` and each move's :func:`reference_points`, kept for the last
+    :data:`PLANS_KEPT` arguments asked (ruckig is deterministic, so a goal planned again from
+    the same state with the same limits gives the same moves: a wafer handler's station to
+    station moves are planned once). The points' arrays are read-only.
+
+    :raises ValueError, RuntimeError: as :func:`plan_goal` and :func:`reference_points` (an
+        error is not kept).
+    """
+    out = []
+    for move in plan_goal(start, goal, radial, angular):
+        points = reference_points(move, settle_time)
+        for array in points:
+            array.setflags(write=False)
+        out.append((move, points))
+    return tuple(out)

@@ -34,8 +34,8 @@ from frogleg_ros.feedforward import (command_points, command_splines, compensato
 from frogleg_ros.interpolation import interpolate
 from frogleg_ros.messages import (arrays_to_trajectory, REFERENCE_JOINTS, trajectory_to_arrays,
                                   TrajectoryArrays)
-from frogleg_ros.reference import (goal_to_polar, Move, plan_goal, Points, reference_points,
-                                   ZERO_MOVE)
+from frogleg_ros.reference import (goal_to_polar, Move, plan_goal, planned_references, Points,
+                                   reference_points, ZERO_MOVE)
 from frogleg_ros.robot_description import (ConfigError, default_identification_file,
                                            RobotDescription)
 from frogleg_ros.trajectory import ANGULAR_LIMITS, MotionLimits, plan_move, RADIAL_LIMITS
@@ -413,3 +413,26 @@ def test_unphysical_identification_is_refused(tmp_path, k, b):
 def test_missing_identification_file_is_refused(tmp_path):
     with pytest.raises(ConfigError, match='not found'):
         identified_model(DESCRIPTION, tmp_path / 'nowhere.yaml')
+
+
+def test_a_goal_planned_again_with_the_same_state_and_limits_is_the_plan_kept():
+    args = ((0.22, 0.1), (0.58, 0.4), RADIAL_LIMITS, ANGULAR_LIMITS, 0.5)
+    kept = planned_references(*args)
+    assert planned_references(*args) is kept        # not planned again
+    # what planning it now gives: the theta move, then the r move, their points
+    fresh = plan_goal(args[0], args[1])
+    assert [m.joint for m, _ in kept] == [m.joint for m in fresh] == ['blade_theta', 'blade_r']
+    for (move, points), again in zip(kept, fresh):
+        for a, b in zip(points, reference_points(again, 0.5)):
+            np.testing.assert_array_equal(a, b)
+            assert not a.flags.writeable
+    assert planned_references(args[0], args[1], RADIAL_LIMITS, ANGULAR_LIMITS, 0.25) is not kept
+    slower = MotionLimits(0.1, 3.0, 100.0)
+    assert planned_references(args[0], args[1], slower, ANGULAR_LIMITS, 0.5)[1][1].t[-2] > (
+        kept[1][1].t[-2])   # slower r: a longer move
+
+
+def test_a_goal_that_cannot_be_planned_is_refused_each_time():
+    for _ in range(2):
+        with pytest.raises(ValueError):
+            planned_references((math.inf, 0.0), (0.3, 0.0), RADIAL_LIMITS, ANGULAR_LIMITS, 0.5)

@@ -61,7 +61,7 @@ from frogleg_ros.frames import frame_refusal
 from frogleg_ros.messages import REFERENCE_JOINTS, trajectory_bytes
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.parameters import BASE_FRAME, BUSY_POLICIES, SYNC_RULES, TRAJECTORY_GENERATOR
-from frogleg_ros.reference import goal_to_polar, plan_goal, reference_points
+from frogleg_ros.reference import goal_to_polar, planned_references
 from frogleg_ros.ros.delivery import Redelivery, RESEND_PERIOD, unmatched
 from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare_robot_description,
                                   declare_table, Diagnostics, run)
@@ -320,8 +320,11 @@ class TrajectoryGenerator(ConfiguredNode):
                                      f'{left:.3f} s (busy_policy refuse)', x=x, y=y)
             return
         values = {name: self.get_parameter(name).value for name in _LIMITS}
+        settle = self.get_parameter('settle_time').value
         try:
-            moves = plan_goal(origin, goal, *self._limits(values))
+            moves = planned_references((float(origin[0]), float(origin[1])),
+                                       (float(goal[0]), float(goal[1])),
+                                       *self._limits(values), settle)
         except (ValueError, RuntimeError) as exc:
             self._diagnostics.refuse('goal', str(exc), x=x, y=y)
             return
@@ -332,11 +335,9 @@ class TrajectoryGenerator(ConfiguredNode):
         start_ns = now.nanoseconds + round(self.get_parameter('start_delay').value * 1e9)
         if not_before_ns is not None and not_before_ns > start_ns:
             start_ns = not_before_ns
-        settle = self.get_parameter('settle_time').value
         timeout = max(self.get_parameter('delivery_timeout').value, RESEND_PERIOD)
         published = []
-        for move in moves:
-            t, p, v, a = reference_points(move, settle)
+        for move, (t, p, v, a) in moves:
             # the message's CDR bytes, written from the arrays: the compensator's input sooner
             stamp = Time(nanoseconds=start_ns, clock_type=now.clock_type).to_msg()   # exact ns
             ref = trajectory_bytes(stamp, REFERENCE_JOINTS, t, p, v, a,
