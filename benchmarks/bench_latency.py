@@ -168,8 +168,10 @@ def main() -> None:
                 cached.extend(kv.value == 'true' for kv in status.values if kv.key == 'cached')
             elif status.name == f'{ns}/plant' and status.message == 'command accepted':
                 values = {kv.key: kv.value for kv in status.values}
-                accepted[values['command_stamp']] = (msg.header.stamp.sec * 1_000_000_000
-                                                     + msg.header.stamp.nanosec)
+                sec, nanosec = values['received'].split('.')
+                accepted[values['command_stamp']] = (
+                    int(sec) * 1_000_000_000 + int(nanosec),
+                    msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec)
     node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 100)
     pub = node.create_publisher(PoseStamped, 'goal', 10)
     ex = SingleThreadedExecutor()
@@ -227,13 +229,15 @@ def main() -> None:
         print(f'  median {np.median(lat_ms):.1f} ms, 95th percentile '
               f'{np.percentile(lat_ms, 95):.1f} ms, max {lat_ms.max():.1f} ms '
               f'(target: 95th percentile <= {TARGET_P95_MS:g} ms)')
-        took = np.array([(accepted[stamp] - t0_ns) * 1e-6 for t0_ns, stamp in sent
-                         if stamp in accepted])
-        if took.size:
-            print(f'  goal -> command checked and scheduled by the plant (its status\'s stamp, '
-                  f'the system clock, {took.size} of {len(sent)}): median '
-                  f'{np.median(took):.1f} ms, 95th percentile {np.percentile(took, 95):.1f} ms, '
-                  f'max {took.max():.1f} ms')
+        for i, what in enumerate(('in the plant\'s command callback (its status\'s '
+                                  '`received`', 'checked and scheduled by the plant (its '
+                                  'status\'s stamp')):
+            took = np.array([(accepted[stamp][i] - t0_ns) * 1e-6 for t0_ns, stamp in sent
+                             if stamp in accepted])
+            if took.size:
+                print(f'  goal -> command {what}, the system clock, {took.size} of '
+                      f'{len(sent)}): median {np.median(took):.1f} ms, 95th percentile '
+                      f'{np.percentile(took, 95):.1f} ms, max {took.max():.1f} ms')
         if compute_ms:
             c = np.array(compute_ms[2:] or compute_ms)
             print(f'  compensator compute_ms (its callback, wall): median {np.median(c):.2f} ms, '

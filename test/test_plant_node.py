@@ -358,11 +358,16 @@ def test_command_stamped_in_the_past_starts_on_arrival_with_a_warning():
         listener = Listener(context=context)
         start(executor, plant, listener)
         spin_until(executor, lambda: plant.sim_time > 0.3, 'some simulated time')
+        sent_ns = time.time_ns()
         listener.command.publish(command_msg(plant.stamp_ns - 200 * DT_NS, t, p, v, a))
         spin_until(executor, lambda: listener.levels(DiagnosticStatus.WARN), 'the warning')
+        heard_ns = time.time_ns()
         (warning,) = listener.levels(DiagnosticStatus.WARN)
         assert 'shifted' in warning.message
         values = {kv.key: kv.value for kv in warning.values}
+        # when it reached the plant, on the plant node's clock (the system clock here)
+        sec, nanosec = values['received'].split('.')
+        assert sent_ns <= int(sec) * 1_000_000_000 + int(nanosec) <= heard_ns
         assert float(values['shift']) >= 0.2 and float(values['start']) > float(
             values['command_stamp'])
         (scheduled,) = plant.commands.trajectories

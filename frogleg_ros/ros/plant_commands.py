@@ -77,14 +77,14 @@ class PlantCommands:
         """The subscription's callback: :meth:`_command`, its span marked in the trace."""
         start_ns = time.monotonic_ns()
         try:
-            self._command(data)
+            self._command(data, self._plant.get_clock().now().nanoseconds)
         finally:
             sampler = self._plant.sampler
             if sampler is not None:   # what a late sample may coincide with
                 sampler.trace.event(start_ns, time.monotonic_ns(),
                                     f'command callback ({len(data)} bytes)')
 
-    def _command(self, data: bytes) -> None:
+    def _command(self, data: bytes, received_ns: int) -> None:
         plant = self._plant
         try:
             msg = read_joint_trajectory(data)
@@ -134,7 +134,10 @@ class PlantCommands:
         self._executed.add(command_ns)
         start_ns = plant.start_time_ns + int(round(scheduled.start * _NS))
         # start: when it is executed (ROS time); shift: how much later than its stamp
-        values = dict(command_stamp=stamp, start=format_stamp(start_ns),
+        # received: when the command reached this callback (the node's ROS clock), so its
+        # sender can tell how long it took to get here
+        values = dict(command_stamp=stamp, received=format_stamp(received_ns),
+                      start=format_stamp(start_ns),
                       shift=f'{scheduled.start - scheduled.requested_start:.9f}',
                       points=len(msg.points), duration=f'{scheduled.duration:.6f}')
         if scheduled.shifted:
