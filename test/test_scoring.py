@@ -29,6 +29,7 @@ from frogleg_ros.messages import TrajectoryArrays
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.recording import cut_moves, Recording
 from frogleg_ros.report import ReportError, score
+from frogleg_ros.scoring import ExperimentResult, MoveResult, residual_rms
 
 DT = 0.001          # the recorded sample period [s]
 MOTION = 1.0        # the reference reaches the goal 1 s after its start
@@ -409,3 +410,138 @@ def test_asking_for_controllers_none_of_which_was_recorded_is_refused_with_the_r
     assert str(refusal.value) == ("none of the controllers ['lti220', 'none'] was recorded "
                                   "(recorded: ['ltv']); name recorded ones or leave "
                                   "controllers out")
+
+
+# ---------------------------------------------------------------------- Table 2 from its cells
+def cell(move, key, rms_um, settle=None, delay=0.0, peak_um=None) -> MoveResult:
+    """A scored move whose numbers are given (um, s)."""
+    spec = ControllerSpec.parse(key)
+    peak = 3.0 * rms_um if peak_um is None else peak_um
+    return MoveResult(move[0], move[1], spec.key, spec.label, rms_um * 1e-6, peak * 1e-6,
+                      np.zeros(2), np.zeros(2), np.zeros(2), motion_end=1.0, settle=settle,
+                      delay=delay)
+
+
+TABLE_MOVES = [(0.22, 0.58), (0.58, 0.40)]
+# (rms um, settle s, delay s) per move: LTV settles, the ZV shaper settles later and adds
+# delay, the uncompensated 580 -> 400 mm move does not settle within its record (the means,
+# 0.6 s and 65.45 ms, print as 600 and 65 ms, where a factor of 1.001 would round them up)
+CELLS = {'ltv': [(0.3, 0.55, 0.0), (0.5, 0.65, 0.0)],
+         'zv': [(0.6, 0.25, 0.0654), (1.0, 0.35, 0.0655)],
+         'none': [(200.0, 0.40, 0.0), (400.0, None, 0.0)]}
+
+
+def table(keys, model, cells=CELLS) -> ExperimentResult:
+    results = {m: {k: cell(m, k, *cells[k][i]) for k in keys}
+               for i, m in enumerate(TABLE_MOVES)}
+    return ExperimentResult(list(TABLE_MOVES), [ControllerSpec.parse(k) for k in keys],
+                            results, model, 'default')
+
+
+def test_table_2_averages_each_controller_over_the_moves_and_compares_ltv_to_the_others(model):
+    result = table(['ltv', 'zv', 'none'], model)
+    assert result.rms_um((0.58, 0.40), 'zv') == pytest.approx(1.0, rel=1e-12)
+    assert result.averages_um() == pytest.approx({'ltv': 0.4, 'zv': 0.8, 'none': 300.0},
+                                                 rel=1e-12)
+    # LTV's reduction: 1 - 0.4 / 0.8 and 1 - 0.4 / 300, never against itself
+    assert result.reductions() == pytest.approx({'zv': 50.0, 'none': 100.0 * (1 - 0.4 / 300)},
+                                                rel=1e-12)
+    assert result.reductions('zv') == pytest.approx({'ltv': -100.0, 'none': 100.0 * (
+        1 - 0.8 / 300)}, rel=1e-12)
+    assert result.reductions('lti400') == {}
+    assert result.delays_s() == pytest.approx({'ltv': 0.0, 'zv': 0.06545, 'none': 0.0},
+                                              rel=1e-12)
+    # a controller that did not settle on every move has no mean settle time
+    settle = result.mean_settle_s()
+    assert settle.pop('none') is None
+    assert settle == pytest.approx({'ltv': 0.60, 'zv': 0.30}, rel=1e-12)
+    assert result.settle_s((0.22, 0.58), 'none') == 0.40
+
+
+def test_a_baseline_that_left_no_error_has_no_reduction_rather_than_a_division_by_zero(model):
+    cells = {'ltv': CELLS['ltv'], 'none': [(0.0, 0.0, 0.0)] * 2,
+             'zv': [(0.8, 0.1, 0.0), (0.8, 0.1, 0.0)]}
+    result = table(['ltv', 'zv', 'none'], model, cells)
+    # a baseline under 1 um still counts: 1 - 0.4 / 0.8
+    assert result.reductions() == pytest.approx({'zv': 50.0}, rel=1e-12)
+
+
+def test_table_2_as_text_names_each_move_and_gives_each_cell_in_its_unit(model):
+    text = table(['ltv', 'zv', 'none'], model).table()
+
+    def row(name, *cells):
+        # a 22-character name column, then one column per controller two wider than its
+        # longest label ('uncompensated': 15)
+        return f'{name:<22}' + ''.join(f'{c:>15}' for c in cells)
+
+    assert text.split('\n') == [
+        'Table 2: RMS vibration-induced radial error at the goal, first 0.5 s after the '
+        'reference arrives [um] (default plant)',
+        row('move [mm]', 'LTV FBS', 'ZV shaper', 'uncompensated'),
+        row('extension 220-580', '0.30', '0.60', '200.00'),
+        row('retraction 580-400', '0.50', '1.00', '400.00'),
+        row('average', '0.40', '0.80', '300.00'),
+        row('settle to 10 um [ms]', '600', '300', 'not settled'),
+        row('added delay [ms]', '0', '65', '0'),
+        row('LTV reduction [%]', '', '50.0', '99.9')]
+
+
+def test_table_2_columns_are_at_least_12_characters_and_without_ltv_there_is_no_reduction(
+        model):
+    lines = table(['zv', 'none'], model).table().split('\n')
+    assert [len(line) for line in lines[1:]] == [22 + 2 * 15] * 6
+    assert not any(line.startswith('LTV reduction') for line in lines)
+    short = table(['ltv', 'zv'], model).table().split('\n')
+    assert short[1] == f'{"move [mm]":<22}' + f'{"LTV FBS":>12}{"ZV shaper":>12}'
+    assert short[-1] == f'{"LTV reduction [%]":<22}' + f'{"":>12}{"50.0":>12}'
+
+
+def test_table_2_as_json_carries_every_cell_the_averages_and_the_papers_figures(model):
+    out = table(['ltv', 'none'], model).as_dict()
+
+    def near(value):
+        # um from m: a product, so equal to rounding (a factor 1.000001 is not)
+        return pytest.approx(value, rel=1e-12)
+
+    assert out == {
+        'plant': 'default',
+        'model': {'radial_stiffness': model.radial_stiffness,
+                  'radial_damping': model.radial_damping},
+        'controllers': {'ltv': 'LTV FBS', 'none': 'uncompensated'},
+        'moves': [{'start_m': 0.22, 'goal_m': 0.58,
+                   'rms_um': {'ltv': near(0.3), 'none': near(200.0)},
+                   'peak_um': {'ltv': near(0.9), 'none': near(600.0)},
+                   'settle_s': {'ltv': 0.55, 'none': 0.40},
+                   'delay_s': {'ltv': 0.0, 'none': 0.0}},
+                  {'start_m': 0.58, 'goal_m': 0.40,
+                   'rms_um': {'ltv': near(0.5), 'none': near(400.0)},
+                   'peak_um': {'ltv': near(1.5), 'none': near(1200.0)},
+                   'settle_s': {'ltv': 0.65, 'none': None},
+                   'delay_s': {'ltv': 0.0, 'none': 0.0}}],
+        'average_rms_um': near({'ltv': 0.4, 'none': 300.0}),
+        'delay_s': {'ltv': 0.0, 'none': 0.0},
+        'average_settle_s': {'ltv': near(0.60), 'none': None},
+        'ltv_reduction_percent': near({'none': 100.0 * (1 - 0.4 / 300)}),
+        'paper_average_rms_um': {'ltv': 36.2, 'none': 549.9}}
+
+
+def test_a_cells_summary_is_in_micrometres_milliseconds_and_seconds():
+    result = cell((0.30, 0.50), 'zv', 2.5, settle=0.3, delay=0.07, peak_um=6.0)
+    result.compute_time = 0.0042
+    summary = result.summary()
+    assert summary.pop('controller') == 'zv'
+    assert summary == pytest.approx({
+        'start_m': 0.30, 'goal_m': 0.50, 'rms_um': 2.5, 'peak_um': 6.0, 'motion_end_s': 1.0,
+        'compute_ms': 4.2, 'settle_s': 0.3, 'delay_s': 0.07}, rel=1e-12)
+
+
+def test_the_residual_is_scored_over_the_half_second_after_the_goal_both_ends_included():
+    # r - r_goal: 9 um before the reference arrives at 1 s, then +-2 um through 1.5 s (the
+    # samples at 1.0 and 1.5 s included), then 50 um after the window
+    t = np.round(np.arange(0.0, 2.0, DT), 9)
+    resid = np.where(t < 1.0, 9e-6, np.where(np.arange(t.size) % 2, 2e-6, -2e-6))
+    resid[t > 1.5 + 1e-12] = 50e-6
+    rms, peak = residual_rms(t, 0.40 + resid, 0.40, 1.0)
+    assert rms == pytest.approx(2e-6, rel=1e-9) and peak == pytest.approx(2e-6, rel=1e-9)
+    rms, peak = residual_rms(t, 0.40 + resid, 0.40, 1.0, window=0.6)
+    assert peak == pytest.approx(50e-6, rel=1e-9)
