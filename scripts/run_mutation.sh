@@ -21,6 +21,8 @@
 #   scripts/run_mutation.sh fbs             # mutate frogleg_ros/fbs.py, print the score
 #   scripts/run_mutation.sh fbs --survivors # ... and show the diff of every survivor
 #   MUTATION_CHILDREN=1 scripts/run_mutation.sh model   # one test process at a time
+#   MUTATION_TIMEOUT_MULTIPLIER=60 ...      # mutmut's timeout (default 15 x the tests' time)
+#   (bag/writer and bag/reader: test_bag.py publishes its payloads over rclpy, loopback only)
 #
 # Each module runs in its own copy of the repo, .mutation/<module>/ (setup.cfg's [mutmut]
 # section plus the module's only_mutate and test files): a second run retests only what
@@ -45,8 +47,8 @@ declare -A TESTS=(
     [scoring]='test/test_scoring.py test/test_experiment.py'
     [recording]='test/test_scoring.py test/test_recording.py'
     [report]='test/test_scoring.py'
-    [bag/writer]='test/test_bag.py'
-    [bag/reader]='test/test_bag.py'
+    [bag/writer]='test/test_bag.py test/test_bag_recovery.py'
+    [bag/reader]='test/test_bag.py test/test_bag_recovery.py'
     [wire]='test/test_wire.py'
 )
 
@@ -91,6 +93,10 @@ sources=(frogleg_ros test config bags package.xml setup.py setup.cfg resource wr
 tar -C "$root" --exclude=__pycache__ --exclude='bags/run_*' -cf - "${sources[@]}" | tar -C "$work" -xf -
 {
     echo "only_mutate = frogleg_ros/$module.py"
+    # a test slower than its timeout counts as a kill: on a loaded machine raise it
+    if [ -n "${MUTATION_TIMEOUT_MULTIPLIER:-}" ]; then
+        echo "timeout_multiplier = $MUTATION_TIMEOUT_MULTIPLIER"
+    fi
     echo "pytest_add_cli_args_test_selection ="
     for t in ${TESTS[$module]}; do
         echo "    $t"
