@@ -52,6 +52,15 @@ declare -A TESTS=(
     [wire]='test/test_wire.py'
 )
 
+# modules whose tests start rclpy (test_bag.py publishes its payloads): mutmut forks each
+# mutant's test process from its own, which ran the tests before, and rclpy deadlocks in the
+# fork (0 CPU, threads on a futex, counted as a timeout: a kill); a fork server that only
+# collected the tests forks clean processes
+declare -A ISOLATION=(
+    [bag/writer]=forkserver
+    [bag/reader]=forkserver
+)
+
 usage() {
     echo "usage: $0 MODULE [--survivors] [mutmut run arguments]" >&2
     echo "modules and the test files each is checked against:" >&2
@@ -96,6 +105,9 @@ tar -C "$root" --exclude=__pycache__ --exclude='bags/run_*' -cf - "${sources[@]}
     # a test slower than its timeout counts as a kill: on a loaded machine raise it
     if [ -n "${MUTATION_TIMEOUT_MULTIPLIER:-}" ]; then
         echo "timeout_multiplier = $MUTATION_TIMEOUT_MULTIPLIER"
+    fi
+    if [ -n "${ISOLATION[$module]:-}" ]; then
+        echo "process_isolation = ${ISOLATION[$module]}"
     fi
     echo "pytest_add_cli_args_test_selection ="
     for t in ${TESTS[$module]}; do

@@ -28,7 +28,7 @@ import time
 from bag_checks import check_bag, main as bag_checks_main, plain
 from geometry_msgs.msg import PoseStamped
 from mcap.reader import make_reader
-from mcap.records import Message
+from mcap.records import Chunk, Message
 from mcap.stream_reader import StreamReader
 import pytest
 import rclpy
@@ -508,3 +508,79 @@ def test_write_batch_refuses_an_unknown_topic_or_negative_time_and_writes_nothin
         with pytest.raises(ValueError, match='negative'):
             bag.write_batch([(JOINT_STATES, 1, 1, 0, b'\0\1\0\0'), (JOINT_STATES, -1, 0, 0, b'')])
         assert bag.message_count == 0
+
+
+def test_write_refusals_say_what_to_pass_and_log_time_zero_is_sim_start(tmp_path):
+    with BagWriter(tmp_path / 'bag') as bag:
+        bag.add_topic(JOINT_STATES, JS_TYPE)
+        with pytest.raises(KeyError) as unknown:
+            bag.write('/nope', 2, b'')
+        assert unknown.value.args[0] == (f"topic '/nope' is not in bag {tmp_path / 'bag'}: "
+                                         'call add_topic() first')
+        with pytest.raises(ValueError) as negative:
+            bag.write(JOINT_STATES, -1, b'')
+        assert str(negative.value) == ('log time -1 ns is negative: pass ns since the epoch '
+                                       '(or since sim start)')
+        with pytest.raises(KeyError) as unknown:
+            bag.write_batch([('/nope', 2, 2, 0, b''), ('/also_not', 3, 3, 0, b'')])
+        assert unknown.value.args[0] == (f"topics ['/also_not', '/nope'] are not in bag "
+                                         f'{tmp_path / "bag"}: call add_topic() first')
+        with pytest.raises(ValueError) as negative:
+            bag.write_batch([(JOINT_STATES, -5, 0, 0, b'')])
+        assert str(negative.value) == ('log time -5 ns is negative: pass ns since the epoch '
+                                       '(or since sim start)')
+        # under simulated time the first messages are logged at 0 ns
+        bag.write_batch([(JOINT_STATES, 0, 0, 0, b'\0\1\0\0')])
+        bag.write(JOINT_STATES, 0, b'\0\1\0\0')
+    assert BagReader(tmp_path / 'bag').topics[JOINT_STATES].message_count == 2
+
+
+def test_writer_settings_are_refused_with_their_values_and_custom_data_is_kept_as_strings(
+        tmp_path):
+    refusals = [({'compression': 'bz2'}, "compression 'bz2' is not one of 'zstd', 'lz4', 'none'"),
+                ({'chunk_size': 0}, 'chunk_size 0 must be a positive number of bytes'),
+                ({'max_bag_duration_ns': -1}, 'max_bag_duration_ns -1 and max_bag_size 0 must '
+                 'be >= 0 (0: do not split)'),
+                ({'max_bag_size': -2}, 'max_bag_duration_ns 0 and max_bag_size -2 must be >= 0 '
+                 '(0: do not split)')]
+    for kwargs, text in refusals:
+        with pytest.raises(ValueError) as refusal:
+            BagWriter(tmp_path / 'refused', **kwargs)
+        assert str(refusal.value) == text
+    assert not (tmp_path / 'refused').exists()      # nothing is created
+    # compression by name in any case, or None for none; custom data as strings
+    for name, compression in (('upper', 'LZ4'), ('plain', None)):
+        with BagWriter(tmp_path / name, compression=compression, chunk_size=1,
+                       custom_data={'run': 3} if name == 'upper' else None) as bag:
+            bag.add_topic(JOINT_STATES, JS_TYPE)
+            bag.write(JOINT_STATES, 5, b'\0\1\0\0')
+        with open(bag.mcap_path, 'rb') as stream:
+            chunks = [r for r in StreamReader(stream, emit_chunks=True).records
+                      if isinstance(r, Chunk)]
+        assert {c.compression for c in chunks} == {'lz4' if compression else ''}
+    assert BagReader(tmp_path / 'upper').metadata['custom_data'] == {'run': '3'}
+    assert BagReader(tmp_path / 'plain').metadata['custom_data'] is None
+
+
+def test_a_message_keeps_its_publish_time_and_sequence_and_the_writer_reports_what_it_wrote(
+        tmp_path):
+    with BagWriter(tmp_path / 'bag') as bag:
+        assert bag.path == tmp_path / 'bag' and not bag.closed
+        bag.add_topic(JOINT_STATES, 'sensor_msgs/JointState', type_hash='RIHS01_given')
+        bag.add_topic(BLADE_POSE, POSE_TYPE, type_hash='not a hash')
+        bag.write(JOINT_STATES, 10, b'\0\1\0\0')                  # published when logged
+        bag.write(JOINT_STATES, 20, b'\0\1\0\0', publish_time_ns=15, sequence=2**32 + 7)
+        bag.write(BLADE_POSE, 30, b'\0\1\0\0', sequence=9)
+        assert bag.counts == {JOINT_STATES: 2, BLADE_POSE: 1} and bag.message_count == 3
+        assert bag.topics == [JOINT_STATES, BLADE_POSE] and bag.closed_files == []
+    assert bag.closed and bag.closed_files == [tmp_path / 'bag' / 'bag_0.mcap']
+    with open(bag.mcap_path, 'rb') as stream:
+        messages = [(c.topic, m.log_time, m.publish_time, m.sequence)
+                    for _, c, m in make_reader(stream).iter_messages()]
+    # the sequence is MCAP's uint32: the publisher's counter modulo 2**32
+    assert messages == [(JOINT_STATES, 10, 10, 0), (JOINT_STATES, 20, 15, 7),
+                        (BLADE_POSE, 30, 30, 9)]
+    topics = BagReader(tmp_path / 'bag').topics
+    assert topics[JOINT_STATES].type == JS_TYPE
+    assert topics[JOINT_STATES].type_description_hash == 'RIHS01_given'
+    assert topics[BLADE_POSE].type_description_hash == type_description_hash(POSE_TYPE)

@@ -121,6 +121,26 @@ def test_split_by_size_keeps_files_near_the_limit(tmp_path):
     assert [m[3] for m in reader.messages()] == [cdr_string(f'm{i}') for i in range(3000)]
 
 
+def test_a_file_is_finished_once_its_size_reaches_the_limit_exactly_and_never_left_empty(
+        tmp_path):
+    def file_counts(name, max_bag_size):
+        # each message flushed: on disk, so the file's size is what the writer compares
+        with BagWriter(tmp_path / name, max_bag_size=max_bag_size) as bag:
+            bag.add_topic(TOPICS[0], STRING)
+            for i in range(4):
+                bag.write(TOPICS[0], T0 + i, cdr_string(f'm{i}'))
+                bag.flush()
+                sizes.append(bag.mcap_path.stat().st_size)
+        return [f['message_count'] for f in BagReader(tmp_path / name).metadata['files']]
+
+    sizes = []
+    file_counts('measured', 0)
+    # a limit of exactly the size after the first message: the second one starts a new file
+    assert file_counts('exact', sizes[0]) == [1, 1, 1, 1]
+    assert file_counts('one byte', 1) == [1, 1, 1, 1]    # a new file always takes a message
+    assert file_counts('two messages', sizes[1]) == [2, 2]
+
+
 def test_split_limits_must_not_be_negative(tmp_path):
     with pytest.raises(ValueError, match='must be >= 0'):
         BagWriter(tmp_path / 'bag', max_bag_size=-1)
