@@ -584,3 +584,21 @@ def test_a_message_keeps_its_publish_time_and_sequence_and_the_writer_reports_wh
     assert topics[JOINT_STATES].type == JS_TYPE
     assert topics[JOINT_STATES].type_description_hash == 'RIHS01_given'
     assert topics[BLADE_POSE].type_description_hash == type_description_hash(POSE_TYPE)
+
+
+def test_topics_of_one_type_share_its_schema_and_the_file_names_its_writer(tmp_path):
+    with BagWriter(tmp_path / 'bag') as bag:
+        bag.add_topic('/left/joint_states', JS_TYPE)
+        bag.add_topic('/right/joint_states', JS_TYPE)
+        bag.add_topic(BLADE_POSE, POSE_TYPE)
+    with open(bag.mcap_path, 'rb') as stream:
+        reader = make_reader(stream)
+        header, summary = reader.get_header(), reader.get_summary()
+    assert header.profile == 'ros2' and header.library.startswith('frogleg_ros.bag; ')
+    assert sorted(s.name for s in summary.schemas.values()) == [POSE_TYPE, JS_TYPE]
+    channels = {c.topic: c.schema_id for c in summary.channels.values()}
+    assert channels['/left/joint_states'] == channels['/right/joint_states']
+    # a file without messages starts at 0 and lasts 0 ns
+    assert BagReader(tmp_path / 'bag').metadata['files'] == [
+        {'path': 'bag_0.mcap', 'starting_time': {'nanoseconds_since_epoch': 0},
+         'duration': {'nanoseconds': 0}, 'message_count': 0}]

@@ -141,6 +141,29 @@ def test_a_file_is_finished_once_its_size_reaches_the_limit_exactly_and_never_le
     assert file_counts('two messages', sizes[1]) == [2, 2]
 
 
+def test_a_topic_without_messages_is_listed_with_none_also_after_recovery(tmp_path):
+    bag = open_bag(tmp_path / 'bag')
+    try:
+        bag.add_topic('/quiet', STRING)       # declared, never published
+        write(bag, 0, 40)
+        bag.flush()
+        shutil.copytree(bag.path, tmp_path / 'crashed')
+    finally:
+        bag.close()
+    recover_bag(tmp_path / 'crashed')
+    for name in ('bag', 'crashed'):
+        info = BagReader(tmp_path / name).metadata
+        assert {t['topic_metadata']['name']: t['message_count']
+                for t in info['topics_with_message_count']} == {'/a': 20, '/b': 20, '/quiet': 0}
+        assert info['message_count'] == 40
+    # and a bag without any message starts at 0 and lasts 0 ns
+    with BagWriter(tmp_path / 'empty') as empty:
+        empty.add_topic('/quiet', STRING)
+    info = BagReader(tmp_path / 'empty').metadata
+    assert info['starting_time'] == {'nanoseconds_since_epoch': 0}
+    assert info['duration'] == {'nanoseconds': 0} and info['message_count'] == 0
+
+
 def test_split_limits_must_not_be_negative(tmp_path):
     with pytest.raises(ValueError, match='must be >= 0'):
         BagWriter(tmp_path / 'bag', max_bag_size=-1)
