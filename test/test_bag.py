@@ -559,6 +559,10 @@ def test_writer_settings_are_refused_with_their_values_and_custom_data_is_kept_a
                       if isinstance(r, Chunk)]
         assert {c.compression for c in chunks} == {'lz4' if compression else ''}
     assert BagReader(tmp_path / 'upper').metadata['custom_data'] == {'run': '3'}
+    # a bag directory is created with its parents
+    with BagWriter(tmp_path / 'runs' / 'today' / 'bag') as bag:
+        bag.add_topic(JOINT_STATES, JS_TYPE)
+    assert (tmp_path / 'runs' / 'today' / 'bag' / 'metadata.yaml').is_file()
     assert BagReader(tmp_path / 'plain').metadata['custom_data'] is None
 
 
@@ -573,6 +577,10 @@ def test_a_message_keeps_its_publish_time_and_sequence_and_the_writer_reports_wh
         bag.write(BLADE_POSE, 30, b'\0\1\0\0', sequence=9)
         assert bag.counts == {JOINT_STATES: 2, BLADE_POSE: 1} and bag.message_count == 3
         assert bag.topics == [JOINT_STATES, BLADE_POSE] and bag.closed_files == []
+        # the metadata as it stands lists the file being written
+        assert bag.metadata()['files'] == [
+            {'path': 'bag_0.mcap', 'starting_time': {'nanoseconds_since_epoch': 10},
+             'duration': {'nanoseconds': 20}, 'message_count': 3}]
     assert bag.closed and bag.closed_files == [tmp_path / 'bag' / 'bag_0.mcap']
     with open(bag.mcap_path, 'rb') as stream:
         messages = [(c.topic, m.log_time, m.publish_time, m.sequence)
