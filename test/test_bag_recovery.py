@@ -32,7 +32,7 @@ from rosbags.rosbag2 import Reader as RosbagsReader
 from rosbags.typesys import get_typestore, Stores
 import yaml
 
-from frogleg_ros.bag import BagError, BagReader, BagWriter, qos_profile_dict
+from frogleg_ros.bag import BagError, BagReader, BagWriter, message_definition, qos_profile_dict
 from frogleg_ros.bag.recovery import recover_bag, UNFINISHED_SUFFIX
 from frogleg_ros.bag.salvage import salvage_mcap
 from frogleg_ros.tools import recover as recover_tool
@@ -310,3 +310,26 @@ def test_a_file_killed_before_its_header_was_written_is_recovered_empty(tmp_path
     assert result.kept_by_topic() == {'/a': 500, '/b': 500}
     assert result.tail_bytes == 3
     assert rosbags_payloads(crashed) == [f'm{i}' for i in range(1000)]
+
+
+def test_a_split_bag_is_read_in_log_time_order_across_its_files_with_each_type(tmp_path):
+    # /c starts in the second file at a time before the first file's last message
+    with open_bag(tmp_path / 'bag', max_bag_duration_ns=10) as bag:
+        bag.add_topic('/c', 'std_msgs/msg/Header')
+        bag.write('/a', T0, cdr_string('z0'))
+        bag.write('/b', T0 + 9, cdr_string('a9'))
+        bag.write('/a', T0 + 10, cdr_string('b10'))     # 10 ns after the first: a new file
+        bag.write('/c', T0 + 5, b'\0\1\0\0' + bytes(12))
+    reader = BagReader(tmp_path / 'bag')
+    assert len(reader.files) == 2
+    assert [(m[0], m[1], m[2] - T0) for m in reader.messages()] == [
+        ('/a', STRING, 0), ('/c', 'std_msgs/msg/Header', 5), ('/b', STRING, 9), ('/a', STRING, 10)]
+    # a crashed bag's salvaged messages carry their type too
+    crashed = crashed_bag(tmp_path / 'other', 4)
+    assert [m[1] for m in BagReader(crashed, recover=True).messages()] == [STRING] * 4
+    assert reader.definition(STRING) == message_definition(STRING)
+    assert reader.definition(STRING).endswith('\nstring data\n')
+    with pytest.raises(KeyError) as unknown:
+        reader.definition('std_msgs/msg/Bool')
+    assert unknown.value.args[0] == (f"no schema 'std_msgs/msg/Bool' in {tmp_path / 'bag'}; "
+                                     "types: ['std_msgs/msg/Header', 'std_msgs/msg/String']")
