@@ -27,12 +27,14 @@ import struct
 from mcap.reader import make_reader
 from mcap.records import Chunk
 from mcap.stream_reader import StreamReader
+from mcap.writer import Writer
 import pytest
 from rosbags.rosbag2 import Reader as RosbagsReader
 from rosbags.typesys import get_typestore, Stores
 import yaml
 
-from frogleg_ros.bag import BagError, BagReader, BagWriter, message_definition, qos_profile_dict
+from frogleg_ros.bag import (BagError, BagReader, BagWriter, message_definition, qos_profile_dict,
+                             type_description_hash)
 from frogleg_ros.bag.recovery import recover_bag, UNFINISHED_SUFFIX
 from frogleg_ros.bag.salvage import salvage_mcap
 from frogleg_ros.tools import recover as recover_tool
@@ -333,3 +335,30 @@ def test_a_split_bag_is_read_in_log_time_order_across_its_files_with_each_type(t
         reader.definition('std_msgs/msg/Bool')
     assert unknown.value.args[0] == (f"no schema 'std_msgs/msg/Bool' in {tmp_path / 'bag'}; "
                                      "types: ['std_msgs/msg/Header', 'std_msgs/msg/String']")
+
+
+def test_a_channel_without_schema_or_metadata_takes_them_from_metadata_yaml(tmp_path):
+    with BagWriter(tmp_path / 'bag') as bag:
+        bag.add_topic('/a', STRING, [qos_profile_dict(depth=7)])
+        bag.write('/a', T0, cdr_string('x'))
+    # the file rewritten by a writer that records neither a schema nor channel metadata
+    path = tmp_path / 'bag' / 'bag_0.mcap'
+    path.unlink()
+    with path.open('wb') as stream:
+        writer = Writer(stream)
+        writer.start(profile='ros2', library='another writer')
+        channel = writer.register_channel(topic='/a', message_encoding='cdr', schema_id=0)
+        writer.add_message(channel, log_time=T0, data=cdr_string('x'), publish_time=T0)
+        writer.finish()
+    reader = BagReader(tmp_path / 'bag')
+    topic = reader.topics['/a']
+    assert (topic.type, topic.message_count) == (STRING, 1)
+    assert topic.offered_qos_profiles == [qos_profile_dict(depth=7)]
+    assert topic.type_description_hash == type_description_hash(STRING)
+    assert [m[:3] for m in reader.messages()] == [('/a', '', T0)]   # the file names no type
+    # and a file read alone (no metadata.yaml) gives what its own channel and schema record
+    with BagWriter(tmp_path / 'plain') as bag:
+        bag.add_topic('/a', STRING, [qos_profile_dict(depth=7)])
+    alone = BagReader(bag.mcap_path).topics['/a']
+    assert (alone.type, alone.offered_qos_profiles, alone.type_description_hash) == (
+        STRING, [qos_profile_dict(depth=7)], type_description_hash(STRING))
