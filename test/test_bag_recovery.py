@@ -27,12 +27,14 @@ import struct
 from mcap.reader import make_reader
 from mcap.records import Chunk
 from mcap.stream_reader import StreamReader
+from mcap.writer import Writer
 import pytest
 from rosbags.rosbag2 import Reader as RosbagsReader
 from rosbags.typesys import get_typestore, Stores
 import yaml
 
-from frogleg_ros.bag import BagError, BagReader, BagWriter, qos_profile_dict
+from frogleg_ros.bag import (BagError, BagReader, BagWriter, message_definition, qos_profile_dict,
+                             type_description_hash)
 from frogleg_ros.bag.recovery import recover_bag, UNFINISHED_SUFFIX
 from frogleg_ros.bag.salvage import salvage_mcap
 from frogleg_ros.tools import recover as recover_tool
@@ -119,6 +121,49 @@ def test_split_by_size_keeps_files_near_the_limit(tmp_path):
         # a file is finished once it has reached the limit; its summary adds a little
         assert 20_000 <= f.stat().st_size < 20_000 + 4096 + 4000, f
     assert [m[3] for m in reader.messages()] == [cdr_string(f'm{i}') for i in range(3000)]
+
+
+def test_a_file_is_finished_once_its_size_reaches_the_limit_exactly_and_never_left_empty(
+        tmp_path):
+    def file_counts(name, max_bag_size):
+        # each message flushed: on disk, so the file's size is what the writer compares
+        with BagWriter(tmp_path / name, max_bag_size=max_bag_size) as bag:
+            bag.add_topic(TOPICS[0], STRING)
+            for i in range(4):
+                bag.write(TOPICS[0], T0 + i, cdr_string(f'm{i}'))
+                bag.flush()
+                sizes.append(bag.mcap_path.stat().st_size)
+        return [f['message_count'] for f in BagReader(tmp_path / name).metadata['files']]
+
+    sizes = []
+    file_counts('measured', 0)
+    # a limit of exactly the size after the first message: the second one starts a new file
+    assert file_counts('exact', sizes[0]) == [1, 1, 1, 1]
+    assert file_counts('one byte', 1) == [1, 1, 1, 1]    # a new file always takes a message
+    assert file_counts('two messages', sizes[1]) == [2, 2]
+
+
+def test_a_topic_without_messages_is_listed_with_none_also_after_recovery(tmp_path):
+    bag = open_bag(tmp_path / 'bag')
+    try:
+        bag.add_topic('/quiet', STRING)       # declared, never published
+        write(bag, 0, 40)
+        bag.flush()
+        shutil.copytree(bag.path, tmp_path / 'crashed')
+    finally:
+        bag.close()
+    recover_bag(tmp_path / 'crashed')
+    for name in ('bag', 'crashed'):
+        info = BagReader(tmp_path / name).metadata
+        assert {t['topic_metadata']['name']: t['message_count']
+                for t in info['topics_with_message_count']} == {'/a': 20, '/b': 20, '/quiet': 0}
+        assert info['message_count'] == 40
+    # and a bag without any message starts at 0 and lasts 0 ns
+    with BagWriter(tmp_path / 'empty') as empty:
+        empty.add_topic('/quiet', STRING)
+    info = BagReader(tmp_path / 'empty').metadata
+    assert info['starting_time'] == {'nanoseconds_since_epoch': 0}
+    assert info['duration'] == {'nanoseconds': 0} and info['message_count'] == 0
 
 
 def test_split_limits_must_not_be_negative(tmp_path):
@@ -267,3 +312,53 @@ def test_a_file_killed_before_its_header_was_written_is_recovered_empty(tmp_path
     assert result.kept_by_topic() == {'/a': 500, '/b': 500}
     assert result.tail_bytes == 3
     assert rosbags_payloads(crashed) == [f'm{i}' for i in range(1000)]
+
+
+def test_a_split_bag_is_read_in_log_time_order_across_its_files_with_each_type(tmp_path):
+    # /c starts in the second file at a time before the first file's last message
+    with open_bag(tmp_path / 'bag', max_bag_duration_ns=10) as bag:
+        bag.add_topic('/c', 'std_msgs/msg/Header')
+        bag.write('/a', T0, cdr_string('z0'))
+        bag.write('/b', T0 + 9, cdr_string('a9'))
+        bag.write('/a', T0 + 10, cdr_string('b10'))     # 10 ns after the first: a new file
+        bag.write('/c', T0 + 5, b'\0\1\0\0' + bytes(12))
+    reader = BagReader(tmp_path / 'bag')
+    assert len(reader.files) == 2
+    assert [(m[0], m[1], m[2] - T0) for m in reader.messages()] == [
+        ('/a', STRING, 0), ('/c', 'std_msgs/msg/Header', 5), ('/b', STRING, 9), ('/a', STRING, 10)]
+    # a crashed bag's salvaged messages carry their type too
+    crashed = crashed_bag(tmp_path / 'other', 4)
+    assert [m[1] for m in BagReader(crashed, recover=True).messages()] == [STRING] * 4
+    assert reader.definition(STRING) == message_definition(STRING)
+    assert reader.definition(STRING).endswith('\nstring data\n')
+    with pytest.raises(KeyError) as unknown:
+        reader.definition('std_msgs/msg/Bool')
+    assert unknown.value.args[0] == (f"no schema 'std_msgs/msg/Bool' in {tmp_path / 'bag'}; "
+                                     "types: ['std_msgs/msg/Header', 'std_msgs/msg/String']")
+
+
+def test_a_channel_without_schema_or_metadata_takes_them_from_metadata_yaml(tmp_path):
+    with BagWriter(tmp_path / 'bag') as bag:
+        bag.add_topic('/a', STRING, [qos_profile_dict(depth=7)])
+        bag.write('/a', T0, cdr_string('x'))
+    # the file rewritten by a writer that records neither a schema nor channel metadata
+    path = tmp_path / 'bag' / 'bag_0.mcap'
+    path.unlink()
+    with path.open('wb') as stream:
+        writer = Writer(stream)
+        writer.start(profile='ros2', library='another writer')
+        channel = writer.register_channel(topic='/a', message_encoding='cdr', schema_id=0)
+        writer.add_message(channel, log_time=T0, data=cdr_string('x'), publish_time=T0)
+        writer.finish()
+    reader = BagReader(tmp_path / 'bag')
+    topic = reader.topics['/a']
+    assert (topic.type, topic.message_count) == (STRING, 1)
+    assert topic.offered_qos_profiles == [qos_profile_dict(depth=7)]
+    assert topic.type_description_hash == type_description_hash(STRING)
+    assert [m[:3] for m in reader.messages()] == [('/a', '', T0)]   # the file names no type
+    # and a file read alone (no metadata.yaml) gives what its own channel and schema record
+    with BagWriter(tmp_path / 'plain') as bag:
+        bag.add_topic('/a', STRING, [qos_profile_dict(depth=7)])
+    alone = BagReader(bag.mcap_path).topics['/a']
+    assert (alone.type, alone.offered_qos_profiles, alone.type_description_hash) == (
+        STRING, [qos_profile_dict(depth=7)], type_description_hash(STRING))
