@@ -210,8 +210,8 @@ class LagTrace:
         if self.late_count:
             out.append(f'{prefix}: late iterations by when they were due within a '
                        f'{PHASE_PERIOD_NS / 1e6:g} ms period of the steady clock, in '
-                       f'{PHASE_BINS} bins: {self.phases} (one cluster: a periodic stall of '
-                       'the host, not of this process)')
+                       f'{PHASE_BINS} bins: {self.phases} (a stall the host repeats every '
+                       '100 ms shows as one cluster)')
         out.append(f'{prefix}: gc passes per generation {self.gc_passes}, longest '
                    + ' / '.join(f'{ns / 1e6:.2f}' for ns in self.gc_longest_ns) + ' ms')
         return out
