@@ -21,6 +21,7 @@ results are read back with independent readers (rosbags, mcap's own reader).
 
 import json
 from pathlib import Path
+import re
 import shutil
 import struct
 
@@ -33,8 +34,10 @@ from rosbags.rosbag2 import Reader as RosbagsReader
 from rosbags.typesys import get_typestore, Stores
 import yaml
 
-from frogleg_ros.bag import (BagError, BagReader, BagWriter, message_definition, qos_profile_dict,
-                             type_description_hash)
+from frogleg_ros.bag import (BagError, BagReader, BagWriter, message_definition,
+                             normalize_qos_profiles, qos_profile_dict, type_description_hash)
+from frogleg_ros.bag import reader as bag_reader
+from frogleg_ros.bag.reader import file_order
 from frogleg_ros.bag.recovery import recover_bag, UNFINISHED_SUFFIX
 from frogleg_ros.bag.salvage import salvage_mcap
 from frogleg_ros.tools import recover as recover_tool
@@ -362,3 +365,223 @@ def test_a_channel_without_schema_or_metadata_takes_them_from_metadata_yaml(tmp_
     alone = BagReader(bag.mcap_path).topics['/a']
     assert (alone.type, alone.offered_qos_profiles, alone.type_description_hash) == (
         STRING, [qos_profile_dict(depth=7)], type_description_hash(STRING))
+
+
+# --- reading: the refusals by their text, the fallbacks when a file or metadata.yaml lacks a
+# field, the order of a bag's files
+
+
+def hint(path: Path) -> str:
+    """The recover command every refusal of an unfinished bag ends with (written out here, not
+    taken from the reader, so a changed text is caught)."""
+    return (f'Make it a finished bag with `ros2 run frogleg_ros recover {path}` (keeps every '
+            'readable message and says what was lost)')
+
+
+def refusal(path: Path, **kwargs) -> str:
+    with pytest.raises(BagError) as refused:
+        BagReader(path, **kwargs)
+    return str(refused.value)
+
+
+def finished_bag(path: Path, n: int = 4) -> Path:
+    with open_bag(path) as bag:
+        write(bag, 0, n)
+    return path
+
+
+def test_each_refusal_of_the_reader_says_what_is_wrong_and_what_to_do(tmp_path):
+    missing = tmp_path / 'missing'
+    assert refusal(missing) == (f'no bag at {missing}: pass a rosbag2 bag directory (with '
+                                'metadata.yaml) or an .mcap file')
+    junk = tmp_path / 'junk.mcap'
+    junk.write_bytes(b'not an mcap file at all')
+    assert refusal(junk) == (f'{junk} is not an MCAP file (bad magic): pass a rosbag2 MCAP '
+                             'bag; convert sqlite3 bags with `ros2 bag convert`')
+    empty = tmp_path / 'empty'
+    empty.mkdir()
+    assert refusal(empty) == (f'{empty} holds neither metadata.yaml nor .mcap files: it is not '
+                              'a rosbag2 MCAP bag')
+    crashed = crashed_bag(tmp_path, 4)   # never split: no metadata.yaml yet
+    assert refusal(crashed) == (f'{crashed} has no metadata.yaml: its recorder did not finish '
+                                f'(crash?). {hint(crashed)}')
+
+    bag = finished_bag(tmp_path / 'other')
+    meta = bag / 'metadata.yaml'
+    original = meta.read_text()
+    meta.write_text('other_tool: 1\n')
+    assert refusal(bag) == (
+        f"{meta} is not rosbag2 metadata (KeyError('rosbag2_bagfile_information')): repair it "
+        'with `ros2 bag reindex` or pass the .mcap file itself')
+    meta.write_text(yaml.safe_dump({'rosbag2_bagfile_information': {
+        'storage_identifier': 'sqlite3', 'relative_file_paths': ['other_0.db3']}}))
+    assert refusal(bag) == (f"{bag} is a 'sqlite3' bag: only MCAP is supported; convert it "
+                            'with `ros2 bag convert`')
+    meta.write_text(original)
+    (bag / 'other_0.mcap').rename(tmp_path / 'away.mcap')
+    assert refusal(bag) == (f"{meta} lists 'other_0.mcap', which is missing: restore the file "
+                            'or run `ros2 bag reindex`')
+    # a listed file its writer never closed: the hint names the bag, not the file
+    shutil.copy(crashed / 'bag_0.mcap', bag / 'other_0.mcap')
+    assert refusal(bag) == (
+        f'{bag / "other_0.mcap"} is not a finished MCAP file (no footer): its writer did not '
+        f'close it (crash or kill -9). {hint(bag)}')
+
+
+def test_a_file_of_only_its_opening_magic_is_unfinished_and_one_of_both_magics_corrupt(
+        tmp_path):
+    # what a kill right after the writer opened the file leaves: 8 bytes, the magic
+    opened = tmp_path / 'opened.mcap'
+    opened.write_bytes(b'\x89MCAP0\r\n')
+    assert refusal(opened) == (f'{opened} is not a finished MCAP file (no footer): its writer '
+                               f'did not close it (crash or kill -9). {hint(opened)}')
+    assert BagReader(opened, recover=True).message_count == 0
+    # the magic at both ends and nothing between: it claims to be finished, has no footer
+    both = tmp_path / 'both.mcap'
+    both.write_bytes(b'\x89MCAP0\r\n' * 2)
+    assert refusal(both).startswith(f'{both}: corrupt MCAP summary (')
+    assert refusal(both).endswith(f'). {hint(both)}')
+
+
+def test_a_file_that_cannot_be_read_and_a_chunk_that_cannot_be_decoded_are_refused(
+        tmp_path, monkeypatch):
+    crashed = crashed_bag(tmp_path, 4)
+    dangling = crashed / 'bag_1.mcap'
+    dangling.symlink_to(tmp_path / 'gone.mcap')   # listed by glob, nothing behind it
+    assert refusal(crashed, recover=True) == (
+        f'cannot read {dangling}: No such file or directory')
+    dangling.unlink()
+
+    # the unfinished file removed while it is being salvaged (another process recovering it)
+    real_salvage = bag_reader.salvage_mcap
+
+    def salvage_after_removal(path):
+        Path(path).rename(tmp_path / 'moved.mcap')
+        return real_salvage(path)
+
+    monkeypatch.setattr(bag_reader, 'salvage_mcap', salvage_after_removal)
+    assert refusal(crashed, recover=True) == (
+        f'cannot read {crashed / "bag_0.mcap"}: No such file or directory')
+    monkeypatch.undo()
+
+    # a finished file (summary intact) whose second chunk is overwritten: found while reading
+    with open_bag(tmp_path / 'finished', compression='none') as bag:
+        write(bag, 0, 1000)
+    path = bag.mcap_path
+    start, _ = chunk_offsets(path)[1]
+    data = bytearray(path.read_bytes())
+    data[start + 100:start + 110] = b'\xff' * 10
+    path.write_bytes(bytes(data))
+    reader = BagReader(tmp_path / 'finished')
+    with pytest.raises(BagError, match=rf'^{re.escape(str(path))}: corrupt data \(.+\)\. '):
+        list(reader.messages())
+
+
+def test_a_file_without_statistics_counts_its_messages_per_topic(tmp_path):
+    path = tmp_path / 'plain.mcap'
+    with path.open('wb') as stream:
+        writer = Writer(stream, use_statistics=False)
+        writer.start(profile='ros2', library='another writer')
+        schema = writer.register_schema(STRING, 'ros2msg', message_definition(STRING).encode())
+        channels = [writer.register_channel(topic, 'cdr', schema) for topic in TOPICS]
+        for i in range(5):   # /a gets 3, /b 2
+            writer.add_message(channels[i % 2], log_time=T0 + i, data=cdr_string(f'm{i}'),
+                               publish_time=T0 + i)
+        writer.finish()
+    with path.open('rb') as stream:
+        assert make_reader(stream).get_summary().statistics is None
+    reader = BagReader(path)
+    assert {t.name: t.message_count for t in reader.topics.values()} == {'/a': 3, '/b': 2}
+    assert reader.message_count == 5
+    assert [m[3] for m in reader.messages()] == [cdr_string(f'm{i}') for i in range(5)]
+
+
+def schemaless_file(path: Path, finish: bool = True) -> Path:
+    """One message on /a, a channel with neither schema nor metadata (another writer)."""
+    with path.open('wb') as stream:
+        writer = Writer(stream, use_chunking=False)
+        writer.start(profile='ros2', library='another writer')
+        channel = writer.register_channel(topic='/a', message_encoding='cdr', schema_id=0)
+        writer.add_message(channel, log_time=T0, data=cdr_string('x'), publish_time=T0)
+        writer.finish()
+    if not finish:   # cut before its closing magic
+        path.write_bytes(path.read_bytes()[:-8])
+    return path
+
+
+def test_a_file_read_alone_whose_channel_records_nothing_has_empty_type_qos_and_hash(tmp_path):
+    reader = BagReader(schemaless_file(tmp_path / 'plain.mcap'))
+    assert reader.metadata is None   # a bare file has no metadata.yaml
+    topic = reader.topics['/a']
+    assert (topic.type, topic.offered_qos_profiles, topic.type_description_hash,
+            topic.serialization_format, topic.message_count) == ('', [], '', 'cdr', 1)
+    # the same file unfinished, salvaged: its message has no type either
+    cut = BagReader(schemaless_file(tmp_path / 'cut.mcap', finish=False), recover=True)
+    assert [s.path for s in cut.salvaged] == [tmp_path / 'cut.mcap']
+    assert list(cut.messages()) == [('/a', '', T0, cdr_string('x'))]
+
+
+def test_metadata_yaml_without_storage_name_type_hash_or_topic_metadata_is_still_read(tmp_path):
+    bag = finished_bag(tmp_path / 'bag')
+    schemaless_file(bag / 'bag_0.mcap')   # rewritten by another writer
+    meta = bag / 'metadata.yaml'
+    info = yaml.safe_load(meta.read_text())
+    body = info['rosbag2_bagfile_information']
+    del body['storage_identifier']   # rosbag2 wrote none before it had several storages
+    for entry in body['topics_with_message_count']:
+        del entry['topic_metadata']['type_description_hash']   # before metadata version 8
+    body['topics_with_message_count'].append({'message_count': 0})   # an entry naming nothing
+    meta.write_text(yaml.safe_dump(info))
+    reader = BagReader(bag)
+    topic = reader.topics['/a']
+    assert (topic.type, topic.offered_qos_profiles, topic.type_description_hash,
+            topic.message_count) == (STRING, [qos_profile_dict()], '', 1)
+
+
+def test_a_channel_whose_qos_is_malformed_is_refused_with_the_file_and_topic(tmp_path):
+    bad = '- history: keep_last\n'
+    with pytest.raises(ValueError) as why:
+        normalize_qos_profiles(bad)
+    path = tmp_path / 'bad_qos.mcap'
+    with path.open('wb') as stream:
+        writer = Writer(stream)
+        writer.start(profile='ros2', library='another writer')
+        writer.register_channel(topic='/a', message_encoding='cdr', schema_id=0,
+                                metadata={'offered_qos_profiles': bad})
+        writer.finish()
+    assert refusal(path) == f'{path}: topic /a: {why.value}'
+
+
+def split_bag(path: Path, n_files: int) -> Path:
+    """A bag split into n_files files, one message each (10 ns apart, the duration limit)."""
+    with BagWriter(path, max_bag_duration_ns=10) as bag:
+        bag.add_topic(TOPICS[0], STRING)
+        for i in range(n_files):
+            bag.write(TOPICS[0], T0 + 10 * i, cdr_string(f'm{i}'))
+    return path
+
+
+def test_a_bags_files_are_in_split_order_not_name_order(tmp_path):
+    # names with '_' in the bag's name and split indices of two digits: name order differs
+    bag = split_bag(tmp_path / 'test_run', 12)
+    names = [f'test_run_{i}.mcap' for i in range(12)]
+    assert sorted(names) != names
+    assert [f.name for f in BagReader(bag).files] == names
+
+    # metadata.yaml listing only the first 8 (the recorder stopped before it listed the rest)
+    meta = bag / 'metadata.yaml'
+    original = meta.read_text()
+    info = yaml.safe_load(original)
+    info['rosbag2_bagfile_information']['relative_file_paths'] = names[:8]
+    meta.write_text(yaml.safe_dump(info))
+    assert refusal(bag) == (
+        f"{bag}: metadata.yaml does not list {names[8:]}, the file(s) its recorder was writing "
+        f'when it stopped (crash?). {hint(bag)}')
+    assert [f.name for f in BagReader(bag, recover=True).files] == names
+
+    # without metadata.yaml: the files of the directory, a name without index first
+    meta.unlink()
+    shutil.copy(bag / names[0], bag / 'a.mcap')
+    files = [f.name for f in BagReader(bag, recover=True).files]
+    assert files == ['a.mcap'] + names
+    assert file_order(Path('a.mcap')) < file_order(Path('test_run_0.mcap'))
