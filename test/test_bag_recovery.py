@@ -21,7 +21,6 @@ results are read back with independent readers (rosbags, mcap's own reader).
 
 import json
 from pathlib import Path
-import re
 import shutil
 import struct
 
@@ -473,8 +472,15 @@ def test_a_file_that_cannot_be_read_and_a_chunk_that_cannot_be_decoded_are_refus
     data[start + 100:start + 110] = b'\xff' * 10
     path.write_bytes(bytes(data))
     reader = BagReader(tmp_path / 'finished')
-    with pytest.raises(BagError, match=rf'^{re.escape(str(path))}: corrupt data \(.+\)\. '):
+    with pytest.raises(BagError) as corrupt:
         list(reader.messages())
+    why, _, what_to_do = str(corrupt.value).partition(') in a finished file: ')
+    assert why.startswith(f'{path}: corrupt data (') and what_to_do == (
+        'a chunk was damaged after it was written; restore the file from a copy '
+        '(`ros2 run frogleg_ros recover` keeps finished files as they are)')
+    # as it says: recover finds the file finished (its summary is intact) and leaves it
+    assert [f.was_finished for f in recover_bag(tmp_path / 'finished').files] == [True]
+    assert path.read_bytes() == bytes(data)
 
 
 def test_a_file_without_statistics_counts_its_messages_per_topic(tmp_path):

@@ -129,7 +129,11 @@ class _McapFile:
                 yield (channel.topic, schema.name if schema else '', message.log_time,
                        message.data)
         except Exception as exc:  # noqa: BLE001 (mcap, zstd, struct errors on bad data)
-            raise BagError(f'{self.path}: corrupt data ({exc}). {self.hint}') from None
+            # the file has its summary: recover keeps it as it is, so the hint is not recover
+            raise BagError(f'{self.path}: corrupt data ({exc}) in a finished file: a chunk '
+                           'was damaged after it was written; restore the file from a copy '
+                           '(`ros2 run frogleg_ros recover` keeps finished files as they are)'
+                           ) from None
 
 
 class BagReader:
