@@ -182,9 +182,9 @@ class JointSpline:
         """
         w = np.asarray(weights, dtype=np.float64)
         poly = self._poly
-        combined = PPoly(poly.c[:, :-1] @ w, poly.x[:-1], extrapolate=False)
-        if combined.c.shape[0] < 2:
+        if poly.x.size < 3:   # one point: only the hold piece after it, constant
             return np.empty(0)
+        combined = PPoly(poly.c[:, :-1] @ w, poly.x[:-1], extrapolate=False)
         roots = combined.derivative().roots(extrapolate=False)
         # scipy lists a segment where the derivative is identically zero as its start
         # followed by nan: neither is a turning point

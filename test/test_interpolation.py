@@ -273,3 +273,42 @@ def test_combination_extrema_are_the_turning_points_of_a_weighted_sum_of_joints(
     turning = np.sort(spline.combination_extrema((0.5, -0.5)))
     np.testing.assert_allclose(turning, [0.5 - 3**0.5 / 6, 0.5 + 3**0.5 / 6], atol=1e-12)
     assert spline.combination_extrema((0.0, 1.0)).size == 0        # constant: no turning point
+
+
+def test_combination_extrema_cover_every_segment_and_nothing_beyond_the_knots():
+    # two cubic Hermite segments: on [0, 1] from p = 0, v = 0 to p = 0, v = -3, p = 3t^2 - 3t^3,
+    # p' = 6t - 9t^2 = 0 at 0 and 2/3; on [1, 2] (s = t - 1) to p = 1, v = 9, p = 4s^3 - 3s,
+    # p' = 12 s^2 - 3 = 0 at s = 1/2 (t = 1.5; s = -1/2 is outside the segment)
+    spline = JointSpline([0.0, 1.0, 2.0], [[0.0, 5.0], [0.0, 5.0], [1.0, 5.0]],
+                         [[0.0, 0.0], [-3.0, 0.0], [9.0, 0.0]])
+    np.testing.assert_allclose(np.sort(spline.combination_extrema((1.0, 0.0))),
+                               [0.0, 2.0 / 3.0, 1.5], atol=1e-12)
+    # one segment whose derivative vanishes at t = +-1/2: p = 4t^3 - 3t on [0, 1] (p(0) = 0,
+    # v(0) = -3, p(1) = 1, v(1) = 9); the root at -1/2 lies before the first knot: not listed
+    one = JointSpline([0.0, 1.0], [[0.0, 0.0], [1.0, 0.0]], [[-3.0, 0.0], [9.0, 0.0]])
+    np.testing.assert_allclose(one.combination_extrema((1.0, 0.0)), [0.5], atol=1e-12)
+    # a linear spline turns only at its points; one whose combination is constant not at all
+    line = JointSpline([0.0, 1.0, 2.0], [[1.0, 2.0], [2.0, 1.0], [2.0, 1.0]])
+    assert line.combination_extrema((0.5, -0.5)).size == 0
+    assert line.combination_extrema((1.0, 1.0)).size == 0
+    # a single point is held: no turning point (and no error)
+    assert JointSpline([0.3], [[1.0, 2.0]]).combination_extrema((0.5, -0.5)).size == 0
+    # weights scale and combine the joints: phi = (m1 - m2) / 2 of opposite motions is m1
+    both = JointSpline([0.0, 1.0], [[0.0, 0.0], [1.0, -1.0]], [[-3.0, 3.0], [9.0, -9.0]])
+    np.testing.assert_allclose(both.combination_extrema((0.5, -0.5)), [0.5], atol=1e-12)
+
+
+@pytest.mark.parametrize('kind', ['linear', 'cubic', 'quintic'])
+def test_position_is_the_first_of_the_three_states(kind):
+    rng = np.random.default_rng(11)
+    t = np.cumsum(rng.uniform(0.1, 0.5, 6))
+    p = rng.standard_normal((t.size, 2))
+    v = None if kind == 'linear' else rng.standard_normal((t.size, 2))
+    a = rng.standard_normal((t.size, 2)) if kind == 'quintic' else None
+    spline = JointSpline(t, p, v, a)
+    queries = np.concatenate((rng.uniform(t[0] - 0.2, t[-1] + 0.5, 200), t))
+    np.testing.assert_array_equal(spline.position(queries), spline(queries)[0])
+    grid = queries[:200].reshape(20, -1)    # any shape, as the three states
+    assert spline.position(grid).shape == grid.shape + (2,)
+    with pytest.raises(ValueError, match='NaN'):
+        spline.position(np.array([0.1, np.nan]))
