@@ -40,6 +40,10 @@ Pure numpy (no rclpy); the ``trajectory_generator`` node feeds it ``joint_states
 * **No usable state, or the arm moving with nothing of ours pending** (another node commands
   it, or the generator restarted mid-move): the goal waits (the node bounds the wait by
   ``state_wait`` and then refuses it with the reason).
+* **A late command.** The plant starts a command that arrives after its stamp on arrival
+  instead, and says so (its status' ``start``); that reference's times move by the shift
+  (:meth:`Planner.executed`), so the rules above and a goal queued after it use when it really
+  runs.
 * A refusal of one of our references (by the compensator) or of its command (by the plant),
   named by its stamp on ``/diagnostics``, drops it and every later one from the plan
   (:meth:`Planner.refused`); so does the clock going back (a fast-mode plant restarted,
@@ -200,9 +204,13 @@ class RestDetector:
 class PlannedReference(NamedTuple):
     """A published reference as the plan remembers it (ROS times, integer ns).
 
-    :ivar stamp_ns: its header.stamp (when it starts); :ivar motion_end_ns: when it reaches
-        the goal; :ivar end_ns: the end of its settle tail.
+    :ivar stamp_ns: its header.stamp (when it starts, and its name on ``/diagnostics``);
+        :ivar motion_end_ns: when it reaches the goal; :ivar end_ns: the end of its settle
+        tail.
     :ivar start, end: (r [m], theta [rad]) where it starts and ends.
+    :ivar shift_ns: how much later than its stamp the plant executes its command (a command
+        that arrived late is started on arrival, :meth:`Planner.executed`); the two ends
+        include it.
     """
 
     stamp_ns: int
@@ -210,6 +218,12 @@ class PlannedReference(NamedTuple):
     end_ns: int
     start: tuple[float, float]
     end: tuple[float, float]
+    shift_ns: int = 0
+
+    @property
+    def start_ns(self) -> int:
+        """When its command starts moving the arm [ns, ROS time]."""
+        return self.stamp_ns + self.shift_ns
 
 
 class Decision(NamedTuple):
@@ -270,6 +284,32 @@ class Planner:
         self.references.append(ref)
         self.end_state = ref.end
         self.end_ns = ref.end_ns
+
+    def executed(self, stamp_ns: int, start_ns: int) -> str | None:
+        """The plant executes the command of the reference stamped ``stamp_ns`` from
+        ``start_ns`` (its status ``start``): later than the stamp when the command arrived late
+        and was started on arrival. That reference's ends move with it, and so does the plan's
+        end if it is the last one, so a goal queued after it starts when it really ends. The
+        references after it keep their stamps (they are published): the plant judges each
+        of their commands against the shifted one.
+
+        Returns what changed (for the log), or None (no shift, or none of ours).
+        """
+        for i, ref in enumerate(self.references):
+            if ref.stamp_ns != stamp_ns:
+                continue
+            shift = int(start_ns) - ref.start_ns
+            if shift <= 0:
+                return None
+            ref = self.references[i] = ref._replace(
+                motion_end_ns=ref.motion_end_ns + shift, end_ns=ref.end_ns + shift,
+                shift_ns=ref.shift_ns + shift)
+            if i == len(self.references) - 1:
+                self.end_ns = ref.end_ns
+            return (f'the command of the reference stamped {format_stamp(stamp_ns)} s runs '
+                    f'{ref.shift_ns / _NS:.3f} s late: the plan ends at '
+                    f'{format_stamp(self.end_ns)} s')
+        return None
 
     def refused(self, stamp_ns: int) -> str | None:
         """A reference of ours (or its command) was refused downstream: drop it and every
@@ -339,10 +379,10 @@ class Planner:
             return None
         lost_ns = int(round(self.rules.lost_after * _NS))
         first = self.references[0]
-        if now_ns < first.stamp_ns:
+        if now_ns < first.start_ns:
             expected, what = first.start, 'the next reference starts'
         elif now_ns < first.motion_end_ns:
-            if now_ns - first.stamp_ns >= lost_ns and self.rest.rest_for_ns() >= lost_ns:
+            if now_ns - first.start_ns >= lost_ns and self.rest.rest_for_ns() >= lost_ns:
                 self._drop(0)
                 return (f'the arm has been at rest for {self.rules.lost_after:g} s while the '
                         f'reference stamped {format_stamp(first.stamp_ns)} s should be moving it')

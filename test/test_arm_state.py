@@ -238,3 +238,47 @@ def test_the_clock_going_back_drops_the_plan():
     text = planner.observe_time(2 * S)
     assert 'clock went back 49.000 s' in text and planner.references == []
     assert planner.end_ns is None
+
+
+# ---------------------------------------------------------------------- a late command
+def test_a_command_started_late_moves_its_reference_and_the_plans_end():
+    # the failure this guards (CI, a realtime plant): the first command reached the plant 0.9 s
+    # after its stamp and was started on arrival; the next goal was queued at the unshifted end,
+    # so its command started while the arm was still moving and the plant refused it
+    planner = Planner(MODEL, SyncRules(lost_after=0.2))
+    a = ref(1 * S, 0.22, 0.40)
+    planner.published(a)
+    assert planner.executed(a.stamp_ns, a.stamp_ns) is None      # on time: nothing moves
+    assert planner.executed(12345, 5 * S) is None                 # none of ours
+    text = planner.executed(a.stamp_ns, a.stamp_ns + 900 * MS)
+    assert 'runs 0.900 s late' in text and 'plan ends at 3.400000000 s' in text
+    (moved,) = planner.references
+    assert (moved.stamp_ns, moved.start_ns) == (1 * S, 1900 * MS)
+    assert (moved.motion_end_ns, moved.end_ns) == (2900 * MS, 3400 * MS)
+    assert planner.end_ns == 3400 * MS
+    # the arm still at rest 0.3 s after the stamp is not taken as lost (lost_after 0.2 s):
+    # its command starts at 1.9 s
+    feed(planner, 0.22, t0=1000 * MS, t1=1300 * MS)
+    d = planner.decide(1300 * MS, 1300 * MS)
+    assert d.resync is None and d.start == (0.40, 0.0) and d.not_before_ns == 3400 * MS
+    # the next goal, queued while the arm moves, starts where the late command really ends
+    feed(planner, 0.30, t0=2000 * MS, t1=2100 * MS, speed=0.3)
+    d = planner.decide(2100 * MS, 2100 * MS)
+    assert d.start == (0.40, 0.0) and d.not_before_ns == 3400 * MS
+    # a second report adds nothing; an earlier start is not a shift
+    assert planner.executed(a.stamp_ns, 1900 * MS) is None
+    assert planner.executed(a.stamp_ns, 1 * S) is None and planner.end_ns == 3400 * MS
+
+
+def test_a_late_command_before_others_keeps_the_plans_end_and_their_stamps():
+    planner = Planner(MODEL, SyncRules())
+    a, b = ref(0, 0.22, 0.40), ref(1500 * MS, 0.40, 0.30)
+    planner.published(a)
+    planner.published(b)
+    assert planner.executed(a.stamp_ns, 300 * MS)
+    assert planner.references[0].end_ns == 1800 * MS and planner.references[1] == b
+    assert planner.end_ns == b.end_ns
+    # at rest 0.25 s after the shifted start of a: lost (lost_after 0.2 s), with b after it
+    feed(planner, 0.22, t0=300 * MS, t1=550 * MS)
+    d = planner.decide(550 * MS, 550 * MS)
+    assert 'should be moving it' in d.resync and planner.references == []

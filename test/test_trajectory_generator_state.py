@@ -261,3 +261,56 @@ def test_the_real_plant_refusing_a_command_is_seen_and_the_next_goal_executed(gr
     graph.spin_until(lambda: plant_said(DiagnosticStatus.OK, stamp(second))
                      or plant_said(DiagnosticStatus.WARN, stamp(second)), 'the plant to take it')
     assert not plant_said(DiagnosticStatus.ERROR, stamp(second))
+
+
+def test_a_command_that_came_late_is_followed_from_where_it_really_ends(graph):
+    """A compensator that takes a reference 0.9 s late (the CI failure of 2026-12-15: a
+    compensator that had just started, a realtime plant): the plant starts its command on
+    arrival and says so; the generator moves that reference by the shift, so the next goal is
+    queued after where the arm really is, and the plant takes its command (before: queued at
+    the unshifted end, the arm was 0.1068 rad short and the plant refused it)."""
+    gen = graph.add(TrajectoryGenerator(context=graph.ctx, parameter_overrides=[
+        Parameter('start_delay', value=0.2), Parameter('lost_after', value=0.2)]))
+    plant = graph.add(Plant(context=graph.ctx, parameter_overrides=[
+        Parameter('realtime_priority', value=0)]))
+    probe = graph.add(Probe(context=graph.ctx))
+    compensator = Compensator(context=graph.ctx)   # matched, but not spun until later
+    graph.spin_until(lambda: gen.planner.rest.at_rest
+                     and gen.reference_pub.get_subscription_count() >= 2
+                     and compensator.command_pub.get_subscription_count() >= 1
+                     and probe.goal_pub.get_subscription_count() >= 1, 'the suite')
+
+    def plant_said(stamp_ns, *levels):
+        text = diagnostics.format_stamp(stamp_ns)
+        return [s for s in probe.statuses if s.name == '/plant' and s.level in levels
+                and any(kv.key == diagnostics.COMMAND_STAMP and kv.value == text
+                        for kv in s.values)]
+
+    probe.send(0.40)
+    graph.spin_until(lambda: probe.references, 'the first reference')
+    first = probe.references[0]
+    late = stamp(first) + 900_000_000
+    graph.spin_until(lambda: gen.get_clock().now().nanoseconds > late, 'the compensator late')
+    graph.add(compensator)
+    graph.spin_until(lambda: plant_said(stamp(first), DiagnosticStatus.WARN), 'the shift')
+    (shifted,) = plant_said(stamp(first), DiagnosticStatus.WARN)
+    shift = int(round(float({kv.key: kv.value for kv in shifted.values}['shift']) * 1e9))
+    assert shift >= 900_000_000 and 'shifted' in shifted.message
+    graph.spin_until(lambda: gen.end_time.nanoseconds == end(first) + shift,
+                     'the generator to move its plan by the shift')
+    probe.send(0.22)
+    # the generator published the first again while the plant said nothing of it (delivery)
+    graph.spin_until(lambda: probe.references[-1] is not first
+                     and stamp(probe.references[-1]) != stamp(first), 'the second reference')
+    second = probe.references[-1]
+    assert stamp(second) == end(first) + shift
+    np.testing.assert_allclose(arrays(second).p[[0, -1], 0], [0.40, 0.22], atol=1e-12)
+    graph.spin_until(lambda: plant_said(stamp(second), DiagnosticStatus.OK,
+                                        DiagnosticStatus.WARN, DiagnosticStatus.ERROR),
+                     "the plant's word on the second command")
+    assert not plant_said(stamp(second), DiagnosticStatus.ERROR), probe.errors()
+    assert not probe.errors()
+    graph.spin_until(lambda: gen.get_clock().now().nanoseconds > end(second) + shift
+                     and not plant.busy(), 'the second move to end')
+    assert gen.planner.decide(gen.get_clock().now().nanoseconds,
+                              gen._steady.now().nanoseconds).resync is None

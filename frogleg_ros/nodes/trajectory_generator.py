@@ -199,9 +199,12 @@ class TrajectoryGenerator(ConfiguredNode):
             values = {kv.key: kv.value for kv in status.values}
             if diag.COMMAND_STAMP in values:
                 try:   # the plant's word on a command (any level): its reference arrived
-                    self.redelivery.acknowledged(diag.parse_stamp(values[diag.COMMAND_STAMP]))
+                    stamp = diag.parse_stamp(values[diag.COMMAND_STAMP])
                 except ValueError:
-                    pass
+                    stamp = None
+                if stamp is not None:
+                    self.redelivery.acknowledged(stamp)
+                    self._executed(stamp, values.get(diag.START))
             if status.level != DiagnosticStatus.ERROR:
                 continue   # below: refusals
             for key in (diag.REFERENCE_STAMP, diag.COMMAND_STAMP):
@@ -214,6 +217,19 @@ class TrajectoryGenerator(ConfiguredNode):
                 if dropped:
                     self._resync(f'{dropped} ({status.name}: {status.message})')
                 break
+
+    def _executed(self, stamp: int, start: str | None) -> None:
+        """The plant accepted the command of the reference ``stamp``, starting at ``start``
+        (later than the stamp: it came late and was shifted)."""
+        if start is None:
+            return
+        try:
+            start_ns = diag.parse_stamp(start)
+        except ValueError:
+            return
+        moved = self.planner.executed(stamp, start_ns)
+        if moved:
+            self.get_logger().warning(moved)
 
     def _on_goal(self, msg: PoseStamped) -> None:
         x, y = msg.pose.position.x, msg.pose.position.y
