@@ -139,6 +139,11 @@ class CommandExecutor:
         """When the last trajectory reaches its last point [s]; None with no trajectory."""
         return self._trajectories[-1].end if self._trajectories else None
 
+    def pending_after(self, t: float) -> ScheduledTrajectory | None:
+        """The first trajectory that takes over later than ``t`` (start > t), or None."""
+        i = bisect.bisect_right(self._starts, t)
+        return self._trajectories[i] if i < len(self._trajectories) else None
+
     def busy(self, t: float) -> bool:
         """Whether a trajectory is active (start <= t < end) or pending (start > t) at ``t``.
 

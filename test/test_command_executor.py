@@ -106,6 +106,16 @@ def test_pending_trajectories_run_in_order_of_start_time_whatever_the_arrival_or
     assert ex.busy(0.0) and ex.busy(3.0) and ex.busy(5.9) and not ex.busy(6.0)
 
 
+def test_pending_after_is_the_first_trajectory_that_takes_over_strictly_later():
+    ex = CommandExecutor(INITIAL)
+    assert ex.pending_after(0.0) is None
+    ex.add(smooth(5.0, goal=(1.0, -1.0), origin=(1.2, -1.2)), now=0.0)
+    ex.add(smooth(1.0), now=0.1)
+    first, second = ex.trajectories
+    assert ex.pending_after(0.5) is first and ex.pending_after(1.0) is second   # not at 1.0
+    assert ex.pending_after(4.999) is second and ex.pending_after(5.0) is None
+
+
 def test_trajectory_with_the_same_start_replaces_the_earlier_one():
     ex = CommandExecutor(INITIAL)
     ex.add(smooth(1.0), now=0.0)

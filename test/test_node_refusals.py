@@ -16,8 +16,9 @@
 
 The plant refuses a command whose first point is more than 0.01 rad from the motor angles at
 its start unless the lead-in to it is slower than 5 rad/s (like joint_trajectory_controller's
-start tolerance), and a command that leaves the workspace (plus its 20 mm margin) at either
-end. The recorder flushes at its ``flush_period`` (what a crash can lose).
+start tolerance), or that would leave the motors more than that from the first point of a
+command pending after it, and a command that leaves the workspace (plus its 20 mm margin) at
+either end. The recorder flushes at its ``flush_period`` (what a crash can lose).
 """
 
 from __future__ import annotations
@@ -97,6 +98,33 @@ def test_a_first_point_away_from_the_motors_with_no_lead_in_is_refused_beyond_00
         if not refused:   # 0.0049 rad: a jump within the tolerance, executed with a warning
             (warn,) = listener.levels(DiagnosticStatus.WARN)
             assert 'the motors jump' in warn.message
+
+
+@pytest.mark.parametrize('gap, refused', [(0.0099, False), (0.0101, True)])
+def test_a_command_leaving_the_motors_away_from_a_pending_one_is_refused_beyond_001_rad(
+        gap, refused):
+    # B (0.22 -> 0.25 m, first point at t = 0) is pending 2 s ahead; A, stamped before it, holds
+    # the motors `gap` rad from B's first point when B takes over
+    tb, pb, vb, ab = motor_move(0.22, 0.25, settle=0.1)
+    phi = np.array([PHI0, PHI0 - gap])
+    a_points = np.stack([phi, -phi], 1)
+    with ros_graph() as (context, executor):
+        plant = make_plant(context, 'fast', real_time_factor=1.0)
+        listener = Listener(context=context, sensors=False)
+        executor.add_node(plant)
+        executor.add_node(listener)
+        spin_until(executor, lambda: listener.command.get_subscription_count() == 1,
+                   'the plant to subscribe to command')
+        listener.command.publish(command_msg(plant.stamp_ns + 2000 * DT_NS, tb, pb, vb, ab))
+        spin_until(executor, lambda: listener.levels(DiagnosticStatus.OK), 'B taken')
+        listener.command.publish(command_msg(plant.stamp_ns + 100 * DT_NS, [0.0, 0.2],
+                                             a_points))
+        spin_until(executor, lambda: len(listener.diagnostics) >= 2, "the word on A")
+        errors = listener.levels(DiagnosticStatus.ERROR)
+        assert bool(errors) == refused
+        assert len(plant.commands.trajectories) == (1 if refused else 2)
+    if refused:
+        assert f'leave the motors {gap:.4f} rad from the first point' in errors[0].message
 
 
 @pytest.mark.parametrize('r_goal', [0.195, 0.605], ids=['r_min side', 'r_max side'])

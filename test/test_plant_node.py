@@ -45,6 +45,7 @@ from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import JointTrajectory
 import yaml
 
+from frogleg_ros.diagnostics import format_stamp
 from frogleg_ros.interpolation import interpolate
 from frogleg_ros.messages import arrays_to_trajectory, COMMAND_JOINTS
 from frogleg_ros.model import FrogLegModel
@@ -374,6 +375,37 @@ def test_command_stamped_in_the_past_starts_on_arrival_with_a_warning():
         assert scheduled.shifted and scheduled.start > scheduled.requested_start
         spin_until(executor, lambda: not plant.busy(), 'the end of the command')
         np.testing.assert_allclose(plant.robot.motor, p[-1], atol=1e-12)
+
+
+def test_a_command_that_would_make_a_pending_one_jump_is_refused_and_the_pending_one_runs():
+    # B was checked against the motors at rest at 0.22 m; A, stamped before it, would have
+    # brought the arm to 0.30 m when B takes over: B's motors would jump by phi(0.22 m) -
+    # phi(0.30 m) = 0.1740 rad
+    tb, pb, vb, ab = motor_move(0.22, 0.25, settle=0.1)
+    ta, pa, va, aa = motor_move(0.22, 0.30, settle=0.1)
+    with ros_graph() as (context, executor):
+        plant = make_plant(context, 'fast', real_time_factor=1.0)
+        listener = Listener(context=context)
+        start(executor, plant, listener)
+        b_ns = plant.stamp_ns + 1000 * DT_NS
+        listener.command.publish(command_msg(b_ns, tb, pb, vb, ab))
+        spin_until(executor, lambda: listener.levels(DiagnosticStatus.OK), 'B taken')
+        a_ns = plant.stamp_ns + 200 * DT_NS   # A ends before B's start, at 0.30 m
+        listener.command.publish(command_msg(a_ns, ta, pa, va, aa))
+        spin_until(executor, lambda: listener.levels(DiagnosticStatus.ERROR), 'A refused')
+        (error,) = listener.levels(DiagnosticStatus.ERROR)
+        # a hold at 0.22 m that ends before B: nothing jumps, taken
+        hold = np.tile(pb[0], (2, 1))
+        c_ns = plant.stamp_ns + 100 * DT_NS
+        listener.command.publish(command_msg(c_ns, [0.0, 0.2], hold))
+        spin_until(executor, lambda: len(listener.levels(DiagnosticStatus.OK)) == 2, 'C taken')
+        assert len(plant.commands.trajectories) == 2
+        spin_until(executor, lambda: not plant.busy(), 'the end of B')
+        np.testing.assert_allclose(plant.robot.motor, pb[-1], atol=1e-12)
+    assert error.message.startswith('refused command: it would leave the motors 0.1740 rad')
+    assert f'the command stamped {format_stamp(b_ns)} s' in error.message
+    assert 'that command would jump' in error.message
+    assert error.message.endswith('or stamp it after the pending one ends')
 
 
 # ---------------------------------------------------------------------- refusals

@@ -19,9 +19,10 @@
 interpreter lock for ms while the sampling thread waits; an encoding it does not read goes to
 rclpy), drops a copy of a command already accepted (:mod:`frogleg_ros.command_identity`),
 refuses one in another frame (:mod:`frogleg_ros.frames`) or that breaks a rule of
-:mod:`frogleg_ros.execution_rules` (workspace, start time, start state, lead-in) with an ERROR
-status, and schedules the rest on the plant's :class:`~frogleg_ros.command_executor.
-CommandExecutor` with an OK status (WARN when it is shifted or the motors jump). The costly
+:mod:`frogleg_ros.execution_rules` (workspace, start time, start state, lead-in; and the start
+state of a command already pending after it) with an ERROR status, and schedules the rest on
+the plant's :class:`~frogleg_ros.command_executor.CommandExecutor` with an OK status (WARN
+when it is shifted or the motors jump). The costly
 parts (the spline, the workspace checks) run outside the lock the sampling thread waits on;
 only the short admission and scheduling hold it. Each callback's span goes to the sampling
 thread's trace (:mod:`frogleg_ros.lag_trace`), so a late sample can be matched with it.
@@ -40,9 +41,10 @@ from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros.command_identity import ExecutedCommands
 from frogleg_ros.diagnostics import format_stamp, stamp_ns
-from frogleg_ros.execution_rules import (JUMP_WARNING, lead_in_violation, start_state_refusal,
-                                         start_time_refusal, WORKSPACE_MARGIN,
-                                         workspace_phi_limits, workspace_violation)
+from frogleg_ros.execution_rules import (JUMP_WARNING, lead_in_violation, MAX_START_JUMP,
+                                         start_state_refusal, start_time_refusal,
+                                         WORKSPACE_MARGIN, workspace_phi_limits,
+                                         workspace_violation)
 from frogleg_ros.frames import frame_refusal
 from frogleg_ros.interpolation import JointSpline
 from frogleg_ros.messages import COMMAND_JOINTS, trajectory_to_arrays, TrajectoryError
@@ -120,7 +122,7 @@ class PlantCommands:
             plant.diagnostics.refuse('command', violation, command_stamp=stamp)
             return
         with plant.lock:   # the sampling thread reads the executor between these lines
-            refusal, start, state = self._admit(traj, command_ns, stamp)
+            refusal, start, state = self._admit(traj, command_ns, stamp, spline)
         # the lead-in's check builds a spline too: outside the lock. Only this callback adds
         # commands (the executor runs one at a time), so the state at the start still holds.
         refusal = refusal or lead_in_violation(traj, state, self.phi_limits, plant.model,
@@ -155,7 +157,7 @@ class PlantCommands:
             plant.get_logger().info(f'command stamped {stamp} s: {len(msg.points)} points, '
                                     f'{scheduled.duration:.3f} s')
 
-    def _admit(self, traj, stamp_ns: int, stamp: str):
+    def _admit(self, traj, stamp_ns: int, stamp: str, spline: JointSpline):
         """Check a validated command against the plant's clock and motor angles (with the lock
         held): (refusal or None, its start [s], the motors' (p, v, a) at that start)."""
         plant = self._plant
@@ -167,4 +169,28 @@ class PlantCommands:
         if refusal is None:
             state = [x[0] for x in plant.commands.state_at(np.array([max(start, now)]))]
             refusal = start_state_refusal(traj.p[0], state[0], float(traj.t[0]))
+        if refusal is None:
+            refusal = self._pending_refusal(traj, max(start, now), spline)
         return refusal, start, state
+
+    def _pending_refusal(self, traj, begin: float, spline: JointSpline) -> str | None:
+        """Refuse a command that would move the arm away from where the next pending command
+        starts: that one was checked against the motors as they were, and would jump when it
+        takes over (the start-state rule, applied to the command it runs into)."""
+        plant = self._plant
+        pending = plant.commands.pending_after(begin)
+        if pending is None:
+            return None
+        # where this command is when the pending one takes over (its first point during its
+        # lead-in, its last point once it has ended)
+        s = min(max(pending.start - begin, float(traj.t[0])), float(traj.t[-1]))
+        there = spline.position(np.array([s]))[0]
+        first = pending.source.p[0]
+        if start_state_refusal(first, there, float(pending.source.t[0])) is None:
+            return None
+        at = format_stamp(plant.start_time_ns + int(round(pending.requested_start * _NS)))
+        gap = float(np.max(np.abs(first - there)))
+        return (f'it would leave the motors {gap:.4f} rad from the first point of the command '
+                f'stamped {at} s, which takes over {pending.start - begin:.3f} s after its '
+                f'start (at most {MAX_START_JUMP:g} rad): that command would jump; end this one '
+                'where the pending one starts, or stamp it after the pending one ends')
