@@ -32,13 +32,14 @@ from typing import NamedTuple
 
 import numpy as np
 
-from frogleg_ros.messages import REFERENCE_JOINTS
+from frogleg_ros.messages import REFERENCE_JOINTS, trajectory_bytes
 from frogleg_ros.robot_description import RobotDescription
 from frogleg_ros.trajectory import (ANGULAR_LIMITS, breakpoint_states, MotionLimits, plan_move,
                                     Profile1D, RADIAL_LIMITS)
 
-__all__ = ['Move', 'PLANS_KEPT', 'Points', 'WORKSPACE_TOLERANCE', 'ZERO_MOVE', 'goal_to_polar',
-           'plan_goal', 'planned_references', 'reference_points']
+__all__ = ['Move', 'PLANS_KEPT', 'PlannedBytes', 'Points', 'WORKSPACE_TOLERANCE', 'ZERO_MOVE',
+           'goal_to_polar', 'plan_goal', 'planned_reference_bytes', 'planned_references',
+           'reference_points']
 
 #: Moves shorter than this (m or rad) are not made: a goal sent as x = r cos(theta), ...
 #: comes back with r off by ~1e-16, which must not become a move.
@@ -178,4 +179,45 @@ def planned_references(start: tuple[float, float], goal: tuple[float, float],
         for array in points:
             array.setflags(write=False)
         out.append((move, points))
+    return tuple(out)
+
+
+class PlannedBytes(NamedTuple):
+    """One move of :func:`planned_reference_bytes`.
+
+    :ivar move: the move; :ivar points: how many points its reference has.
+    :ivar motion_end_ns, end_ns: when it reaches the goal and when its settle tail ends, from
+        its start [ns] (its last two ``time_from_start``, as the message has them).
+    :ivar data: its reference, a JointTrajectory in CDR stamped 0 (restamp it with
+        :func:`frogleg_ros.wire.with_stamp`).
+    """
+
+    move: Move
+    points: int
+    motion_end_ns: int
+    end_ns: int
+    data: bytes
+
+
+class _Stamp(NamedTuple):
+    sec: int = 0
+    nanosec: int = 0
+
+
+@functools.lru_cache(maxsize=PLANS_KEPT)
+def planned_reference_bytes(start: tuple[float, float], goal: tuple[float, float],
+                            radial: MotionLimits = RADIAL_LIMITS,
+                            angular: MotionLimits = ANGULAR_LIMITS, settle_time: float = 0.5,
+                            frame_id: str = '') -> tuple[PlannedBytes, ...]:
+    """:func:`planned_references` with each reference written as a message's CDR bytes once,
+    kept for the last :data:`PLANS_KEPT` arguments: a goal planned again is published
+    without writing its points again (0.5 ms of the generator's CPU before each publish).
+
+    :raises ValueError, RuntimeError: as :func:`planned_references`.
+    """
+    out = []
+    for move, (t, p, v, a) in planned_references(start, goal, radial, angular, settle_time):
+        data = trajectory_bytes(_Stamp(), REFERENCE_JOINTS, t, p, v, a, frame_id=frame_id)
+        motion_end, end = (int(x) for x in np.round(np.asarray(t[-2:]) * 1e9))
+        out.append(PlannedBytes(move, len(t), motion_end, end, data))
     return tuple(out)

@@ -46,8 +46,8 @@ import struct
 import numpy as np
 
 __all__ = ['CdrError', 'JointStateView', 'RawLayout', 'read_joint_state',
-           'read_joint_trajectory', 'write_joint_trajectory', 'TrajectoryView', 'PointView',
-           'HeaderView', 'TimeView']
+           'read_joint_trajectory', 'with_stamp', 'write_joint_trajectory', 'TrajectoryView',
+           'PointView', 'HeaderView', 'TimeView']
 
 #: encapsulation kind (second byte of the header) -> (little endian, largest alignment)
 _ENCAPSULATIONS = {0x00: (False, 8), 0x01: (True, 8)}     # CDR_BE, CDR_LE (XCDR1)
@@ -55,6 +55,30 @@ _ENCAPSULATIONS = {0x00: (False, 8), 0x01: (True, 8)}     # CDR_BE, CDR_LE (XCDR
 
 class CdrError(ValueError):
     """The bytes are not a JointTrajectory in a CDR encoding this reader knows."""
+
+
+#: Where a message that starts with a std_msgs/Header has its header.stamp (int32 sec, uint32
+#: nanosec) in plain little-endian CDR: right after the 4-byte encapsulation.
+_STAMP = struct.Struct('<iI')
+_STAMP_AT = 4
+
+
+def with_stamp(data: bytes, sec: int, nanosec: int) -> bytes:
+    """``data`` (a message that starts with a std_msgs/Header, in plain little-endian CDR, as
+    :func:`write_joint_trajectory` writes it) with its header.stamp set to (sec, nanosec):
+    a reference planned before, restamped without writing its points again.
+
+    :raises CdrError: if ``data`` is not plain little-endian CDR.
+    :raises ValueError: if sec or nanosec does not fit builtin_interfaces/Time.
+    """
+    if len(data) < _STAMP_AT + _STAMP.size or bytes(data[:4]) != b'\x00\x01\x00\x00':
+        raise CdrError(f'{bytes(data[:4])!r} is not plain little-endian CDR (00 01 00 00)')
+    if not (-2**31 <= sec < 2**31 and 0 <= nanosec < 1_000_000_000):
+        raise ValueError(f'stamp ({sec}, {nanosec}) is not a builtin_interfaces/Time: sec '
+                         'int32, nanosec in [0, 1e9)')
+    out = bytearray(data)
+    _STAMP.pack_into(out, _STAMP_AT, sec, nanosec)
+    return bytes(out)
 
 
 @dataclass

@@ -34,8 +34,8 @@ from frogleg_ros.feedforward import (command_points, command_splines, compensato
 from frogleg_ros.interpolation import interpolate
 from frogleg_ros.messages import (arrays_to_trajectory, REFERENCE_JOINTS, trajectory_to_arrays,
                                   TrajectoryArrays)
-from frogleg_ros.reference import (goal_to_polar, Move, plan_goal, planned_references, Points,
-                                   reference_points, ZERO_MOVE)
+from frogleg_ros.reference import (goal_to_polar, Move, plan_goal, planned_reference_bytes,
+                                   planned_references, Points, reference_points, ZERO_MOVE)
 from frogleg_ros.robot_description import (ConfigError, default_identification_file,
                                            RobotDescription)
 from frogleg_ros.trajectory import ANGULAR_LIMITS, MotionLimits, plan_move, RADIAL_LIMITS
@@ -430,6 +430,36 @@ def test_a_goal_planned_again_with_the_same_state_and_limits_is_the_plan_kept():
     slower = MotionLimits(0.1, 3.0, 100.0)
     assert planned_references(args[0], args[1], slower, ANGULAR_LIMITS, 0.5)[1][1].t[-2] > (
         kept[1][1].t[-2])   # slower r: a longer move
+
+
+def test_a_plans_bytes_restamped_are_the_message_written_with_that_stamp():
+    from builtin_interfaces.msg import Time
+
+    from frogleg_ros.messages import REFERENCE_JOINTS, trajectory_bytes
+    from frogleg_ros.wire import read_joint_trajectory, with_stamp
+    args = ((0.22, 0.1), (0.58, 0.4), RADIAL_LIMITS, ANGULAR_LIMITS, 0.5)
+    kept = planned_reference_bytes(*args, 'frogleg_base')
+    assert planned_reference_bytes(*args, 'frogleg_base') is kept
+    assert planned_reference_bytes(*args, 'robot2_base') is not kept
+    for planned, (move, (t, p, v, a)) in zip(kept, planned_references(*args)):
+        assert planned.move == move and planned.points == len(t)
+        # time_from_start of the last two points, as the message has them [ns]
+        assert (planned.motion_end_ns, planned.end_ns) == tuple(
+            int(x) for x in np.round(t[-2:] * 1e9))
+        for sec, nanosec in ((0, 0), (1_797_334_539, 4_000_001), (2**31 - 1, 999_999_999)):
+            assert with_stamp(planned.data, sec, nanosec) == trajectory_bytes(
+                Time(sec=sec, nanosec=nanosec), REFERENCE_JOINTS, t, p, v, a,
+                frame_id='frogleg_base')
+        view = read_joint_trajectory(with_stamp(planned.data, 12, 34))
+        assert (view.header.stamp.sec, view.header.stamp.nanosec) == (12, 34)
+    with pytest.raises(ValueError, match='nanosec in'):
+        with_stamp(kept[0].data, 0, 1_000_000_000)
+    with pytest.raises(ValueError, match='sec int32'):
+        with_stamp(kept[0].data, 2**31, 0)
+    with pytest.raises(ValueError, match='not plain little-endian CDR'):
+        with_stamp(b'\x00\x00\x00\x00' + kept[0].data[4:], 1, 2)   # big-endian CDR
+    with pytest.raises(ValueError, match='not plain little-endian CDR'):
+        with_stamp(kept[0].data[:8], 1, 2)   # too short for a stamp
 
 
 def test_a_goal_that_cannot_be_planned_is_refused_each_time():

@@ -45,7 +45,6 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
-import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.qos import QoSProfile
@@ -58,16 +57,15 @@ from frogleg_ros import diagnostics as diag
 from frogleg_ros.arm_state import arm_state, PlannedReference, Planner, SyncRules
 from frogleg_ros.diagnostics import format_stamp
 from frogleg_ros.frames import frame_refusal
-from frogleg_ros.messages import REFERENCE_JOINTS, trajectory_bytes
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.parameters import BASE_FRAME, BUSY_POLICIES, SYNC_RULES, TRAJECTORY_GENERATOR
-from frogleg_ros.reference import goal_to_polar, planned_references
+from frogleg_ros.reference import goal_to_polar, planned_reference_bytes
 from frogleg_ros.ros.delivery import Redelivery, RESEND_PERIOD, unmatched
 from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare_robot_description,
                                   declare_table, Diagnostics, run)
 from frogleg_ros.ros.sampling import spin_process
 from frogleg_ros.trajectory import MotionLimits
-from frogleg_ros.wire import CdrError, read_joint_state
+from frogleg_ros.wire import CdrError, read_joint_state, with_stamp
 
 __all__ = ['TrajectoryGenerator', 'main']
 
@@ -338,9 +336,9 @@ class TrajectoryGenerator(ConfiguredNode):
         values = {name: self.get_parameter(name).value for name in _LIMITS}
         settle = self.get_parameter('settle_time').value
         try:
-            moves = planned_references((float(origin[0]), float(origin[1])),
-                                       (float(goal[0]), float(goal[1])),
-                                       *self._limits(values), settle)
+            moves = planned_reference_bytes((float(origin[0]), float(origin[1])),
+                                            (float(goal[0]), float(goal[1])),
+                                            *self._limits(values), settle, self.base_frame)
         except (ValueError, RuntimeError) as exc:
             self._diagnostics.refuse('goal', str(exc), x=x, y=y)
             return
@@ -353,19 +351,16 @@ class TrajectoryGenerator(ConfiguredNode):
             start_ns = not_before_ns
         timeout = max(self.get_parameter('delivery_timeout').value, RESEND_PERIOD)
         published = []
-        for move, (t, p, v, a) in moves:
-            # the message's CDR bytes, written from the arrays: the compensator's input sooner
-            stamp = Time(nanoseconds=start_ns, clock_type=now.clock_type).to_msg()   # exact ns
-            ref = trajectory_bytes(stamp, REFERENCE_JOINTS, t, p, v, a,
-                                   frame_id=self.base_frame)
-            offsets = np.round(np.asarray(t[-2:], dtype=float) * 1e9).astype(np.int64)
-            motion_end_ns, end_ns = start_ns + int(offsets[0]), start_ns + int(offsets[1])
-            self.planner.published(PlannedReference(start_ns, motion_end_ns, end_ns,
-                                                    move.start, move.end))
+        for planned in moves:
+            # the reference's CDR bytes, written once per plan, with this start as its stamp
+            ref = with_stamp(planned.data, *divmod(start_ns, 1_000_000_000))
+            self.planner.published(PlannedReference(
+                start_ns, start_ns + planned.motion_end_ns, start_ns + planned.end_ns,
+                planned.move.start, planned.move.end))
             self.reference_pub.publish(ref)
             self.redelivery.sent(start_ns, ref, timeout)
-            published.append((move, len(t), start_ns))
-            start_ns = end_ns
+            published.append((planned.move, planned.points, start_ns))
+            start_ns += planned.end_ns
         for move, n_points, start_ns in published:   # logged after (~0.3 ms of CPU each)
             self.get_logger().info(
                 f'reference {move.joint} {move.profile.start:.4f} -> {move.profile.goal:.4f} '
