@@ -63,16 +63,23 @@ class LateIteration:
     :ivar voluntary: its voluntary context switches then (waits: the sleep, the interpreter
         lock, a mutex).
     :ivar involuntary: its involuntary ones (preempted by another thread of this machine).
+    :ivar faults: its page faults then (minor and major: memory touched for the first time,
+        or given back to the system and touched again, is mapped in the step's CPU time).
+    :ivar slept: whether the loop slept before it; if not, ``woke_ns`` is when the previous
+        step ended (before its first sample was due: the loop was held after that step and
+        before it could sleep).
     """
 
     __slots__ = ('due_ns', 'woke_ns', 'locked_ns', 'done_ns', 'samples', 'cpu_ns',
-                 'voluntary', 'involuntary')
+                 'voluntary', 'involuntary', 'faults', 'slept')
 
     def __init__(self, due_ns: int, woke_ns: int, locked_ns: int, done_ns: int, samples: int,
-                 cpu_ns: int, voluntary: int, involuntary: int) -> None:
+                 cpu_ns: int, voluntary: int, involuntary: int, faults: int = 0,
+                 slept: bool = True) -> None:
         self.due_ns, self.woke_ns, self.locked_ns = due_ns, woke_ns, locked_ns
         self.done_ns, self.samples = done_ns, samples
         self.cpu_ns, self.voluntary, self.involuntary = cpu_ns, voluntary, involuntary
+        self.faults, self.slept = faults, slept
 
     @property
     def lag_ns(self) -> int:
@@ -94,6 +101,8 @@ class LateIteration:
             return 'computing'
         if self.voluntary > 1:
             return 'waited'
+        if not self.slept:
+            return 'held before its sleep'
         if self.woke_ns - self.due_ns >= 0.5 * stall:
             return 'woke late'
         return 'not running'
@@ -156,24 +165,28 @@ class LagTrace:
         self._events.append((start_ns, end_ns, what))
 
     def iteration(self, due_ns: int, woke_ns: int, locked_ns: int, done_ns: int,
-                  samples: int, before: tuple[int, int, int],
-                  after: tuple[int, int, int]) -> None:
-        """One iteration of the sampling loop; kept if it was late (see the class) and slept
-        before it (an iteration that found its sample already due when the previous one
-        ended is the same stall, catching up: its samples are counted by the caller's lag
-        statistics, not here).
+                  samples: int, before: tuple[int, ...], after: tuple[int, ...],
+                  slept: bool = True) -> None:
+        """One iteration of the sampling loop; kept if it was late (see the class), unless it
+        found its sample already due when the previous step ended (the same stall, catching
+        up: its samples are counted by the caller's lag statistics, not here).
 
-        :param before: the thread's (CPU time [ns], voluntary, involuntary context switches)
-            before it went to sleep; :param after: the same at ``done_ns``.
+        :param woke_ns: when its sleep ended; with ``slept`` False (no sleep: the sample was
+            due when the loop got to it), when the previous step ended: kept if the sample
+            was due only after that, so the loop was held between that step and its sleep.
+        :param before: the thread's (CPU time [ns], voluntary, involuntary context switches[,
+            page faults]) before it went to sleep (or at the previous step's end);
+            :param after: the same at ``done_ns``.
         """
-        if done_ns - due_ns <= self.late_ns or woke_ns < due_ns:
+        if done_ns - due_ns <= self.late_ns or (woke_ns < due_ns) == slept:
             return
         self.late_count += 1
         self.phases[(due_ns % PHASE_PERIOD_NS) * PHASE_BINS // PHASE_PERIOD_NS] += 1
         if len(self.late) < LATE_KEPT:
-            cpu, vol, invol = (b - a for a, b in zip(before, after))
+            # (CPU time, voluntary, involuntary switches[, page faults])
+            cpu, voluntary, involuntary, *faults = (b - a for a, b in zip(before, after))
             self.late.append(LateIteration(due_ns, woke_ns, locked_ns, done_ns, samples, cpu,
-                                           vol, invol))
+                                           voluntary, involuntary, sum(faults), slept))
 
     def coinciding(self, it: LateIteration) -> list[tuple[int, int, str]]:
         """The events kept that overlapped ``it`` (from one late bound before it was due),
@@ -189,13 +202,15 @@ class LagTrace:
         out = []
         origin = self.origin_ns
         for it in self.late:
+            woke = 'woke' if it.slept else 'no sleep, the previous step ended'
             parts = [f'{prefix}: at {(it.due_ns - origin) / 1e9:.3f} s lag '
-                     f'{it.lag_ns / 1e6:.2f} ms ({it.samples} samples): woke '
+                     f'{it.lag_ns / 1e6:.2f} ms ({it.samples} samples): {woke} '
                      f'{(it.woke_ns - it.due_ns) / 1e6:+.2f} ms, lock wait '
                      f'{(it.locked_ns - it.woke_ns) / 1e6:.2f} ms, step '
                      f'{(it.done_ns - it.locked_ns) / 1e6:.2f} ms',
                      f'CPU {it.cpu_ns / 1e6:.2f} ms, {it.voluntary} voluntary / '
-                     f'{it.involuntary} involuntary switches: {it.verdict()}']
+                     f'{it.involuntary} involuntary switches, {it.faults} page faults: '
+                     f'{it.verdict()}']
             events = self.coinciding(it)
             if events:
                 parts.append('during: ' + '; '.join(

@@ -58,6 +58,28 @@ def test_a_catching_up_iteration_is_the_same_stall_and_only_the_first_ones_are_k
     assert '3 more late iterations not kept' in trace.lines()[-3]
 
 
+def test_an_iteration_that_could_not_sleep_is_kept_if_its_sample_was_due_after_the_last_step():
+    trace = LagTrace(origin_ns=0)
+    # the previous step overran past this sample's due time: the same stall, catching up
+    trace.iteration(10 * MS, 12 * MS, 12 * MS, 15 * MS, 4, (0, 0, 0, 0), (0, 0, 0, 0),
+                    slept=False)
+    assert trace.late_count == 0
+    # the previous step ended at 19 ms, before this sample was due at 20 ms, yet the loop got
+    # to it only at 24 ms: held between that step and its sleep (measured: the plant's lock
+    # held 3.3 ms by a command callback)
+    trace.iteration(20 * MS, 19 * MS, 24 * MS, 25 * MS, 1, (0, 0, 0, 2), (int(0.3 * MS), 1, 0, 9),
+                    slept=False)
+    (it,) = trace.late
+    assert it.verdict() == 'held before its sleep' and it.faults == 7 and not it.slept
+    line = trace.lines()[0]
+    assert 'no sleep, the previous step ended -1.00 ms, lock wait 5.00 ms' in line
+    assert '1 voluntary / 0 involuntary switches, 7 page faults: held before its sleep' in line
+    # the verdicts that come first still do
+    trace.iteration(40 * MS, 39 * MS, 39 * MS, 45 * MS, 1, (0, 0, 0, 0), (0, 1, 1, 0),
+                    slept=False)
+    assert trace.late[-1].verdict() == 'preempted'
+
+
 def test_late_iterations_are_counted_by_their_phase_in_a_100_ms_period():
     # a host that stalls its virtual CPUs at one phase of every 100 ms period (CFS bandwidth
     # control) makes late iterations due at that phase; a stall of the process has no phase

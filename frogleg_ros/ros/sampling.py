@@ -120,34 +120,38 @@ class RealtimeSampler:
         clock = time.monotonic_ns
         behind = 0   # iterations in a row that found the next sample already due
         due_ns = woke_ns = clock()
-        slept = _thread_usage()
+        usage = _thread_usage()
+        slept = True
         try:
             while not self._stop.is_set() and context.ok():
                 with self._lock:
                     locked_ns = clock()
                     next_ns = self._step()
                 done_ns = clock()
+                ended = _thread_usage()
                 if done_ns - due_ns > late_ns:
                     trace.iteration(due_ns, woke_ns, locked_ns, done_ns,
-                                    max((next_ns - due_ns) // period, 0), slept,
-                                    _thread_usage())
+                                    max((next_ns - due_ns) // period, 0), usage, ended,
+                                    slept)
                 due_ns = next_ns
                 if next_ns - done_ns > COLLECT_SLACK_NS:
                     collect_young()   # in the slack before the next sample, not in a step
                 delay = next_ns - clock()
                 if delay > 0:
                     behind = 0
-                    slept = _thread_usage()
+                    usage, slept = _thread_usage(), True
                     time.sleep(delay / _NS)
                     woke_ns = clock()
                     continue
-                woke_ns = 0   # no sleep: the stall that made it due is traced already
+                # no sleep: traced (from this step's end) only if the sample was due after it
+                woke_ns, slept, usage = done_ns, False, ended
                 behind += 1
                 if behind >= MAX_BEHIND:
                     # a machine too slow for the control period: give the CPU back for a
                     # period; the next iteration catches up in one batch
                     behind = 0
                     self._warn_behind()
+                    usage, slept = _thread_usage(), True
                     time.sleep(period / _NS)
                     woke_ns = clock()
         except BaseException as exc:   # noqa: BLE001 (reported, and it ends the node)
@@ -184,10 +188,12 @@ class RealtimeSampler:
             self._node.get_logger().warning(self.priority_warning)
 
 
-def _thread_usage() -> tuple[int, int, int]:
-    """The calling thread's (CPU time [ns], voluntary, involuntary context switches)."""
+def _thread_usage() -> tuple[int, int, int, int]:
+    """The calling thread's (CPU time [ns], voluntary, involuntary context switches, page
+    faults)."""
     u = resource.getrusage(resource.RUSAGE_THREAD)
-    return int((u.ru_utime + u.ru_stime) * 1e9), u.ru_nvcsw, u.ru_nivcsw
+    return (int((u.ru_utime + u.ru_stime) * 1e9), u.ru_nvcsw, u.ru_nivcsw,
+            u.ru_minflt + u.ru_majflt)
 
 
 def collect_young() -> None:
