@@ -110,3 +110,41 @@ def test_run_suite_starts_each_move_rest_after_the_previous_one_reached_its_goal
         # less only by how far the generator's simulated clock was behind the client's when
         # the goal arrived (a few fast-mode batches; 0.1 s leaves the cells unchanged)
         assert start - motion_end_ns >= round((REST - 0.1) * 1e9)
+
+
+# ---------------------------------------------------------------------- before the sweeps
+def test_the_wait_for_the_recorders_subscriptions_ends_once_it_has_them_or_names_the_missing():
+    import threading
+
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.qos import QoSProfile
+    from sensor_msgs.msg import Imu, JointState
+
+    from frogleg_ros.clients.suite import wait_for_subscriptions
+
+    ns = f'/wait{os.getpid()}'
+    ctx = Context()
+    rclpy.init(args=['--ros-args', '-r', f'__ns:={ns}'], context=ctx)
+    try:
+        recorder = rclpy.create_node('recorder', context=ctx)
+        other = rclpy.create_node('trajectory_generator', context=ctx)
+        other.create_subscription(Imu, 'blade_imu', lambda m: None, QoSProfile(depth=1))
+        recorder.create_subscription(JointState, 'joint_states', lambda m: None, 1)
+        # blade_imu subscribed by another node only: not the recorder's
+        with pytest.raises(TimeoutError, match=f'{ns}/recorder has not subscribed to '
+                           f'{ns}/blade_imu after 0.3 s'):
+            wait_for_subscriptions('recorder', ['joint_states', 'blade_imu'],
+                                   ['-r', f'__ns:={ns}'], 0.3)
+        # the recorder subscribes it a moment later (it has discovered the publisher)
+        later = threading.Timer(0.2, lambda: recorder.create_subscription(
+            Imu, 'blade_imu', lambda m: None, 1))
+        later.start()
+        wait_for_subscriptions('recorder', ['joint_states', 'blade_imu'],
+                               ['-r', f'__ns:={ns}'], 30.0)
+        later.join()
+        # another namespace's recorder is not this one's
+        with pytest.raises(TimeoutError, match='/other/recorder has not subscribed'):
+            wait_for_subscriptions('recorder', ['joint_states'], ['-r', '__ns:=/other'], 0.3)
+    finally:
+        rclpy.try_shutdown(context=ctx)

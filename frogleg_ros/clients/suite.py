@@ -47,7 +47,7 @@ from frogleg_ros.feedforward import ControllerSpec
 from frogleg_ros.messages import REFERENCE_JOINTS, trajectory_to_arrays
 
 __all__ = ['AHEAD', 'GENERATOR_LOST_AFTER', 'REST', 'START_DELAY', 'SuiteClient',
-           'probe_discovery', 'run_goals']
+           'probe_discovery', 'run_goals', 'wait_for_subscriptions']
 
 #: From a reference reaching its goal to the next move's start [s] (the previous run's 0.5 s
 #: settle tail, 1 s pause and 0.2 s start delay): the residual vibration decays by
@@ -239,6 +239,43 @@ def probe_discovery(ros_args: list[str], spin: Callable[[], None], timeout: floa
                 answer = params.call_async(GetParameters.Request(names=['controller']))
             executor.spin_once(timeout_sec=0.02)
             spin()
+    finally:
+        rclpy.try_shutdown(context=ctx)
+
+
+def wait_for_subscriptions(node_name: str, topics: Sequence[str], ros_args: list[str],
+                           timeout: float) -> None:
+    """Wait until the node ``node_name`` of the namespace subscribes every one of ``topics``
+    (as the ROS graph lists it).
+
+    The recorder subscribes a topic once it has seen a publisher of it, so a topic that the
+    recorder has not discovered yet is not recorded: a sweep started then is missing from the
+    bag (seen in the main job: the first sweep's 1652 of 3000 blade_imu samples, the plant
+    discovered 3.4 s after it started).
+
+    :param ros_args: the ``--ros-args`` of the nodes' namespace (``-r __ns:=...``).
+    :raises TimeoutError: naming the topics not subscribed after ``timeout`` s (wall clock).
+    """
+    ctx = Context()
+    rclpy.init(args=['suite_wait', '--ros-args'] + ros_args, context=ctx)
+    try:
+        node = rclpy.create_node('suite_wait', context=ctx)
+        namespace = node.get_namespace()
+        names = [node.resolve_topic_name(t) for t in topics]
+
+        def missing() -> list[str]:
+            return [t for t in names if not any(
+                info.node_name == node_name and info.node_namespace == namespace
+                for info in node.get_subscriptions_info_by_topic(t))]
+
+        deadline = time.monotonic() + timeout
+        while missing():
+            if time.monotonic() > deadline:
+                raise TimeoutError(
+                    f'{namespace.rstrip("/")}/{node_name} has not subscribed to '
+                    f'{", ".join(missing())} after {timeout:g} s: is it running in this '
+                    'namespace and domain, and are their publishers (the plant) running?')
+            time.sleep(0.02)   # the graph is updated by the middleware's threads
     finally:
         rclpy.try_shutdown(context=ctx)
 

@@ -45,6 +45,8 @@ __all__ = ['main', 'GOALS']
 #: the arm.
 GOALS = (0.40, 0.22, 0.58, 0.22, 0.40, 0.58, 0.40, 0.30, 0.50, 0.30)
 NODES = ('plant', 'recorder', 'trajectory_generator', 'compensator')
+#: The plant's topics the recorder must have subscribed before the sweeps start.
+SENSOR_TOPICS = ('joint_states', 'blade_pose', 'blade_imu')
 #: The identification sweeps (benchmarks/study_sweeps.py: a 2 s chirp of 3-15 Hz, 1 s of rest
 #: after it and after each move between poses identifies K_r within 0.06 % and B_r within
 #: 0.13 % of the truth and Fig. 4 within 0.07 % on the simulated robot, as well as the 6 s
@@ -138,6 +140,14 @@ def main(args: list[str] | None = None) -> int:
                                                env)
         say(f'nodes started (logs in {logs})')
 
+        from frogleg_ros.clients.suite import run_goals, wait_for_subscriptions
+        # every recorded sensor topic subscribed before the sweeps (the recorder subscribes a
+        # topic once it has discovered its publisher)
+        try:
+            wait_for_subscriptions('recorder', SENSOR_TOPICS, ns, 60.0)
+        except TimeoutError as exc:
+            say(f'error: {exc} (see the logs)')
+            return 1
         if not opts.identification:
             from frogleg_ros.tools.identify import main as identify_main
             ident_args = ['--params-file', params, '-o', str(ident_file),
@@ -158,7 +168,6 @@ def main(args: list[str] | None = None) -> int:
         # started after the sweeps: a process starting up (imports, discovery) while the plant
         # streams takes the CPU that the recorder needs on a busy machine
         procs['compensator'] = _start('compensator', common + sim, logs, env)
-        from frogleg_ros.clients.suite import run_goals
         status = run_goals(goals, [c.strip() for c in opts.controllers.split(',')
                                    if c.strip()], sim + ns, say)
         if status != 0:
