@@ -56,7 +56,6 @@ import sys
 import time
 from typing import Any, Callable
 
-from rclpy.callback_groups import CallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
@@ -66,6 +65,7 @@ from frogleg_ros.bag import BagError, BagWriter
 from frogleg_ros.parameters import FLUSH_PERIOD, RECORDED_TOPICS, RECORDER
 from frogleg_ros.ros.bag_qos import import_message_type, qos_profile_to_dict, subscription_qos
 from frogleg_ros.ros.node import declare_table, run
+from frogleg_ros.ros.polled import NotByExecutor, take_raw
 
 __all__ = ['DEFAULT_TOPICS', 'DRAIN_PERIOD', 'FLUSH_PERIOD', 'MAX_BATCH', 'Recorder',
            'clamp_log_times', 'main']
@@ -98,21 +98,6 @@ def clamp_log_times(records: list[tuple[str, int, int, int, bytes]], floor_ns: i
     """
     below = bisect.bisect_left(records, floor_ns, key=_log_time)
     return [(t, floor_ns, p, q, d) for t, _, p, q, d in records[:below]] + records[below:]
-
-
-class _NotByExecutor(CallbackGroup):
-    """The callback group of the recorded subscriptions: an executor never waits on them or
-    runs them (rclpy's executors leave out of their wait set what ``can_execute`` refuses); the
-    recorder's drain timer takes their messages instead."""
-
-    def can_execute(self, entity: object) -> bool:
-        return False
-
-    def beginning_execution(self, entity: object) -> bool:
-        return False
-
-    def ending_execution(self, entity: object) -> None:
-        pass
 
 
 class _TopicTap:
@@ -171,18 +156,7 @@ class _TopicTap:
         subscription = self.subscription
         if subscription is None or self._bag.closed:
             return []
-        handle = subscription.handle
-        msg_type = self._msg_type
-        taken = []
-        append = taken.append
-        with handle:
-            take = handle.take_message
-            for _ in range(MAX_BATCH):
-                message = take(msg_type, True)
-                if message is None:
-                    break
-                append(message)
-        return self._records(taken, offset_ns)
+        return self._records(take_raw(subscription, self._msg_type, MAX_BATCH), offset_ns)
 
     def _records(self, taken: list[tuple[bytes, dict[str, int]]],
                  offset_ns: int) -> list[tuple[str, int, int, int, bytes]]:
@@ -252,7 +226,7 @@ class Recorder(Node):
         self._held: list[tuple[str, int, int, int, bytes]] = []
         #: the last log time written across the topics, ns (simulated time: see _drain)
         self._written_ns = 0
-        self._not_by_executor = _NotByExecutor()
+        self._not_by_executor = NotByExecutor()
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._discovery_timer = self.create_timer(DISCOVERY_PERIOD, self._discover,
                                                   clock=steady)
