@@ -59,16 +59,36 @@ def run(tmp_path_factory):
     return res, run_dir
 
 
+def _messages(bag: Path, topic: str) -> list[bytes]:
+    """The CDR bytes of every message of ``topic`` in the bag's MCAP files (mcap's reader)."""
+    from mcap.reader import make_reader
+    out = []
+    for path in sorted(bag.glob('*.mcap')):
+        with open(path, 'rb') as f:
+            out += [message.data for _, channel, message in make_reader(f).iter_messages(
+                topics=[topic])]
+    return out
+
+
 @pytest.mark.slow
 def test_run_suite_records_a_bag_the_independent_readers_accept(run):
     res, run_dir = run
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
     summary = check_bag(run_dir / 'bag')
     ns = f'/suite{os.getpid()}'
-    # two goals per controller: two references and two commands under each controller
+    # two goals per controller: two references and two commands under each controller. A
+    # reference the plant said nothing of within 1 s is published again, the same message
+    # with the same stamp (ros/delivery.py; seen on CI: the first reference to a compensator
+    # that had just started); the bag records each copy, and the plant executes a stamp once
     assert summary.topics[f'{ns}/goal'].message_count == 2 * len(CONTROLLERS)
-    assert summary.topics[f'{ns}/reference'].message_count == 2 * len(CONTROLLERS)
-    assert summary.topics[f'{ns}/command'].message_count == 2 * len(CONTROLLERS)
+    copies = _messages(run_dir / 'bag', f'{ns}/reference')
+    assert len(set(copies)) == 2 * len(CONTROLLERS)
+    stamps = [data[4:12] for data in copies]       # header.stamp in the CDR bytes
+    assert len(set(stamps)) == 2 * len(CONTROLLERS)   # a copy is the same message
+    # both copies can reach the compensator (the first one late, once its reader matched:
+    # seen in the same CI run); it commands the second from its cache, the same bytes
+    commands = _messages(run_dir / 'bag', f'{ns}/command')
+    assert len(set(commands)) == len({data[4:12] for data in commands}) == 2 * len(CONTROLLERS)
     # the plant's sensors at every 1 ms sample through the four 2.4 s moves at least (each
     # topic from when the recorder's subscription matched it)
     for topic in ('joint_states', 'blade_pose', 'blade_imu'):
@@ -100,10 +120,9 @@ def test_run_suite_starts_each_move_rest_after_the_previous_one_reached_its_goal
     res, run_dir = run
     assert res.returncode == 0, res.stderr[-3000:]
     rec = read_recording(run_dir / 'bag')
-    starts = stamps_ns(rec, 'reference')
-    order = np.argsort(starts)
-    refs = [rec.references[i] for i in order]
-    starts = starts[order]
+    # each reference once (a copy published again has the same stamp, test above)
+    starts, first = np.unique(stamps_ns(rec, 'reference'), return_index=True)
+    refs = [rec.references[i] for i in first]
     assert len(refs) == 2 * len(CONTROLLERS)
     for prev, ref, start, start_prev in zip(refs, refs[1:], starts[1:], starts):
         motion_end_ns = start_prev + round(prev.t[-2] * 1e9)
