@@ -23,7 +23,7 @@ from rclpy.serialization import serialize_message
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from frogleg_ros.messages import arrays_to_trajectory, COMMAND_JOINTS, trajectory_to_arrays
-from frogleg_ros.wire import CdrError, read_joint_trajectory
+from frogleg_ros.wire import CdrError, read_joint_trajectory, with_stamp
 
 FIELDS = ('positions', 'velocities', 'accelerations', 'effort')
 
@@ -278,3 +278,28 @@ def test_a_joint_state_whose_name_count_is_corrupt_raises_cdr_error():
     # and runs out
     with pytest.raises(CdrError, match='^string runs past the end of the data$'):
         read_joint_state(head + (28).to_bytes(4, 'little') + body)
+
+
+def test_with_stamp_sets_the_header_stamp_and_nothing_else():
+    msg = arrays_to_trajectory(0.0, COMMAND_JOINTS, [0.0, 0.5], [[0.1, -0.1], [0.2, -0.2]])
+    data = bytes(serialize_message(msg))
+    for sec, nanosec in ((0, 0), (1, 2), (-2**31, 0), (2**31 - 1, 999_999_999)):
+        out = with_stamp(data, sec, nanosec)
+        assert isinstance(out, bytes) and len(out) == len(data)
+        assert out[:4] == data[:4] and out[12:] == data[12:]        # only bytes 4-11
+        view = read_joint_trajectory(out)
+        assert (view.header.stamp.sec, view.header.stamp.nanosec) == (sec, nanosec)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
+        assert out == bytes(serialize_message(msg))
+    assert with_stamp(bytearray(data), 3, 4) == with_stamp(data, 3, 4)
+    for sec, nanosec, match in ((2**31, 0, 'sec int32'), (-2**31 - 1, 0, 'sec int32'),
+                                (0, 10**9, 'nanosec in'), (0, -1, 'nanosec in')):
+        with pytest.raises(ValueError, match=match):
+            with_stamp(data, sec, nanosec)
+    big_endian = b'\x00\x00\x00\x00' + data[4:]
+    with pytest.raises(CdrError, match=r"b'\\x00\\x00\\x00\\x00' is not plain little-endian"):
+        with_stamp(big_endian, 1, 2)
+    with pytest.raises(CdrError):
+        with_stamp(b'\x00\x01\x00\x00' + bytes(7), 1, 2)   # 11 bytes: no room for a stamp
+    assert with_stamp(b'\x00\x01\x00\x00' + bytes(8), 1, 2) == (
+        b'\x00\x01\x00\x00' + (1).to_bytes(4, 'little') + (2).to_bytes(4, 'little'))
