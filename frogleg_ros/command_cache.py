@@ -42,15 +42,12 @@ import numpy as np
 
 from frogleg_ros.messages import TrajectoryArrays
 from frogleg_ros.reference import Points
+from frogleg_ros.wire import CDR_LE, HEADER_STAMP
 
 __all__ = ['CommandCache', 'DEFAULT_SIZE', 'reference_key']
 
 #: Commands kept by default: the moves between a handful of stations, both ways.
 DEFAULT_SIZE = 32
-#: Plain little-endian CDR's encapsulation header (XCDR1, options 0).
-_CDR_LE = b'\x00\x01\x00\x00'
-#: A JointTrajectory's header.stamp (int32 sec, uint32 nanosec), right after the encapsulation.
-_STAMP = slice(4, 12)
 
 
 def reference_key(reference: TrajectoryArrays) -> bytes:
@@ -64,6 +61,11 @@ def reference_key(reference: TrajectoryArrays) -> bytes:
         array = np.ascontiguousarray(array, dtype=np.float64)
         parts.append(repr(array.shape).encode() + array.tobytes())
     return b'|'.join(parts)
+
+
+def _without_stamp(data: bytes) -> bytes:
+    """A message's bytes but its header.stamp: what it is, whenever it starts."""
+    return data[:HEADER_STAMP.start] + data[HEADER_STAMP.stop:]
 
 
 def _readonly(points: Points) -> Points:
@@ -119,26 +121,28 @@ class CommandCache:
         none was (or the data is not little-endian plain CDR, or the cache is off).
         """
         self._use(model, spec, settings, dt, max_samples)
-        if self.size == 0 or len(reference) < _STAMP.stop or reference[:4] != _CDR_LE:
+        if self.size == 0 or len(reference) < HEADER_STAMP.stop or reference[:4] != CDR_LE:
             return None
-        key = reference[:_STAMP.start] + reference[_STAMP.stop:]
+        key = _without_stamp(reference)
         kept = self._stamped.get(key)
         if kept is None:
             return None
         self._stamped.move_to_end(key)
         self.hits += 1
         command, points = kept
-        return command[:_STAMP.start] + reference[_STAMP] + command[_STAMP.stop:], points
+        restamped = (command[:HEADER_STAMP.start] + reference[HEADER_STAMP]
+                     + command[HEADER_STAMP.stop:])
+        return restamped, points
 
     def keep_stamped(self, reference: bytes, command: bytes, points: int) -> None:
         """Keep ``command`` (bytes, ``points`` points), computed for ``reference`` (bytes)
         with the objects of the last :meth:`stamped` or :meth:`command` call, whose stamp it
         carries; not kept unless both are little-endian plain CDR."""
-        if (self.size == 0 or not self._context or len(reference) < _STAMP.stop
-                or reference[:4] != _CDR_LE
-                or command[:4] != _CDR_LE or command[_STAMP] != reference[_STAMP]):
+        if (self.size == 0 or not self._context or len(reference) < HEADER_STAMP.stop
+                or reference[:4] != CDR_LE
+                or command[:4] != CDR_LE or command[HEADER_STAMP] != reference[HEADER_STAMP]):
             return
-        self._stamped[reference[:_STAMP.start] + reference[_STAMP.stop:]] = (command, points)
+        self._stamped[_without_stamp(reference)] = (command, points)
         while len(self._stamped) > self.size:
             self._stamped.popitem(last=False)
 

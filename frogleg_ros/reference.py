@@ -32,7 +32,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from frogleg_ros.messages import REFERENCE_JOINTS, trajectory_bytes
+from frogleg_ros.messages import REFERENCE_JOINTS, to_time, trajectory_bytes
 from frogleg_ros.robot_description import RobotDescription
 from frogleg_ros.trajectory import (ANGULAR_LIMITS, breakpoint_states, MotionLimits, plan_move,
                                     Profile1D, RADIAL_LIMITS)
@@ -199,11 +199,6 @@ class PlannedBytes(NamedTuple):
     data: bytes
 
 
-class _Stamp(NamedTuple):
-    sec: int = 0
-    nanosec: int = 0
-
-
 @functools.lru_cache(maxsize=PLANS_KEPT)
 def planned_reference_bytes(start: tuple[float, float], goal: tuple[float, float],
                             radial: MotionLimits = RADIAL_LIMITS,
@@ -217,7 +212,7 @@ def planned_reference_bytes(start: tuple[float, float], goal: tuple[float, float
     """
     out = []
     for move, (t, p, v, a) in planned_references(start, goal, radial, angular, settle_time):
-        data = trajectory_bytes(_Stamp(), REFERENCE_JOINTS, t, p, v, a, frame_id=frame_id)
+        data = trajectory_bytes(to_time(0.0), REFERENCE_JOINTS, t, p, v, a, frame_id=frame_id)
         motion_end, end = (int(x) for x in np.round(np.asarray(t[-2:]) * 1e9))
         out.append(PlannedBytes(move, len(t), motion_end, end, data))
     return tuple(out)

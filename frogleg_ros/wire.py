@@ -45,9 +45,9 @@ import struct
 
 import numpy as np
 
-__all__ = ['CdrError', 'JointStateView', 'RawLayout', 'read_joint_state',
-           'read_joint_trajectory', 'with_stamp', 'write_joint_trajectory', 'TrajectoryView',
-           'PointView', 'HeaderView', 'TimeView']
+__all__ = ['CDR_LE', 'CdrError', 'HEADER_STAMP', 'HeaderView', 'JointStateView', 'PointView',
+           'RawLayout', 'TimeView', 'TrajectoryView', 'header_stamp', 'read_joint_state',
+           'read_joint_trajectory', 'with_stamp', 'write_joint_trajectory']
 
 #: encapsulation kind (second byte of the header) -> (little endian, largest alignment)
 _ENCAPSULATIONS = {0x00: (False, 8), 0x01: (True, 8)}     # CDR_BE, CDR_LE (XCDR1)
@@ -57,10 +57,23 @@ class CdrError(ValueError):
     """The bytes are not a JointTrajectory in a CDR encoding this reader knows."""
 
 
+#: Plain little-endian CDR's encapsulation header (XCDR1, options 0), what this module writes.
+CDR_LE = b'\x00\x01\x00\x00'
 #: Where a message that starts with a std_msgs/Header has its header.stamp (int32 sec, uint32
 #: nanosec) in plain little-endian CDR: right after the 4-byte encapsulation.
+HEADER_STAMP = slice(4, 12)
 _STAMP = struct.Struct('<iI')
-_STAMP_AT = 4
+
+
+def header_stamp(data: bytes) -> tuple[int, int]:
+    """(sec, nanosec) of the header.stamp of ``data``, a message that starts with a
+    std_msgs/Header, in plain little-endian CDR.
+
+    :raises CdrError: if ``data`` is not plain little-endian CDR.
+    """
+    if len(data) < HEADER_STAMP.stop or bytes(data[:4]) != CDR_LE:
+        raise CdrError(f'{bytes(data[:4])!r} is not plain little-endian CDR (00 01 00 00)')
+    return _STAMP.unpack_from(data, HEADER_STAMP.start)
 
 
 def with_stamp(data: bytes, sec: int, nanosec: int) -> bytes:
@@ -71,13 +84,12 @@ def with_stamp(data: bytes, sec: int, nanosec: int) -> bytes:
     :raises CdrError: if ``data`` is not plain little-endian CDR.
     :raises ValueError: if sec or nanosec does not fit builtin_interfaces/Time.
     """
-    if len(data) < _STAMP_AT + _STAMP.size or bytes(data[:4]) != b'\x00\x01\x00\x00':
-        raise CdrError(f'{bytes(data[:4])!r} is not plain little-endian CDR (00 01 00 00)')
+    header_stamp(data)   # the checks: plain little-endian CDR, long enough
     if not (-2**31 <= sec < 2**31 and 0 <= nanosec < 1_000_000_000):
         raise ValueError(f'stamp ({sec}, {nanosec}) is not a builtin_interfaces/Time: sec '
                          'int32, nanosec in [0, 1e9)')
     out = bytearray(data)
-    _STAMP.pack_into(out, _STAMP_AT, sec, nanosec)
+    _STAMP.pack_into(out, HEADER_STAMP.start, sec, nanosec)
     return bytes(out)
 
 
@@ -393,7 +405,7 @@ def write_joint_trajectory(stamp: tuple[int, int], frame_id: str, joint_names, t
                              f'positions {p.shape}')
     n_points, n_joints = p.shape
     counts = tuple(n_joints if x is not None else 0 for x in sequences) + (0,)   # no effort
-    head = bytearray(b'\x00\x01\x00\x00')      # CDR_LE encapsulation
+    head = bytearray(CDR_LE)
 
     def u32(value: int) -> None:
         head.extend(b'\x00' * (-(len(head) - 4) % 4))

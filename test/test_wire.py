@@ -23,7 +23,7 @@ from rclpy.serialization import serialize_message
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from frogleg_ros.messages import arrays_to_trajectory, COMMAND_JOINTS, trajectory_to_arrays
-from frogleg_ros.wire import CdrError, read_joint_trajectory, with_stamp
+from frogleg_ros.wire import CdrError, header_stamp, read_joint_trajectory, with_stamp
 
 FIELDS = ('positions', 'velocities', 'accelerations', 'effort')
 
@@ -289,6 +289,7 @@ def test_with_stamp_sets_the_header_stamp_and_nothing_else():
         assert out[:4] == data[:4] and out[12:] == data[12:]        # only bytes 4-11
         view = read_joint_trajectory(out)
         assert (view.header.stamp.sec, view.header.stamp.nanosec) == (sec, nanosec)
+        assert header_stamp(out) == (sec, nanosec)
         msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
         assert out == bytes(serialize_message(msg))
     assert with_stamp(bytearray(data), 3, 4) == with_stamp(data, 3, 4)
@@ -301,5 +302,8 @@ def test_with_stamp_sets_the_header_stamp_and_nothing_else():
         with_stamp(big_endian, 1, 2)
     with pytest.raises(CdrError):
         with_stamp(b'\x00\x01\x00\x00' + bytes(7), 1, 2)   # 11 bytes: no room for a stamp
+    for bad in (big_endian, b'\x00\x01\x00\x00' + bytes(7)):
+        with pytest.raises(CdrError, match='is not plain little-endian CDR'):
+            header_stamp(bad)
     assert with_stamp(b'\x00\x01\x00\x00' + bytes(8), 1, 2) == (
         b'\x00\x01\x00\x00' + (1).to_bytes(4, 'little') + (2).to_bytes(4, 'little'))

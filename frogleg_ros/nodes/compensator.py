@@ -33,7 +33,6 @@ Run::
 
 from __future__ import annotations
 
-import struct
 import time
 from typing import Any
 
@@ -56,6 +55,7 @@ from frogleg_ros.parameters import COMPENSATOR
 from frogleg_ros.ros.delivery import HeldMessages, unmatched
 from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare_robot_description,
                                   declare_table, Diagnostics, run)
+from frogleg_ros.wire import header_stamp
 
 __all__ = ['Compensator', 'main']
 
@@ -160,7 +160,7 @@ class Compensator(ConfiguredNode):
                                      self._max_points)
         if kept is not None:   # the same reference as one commanded before, another start
             cmd, n_points = kept
-            sec, nanosec = struct.unpack_from('<iI', data, 4)
+            sec, nanosec = header_stamp(data)   # little-endian CDR: the cache checked
             stamp = format_stamp(sec * 1_000_000_000 + nanosec)
             self._send(cmd, stamp, spec, n_points, (time.perf_counter() - t0) * 1e3, True)
             return
