@@ -43,8 +43,8 @@ from frogleg_ros.reference import Points
 
 __all__ = ['JUMP_WARNING', 'MAX_LEAD_IN_SPEED', 'MAX_START_AHEAD', 'MAX_START_JUMP',
            'MotorLimitError', 'WORKSPACE_MARGIN', 'check_motor_limits', 'lead_in_violation',
-           'start_state_refusal', 'start_time_refusal', 'workspace_phi_limits',
-           'workspace_violation']
+           'pending_start_refusal', 'start_state_refusal', 'start_time_refusal',
+           'workspace_phi_limits', 'workspace_violation']
 
 #: How far [m] beyond [r_min, r_max] a command may take the blade (vibration and overshoot of
 #: a compensated command stay well inside it; the simulated arm's model reaches ~0.08 rad of
@@ -210,6 +210,35 @@ def start_state_refusal(first_point: np.ndarray, held: np.ndarray,
                 f'{MAX_LEAD_IN_SPEED:g} rad/s): it was planned for an arm that is '
                 'elsewhere; plan from where the arm is')
     return None
+
+
+def pending_start_refusal(trajectory: TrajectoryArrays, spline, begin: float,
+                          pending_start: float, pending_first: np.ndarray,
+                          pending_lead_in: float, pending_stamp: str) -> str | None:
+    """Refuse a command that would leave the motors away from where a command already pending
+    after it starts: that one was checked against the motors as they were (the start-state
+    rule of :func:`start_state_refusal`), and would jump when it takes over.
+
+    :param trajectory: the new command, starting at ``begin`` [s]; :param spline: its
+        ``JointSpline`` (of its own points).
+    :param pending_start: when the pending command takes over [s, the same time base];
+        :param pending_first: (2,) its first point's motor angles [rad]; :param
+        pending_lead_in: its first point's ``time_from_start`` [s]; :param pending_stamp: its
+        ``header.stamp`` as text.
+    :returns: None if the pending command can start from where this one leaves the motors,
+        else the refusal's text.
+    """
+    # where this command is when the pending one takes over (its first point during its
+    # lead-in, its last point once it has ended)
+    s = min(max(pending_start - begin, float(trajectory.t[0])), float(trajectory.t[-1]))
+    there = spline.position(np.array([s]))[0]
+    if start_state_refusal(pending_first, there, pending_lead_in) is None:
+        return None
+    gap = float(np.max(np.abs(pending_first - there)))
+    return (f'it would leave the motors {gap:.4f} rad from the first point of the command '
+            f'stamped {pending_stamp} s, which takes over {pending_start - begin:.3f} s after '
+            f'its start (at most {MAX_START_JUMP:g} rad): that command would jump; end this '
+            'one where the pending one starts, or stamp it after the pending one ends')
 
 
 # ---------------------------------------------------------------------- motor limits

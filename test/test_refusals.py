@@ -28,9 +28,9 @@ import pytest
 
 from frogleg_ros.execution_rules import (check_motor_limits, lead_in_violation, MAX_LEAD_IN_SPEED,
                                          MAX_START_AHEAD, MAX_START_JUMP, MotorLimitError,
-                                         start_state_refusal, start_time_refusal,
-                                         WORKSPACE_MARGIN, workspace_phi_limits,
-                                         workspace_violation)
+                                         pending_start_refusal, start_state_refusal,
+                                         start_time_refusal, WORKSPACE_MARGIN,
+                                         workspace_phi_limits, workspace_violation)
 from frogleg_ros.fbs import FBSSettings
 from frogleg_ros.feedforward import (command_points, compensator_settings, CONTROLLERS,
                                      ControllerSpec)
@@ -351,3 +351,32 @@ def test_a_command_that_dips_out_between_its_points_is_refused(scale, found):
     reason = workspace_violation(traj, (low, high), MODEL)
     assert reason is not None and 'leaves the workspace' in reason
     assert found in reason
+
+
+@pytest.mark.parametrize('gap, refused', [(0.0099, False), (0.0101, True)])
+def test_a_command_leaving_the_motors_away_from_a_pending_ones_first_point(gap, refused):
+    from frogleg_ros.interpolation import JointSpline
+    # the new command holds 1.4 rad, then moves `gap` away over 0.2 s; the pending one takes
+    # over 0.5 s after its start, from the first point (1.4, -1.4) with no lead-in
+    t = np.array([0.0, 0.1, 0.3])
+    p = np.array([[1.4, -1.4], [1.4, -1.4], [1.4 - gap, -1.4 + gap]])
+    traj = TrajectoryArrays(10.0, t, p, None, None, 'frogleg_base')
+    spline = JointSpline(t, p)
+    text = pending_start_refusal(traj, spline, 10.0, 10.5, np.array([1.4, -1.4]), 0.0,
+                                 '12.000000000')
+    assert (text is not None) == refused
+    if refused:
+        assert text == (f'it would leave the motors {gap:.4f} rad from the first point of the '
+                        'command stamped 12.000000000 s, which takes over 0.500 s after its '
+                        f'start (at most {MAX_START_JUMP:g} rad): that command would jump; end '
+                        'this one where the pending one starts, or stamp it after the pending '
+                        'one ends')
+    # taking over during the hold (0.05 s in), or during its lead-in: where the motors are then
+    assert pending_start_refusal(traj, spline, 10.0, 10.05, np.array([1.4, -1.4]), 0.0,
+                                 '12.0') is None
+    late = TrajectoryArrays(10.0, t + 0.2, p, None, None, 'frogleg_base')
+    assert pending_start_refusal(late, JointSpline(t + 0.2, p), 10.0, 10.1,
+                                 np.array([1.4, -1.4]), 0.0, '12.0') is None
+    # a pending first point reached by a slow lead-in is no jump
+    assert pending_start_refusal(traj, spline, 10.0, 10.5, np.array([1.4, -1.4]), 1.0,
+                                 '12.0') is None

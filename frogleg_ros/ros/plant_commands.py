@@ -41,10 +41,10 @@ from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros.command_identity import ExecutedCommands
 from frogleg_ros.diagnostics import format_stamp, stamp_ns
-from frogleg_ros.execution_rules import (JUMP_WARNING, lead_in_violation, MAX_START_JUMP,
-                                         start_state_refusal, start_time_refusal,
-                                         WORKSPACE_MARGIN, workspace_phi_limits,
-                                         workspace_violation)
+from frogleg_ros.execution_rules import (JUMP_WARNING, lead_in_violation,
+                                         pending_start_refusal, start_state_refusal,
+                                         start_time_refusal, WORKSPACE_MARGIN,
+                                         workspace_phi_limits, workspace_violation)
 from frogleg_ros.frames import frame_refusal
 from frogleg_ros.interpolation import JointSpline
 from frogleg_ros.messages import COMMAND_JOINTS, trajectory_to_arrays, TrajectoryError
@@ -174,23 +174,12 @@ class PlantCommands:
         return refusal, start, state
 
     def _pending_refusal(self, traj, begin: float, spline: JointSpline) -> str | None:
-        """Refuse a command that would move the arm away from where the next pending command
-        starts: that one was checked against the motors as they were, and would jump when it
-        takes over (the start-state rule, applied to the command it runs into)."""
+        """:func:`~frogleg_ros.execution_rules.pending_start_refusal` against the command
+        pending next after ``begin``, if any."""
         plant = self._plant
         pending = plant.commands.pending_after(begin)
         if pending is None:
             return None
-        # where this command is when the pending one takes over (its first point during its
-        # lead-in, its last point once it has ended)
-        s = min(max(pending.start - begin, float(traj.t[0])), float(traj.t[-1]))
-        there = spline.position(np.array([s]))[0]
-        first = pending.source.p[0]
-        if start_state_refusal(first, there, float(pending.source.t[0])) is None:
-            return None
         at = format_stamp(plant.start_time_ns + int(round(pending.requested_start * _NS)))
-        gap = float(np.max(np.abs(first - there)))
-        return (f'it would leave the motors {gap:.4f} rad from the first point of the command '
-                f'stamped {at} s, which takes over {pending.start - begin:.3f} s after its '
-                f'start (at most {MAX_START_JUMP:g} rad): that command would jump; end this one '
-                'where the pending one starts, or stamp it after the pending one ends')
+        return pending_start_refusal(traj, spline, begin, pending.start, pending.source.p[0],
+                                     float(pending.source.t[0]), at)
