@@ -377,6 +377,12 @@ def test_a_command_leaving_the_motors_away_from_a_pending_ones_first_point(gap, 
     late = TrajectoryArrays(10.0, t + 0.2, p, None, None, 'frogleg_base')
     assert pending_start_refusal(late, JointSpline(t + 0.2, p), 10.0, 10.1,
                                  np.array([1.4, -1.4]), 0.0, '12.0') is None
+    # during a lead-in the motors head for the first point, not past it: a command whose next
+    # point is elsewhere still leaves them at the first one then
+    ahead = TrajectoryArrays(10.0, np.array([0.2, 0.5]), np.array([[1.4, -1.4], [1.3, -1.3]]),
+                             None, None, 'frogleg_base')
+    assert pending_start_refusal(ahead, JointSpline(ahead.t, ahead.p), 10.0, 10.1,
+                                 np.array([1.4, -1.4]), 0.0, '12.0') is None
     # a pending first point reached by a slow lead-in is no jump
     assert pending_start_refusal(traj, spline, 10.0, 10.5, np.array([1.4, -1.4]), 1.0,
                                  '12.0') is None
