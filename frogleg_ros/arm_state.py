@@ -37,6 +37,8 @@ Pure numpy (no rclpy); the ``trajectory_generator`` node feeds it ``joint_states
 * **At rest, nothing pending.** The goal is planned from the measured state; if that is more
   than the tolerances from where the plan ended, it is a re-sync too (within them, from the
   plan's end exactly, so that goals chain without rounding).
+* **No time yet** (ROS time 0: simulated time before the first ``/clock``): the goal waits
+  as below; a reference stamped from it would start long before the plant's present.
 * **No usable state, or the arm moving with nothing of ours pending** (another node commands
   it, or the generator restarted mid-move): the goal waits (the node bounds the wait by
   ``state_wait`` and then refuses it with the reason).
@@ -270,6 +272,8 @@ class Planner:
     def observe_time(self, now_ns: int) -> str | None:
         """The node clock; if it went back (a fast-mode plant restarted its simulated time),
         the plan is dropped: returns why, else None."""
+        if now_ns <= 0:
+            return None   # not started (simulated time before the first /clock): no time yet
         last, self._last_now_ns = self._last_now_ns, now_ns
         if last is None or now_ns >= last:
             return None
@@ -337,6 +341,11 @@ class Planner:
         :param now_ns: the node's ROS time; :param steady_now_ns: the steady clock.
         """
         rules = self.rules
+        if now_ns <= 0:
+            # ROS time 0: simulated time (use_sim_time) before the first /clock message; a
+            # reference stamped from it would start long before the plant's present
+            return Decision(None, reason='the ROS clock has not started (use_sim_time and no '
+                            '/clock message yet): is the plant (the clock source) running?')
         state = self.rest.latest
         if state is None:
             return Decision(None, reason='no joint_states from the arm yet: is the plant (or '

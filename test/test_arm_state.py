@@ -127,7 +127,7 @@ def test_rules_must_be_finite_and_positive(field, value):
 # ---------------------------------------------------------------------- the decision
 def test_no_state_or_a_stale_one_makes_a_goal_wait():
     planner = Planner(MODEL, SyncRules(state_timeout=0.5))
-    d = planner.decide(0, 0)
+    d = planner.decide(1, 0)   # ROS time 1 ns: started (0 is the clock test below)
     assert d.start is None and 'no joint_states' in d.reason
     feed(planner, 0.3)
     assert planner.decide(100 * MS, 600 * MS).start is not None
@@ -282,3 +282,17 @@ def test_a_late_command_before_others_keeps_the_plans_end_and_their_stamps():
     feed(planner, 0.22, t0=300 * MS, t1=550 * MS)
     d = planner.decide(550 * MS, 550 * MS)
     assert 'should be moving it' in d.resync and planner.references == []
+
+
+def test_before_the_clock_has_started_a_goal_waits_and_the_plan_stays():
+    # seen in CI: a trajectory_generator restarted under use_sim_time planned before its first
+    # /clock message and stamped the reference 0.2 s, 18 s before the plant's present
+    planner = Planner(MODEL, SyncRules())
+    feed(planner, 0.30, t1=100 * MS)
+    d = planner.decide(0, 100 * MS)
+    assert d.start is None and 'ROS clock has not started' in d.reason
+    assert planner.observe_time(50 * S) is None
+    assert planner.observe_time(0) is None          # not "the clock went back"
+    planner.published(ref(50 * S, 0.22, 0.40))
+    assert planner.observe_time(0) is None and len(planner.references) == 1
+    assert planner.decide(0, 100 * MS).start is None

@@ -314,3 +314,24 @@ def test_a_command_that_came_late_is_followed_from_where_it_really_ends(graph):
                      and not plant.busy(), 'the second move to end')
     assert gen.planner.decide(gen.get_clock().now().nanoseconds,
                               gen._steady.now().nanoseconds).resync is None
+
+
+def test_under_use_sim_time_a_goal_before_the_first_clock_waits_for_it(graph):
+    """A generator restarted under use_sim_time planned before its first /clock message and
+    stamped the reference 0.2 s, 18 s before the plant's present (CI, test_fault_recovery
+    step 6); the goal now waits for the clock."""
+    from rosgraph_msgs.msg import Clock as ClockMsg
+    gen, probe = start(graph, use_sim_time=True, start_delay=0.2)
+    clock_pub = probe.create_publisher(ClockMsg, '/clock', 10)
+    graph.spin_until(lambda: clock_pub.get_subscription_count() >= 1, 'the /clock match')
+    probe.send(0.30)
+    graph.spin_until(lambda: gen._wait_reason and 'ROS clock has not started' in gen._wait_reason,
+                     'the goal to wait for the clock')
+    assert not probe.references
+    msg = ClockMsg()
+    msg.clock.sec = 50
+    clock_pub.publish(msg)
+    graph.spin_until(lambda: probe.references, 'the reference once the clock runs')
+    assert stamp(probe.references[0]) == 50_200_000_000      # 50 s + start_delay
+    np.testing.assert_allclose(arrays(probe.references[0]).p[[0, -1], 0], [0.22, 0.30],
+                               atol=1e-12)
