@@ -13,7 +13,8 @@
 # limitations under the License.
 
 """Subscriptions no executor runs (frogleg_ros.ros.polled): their queue is taken, raw, in
-order, by whoever calls take_raw; the wait-set executor never calls their callback."""
+order, by whoever calls take_raw (the recorder's drain); the wait-set executor never calls
+their callback."""
 
 from __future__ import annotations
 
@@ -22,7 +23,6 @@ from rclpy.qos import QoSProfile
 from ros_testing import graph_namespace
 from sensor_msgs.msg import JointState
 
-from frogleg_ros.nodes.trajectory_generator import TrajectoryGenerator
 from frogleg_ros.ros.polled import NotByExecutor, take_raw
 from frogleg_ros.wire import read_joint_state
 
@@ -47,17 +47,3 @@ def test_a_polled_subscription_is_taken_in_order_and_never_called_back():
         assert [read_joint_state(data).position[0] for data, _ in taken] == list(range(30))
         assert all(info['received_timestamp'] > 0 for _, info in taken)
         assert take_raw(sub, JointState, 7) == []
-
-
-def test_the_generator_takes_joint_states_by_its_timer_not_a_callback_per_message():
-    from fake_arm import FakeArm
-    with graph_namespace(TIMEOUT) as graph:
-        gen = graph.add(TrajectoryGenerator(context=graph.ctx))
-        called = []
-        gen._states.callback = called.append   # what an executor would call per message
-        graph.add(FakeArm((0.30, 0.0), context=graph.ctx))
-        graph.spin_until(lambda: gen.planner.rest.latest is not None
-                         and gen.planner.rest.at_rest, 'the arm state')
-        assert not called
-        assert abs(gen.planner.decide(gen.get_clock().now().nanoseconds,
-                                      gen._steady.now().nanoseconds).start[0] - 0.30) < 1e-9

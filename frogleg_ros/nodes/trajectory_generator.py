@@ -47,7 +47,6 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
-from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message
 from rclpy.time import Time
@@ -64,7 +63,6 @@ from frogleg_ros.reference import goal_to_polar, planned_reference_bytes
 from frogleg_ros.ros.delivery import Redelivery, RESEND_PERIOD, unmatched
 from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare_robot_description,
                                   declare_table, Diagnostics, run)
-from frogleg_ros.ros.polled import NotByExecutor, take_raw
 from frogleg_ros.ros.sampling import spin_process
 from frogleg_ros.trajectory import MotionLimits
 from frogleg_ros.wire import CdrError, read_joint_state, with_stamp
@@ -74,10 +72,8 @@ __all__ = ['TrajectoryGenerator', 'main']
 #: The parameters that set the motion limits (Eq. 11 for r), validated together.
 _LIMITS = ('max_velocity', 'max_acceleration', 'max_jerk', 'max_angular_velocity',
            'max_angular_acceleration', 'max_angular_jerk')
-#: How often the joint_states queue is taken and the waiting goals looked at [s], and the
-#: queue's depth: every sample of a 1 kHz arm is kept for five periods.
-_STATE_PERIOD = 0.02
-_STATE_DEPTH = 100
+#: How often waiting goals are looked at again [s].
+_WAIT_PERIOD = 0.02
 #: How often unacknowledged references are looked at [s].
 _RESEND_CHECK = 0.1
 
@@ -117,18 +113,12 @@ class TrajectoryGenerator(ConfiguredNode):
                                                    QoSProfile(depth=10))
         self.create_subscription(PoseStamped, 'goal', self._on_goal, QoSProfile(depth=10))
         # raw, read by frogleg_ros.wire: at 1 kHz, rclpy's conversion to a message object was
-        # most of this node's CPU time while idle; and taken by a timer every 20 ms
-        # (frogleg_ros.ros.polled), not one executor wake-up per message (no QoS event
-        # handlers either: they would wake the executor on every message)
-        self._states = self.create_subscription(
-            JointState, 'joint_states', self._on_joint_states, QoSProfile(depth=_STATE_DEPTH),
-            raw=True, callback_group=NotByExecutor(),
-            event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
-        # one timer for both: the joint_states queue, then the goals waiting (for the arm or
-        # for `reference` to match); each wake-up of the executor costs a few hundred us
-        self.create_timer(_STATE_PERIOD, self._take_states, clock=self._steady)
+        # most of this node's CPU time while idle
+        self.create_subscription(JointState, 'joint_states', self._on_joint_states,
+                                 QoSProfile(depth=10), raw=True)
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics,
                                  QoSProfile(depth=100))
+        self.create_timer(_WAIT_PERIOD, self._serve_waiting, clock=self._steady)
         #: references awaiting the plant's word on their command, by stamp
         self.redelivery = Redelivery(self.reference_pub.publish,
                                      lambda: self._steady.now().nanoseconds)
@@ -173,23 +163,7 @@ class TrajectoryGenerator(ConfiguredNode):
 
     # -- inputs ------------------------------------------------------------------------------
 
-    def _take_states(self) -> None:
-        """The joint_states queued since the last time, oldest first (:meth:`_observe` each),
-        then the waiting goals (a new arm state, or ``reference`` now matched, may be what the
-        first one waits for)."""
-        for data, _info in take_raw(self._states, JointState, _STATE_DEPTH):
-            self._observe(data)
-        if self._waiting:
-            self._serve_waiting()
-
     def _on_joint_states(self, data: bytes) -> None:
-        """The subscription's callback, for an executor that ignores callback groups."""
-        self._observe(data)
-        if self._waiting and not self._waiting_for_delivery:
-            self._serve_waiting()
-
-    def _observe(self, data: bytes) -> None:
-        """One joint_states message (its CDR bytes) into the planner's arm state."""
         try:
             msg = read_joint_state(data)
         except CdrError:   # an encoding frogleg_ros.wire does not read: rclpy's
@@ -205,6 +179,11 @@ class TrajectoryGenerator(ConfiguredNode):
             self._bad_state_warning(str(exc))
             return
         self.planner.observe(state)
+        if self._waiting and not self._waiting_for_delivery:
+            # a new arm state may be what the first goal waits for; a goal waiting for
+            # `reference` to match is looked at by the 20 ms timer (not a graph query per
+            # joint_states message)
+            self._serve_waiting()
 
     def _bad_state_warning(self, why: str) -> None:
         if why != self._bad_state:   # once per kind of bad message, not at 1 kHz
@@ -262,8 +241,6 @@ class TrajectoryGenerator(ConfiguredNode):
         except ValueError as exc:
             self._diagnostics.refuse('goal', str(exc), x=x, y=y)
             return
-        # planned from the arm as of the last take of joint_states (at most 20 ms ago): taking
-        # the queue here first would cost the goal about 0.9 ms (20 messages)
         self._waiting.append((*goal, x, y, self._steady.now().nanoseconds))
         self._serve_waiting()
 
@@ -393,8 +370,7 @@ class TrajectoryGenerator(ConfiguredNode):
 
 def main(args: list[str] | None = None) -> None:
     """Run the trajectory generator until SIGINT or SIGTERM."""
-    # the wait-set executor: it leaves the joint_states subscription to the 20 ms timer
-    run(TrajectoryGenerator, args, spin=lambda node: spin_process(node, events=False))
+    run(TrajectoryGenerator, args, spin=spin_process)
 
 
 if __name__ == '__main__':

@@ -246,23 +246,18 @@ def raise_other_threads(priority: int) -> None:
             return
 
 
-def spin_process(node: Node, other_threads_priority: int = 0, events: bool = True) -> None:
+def spin_process(node: Node, other_threads_priority: int = 0) -> None:
     """Spin with the events executor where rclpy has it (Jazzy: experimental): in fast mode
     its 1 kHz timer wakes within ~0.2 ms, where the wait-set executor's overhead makes a
     steady 1 kHz timer miss periods. In realtime mode the executor serves only commands and
-    parameters (the sampling thread does the rest).
+    parameters (the sampling thread does the rest). The trajectory generator spins with it
+    too: its 1 kHz joint_states cost about half as much CPU as with the wait-set executor.
 
     ``spin_once`` with a timeout, in a loop: the events executor's untimed ``spin_once``
     (what ``rclpy.spin`` calls) does not return when SIGINT/SIGTERM shut the context down.
 
     :param other_threads_priority: SCHED_FIFO priority for the process's other threads
         (:func:`raise_other_threads`; 0: leave them).
-    :param events: False: the wait-set executor (``rclpy.spin``), which honours callback
-        groups, so a subscription in :class:`frogleg_ros.ros.polled.NotByExecutor` never wakes
-        it (the events executor calls every subscription's callback for each message). The
-        trajectory generator takes its 1 kHz joint_states that way, every 20 ms (measured
-        beside a realtime plant, idle: 19.2 % of a core with the events executor calling back
-        for each message, 1082 wake-ups/s; 11.3 % so, 58 wake-ups/s).
     """
     # everything built so far lives as long as the process: keep it out of the cyclic
     # collector, whose full passes over it took ~10 ms (a late sample each time)
@@ -276,8 +271,6 @@ def spin_process(node: Node, other_threads_priority: int = 0, events: bool = Tru
         lock_memory()
     raise_other_threads(other_threads_priority)
     try:
-        if not events:
-            raise ImportError('the wait-set executor asked for')
         from rclpy.experimental import EventsExecutor
     except ImportError:
         rclpy.spin(node)
