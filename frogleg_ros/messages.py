@@ -32,7 +32,7 @@ from builtin_interfaces.msg import Duration, Time
 import numpy as np
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from frogleg_ros.wire import write_joint_trajectory
+from frogleg_ros.wire import PointColumns, write_joint_trajectory
 
 __all__ = ['REFERENCE_JOINTS', 'COMMAND_JOINTS', 'TrajectoryError', 'TrajectoryArrays',
            'trajectory_to_arrays', 'arrays_to_trajectory', 'trajectory_bytes', 'to_seconds',
@@ -105,19 +105,56 @@ def trajectory_to_arrays(msg: JointTrajectory, joints: Sequence[str],
     if n > max_points:
         raise TrajectoryError(f'trajectory has {n} points, more than the {max_points} allowed; '
                               'send fewer points (e.g. only the phase boundaries)')
-    nj = len(joints)
+    if isinstance(msg.points, PointColumns):
+        t, p, v, a = _column_arrays(msg.points, order)
+    else:
+        t, p, v, a = _point_arrays(msg.points, order)
+    for name, arr in (('time_from_start', t), ('positions', p), ('velocities', v),
+                      ('accelerations', a)):
+        if arr is not None and not np.all(np.isfinite(arr)):
+            raise TrajectoryError(f'trajectory has non-finite {name}')
+    if t[0] < 0 or (n > 1 and np.any(np.diff(t) <= 0)):
+        raise TrajectoryError('time_from_start must be >= 0 and strictly increasing')
+    start = to_seconds(msg.header.stamp)
+    if not math.isfinite(start):
+        raise TrajectoryError('header.stamp is not finite')
+    return TrajectoryArrays(start, t, p, v, a, msg.header.frame_id)
+
+
+def _column_arrays(points: PointColumns, order: list[int]):
+    """:func:`_point_arrays` of points read at once (every point the same lengths, so the
+    first point's lengths are every point's)."""
+    nj = len(order)
+    has_v, has_a = points.velocities.shape[1] > 0, points.accelerations.shape[1] > 0
+    if has_a and not has_v:
+        raise TrajectoryError('trajectory has accelerations but no velocities: send velocities '
+                              'with them, or neither')
+    for name, values, needed in (('positions', points.positions, True),
+                                 ('velocities', points.velocities, has_v),
+                                 ('accelerations', points.accelerations, has_a)):
+        if needed and values.shape[1] != nj:
+            raise TrajectoryError(f'point 0 has {values.shape[1]} {name} for {nj} joints')
+    t = points.sec + points.nanosec * 1e-9
+    return (t, points.positions[:, order], points.velocities[:, order] if has_v else None,
+            points.accelerations[:, order] if has_a else None)
+
+
+def _point_arrays(points, order: list[int]):
+    """time_from_start, positions, velocities and accelerations (None where no point has
+    them) of JointTrajectoryPoints, joints in ``order``."""
+    n, nj = len(points), len(order)
     t = np.empty(n)
     p = np.empty((n, nj))
     # as joint_trajectory_controller: velocities (accelerations) on every point or on none, and
     # no accelerations without velocities; anything else would be silently dropped here
-    has_v = any(len(pt.velocities) for pt in msg.points)
-    has_a = any(len(pt.accelerations) for pt in msg.points)
+    has_v = any(len(pt.velocities) for pt in points)
+    has_a = any(len(pt.accelerations) for pt in points)
     if has_a and not has_v:
         raise TrajectoryError('trajectory has accelerations but no velocities: send velocities '
                               'with them, or neither')
     v = np.empty((n, nj)) if has_v else None
     a = np.empty((n, nj)) if has_a else None
-    for i, pt in enumerate(msg.points):
+    for i, pt in enumerate(points):
         t[i] = to_seconds(pt.time_from_start)
         if len(pt.positions) != nj:
             raise TrajectoryError(f'point {i} has {len(pt.positions)} positions for {nj} '
@@ -133,16 +170,7 @@ def trajectory_to_arrays(msg: JointTrajectory, joints: Sequence[str],
                 raise TrajectoryError(f'point {i} has {len(pt.accelerations)} accelerations '
                                       f'for {nj} joints')
             a[i] = [pt.accelerations[k] for k in order]
-    for name, arr in (('time_from_start', t), ('positions', p), ('velocities', v),
-                      ('accelerations', a)):
-        if arr is not None and not np.all(np.isfinite(arr)):
-            raise TrajectoryError(f'trajectory has non-finite {name}')
-    if t[0] < 0 or (n > 1 and np.any(np.diff(t) <= 0)):
-        raise TrajectoryError('time_from_start must be >= 0 and strictly increasing')
-    start = to_seconds(msg.header.stamp)
-    if not math.isfinite(start):
-        raise TrajectoryError('header.stamp is not finite')
-    return TrajectoryArrays(start, t, p, v, a, msg.header.frame_id)
+    return t, p, v, a
 
 
 def arrays_to_trajectory(start: float, joints: Sequence[str], t, p, v=None, a=None,

@@ -25,7 +25,11 @@ the Python message of a 120-point command and serializing it costs ~1 ms; this ~
 Why not ``rclpy.serialization.deserialize_message``: it converts the whole message in one C
 call that holds the interpreter lock, ~3 ms for 200 points, and the plant's sampling thread
 cannot run in the meantime. This reader runs as ordinary Python bytecode, so the interpreter
-switches threads while it reads (a lightweight object per point, ~0.3 ms for 200 points).
+switches threads while it reads. Where every point has the same lengths (what the compensator
+and a controller send), the points after the first lie at the same alignment, and it reads
+them at once, as columns of one numpy structured array over the bytes (:class:`PointColumns`:
+~0.07 ms for 121 points, where a lightweight object per point took ~0.7 ms); other
+trajectories get a list of :class:`PointView`.
 
 It reads the plain CDR that ROS 2 middlewares put on the wire (XCDR1, little or big endian,
 only; anything else, e.g. XCDR2's PLAIN_CDR2, raises :class:`CdrError` and goes to rclpy):
@@ -40,14 +44,15 @@ fall back to rclpy's deserializer.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 import struct
 
 import numpy as np
 
-__all__ = ['CDR_LE', 'CdrError', 'HEADER_STAMP', 'HeaderView', 'JointStateView', 'PointView',
-           'RawLayout', 'TimeView', 'TrajectoryView', 'header_stamp', 'read_joint_state',
-           'read_joint_trajectory', 'with_stamp', 'write_joint_trajectory']
+__all__ = ['CDR_LE', 'CdrError', 'HEADER_STAMP', 'HeaderView', 'JointStateView', 'PointColumns',
+           'PointView', 'RawLayout', 'TimeView', 'TrajectoryView', 'header_stamp',
+           'read_joint_state', 'read_joint_trajectory', 'with_stamp', 'write_joint_trajectory']
 
 #: encapsulation kind (second byte of the header) -> (little endian, largest alignment)
 _ENCAPSULATIONS = {0x00: (False, 8), 0x01: (True, 8)}     # CDR_BE, CDR_LE (XCDR1)
@@ -120,13 +125,53 @@ class PointView:
     time_from_start: TimeView = field(default_factory=TimeView)
 
 
+class PointColumns(Sequence):
+    """The points of a JointTrajectory that all have the same number of positions, velocities,
+    accelerations and efforts (what a controller or the compensator sends), read at once into
+    arrays (:func:`read_joint_trajectory`). Indexing gives a :class:`PointView`, as the list of
+    an irregular trajectory does; :func:`frogleg_ros.messages.trajectory_to_arrays` takes the
+    arrays themselves.
+
+    :param positions, velocities, accelerations, effort: (points, values per point) float64.
+    :param sec, nanosec: (points,) time_from_start.
+    """
+
+    def __init__(self, positions: np.ndarray, velocities: np.ndarray,
+                 accelerations: np.ndarray, effort: np.ndarray, sec: np.ndarray,
+                 nanosec: np.ndarray) -> None:
+        self.positions = positions
+        self.velocities = velocities
+        self.accelerations = accelerations
+        self.effort = effort
+        self.sec = sec
+        self.nanosec = nanosec
+
+    def __len__(self) -> int:
+        return len(self.sec)
+
+    def __getitem__(self, index):
+        if isinstance(index, slice):
+            return [self[i] for i in range(*index.indices(len(self)))]
+        return PointView(tuple(self.positions[index].tolist()),
+                         tuple(self.velocities[index].tolist()),
+                         tuple(self.accelerations[index].tolist()),
+                         tuple(self.effort[index].tolist()),
+                         TimeView(int(self.sec[index]), int(self.nanosec[index])))
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Sequence):
+            return NotImplemented
+        return list(self) == list(other)
+
+
 @dataclass
 class TrajectoryView:
     """trajectory_msgs JointTrajectory, as read from CDR."""
 
     header: HeaderView = field(default_factory=HeaderView)
     joint_names: list[str] = field(default_factory=list)
-    points: list[PointView] = field(default_factory=list)
+    #: a list, or :class:`PointColumns` where every point has the same lengths
+    points: Sequence[PointView] = field(default_factory=list)
 
 
 @dataclass
@@ -206,14 +251,86 @@ def read_joint_trajectory(data: bytes) -> TrajectoryView:
         count = r.uint32()
         if count > len(r.data):   # each point takes at least 4 bytes: a corrupt length
             raise CdrError(f'{count} points cannot fit in {len(data)} bytes')
-        points = []
-        append = points.append
-        read, time_value = r.float64s, r.time_value
-        for _ in range(count):
-            append(PointView(read(), read(), read(), read(), time_value()))
+        points = _point_columns(r, count)
+        if points is None:
+            points = _point_list(r, count)
     except (struct.error, UnicodeDecodeError) as exc:
         raise CdrError(f'JointTrajectory data cut short or corrupt: {exc}') from None
     return TrajectoryView(header, names, points)
+
+
+def _point_list(r: _Reader, count: int) -> list[PointView]:
+    points = []
+    append = points.append
+    read, time_value = r.float64s, r.time_value
+    for _ in range(count):
+        append(PointView(read(), read(), read(), read(), time_value()))
+    return points
+
+
+def _point_layout(r: _Reader, begin: int, counts: tuple[int, ...]) -> np.dtype:
+    """The numpy dtype of one point that begins at byte ``begin`` and has these sequence
+    lengths (the alignment rules of :class:`_Reader`); its itemsize runs to where the next
+    point begins."""
+    names, formats, offsets = [], [], []
+    pos = begin
+
+    def place(name: str, fmt, size: int, align: int) -> None:
+        nonlocal pos
+        align = min(align, r.max_align)
+        pos += -pos % align
+        names.append(name)
+        formats.append(fmt)
+        offsets.append(pos - begin)
+        pos += size
+
+    for i, n in enumerate(counts):
+        place(f'n{i}', r.order + 'u4', 4, 4)
+        if n:
+            place(f'v{i}', (r.order + 'f8', (n,)), 8 * n, 8)
+    place('sec', r.order + 'i4', 4, 4)
+    place('nanosec', r.order + 'u4', 4, 4)
+    return np.dtype({'names': names, 'formats': formats, 'offsets': offsets,
+                     'itemsize': pos - begin})
+
+
+def _point_columns(r: _Reader, count: int) -> PointColumns | None:
+    """All ``count`` points at once, if they have the same lengths and lie at the same
+    alignment from the second point on (each point's size a multiple of the largest
+    alignment); else None, with ``r`` where it was.
+
+    The first point is read as :func:`_point_list` reads it: it may begin at another
+    alignment than the rest, so its padding can differ."""
+    if count < 3:
+        return None
+    begin = r.pos
+    first = _point_list(r, 1)[0]
+    counts = tuple(len(x) for x in (first.positions, first.velocities, first.accelerations,
+                                    first.effort))
+    dtype = _point_layout(r, r.pos, counts)
+    rest = count - 1
+    if dtype.itemsize % r.max_align or len(r.data) < r.pos + rest * dtype.itemsize:
+        r.pos = begin
+        return None
+    table = np.frombuffer(r.data, dtype, count=rest, offset=r.pos)
+    if any(np.any(table[f'n{i}'] != n) for i, n in enumerate(counts)):
+        r.pos = begin
+        return None
+    columns = []
+    for i, (n, values) in enumerate(zip(counts, (first.positions, first.velocities,
+                                                 first.accelerations, first.effort))):
+        column = np.empty((count, n))
+        column[0] = values
+        if n:
+            column[1:] = table[f'v{i}']
+        columns.append(column)
+    sec = np.empty(count, np.int64)
+    nanosec = np.empty(count, np.int64)
+    sec[0], nanosec[0] = first.time_from_start.sec, first.time_from_start.nanosec
+    sec[1:] = table['sec']
+    nanosec[1:] = table['nanosec']
+    r.pos += rest * dtype.itemsize
+    return PointColumns(*columns, sec, nanosec)
 
 
 # ---------------------------------------------------------------------- writing

@@ -23,7 +23,9 @@ from rclpy.serialization import serialize_message
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from frogleg_ros.messages import arrays_to_trajectory, COMMAND_JOINTS, trajectory_to_arrays
-from frogleg_ros.wire import CdrError, header_stamp, read_joint_trajectory, with_stamp
+from frogleg_ros.messages import TrajectoryError
+from frogleg_ros.wire import (CdrError, header_stamp, PointColumns, read_joint_trajectory,
+                              with_stamp)
 
 FIELDS = ('positions', 'velocities', 'accelerations', 'effort')
 
@@ -69,28 +71,179 @@ def test_reads_what_rclpy_serializes():
         assert_same(read_joint_trajectory(serialize_message(msg)), msg)
 
 
-@pytest.mark.parametrize('little_endian', [True, False])
-def test_reads_both_byte_orders_as_rosbags_writes_them(little_endian):
+def rosbags_cdr(msg: JointTrajectory, little_endian: bool) -> bytes:
+    """``msg`` serialized by rosbags (an independent CDR writer) in either byte order."""
     typesys = pytest.importorskip('rosbags.typesys')
     store = typesys.get_typestore(typesys.Stores.ROS2_JAZZY)
     types = store.types
+    stamp = types['builtin_interfaces/msg/Time'](sec=msg.header.stamp.sec,
+                                                 nanosec=msg.header.stamp.nanosec)
+    header = types['std_msgs/msg/Header'](stamp=stamp, frame_id=msg.header.frame_id)
+    points = [types['trajectory_msgs/msg/JointTrajectoryPoint'](
+        **{name: np.array(getattr(pt, name), dtype=np.float64) for name in FIELDS},
+        time_from_start=types['builtin_interfaces/msg/Duration'](
+            sec=pt.time_from_start.sec, nanosec=pt.time_from_start.nanosec))
+        for pt in msg.points]
+    theirs = types['trajectory_msgs/msg/JointTrajectory'](
+        header=header, joint_names=list(msg.joint_names), points=points)
+    raw = bytes(store.serialize_cdr(theirs, 'trajectory_msgs/msg/JointTrajectory',
+                                    little_endian=little_endian))
+    assert raw[1] == (1 if little_endian else 0)
+    return raw
+
+
+@pytest.mark.parametrize('little_endian', [True, False])
+def test_reads_both_byte_orders_as_rosbags_writes_them(little_endian):
     rng = np.random.default_rng(4)
     for _ in range(50):
         msg = random_trajectory(rng, 'ab_1')   # rosbags miscounts multi-byte characters
-        stamp = types['builtin_interfaces/msg/Time'](sec=msg.header.stamp.sec,
-                                                     nanosec=msg.header.stamp.nanosec)
-        header = types['std_msgs/msg/Header'](stamp=stamp, frame_id=msg.header.frame_id)
-        points = [types['trajectory_msgs/msg/JointTrajectoryPoint'](
-            **{name: np.array(getattr(pt, name), dtype=np.float64) for name in FIELDS},
-            time_from_start=types['builtin_interfaces/msg/Duration'](
-                sec=pt.time_from_start.sec, nanosec=pt.time_from_start.nanosec))
-            for pt in msg.points]
-        theirs = types['trajectory_msgs/msg/JointTrajectory'](
-            header=header, joint_names=list(msg.joint_names), points=points)
-        raw = bytes(store.serialize_cdr(theirs, 'trajectory_msgs/msg/JointTrajectory',
-                                        little_endian=little_endian))
-        assert raw[1] == (1 if little_endian else 0)
-        assert_same(read_joint_trajectory(raw), msg)
+        assert_same(read_joint_trajectory(rosbags_cdr(msg, little_endian)), msg)
+
+
+def regular_trajectory(rng: np.random.Generator, lengths: tuple[int, ...],
+                       points: int) -> JointTrajectory:
+    """``points`` points, each with ``lengths`` positions, velocities, accelerations and
+    efforts; header strings of random length, so the points begin at either alignment."""
+    msg = random_trajectory(rng)
+    msg.points = []
+    for _ in range(points):
+        pt = JointTrajectoryPoint()
+        for name, n in zip(FIELDS, lengths):
+            setattr(pt, name, rng.normal(size=n).tolist())
+        pt.time_from_start = Duration(sec=int(rng.integers(-5, 100)),
+                                      nanosec=int(rng.integers(0, 10**9)))
+        msg.points.append(pt)
+    return msg
+
+
+# the lengths the nodes send (2 joints, effort empty), every field at once, none, and ones
+# where an empty sequence leaves a point's size off the 8-byte alignment
+@pytest.mark.parametrize('lengths', [(2, 2, 2, 0), (3, 1, 2, 1), (0, 0, 0, 0), (2, 0, 0, 0),
+                                     (1, 2, 0, 3), (0, 1, 0, 0), (2, 2, 0, 0)])
+def test_points_of_the_same_lengths_are_read_at_once_and_the_same(lengths):
+    rng = np.random.default_rng(sum(lengths))
+    for i in range(40):
+        msg = regular_trajectory(rng, lengths, int(rng.integers(0, 7)))
+        view = read_joint_trajectory(serialize_message(msg))
+        assert_same(view, msg)
+        # whatever the lengths, a point ends at the same alignment wherever it began, so from
+        # the second point on all lie alike: three or more points are read at once
+        assert isinstance(view.points, PointColumns) == (len(msg.points) >= 3)
+        if len(msg.points) >= 3:
+            assert view.points == list(view.points)
+            assert view.points[-1] == view.points[len(msg.points) - 1]
+            assert view.points[1:3] == [view.points[1], view.points[2]]
+
+
+@pytest.mark.parametrize('little_endian', [True, False])
+def test_points_read_at_once_in_both_byte_orders(little_endian):
+    rng = np.random.default_rng(6)
+    for _ in range(20):
+        msg = random_trajectory(rng, 'ab_1')
+        msg.points = regular_trajectory(rng, (2, 2, 2, 0), 5).points
+        view = read_joint_trajectory(rosbags_cdr(msg, little_endian))
+        assert isinstance(view.points, PointColumns)
+        assert_same(view, msg)
+
+
+@pytest.mark.parametrize('which, field', [(1, 'positions'), (2, 'velocities'),
+                                          (4, 'accelerations'), (4, 'effort')])
+def test_a_point_of_other_lengths_keeps_the_list(which, field):
+    rng = np.random.default_rng(7)
+    msg = regular_trajectory(rng, (2, 2, 2, 0), 5)
+    getattr(msg.points[which], field).append(1.5)
+    view = read_joint_trajectory(serialize_message(msg))
+    assert isinstance(view.points, list)
+    assert_same(view, msg)
+
+
+def test_a_first_point_of_other_lengths_keeps_the_list():
+    msg = regular_trajectory(np.random.default_rng(8), (2, 2, 2, 0), 5)
+    msg.points[0].effort = [0.5]
+    view = read_joint_trajectory(serialize_message(msg))
+    assert isinstance(view.points, list)
+    assert_same(view, msg)
+
+
+def test_points_read_at_once_cut_short_raise_cdr_error():
+    msg = regular_trajectory(np.random.default_rng(9), (2, 2, 2, 0), 6)
+    data = bytes(serialize_message(msg))
+    assert isinstance(read_joint_trajectory(data).points, PointColumns)
+    end = len(data)
+    while True:   # rclpy may pad the end: find where the message itself ends
+        try:
+            read_joint_trajectory(data[:end - 1])
+        except CdrError:
+            break
+        end -= 1
+    for cut in range(end - 60, end):   # inside the points after the first
+        with pytest.raises(CdrError, match='cut short'):
+            read_joint_trajectory(data[:cut])
+
+
+def test_arrays_of_points_read_at_once_are_those_of_the_message():
+    rng = np.random.default_rng(10)
+    t = np.cumsum(rng.uniform(0.001, 0.5, size=7))
+    p, v, a = (rng.normal(size=(7, 2)) for _ in range(3))
+    for joints in (COMMAND_JOINTS, COMMAND_JOINTS[::-1]):
+        for kinds in ((p,), (p, v), (p, v, a)):
+            msg = arrays_to_trajectory(3.25, joints, t, *kinds, frame_id='frogleg_base')
+            view = read_joint_trajectory(serialize_message(msg))
+            assert isinstance(view.points, PointColumns)
+            got = trajectory_to_arrays(view, COMMAND_JOINTS)
+            want = trajectory_to_arrays(msg, COMMAND_JOINTS)
+            assert got.start == want.start and got.frame_id == want.frame_id
+            for name in 'tpva':
+                if getattr(want, name) is None:
+                    assert getattr(got, name) is None
+                else:
+                    np.testing.assert_array_equal(getattr(got, name), getattr(want, name))
+
+
+@pytest.mark.parametrize('lengths, match', [
+    ((3, 2, 2, 0), '^point 0 has 3 positions for 2 joints$'),
+    ((2, 1, 0, 0), '^point 0 has 1 velocities for 2 joints$'),
+    ((2, 2, 3, 0), '^point 0 has 3 accelerations for 2 joints$'),
+    ((2, 0, 2, 0), 'accelerations but no velocities'),
+])
+def test_points_read_at_once_are_refused_as_the_message_is(lengths, match):
+    msg = regular_trajectory(np.random.default_rng(11), lengths, 4)
+    msg.joint_names = list(COMMAND_JOINTS)
+    for i, pt in enumerate(msg.points):
+        pt.time_from_start = Duration(sec=i)
+    view = read_joint_trajectory(serialize_message(msg))
+    assert isinstance(view.points, PointColumns)
+    for given in (view, msg):
+        with pytest.raises(TrajectoryError, match=match):
+            trajectory_to_arrays(given, COMMAND_JOINTS)
+
+
+@pytest.mark.parametrize('bad, match', [('nan_position', 'non-finite positions'),
+                                        ('inf_velocity', 'non-finite velocities'),
+                                        ('time_back', 'strictly increasing')])
+def test_points_read_at_once_with_bad_values_are_refused(bad, match):
+    t = np.array([0.0, 0.5, 1.0, 1.5])
+    p = np.ones((4, 2))
+    v = np.zeros((4, 2))
+    if bad == 'nan_position':
+        p[2, 1] = np.nan
+    elif bad == 'inf_velocity':
+        v[3, 0] = np.inf
+    else:
+        t[2] = 0.4
+    view = read_joint_trajectory(serialize_message(arrays_to_trajectory(0.0, COMMAND_JOINTS,
+                                                                        t, p, v)))
+    assert isinstance(view.points, PointColumns)
+    with pytest.raises(TrajectoryError, match=match):
+        trajectory_to_arrays(view, COMMAND_JOINTS)
+
+
+def test_point_columns_compare_only_with_sequences():
+    msg = regular_trajectory(np.random.default_rng(12), (2, 2, 2, 0), 3)
+    points = read_joint_trajectory(serialize_message(msg)).points
+    assert isinstance(points, PointColumns)
+    assert points != 3 and points.__eq__(3) is NotImplemented
+    assert points != list(points)[:2]
 
 
 def test_the_view_gives_the_same_arrays_as_the_message():
