@@ -268,68 +268,43 @@ def _point_list(r: _Reader, count: int) -> list[PointView]:
     return points
 
 
-def _point_layout(r: _Reader, begin: int, counts: tuple[int, ...]) -> np.dtype:
-    """The numpy dtype of one point that begins at byte ``begin`` and has these sequence
-    lengths (the alignment rules of :class:`_Reader`); its itemsize runs to where the next
-    point begins."""
-    names, formats, offsets = [], [], []
-    pos = begin
-
-    def place(name: str, fmt, size: int, align: int) -> None:
-        nonlocal pos
-        align = min(align, r.max_align)
-        pos += -pos % align
-        names.append(name)
-        formats.append(fmt)
-        offsets.append(pos - begin)
-        pos += size
-
-    for i, n in enumerate(counts):
-        place(f'n{i}', r.order + 'u4', 4, 4)
-        if n:
-            place(f'v{i}', (r.order + 'f8', (n,)), 8 * n, 8)
-    place('sec', r.order + 'i4', 4, 4)
-    place('nanosec', r.order + 'u4', 4, 4)
-    return np.dtype({'names': names, 'formats': formats, 'offsets': offsets,
-                     'itemsize': pos - begin})
-
-
 def _point_columns(r: _Reader, count: int) -> PointColumns | None:
-    """All ``count`` points at once, if they have the same lengths and lie at the same
-    alignment from the second point on (each point's size a multiple of the largest
-    alignment); else None, with ``r`` where it was.
+    """All ``count`` points at once, if they have the same lengths; else None, with ``r``
+    where it was.
 
-    The first point is read as :func:`_point_list` reads it: it may begin at another
-    alignment than the rest, so its padding can differ."""
+    The first point is read as :func:`_point_list` reads it: it may begin at another offset
+    modulo 8 than the rest. From the second on every point begins at the same one (as
+    :func:`write_joint_trajectory` lays them out), so they are rows of one structured array
+    (:func:`_repeating_point`) over the bytes.
+    """
     if count < 3:
         return None
     begin = r.pos
     first = _point_list(r, 1)[0]
-    counts = tuple(len(x) for x in (first.positions, first.velocities, first.accelerations,
-                                    first.effort))
-    dtype = _point_layout(r, r.pos, counts)
+    values = (first.positions, first.velocities, first.accelerations, first.effort)
+    counts = tuple(len(x) for x in values)
+    unit = _repeating_point(r.pos, counts, r.order)
     rest = count - 1
-    if dtype.itemsize % r.max_align or len(r.data) < r.pos + rest * dtype.itemsize:
+    if unit is None or len(r.data) < r.pos + rest * unit.itemsize:
         r.pos = begin
         return None
-    table = np.frombuffer(r.data, dtype, count=rest, offset=r.pos)
-    if any(np.any(table[f'n{i}'] != n) for i, n in enumerate(counts)):
+    table = np.frombuffer(r.data, unit, count=rest, offset=r.pos)
+    if any(np.any(table[f'n{q}_0'] != n) for q, n in enumerate(counts)):
         r.pos = begin
         return None
     columns = []
-    for i, (n, values) in enumerate(zip(counts, (first.positions, first.velocities,
-                                                 first.accelerations, first.effort))):
+    for q, (n, row) in enumerate(zip(counts, values)):
         column = np.empty((count, n))
-        column[0] = values
+        column[0] = row
         if n:
-            column[1:] = table[f'v{i}']
+            column[1:] = table[f'd{q}_0']
         columns.append(column)
     sec = np.empty(count, np.int64)
     nanosec = np.empty(count, np.int64)
     sec[0], nanosec[0] = first.time_from_start.sec, first.time_from_start.nanosec
-    sec[1:] = table['sec']
-    nanosec[1:] = table['nanosec']
-    r.pos += rest * dtype.itemsize
+    sec[1:] = table['sec_0']
+    nanosec[1:] = table['nanosec_0']
+    r.pos += rest * unit.itemsize
     return PointColumns(*columns, sec, nanosec)
 
 
@@ -471,28 +446,36 @@ def _point_offsets(start: int, counts: tuple[int, ...]) -> tuple[list[tuple[int,
     return sequences, pos, pos + 8
 
 
-def _points_dtype(start: int, counts: tuple[int, ...], n_points: int) -> tuple[np.dtype, int]:
+def _points_dtype(start: int, counts: tuple[int, ...], n_points: int,
+                  order: str = '<') -> tuple[np.dtype, int]:
     """A structured dtype over ``n_points`` consecutive points from ``start`` (fields
     ``n{q}_{i}`` the lengths, ``d{q}_{i}`` the doubles of sequence q of point i, ``sec_{i}``,
-    ``nanosec_{i}``), and the offset where they end."""
+    ``nanosec_{i}``; byte ``order`` '<' or '>'), and the offset where they end."""
     names, formats, offsets = [], [], []
     pos = start
     for i in range(n_points):
         sequences, time_at, end = _point_offsets(pos, counts)
         for q, ((length_at, data_at), n) in enumerate(zip(sequences, counts)):
             names.append(f'n{q}_{i}')
-            formats.append('<u4')
+            formats.append(order + 'u4')
             offsets.append(length_at - start)
             if n:
                 names.append(f'd{q}_{i}')
-                formats.append(('<f8', (n,)))
+                formats.append((order + 'f8', (n,)))
                 offsets.append(data_at - start)
         names += [f'sec_{i}', f'nanosec_{i}']
-        formats += ['<i4', '<u4']
+        formats += [order + 'i4', order + 'u4']
         offsets += [time_at - start, time_at + 4 - start]
         pos = end
     return np.dtype({'names': names, 'formats': formats, 'offsets': offsets,
                      'itemsize': pos - start}), pos
+
+
+def _repeating_point(start: int, counts: tuple[int, ...], order: str = '<') -> np.dtype | None:
+    """The dtype of one point at ``start`` if the next point, after it, lies as it does (so
+    points from ``start`` on repeat with this layout), else None (their offsets alternate)."""
+    unit, end = _points_dtype(start, counts, 1, order)
+    return unit if _point_offsets(end, counts)[2] - end == unit.itemsize else None
 
 
 def write_joint_trajectory(stamp: tuple[int, int], frame_id: str, joint_names, t_ns, p,
@@ -542,9 +525,9 @@ def write_joint_trajectory(stamp: tuple[int, int], frame_id: str, joint_names, t
     start = len(head) - 4
     # the first point, then the rest in units of one point (or two, if the offsets alternate)
     first, after_first = _points_dtype(start, counts, 1)
-    unit, after_unit = _points_dtype(after_first, counts, 1)
-    if _point_offsets(after_unit, counts)[2] - after_unit != unit.itemsize:
-        unit, after_unit = _points_dtype(after_first, counts, 2)
+    unit = _repeating_point(after_first, counts)
+    if unit is None:
+        unit, _ = _points_dtype(after_first, counts, 2)
     per_unit = 2 if 'sec_1' in unit.names else 1
     rest = max(n_points - 1, 0)
     whole, extra = divmod(rest, per_unit)
