@@ -55,6 +55,7 @@ from frogleg_ros.parameters import COMPENSATOR
 from frogleg_ros.ros.delivery import HeldMessages, unmatched
 from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare_robot_description,
                                   declare_table, Diagnostics, run)
+from frogleg_ros.ros.sampling import spin_process
 from frogleg_ros.wire import header_stamp
 
 __all__ = ['Compensator', 'main']
@@ -236,7 +237,7 @@ class Compensator(ConfiguredNode):
 
 def main(args: list[str] | None = None) -> None:
     """Run the compensator until SIGINT or SIGTERM."""
-    run(Compensator, args)
+    run(Compensator, args, spin=spin_process)
 
 
 if __name__ == '__main__':

@@ -252,6 +252,8 @@ def spin_process(node: Node, other_threads_priority: int = 0) -> None:
     steady 1 kHz timer miss periods. In realtime mode the executor serves only commands and
     parameters (the sampling thread does the rest). The trajectory generator spins with it
     too: its 1 kHz joint_states cost about half as much CPU as with the wait-set executor.
+    So does the compensator: a reference reaches its callback in ~0.5 ms where the wait-set
+    executor took ~0.9 ms (median, bench_latency's goals, the plant in realtime mode).
 
     ``spin_once`` with a timeout, in a loop: the events executor's untimed ``spin_once``
     (what ``rclpy.spin`` calls) does not return when SIGINT/SIGTERM shut the context down.
