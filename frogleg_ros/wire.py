@@ -273,9 +273,8 @@ def _point_columns(r: _Reader, count: int) -> PointColumns | None:
     where it was.
 
     The first point is read as :func:`_point_list` reads it: it may begin at another offset
-    modulo 8 than the rest. From the second on every point begins at the same one (as
-    :func:`write_joint_trajectory` lays them out), so they are rows of one structured array
-    (:func:`_repeating_point`) over the bytes.
+    modulo 8 than the rest. From the second on every point begins at the same one
+    (:func:`_points_dtype`), so they are rows of one structured array over the bytes.
     """
     if count < 3:
         return None
@@ -283,9 +282,9 @@ def _point_columns(r: _Reader, count: int) -> PointColumns | None:
     first = _point_list(r, 1)[0]
     values = (first.positions, first.velocities, first.accelerations, first.effort)
     counts = tuple(len(x) for x in values)
-    unit = _repeating_point(r.pos, counts, r.order)
+    unit, _ = _points_dtype(r.pos, counts, 1, r.order)
     rest = count - 1
-    if unit is None or len(r.data) < r.pos + rest * unit.itemsize:
+    if len(r.data) < r.pos + rest * unit.itemsize:
         r.pos = begin
         return None
     table = np.frombuffer(r.data, unit, count=rest, offset=r.pos)
@@ -450,7 +449,13 @@ def _points_dtype(start: int, counts: tuple[int, ...], n_points: int,
                   order: str = '<') -> tuple[np.dtype, int]:
     """A structured dtype over ``n_points`` consecutive points from ``start`` (fields
     ``n{q}_{i}`` the lengths, ``d{q}_{i}`` the doubles of sequence q of point i, ``sec_{i}``,
-    ``nanosec_{i}``; byte ``order`` '<' or '>'), and the offset where they end."""
+    ``nanosec_{i}``; byte ``order`` '<' or '>'), and the offset where they end.
+
+    Points with the same lengths lie alike from the second on: after a non-empty sequence
+    the offset is 0 mod 8 wherever the point began, and what follows it in the point is
+    fixed, so every point ends at the same offset mod 8 (with every sequence empty, a point
+    is 24 bytes). So the dtype of the second point, ``n_points`` 1, is every later one's.
+    """
     names, formats, offsets = [], [], []
     pos = start
     for i in range(n_points):
@@ -471,13 +476,6 @@ def _points_dtype(start: int, counts: tuple[int, ...], n_points: int,
                      'itemsize': pos - start}), pos
 
 
-def _repeating_point(start: int, counts: tuple[int, ...], order: str = '<') -> np.dtype | None:
-    """The dtype of one point at ``start`` if the next point, after it, lies as it does (so
-    points from ``start`` on repeat with this layout), else None (their offsets alternate)."""
-    unit, end = _points_dtype(start, counts, 1, order)
-    return unit if _point_offsets(end, counts)[2] - end == unit.itemsize else None
-
-
 def write_joint_trajectory(stamp: tuple[int, int], frame_id: str, joint_names, t_ns, p,
                            v=None, a=None) -> bytes:
     """A ``trajectory_msgs/msg/JointTrajectory`` as the CDR bytes a publisher sends (XCDR1,
@@ -485,8 +483,8 @@ def write_joint_trajectory(stamp: tuple[int, int], frame_id: str, joint_names, t
 
     The same bytes as :func:`frogleg_ros.messages.arrays_to_trajectory`'s message serialized
     (``test/test_fast_paths.py`` holds them equal), without building that message: the points
-    are written as columns of a structured array. After the first point or two, every point
-    starts at the same offset modulo 8, so the points repeat with one layout.
+    are written as columns of a structured array. After the first point, every point starts
+    at the same offset modulo 8, so the points repeat with one layout (:func:`_points_dtype`).
 
     :param stamp: header.stamp as (sec, nanosec).
     :param t_ns: (K,) time_from_start of the points [integer ns, >= 0].
@@ -523,39 +521,27 @@ def write_joint_trajectory(stamp: tuple[int, int], frame_id: str, joint_names, t
         string(name)
     u32(n_points)
     start = len(head) - 4
-    # the first point, then the rest in units of one point (or two, if the offsets alternate)
+    # the first point, then the rest alike (_points_dtype)
     first, after_first = _points_dtype(start, counts, 1)
-    unit = _repeating_point(after_first, counts)
-    if unit is None:
-        unit, _ = _points_dtype(after_first, counts, 2)
-    per_unit = 2 if 'sec_1' in unit.names else 1
+    unit, _ = _points_dtype(after_first, counts, 1)
     rest = max(n_points - 1, 0)
-    whole, extra = divmod(rest, per_unit)
-    tail, _ = _points_dtype(after_first + whole * unit.itemsize, counts, 1)
-    size = start + (first.itemsize if n_points else 0) + whole * unit.itemsize \
-        + extra * tail.itemsize
+    size = start + (first.itemsize if n_points else 0) + rest * unit.itemsize
     out = np.zeros(4 + size, dtype=np.uint8)
     out[:len(head)] = np.frombuffer(bytes(head), dtype=np.uint8)
     sec, nanosec = t_ns // 1_000_000_000, t_ns % 1_000_000_000
 
-    def fill(view: np.ndarray, rows: slice, step: int, i: int) -> None:
-        idx = np.arange(rows.start, rows.stop, step)
+    def fill(view: np.ndarray, rows: slice) -> None:
         for q, (x, n) in enumerate(zip(sequences + [None], counts)):
-            view[f'n{q}_{i}'] = n
+            view[f'n{q}_0'] = n
             if n:
-                view[f'd{q}_{i}'] = x[idx]
-        view[f'sec_{i}'] = sec[idx]
-        view[f'nanosec_{i}'] = nanosec[idx]
+                view[f'd{q}_0'] = x[rows]
+        view['sec_0'] = sec[rows]
+        view['nanosec_0'] = nanosec[rows]
 
     pos = 4 + start
     if n_points:
-        fill(out[pos:pos + first.itemsize].view(first), slice(0, 1), 1, 0)
+        fill(out[pos:pos + first.itemsize].view(first), slice(0, 1))
         pos += first.itemsize
-    if whole:
-        view = out[pos:pos + whole * unit.itemsize].view(unit)
-        for i in range(per_unit):
-            fill(view, slice(1 + i, 1 + i + whole * per_unit, per_unit), per_unit, i)
-        pos += whole * unit.itemsize
-    if extra:
-        fill(out[pos:pos + tail.itemsize].view(tail), slice(n_points - 1, n_points), 1, 0)
+    if rest:
+        fill(out[pos:pos + rest * unit.itemsize].view(unit), slice(1, n_points))
     return out.tobytes()
