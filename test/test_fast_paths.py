@@ -21,6 +21,7 @@ arrays against rclpy's serialization of the message, and the reference's sampled
 against the full interpolation.
 """
 
+from cdr_checks import rosbags_cdr
 import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message
@@ -95,26 +96,6 @@ def test_cached_supports_carry_nothing_from_one_move_to_the_next(model):
         assert np.array_equal(getattr(warm, name), getattr(cold, name)), name
 
 
-def _rosbags_bytes(msg) -> bytes:
-    """The message serialized by rosbags, which zeroes the padding (rclpy leaves it as it
-    finds it) and, like a publisher, adds none after the last field."""
-    typesys = pytest.importorskip('rosbags.typesys')
-    store = typesys.get_typestore(typesys.Stores.ROS2_JAZZY)
-    types = store.types
-    stamp = types['builtin_interfaces/msg/Time'](sec=msg.header.stamp.sec,
-                                                 nanosec=msg.header.stamp.nanosec)
-    header = types['std_msgs/msg/Header'](stamp=stamp, frame_id=msg.header.frame_id)
-    points = [types['trajectory_msgs/msg/JointTrajectoryPoint'](
-        **{name: np.array(getattr(pt, name), dtype=np.float64)
-           for name in ('positions', 'velocities', 'accelerations', 'effort')},
-        time_from_start=types['builtin_interfaces/msg/Duration'](
-            sec=pt.time_from_start.sec, nanosec=pt.time_from_start.nanosec))
-        for pt in msg.points]
-    theirs = types['trajectory_msgs/msg/JointTrajectory'](
-        header=header, joint_names=list(msg.joint_names), points=points)
-    return bytes(store.serialize_cdr(theirs, 'trajectory_msgs/msg/JointTrajectory'))
-
-
 @pytest.mark.parametrize('n_joints', [1, 2, 3])
 @pytest.mark.parametrize('n_points', [0, 1, 2, 121])
 @pytest.mark.parametrize('frame_id', ['', 'frogleg_base'])
@@ -129,7 +110,7 @@ def test_trajectory_bytes_are_the_serialized_message(n_joints, n_points, frame_i
     msg = arrays_to_trajectory(0.0, joints, t, p, v, a, frame_id=frame_id)
     msg.header.stamp.sec, msg.header.stamp.nanosec = 1_765_000_000, 123_456_789
     data = trajectory_bytes(msg.header.stamp, joints, t, p, v, a, frame_id=frame_id)
-    assert data == _rosbags_bytes(msg)
+    assert data == rosbags_cdr(msg)
     assert deserialize_message(data, JointTrajectory) == msg
     view = read_joint_trajectory(data)
     assert [pt.positions for pt in view.points] == [tuple(row) for row in p.tolist()]

@@ -17,6 +17,7 @@
 from __future__ import annotations
 
 from builtin_interfaces.msg import Duration
+from cdr_checks import FIELDS, rosbags_cdr
 import numpy as np
 import pytest
 from rclpy.serialization import serialize_message
@@ -26,8 +27,6 @@ from frogleg_ros.messages import arrays_to_trajectory, COMMAND_JOINTS, trajector
 from frogleg_ros.messages import TrajectoryError
 from frogleg_ros.wire import (CdrError, header_stamp, PointColumns, read_joint_trajectory,
                               with_stamp)
-
-FIELDS = ('positions', 'velocities', 'accelerations', 'effort')
 
 
 def random_trajectory(rng: np.random.Generator, letters: str = 'ab_é') -> JointTrajectory:
@@ -69,27 +68,6 @@ def test_reads_what_rclpy_serializes():
     for _ in range(200):
         msg = random_trajectory(rng)
         assert_same(read_joint_trajectory(serialize_message(msg)), msg)
-
-
-def rosbags_cdr(msg: JointTrajectory, little_endian: bool) -> bytes:
-    """``msg`` serialized by rosbags (an independent CDR writer) in either byte order."""
-    typesys = pytest.importorskip('rosbags.typesys')
-    store = typesys.get_typestore(typesys.Stores.ROS2_JAZZY)
-    types = store.types
-    stamp = types['builtin_interfaces/msg/Time'](sec=msg.header.stamp.sec,
-                                                 nanosec=msg.header.stamp.nanosec)
-    header = types['std_msgs/msg/Header'](stamp=stamp, frame_id=msg.header.frame_id)
-    points = [types['trajectory_msgs/msg/JointTrajectoryPoint'](
-        **{name: np.array(getattr(pt, name), dtype=np.float64) for name in FIELDS},
-        time_from_start=types['builtin_interfaces/msg/Duration'](
-            sec=pt.time_from_start.sec, nanosec=pt.time_from_start.nanosec))
-        for pt in msg.points]
-    theirs = types['trajectory_msgs/msg/JointTrajectory'](
-        header=header, joint_names=list(msg.joint_names), points=points)
-    raw = bytes(store.serialize_cdr(theirs, 'trajectory_msgs/msg/JointTrajectory',
-                                    little_endian=little_endian))
-    assert raw[1] == (1 if little_endian else 0)
-    return raw
 
 
 @pytest.mark.parametrize('little_endian', [True, False])
