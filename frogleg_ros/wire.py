@@ -303,8 +303,7 @@ def _point_columns(r: _Reader, count: int) -> PointColumns | None:
     sec[0], nanosec[0] = first.time_from_start.sec, first.time_from_start.nanosec
     sec[1:] = table['sec_0']
     nanosec[1:] = table['nanosec_0']
-    r.pos += rest * unit.itemsize
-    return PointColumns(*columns, sec, nanosec)
+    return PointColumns(*columns, sec, nanosec)   # the last field: r.pos is not needed again
 
 
 # ---------------------------------------------------------------------- writing
@@ -540,8 +539,8 @@ def write_joint_trajectory(stamp: tuple[int, int], frame_id: str, joint_names, t
 
     pos = 4 + start
     if n_points:
-        fill(out[pos:pos + first.itemsize].view(first), slice(0, 1))
+        fill(out[pos:pos + first.itemsize].view(first), slice(1))
         pos += first.itemsize
     if rest:
-        fill(out[pos:pos + rest * unit.itemsize].view(unit), slice(1, n_points))
+        fill(out[pos:pos + rest * unit.itemsize].view(unit), slice(1, None))
     return out.tobytes()

@@ -108,6 +108,8 @@ def test_points_of_the_same_lengths_are_read_at_once_and_the_same(lengths):
         # the second point on all lie alike: three or more points are read at once
         assert isinstance(view.points, PointColumns) == (len(msg.points) >= 3)
         if len(msg.points) >= 3:
+            # time_from_start as integers, as the message has it
+            assert view.points.sec.dtype == view.points.nanosec.dtype == np.int64
             assert view.points == list(view.points)
             assert view.points[-1] == view.points[len(msg.points) - 1]
             assert view.points[1:3] == [view.points[1], view.points[2]]
