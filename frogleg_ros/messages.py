@@ -87,6 +87,12 @@ def to_time(seconds: float) -> Time:
     return Time(sec=sec, nanosec=nsec)
 
 
+#: as joint_trajectory_controller: no accelerations without velocities (they would be
+#: silently dropped)
+_ACCELERATIONS_WITHOUT_VELOCITIES = ('trajectory has accelerations but no velocities: send '
+                                     'velocities with them, or neither')
+
+
 def trajectory_to_arrays(msg: JointTrajectory, joints: Sequence[str],
                          max_points: int = MAX_POINTS) -> TrajectoryArrays:
     """Validate a JointTrajectory and return its points as arrays.
@@ -127,8 +133,7 @@ def _column_arrays(points: PointColumns, order: list[int]):
     nj = len(order)
     has_v, has_a = points.velocities.shape[1] > 0, points.accelerations.shape[1] > 0
     if has_a and not has_v:
-        raise TrajectoryError('trajectory has accelerations but no velocities: send velocities '
-                              'with them, or neither')
+        raise TrajectoryError(_ACCELERATIONS_WITHOUT_VELOCITIES)
     for name, values, needed in (('positions', points.positions, True),
                                  ('velocities', points.velocities, has_v),
                                  ('accelerations', points.accelerations, has_a)):
@@ -150,8 +155,7 @@ def _point_arrays(points, order: list[int]):
     has_v = any(len(pt.velocities) for pt in points)
     has_a = any(len(pt.accelerations) for pt in points)
     if has_a and not has_v:
-        raise TrajectoryError('trajectory has accelerations but no velocities: send velocities '
-                              'with them, or neither')
+        raise TrajectoryError(_ACCELERATIONS_WITHOUT_VELOCITIES)
     v = np.empty((n, nj)) if has_v else None
     a = np.empty((n, nj)) if has_a else None
     for i, pt in enumerate(points):

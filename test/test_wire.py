@@ -165,13 +165,15 @@ def test_arrays_of_points_read_at_once_are_those_of_the_message():
     rng = np.random.default_rng(10)
     t = np.cumsum(rng.uniform(0.001, 0.5, size=7))
     p, v, a = (rng.normal(size=(7, 2)) for _ in range(3))
-    for joints in (COMMAND_JOINTS, COMMAND_JOINTS[::-1]):
+    for joints, expected in ((COMMAND_JOINTS, COMMAND_JOINTS),
+                             (COMMAND_JOINTS[::-1], COMMAND_JOINTS), (['j'], ['j'])):
         for kinds in ((p,), (p, v), (p, v, a)):
+            kinds = [x[:, :len(joints)] for x in kinds]
             msg = arrays_to_trajectory(3.25, joints, t, *kinds, frame_id='frogleg_base')
             view = read_joint_trajectory(serialize_message(msg))
             assert isinstance(view.points, PointColumns)
-            got = trajectory_to_arrays(view, COMMAND_JOINTS)
-            want = trajectory_to_arrays(msg, COMMAND_JOINTS)
+            got = trajectory_to_arrays(view, expected)
+            want = trajectory_to_arrays(msg, expected)
             assert got.start == want.start and got.frame_id == want.frame_id
             for name in 'tpva':
                 if getattr(want, name) is None:
@@ -184,7 +186,8 @@ def test_arrays_of_points_read_at_once_are_those_of_the_message():
     ((3, 2, 2, 0), '^point 0 has 3 positions for 2 joints$'),
     ((2, 1, 0, 0), '^point 0 has 1 velocities for 2 joints$'),
     ((2, 2, 3, 0), '^point 0 has 3 accelerations for 2 joints$'),
-    ((2, 0, 2, 0), 'accelerations but no velocities'),
+    ((2, 0, 2, 0), '^trajectory has accelerations but no velocities: send velocities with '
+                   'them, or neither$'),
 ])
 def test_points_read_at_once_are_refused_as_the_message_is(lengths, match):
     msg = regular_trajectory(np.random.default_rng(11), lengths, 4)
