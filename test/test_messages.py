@@ -135,6 +135,14 @@ def _times(*ns):
     return change
 
 
+def _first_points(n, change):
+    """Keep only the first ``n`` points, then ``change``."""
+    def keep(msg):
+        msg.points = msg.points[:n]
+        change(msg)
+    return keep
+
+
 def _no_points(msg):
     msg.points = []
 
@@ -176,6 +184,8 @@ REFUSALS = {
                           'time_from_start must be >= 0 and strictly increasing'),
     'a first time before the start': (_times(-1, 10, 20, 30),
                                       'time_from_start must be >= 0 and strictly increasing'),
+    'two points at one time': (_first_points(2, _times(10, 10)),
+                               'time_from_start must be >= 0 and strictly increasing'),
 }
 
 
