@@ -361,8 +361,13 @@ class TrajectoryGenerator(ConfiguredNode):
             self.redelivery.sent(start_ns, ref, timeout)
             published.append((planned.move, planned.points, start_ns))
             start_ns += planned.end_ns
-        for move, n_points, start_ns in published:   # logged after (~0.3 ms of CPU each)
-            self.get_logger().info(
+        # at DEBUG, as the compensator's line per command: an rclpy log call costs ~0.3 ms of
+        # CPU (it finds its caller through inspect), and at INFO this one raised bench_latency's
+        # 95th percentile by ~1 ms (goals back to back: the next goal waited behind it, and it
+        # took CPU from the compensator and the plant). Written after the callback instead
+        # (from the 20 ms timer) it cost as much. The plant logs each command it accepts.
+        for move, n_points, start_ns in published:
+            self.get_logger().debug(
                 f'reference {move.joint} {move.profile.start:.4f} -> {move.profile.goal:.4f} '
                 f'in {move.profile.duration:.3f} s (+{settle:g} s settle), '
                 f'{n_points} points, starts at {start_ns * 1e-9:.3f} s')
