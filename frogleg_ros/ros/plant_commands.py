@@ -152,10 +152,12 @@ class PlantCommands:
                     'motor angles: the motors jump')
             plant.get_logger().warning(text)
             plant.diagnostics.report(DiagnosticStatus.WARN, text, **values)
-        else:   # the status first: the sender waits for it, the log line costs ~0.3 ms
+        else:   # the status first: the sender waits for it. The line at DEBUG: an rclpy log
+            # call costs ~0.3 ms of CPU (inspect), on this thread at SCHED_FIFO in realtime
+            # mode; at INFO it raised bench_latency's p95 by 0.4-1.6 ms in four rounds
             plant.diagnostics.ok('command accepted', **values)
-            plant.get_logger().info(f'command stamped {stamp} s: {len(msg.points)} points, '
-                                    f'{scheduled.duration:.3f} s')
+            plant.get_logger().debug(f'command stamped {stamp} s: {len(msg.points)} points, '
+                                     f'{scheduled.duration:.3f} s')
 
     def _admit(self, traj, stamp_ns: int, stamp: str, spline: JointSpline):
         """Check a validated command against the plant's clock and motor angles (with the lock
