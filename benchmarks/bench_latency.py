@@ -31,7 +31,7 @@ other work inflates wall times), the compensator's own ``compute_ms`` from /diag
 the CPU time of each stage of the path measured in this process (the same calls the nodes
 make, ``time.thread_time``, so other processes' load inflates them less than wall times).
 
-    python -m benchmarks.bench_latency [--goals 40] [--moves stations|new] [--typed]
+    python -m benchmarks.bench_latency [--goals 200] [--moves stations|new] [--typed]
 """
 
 from __future__ import annotations
@@ -106,7 +106,10 @@ def _stage_cpu(runs: int = 60) -> list[tuple[str, float, float]]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    ap.add_argument('--goals', type=int, default=40)
+    ap.add_argument('--goals', type=int, default=200,
+                    help='goals timed (after two that warm the nodes up); a 95th percentile of '
+                    '40 is their second largest, and it moved by 1.8 ms between runs a minute '
+                    'apart, so the default takes it from the ten largest of 200')
     ap.add_argument('--controller', default='ltv')
     ap.add_argument('--moves', choices=('stations', 'new'), default='stations',
                     help='stations: back and forth between 220 and 580 mm, every move one the '
