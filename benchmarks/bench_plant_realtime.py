@@ -138,6 +138,9 @@ def parse_args(argv):
                    'priority than the other load on the machine; default 0)')
     p.add_argument('--real-time-factor', type=float, default=0.0,
                    help='fast mode: the plant\'s real_time_factor (default 0: unlimited)')
+    p.add_argument('--cpu-dma-latency', type=int, default=None, metavar='US',
+                   help='hold /dev/cpu_dma_latency at US microseconds during the run '
+                   '(benchmarks.host_timer.hold_cpu_dma_latency; default: leave it)')
     return p.parse_args(argv)
 
 
@@ -159,7 +162,14 @@ def _executor(context):
 
 def main(argv=None) -> None:
     """Run the benchmark and print its figures."""
+    from benchmarks.host_timer import hold_cpu_dma_latency
     opts = parse_args(argv)
+    with hold_cpu_dma_latency(opts.cpu_dma_latency) as held:
+        print(held, flush=True)
+        _run(opts)
+
+
+def _run(opts) -> None:
     ns = f'/bench_plant_rt{os.getpid()}'
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                PYTHONPATH=os.pathsep.join(p for p in (str(REPO_ROOT),

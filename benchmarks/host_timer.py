@@ -29,15 +29,22 @@ phase of every 100 ms, which is what CPU bandwidth control of the virtual machin
 (a CFS quota per 100 ms period) does when the quota runs out: every vCPU waits for the next
 period, whatever runs inside. A stall that comes from inside the guest (a lock, the collector)
 has no such phase.
+
+``--cpu-dma-latency 0`` holds ``/dev/cpu_dma_latency`` at 0 us during the run (the kernel's PM
+QoS request, as ``cyclictest`` makes by default): idle CPUs then poll instead of halting, so
+a virtual CPU is not handed back to the host between samples. It is system-wide while held.
 """
 
 from __future__ import annotations
 
 import argparse
+from contextlib import contextmanager
 import os
+import struct
 import time
+from typing import Iterator
 
-__all__ = ['describe', 'timer_jitter']
+__all__ = ['describe', 'hold_cpu_dma_latency', 'timer_jitter']
 
 PERIOD_NS = 1_000_000
 #: The period the late wake-ups' phases are counted in [ns] (CFS bandwidth control's default).
@@ -88,6 +95,26 @@ def timer_jitter(duration: float, priority: int = 60) -> dict:
             'phases': phases, 'steal_ms': _steal_ms(steal_before)}
 
 
+@contextmanager
+def hold_cpu_dma_latency(microseconds: int | None) -> Iterator[str]:
+    """Hold the kernel's CPU wake-up latency request (``/dev/cpu_dma_latency``) at
+    ``microseconds`` while in the context (None: leave it); yields a line saying what was
+    held, or why not (it needs root)."""
+    if microseconds is None:
+        yield 'cpu_dma_latency: not held'
+        return
+    try:
+        fd = os.open('/dev/cpu_dma_latency', os.O_WRONLY)
+    except OSError as exc:
+        yield f'cpu_dma_latency: not held ({exc.strerror}; it needs root)'
+        return
+    try:
+        os.write(fd, struct.pack('i', microseconds))
+        yield f'cpu_dma_latency: held at {microseconds} us during the run'
+    finally:
+        os.close(fd)   # the request ends when the file is closed
+
+
 def _steal_ticks() -> int | None:
     """The steal time of all CPUs so far, in clock ticks (``/proc/stat``), or None."""
     try:
@@ -120,8 +147,13 @@ def main(argv=None) -> None:
     """Measure and print the host's timer jitter."""
     p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     p.add_argument('--duration', type=float, default=30.0, help='seconds (default 30)')
+    p.add_argument('--cpu-dma-latency', type=int, default=None, metavar='US',
+                   help='hold /dev/cpu_dma_latency at US microseconds during the run (0: idle '
+                   'CPUs poll instead of halting; default: leave it)')
     opts = p.parse_args(argv)
-    print(describe(timer_jitter(opts.duration), opts.duration))
+    with hold_cpu_dma_latency(opts.cpu_dma_latency) as held:
+        print(held)
+        print(describe(timer_jitter(opts.duration), opts.duration))
     print(f'load average at the end: {os.getloadavg()[0]:.2f} (1 min) on {os.cpu_count()} CPUs')
 
 
