@@ -365,7 +365,8 @@ class TrajectoryGenerator(ConfiguredNode):
         # CPU (it finds its caller through inspect), and at INFO this one raised bench_latency's
         # 95th percentile by ~1 ms (goals back to back: the next goal waited behind it, and it
         # took CPU from the compensator and the plant). Written after the callback instead
-        # (from the 20 ms timer) it cost as much. The plant logs each command it accepts.
+        # (from the 20 ms timer) it cost as much. The plant's 'command accepted' status on
+        # /diagnostics reports each move.
         for move, n_points, start_ns in published:
             self.get_logger().debug(
                 f'reference {move.joint} {move.profile.start:.4f} -> {move.profile.goal:.4f} '
