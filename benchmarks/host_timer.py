@@ -30,6 +30,14 @@ phase of every 100 ms, which is what CPU bandwidth control of the virtual machin
 period, whatever runs inside. A stall that comes from inside the guest (a lock, the collector)
 has no such phase.
 
+``--spin`` runs a loop that never sleeps instead: it reads the clock over and over and counts
+the holes between two reads, the time its thread was not running although it never gave up its
+CPU. A hole there is not a late wake-up (no timer is involved) but the CPU taken from a running
+thread, so it tells whether busy waiting for each sample, as some drivers do, would remove the
+stalls. It runs at normal priority: at ``SCHED_FIFO`` (``--spin --fifo``) a thread that never
+sleeps meets the kernel's RT throttling (``kernel.sched_rt_runtime_us``, 950 ms of each second),
+one hole of about 50 ms every second.
+
 ``--cpu-dma-latency 0`` holds ``/dev/cpu_dma_latency`` at 0 us during the run (the kernel's PM
 QoS request, as ``cyclictest`` makes by default): idle CPUs then poll instead of halting, so
 a virtual CPU is not handed back to the host between samples. It is system-wide while held.
@@ -44,13 +52,15 @@ import struct
 import time
 from typing import Iterator
 
-__all__ = ['describe', 'hold_cpu_dma_latency', 'timer_jitter']
+__all__ = ['describe', 'describe_spin', 'hold_cpu_dma_latency', 'spin_holes', 'timer_jitter']
 
 PERIOD_NS = 1_000_000
 #: The period the late wake-ups' phases are counted in [ns] (CFS bandwidth control's default).
 QUOTA_PERIOD_NS = 100_000_000
 #: Phase bins of :data:`QUOTA_PERIOD_NS` in the histogram.
 PHASE_BINS = 10
+#: The shortest hole between two clock reads of the spin loop that it counts [ns].
+HOLE_NS = 200_000
 
 
 def timer_jitter(duration: float, priority: int = 60) -> dict:
@@ -93,6 +103,47 @@ def timer_jitter(duration: float, priority: int = 60) -> dict:
             'late_2ms': sum(1 for v in lateness if v > 2_000_000),
             'late_1ms': sum(1 for v in lateness if v > 1_000_000), 'fifo': fifo,
             'phases': phases, 'steal_ms': _steal_ms(steal_before)}
+
+
+def spin_holes(duration: float, priority: int | None = None) -> dict:
+    """Holes in a loop that never sleeps, reading the monotonic clock for ``duration`` s, at
+    ``SCHED_FIFO`` ``priority`` (None: the normal priority it has).
+
+    :returns: ``holes`` (gaps of more than :data:`HOLE_NS` between two reads), ``max_ms``,
+        ``late_2ms`` and ``late_1ms`` (holes longer than that), ``lost_ms`` (all holes
+        together), ``fifo``, ``phases`` (of the holes longer than 1 ms, how many began in each
+        tenth of a 100 ms period of the monotonic clock) and ``steal_ms``, as
+        :func:`timer_jitter`.
+    """
+    steal_before = _steal_ticks()
+    fifo = priority is not None
+    if fifo:
+        try:
+            previous = os.sched_getscheduler(0), os.sched_getparam(0)
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        except (OSError, AttributeError):
+            fifo = False
+    holes = []
+    phases = [0] * PHASE_BINS
+    clock = time.monotonic_ns
+    try:
+        last = clock()
+        end = last + int(duration * 1e9)
+        while last < end:
+            now = clock()
+            if now - last > HOLE_NS:
+                holes.append(now - last)
+                if now - last > 1_000_000:
+                    phases[(last % QUOTA_PERIOD_NS) * PHASE_BINS // QUOTA_PERIOD_NS] += 1
+            last = now
+    finally:
+        if fifo:
+            os.sched_setscheduler(0, previous[0], previous[1])
+    return {'holes': len(holes), 'max_ms': max(holes, default=0) * 1e-6,
+            'late_2ms': sum(1 for v in holes if v > 2_000_000),
+            'late_1ms': sum(1 for v in holes if v > 1_000_000),
+            'lost_ms': sum(holes) * 1e-6, 'fifo': fifo, 'phases': phases,
+            'steal_ms': _steal_ms(steal_before)}
 
 
 @contextmanager
@@ -143,6 +194,17 @@ def describe(result: dict, duration: float) -> str:
             + ('n/a' if result['steal_ms'] is None else f'{result["steal_ms"]:.0f} ms'))
 
 
+def describe_spin(result: dict, duration: float) -> str:
+    """One line for :func:`spin_holes`."""
+    policy = 'SCHED_FIFO 60' if result['fifo'] else 'normal priority'
+    return (f'host spin loop (never sleeps, no ROS, {policy}, {duration:g} s): '
+            f'{result["holes"]} holes over {HOLE_NS / 1e6:g} ms, {result["lost_ms"]:.1f} ms in '
+            f'all, max {result["max_ms"]:.3f} ms; longer than 1 ms: {result["late_1ms"]}, '
+            f'longer than 2 ms: {result["late_2ms"]}; those longer than 1 ms by when they '
+            f'began within a 100 ms period, tenths: {result["phases"]}; steal time counted: '
+            + ('n/a' if result['steal_ms'] is None else f'{result["steal_ms"]:.0f} ms'))
+
+
 def main(argv=None) -> None:
     """Measure and print the host's timer jitter."""
     p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
@@ -150,10 +212,19 @@ def main(argv=None) -> None:
     p.add_argument('--cpu-dma-latency', type=int, default=None, metavar='US',
                    help='hold /dev/cpu_dma_latency at US microseconds during the run (0: idle '
                    'CPUs poll instead of halting; default: leave it)')
+    p.add_argument('--spin', action='store_true',
+                   help='a loop that never sleeps: count the holes in its running instead of '
+                   'how late a sleep ends (at normal priority)')
+    p.add_argument('--fifo', action='store_true',
+                   help='with --spin: spin at SCHED_FIFO 60 (shows the kernel\'s RT throttling)')
     opts = p.parse_args(argv)
     with hold_cpu_dma_latency(opts.cpu_dma_latency) as held:
         print(held)
-        print(describe(timer_jitter(opts.duration), opts.duration))
+        if opts.spin:
+            print(describe_spin(spin_holes(opts.duration, 60 if opts.fifo else None),
+                                opts.duration))
+        else:
+            print(describe(timer_jitter(opts.duration), opts.duration))
     print(f'load average at the end: {os.getloadavg()[0]:.2f} (1 min) on {os.cpu_count()} CPUs')
 
 
