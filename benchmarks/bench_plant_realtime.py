@@ -20,13 +20,15 @@ mode:=realtime``, in a namespace of its own, discovery on loopback). This proces
 ``joint_states``, ``blade_pose`` and ``blade_imu`` (raw, reading only the header stamps),
 counts every message and checks that consecutive stamps are exactly one control period apart,
 and for the first 60 % of the run sends ``command`` moves 220 <-> 580 mm (Eq. 11 limits, 0.5 s
-settle) every 4 s. After ``--duration`` seconds from the first sample it stops the plant with
+settle) every 4 s. After ``--duration`` seconds from the run's start it stops the plant with
 SIGINT and reads the summary line the plant prints.
 
 Printed: the plant's own lag (how late after its due wall time a sample was published: max,
 mean, p99, samples later than 2 ms), the receive latency seen here (receive time - stamp: the
-lag plus the transport), samples published per topic against the expected duration / period,
-messages received and stamp gaps per topic, and the plant's CPU use. No asserts: the targets
+lag plus the transport, from the run's start, 0.1 s after every topic's first sample, to the
+plant's last; this process plans its moves before the run and keeps taking samples while the
+plant stops), samples published per topic against the expected duration / period, messages
+received and stamp gaps per topic, and the plant's CPU use. No asserts: the targets
 (lag within 2 ms, every sample published) are for the reader to compare.
 
 ``--mode fast`` measures the fast mode instead: moves are sent back to back (each when the
@@ -45,6 +47,7 @@ import signal
 import struct
 import subprocess
 import sys
+import threading
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -68,6 +71,7 @@ DT_NS = 1_000_000
 TOPICS = {'joint_states': JointState, 'blade_pose': PoseStamped, 'blade_imu': Imu}
 MOVE_PERIOD = 4.0        # s between move starts
 MOVING_FRACTION = 0.6    # moves are sent during this first part of the run
+MATCHING_SAMPLES = 100   # samples of every topic taken before the run starts
 _HEADER = struct.Struct('<iI')   # after the 4-byte CDR encapsulation: stamp sec, nanosec
 
 
@@ -104,6 +108,7 @@ class StampChecker:
         self.missing = 0       # samples skipped over at those places
         self.backwards = 0
         self.latency = []      # receive time - stamp [ns], every message
+        self.run_from = 0      # messages received before the run started (while matching)
 
     def __call__(self, data: bytes) -> None:
         sec, nsec = _HEADER.unpack_from(data, 4)
@@ -129,7 +134,8 @@ def parse_args(argv):
                    help='after the run, measure the host\'s own timer jitter this long '
                         '(benchmarks.host_timer; 0: skip)')
     p.add_argument('--duration', type=float, default=60.0,
-                   help='seconds to run from the first sample (default 60)')
+                   help='seconds to run, from 0.1 s after every topic\'s first sample '
+                   '(default 60)')
     p.add_argument('--mode', choices=('realtime', 'fast'), default='realtime',
                    help='fast: measure the speed-up while executing instead (moves back to '
                    'back, each sent when the previous one has ended)')
@@ -200,13 +206,20 @@ def _run(opts) -> None:
     output = ('', '')
     try:
         deadline = time.monotonic() + 30.0
-        while checkers['joint_states'].count == 0 or command.get_subscription_count() == 0:
+        # the first samples after a match come late while the reliable handshake ends
+        while (min(c.count for c in checkers.values()) < MATCHING_SAMPLES
+               or command.get_subscription_count() == 0):
             if time.monotonic() > deadline or plant.poll() is not None:
                 raise RuntimeError('the plant did not start: ' + ''.join(plant.communicate()))
             executor.spin_once(timeout_sec=0.05)
+        goals = (0.58, 0.22)
+        # both moves planned before the run, so that this subscriber does not stop taking
+        # samples to plan one (tens of ms) while the plant publishes
+        planned = [motor_command(model, goals[(k + 1) % 2], goals[k % 2], 0) for k in (0, 1)]
+        for checker in checkers.values():
+            checker.run_from = checker.count
         t_start = time.monotonic()
         moves = 0
-        goals = (0.58, 0.22)
         fast = opts.mode == 'fast'
         end_ns = 0    # fast mode: when the last command ends (simulated time)
         while (elapsed := time.monotonic() - t_start) < opts.duration:
@@ -217,17 +230,27 @@ def _run(opts) -> None:
                 due = (elapsed >= 1.0 + moves * MOVE_PERIOD
                        and elapsed < MOVING_FRACTION * opts.duration - MOVE_PERIOD + 1.0)
             if due:
-                r0, r1 = goals[(moves + 1) % 2], goals[moves % 2]
                 now_ns = (checkers['joint_states'].last if fast
                           else node.get_clock().now().nanoseconds)
-                msg = motor_command(model, r0, r1, now_ns + 100 * DT_NS)
+                msg = planned[moves % 2]
+                msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(
+                    now_ns + 100 * DT_NS, 1_000_000_000)
                 end_ns = now_ns + 100 * DT_NS + int(msg.points[-1].time_from_start.sec * 1e9
                                                     + msg.points[-1].time_from_start.nanosec)
                 command.publish(msg)
                 moves += 1
             executor.spin_once(timeout_sec=0.05)
         plant.send_signal(signal.SIGINT)
-        output = plant.communicate(timeout=30)
+        # keep taking samples while the plant stops, so that its last ones are not counted
+        # as late by the time this process spent waiting for it (its output is read aside)
+        exited = []
+        reader = threading.Thread(target=_read_until_exit, args=(plant, exited), daemon=True)
+        reader.start()
+        while reader.is_alive():
+            executor.spin_once(timeout_sec=0.01)
+        if not exited:
+            raise RuntimeError('the plant did not stop within 30 s of SIGINT')
+        output = exited[0]
         drain = time.monotonic() + 1.0
         while time.monotonic() < drain:
             executor.spin_once(timeout_sec=0.05)
@@ -240,6 +263,14 @@ def _run(opts) -> None:
         rclpy.try_shutdown(context=context)
     usage = resource.getrusage(resource.RUSAGE_CHILDREN)
     report(opts, moves, checkers, diagnostics, output, usage)
+
+
+def _read_until_exit(process: subprocess.Popen, into: list) -> None:
+    """Append ``process``'s (stdout, stderr) to ``into`` once it exits (nothing after 30 s)."""
+    try:
+        into.append(process.communicate(timeout=30))
+    except subprocess.TimeoutExpired:
+        pass
 
 
 def report(opts, moves, checkers, diagnostics, output, usage) -> None:
@@ -276,13 +307,15 @@ def report(opts, moves, checkers, diagnostics, output, usage) -> None:
           f'({100 * cpu / max(float(fields["sim_time"]), 1e-9):.0f} % of one core)')
     for name, checker in checkers.items():
         published = int(fields.get(name, -1))
-        lat = np.asarray(checker.latency) / 1e6
+        lat = np.asarray(checker.latency[checker.run_from:]) / 1e6
         span = ((checker.last - checker.first) // DT_NS + 1) if checker.count else 0
         print(f'{name:12s}: published {published} (of the run: {span} in the received span, '
               f'{expected} expected in {duration:g} s); received {checker.count}, missing '
               f'{span - checker.count}, stamp gaps {checker.gaps} ({checker.missing} samples), '
-              f'backwards {checker.backwards}; receive latency max {lat.max():.3f} ms, p99 '
-              f'{np.percentile(lat, 99):.3f} ms, median {np.median(lat):.3f} ms')
+              f'backwards {checker.backwards}; receive latency from the run\'s start (message '
+              f'{checker.run_from + 1} on) max {lat.max():.3f} ms (message '
+              f'{checker.run_from + int(lat.argmax()) + 1}), p99 {np.percentile(lat, 99):.3f} '
+              f'ms, median {np.median(lat):.3f} ms')
     levels = {DiagnosticStatus.OK: 'OK', DiagnosticStatus.WARN: 'WARN',
               DiagnosticStatus.ERROR: 'ERROR'}
     counts = {}
