@@ -25,10 +25,10 @@ SIGINT and reads the summary line the plant prints.
 
 Printed: the plant's own lag (how late after its due wall time a sample was published: max,
 mean, p99, samples later than 2 ms), the receive latency seen here (receive time - stamp: the
-lag plus the transport, from the run's start, 0.1 s after every topic's first sample, to the
-plant's last; this process plans its moves before the run and keeps taking samples while the
-plant stops), samples published per topic against the expected duration / period, messages
-received and stamp gaps per topic, and the plant's CPU use. No asserts: the targets
+lag plus the transport, over the run: from 0.1 s after every topic's first sample until the
+plant is asked to stop; this process plans its moves before it takes any sample), samples
+published per topic against the expected duration / period, messages received and stamp gaps
+per topic, and the plant's CPU use. No asserts: the targets
 (lag within 2 ms, every sample published) are for the reader to compare.
 
 ``--mode fast`` measures the fast mode instead: moves are sent back to back (each when the
@@ -109,6 +109,7 @@ class StampChecker:
         self.backwards = 0
         self.latency = []      # receive time - stamp [ns], every message
         self.run_from = 0      # messages received before the run started (while matching)
+        self.run_to = None     # messages received before the plant was asked to stop
 
     def __call__(self, data: bytes) -> None:
         sec, nsec = _HEADER.unpack_from(data, 4)
@@ -204,6 +205,10 @@ def _run(opts) -> None:
     executor = _executor(context)
     executor.add_node(node)
     output = ('', '')
+    goals = (0.58, 0.22)
+    # both moves planned before any sample is taken, so that this subscriber does not stop
+    # taking samples to plan one (tens of ms) while the plant publishes
+    planned = [motor_command(model, goals[(k + 1) % 2], goals[k % 2], 0) for k in (0, 1)]
     try:
         deadline = time.monotonic() + 30.0
         # the first samples after a match come late while the reliable handshake ends
@@ -212,10 +217,6 @@ def _run(opts) -> None:
             if time.monotonic() > deadline or plant.poll() is not None:
                 raise RuntimeError('the plant did not start: ' + ''.join(plant.communicate()))
             executor.spin_once(timeout_sec=0.05)
-        goals = (0.58, 0.22)
-        # both moves planned before the run, so that this subscriber does not stop taking
-        # samples to plan one (tens of ms) while the plant publishes
-        planned = [motor_command(model, goals[(k + 1) % 2], goals[k % 2], 0) for k in (0, 1)]
         for checker in checkers.values():
             checker.run_from = checker.count
         t_start = time.monotonic()
@@ -240,9 +241,10 @@ def _run(opts) -> None:
                 command.publish(msg)
                 moves += 1
             executor.spin_once(timeout_sec=0.05)
+        for checker in checkers.values():
+            checker.run_to = checker.count
         plant.send_signal(signal.SIGINT)
-        # keep taking samples while the plant stops, so that its last ones are not counted
-        # as late by the time this process spent waiting for it (its output is read aside)
+        # keep taking (and counting) samples while the plant stops; its output is read aside
         exited = []
         reader = threading.Thread(target=_read_until_exit, args=(plant, exited), daemon=True)
         reader.start()
@@ -307,13 +309,13 @@ def report(opts, moves, checkers, diagnostics, output, usage) -> None:
           f'({100 * cpu / max(float(fields["sim_time"]), 1e-9):.0f} % of one core)')
     for name, checker in checkers.items():
         published = int(fields.get(name, -1))
-        lat = np.asarray(checker.latency[checker.run_from:]) / 1e6
+        lat = np.asarray(checker.latency[checker.run_from:checker.run_to]) / 1e6
         span = ((checker.last - checker.first) // DT_NS + 1) if checker.count else 0
         print(f'{name:12s}: published {published} (of the run: {span} in the received span, '
               f'{expected} expected in {duration:g} s); received {checker.count}, missing '
               f'{span - checker.count}, stamp gaps {checker.gaps} ({checker.missing} samples), '
-              f'backwards {checker.backwards}; receive latency from the run\'s start (message '
-              f'{checker.run_from + 1} on) max {lat.max():.3f} ms (message '
+              f'backwards {checker.backwards}; receive latency over the run (messages '
+              f'{checker.run_from + 1}-{checker.run_to}) max {lat.max():.3f} ms (message '
               f'{checker.run_from + int(lat.argmax()) + 1}), p99 {np.percentile(lat, 99):.3f} '
               f'ms, median {np.median(lat):.3f} ms')
     levels = {DiagnosticStatus.OK: 'OK', DiagnosticStatus.WARN: 'WARN',
