@@ -49,7 +49,8 @@ declare -A TESTS=(
     [recording]='test/test_scoring.py test/test_recording.py'
     [report]='test/test_scoring.py'
     [bag/writer]='test/test_bag.py test/test_bag_recovery.py'
-    [bag/reader]='test/test_bag.py test/test_bag_recovery.py'
+    [bag/reader]='test/test_bag.py test/test_bag_recovery.py test/test_bag_indexed.py'
+    [bag/indexed]='test/test_bag_indexed.py'
     [wire]='test/test_wire.py test/test_fast_paths.py'
 )
 
@@ -60,6 +61,7 @@ declare -A TESTS=(
 declare -A ISOLATION=(
     [bag/writer]=forkserver
     [bag/reader]=forkserver
+    [bag/indexed]=forkserver
 )
 
 usage() {

@@ -26,9 +26,11 @@ from typing import Any, Iterable, Iterator
 
 from mcap.reader import make_reader
 from mcap.records import Channel, Message, Schema
+import numpy as np
 import yaml
 
 from frogleg_ros.bag.format import BagError, MAGIC, TopicInfo
+from frogleg_ros.bag.indexed import indexed_messages
 from frogleg_ros.bag.qos import normalize_qos_profiles
 from frogleg_ros.bag.salvage import Salvage, salvage_mcap
 
@@ -57,6 +59,7 @@ class _McapFile:
         self.channels: dict[int, Channel] = {}
         self.counts: dict[int, int] = {}
         self.salvaged: list[Message] | None = None
+        self.summary = None     # mcap's summary of a finished file
         #: what salvage read and lost, if the file was salvaged
         self.salvage: Salvage | None = None
         try:
@@ -89,6 +92,7 @@ class _McapFile:
             # finished but written without a summary: scan it like a salvage
             self._salvage()
             return
+        self.summary = summary
         self.schemas = dict(summary.schemas)
         self.channels = dict(summary.channels)
         if summary.statistics is not None:
@@ -113,6 +117,29 @@ class _McapFile:
                       ) -> Iterator[tuple[Schema | None, Channel, Message]]:
         with self.path.open('rb') as stream:
             yield from make_reader(stream).iter_messages(topics=topics, log_time_order=True)
+
+    def messages_by_topic(self, topics: set[str]) -> dict[str, tuple[np.ndarray, list[bytes]]]:
+        """Each of ``topics``' messages as (log times [ns], data), in :meth:`messages`' order:
+        through the message indexes where the file has them (:mod:`frogleg_ros.bag.indexed`),
+        else from :meth:`messages`."""
+        ids = {cid: ch.topic for cid, ch in self.channels.items() if ch.topic in topics}
+        if self.salvaged is None and self.summary is not None:
+            try:
+                with self.path.open('rb') as stream:
+                    found = indexed_messages(stream, self.summary, ids)
+            except Exception as exc:  # noqa: BLE001 (index, mcap, zstd errors on bad data)
+                raise BagError(f'{self.path}: corrupt data ({exc}) in a finished file: a '
+                               'chunk was damaged after it was written; restore the file '
+                               'from a copy (`ros2 run frogleg_ros recover` keeps finished '
+                               'files as they are)') from None
+            if found is not None:
+                return found
+        times: dict[str, list[int]] = {t: [] for t in set(ids.values())}
+        data: dict[str, list[bytes]] = {t: [] for t in times}
+        for topic, _, log_time, payload in self.messages(topics):
+            times[topic].append(log_time)
+            data[topic].append(payload)
+        return {t: (np.array(times[t], dtype=np.int64), data[t]) for t in times}
 
     def messages(self, topics: set[str] | None) -> Iterator[tuple[str, str, int, bytes]]:
         if self.salvaged is not None:
@@ -290,6 +317,28 @@ class BagReader:
         if len(streams) == 1:
             return streams[0]
         return heapq.merge(*streams, key=lambda item: item[2])
+
+    def messages_by_topic(
+            self, topics: Iterable[str]) -> dict[str, tuple[np.ndarray, list[bytes]]]:
+        """The messages of ``topics``, all at once: topic -> (log times [ns], data), each in
+        the order :meth:`messages` gives that topic's (log time, file order among equal
+        times). Far faster than :meth:`messages` on finished files (no record is parsed one
+        by one, :mod:`frogleg_ros.bag.indexed`). A topic not in the bag is left out.
+
+        :raises BagError: if a file turns out to be corrupt while reading.
+        """
+        wanted = set(topics)
+        parts: dict[str, list[tuple[np.ndarray, list[bytes]]]] = {}
+        for mcap_file in self._files:
+            for topic, got in mcap_file.messages_by_topic(wanted).items():
+                parts.setdefault(topic, []).append(got)
+        result = {}
+        for topic, pieces in parts.items():
+            times = np.concatenate([p[0] for p in pieces])
+            data = [d for p in pieces for d in p[1]]
+            order = np.argsort(times, kind='stable')   # ties: the earlier file first
+            result[topic] = (times[order], [data[i] for i in order.tolist()])
+        return result
 
     def __iter__(self) -> Iterator[tuple[str, str, int, bytes]]:
         return self.messages()
