@@ -280,26 +280,25 @@ def read_recording(path: str | Path, namespace: str | None = None) -> Recording:
     wanted = {f'{ns}/reference': 'reference', f'{ns}/blade_pose': 'pose',
               f'{ns}/blade_imu': 'imu', f'{ns}/command': 'command', '/diagnostics': 'diag'}
     refs, ref_ns, statuses, commands = [], [], [], {}
-    raw: dict[str, list[bytes]] = {'pose': [], 'imu': []}
-    for topic, _, _, data in reader.messages(topics=[t for t in wanted if t in topics]):
-        kind = wanted[topic]
-        if kind in raw:
-            raw[kind].append(data)   # decoded below, all at once
-        elif kind == 'reference':
-            m = deserialize_message(data, JointTrajectory)
-            refs.append(trajectory_to_arrays(m, REFERENCE_JOINTS))
-            ref_ns.append(_ns(m.header.stamp))
-        elif kind == 'command':
-            m = deserialize_message(data, JointTrajectory)
-            try:
-                commands[_ns(m.header.stamp)] = trajectory_to_arrays(m, COMMAND_JOINTS)
-            except TrajectoryError:
-                continue        # not a motor command the plant would run: no sweep of it
-        else:
-            for st in deserialize_message(data, DiagnosticArray).status:
-                d = {kv.key: kv.value for kv in st.values}
-                d['_name'] = st.name
-                statuses.append(d)
+    # each topic's messages at once, in log-time order (the bag's message indexes)
+    found = reader.messages_by_topic(t for t in wanted if t in topics)
+    data_of = {kind: found[topic][1] if topic in found else [] for topic, kind in wanted.items()}
+    raw = {'pose': data_of['pose'], 'imu': data_of['imu']}   # decoded below, all at once
+    for data in data_of['reference']:
+        m = deserialize_message(data, JointTrajectory)
+        refs.append(trajectory_to_arrays(m, REFERENCE_JOINTS))
+        ref_ns.append(_ns(m.header.stamp))
+    for data in data_of['command']:
+        m = deserialize_message(data, JointTrajectory)
+        try:
+            commands[_ns(m.header.stamp)] = trajectory_to_arrays(m, COMMAND_JOINTS)
+        except TrajectoryError:
+            continue        # not a motor command the plant would run: no sweep of it
+    for data in data_of['diag']:
+        for st in deserialize_message(data, DiagnosticArray).status:
+            d = {kv.key: kv.value for kv in st.values}
+            d['_name'] = st.name
+            statuses.append(d)
     pose_ns, (x, y) = _decode_stamped(raw['pose'], PoseStamped, _POSE_XY,
                                       lambda m: (m.pose.position.x, m.pose.position.y))
     imu_ns, (imu_a,) = _decode_stamped(raw['imu'], Imu, _IMU_AX,
