@@ -130,6 +130,20 @@ def test_a_crashed_bag_read_with_recover_gives_what_messages_gives(tmp_path):
     assert len(fast[POSE][1]) > 250
 
 
+def test_a_topic_without_messages_is_empty_on_either_path(tmp_path):
+    with BagWriter(tmp_path / 'bag', chunk_size=2000) as bag:
+        for topic, type_name in TYPES.items():
+            bag.add_topic(topic, type_name)
+        for topic, t, data in records(6)[:300]:
+            if topic != JS:
+                bag.write(topic, t, data)
+        bag.flush()
+        shutil.copytree(bag.path, tmp_path / 'crashed')
+    for reader in (BagReader(tmp_path / 'bag'), BagReader(tmp_path / 'crashed', recover=True)):
+        times, datas = reader.messages_by_topic([JS, POSE])[JS]
+        assert times.dtype == np.int64 and times.size == 0 and datas == []
+
+
 def plain_mcap(path: Path, sent: dict[str, list[tuple[int, bytes]]], channels_per_topic=1,
                **writer_options) -> Path:
     """An MCAP file written by mcap's own writer: each topic's (log time, data) in turn, on
@@ -269,7 +283,9 @@ def test_a_damaged_finished_file_is_refused_with_what_to_do(tmp_path, what, why)
     size = damage(path, IMU, what)
     why = why.replace('at S', f'at {size - 10}')
     with pytest.raises(BagError, match=rf'bag_0\.mcap: corrupt data \({why}\) in a finished '
-                                       'file: .* restore the file from a copy'):
+                                       'file: a chunk was damaged after it was written; '
+                                       r'restore the file from a copy \(`ros2 run frogleg_ros '
+                                       r'recover` keeps finished files as they are\)$'):
         BagReader(path).messages_by_topic([IMU])
     # where the chunk's records still frame (only IMU's index or a log time was changed),
     # the other topic reads as mcap's reader reads it

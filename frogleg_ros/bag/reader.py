@@ -59,7 +59,7 @@ class _McapFile:
         self.channels: dict[int, Channel] = {}
         self.counts: dict[int, int] = {}
         self.salvaged: list[Message] | None = None
-        self.summary = None     # mcap's summary of a finished file
+        self.summary = None     # mcap's summary, of a file not salvaged
         #: what salvage read and lost, if the file was salvaged
         self.salvage: Salvage | None = None
         try:
@@ -123,7 +123,7 @@ class _McapFile:
         through the message indexes where the file has them (:mod:`frogleg_ros.bag.indexed`),
         else from :meth:`messages`."""
         ids = {cid: ch.topic for cid, ch in self.channels.items() if ch.topic in topics}
-        if self.salvaged is None and self.summary is not None:
+        if self.salvaged is None:      # a finished file, with its summary
             try:
                 with self.path.open('rb') as stream:
                     found = indexed_messages(stream, self.summary, ids)
