@@ -37,6 +37,7 @@ from frogleg_ros.identification import analyse_sweep, PoseIdentification, SweepS
 from frogleg_ros.messages import (COMMAND_JOINTS, REFERENCE_JOINTS, trajectory_to_arrays,
                                   TrajectoryArrays, TrajectoryError)
 from frogleg_ros.model import FrogLegModel
+from frogleg_ros.wire import CdrError, read_joint_trajectory
 
 __all__ = ['MAX_MISSING_SWEEP_FRACTION', 'RecordedMove', 'Recording', 'cut_moves',
            'missing_samples', 'read_recording', 'stamps_ns',
@@ -257,9 +258,21 @@ def _decode_stamped(datas: list[bytes], msg_type, offsets: tuple[int, ...], valu
     return stamps, tuple(fields)
 
 
+def _joint_trajectory(data: bytes):
+    """A recorded JointTrajectory, its points read straight from the CDR (as the plant reads a
+    command, :func:`frogleg_ros.wire.read_joint_trajectory`); rclpy's deserializer for an
+    encoding that reader does not take (XCDR2)."""
+    try:
+        return read_joint_trajectory(data)
+    except CdrError:
+        from rclpy.serialization import deserialize_message
+        from trajectory_msgs.msg import JointTrajectory
+        return deserialize_message(data, JointTrajectory)
+
+
 def read_recording(path: str | Path, namespace: str | None = None) -> Recording:
     """Decode the topics the report needs from a bag (the message packages, not rclpy's
-    graph: the only function here that needs ROS).
+    graph: with :func:`_joint_trajectory`, the only functions here that need ROS).
 
     :param namespace: only topics under this namespace (e.g. ``/robot1``); None: the
         namespace of the first ``reference`` topic found.
@@ -268,7 +281,6 @@ def read_recording(path: str | Path, namespace: str | None = None) -> Recording:
     from geometry_msgs.msg import PoseStamped
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import Imu
-    from trajectory_msgs.msg import JointTrajectory
 
     # a crashed recorder's bag is read as far as it is readable; the report warns with the counts
     reader = BagReader(path, recover=True)
@@ -285,11 +297,11 @@ def read_recording(path: str | Path, namespace: str | None = None) -> Recording:
     data_of = {kind: found[topic][1] if topic in found else [] for topic, kind in wanted.items()}
     raw = {'pose': data_of['pose'], 'imu': data_of['imu']}   # decoded below, all at once
     for data in data_of['reference']:
-        m = deserialize_message(data, JointTrajectory)
+        m = _joint_trajectory(data)
         refs.append(trajectory_to_arrays(m, REFERENCE_JOINTS))
         ref_ns.append(_ns(m.header.stamp))
     for data in data_of['command']:
-        m = deserialize_message(data, JointTrajectory)
+        m = _joint_trajectory(data)
         try:
             commands[_ns(m.header.stamp)] = trajectory_to_arrays(m, COMMAND_JOINTS)
         except TrajectoryError:

@@ -88,6 +88,37 @@ def test_fig5_curves_from_the_example_bag_carry_the_accelerometer():
     assert abs(cell['ltv'].error).max() < 1e-3
 
 
+def test_recorded_trajectories_read_from_the_cdr_equal_rclpys(monkeypatch):
+    """read_recording reads references and commands with frogleg_ros.wire; where that reader
+    refuses an encoding, rclpy's deserializer reads them, to the same arrays."""
+    import numpy as np
+
+    from frogleg_ros import recording
+    from frogleg_ros.wire import CdrError
+    direct = recording.read_recording(EXAMPLE)
+    calls = []
+
+    def refuse(data):
+        calls.append(len(data))
+        raise CdrError('an encoding this reader does not take')
+
+    monkeypatch.setattr(recording, 'read_joint_trajectory', refuse)
+    through_rclpy = recording.read_recording(EXAMPLE)
+    topics = BagReader(EXAMPLE).topics
+    assert len(calls) == (topics['/reference'].message_count
+                          + topics['/command'].message_count) == 6
+    assert direct.extras['reference_ns'].tolist() == through_rclpy.extras['reference_ns'].tolist()
+    pairs = list(zip(direct.references, through_rclpy.references, strict=True))
+    pairs += [(direct.extras['commands'][k], through_rclpy.extras['commands'][k])
+              for k in direct.extras['commands']]
+    assert direct.extras['commands'].keys() == through_rclpy.extras['commands'].keys()
+    for a, b in pairs:
+        assert a.start == b.start and a.frame_id == b.frame_id
+        for name in ('t', 'p', 'v', 'a'):
+            x, y = getattr(a, name), getattr(b, name)
+            assert (x is None) == (y is None) and (x is None or np.array_equal(x, y)), name
+
+
 def test_recorded_moves_report_settle_time_and_delay():
     from frogleg_ros.model import FrogLegModel
     from frogleg_ros.report import score
