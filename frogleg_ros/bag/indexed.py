@@ -15,10 +15,11 @@
 """Reading chosen channels of a finished MCAP file through its message indexes.
 
 ``mcap``'s ``iter_messages`` takes every record of every chunk through Python. Here that is
-about 10 us a message, whatever topics are asked for: the report's 742,000 messages took
-8.8 s. A finished file also holds, after each chunk, one Message Index record per channel:
-the log time and the offset in the uncompressed chunk of each of that channel's messages (MCAP
-specification, "Message Index"). :func:`indexed_messages` reads those indexes and decompresses
+about 10 us a message, whatever topics are asked for: the 737,000 messages the report
+takes from a run's bag took 7.2 s (``benchmarks/bench_bag_read``). A finished file also
+holds, after each chunk, one Message Index record per channel: the log time and the offset in
+the uncompressed chunk of each of that channel's messages (MCAP specification, "Message
+Index"). :func:`indexed_messages` reads those indexes and decompresses
 each chunk once, with ``mcap``'s own chunk record and decompression. It then cuts every wanted
 message's data out by its offset, checking all the record heads at once with numpy. No record
 is parsed one by one.
