@@ -73,13 +73,7 @@ def timer_jitter(duration: float, priority: int = 60) -> dict:
         during the run, None where /proc/stat has none).
     """
     steal_before = _steal_ticks()
-    fifo = True
-    try:
-        previous = os.sched_getscheduler(0), os.sched_getparam(0)
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
-    except (OSError, AttributeError):
-        fifo = False
-    try:
+    with _fifo(priority) as fifo:
         start = time.monotonic_ns()
         due = start + PERIOD_NS
         lateness = []
@@ -93,9 +87,6 @@ def timer_jitter(duration: float, priority: int = 60) -> dict:
             if late > 1_000_000:
                 phases[(due % QUOTA_PERIOD_NS) * PHASE_BINS // QUOTA_PERIOD_NS] += 1
             due += PERIOD_NS
-    finally:
-        if fifo:
-            os.sched_setscheduler(0, previous[0], previous[1])
     lateness.sort()
     n = len(lateness)
     return {'samples': n, 'max_ms': lateness[-1] * 1e-6,
@@ -116,17 +107,10 @@ def spin_holes(duration: float, priority: int | None = None) -> dict:
         :func:`timer_jitter`.
     """
     steal_before = _steal_ticks()
-    fifo = priority is not None
-    if fifo:
-        try:
-            previous = os.sched_getscheduler(0), os.sched_getparam(0)
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
-        except (OSError, AttributeError):
-            fifo = False
     holes = []
     phases = [0] * PHASE_BINS
     clock = time.monotonic_ns
-    try:
+    with _fifo(priority) as fifo:
         last = clock()
         end = last + int(duration * 1e9)
         while last < end:
@@ -136,14 +120,30 @@ def spin_holes(duration: float, priority: int | None = None) -> dict:
                 if now - last > 1_000_000:
                     phases[(last % QUOTA_PERIOD_NS) * PHASE_BINS // QUOTA_PERIOD_NS] += 1
             last = now
-    finally:
-        if fifo:
-            os.sched_setscheduler(0, previous[0], previous[1])
     return {'holes': len(holes), 'max_ms': max(holes, default=0) * 1e-6,
             'late_2ms': sum(1 for v in holes if v > 2_000_000),
             'late_1ms': sum(1 for v in holes if v > 1_000_000),
             'lost_ms': sum(holes) * 1e-6, 'fifo': fifo, 'phases': phases,
             'steal_ms': _steal_ms(steal_before)}
+
+
+@contextmanager
+def _fifo(priority: int | None) -> Iterator[bool]:
+    """This thread at ``SCHED_FIFO`` ``priority`` while in the context (None: left as it is);
+    yields whether it runs at SCHED_FIFO (refused without the permission)."""
+    if priority is None:
+        yield False
+        return
+    try:
+        previous = os.sched_getscheduler(0), os.sched_getparam(0)
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except (OSError, AttributeError):
+        yield False
+        return
+    try:
+        yield True
+    finally:
+        os.sched_setscheduler(0, previous[0], previous[1])
 
 
 @contextmanager
