@@ -189,9 +189,8 @@ def describe(result: dict, duration: float) -> str:
     return (f'host timer baseline (a 1 kHz sleep loop, no ROS, {policy}, {duration:g} s): '
             f'woke late by max {result["max_ms"]:.3f} ms, p99 {result["p99_ms"]:.3f} ms; later '
             f'than 1 ms: {result["late_1ms"]}, later than 2 ms: {result["late_2ms"]} of '
-            f'{result["samples"]}; those later than 1 ms by when they were due within a '
-            f'100 ms period, tenths: {result["phases"]}; steal time counted: '
-            + ('n/a' if result['steal_ms'] is None else f'{result["steal_ms"]:.0f} ms'))
+            f'{result["samples"]}; those later than 1 ms by when they were due'
+            + _phases_and_steal(result))
 
 
 def describe_spin(result: dict, duration: float) -> str:
@@ -201,8 +200,14 @@ def describe_spin(result: dict, duration: float) -> str:
             f'{result["holes"]} holes over {HOLE_NS / 1e6:g} ms, {result["lost_ms"]:.1f} ms in '
             f'all, max {result["max_ms"]:.3f} ms; longer than 1 ms: {result["late_1ms"]}, '
             f'longer than 2 ms: {result["late_2ms"]}; those longer than 1 ms by when they '
-            f'began within a 100 ms period, tenths: {result["phases"]}; steal time counted: '
-            + ('n/a' if result['steal_ms'] is None else f'{result["steal_ms"]:.0f} ms'))
+            'began' + _phases_and_steal(result))
+
+
+def _phases_and_steal(result: dict) -> str:
+    """The end both lines share: the phase histogram and the steal time."""
+    steal = 'n/a' if result['steal_ms'] is None else f'{result["steal_ms"]:.0f} ms'
+    return (f' within a 100 ms period, tenths: {result["phases"]}; steal time counted: '
+            f'{steal}')
 
 
 def main(argv=None) -> None:
