@@ -334,6 +334,9 @@ class BagReader:
                 parts.setdefault(topic, []).append(got)
         result = {}
         for topic, pieces in parts.items():
+            if len(pieces) == 1:       # one file: already in order
+                result[topic] = pieces[0]
+                continue
             times = np.concatenate([p[0] for p in pieces])
             data = [d for p in pieces for d in p[1]]
             order = np.argsort(times, kind='stable')   # ties: the earlier file first
