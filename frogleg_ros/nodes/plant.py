@@ -47,9 +47,10 @@ Two clocks (parameter ``mode``):
   :data:`FAST_BATCH` samples so that commands and parameter requests are served in between.
 
 The executable (``main``) spins with :func:`frogleg_ros.ros.sampling.spin_process`: a short
-thread switch interval, and in realtime mode the process's other threads at ``SCHED_FIFO`` one
-below ``realtime_priority``, its memory locked and the cyclic garbage collector run by the
-sampling thread between samples.
+thread switch interval and, in realtime mode, the memory locked and the cyclic garbage
+collector run by the sampling thread between samples. Only the sampling thread runs at
+``SCHED_FIFO``: the executor, the main thread and the middleware's threads stay at normal
+priority, so a realtime plant cannot take the CPU from the nodes it serves.
 
 Each batch of due samples is simulated by one :meth:`SimulatedRobot.run` call on the motor
 angles that :meth:`CommandExecutor.motor_at` gives for all their times at once and published
@@ -418,7 +419,7 @@ class Plant(ConfiguredNode):
 def _spin(node: Plant) -> None:
     """Spin the plant (:func:`frogleg_ros.ros.sampling.spin_process`); a failure of the
     sampling thread is raised here."""
-    spin_process(node, node.realtime_priority - 1 if node.mode == 'realtime' else 0)
+    spin_process(node, realtime=node.mode == 'realtime')
     if node.failure is not None:
         raise node.failure
 

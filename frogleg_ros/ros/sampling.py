@@ -22,9 +22,9 @@ all samples due at once. It asks for ``SCHED_FIFO`` at ``priority`` (ros2_contro
 machine too slow for the period makes it give the CPU back one period in every
 :data:`MAX_BEHIND` (a SCHED_FIFO thread that never sleeps starves the others) and warn once.
 An exception in ``step`` ends the thread and shuts the node's context down, kept in
-:attr:`RealtimeSampler.failure` for the executable to raise. :func:`raise_other_threads`
-gives a process's other threads SCHED_FIFO too, and
-:func:`spin_process` spins a sampling process's node.
+:attr:`RealtimeSampler.failure` for the executable to raise. Only the sampling thread asks
+for SCHED_FIFO; every other thread of the process (the executor, the middleware's) stays at
+normal priority. :func:`spin_process` spins a sampling process's node.
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ from rclpy.node import Node
 from frogleg_ros.lag_trace import LagTrace
 
 __all__ = ['COLLECT_SLACK_NS', 'collect_young', 'lock_memory', 'MAX_BEHIND',
-           'RealtimeSampler', 'SWITCH_INTERVAL', 'raise_other_threads', 'spin_process']
+           'RealtimeSampler', 'SWITCH_INTERVAL', 'spin_process']
 
 _NS = 1_000_000_000
 _MCL_CURRENT, _MCL_FUTURE, _MCL_ONFAULT = 1, 2, 4   # <sys/mman.h>
@@ -227,26 +227,7 @@ def lock_memory() -> bool:
         return False
 
 
-def raise_other_threads(priority: int) -> None:
-    """SCHED_FIFO at ``priority`` for every thread of the process so far (the middleware's,
-    and the main thread, whose threads inherit it); a refusal leaves them as they are.
-
-    A sampling thread shares the GIL with the main thread and the middleware's locks with
-    its threads; one of them preempted by another process while it holds either would hold up
-    a sample for a scheduler slice (measured: 1.8k of 60k samples later than 2 ms with two CPU
-    hogs running, none with this). The plant's threads together use about half a core, so
-    they cannot starve the machine (and the kernel keeps 5 % for normal threads).
-    """
-    if priority < 1:
-        return
-    for tid in os.listdir('/proc/self/task'):
-        try:
-            os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(priority))
-        except (OSError, AttributeError, ValueError):
-            return
-
-
-def spin_process(node: Node, other_threads_priority: int = 0) -> None:
+def spin_process(node: Node, realtime: bool = False) -> None:
     """Spin with the events executor where rclpy has it (Jazzy: experimental): in fast mode
     its 1 kHz timer wakes within ~0.2 ms, where the wait-set executor's overhead makes a
     steady 1 kHz timer miss periods. In realtime mode the executor serves only commands and
@@ -258,20 +239,23 @@ def spin_process(node: Node, other_threads_priority: int = 0) -> None:
     ``spin_once`` with a timeout, in a loop: the events executor's untimed ``spin_once``
     (what ``rclpy.spin`` calls) does not return when SIGINT/SIGTERM shut the context down.
 
-    :param other_threads_priority: SCHED_FIFO priority for the process's other threads
-        (:func:`raise_other_threads`; 0: leave them).
+    :param realtime: the process has a realtime sampling thread: the cyclic collector's
+        passes are left to it (:func:`collect_young`, between samples) and the memory is
+        locked (:func:`lock_memory`). The executor, the middleware's threads and the main
+        thread stay at normal priority whatever the sampling thread's is: only the control
+        loop thread is raised, as ros2_control raises only its update loop, so that a
+        realtime plant never takes the CPU from the nodes it serves.
     """
     # everything built so far lives as long as the process: keep it out of the cyclic
     # collector, whose full passes over it took ~10 ms (a late sample each time)
     gc.collect()
     gc.freeze()
     sys.setswitchinterval(SWITCH_INTERVAL)
-    if other_threads_priority > 0:
+    if realtime:
         # a pass runs on whichever thread allocates, holding the interpreter lock: the
         # sampling thread runs them itself, between samples (collect_young)
         gc.disable()
         lock_memory()
-    raise_other_threads(other_threads_priority)
     try:
         from rclpy.experimental import EventsExecutor
     except ImportError:
