@@ -50,6 +50,15 @@ Pure numpy (no rclpy); the ``trajectory_generator`` node feeds it ``joint_states
   named by its stamp on ``/diagnostics``, drops it and every later one from the plan
   (:meth:`Planner.refused`); so does the clock going back (a fast-mode plant restarted,
   :meth:`Planner.observe_time`).
+* **Nothing held is lost by a re-sync.** Every reference remembers the :class:`Goal` it was
+  planned for; the references a re-sync drops are kept in :attr:`Planner.dropped`, so that
+  the node plans their goals again from the measured state (all but the goal of a reference
+  refused downstream, which is refused in its turn, by name), and so are the references whose
+  time passed without the arm reaching where they end.
+* **The arm's word.** A reference whose move the measured state shows running (the motors
+  moving after its start, the blade between its start and end) is confirmed
+  (:meth:`Planner.running`), as the plant's status would confirm it: a status that was lost
+  does not make an executed move count as lost.
 
 Times are integer nanoseconds: ROS times (stamps, the node clock) and, for staleness, a steady
 clock. SI units: m, rad, rad/s.
@@ -67,11 +76,13 @@ from frogleg_ros.diagnostics import format_stamp
 from frogleg_ros.feedforward import blade_coordinates
 from frogleg_ros.model import FrogLegModel
 
-__all__ = ['ArmState', 'Decision', 'PlannedReference', 'Planner', 'RestDetector', 'SyncRules',
-           'arm_state', 'blade_pose', 'MOTOR_JOINTS']
+__all__ = ['ArmState', 'Decision', 'Goal', 'PlannedReference', 'Planner', 'RestDetector',
+           'SyncRules', 'arm_state', 'blade_pose', 'MOTOR_JOINTS']
 
 #: The joint_states entries the blade pose follows from (Eq. 3).
 MOTOR_JOINTS = ('motor_1', 'motor_2')
+#: How many ended references the plan keeps until the arm is seen where they end.
+MAX_ENDED = 32
 _NS = 1_000_000_000
 
 
@@ -203,6 +214,28 @@ class RestDetector:
         return self.latest.stamp_ns - self.rest_since_ns
 
 
+class Goal(NamedTuple):
+    """A blade goal as the generator holds it until its references are executed.
+
+    :ivar r, theta: the goal in polar coordinates [m, rad].
+    :ivar x, y: as it arrived, in the base frame [m] (for the log and refusals).
+    :ivar arrival_ns: when it arrived, or was queued again after a re-sync [ns, steady clock].
+    :ivar replans: how often a re-sync has queued it again.
+    """
+
+    r: float
+    theta: float
+    x: float
+    y: float
+    arrival_ns: int
+    replans: int = 0
+
+    def describe(self) -> str:
+        """``goal x=..., y=... (r=..., theta=...)`` for log lines and refusals."""
+        return (f'goal x={self.x:.4f} m, y={self.y:.4f} m (r={self.r:.4f} m, '
+                f'theta={self.theta:.4f} rad)')
+
+
 class PlannedReference(NamedTuple):
     """A published reference as the plan remembers it (ROS times, integer ns).
 
@@ -213,6 +246,7 @@ class PlannedReference(NamedTuple):
     :ivar shift_ns: how much later than its stamp the plant executes its command (a command
         that arrived late is started on arrival, :meth:`Planner.executed`); the two ends
         include it.
+    :ivar goal: the goal it was planned for (None: not known).
     """
 
     stamp_ns: int
@@ -221,6 +255,7 @@ class PlannedReference(NamedTuple):
     start: tuple[float, float]
     end: tuple[float, float]
     shift_ns: int = 0
+    goal: Goal | None = None
 
     @property
     def start_ns(self) -> int:
@@ -261,6 +296,13 @@ class Planner:
         self.end_state = initial
         #: when the last reference ends [ns] or None
         self.end_ns: int | None = None
+        #: references dropped from the plan, not executed, oldest first, until the node
+        #: takes them (:meth:`take_dropped`) to plan their goals again
+        self.dropped: list[PlannedReference] = []
+        #: references whose time has passed since the arm was last seen at rest where the
+        #: plan ends (at most :data:`MAX_ENDED`): a disagreement at rest drops those it shows
+        #: were not executed
+        self.ended: list[PlannedReference] = []
         self._last_now_ns: int | None = None
 
     # -- inputs ------------------------------------------------------------------------------
@@ -327,11 +369,58 @@ class Planner:
         return None
 
     def _drop(self, i: int) -> None:
-        """Forget references i.. (not executed); the plan then ends where reference i starts."""
+        """Forget references i.. (not executed), keeping them in :attr:`dropped`; the plan
+        then ends where reference i starts."""
         if i < len(self.references):
             self.end_state = self.references[i].start
             self.end_ns = self.references[i - 1].end_ns if i else None
+            self.dropped.extend(self.references[i:])
             del self.references[i:]
+
+    def _drop_ended(self, measured: tuple[float, float]) -> None:
+        """The arm rests elsewhere than the plan ends: the ended references after the last
+        one whose end it agrees with were not executed."""
+        done = max((i for i, ref in enumerate(self.ended) if self._agrees(measured, ref.end)),
+                   default=-1)
+        self.dropped.extend(self.ended[done + 1:])
+        self.ended.clear()
+
+    def take_dropped(self) -> list[Goal]:
+        """The goals of the references dropped since the last call, each once, in order
+        (a goal planned as several references, r then theta, is one goal)."""
+        goals: list[Goal] = []
+        for ref in self.dropped:
+            if ref.goal is not None and ref.goal not in goals:
+                goals.append(ref.goal)
+        self.dropped.clear()
+        return goals
+
+    def running(self, state: ArmState, unconfirmed: Sequence[int]) -> int | None:
+        """The stamp of the reference among ``unconfirmed`` whose move ``state`` shows
+        running: the latest pending one that has started by the sample's stamp, with the
+        motors moving and the blade between the reference's start and end (within the
+        tolerances). None if no such reference.
+
+        :param state: a joint_states sample (:func:`arm_state`).
+        :param unconfirmed: stamps of the references the plant has said nothing of yet.
+        """
+        if state.speed < self.rules.rest_velocity or not unconfirmed:
+            return None
+        started = [ref for ref in self.references
+                   if ref.stamp_ns in unconfirmed and ref.start_ns <= state.stamp_ns]
+        if not started:
+            return None
+        ref = started[-1]
+        try:
+            r, theta = blade_pose(self.model, state.motors)
+        except ValueError:
+            return None
+        tol_r, tol_t = self.rules.position_tolerance, self.rules.angle_tolerance
+        (r0, t0), (r1, t1) = ref.start, ref.end
+        if min(r0, r1) - tol_r <= r <= max(r0, r1) + tol_r \
+                and min(t0, t1) - tol_t <= theta <= max(t0, t1) + tol_t:
+            return ref.stamp_ns
+        return None
 
     # -- the decision ------------------------------------------------------------------------
 
@@ -359,7 +448,10 @@ class Planner:
             measured = blade_pose(self.model, state.motors)
         except ValueError as exc:
             return Decision(None, reason=f'joint_states: {exc}')
-        self.references = [r for r in self.references if r.end_ns > now_ns]
+        ended = [r for r in self.references if r.end_ns <= now_ns]
+        if ended:
+            self.ended = (self.ended + ended)[-MAX_ENDED:]
+            self.references = [r for r in self.references if r.end_ns > now_ns]
         resync = None
         if self.references:
             resync = self._check_pending(now_ns, measured)
@@ -373,6 +465,8 @@ class Planner:
                 and not self._agrees(measured, self.end_state):
             resync = (f'the arm is at rest {self._gap(measured, self.end_state)} from where '
                       'the last reference ends')
+            self._drop_ended(measured)
+        self.ended.clear()
         if resync is None and self.end_state is not None:
             return Decision(self.end_state)
         self.end_state, self.end_ns = measured, None

@@ -47,6 +47,8 @@ class FakeArm(Node):
     :ivar drop: how many of the next references to ignore (a lost reference or command: its
         copies are lost too).
     :ivar publishing: set False to stop publishing (a dead driver).
+    :ivar silent: set True to execute references without a word on ``/diagnostics`` (its
+        statuses are lost).
     """
 
     def __init__(self, pose=(0.22, 0.0), period: float = 0.01, **kwargs: Any) -> None:
@@ -55,6 +57,7 @@ class FakeArm(Node):
         self.pose = (float(pose[0]), float(pose[1]))
         self.drop = 0
         self.publishing = True
+        self.silent = False
         self.executed: list[int] = []    # stamps of the references executed
         self._refs: list[tuple[int, Any]] = []
         self.pub = self.create_publisher(JointState, 'joint_states', 10)
@@ -76,7 +79,8 @@ class FakeArm(Node):
             name=self.get_fully_qualified_name(),
             message='a copy: executed once' if copy else 'command accepted',
             values=[KeyValue(key=COMMAND_STAMP, value=format_stamp(stamp))])
-        self.status_pub.publish(DiagnosticArray(status=[status]))
+        if not self.silent:
+            self.status_pub.publish(DiagnosticArray(status=[status]))
         if copy:
             return
         self.executed.append(stamp)

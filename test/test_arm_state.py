@@ -21,7 +21,7 @@ import math
 import numpy as np
 import pytest
 
-from frogleg_ros.arm_state import (arm_state, blade_pose, PlannedReference, Planner,
+from frogleg_ros.arm_state import (arm_state, blade_pose, Goal, PlannedReference, Planner,
                                    RestDetector, SyncRules)
 from frogleg_ros.feedforward import motor_angles
 from frogleg_ros.model import FrogLegModel
@@ -49,9 +49,13 @@ def feed(planner: Planner, r, theta=0.0, t0=0, t1=100 * MS, speed=0.0, step=10 *
         planner.observe(sample(r, theta, t, speed))
 
 
-def ref(start_ns, r0, r1, motion=1 * S, settle=S // 2, theta=0.0):
+def ref(start_ns, r0, r1, motion=1 * S, settle=S // 2, theta=0.0, goal=None):
     return PlannedReference(start_ns, start_ns + motion, start_ns + motion + settle,
-                            (r0, theta), (r1, theta))
+                            (r0, theta), (r1, theta), goal=goal)
+
+
+def goal(r: float, k: int = 0) -> Goal:
+    return Goal(r, 0.0, r, 0.0, k)
 
 
 # ---------------------------------------------------------------------- the measured pose
@@ -228,6 +232,66 @@ def test_a_refusal_drops_that_reference_and_the_later_ones():
     assert planner.end_state == (0.40, 0.0) and planner.end_ns == a.end_ns
     assert planner.refused(a.stamp_ns) and planner.end_state == (0.22, 0.0)
     assert planner.end_ns is None
+
+
+def test_a_refusal_keeps_the_goals_it_dropped_each_once_in_order():
+    planner = Planner(MODEL, SyncRules())
+    ga, gb = goal(0.40, 1), goal(0.30, 2)
+    # gb is planned as two references (a theta move, then an r move): one goal
+    refs = [ref(0, 0.22, 0.40, goal=ga), ref(1500 * MS, 0.40, 0.40, goal=gb),
+            ref(3 * S, 0.40, 0.30, goal=gb)]
+    for r in refs:
+        planner.published(r)
+    planner.refused(refs[0].stamp_ns)
+    assert planner.take_dropped() == [ga, gb]
+    assert planner.take_dropped() == []       # taken once
+
+
+def test_lost_while_it_should_move_keeps_the_goals_for_a_new_plan():
+    planner = Planner(MODEL, SyncRules())
+    feed(planner, 0.22, t1=50 * MS)
+    ga, gb = goal(0.40, 1), goal(0.30, 2)
+    planner.published(ref(100 * MS, 0.22, 0.40, goal=ga))
+    planner.published(ref(1600 * MS, 0.40, 0.30, goal=gb))
+    feed(planner, 0.22, t0=60 * MS, t1=400 * MS)   # at rest while the first should move
+    d = planner.decide(400 * MS, 400 * MS)
+    assert 'should be moving it' in d.resync and d.start == pytest.approx((0.22, 0.0))
+    assert planner.take_dropped() == [ga, gb]
+
+
+def test_references_ended_without_the_arm_are_dropped_from_the_last_one_it_reached():
+    planner = Planner(MODEL, SyncRules())
+    feed(planner, 0.22, t1=50 * MS)
+    ga, gb, gc = goal(0.40, 1), goal(0.30, 2), goal(0.50, 3)
+    planner.published(ref(100 * MS, 0.22, 0.40, goal=ga))
+    planner.published(ref(1600 * MS, 0.40, 0.30, goal=gb))
+    planner.published(ref(3100 * MS, 0.30, 0.50, goal=gc))
+    # the arm took the first and then nothing: at rest at 0.40 after all three ended
+    feed(planner, 0.40, t0=4700 * MS, t1=4800 * MS)
+    d = planner.decide(4800 * MS, 4800 * MS)
+    assert 'from where the last reference ends' in d.resync
+    assert planner.take_dropped() == [gb, gc]
+    # at rest where the plan ends: nothing is dropped
+    planner.published(ref(5 * S, 0.40, 0.45, goal=gb))
+    feed(planner, 0.45, t0=6600 * MS, t1=6700 * MS)
+    assert planner.decide(6700 * MS, 6700 * MS).resync is None
+    assert planner.take_dropped() == [] and planner.ended == []
+
+
+@pytest.mark.parametrize('r, speed, t_ns, running', [
+    (0.30, 0.2, 200 * MS, True),     # moving, between start and end, after the start
+    (0.30, 0.0, 200 * MS, False),    # at rest: not the move running
+    (0.50, 0.2, 200 * MS, False),    # beyond the reference's end
+    (0.30, 0.2, 50 * MS, False),     # before the reference starts
+])
+def test_joint_states_confirm_a_reference_whose_move_they_show_running(r, speed, t_ns,
+                                                                        running):
+    planner = Planner(MODEL, SyncRules())
+    a = ref(100 * MS, 0.22, 0.40)
+    planner.published(a)
+    got = planner.running(sample(r, t_ns=t_ns, speed=speed), {a.stamp_ns})
+    assert got == (a.stamp_ns if running else None)
+    assert planner.running(sample(r, t_ns=t_ns, speed=speed), set()) is None
 
 
 def test_the_clock_going_back_drops_the_plan():

@@ -130,29 +130,32 @@ def test_first_goal_is_planned_from_the_measured_pose(graph):
     assert not warnings(probe) and not probe.errors()
 
 
-def test_a_lost_reference_is_noticed_at_rest_and_the_next_goal_planned_from_the_arm(graph):
+def test_a_lost_reference_is_noticed_at_rest_and_its_goal_planned_again_from_the_arm(graph):
     gen, probe = start(graph, settle_time=0.05, start_delay=0.0)
     graph.arm.drop = 1                         # the compensator was down: never executed
     probe.send(0.25)
     graph.spin_until(lambda: probe.references, 'the lost reference')
     wait_for_end(graph, gen, probe)
     probe.send(0.30)
-    graph.spin_until(lambda: len(probe.references) == 2 and warnings(probe),
-                     'the next reference and the re-sync')
-    np.testing.assert_allclose(arrays(probe.references[1]).p[[0, -1], 0], [0.22, 0.30],
+    graph.spin_until(lambda: len(probe.references) == 3 and warnings(probe),
+                     'the lost goal planned again, the next one after it, and the re-sync')
+    # the lost goal first, from where the arm is, then the new one from its end
+    np.testing.assert_allclose(arrays(probe.references[1]).p[[0, -1], 0], [0.22, 0.25],
+                               atol=1e-12)
+    np.testing.assert_allclose(arrays(probe.references[2]).p[[0, -1], 0], [0.25, 0.30],
                                atol=1e-12)
     (warning,) = warnings(probe)
     assert 're-synchronised' in warning and 'from where the last reference ends' in warning
-    # and it is executed: the arm ends at the goal, and the plan agrees with it again
-    graph.spin_until(lambda: graph.arm.executed, 'the arm to take it')
+    # and they are executed: the arm ends at the goal, and the plan agrees with it again
+    graph.spin_until(lambda: len(graph.arm.executed) == 2, 'the arm to take them')
     wait_for_end(graph, gen, probe)
     probe.send(0.35)
-    graph.spin_until(lambda: len(probe.references) == 3, 'a third reference')
-    assert arrays(probe.references[2]).p[0, 0] == pytest.approx(0.30, abs=1e-12)
-    assert len(warnings(probe)) == 1
+    graph.spin_until(lambda: len(probe.references) == 4, 'a fourth reference')
+    assert arrays(probe.references[3]).p[0, 0] == pytest.approx(0.30, abs=1e-12)
+    assert len(warnings(probe)) == 1 and not probe.errors()
 
 
-def test_a_lost_reference_is_noticed_while_it_should_be_moving(graph):
+def test_a_lost_reference_is_noticed_while_it_should_be_moving_and_its_goal_kept(graph):
     gen, probe = start(graph, start_delay=0.0)
     graph.arm.drop = 1
     probe.send(0.58)                           # about 2 s of motion
@@ -160,12 +163,34 @@ def test_a_lost_reference_is_noticed_while_it_should_be_moving(graph):
     t_lost = stamp(probe.references[0]) + 300_000_000
     graph.spin_until(lambda: gen.get_clock().now().nanoseconds > t_lost, 'lost_after')
     probe.send(0.30)
-    graph.spin_until(lambda: len(probe.references) == 2 and warnings(probe),
-                     'the next reference and the re-sync')
-    second = probe.references[1]
+    graph.spin_until(lambda: len(probe.references) == 3 and warnings(probe),
+                     'the lost goal again, the next reference and the re-sync')
+    second, third = probe.references[1:]
     assert stamp(second) < end(probe.references[0])       # not queued after the lost one
-    np.testing.assert_allclose(arrays(second).p[[0, -1], 0], [0.22, 0.30], atol=1e-12)
+    np.testing.assert_allclose(arrays(second).p[[0, -1], 0], [0.22, 0.58], atol=1e-12)
+    np.testing.assert_allclose(arrays(third).p[[0, -1], 0], [0.58, 0.30], atol=1e-12)
+    assert stamp(third) == end(second)                    # queued after it
     assert 'should be moving it' in warnings(probe)[0]
+    assert not probe.errors()
+
+
+def test_goals_are_all_executed_when_every_status_of_the_arm_is_lost(graph):
+    # the arm's word on each reference never arrives (a starved or unmatched status path):
+    # joint_states showing each move running confirm it, so nothing is taken as lost
+    gen, probe = start(graph, start_delay=0.0, settle_time=0.05, delivery_timeout=0.5)
+    graph.arm.silent = True
+    goals = [0.40, 0.30, 0.45]
+    for x in goals:
+        probe.send(x)
+    graph.spin_until(lambda: len(probe.references) == len(goals), 'the references')
+    wait_for_end(graph, gen, probe)
+    t_after = gen.get_clock().now().nanoseconds + 700_000_000    # past delivery_timeout
+    graph.spin_until(lambda: gen.get_clock().now().nanoseconds > t_after, 'the timeout')
+    assert len(graph.arm.executed) == len(goals) == len({stamp(r) for r in probe.references})
+    assert graph.arm.state(gen.get_clock().now().nanoseconds)[0] == pytest.approx(0.45,
+                                                                                  abs=1e-9)
+    assert not probe.errors() and not warnings(probe)
+    assert not len(gen.redelivery)
 
 
 def test_a_goal_while_a_reference_runs_is_queued_from_its_end(graph):

@@ -105,7 +105,7 @@ class Compensator(ConfiguredNode):
         self._spec, self._settings = self._configure({})
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
-        self._diagnostics = Diagnostics(self)
+        self._diagnostics = Diagnostics(self, command_status=True)
         self.command_pub = self.create_publisher(JointTrajectory, 'command', QoSProfile(depth=10))
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         #: commands waiting for ``command`` to match its subscribers (frogleg_ros.ros.delivery)

@@ -147,7 +147,7 @@ class Plant(ConfiguredNode):
         self._dt_ns = int(round(dt * _NS))
         self._fast = self.mode == 'fast'
         #: the plant's /diagnostics status
-        self.diagnostics = Diagnostics(self)
+        self.diagnostics = Diagnostics(self, command_status=True)
 
         if not v['base_frame']:
             raise ConfigError("base_frame is empty; set it to the robot's base frame, e.g. "

@@ -22,17 +22,22 @@ doc/interfaces.md specifies. Each goal is planned from
 the arm's measured state once it is at rest, or from the end of the pending references while
 a move runs; the rules (rest, disagreement, re-sync) are :mod:`frogleg_ros.arm_state`, the
 planning :mod:`frogleg_ros.reference`. A
-re-sync is logged and published as a WARN on ``/diagnostics``. A goal in another frame, outside
+re-sync is logged and published as a WARN on ``/diagnostics``, and the goals of the references
+it dropped are planned again from the measured state, each logged (a goal is dropped only with
+a refusal that names it). A goal in another frame, outside
 the workspace or not finite is refused with an ERROR on ``/diagnostics``; with
 ``busy_policy: refuse`` so is a goal that arrives while a reference is still executing. With
 no usable arm state (none yet, stale, or the arm moving on someone else's command) a goal
 waits up to ``state_wait`` and is then refused with the reason. A goal is planned only once
 ``reference`` has matched its subscribers (:mod:`frogleg_ros.ros.delivery`), so that the move
 is not lost while a restarted compensator is being discovered; it waits up to
-``delivery_timeout`` for that, then is refused with an ERROR and nothing moves. A reference the
-plant says nothing of (no status with its ``command_stamp``: a subscriber not discovered yet)
-is published again, the same message, until it does or ``delivery_timeout`` has passed (then
-it is taken as lost, ERROR, and dropped from the plan), or until a re-sync rebuilds the plan.
+``delivery_timeout`` for that, then is refused with an ERROR and nothing moves. The plant's word on
+each command comes on the namespaced ``command_status`` (reliable, transient local: a status
+sent while this node was starved or not yet matched still arrives) as well as on
+``/diagnostics``; joint_states that show a reference's move running confirm it too. A
+reference confirmed by neither (a subscriber not discovered yet) is published again, the same
+message, until it is or ``delivery_timeout`` has passed (then it is taken as lost, ERROR, and
+dropped from the plan, its goal planned again), or until a re-sync rebuilds the plan.
 
 Run::
 
@@ -54,15 +59,17 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros import diagnostics as diag
-from frogleg_ros.arm_state import arm_state, PlannedReference, Planner, SyncRules
+from frogleg_ros.arm_state import arm_state, Goal, PlannedReference, Planner, SyncRules
 from frogleg_ros.diagnostics import format_stamp
 from frogleg_ros.frames import frame_refusal
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.parameters import BASE_FRAME, BUSY_POLICIES, SYNC_RULES, TRAJECTORY_GENERATOR
 from frogleg_ros.reference import goal_to_polar, planned_reference_bytes
 from frogleg_ros.ros.delivery import Redelivery, RESEND_PERIOD, unmatched
-from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare_robot_description,
-                                  declare_table, Diagnostics, run)
+from frogleg_ros.ros.node import (ChoiceValidator, COMMAND_STATUS, command_status_qos,
+                                  ConfiguredNode, declare_robot_description, declare_table,
+                                  Diagnostics, run)
+from frogleg_ros.ros.polled import LatestSample
 from frogleg_ros.ros.sampling import spin_process
 from frogleg_ros.trajectory import MotionLimits
 from frogleg_ros.wire import CdrError, read_joint_state, with_stamp
@@ -76,6 +83,8 @@ _LIMITS = ('max_velocity', 'max_acceleration', 'max_jerk', 'max_angular_velocity
 _WAIT_PERIOD = 0.02
 #: How often unacknowledged references are looked at [s].
 _RESEND_CHECK = 0.1
+#: How often a re-sync may queue the same goal again before it is refused.
+MAX_REPLANS = 3
 
 
 class TrajectoryGenerator(ConfiguredNode):
@@ -105,30 +114,31 @@ class TrajectoryGenerator(ConfiguredNode):
         self.add_on_set_parameters_callback(self._validate)
         self.planner = Planner(FrogLegModel(d), rules)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
-        #: goals waiting for a usable arm state and for ``reference`` to match its subscribers:
-        #: (r, theta, x, y, arrival on the steady clock [ns])
-        self._waiting: list[tuple[float, float, float, float, int]] = []
+        #: goals waiting for a usable arm state and for ``reference`` to match its subscribers
+        self._waiting: list[Goal] = []
         self._diagnostics = Diagnostics(self)
         self.reference_pub = self.create_publisher(JointTrajectory, 'reference',
                                                    QoSProfile(depth=10))
         self.create_subscription(PoseStamped, 'goal', self._on_goal, QoSProfile(depth=10))
-        # raw, read by frogleg_ros.wire: at 1 kHz, rclpy's conversion to a message object was
-        # most of this node's CPU time while idle
-        self.create_subscription(JointState, 'joint_states', self._on_joint_states,
-                                 QoSProfile(depth=10), raw=True)
+        # the newest joint_states only, taken by the 20 ms timer (raw, read by
+        # frogleg_ros.wire): a callback per 1 kHz message was most of this node's CPU while
+        # idle (frogleg_ros.ros.polled)
+        self.joint_states = LatestSample(self, JointState, 'joint_states')
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics,
                                  QoSProfile(depth=100))
-        self.create_timer(_WAIT_PERIOD, self._serve_waiting, clock=self._steady)
+        # the same statuses of this namespace's compensator and plant, on a path of their own
+        self.create_subscription(DiagnosticArray, COMMAND_STATUS, self._on_diagnostics,
+                                 command_status_qos())
+        self.create_timer(_WAIT_PERIOD, self._tick, clock=self._steady)
         #: references awaiting the plant's word on their command, by stamp
         self.redelivery = Redelivery(self.reference_pub.publish,
                                      lambda: self._steady.now().nanoseconds)
         self.create_timer(_RESEND_CHECK, self._redeliver, clock=self._steady)
         ns = self.get_namespace()
         self._peers = ns if ns != '/' else ''
+        self._name = self.get_fully_qualified_name()
         self._bad_state: str | None = None
         self._wait_reason: str | None = None
-        #: whether the first waiting goal waits for ``reference`` to match (not the arm)
-        self._waiting_for_delivery = False
 
     @property
     def end_state(self) -> tuple[float, float] | None:
@@ -161,7 +171,23 @@ class TrajectoryGenerator(ConfiguredNode):
             return SetParametersResult(successful=False, reason=str(exc))
         return SetParametersResult(successful=True)
 
+    def destroy_node(self) -> None:
+        """Destroy the hidden joint_states node too."""
+        if getattr(self, 'joint_states', None) is not None:
+            self.joint_states.destroy()
+            self.joint_states = None
+        super().destroy_node()
+
     # -- inputs ------------------------------------------------------------------------------
+
+    def _tick(self) -> None:
+        """Every :data:`_WAIT_PERIOD`: take the newest joint_states, then look at the waiting
+        goals again."""
+        data = self.joint_states.take() if self.joint_states is not None else None
+        if data is not None:
+            self._on_joint_states(data)
+        if self._waiting:
+            self._serve_waiting()
 
     def _on_joint_states(self, data: bytes) -> None:
         try:
@@ -179,11 +205,13 @@ class TrajectoryGenerator(ConfiguredNode):
             self._bad_state_warning(str(exc))
             return
         self.planner.observe(state)
-        if self._waiting and not self._waiting_for_delivery:
-            # a new arm state may be what the first goal waits for; a goal waiting for
-            # `reference` to match is looked at by the 20 ms timer (not a graph query per
-            # joint_states message)
-            self._serve_waiting()
+        if len(self.redelivery):
+            # the arm's word: a reference whose move joint_states show running was executed,
+            # whether or not the plant's status on it arrives
+            confirmed = self.planner.running(state, self.redelivery.keys())
+            if confirmed is not None and self.redelivery.acknowledged(confirmed):
+                self.get_logger().debug(f'the reference stamped {format_stamp(confirmed)} s '
+                                        'is confirmed by joint_states: its move runs')
 
     def _bad_state_warning(self, why: str) -> None:
         if why != self._bad_state:   # once per kind of bad message, not at 1 kHz
@@ -192,8 +220,8 @@ class TrajectoryGenerator(ConfiguredNode):
 
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
         for status in msg.status:
-            if status.name.rpartition('/')[0] != self._peers:
-                continue   # only the nodes of this namespace
+            if status.name.rpartition('/')[0] != self._peers or status.name == self._name:
+                continue   # only the other nodes of this namespace
             values = {kv.key: kv.value for kv in status.values}
             if diag.COMMAND_STAMP in values:
                 try:   # the plant's word on a command (any level): its reference arrived
@@ -213,7 +241,9 @@ class TrajectoryGenerator(ConfiguredNode):
                 self.redelivery.acknowledged(stamp)
                 dropped = self.planner.refused(stamp)
                 if dropped:
-                    self._resync(f'{dropped} ({status.name}: {status.message})')
+                    self._resync(f'{dropped} ({status.name}: {status.message})',
+                                 refused=f'its reference stamped {format_stamp(stamp)} s was '
+                                 f'refused downstream ({status.name}: {status.message})')
                 break
 
     def _executed(self, stamp: int, start: str | None) -> None:
@@ -241,7 +271,7 @@ class TrajectoryGenerator(ConfiguredNode):
         except ValueError as exc:
             self._diagnostics.refuse('goal', str(exc), x=x, y=y)
             return
-        self._waiting.append((*goal, x, y, self._steady.now().nanoseconds))
+        self._waiting.append(Goal(*goal, x, y, self._steady.now().nanoseconds))
         self._serve_waiting()
 
     # -- planning ----------------------------------------------------------------------------
@@ -250,10 +280,10 @@ class TrajectoryGenerator(ConfiguredNode):
         """Plan the waiting goals, in order, while ``reference`` is matched and the arm state
         allows; refuse the first one whose wait ran out."""
         while self._waiting:
-            r, theta, x, y, arrival = self._waiting[0]
+            goal = self._waiting[0]
+            r, theta, x, y, arrival = goal[:5]
             waited = (self._steady.now().nanoseconds - arrival) * 1e-9
             undelivered = unmatched(self, self.reference_pub)
-            self._waiting_for_delivery = undelivered is not None
             if undelivered is not None:
                 timeout = self.get_parameter('delivery_timeout').value
                 if waited < timeout:
@@ -278,6 +308,8 @@ class TrajectoryGenerator(ConfiguredNode):
             decision = self.planner.decide(now.nanoseconds, self._steady.now().nanoseconds)
             if decision.resync:
                 self._resync(decision.resync)
+                if self._waiting[0] is not goal:
+                    continue   # goals the re-sync dropped come first, in their order
             if decision.start is None:
                 if waited < self.get_parameter('state_wait').value:
                     if decision.reason != self._wait_reason:   # once, not every 20 ms
@@ -293,7 +325,7 @@ class TrajectoryGenerator(ConfiguredNode):
                 continue
             self._waiting.pop(0)
             self._wait_reason = None
-            self._plan((r, theta), decision.start, decision.not_before_ns, now, x, y)
+            self._plan(goal, decision.start, decision.not_before_ns, now)
 
     def _redeliver(self) -> None:
         """Publish again the references the plant has said nothing of; drop those it never
@@ -319,15 +351,40 @@ class TrajectoryGenerator(ConfiguredNode):
             if dropped:
                 self._resync(dropped)
 
-    def _resync(self, text: str) -> None:
+    def _resync(self, text: str, refused: str | None = None) -> None:
+        """Publish the re-sync and queue the goals of the dropped references again, first
+        and in their order, to be planned from the measured state.
+
+        :param refused: why the first dropped reference's goal is refused instead (its
+            reference or command was refused downstream), or None.
+        """
         # the plan is rebuilt from the arm: no copy of a reference published before may reach
         # it now (it would run against a plan that no longer expects it)
         self.redelivery.clear()
         self.get_logger().warning(text)
         self._diagnostics.report(DiagnosticStatus.WARN, f're-synchronised: {text}')
+        goals = self.planner.take_dropped()
+        if refused is not None and goals:
+            first = goals.pop(0)
+            self._diagnostics.refuse(first.describe(), refused, x=first.x, y=first.y)
+        again = []
+        now = self._steady.now().nanoseconds
+        for goal in goals:
+            if goal.replans + 1 > MAX_REPLANS:
+                self._diagnostics.refuse(
+                    goal.describe(), f'it was planned again {goal.replans} times after '
+                    're-syncs and its move was still not executed; check the compensator and '
+                    'the plant (ros2 topic info -v command)', x=goal.x, y=goal.y)
+                continue
+            goal = goal._replace(arrival_ns=now, replans=goal.replans + 1)
+            self.get_logger().warning(f'{goal.describe()}: planned again from the measured '
+                                      f'state after the re-sync (time {goal.replans})')
+            again.append(goal)
+        self._waiting[:0] = again
 
-    def _plan(self, goal: tuple[float, float], origin: tuple[float, float],
-              not_before_ns: int | None, now: Time, x: float, y: float) -> None:
+    def _plan(self, target: Goal, origin: tuple[float, float], not_before_ns: int | None,
+              now: Time) -> None:
+        goal, x, y = (target.r, target.theta), target.x, target.y
         if not_before_ns is not None and self.get_parameter('busy_policy').value == 'refuse':
             left = (not_before_ns - now.nanoseconds) * 1e-9
             self._diagnostics.refuse('goal', f'the arm is still executing a reference for '
@@ -356,9 +413,12 @@ class TrajectoryGenerator(ConfiguredNode):
             ref = with_stamp(planned.data, *divmod(start_ns, 1_000_000_000))
             self.planner.published(PlannedReference(
                 start_ns, start_ns + planned.motion_end_ns, start_ns + planned.end_ns,
-                planned.move.start, planned.move.end))
+                planned.move.start, planned.move.end, goal=target))
             self.reference_pub.publish(ref)
-            self.redelivery.sent(start_ns, ref, timeout)
+            # the plant's word comes on arrival; the arm's (joint_states) once the move runs:
+            # a reference queued behind others is not lost before it could have started
+            ahead = max(start_ns - now.nanoseconds, 0) * 1e-9
+            self.redelivery.sent(start_ns, ref, timeout + ahead)
             published.append((planned.move, planned.points, start_ns))
             start_ns += planned.end_ns
         # at DEBUG, as the compensator's line per command: an rclpy log call costs ~0.3 ms of

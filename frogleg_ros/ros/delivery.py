@@ -162,6 +162,10 @@ class Redelivery:
     def __len__(self) -> int:
         return len(self._pending)
 
+    def keys(self) -> frozenset[int]:
+        """The keys of the messages awaiting acknowledgement."""
+        return frozenset(self._pending)
+
     def sent(self, key: int, msg, timeout: float) -> None:
         """``msg`` (identity ``key``) was just published: await its acknowledgement."""
         now = self.now_ns()

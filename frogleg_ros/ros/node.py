@@ -30,13 +30,16 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
+from frogleg_ros.diagnostics import COMMAND_STAMP, REFERENCE_STAMP
 from frogleg_ros.parameters import Param
 from frogleg_ros.robot_description import ConfigError, PARAMETER_RANGES, RobotDescription
 
-__all__ = ['declare', 'declare_robot_description', 'declare_table', 'Diagnostics', 'run',
-           'ChoiceValidator', 'ConfiguredNode']
+__all__ = ['declare', 'declare_robot_description', 'declare_table', 'COMMAND_STATUS',
+           'COMMAND_STATUS_DEPTH', 'command_status_qos', 'Diagnostics', 'run', 'ChoiceValidator',
+           'ConfiguredNode']
 
 
 class ConfiguredNode(Node):
@@ -135,13 +138,40 @@ def declare_robot_description(node: Node) -> RobotDescription:
     return RobotDescription.from_mapping(values)
 
 
-class Diagnostics:
-    """Publishes refusals and states on ``/diagnostics`` and logs them."""
+#: The namespaced topic on which the compensator and the plant also publish their word on
+#: each reference and command (every status carrying a ``reference_stamp`` or
+#: ``command_stamp``): the trajectory generator's confirmations travel on a path of the robot's
+#: own, apart from the ``/diagnostics`` that every node of every robot shares.
+COMMAND_STATUS = 'command_status'
+#: How many of those statuses a late-matching subscriber still gets (transient local).
+COMMAND_STATUS_DEPTH = 100
 
-    def __init__(self, node: Node, name: str | None = None) -> None:
+
+def command_status_qos() -> QoSProfile:
+    """Reliable, transient local, keep last :data:`COMMAND_STATUS_DEPTH`: a subscriber that
+    matches late (a restarted or starved trajectory_generator) still gets the recent
+    statuses."""
+    return QoSProfile(depth=COMMAND_STATUS_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                      history=HistoryPolicy.KEEP_LAST)
+
+
+class Diagnostics:
+    """Publishes refusals and states on ``/diagnostics`` and logs them.
+
+    :param command_status: also publish each status that names a reference or a command
+        (its values carry ``reference_stamp`` or ``command_stamp``) on the namespaced
+        :data:`COMMAND_STATUS` topic (:func:`command_status_qos`).
+    """
+
+    def __init__(self, node: Node, name: str | None = None, command_status: bool = False
+                 ) -> None:
         self.node = node
         self.name = name or node.get_fully_qualified_name()
         self.pub = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.status_pub = (node.create_publisher(DiagnosticArray, COMMAND_STATUS,
+                                                 command_status_qos())
+                           if command_status else None)
 
     def report(self, level: bytes, message: str, **values: Any) -> None:
         """Publish one status (``DiagnosticStatus.OK``, ``WARN`` or ``ERROR``)."""
@@ -152,6 +182,9 @@ class Diagnostics:
         st.values = [KeyValue(key=str(k), value=str(v)) for k, v in values.items()]
         msg.status = [st]
         self.pub.publish(msg)
+        if self.status_pub is not None and (REFERENCE_STAMP in values
+                                            or COMMAND_STAMP in values):
+            self.status_pub.publish(msg)
 
     def refuse(self, what: str, reason: str, **values: Any) -> None:
         """Log an error and publish an ERROR status: ``what`` was refused because ``reason``."""
