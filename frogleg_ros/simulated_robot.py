@@ -241,6 +241,9 @@ class SimulatedRobot:
         self.model = FrogLegModel(self.params.description)
         self._c = _Coefficients(self.params)
         self._rng = np.random.default_rng(self.params.seed)
+        #: (coefficients, motor 1, motor 2, state, outputs) of a step whose state is a fixed
+        #: point with the motors held (:meth:`step` then skips the integration), or None
+        self._rest: tuple | None = None
         self.reset(r, theta)
 
     def reset(self, r: float = 0.4, theta: float = 0.0) -> None:
@@ -329,6 +332,11 @@ class SimulatedRobot:
         plant's every sample, without :meth:`run`'s arrays (the values, and the noise drawn,
         equal ``run([[n1, n2]])``'s).
 
+        At rest on a fixed point of the integration (the motors held and the state left
+        exactly as it was by the previous step, as a decayed vibration leaves it a few
+        seconds after a move) the step is not integrated again: its outputs are the last
+        ones, bit for bit what integrating would give.
+
         :returns: (q1, q2, qdot1, qdot2, r, theta, accel_radial, accel_tangential) at the end
             of the period (the retainers, their rates, the blade; noise as in :meth:`run`).
         :raises ValueError: on a non-finite command.
@@ -336,15 +344,24 @@ class SimulatedRobot:
         if not (math.isfinite(n1) and math.isfinite(n2)):
             raise ValueError('motor command has non-finite values; nothing was applied')
         m1, m2 = self.motor
-        state, (a1, a2) = self._period(self.x, m1, m2, n1, n2)
-        self.x = state
+        rest = self._rest
+        if rest is not None and rest[0] is self._c and n1 == m1 == rest[1] \
+                and n2 == m2 == rest[2] and self.x == rest[3]:
+            # at rest on a fixed point of the step (motors held, and the last step left the
+            # state exactly as it was): the same inputs give the same outputs, to the bit
+            q1, q2, v1, v2, r, theta, acc_r, acc_t = rest[4]
+        else:
+            state, (a1, a2) = self._period(self.x, m1, m2, n1, n2)
+            q1, q2, v1, v2 = state
+            theta = 0.5 * (q1 + q2)
+            r, acc_r, acc_t = self._blade(0.5 * (q1 - q2), 0.5 * (v1 - v2), 0.5 * (v1 + v2),
+                                          0.5 * (a1 - a2), 0.5 * (a1 + a2))
+            r, acc_r, acc_t = float(r), float(acc_r), float(acc_t)
+            self._rest = ((self._c, n1, n2, state, (q1, q2, v1, v2, r, theta, acc_r, acc_t))
+                          if n1 == m1 and n2 == m2 and state == self.x else None)
+            self.x = state
         self.motor = [n1, n2]
         self.time = self.time + self.params.dt * 1.0
-        q1, q2, v1, v2 = state
-        theta = 0.5 * (q1 + q2)
-        r, acc_r, acc_t = self._blade(0.5 * (q1 - q2), 0.5 * (v1 - v2), 0.5 * (v1 + v2),
-                                      0.5 * (a1 - a2), 0.5 * (a1 + a2))
-        r, acc_r, acc_t = float(r), float(acc_r), float(acc_t)
         p = self.params
         if p.position_noise or p.angle_noise or p.accel_noise:
             # the draws of run(1): r, then q (1, 2), then the two accelerations

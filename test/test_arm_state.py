@@ -284,8 +284,8 @@ def test_references_ended_without_the_arm_are_dropped_from_the_last_one_it_reach
     (0.50, 0.2, 200 * MS, False),    # beyond the reference's end
     (0.30, 0.2, 50 * MS, False),     # before the reference starts
 ])
-def test_joint_states_confirm_a_reference_whose_move_they_show_running(r, speed, t_ns,
-                                                                        running):
+def test_joint_states_confirm_a_reference_whose_move_they_show_running(
+        r, speed, t_ns, running):
     planner = Planner(MODEL, SyncRules())
     a = ref(100 * MS, 0.22, 0.40)
     planner.published(a)

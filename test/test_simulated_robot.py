@@ -592,3 +592,27 @@ def test_a_one_sample_step_refuses_a_non_finite_command_and_leaves_the_state():
     with pytest.raises(ValueError, match=NON_FINITE):
         robot.step(math.nan, 0.0)
     assert robot.x == before
+
+
+@pytest.mark.parametrize('noise', [0.0, 1e-5])
+def test_a_step_at_rest_on_its_fixed_point_gives_what_integrating_gives_bit_for_bit(noise):
+    # after a move the vibration decays until the step leaves the state as it was; from then
+    # on step() skips the integration, and nothing it returns or draws changes
+    params = PlantParameters(angle_noise=noise, accel_noise=10 * noise, position_noise=noise)
+    memo, plain = SimulatedRobot(params, r=0.22), SimulatedRobot(params, r=0.22)
+    model = FrogLegModel()
+    phi = model.half_angle(np.linspace(0.22, 0.30, 400))
+    held = (float(phi[-1]), float(-phi[-1]))
+    for robot in (memo, plain):
+        robot.run(np.stack([phi, -phi], -1))
+    fixed = 0
+    for k in range(8000):
+        plain._rest = None                      # integrates every step
+        a, b = memo.step(*held), plain.step(*held)
+        assert a == b and memo.x == plain.x
+        fixed += memo._rest is not None
+    assert fixed > 1000                         # the fixed point was reached and used
+    # a new command leaves it at once
+    assert memo.step(held[0] + 1e-3, held[1] - 1e-3) == plain.step(held[0] + 1e-3,
+                                                                   held[1] - 1e-3)
+    assert memo._rest is None
