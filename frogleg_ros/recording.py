@@ -40,7 +40,7 @@ from frogleg_ros.model import FrogLegModel
 from frogleg_ros.wire import CdrError, read_joint_trajectory
 
 __all__ = ['MAX_MISSING_SWEEP_FRACTION', 'RecordedMove', 'Recording', 'cut_moves',
-           'missing_samples', 'read_recording', 'stamps_ns',
+           'decode_poses', 'missing_samples', 'read_recording', 'stamps_ns',
            'sweeps_from_recording']
 
 
@@ -258,6 +258,14 @@ def _decode_stamped(datas: list[bytes], msg_type, offsets: tuple[int, ...], valu
     return stamps, tuple(fields)
 
 
+def decode_poses(datas: list[bytes]) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
+    """Stamps [ns] and position x, y [m] of serialized geometry_msgs/PoseStamped messages
+    (blade_pose), read at once."""
+    from geometry_msgs.msg import PoseStamped
+    return _decode_stamped(datas, PoseStamped, _POSE_XY,
+                           lambda m: (m.pose.position.x, m.pose.position.y))
+
+
 def _joint_trajectory(data: bytes):
     """A recorded JointTrajectory, its points read straight from the CDR (as the plant reads a
     command, :func:`frogleg_ros.wire.read_joint_trajectory`); rclpy's deserializer for an
@@ -278,7 +286,6 @@ def read_recording(path: str | Path, namespace: str | None = None) -> Recording:
         namespace of the first ``reference`` topic found.
     """
     from diagnostic_msgs.msg import DiagnosticArray
-    from geometry_msgs.msg import PoseStamped
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import Imu
 
@@ -311,8 +318,7 @@ def read_recording(path: str | Path, namespace: str | None = None) -> Recording:
             d = {kv.key: kv.value for kv in st.values}
             d['_name'] = st.name
             statuses.append(d)
-    pose_ns, (x, y) = _decode_stamped(raw['pose'], PoseStamped, _POSE_XY,
-                                      lambda m: (m.pose.position.x, m.pose.position.y))
+    pose_ns, (x, y) = decode_poses(raw['pose'])
     imu_ns, (imu_a,) = _decode_stamped(raw['imu'], Imu, _IMU_AX,
                                        lambda m: (m.linear_acceleration.x,))
     rec = Recording(refs, statuses, pose_ns * 1e-9, np.hypot(x, y), imu_ns * 1e-9, imu_a)
