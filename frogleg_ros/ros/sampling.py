@@ -48,6 +48,7 @@ __all__ = ['COLLECT_SLACK_NS', 'collect_young', 'lock_memory', 'MAX_BEHIND',
 
 _NS = 1_000_000_000
 _MCL_CURRENT, _MCL_FUTURE, _MCL_ONFAULT = 1, 2, 4   # <sys/mman.h>
+_PR_SET_NAME = 15                                    # <linux/prctl.h>
 #: After this many samples in a row found due at once (the machine cannot keep up), the
 #: sampling thread sleeps one period anyway, so that at SCHED_FIFO it cannot take a CPU from
 #: every other thread.
@@ -112,6 +113,7 @@ class RealtimeSampler:
         """Sleep until the next sample is due, step, until :meth:`stop` or shutdown. A late
         iteration goes to :attr:`trace` with its wake-up, lock wait, step, and the thread's
         CPU time and context switches since it went to sleep."""
+        _name_os_thread(f'{self._node.get_name()}_sampling')
         self._set_priority()
         context = self._node.context
         trace = self.trace
@@ -186,6 +188,16 @@ class RealtimeSampler:
                 '/etc/security/limits.conf and log in again), or set realtime_priority:=0 '
                 'to run at normal priority without this warning')
             self._node.get_logger().warning(self.priority_warning)
+
+
+def _name_os_thread(name: str) -> None:
+    """Give the calling thread ``name`` (15 bytes at most) in the kernel's eyes, as ``top -H``,
+    ``ps -L`` and ``/proc/<pid>/task/<tid>/comm`` show it (Python's thread names are its own)."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_NAME, ctypes.c_char_p(name.encode()[:15]), 0, 0, 0)
+    except (OSError, AttributeError):
+        pass
 
 
 def _thread_usage() -> tuple[int, int, int, int]:
