@@ -81,6 +81,10 @@ def report(n: int, i: int, run, show_late: bool) -> None:
               f'executed {run.executed[k]} (statuses); {lag}')
         print(f'    plant threads: {len(run.policies.get(k, []))}, realtime: {len(rt)} '
               f'({", ".join(rt) or "none"})')
+        problems = run.problems.get(k, [])
+        if problems and run.reached[k] < run.sent[k]:
+            print(f'    {len(problems)} WARN/ERROR statuses, the first: '
+                  + ' | '.join(p[:160] for p in problems[:3]))
         if show_late:
             for line in run.outputs.get(k, '').splitlines():
                 if line.startswith('plant late'):

@@ -42,7 +42,7 @@ def test_a_goal_is_reached_only_by_an_arrival_of_its_own_in_order():
 def test_four_realtime_suites_on_one_machine_reach_every_goal():
     run = run_fleet(4, duration=30.0, goal_period=3.0, idle=2.0, goals=10, drain=30.0)
     assert run.sent == {k: 10 for k in range(1, 5)}
-    assert run.reached == run.sent, (run.reached, run.executed, run.load)
+    assert run.reached == run.sent, (run.reached, run.executed, run.load, run.problems)
     for k, threads in run.policies.items():
         # only the sampling thread is realtime (when the machine allows SCHED_FIFO at all)
         assert len(realtime_threads(threads)) <= 1, (k, threads)

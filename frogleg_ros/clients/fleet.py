@@ -116,6 +116,8 @@ class FleetRun:
     :ivar policies: per robot: its plant's threads as (name, policy, priority).
     :ivar outputs: per robot: what its plant printed (the summary line, late samples).
     :ivar load: the 1-minute load average at the end of the goals.
+    :ivar problems: per robot: the ERROR and WARN statuses its nodes published on
+        /diagnostics (name: message), in order, to explain a goal not reached.
     """
 
     sent: dict[int, int]
@@ -126,6 +128,7 @@ class FleetRun:
     policies: dict[int, list[tuple[str, str, int]]]
     outputs: dict[int, str] = field(default_factory=dict)
     load: float = 0.0
+    problems: dict[int, list[str]] = field(default_factory=dict)
 
     @property
     def all_reached(self) -> bool:
@@ -238,6 +241,8 @@ def run_fleet(n: int, duration: float = 30.0, goal_period: float = 3.0,
     executed = {k: 0 for k in robots}
     judges = {k: GoalJudge() for k in robots}
     names = {f'/robot{k}/plant': k for k in robots}
+    problems: dict[int, list[str]] = {k: [] for k in robots}
+    robot_of = re.compile(r'/robot(\d+)/')
 
     def on_diagnostics(msg: DiagnosticArray) -> None:
         for s in msg.status:
@@ -246,6 +251,10 @@ def run_fleet(n: int, duration: float = 30.0, goal_period: float = 3.0,
             if k and s.level != DiagnosticStatus.ERROR \
                     and any(kv.key == 'start' for kv in s.values):
                 executed[k] += 1
+            m = robot_of.match(s.name)
+            if m and s.level in (DiagnosticStatus.WARN, DiagnosticStatus.ERROR) \
+                    and int(m.group(1)) in problems:
+                problems[int(m.group(1))].append(f'{s.name}: {s.message}')
 
     node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 100)
     group = NotByExecutor()
@@ -318,7 +327,7 @@ def run_fleet(n: int, duration: float = 30.0, goal_period: float = 3.0,
         node.destroy_node()
         rclpy.try_shutdown(context=context)
     return FleetRun(sent, {k: judges[k].reached for k in robots}, executed, cpu_idle,
-                    cpu_moving, policies, outputs, load)
+                    cpu_moving, policies, outputs, load, problems)
 
 
 def summary_fields(text: str) -> dict[str, str] | None:
