@@ -29,7 +29,9 @@ Pure numpy (no rclpy); the ``trajectory_generator`` node feeds it ``joint_states
   planned from where it ends, unless the measured state shows the plan is wrong:
   - the arm has been at rest for ``lost_after`` while a reference should be moving: that
     reference (and every later one, planned from its end) was not executed: lost, refused
-    or sent to a plant that restarted;
+    or sent to a plant that restarted. Only a reference the plant (or the arm) has confirmed
+    is judged so: one that nobody has spoken of yet may be late (the plant starts a late
+    command on arrival and says so then), and the node's delivery timeout judges it;
   - the arm is at rest elsewhere than the plan says it waits (before a reference starts, or
     in its settle tail), by more than ``position_tolerance`` in r or ``angle_tolerance`` in
     theta.
@@ -68,7 +70,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import math
-from typing import NamedTuple, Sequence
+from typing import Container, NamedTuple, Sequence
 
 import numpy as np
 
@@ -424,10 +426,15 @@ class Planner:
 
     # -- the decision ------------------------------------------------------------------------
 
-    def decide(self, now_ns: int, steady_now_ns: int) -> Decision:
+    def decide(self, now_ns: int, steady_now_ns: int,
+               unconfirmed: Container[int] = frozenset()) -> Decision:
         """Where a goal arriving now starts (see the module's rules).
 
         :param now_ns: the node's ROS time; :param steady_now_ns: the steady clock.
+        :param unconfirmed: stamps of the pending references that neither the plant nor the
+            arm has confirmed yet: their commands may only be late (the plant shifts a late
+            command and says so when it arrives), so the measured state does not drop them;
+            the node's delivery timeout does.
         """
         rules = self.rules
         if now_ns <= 0:
@@ -454,7 +461,7 @@ class Planner:
             self.references = [r for r in self.references if r.end_ns > now_ns]
         resync = None
         if self.references:
-            resync = self._check_pending(now_ns, measured)
+            resync = self._check_pending(now_ns, measured, unconfirmed)
             if self.references:
                 return Decision(self.end_state, self.end_ns)
         if not self.rest.at_rest:
@@ -476,12 +483,15 @@ class Planner:
                       f'theta = {measured[1]:.6f} rad')
         return Decision(measured, resync=resync)
 
-    def _check_pending(self, now_ns: int, measured: tuple[float, float]) -> str | None:
+    def _check_pending(self, now_ns: int, measured: tuple[float, float],
+                       unconfirmed: Container[int] = frozenset()) -> str | None:
         """Drop the pending references the measured state shows were not executed."""
         if not self.rest.at_rest:
             return None
         lost_ns = int(round(self.rules.lost_after * _NS))
         first = self.references[0]
+        if first.stamp_ns in unconfirmed and now_ns >= first.start_ns:
+            return None   # perhaps late: its command's word (or its timeout) decides
         if now_ns < first.start_ns:
             expected, what = first.start, 'the next reference starts'
         elif now_ns < first.motion_end_ns:

@@ -49,6 +49,8 @@ class FakeArm(Node):
     :ivar publishing: set False to stop publishing (a dead driver).
     :ivar silent: set True to execute references without a word on ``/diagnostics`` (its
         statuses are lost).
+    :ivar stall: how many of the next references to accept (its OK status) and then not
+        execute (a plant that said yes and did not move).
     """
 
     def __init__(self, pose=(0.22, 0.0), period: float = 0.01, **kwargs: Any) -> None:
@@ -58,6 +60,7 @@ class FakeArm(Node):
         self.drop = 0
         self.publishing = True
         self.silent = False
+        self.stall = 0
         self.executed: list[int] = []    # stamps of the references executed
         self._refs: list[tuple[int, Any]] = []
         self.pub = self.create_publisher(JointState, 'joint_states', 10)
@@ -82,6 +85,10 @@ class FakeArm(Node):
         if not self.silent:
             self.status_pub.publish(DiagnosticArray(status=[status]))
         if copy:
+            return
+        if self.stall:
+            self.stall -= 1
+            self.dropped.add(stamp)
             return
         self.executed.append(stamp)
         self._refs.append((stamp, trajectory_to_arrays(msg, REFERENCE_JOINTS)))

@@ -259,6 +259,19 @@ def test_lost_while_it_should_move_keeps_the_goals_for_a_new_plan():
     assert planner.take_dropped() == [ga, gb]
 
 
+def test_an_unconfirmed_reference_is_not_judged_lost_by_the_arm_at_rest():
+    # nobody has spoken of it: its command may be late (shifted on arrival), so only the
+    # delivery timeout may drop it; once confirmed, lost_after does
+    for unconfirmed, dropped in ((frozenset(), True), ({100 * MS}, False)):
+        planner = Planner(MODEL, SyncRules())
+        feed(planner, 0.22, t1=50 * MS)
+        planner.published(ref(100 * MS, 0.22, 0.40, goal=goal(0.40)))
+        feed(planner, 0.22, t0=60 * MS, t1=400 * MS)
+        d = planner.decide(400 * MS, 400 * MS, unconfirmed)
+        assert (d.resync is not None) == dropped
+        assert len(planner.references) == (0 if dropped else 1)
+
+
 def test_references_ended_without_the_arm_are_dropped_from_the_last_one_it_reached():
     planner = Planner(MODEL, SyncRules())
     feed(planner, 0.22, t1=50 * MS)

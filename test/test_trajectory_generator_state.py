@@ -157,7 +157,7 @@ def test_a_lost_reference_is_noticed_at_rest_and_its_goal_planned_again_from_the
 
 def test_a_lost_reference_is_noticed_while_it_should_be_moving_and_its_goal_kept(graph):
     gen, probe = start(graph, start_delay=0.0)
-    graph.arm.drop = 1
+    graph.arm.stall = 1                        # accepted (its status), then never executed
     probe.send(0.58)                           # about 2 s of motion
     graph.spin_until(lambda: probe.references, 'the lost reference')
     t_lost = stamp(probe.references[0]) + 300_000_000
@@ -172,6 +172,24 @@ def test_a_lost_reference_is_noticed_while_it_should_be_moving_and_its_goal_kept
     assert stamp(third) == end(second)                    # queued after it
     assert 'should be moving it' in warnings(probe)[0]
     assert not probe.errors()
+
+
+def test_a_reference_nobody_confirms_is_lost_after_delivery_timeout_and_its_goal_kept(graph):
+    # no word from the plant and no move: it may be late, so lost_after does not judge it;
+    # after delivery_timeout it is taken as lost, and its goal is planned again
+    gen, probe = start(graph, start_delay=0.0, delivery_timeout=1.0)
+    graph.arm.drop = 1
+    probe.send(0.58)
+    graph.spin_until(lambda: probe.references, 'the reference')
+    t_lost = stamp(probe.references[0]) + 500_000_000
+    graph.spin_until(lambda: gen.get_clock().now().nanoseconds > t_lost, 'lost_after twice')
+    assert not warnings(probe) and len(gen.planner.references) == 1    # not yet
+    graph.spin_until(lambda: len(probe.references) == 2, 'the goal planned again')
+    (error,) = probe.errors()
+    assert 'taken as lost' in error
+    np.testing.assert_allclose(arrays(probe.references[1]).p[[0, -1], 0], [0.22, 0.58],
+                               atol=1e-12)
+    graph.spin_until(lambda: graph.arm.executed, 'the arm to take it')
 
 
 def test_goals_are_all_executed_when_every_status_of_the_arm_is_lost(graph):

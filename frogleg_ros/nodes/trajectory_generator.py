@@ -305,7 +305,8 @@ class TrajectoryGenerator(ConfiguredNode):
             jumped = self.planner.observe_time(now.nanoseconds)
             if jumped:
                 self._resync(jumped)
-            decision = self.planner.decide(now.nanoseconds, self._steady.now().nanoseconds)
+            decision = self.planner.decide(now.nanoseconds, self._steady.now().nanoseconds,
+                                           self.redelivery.keys())
             if decision.resync:
                 self._resync(decision.resync)
                 if self._waiting[0] is not goal:
