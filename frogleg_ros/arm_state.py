@@ -26,7 +26,9 @@ Pure numpy (no rclpy); the ``trajectory_generator`` node feeds it ``joint_states
   ``state_timeout`` ago (steady clock); older, the arm's driver is taken as gone.
 * **The plan.** Every published reference is remembered (its stamp, motion end, end, start
   and end poses) until it ends. While one is pending a goal is queued after the last one,
-  planned from where it ends, unless the measured state shows the plan is wrong:
+  planned from where it ends (once the plant, or the arm, has confirmed the last of them: a
+  late command starts late, and so must the goal queued after it), unless the measured state
+  shows the plan is wrong:
   - the arm has been at rest for ``lost_after`` while a reference should be moving: that
     reference (and every later one, planned from its end) was not executed: lost, refused
     or sent to a plant that restarted. Only a reference the plant (or the arm) has confirmed
@@ -55,7 +57,8 @@ Pure numpy (no rclpy); the ``trajectory_generator`` node feeds it ``joint_states
 * **Nothing held is lost by a re-sync.** Every reference remembers the :class:`Goal` it was
   planned for; the references a re-sync drops are kept in :attr:`Planner.dropped`, so that
   the node plans their goals again from the measured state (all but the goal of a reference
-  refused downstream, which is refused in its turn, by name), and so are the references whose
+  refused downstream or taken as lost, which is refused in its turn, by name), and so are the
+  references whose
   time passed without the arm reaching where they end.
 * **The arm's word.** A reference whose move the measured state shows running (the motors
   moving after its start, the blade between its start and end) is confirmed
@@ -272,12 +275,15 @@ class Decision(NamedTuple):
     :ivar not_before_ns: the earliest start (the end of the last pending reference) or None.
     :ivar resync: why the plan was dropped (a WARN to log and publish), or None.
     :ivar reason: why the goal waits (``start`` is None).
+    :ivar confirming: it waits for the word on the last pending reference (bounded by that
+        reference's delivery timeout, not by the wait for an arm state).
     """
 
     start: tuple[float, float] | None
     not_before_ns: int | None = None
     resync: str | None = None
     reason: str | None = None
+    confirming: bool = False
 
 
 class Planner:
@@ -457,13 +463,22 @@ class Planner:
             return Decision(None, reason=f'joint_states: {exc}')
         ended = [r for r in self.references if r.end_ns <= now_ns]
         if ended:
-            self.ended = (self.ended + ended)[-MAX_ENDED:]
+            # a confirmed reference was executed; only the others may turn out lost
+            self.ended = (self.ended + [r for r in ended if r.stamp_ns in unconfirmed]
+                          )[-MAX_ENDED:]
             self.references = [r for r in self.references if r.end_ns > now_ns]
         resync = None
         if self.references:
             resync = self._check_pending(now_ns, measured, unconfirmed)
+            last = self.references[-1] if self.references else None
+            if last is not None and last.stamp_ns in unconfirmed:
+                # its command may start late (shifted on arrival): a goal queued at its
+                # planned end would start before it ends, and the plant would refuse it
+                return Decision(None, resync=resync, confirming=True, reason=(
+                    f'waiting for the plant\'s word on the reference stamped '
+                    f'{format_stamp(last.stamp_ns)} s, to queue after it where it really ends'))
             if self.references:
-                return Decision(self.end_state, self.end_ns)
+                return Decision(self.end_state, self.end_ns, resync=resync)
         if not self.rest.at_rest:
             return Decision(None, reason=f'the arm is moving (motor speed {state.speed:.3g} '
                             'rad/s) and no reference of this trajectory_generator is '

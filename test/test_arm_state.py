@@ -276,19 +276,44 @@ def test_references_ended_without_the_arm_are_dropped_from_the_last_one_it_reach
     planner = Planner(MODEL, SyncRules())
     feed(planner, 0.22, t1=50 * MS)
     ga, gb, gc = goal(0.40, 1), goal(0.30, 2), goal(0.50, 3)
-    planner.published(ref(100 * MS, 0.22, 0.40, goal=ga))
-    planner.published(ref(1600 * MS, 0.40, 0.30, goal=gb))
-    planner.published(ref(3100 * MS, 0.30, 0.50, goal=gc))
-    # the arm took the first and then nothing: at rest at 0.40 after all three ended
+    refs = [ref(100 * MS, 0.22, 0.40, goal=ga), ref(1600 * MS, 0.40, 0.30, goal=gb),
+            ref(3100 * MS, 0.30, 0.50, goal=gc)]
+    for r in refs:
+        planner.published(r)
+    # the arm took the first and then nothing (none confirmed): at rest at 0.40 after all
+    # three ended
     feed(planner, 0.40, t0=4700 * MS, t1=4800 * MS)
-    d = planner.decide(4800 * MS, 4800 * MS)
+    d = planner.decide(4800 * MS, 4800 * MS, {r.stamp_ns for r in refs})
     assert 'from where the last reference ends' in d.resync
     assert planner.take_dropped() == [gb, gc]
     # at rest where the plan ends: nothing is dropped
     planner.published(ref(5 * S, 0.40, 0.45, goal=gb))
     feed(planner, 0.45, t0=6600 * MS, t1=6700 * MS)
-    assert planner.decide(6700 * MS, 6700 * MS).resync is None
+    assert planner.decide(6700 * MS, 6700 * MS, {5 * S}).resync is None
     assert planner.take_dropped() == [] and planner.ended == []
+
+
+def test_a_confirmed_reference_that_ended_is_not_dropped_when_the_arm_is_elsewhere():
+    # the plant said it ran it, and then restarted elsewhere: a re-sync, but the goal was
+    # reached, and is not planned again
+    planner = Planner(MODEL, SyncRules())
+    feed(planner, 0.22, t1=50 * MS)
+    planner.published(ref(100 * MS, 0.22, 0.40, goal=goal(0.40, 1)))
+    feed(planner, 0.22, t0=4700 * MS, t1=4800 * MS)
+    d = planner.decide(4800 * MS, 4800 * MS, frozenset())
+    assert 'from where the last reference ends' in d.resync
+    assert planner.take_dropped() == []
+
+
+def test_a_goal_queued_behind_an_unconfirmed_reference_waits_for_its_word():
+    planner = Planner(MODEL, SyncRules())
+    feed(planner, 0.22, t1=50 * MS)
+    a = ref(100 * MS, 0.22, 0.40)
+    planner.published(a)
+    d = planner.decide(60 * MS, 60 * MS, {a.stamp_ns})
+    assert d.start is None and d.confirming and 'word on the reference' in d.reason
+    d = planner.decide(60 * MS, 60 * MS, frozenset())
+    assert d.start == (0.40, 0.0) and d.not_before_ns == a.end_ns and not d.confirming
 
 
 @pytest.mark.parametrize('r, speed, t_ns, running', [

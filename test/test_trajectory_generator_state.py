@@ -174,20 +174,26 @@ def test_a_lost_reference_is_noticed_while_it_should_be_moving_and_its_goal_kept
     assert not probe.errors()
 
 
-def test_a_reference_nobody_confirms_is_lost_after_delivery_timeout_and_its_goal_kept(graph):
-    # no word from the plant and no move: it may be late, so lost_after does not judge it;
-    # after delivery_timeout it is taken as lost, and its goal is planned again
-    gen, probe = start(graph, start_delay=0.0, delivery_timeout=1.0)
+def test_a_reference_nobody_confirms_is_lost_after_delivery_timeout_its_goal_refused_by_name(
+        graph):
+    # no word from the plant and no move: it may be late, so lost_after does not judge it,
+    # and the next goal is not queued behind it (a late command ends late); after
+    # delivery_timeout it is taken as lost, its goal refused by name, and the next goal
+    # planned from where the arm is
+    gen, probe = start(graph, start_delay=0.0, delivery_timeout=1.0, settle_time=0.05)
     graph.arm.drop = 1
     probe.send(0.58)
-    graph.spin_until(lambda: probe.references, 'the reference')
+    probe.send(0.30)
+    graph.spin_until(lambda: len(probe.references) == 1 and len(gen._waiting) == 1,
+                     'the reference, and the next goal waiting for its word')
     t_lost = stamp(probe.references[0]) + 500_000_000
     graph.spin_until(lambda: gen.get_clock().now().nanoseconds > t_lost, 'lost_after twice')
     assert not warnings(probe) and len(gen.planner.references) == 1    # not yet
-    graph.spin_until(lambda: len(probe.references) == 2, 'the goal planned again')
-    (error,) = probe.errors()
-    assert 'taken as lost' in error
-    np.testing.assert_allclose(arrays(probe.references[1]).p[[0, -1], 0], [0.22, 0.58],
+    graph.spin_until(lambda: len(probe.references) == 2, 'the next goal planned')
+    lost, goal = probe.errors()
+    assert 'taken as lost' in lost
+    assert goal.startswith('refused goal x=0.5800 m') and 'was taken as lost' in goal
+    np.testing.assert_allclose(arrays(probe.references[1]).p[[0, -1], 0], [0.22, 0.30],
                                atol=1e-12)
     graph.spin_until(lambda: graph.arm.executed, 'the arm to take it')
 

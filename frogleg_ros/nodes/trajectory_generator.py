@@ -229,8 +229,10 @@ class TrajectoryGenerator(ConfiguredNode):
                 except ValueError:
                     stamp = None
                 if stamp is not None:
-                    self.redelivery.acknowledged(stamp)
+                    confirmed = self.redelivery.acknowledged(stamp)
                     self._executed(stamp, values.get(diag.START))
+                    if confirmed and self._waiting:
+                        self._serve_waiting()   # a goal may wait for this word
             if status.level != DiagnosticStatus.ERROR:
                 continue   # below: refusals
             for key in (diag.REFERENCE_STAMP, diag.COMMAND_STAMP):
@@ -312,6 +314,14 @@ class TrajectoryGenerator(ConfiguredNode):
                 if self._waiting[0] is not goal:
                     continue   # goals the re-sync dropped come first, in their order
             if decision.start is None:
+                if decision.confirming:
+                    # bounded by the pending reference's delivery timeout; the wait for an arm
+                    # state counts from its end
+                    self._waiting[0] = goal._replace(arrival_ns=self._steady.now().nanoseconds)
+                    if decision.reason != self._wait_reason:
+                        self._wait_reason = decision.reason
+                        self.get_logger().info(f'{goal.describe()} waits: {decision.reason}')
+                    return
                 if waited < self.get_parameter('state_wait').value:
                     if decision.reason != self._wait_reason:   # once, not every 20 ms
                         self._wait_reason = decision.reason
@@ -350,14 +360,17 @@ class TrajectoryGenerator(ConfiguredNode):
                 topic=self.reference_pub.topic_name)
             dropped = self.planner.refused(stamp)
             if dropped:
-                self._resync(dropped)
+                # its goal is refused by name (nobody ran it); the goals queued after it are
+                # planned again from where the arm is
+                self._resync(dropped, refused=f'its reference stamped {text} s was taken as '
+                             f'lost: the plant said nothing of its command in {waited:.1f} s')
 
     def _resync(self, text: str, refused: str | None = None) -> None:
         """Publish the re-sync and queue the goals of the dropped references again, first
         and in their order, to be planned from the measured state.
 
         :param refused: why the first dropped reference's goal is refused instead (its
-            reference or command was refused downstream), or None.
+            reference or command was refused downstream, or taken as lost), or None.
         """
         # the plan is rebuilt from the arm: no copy of a reference published before may reach
         # it now (it would run against a plan that no longer expects it)
