@@ -38,20 +38,29 @@ entries per kilogram. So with ``e = phi_d - phi``
 linear in (K_r, B_r, m): one least-squares row per sample.
 
 Signals. Every signal (phi, phi_d, theta, the acceleration) passes the same zero-phase
-Savitzky-Golay smoothing filter (:func:`scipy.signal.savgol_filter`, one window and order),
-and the derivatives are central differences of the smoothed signals (so each derivative is
-the derivative of the signal it goes with, and the filter acts on both sides of the equation
-alike); differentiating noisy angles without it destroys the fit. When the move has the
-blade accelerometer's radial reading a (blade frame), phi'' is taken from it instead,
-``a = r''(phi) phi'^2 + r'(phi) phi'' - r theta'^2`` (the blade reference point's radial
-acceleration, as :class:`~frogleg_ros.simulated_robot.SimulatedRobot` reports it), smoothed by
-the same filter. The first and last half window of a move are left out.
+low-pass filter (a Butterworth filter run forwards and backwards,
+:func:`scipy.signal.sosfiltfilt`, padded with the rest the robot is in before and after a
+move), and the derivatives are five-point central differences of the filtered signals (so each
+derivative is that of the signal it goes with, and the filter acts on both sides of the
+equation alike); differentiating noisy angles without it destroys the fit. The filter passes
+the radial vibration (7-9 Hz) and the jerk-limited moves' content; its cutoff trades the angle
+noise's second derivative against the filter's distortion of the products in the equation.
 
-Across moves. Each move's normal equations are weighted by the inverse of its residual
-variance times the residual's correlation time (filtered samples are not independent), and
-accumulated with a forgetting factor per move (:class:`RadialEstimator`), so the estimate
-follows a drift and its covariance is honest: the standard deviations are the square roots of
-the diagonal of the inverse information matrix.
+Instrument. The angle noise's second derivative is in the payload's column g, so plain least
+squares would shrink the payload (and with it K_r and B_r, which the payload trades against).
+When the move has the blade accelerometer's radial reading a (blade frame), the fit is by
+instrumental variables: the instrument for g is g with phi'' from the accelerometer,
+``a = r''(phi) phi'^2 + r'(phi) phi'' - r theta'^2`` (the blade reference point's radial
+acceleration, as :class:`~frogleg_ros.simulated_robot.SimulatedRobot` reports it), whose noise
+is independent of the angles'. Without it the fit is least squares (a bias of about 0.1 %
+on K_r at 5 urad of angle noise).
+
+Across moves. Each move's normal equations ``Z^T A``, ``Z^T y`` (Z = A for least squares)
+are weighted by the inverse of its residual variance times the residual's correlation time
+(filtered samples are not independent) and accumulated with a forgetting factor per move
+(:class:`RadialEstimator`), so the estimate follows a drift. Its covariance is the
+instrumental-variable sandwich ``S_za^-1 S_zz S_za^-T`` of the same sums (``S_zz`` forgotten
+with the factor squared); the standard deviations are the square roots of its diagonal.
 
 Separability. At one pose the radial row is a single mass on a spring: only K_r / M_r and
 B_r / M_r are determined, and (K_r, m) can be traded against each other along a line. The
@@ -78,17 +87,21 @@ from scipy import linalg, signal
 from frogleg_ros.estimation_rules import samples_refusal
 from frogleg_ros.model import FrogLegModel
 
-__all__ = ['DEFAULT_FORGETTING', 'DEFAULT_WINDOW', 'DEFAULT_POLYORDER', 'MAX_CORRELATION',
-           'MoveSamples', 'Estimate', 'RadialEstimator', 'move_regression']
+__all__ = ['DEFAULT_CUTOFF', 'DEFAULT_FILTER_ORDER', 'DEFAULT_FORGETTING', 'EDGE_SAMPLES',
+           'MAX_CORRELATION', 'MoveSamples', 'Estimate', 'RadialEstimator', 'move_regression']
 
 #: Weight of the past per move: 0.9 forgets a move's information in about ten moves.
 DEFAULT_FORGETTING = 0.9
-#: Savitzky-Golay window [samples at the control period] and polynomial order of the filter
-#: every signal passes.
-DEFAULT_WINDOW = 41
-DEFAULT_POLYORDER = 4
-#: K_r and the payload count as separated when their estimates' correlation is below this.
-MAX_CORRELATION = 0.99
+#: Cutoff [Hz] and order of the Butterworth filter every signal passes (zero-phase, so the
+#: order doubles): 25 Hz passes the 7-9 Hz vibration and the moves' jerk corners.
+DEFAULT_CUTOFF = 25.0
+DEFAULT_FILTER_ORDER = 4
+#: Samples dropped at each end of a move (the filter's start-up) [samples].
+EDGE_SAMPLES = 20
+#: K_r and the payload count as separated when their estimates' correlation is below this
+#: (a 220-580 mm move: 0.994; 220-300 mm: 0.997; 300-500 mm, through the middle where the
+#: payload's share of M_r hardly changes: 0.99999; 390-410 mm: 1 to six digits).
+MAX_CORRELATION = 0.9995
 
 
 @dataclass(frozen=True)
@@ -192,58 +205,64 @@ def _payload_free(model: FrogLegModel) -> tuple[FrogLegModel, FrogLegModel]:
             FrogLegModel(d.replace(payload_mass=1.0, payload_inertia=0.0)))
 
 
-def move_regression(model: FrogLegModel, samples: MoveSamples, window: int = DEFAULT_WINDOW,
-                    polyorder: int = DEFAULT_POLYORDER, accelerometer: bool = True,
-                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """One move's least-squares rows: ``A @ (K_r, B_r, m) ~ y`` (the module docstring).
+def move_regression(model: FrogLegModel, samples: MoveSamples, cutoff: float = DEFAULT_CUTOFF,
+                    order: int = DEFAULT_FILTER_ORDER, accelerometer: bool = True,
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """One move's rows: ``A @ (K_r, B_r, m) ~ y`` with instruments Z (the module docstring).
 
     :param model: the arm (its payload, if any, is ignored: M0 is the arm without it).
     :param samples: the move (checked by the caller).
-    :param window, polyorder: the Savitzky-Golay filter of every signal.
-    :param accelerometer: take phi'' from ``accel_radial`` when the move has it.
-    :returns: (A (n, 3), y (n,), phi (n,)): the interior rows and their half angles.
-    :raises ValueError: if the move is shorter than two filter windows.
+    :param cutoff: the low-pass filter's cutoff [Hz]; :param order: its order.
+    :param accelerometer: use ``accel_radial`` for the payload column's instrument when the
+        move has it (else Z = A, least squares).
+    :returns: (A (n, 3), y (n,), Z (n, 3), phi (n,)): the rows without the filter's start-up
+        at each end, and their half angles [rad].
+    :raises ValueError: if the move is too short or the cutoff above the Nyquist frequency.
     """
     n = len(samples)
-    if n < 200:
-        raise ValueError(f'a move of {n} samples is too short to filter: give at least '
-                         f'{2 * window} samples (two Savitzky-Golay windows)')
     dt = float(samples.dt)
+    if n < 4 * EDGE_SAMPLES:
+        raise ValueError(f'a move of {n} samples is too short to filter: give at least '
+                         f'{4 * EDGE_SAMPLES}')
+    if not 0.0 < cutoff < 0.5 / dt:
+        raise ValueError(f'cutoff = {cutoff!r} Hz must be in (0, {0.5 / dt:g}) Hz (Nyquist '
+                         f'at the {dt * 1e3:g} ms period)')
+    sos = signal.butter(order, cutoff, fs=1.0 / dt, output='sos')
+    pad = min(n - 1, int(round(4.0 / (cutoff * dt))))
 
     def smooth(x: np.ndarray, deriv: int = 0) -> np.ndarray:
-        y = signal.savgol_filter(x, window, polyorder, mode='interp')
-        for _ in range(deriv):
-            y = np.gradient(y, dt, edge_order=2)
-        return y
+        # the same zero-phase filter for every signal, padded with the rest before and after
+        y = signal.sosfiltfilt(sos, x, padtype='constant', padlen=pad)
+        # derivatives of the filtered signal itself (five-point central differences)
+        return signal.savgol_filter(y, 5, 4, deriv=deriv, delta=dt) if deriv else y
 
     phi_d = 0.5 * (samples.motor[:, 0] - samples.motor[:, 1])          # Eq. 3
     phi_m = 0.5 * (samples.retainer[:, 0] - samples.retainer[:, 1])
     theta_m = 0.5 * (samples.retainer[:, 0] + samples.retainer[:, 1])
-    phi, phi_v = smooth(phi_m), smooth(phi_m, 1)
+    phi, phi_v, phi_a = smooth(phi_m), smooth(phi_m, 1), smooth(phi_m, 2)
     theta_v, theta_a = smooth(theta_m, 1), smooth(theta_m, 2)
     e, e_v = smooth(phi_d) - phi, smooth(phi_d, 1) - phi_v
-    if accelerometer and samples.accel_radial is not None:
-        # a = r''(phi) phi'^2 + r'(phi) phi'' - r theta'^2 (blade frame, radial)
-        acc = smooth(samples.accel_radial)
-        phi_a = (acc - model.radial_hessian(phi) * phi_v ** 2
-                 + model.radial_position(phi) * theta_v ** 2) / model.radial_jacobian(phi)
-    else:
-        phi_a = smooth(phi_m, 2)
     bare, per_kg = _payload_free(model)
     m0 = bare.bar_inertia_terms(phi)
     m1 = per_kg.bar_inertia_terms(phi)
 
-    def radial_row(terms) -> np.ndarray:
+    def radial_row(terms, acc: np.ndarray) -> np.ndarray:
+        # the radial row of Eq. 4 with its velocity terms (module docstring)
         m_r, _, m_rt, dm_r, dm_t, _ = terms
-        return (m_r * phi_a + m_rt * theta_a + 0.5 * dm_r * phi_v ** 2
-                - 0.5 * dm_t * theta_v ** 2)
+        return m_r * acc + m_rt * theta_a + 0.5 * dm_r * phi_v ** 2 - 0.5 * dm_t * theta_v ** 2
 
-    h0 = radial_row(m0)
-    g = radial_row(m1) - h0
-    edge = window
-    keep = slice(edge, n - edge)
+    h0 = radial_row(m0, phi_a)
+    g = radial_row(m1, phi_a) - h0
+    keep = slice(EDGE_SAMPLES, n - EDGE_SAMPLES)
     a = np.column_stack([e, e_v, -g])[keep]
-    return a, h0[keep], phi[keep]
+    z = a
+    if accelerometer and samples.accel_radial is not None:
+        # phi'' from a = r''(phi) phi'^2 + r'(phi) phi'' - r theta'^2 (blade frame, radial)
+        acc = smooth(samples.accel_radial)
+        phi_acc = (acc - model.radial_hessian(phi) * phi_v ** 2
+                   + model.radial_position(phi) * theta_v ** 2) / model.radial_jacobian(phi)
+        z = np.column_stack([e, e_v, radial_row(m0, phi_acc) - radial_row(m1, phi_acc)])[keep]
+    return a, h0[keep], z, phi[keep]
 
 
 def _correlation_time(residual: np.ndarray, max_lag: int) -> float:
@@ -259,36 +278,37 @@ def _correlation_time(residual: np.ndarray, max_lag: int) -> float:
 
 
 class RadialEstimator:
-    """Recursive least squares of (K_r, B_r, payload) over moves, with forgetting.
+    """Recursive instrumental-variable least squares of (K_r, B_r, payload) over moves.
 
     :param model: the controller's model without payload (its description's payload mass is
         ignored; M0 is the arm without it). Its K_r, B_r are not used: the estimate is the
         data's alone.
     :param forgetting: weight of the past per move, in (0, 1]; 1 never forgets.
-    :param window, polyorder: the Savitzky-Golay filter (:func:`move_regression`).
-    :param accelerometer: take phi'' from the blade accelerometer when a move has it.
+    :param cutoff, filter_order: the low-pass filter of every signal (:func:`move_regression`).
+    :param accelerometer: use the blade accelerometer for the instrument when a move has it.
     :param max_correlation: K_r and the payload count as separated below this correlation.
     :param max_gap: a stamp step above this many periods is a gap (the rules).
     :raises ValueError: on a forgetting factor or filter outside its range.
     """
 
     def __init__(self, model: FrogLegModel, *, forgetting: float = DEFAULT_FORGETTING,
-                 window: int = DEFAULT_WINDOW, polyorder: int = DEFAULT_POLYORDER,
+                 cutoff: float = DEFAULT_CUTOFF, filter_order: int = DEFAULT_FILTER_ORDER,
                  accelerometer: bool = True, max_correlation: float = MAX_CORRELATION,
                  max_gap: float = 1.5) -> None:
         if not (math.isfinite(forgetting) and 0.0 < forgetting <= 1.0):
             raise ValueError(f'forgetting = {forgetting!r} must be in (0, 1] (1: never '
                              'forget, 0.9: about ten moves of memory)')
-        if not (int(window) == window and window % 2 == 1 and polyorder + 2 <= window):
-            raise ValueError(f'window = {window!r} must be an odd number of samples above '
-                             f'polyorder + 1 = {polyorder + 1}')
-        if not 2 <= polyorder <= 6:
-            raise ValueError(f'polyorder = {polyorder!r} must be in [2, 6] (second '
-                             'derivatives need at least 2)')
+        if not (math.isfinite(cutoff) and cutoff > 0):
+            raise ValueError(f'cutoff = {cutoff!r} Hz must be finite and > 0 (25 Hz passes '
+                             'the vibration)')
+        if not (int(filter_order) == filter_order and 1 <= filter_order <= 8):
+            raise ValueError(f'filter_order = {filter_order!r} must be an integer in [1, 8]')
+        if not 0.0 < max_correlation < 1.0:
+            raise ValueError(f'max_correlation = {max_correlation!r} must be in (0, 1)')
         self.model = model
         self.forgetting = float(forgetting)
-        self.window = int(window)
-        self.polyorder = int(polyorder)
+        self.cutoff = float(cutoff)
+        self.filter_order = int(filter_order)
         self.accelerometer = bool(accelerometer)
         self.max_correlation = float(max_correlation)
         self.max_gap = float(max_gap)
@@ -296,8 +316,9 @@ class RadialEstimator:
 
     def reset(self) -> None:
         """Forget every move."""
-        self._info = np.zeros((3, 3))
-        self._rhs = np.zeros(3)
+        self._s_za = np.zeros((3, 3))
+        self._s_zy = np.zeros(3)
+        self._s_zz = np.zeros((3, 3))
         self._moves = 0
         self._phi_span = (math.inf, -math.inf)
         self.estimate: Estimate | None = None
@@ -311,21 +332,20 @@ class RadialEstimator:
         reason = samples_refusal(samples, samples.dt, max_gap=self.max_gap)
         if reason is not None:
             raise ValueError(reason)
-        a, y, phi = move_regression(self.model, samples, self.window, self.polyorder,
-                                    self.accelerometer)
-        # this move's own fit, for the residual's variance and correlation time
+        a, y, z, phi = move_regression(self.model, samples, self.cutoff, self.filter_order,
+                                       self.accelerometer)
+        # this move's own least-squares fit, for the residual's variance and correlation time
         scale = np.sqrt(np.sum(a * a, axis=0))
         scale[scale == 0.0] = 1.0
         coef, *_ = linalg.lstsq(a / scale, y, lapack_driver='gelsy')
         residual = y - (a / scale) @ coef
-        dof = max(residual.size - 3, 1)
-        tau = _correlation_time(residual, 4 * self.window)
-        variance = float(residual @ residual) / dof * tau
-        if not variance > 0.0:
-            variance = float(np.finfo(float).tiny)
+        tau = _correlation_time(residual, int(round(4.0 / (self.cutoff * samples.dt))))
+        variance = float(residual @ residual) / max(residual.size - 3, 1) * tau
+        weight = 1.0 / max(variance, float(np.finfo(float).tiny))
         lam = self.forgetting
-        self._info = lam * self._info + (a.T @ a) / variance
-        self._rhs = lam * self._rhs + (a.T @ y) / variance
+        self._s_za = lam * self._s_za + weight * (z.T @ a)
+        self._s_zy = lam * self._s_zy + weight * (z.T @ y)
+        self._s_zz = lam * lam * self._s_zz + weight * (z.T @ z)
         self._moves += 1
         self._phi_span = (min(self._phi_span[0], float(phi.min())),
                           max(self._phi_span[1], float(phi.max())))
@@ -333,27 +353,34 @@ class RadialEstimator:
         return self.estimate
 
     def _solve(self) -> Estimate:
-        d = np.sqrt(np.diag(self._info))
+        d = np.sqrt(np.abs(np.diag(self._s_za)))
         d[d == 0.0] = 1.0
-        scaled = self._info / np.outer(d, d)
-        cov = linalg.pinvh(scaled) / np.outer(d, d)      # the inverse information
-        theta = cov @ self._rhs
+        scaled = self._s_za / np.outer(d, d)
+        cond = float(np.linalg.cond(scaled))
+        if not cond < 1e14:
+            nan = float('nan')
+            return Estimate(nan, nan, nan, nan, nan, nan, self._moves, False,
+                            f'{self._where()}: no information (the normal equations are '
+                            'singular); make a radial move', 1.0)
+        inv = linalg.inv(scaled) / np.outer(d, d)            # S_za^-1
+        theta = inv @ self._s_zy
+        cov = inv @ self._s_zz @ inv.T                       # the IV sandwich
         std = np.sqrt(np.maximum(np.diag(cov), 0.0))
         denom = std[0] * std[2]
-        rho = float(cov[0, 2] / denom) if denom > 0 else 1.0
-        separable = bool(abs(rho) < self.max_correlation
-                         and np.linalg.cond(scaled) < 1e12)
-        span = np.degrees(self._phi_span[1] - self._phi_span[0])
-        r_lo, r_hi = sorted(float(self.model.radial_position(p)) for p in self._phi_span)
-        where = (f'{self._moves} move(s) over r = {r_lo * 1e3:.0f}-{r_hi * 1e3:.0f} mm '
-                 f'(phi span {span:.1f} deg)')
+        rho = float(np.clip(cov[0, 2] / denom, -1.0, 1.0)) if denom > 0 else 1.0
+        separable = abs(rho) < self.max_correlation
         if separable:
-            text = (f'{where}: K_r and the payload separated (their correlation '
-                    f'{rho:+.3f})')
+            text = (f'{self._where()}: K_r and the payload separated (their correlation '
+                    f'{rho:+.4f})')
         else:
-            text = (f'{where}: K_r and the payload are NOT separable (correlation '
-                    f'{rho:+.4f}): the moves fix only the natural frequency '
-                    'sqrt(K_r / M_r); move over a longer range of poses')
-        return Estimate(float(theta[0]), float(theta[1]), float(theta[2]),
-                        float(std[0]), float(std[1]), float(std[2]), self._moves, separable,
-                        text, rho)
+            text = (f'{self._where()}: K_r and the payload are not separable (correlation '
+                    f'{rho:+.5f}, {self.max_correlation:g} or more): the moves fix only the '
+                    'natural frequency sqrt(K_r / M_r); move over a longer range of poses')
+        return Estimate(float(theta[0]), float(theta[1]), float(theta[2]), float(std[0]),
+                        float(std[1]), float(std[2]), self._moves, separable, text, rho)
+
+    def _where(self) -> str:
+        lo, hi = self._phi_span
+        r_lo, r_hi = sorted(float(self.model.radial_position(p)) for p in (lo, hi))
+        return (f'{self._moves} move(s) over r = {r_lo * 1e3:.0f}-{r_hi * 1e3:.0f} mm '
+                f'(phi span {math.degrees(hi - lo):.1f} deg)')
