@@ -18,26 +18,34 @@ Each move is planned with ruckig under Eq. 11's limits, sampled at the control p
 settle tail, precompensated by each controller and run on the simulated robot, and scored by
 :mod:`frogleg_ros.scoring` (the paper's figure of merit, as the bag report scores a recorded
 move).
+
+With adaptation (:func:`run_adaptive`, beyond the paper) each controller has its own
+:class:`~frogleg_ros.estimation.RadialEstimator`: after every move it is fed the move's motor
+commands, retainer angles and blade accelerations, and an estimate the rules let through
+(:func:`~frogleg_ros.estimation_rules.estimate_refusal`) rebuilds the controller with the
+estimated K_r, B_r and payload for the next move.
 """
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 import time
 from typing import Callable, Sequence
 
 import numpy as np
 
+from frogleg_ros.estimation import Estimate, MoveSamples, RadialEstimator
+from frogleg_ros.estimation_rules import estimate_refusal, EstimationBounds
 from frogleg_ros.fbs import FBSSettings
 from frogleg_ros.feedforward import ControllerSpec, FeedforwardController
-from frogleg_ros.model import FrogLegModel
+from frogleg_ros.model import FrogLegModel, payload_model
 from frogleg_ros.scoring import ExperimentResult, MoveResult, PAPER_MOVES, residual_rms
 from frogleg_ros.settling import settle_time
-from frogleg_ros.simulated_robot import PlantParameters, SimulatedRobot
+from frogleg_ros.simulated_robot import Measurements, PlantParameters, SimulatedRobot
 from frogleg_ros.trajectory import MotionLimits, plan_move, RADIAL_LIMITS, sample
 
-__all__ = ['DEFAULT_CONTROLLERS', 'SETTLE_RECORD', 'make_plant', 'ideal_plant_for', 'run_move',
-           'run_experiment', 'parse_moves']
+__all__ = ['AdaptedMove', 'DEFAULT_CONTROLLERS', 'SETTLE_RECORD', 'make_plant', 'ideal_plant_for',
+           'run_move', 'run_move_measured', 'run_experiment', 'run_adaptive', 'parse_moves']
 
 #: Table 2's controllers (the paper's five) and the ones beyond it, the order of the columns.
 DEFAULT_CONTROLLERS = ('ltv', 'ltv_coriolis', 'zv', 'zvd', 'ei', 'lti220', 'lti400', 'lti580',
@@ -97,6 +105,15 @@ def run_move(plant: PlantParameters, compensator: FeedforwardController, start: 
 
     :param window: RMS window after the reference reaches the goal [s].
     """
+    return run_move_measured(plant, compensator, start, goal, limits, settle, window, theta)[0]
+
+
+def run_move_measured(plant: PlantParameters, compensator: FeedforwardController, start: float,
+                      goal: float, limits: MotionLimits = RADIAL_LIMITS, settle: float = 0.5,
+                      window: float = 0.5, theta: float = 0.0
+                      ) -> tuple[MoveResult, Measurements]:
+    """:func:`run_move`, and the sensor readings of the move (command and settle tail, not the
+    hold after it): what an estimator sees of the move."""
     dt = compensator.dt
     traj = sample(plan_move(start, goal, limits), dt, max(settle, window))
     t0 = time.perf_counter()
@@ -112,7 +129,7 @@ def run_move(plant: PlantParameters, compensator: FeedforwardController, start: 
                           traj.motion_end)
     return MoveResult(start, goal, compensator.spec.key, compensator.spec.label, rms, peak,
                       t, error, meas.accel_radial, traj.motion_end, window, compute,
-                      settled, compensator.delay(goal))
+                      settled, compensator.delay(goal)), meas
 
 
 def run_experiment(model: FrogLegModel, plant: PlantParameters,
@@ -151,3 +168,62 @@ def run_experiment(model: FrogLegModel, plant: PlantParameters,
             results[m][c.spec.key] = run_move(truth, c, m[0], m[1], limits, settle, window)
             i += 1
     return ExperimentResult(list(moves), specs, results, model, plant_name)
+
+
+@dataclass(frozen=True)
+class AdaptedMove:
+    """One move of :func:`run_adaptive`.
+
+    :ivar result: the move's score (its ``rms`` [m] is the residual).
+    :ivar used: (K_r, B_r, payload) the controller used for this move.
+    :ivar estimate: the estimate after the move (None if the samples were refused).
+    :ivar refusal: why the estimate (or the samples) was not used, or None.
+    """
+
+    result: MoveResult
+    used: tuple[float, float, float]
+    estimate: Estimate | None
+    refusal: str | None
+
+
+def run_adaptive(model: FrogLegModel, plant: PlantParameters,
+                 moves: Sequence[tuple[float, float]], controller: str | ControllerSpec,
+                 limits: MotionLimits = RADIAL_LIMITS, settings: FBSSettings | None = None,
+                 estimator: RadialEstimator | None = None,
+                 bounds: EstimationBounds | None = None, accelerometer: bool = True,
+                 settle: float = 0.5, window: float = 0.5) -> list[AdaptedMove]:
+    """Run moves one after the other under one controller, adapting its model after each.
+
+    Move i runs on ``plant`` with noise seed ``plant.seed + i`` (a new draw each move). After
+    it the estimator is fed the move's samples; an estimate that passes
+    :func:`~frogleg_ros.estimation_rules.estimate_refusal` against the values in use replaces
+    them (the payload clipped at 0) for the next move.
+
+    :param model: the controllers' starting model (K_r, B_r and its description's payload).
+    :param plant: the simulated robot's true parameters (noise included).
+    :param estimator: default ``RadialEstimator(model)``; pass one to carry it over runs.
+    :param accelerometer: give the estimator the blade accelerometer's readings.
+    :returns: one :class:`AdaptedMove` per move.
+    """
+    spec = controller if isinstance(controller, ControllerSpec) else ControllerSpec.parse(
+        controller)
+    est = estimator if estimator is not None else RadialEstimator(model)
+    used = (model.radial_stiffness, model.radial_damping, model.description.payload_mass)
+    out = []
+    for i, (start, goal) in enumerate(moves):
+        current = payload_model(model.with_coupling(used[0], used[1]), max(used[2], 0.0))
+        comp = FeedforwardController(current, spec, settings, plant.dt)
+        seed = None if plant.seed is None else plant.seed + i
+        result, meas = run_move_measured(replace(plant, seed=seed), comp, start, goal, limits,
+                                         settle, window)
+        samples = MoveSamples.from_measurements(meas, plant.dt, accelerometer)
+        try:
+            estimate = est.update(samples)
+        except ValueError as exc:
+            out.append(AdaptedMove(result, used, None, str(exc)))
+            continue
+        refusal = estimate_refusal(estimate, used, bounds)
+        out.append(AdaptedMove(result, used, estimate, refusal))
+        if refusal is None:
+            used = estimate.values
+    return out
