@@ -45,7 +45,8 @@ from frogleg_ros.simulated_robot import Measurements, PlantParameters, Simulated
 from frogleg_ros.trajectory import MotionLimits, plan_move, RADIAL_LIMITS, sample
 
 __all__ = ['AdaptedMove', 'DEFAULT_CONTROLLERS', 'SETTLE_RECORD', 'make_plant', 'ideal_plant_for',
-           'run_move', 'run_move_measured', 'run_experiment', 'run_adaptive', 'parse_moves']
+           'run_move', 'run_move_measured', 'run_experiment', 'run_adaptive',
+           'run_adaptive_experiment', 'parse_moves']
 
 #: Table 2's controllers (the paper's five) and the ones beyond it, the order of the columns.
 DEFAULT_CONTROLLERS = ('ltv', 'ltv_coriolis', 'zv', 'zvd', 'ei', 'lti220', 'lti400', 'lti580',
@@ -227,3 +228,33 @@ def run_adaptive(model: FrogLegModel, plant: PlantParameters,
         if refusal is None:
             used = estimate.values
     return out
+
+
+def run_adaptive_experiment(model: FrogLegModel, plant: PlantParameters,
+                            moves: Sequence[tuple[float, float]] = PAPER_MOVES,
+                            controllers: Sequence[str | ControllerSpec] = DEFAULT_CONTROLLERS,
+                            warmup: Sequence[tuple[float, float]] = PAPER_MOVES[:3],
+                            limits: MotionLimits = RADIAL_LIMITS,
+                            settings: FBSSettings | None = None, accelerometer: bool = True,
+                            progress: Callable[[int, int, str], None] | None = None,
+                            ) -> tuple[ExperimentResult, dict[str, list[AdaptedMove]]]:
+    """Table 2 with adaptation: per controller, ``warmup`` then ``moves`` by
+    :func:`run_adaptive` (one estimator per controller, fed by its own moves); the table holds
+    ``moves``.
+
+    :returns: (the table, each controller's :class:`AdaptedMove` history, warm-up included).
+    """
+    specs = [c if isinstance(c, ControllerSpec) else ControllerSpec.parse(c)
+             for c in controllers]
+    sequence = list(warmup) + list(moves)
+    results: dict = {m: {} for m in moves}
+    history = {}
+    for j, spec in enumerate(specs):
+        if progress:
+            progress(j, len(specs), f'{spec.label} ({len(sequence)} moves)')
+        rows = run_adaptive(model, plant, sequence, spec, limits, settings,
+                            accelerometer=accelerometer)
+        history[spec.key] = rows
+        for m, row in zip(moves, rows[len(warmup):]):
+            results[m][spec.key] = row.result
+    return ExperimentResult(list(moves), specs, results, model, 'default, adapted'), history

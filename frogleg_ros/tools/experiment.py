@@ -17,6 +17,10 @@
 Identifies K_r and B_r on the simulated robot (three sine sweeps, as ``identify`` does) unless
 ``--identification FILE`` is given, then runs the moves under each controller and prints the
 RMS residual vibration at the goal, the averages and LTV FBS's reduction against the others.
+With ``--adapt`` each controller first makes the ``--warmup`` moves and keeps estimating K_r,
+B_r and the payload after every move (:func:`frogleg_ros.experiment.run_adaptive_experiment`);
+``--plant-stiffness-error`` and ``--payload-mass`` make the model wrong at the start,
+``--angle-noise`` and ``--accel-noise`` switch the sensor noise on.
 """
 
 from __future__ import annotations
@@ -28,7 +32,8 @@ from pathlib import Path
 import sys
 import time
 
-from frogleg_ros.experiment import DEFAULT_CONTROLLERS, make_plant, parse_moves, run_experiment
+from frogleg_ros.experiment import (DEFAULT_CONTROLLERS, make_plant, parse_moves,
+                                    run_adaptive_experiment, run_experiment)
 from frogleg_ros.fbs import FBSSettings
 from frogleg_ros.feedforward import ControllerSpec
 from frogleg_ros.identification import identify, simulated_sweep, SweepSettings
@@ -66,6 +71,19 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the payload the controllers' model assumes [kg] (default: the true "
                         'one; 0 with --payload-mass 0.128: a wafer the controller does not '
                         'know about)')
+    p.add_argument('--plant-stiffness-error', type=float, default=0.0, metavar='E',
+                   help="the true robot's couplings are (1 + E) times the identified ones "
+                        '(e.g. -0.1: 10 %% softer than the model)')
+    p.add_argument('--angle-noise', type=float, default=0.0, metavar='RAD',
+                   help='std of the retainer-angle noise [rad] (e.g. 5e-6)')
+    p.add_argument('--accel-noise', type=float, default=0.0, metavar='M/S2',
+                   help='std of the blade accelerometer noise [m/s^2] (e.g. 0.05)')
+    p.add_argument('--adapt', action='store_true',
+                   help='estimate K_r, B_r and the payload after every move and rebuild the '
+                        'controllers with them (frogleg_ros.estimation)')
+    p.add_argument('--warmup', type=int, default=3, metavar='N',
+                   help="with --adapt: moves made before the table, the first N of the paper's "
+                        '(default: %(default)s)')
     p.add_argument('--json', action='store_true', help='print the results as JSON on stdout')
     p.add_argument('--plot', default=None, metavar='DIR',
                    help='write a Fig. 5-style PNG per move into DIR')
@@ -111,9 +129,16 @@ def main(args: list[str] | None = None) -> int:
         model_payload = truth_payload if opts.model_payload_mass is None \
             else opts.model_payload_mass
         model = payload_model(model, model_payload)
-        true_plant = replace(true_plant, description=true_plant.description.replace(
-            payload_mass=truth_payload))
+        true_plant = replace(
+            true_plant, description=true_plant.description.replace(payload_mass=truth_payload),
+            stiffness=tuple(k * (1.0 + opts.plant_stiffness_error)
+                            for k in true_plant.stiffness),
+            angle_noise=opts.angle_noise, accel_noise=opts.accel_noise)
         plant = make_plant(opts.plant, model, true_plant)
+        if opts.adapt and opts.plant != 'default':
+            raise ValueError('--adapt runs on the default plant; drop --plant ideal')
+        if not 0 <= opts.warmup <= len(PAPER_MOVES):
+            raise ValueError(f'--warmup {opts.warmup}: give 0 to {len(PAPER_MOVES)} moves')
     except (ConfigError, ValueError) as exc:
         print(f'experiment: error: {exc}', file=sys.stderr)
         return 2
@@ -122,9 +147,15 @@ def main(args: list[str] | None = None) -> int:
     def progress(i, n, what):
         say(f'\rexperiment: {i + 1:3d}/{n} {what:<40}', end='')
 
+    history = None
     try:
-        result = run_experiment(model, plant, moves, specs, limits, settings,
-                                plant_name=opts.plant, progress=progress)
+        if opts.adapt:
+            result, history = run_adaptive_experiment(model, plant, moves, specs,
+                                                      PAPER_MOVES[:opts.warmup], limits,
+                                                      settings, progress=progress)
+        else:
+            result = run_experiment(model, plant, moves, specs, limits, settings,
+                                    plant_name=opts.plant, progress=progress)
     except ValueError as exc:
         say('')
         print(f'experiment: error: {exc}', file=sys.stderr)
@@ -133,6 +164,9 @@ def main(args: list[str] | None = None) -> int:
         + ' ' * 40)
     out = result.as_dict()
     out['payload_mass_kg'] = {'plant': truth_payload, 'model': model_payload}
+    if history is not None:
+        out['adaptation'] = {key: [_adapted(row) for row in rows] for key, rows in
+                             history.items()}
     if opts.plot:
         out['plots'] = write_plots(result, Path(opts.plot))
     if opts.json:
@@ -146,9 +180,39 @@ def main(args: list[str] | None = None) -> int:
     if 'ltv' in avg:
         print(f'\nPaper (hardware): LTV FBS {PAPER_AVERAGES_UM["ltv"]} um, uncompensated '
               f'{PAPER_AVERAGES_UM["none"]} um on average; LTV 65-73 % below the LTI FBS.')
+    if history is not None:
+        print(f'\nAdaptation: estimate after the {opts.warmup} warm-up move(s) and the last, '
+              f'per controller (truth: K_r = {0.5 * sum(plant.stiffness):.2f} N m/rad, '
+              f'B_r = {0.5 * sum(plant.damping):.4f} N m s/rad, payload {truth_payload:g} kg)')
+        for key, rows in history.items():
+            picks = [rows[opts.warmup - 1]] if opts.warmup else []
+            for row in picks + [rows[-1]]:
+                e = row.estimate
+                if e is None:
+                    print(f'  {key:<14} {row.refusal}')
+                    continue
+                print(f'  {key:<14} after {e.moves:2d} moves: K_r {e.radial_stiffness:.2f} +- '
+                      f'{e.stiffness_std:.2f}, B_r {e.radial_damping:.4f} +- '
+                      f'{e.damping_std:.4f}, payload {e.payload_mass * 1e3:.1f} +- '
+                      f'{e.payload_std * 1e3:.1f} g' + (f' (not used: {row.refusal})'
+                                                        if row.refusal else ''))
     for path in out.get('plots', []):
         print(f'plot: {path}')
     return 0
+
+
+def _adapted(row) -> dict:
+    """One adapted move, JSON-ready."""
+    e = row.estimate
+    return {'start_m': row.result.start, 'goal_m': row.result.goal,
+            'rms_um': row.result.rms * 1e6,
+            'used': dict(zip(('radial_stiffness', 'radial_damping', 'payload_mass'), row.used)),
+            'estimate': None if e is None else {
+                'radial_stiffness': e.radial_stiffness, 'stiffness_std': e.stiffness_std,
+                'radial_damping': e.radial_damping, 'damping_std': e.damping_std,
+                'payload_mass': e.payload_mass, 'payload_std': e.payload_std,
+                'separable': e.separable, 'excitation': e.excitation},
+            'refusal': row.refusal}
 
 
 def write_plots(result, directory: Path) -> list[str]:
