@@ -60,7 +60,10 @@ are weighted by the inverse of its residual variance times the residual's correl
 (filtered samples are not independent) and accumulated with a forgetting factor per move
 (:class:`RadialEstimator`), so the estimate follows a drift. Its covariance is the
 instrumental-variable sandwich ``S_za^-1 S_zz S_za^-T`` of the same sums (``S_zz`` forgotten
-with the factor squared); the standard deviations are the square roots of its diagonal.
+with the factor squared); the standard deviations are the square roots of its diagonal. A
+sudden change (a wafer picked up, a coupling that moved) is not a drift: mixed with the moves
+before it, it would trade K_r against the payload far from both. So a move that the estimate
+so far fits :data:`CHANGE_RATIO` times worse than the move fits itself restarts the sums.
 
 Separability. At one pose the radial row is a single mass on a spring: only K_r / M_r and
 B_r / M_r are determined, and (K_r, m) can be traded against each other along a line. The
@@ -87,8 +90,9 @@ from scipy import linalg, signal
 from frogleg_ros.estimation_rules import samples_refusal
 from frogleg_ros.model import FrogLegModel
 
-__all__ = ['DEFAULT_CUTOFF', 'DEFAULT_FILTER_ORDER', 'DEFAULT_FORGETTING', 'EDGE_SAMPLES',
-           'MAX_CORRELATION', 'MoveSamples', 'Estimate', 'RadialEstimator', 'move_regression']
+__all__ = ['CHANGE_RATIO', 'DEFAULT_CUTOFF', 'DEFAULT_FILTER_ORDER', 'DEFAULT_FORGETTING',
+           'EDGE_SAMPLES', 'MAX_CORRELATION', 'MoveSamples', 'Estimate', 'RadialEstimator',
+           'move_regression']
 
 #: Weight of the past per move: 0.9 forgets a move's information in about ten moves.
 DEFAULT_FORGETTING = 0.9
@@ -102,6 +106,10 @@ EDGE_SAMPLES = 20
 #: (a 220-580 mm move: 0.994; 220-300 mm: 0.997; 300-500 mm, through the middle where the
 #: payload's share of M_r hardly changes: 0.99999; 390-410 mm: 1 to six digits).
 MAX_CORRELATION = 0.9995
+#: A move the estimate so far fits this many times worse than the move fits itself is a change
+#: of the arm (moves of an unchanged arm: 1.0-1.2; a 128 g wafer picked up: 260-1700; K_r
+#: 2 % stiffer: 70-340).
+CHANGE_RATIO = 4.0
 
 
 @dataclass(frozen=True)
@@ -288,13 +296,17 @@ class RadialEstimator:
     :param accelerometer: use the blade accelerometer for the instrument when a move has it.
     :param max_correlation: K_r and the payload count as separated below this correlation.
     :param max_gap: a stamp step above this many periods is a gap (the rules).
+    :param change_ratio: a move that the estimate so far fits this many times worse (residual
+        sum of squares) than the move's own fit is a change of the arm: the moves before it
+        are forgotten (:attr:`changes` counts them, :attr:`last_change_ratio` is the last
+        move's ratio).
     :raises ValueError: on a forgetting factor or filter outside its range.
     """
 
     def __init__(self, model: FrogLegModel, *, forgetting: float = DEFAULT_FORGETTING,
                  cutoff: float = DEFAULT_CUTOFF, filter_order: int = DEFAULT_FILTER_ORDER,
                  accelerometer: bool = True, max_correlation: float = MAX_CORRELATION,
-                 max_gap: float = 1.5) -> None:
+                 max_gap: float = 1.5, change_ratio: float = CHANGE_RATIO) -> None:
         if not (math.isfinite(forgetting) and 0.0 < forgetting <= 1.0):
             raise ValueError(f'forgetting = {forgetting!r} must be in (0, 1] (1: never '
                              'forget, 0.9: about ten moves of memory)')
@@ -312,6 +324,9 @@ class RadialEstimator:
         self.accelerometer = bool(accelerometer)
         self.max_correlation = float(max_correlation)
         self.max_gap = float(max_gap)
+        if not (math.isfinite(change_ratio) and change_ratio > 1.0):
+            raise ValueError(f'change_ratio = {change_ratio!r} must be finite and > 1')
+        self.change_ratio = float(change_ratio)
         self.reset()
 
     def reset(self) -> None:
@@ -321,6 +336,8 @@ class RadialEstimator:
         self._s_zz = np.zeros((3, 3))
         self._moves = 0
         self._phi_span = (math.inf, -math.inf)
+        self.changes = 0
+        self.last_change_ratio = math.nan
         self.estimate: Estimate | None = None
 
     def update(self, samples: MoveSamples) -> Estimate:
@@ -342,6 +359,19 @@ class RadialEstimator:
         tau = _correlation_time(residual, int(round(4.0 / (self.cutoff * samples.dt))))
         variance = float(residual @ residual) / max(residual.size - 3, 1) * tau
         weight = 1.0 / max(variance, float(np.finfo(float).tiny))
+        self.last_change_ratio = math.nan
+        if self.estimate is not None and np.all(np.isfinite(self.estimate.values)):
+            # how much worse the estimate so far explains this move than the move itself
+            misfit = y - a @ np.array(self.estimate.values)
+            self.last_change_ratio = float(misfit @ misfit) / max(float(residual @ residual),
+                                                                  float(np.finfo(float).tiny))
+        if self.last_change_ratio > self.change_ratio:
+            # the arm changed (a payload picked or placed, a coupling that moved): moves from
+            # before it are a different arm, and mixing them would trade K_r against the payload
+            self._s_za[:], self._s_zy[:], self._s_zz[:] = 0.0, 0.0, 0.0
+            self._moves = 0
+            self._phi_span = (math.inf, -math.inf)
+            self.changes += 1
         lam = self.forgetting
         self._s_za = lam * self._s_za + weight * (z.T @ a)
         self._s_zy = lam * self._s_zy + weight * (z.T @ y)
@@ -382,5 +412,7 @@ class RadialEstimator:
     def _where(self) -> str:
         lo, hi = self._phi_span
         r_lo, r_hi = sorted(float(self.model.radial_position(p)) for p in (lo, hi))
-        return (f'{self._moves} move(s) over r = {r_lo * 1e3:.0f}-{r_hi * 1e3:.0f} mm '
+        since = (f' since the arm changed ({self.changes} change(s) detected)' if self.changes
+                 else '')
+        return (f'{self._moves} move(s){since} over r = {r_lo * 1e3:.0f}-{r_hi * 1e3:.0f} mm '
                 f'(phi span {math.degrees(hi - lo):.1f} deg)')

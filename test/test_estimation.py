@@ -1,0 +1,139 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The estimator of K_r, B_r and the payload on the noisy simulated robot, and adaptation."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from frogleg_ros.estimation import MoveSamples, RadialEstimator
+from frogleg_ros.experiment import run_adaptive, run_move_measured
+from frogleg_ros.feedforward import FeedforwardController
+from frogleg_ros.model import FrogLegModel
+from frogleg_ros.scoring import PAPER_MOVES
+from frogleg_ros.simulated_robot import PlantParameters
+
+MODEL = FrogLegModel()          # the controller's model: K_r 153, B_r 1.12, no payload
+NOISE = {'angle_noise': 5e-6, 'accel_noise': 0.05}
+CASES = {'K_r -10 %': (0.9, 0.0), 'K_r +10 %': (1.1, 0.0), '128 g wafer': (1.0, 0.128)}
+
+
+def plant_for(case: str) -> PlantParameters:
+    scale, payload = CASES[case]
+    d = MODEL.description
+    return PlantParameters(description=d.replace(payload_mass=payload),
+                           stiffness=(d.coupling_stiffness * scale,) * 2, **NOISE)
+
+
+def move_samples(plant, start, goal, controller='ltv', model=MODEL, seed=0):
+    comp = FeedforwardController(model, controller, None, plant.dt)
+    _, meas = run_move_measured(replace(plant, seed=seed), comp, start, goal)
+    return MoveSamples.from_measurements(meas, plant.dt)
+
+
+@pytest.mark.parametrize('case', list(CASES))
+def test_three_paper_moves_give_k_r_within_half_a_percent_b_r_5_percent_payload_5_g(case):
+    plant = plant_for(case)
+    est = RadialEstimator(MODEL)
+    for i, (a, b) in enumerate(PAPER_MOVES[:3]):
+        e = est.update(move_samples(plant, a, b, seed=i))
+    truth = plant.model
+    assert e.moves == 3 and e.separable, e.excitation
+    np.testing.assert_allclose(e.radial_stiffness, truth.radial_stiffness, rtol=0.005)
+    np.testing.assert_allclose(e.radial_damping, truth.radial_damping, rtol=0.05)
+    np.testing.assert_allclose(e.payload_mass, plant.description.payload_mass, atol=0.005)
+    # the stated standard deviations cover the error (a few sigma) and are not absurdly large
+    assert abs(e.radial_stiffness - truth.radial_stiffness) < 5 * e.stiffness_std
+    assert 0 < e.stiffness_std < 0.002 * truth.radial_stiffness
+    assert 0 < e.payload_std < 0.002
+
+
+def test_without_the_accelerometer_least_squares_is_still_within_half_a_percent():
+    plant = plant_for('K_r +10 %')
+    est = RadialEstimator(MODEL, accelerometer=False)
+    for i, (a, b) in enumerate(PAPER_MOVES[:3]):
+        e = est.update(move_samples(plant, a, b, seed=i))
+    np.testing.assert_allclose(e.radial_stiffness, plant.model.radial_stiffness, rtol=0.005)
+    np.testing.assert_allclose(e.payload_mass, 0.0, atol=0.005)
+
+
+@pytest.mark.parametrize('start, goal', [(0.39, 0.41), (0.35, 0.45)])
+def test_a_short_move_near_one_pose_does_not_separate_k_r_from_the_payload_and_says_so(
+        start, goal):
+    est = RadialEstimator(MODEL)
+    e = est.update(move_samples(plant_for('128 g wafer'), start, goal))
+    assert not e.separable
+    assert 'not separable' in e.excitation and 'natural frequency' in e.excitation
+    assert abs(e.correlation) > 0.9995
+    # what it does know it does not pretend to know: the payload's std is huge
+    assert e.payload_std > 0.05
+
+
+def test_a_payload_picked_up_is_a_change_the_estimate_restarts_from():
+    est = RadialEstimator(MODEL)
+    empty = plant_for('K_r -10 %')
+    wafer = replace(empty, description=plant_for('128 g wafer').description)
+    for i, (a, b) in enumerate(PAPER_MOVES[:3]):
+        est.update(move_samples(empty, a, b, seed=i))
+    assert abs(est.estimate.payload_mass) < 0.005
+    assert est.changes == 0
+    for i, (a, b) in enumerate(PAPER_MOVES[:2]):
+        e = est.update(move_samples(wafer, a, b, seed=10 + i))
+        assert est.changes == 1 and e.moves == i + 1
+        np.testing.assert_allclose(e.payload_mass, 0.128, atol=0.005)
+        np.testing.assert_allclose(e.radial_stiffness, 137.7, rtol=0.005)
+    assert 'since the arm changed' in e.excitation
+    est.reset()
+    assert est.estimate is None
+
+
+def test_update_refuses_a_move_with_a_gap_with_the_rules_reason():
+    s = move_samples(plant_for('K_r -10 %'), 0.22, 0.40)
+    keep = np.r_[0:500, 510:len(s)]
+    gap = MoveSamples(s.t_ns[keep], s.motor[keep], s.retainer[keep], s.accel_radial[keep],
+                      s.dt)
+    est = RadialEstimator(MODEL)
+    with pytest.raises(ValueError, match='gap'):
+        est.update(gap)
+    assert est.estimate is None
+
+
+def test_move_samples_checks_shapes_and_stamps():
+    t = np.arange(10, dtype=np.int64) * 1_000_000
+    ok = np.zeros((10, 2))
+    with pytest.raises(ValueError, match=r'motor must have shape \(10, 2\)'):
+        MoveSamples(t, np.zeros((9, 2)), ok, None, 0.001)
+    with pytest.raises(ValueError, match='integer nanoseconds'):
+        MoveSamples(t * 1e-9, ok, ok, None, 0.001)
+    with pytest.raises(ValueError, match=r'accel_radial must have shape \(10,\)'):
+        MoveSamples(t, ok, ok, np.zeros(3), 0.001)
+    with pytest.raises(ValueError, match='control period'):
+        MoveSamples(t, ok, ok, None, 0.0)
+    with pytest.raises(ValueError, match='forgetting'):
+        RadialEstimator(MODEL, forgetting=0.0)
+
+
+@pytest.mark.parametrize('case', list(CASES))
+def test_adaptation_after_three_paper_moves_brings_ltv_coriolis_to_2_um_and_ltv_to_3_um(case):
+    plant = plant_for(case)
+    sequence = list(PAPER_MOVES[:3]) + list(PAPER_MOVES)
+    averages = {}
+    for controller in ('ltv_coriolis', 'ltv'):
+        rows = run_adaptive(MODEL, plant, sequence, controller)
+        assert all(r.refusal is None for r in rows), [r.refusal for r in rows]
+        averages[controller] = np.mean([r.result.rms for r in rows[3:]]) * 1e6
+    assert averages['ltv_coriolis'] <= 2.0
+    assert averages['ltv'] <= 3.0
