@@ -1,0 +1,148 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Each safeguard of the estimator refuses with its own reason."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from frogleg_ros.estimation import Estimate, MoveSamples
+from frogleg_ros.estimation_rules import (estimate_refusal, EstimationBounds, PayloadWatch,
+                                          samples_refusal)
+
+DT = 0.001
+N = 1000
+IN_USE = (153.0, 1.12, 0.0)
+
+
+def samples(**changes) -> MoveSamples:
+    t = np.arange(N, dtype=np.int64) * 1_000_000 + 5_000_000_000
+    s = np.linspace(0.0, 1.0, N)
+    phi = 0.9 - 0.3 * s ** 2
+    motor = np.column_stack([phi, -phi])
+    fields = {'t_ns': t, 'motor': motor, 'retainer': motor + 1e-4,
+              'accel_radial': np.sin(10 * s), 'dt': DT}
+    fields.update(changes)
+    return MoveSamples(**fields)
+
+
+def estimate(**changes) -> Estimate:
+    fields = dict(radial_stiffness=150.0, radial_damping=1.1, payload_mass=0.01,
+                  stiffness_std=0.2, damping_std=0.002, payload_std=0.001, moves=3,
+                  separable=True, excitation='3 move(s) over r = 220-580 mm', correlation=0.99)
+    fields.update(changes)
+    return Estimate(**fields)
+
+
+def test_good_samples_pass():
+    assert samples_refusal(samples(), DT) is None
+
+
+def test_missing_samples_a_gap_in_the_stamps_is_refused():
+    s = samples()
+    keep = np.r_[0:400, 410:N]
+    gap = MoveSamples(s.t_ns[keep], s.motor[keep], s.retainer[keep], s.accel_radial[keep], DT)
+    reason = samples_refusal(gap, DT)
+    assert 'gap of 11.000 ms after sample 399' in reason and '10 missing' in reason
+
+
+def test_stamps_that_go_backwards_are_refused():
+    t = samples().t_ns.copy()
+    t[500] = t[498]
+    assert 'do not increase at sample 500' in samples_refusal(samples(t_ns=t), DT)
+
+
+@pytest.mark.parametrize('name', ['retainer', 'motor', 'accel_radial'])
+def test_nan_in_a_signal_is_refused_with_its_name(name):
+    bad = getattr(samples(), name).copy()
+    bad[123] = np.nan
+    reason = samples_refusal(samples(**{name: bad}), DT)
+    assert f'{name} is not finite' in reason and 'sample 123' in reason
+
+
+def test_a_stuck_accelerometer_is_refused():
+    reason = samples_refusal(samples(accel_radial=np.full(N, 0.37)), DT)
+    assert 'accelerometer is stuck' in reason and '0.37' in reason
+    assert samples_refusal(samples(accel_radial=None), DT) is None      # none is no fault
+
+
+def test_too_few_samples_and_no_radial_move_are_refused():
+    s = samples()
+    short = MoveSamples(s.t_ns[:50], s.motor[:50], s.retainer[:50], None, DT)
+    assert 'fewer than' in samples_refusal(short, DT)
+    still = samples(motor=np.ones((N, 2)))
+    assert 'no radial move' in samples_refusal(still, DT)
+
+
+def test_a_good_estimate_passes():
+    assert estimate_refusal(estimate(), IN_USE) is None
+
+
+@pytest.mark.parametrize('changes, words', [
+    (dict(separable=False, excitation='K_r and the payload are not separable'),
+     'not separable'),
+    (dict(stiffness_std=3.0), 'K_r = 150 N m/rad has a std of 2.00 %'),
+    (dict(damping_std=0.5), 'B_r = 1.1 N m s/rad has a std of'),
+    (dict(payload_std=0.05), 'payload = 10.0 g has a std of 50.0 g'),
+    (dict(radial_stiffness=30.0, stiffness_std=0.01), "outside the robot's range [50, 400]"),
+    (dict(radial_damping=-0.5, damping_std=0.001), "B_r = -0.5 N m s/rad is outside"),
+    (dict(payload_mass=3.0), "payload = 3 kg is outside the robot's range"),
+    (dict(radial_stiffness=300.0, stiffness_std=0.5), 'would step from 153 to 300'),
+    (dict(payload_mass=1.0), 'payload would step from 0 to 1 kg (+1000 g'),
+    (dict(radial_stiffness=float('nan')), 'not finite'),
+])
+def test_each_estimate_refusal_has_its_own_reason(changes, words):
+    reason = estimate_refusal(estimate(**changes), IN_USE,
+                              EstimationBounds(payload_range=(-0.02, 2.0)))
+    assert reason is not None and words in reason, reason
+
+
+def test_a_sensor_fault_looks_like_a_huge_step_and_says_so():
+    reason = estimate_refusal(estimate(radial_stiffness=60.0, stiffness_std=0.1), IN_USE)
+    assert 'sensor fault' in reason and '-60.8 %' in reason
+
+
+def test_bounds_are_checked():
+    with pytest.raises(ValueError, match='max_relative_std'):
+        EstimationBounds(max_relative_std=(0.0, 0.1))
+    with pytest.raises(ValueError, match='stiffness_range'):
+        EstimationBounds(stiffness_range=(400.0, 50.0))
+    with pytest.raises(ValueError, match='payload_departure'):
+        EstimationBounds(payload_departure=-1.0)
+
+
+def test_payload_watch_speaks_after_two_departures_in_a_row_with_the_difference():
+    watch = PayloadWatch(EstimationBounds(payload_departure=0.02))
+    wafer = estimate(payload_mass=0.128)
+    assert watch.update(wafer, 0.0) is None                     # one departure: not yet
+    text = watch.update(wafer, 0.0)
+    assert 'payload departs from the declared payload_mass = 0 kg' in text
+    assert '0.1280' in text and '+128 g' in text and '2 moves in a row' in text
+    # back within the bound resets the run
+    assert watch.update(estimate(payload_mass=0.01), 0.0) is None
+    assert watch.update(wafer, 0.0) is None
+
+
+def test_payload_watch_ignores_estimates_that_cannot_say_and_departures_not_in_a_row():
+    watch = PayloadWatch()
+    wafer = estimate(payload_mass=0.128)
+    assert watch.update(wafer, 0.0) is None
+    assert watch.update(estimate(payload_mass=0.0), 0.0) is None
+    assert watch.update(wafer, 0.0) is None
+    # a non-separable estimate neither counts nor breaks the run
+    assert watch.update(replace(wafer, separable=False), 0.0) is None
+    assert watch.update(wafer, 0.0) is not None
+    assert watch.update(wafer, 0.128) is None                  # declared: no departure
