@@ -192,7 +192,8 @@ def run_adaptive(model: FrogLegModel, plant: PlantParameters,
                  limits: MotionLimits = RADIAL_LIMITS, settings: FBSSettings | None = None,
                  estimator: RadialEstimator | None = None,
                  bounds: EstimationBounds | None = None, accelerometer: bool = True,
-                 settle: float = 0.5, window: float = 0.5) -> list[AdaptedMove]:
+                 settle: float = 0.5, window: float = 0.5, adapt: bool = True
+                 ) -> list[AdaptedMove]:
     """Run moves one after the other under one controller, adapting its model after each.
 
     Move i runs on ``plant`` with noise seed ``plant.seed + i`` (a new draw each move). After
@@ -204,6 +205,8 @@ def run_adaptive(model: FrogLegModel, plant: PlantParameters,
     :param plant: the simulated robot's true parameters (noise included).
     :param estimator: default ``RadialEstimator(model)``; pass one to carry it over runs.
     :param accelerometer: give the estimator the blade accelerometer's readings.
+    :param adapt: use the estimates; False: estimate alongside, keep the starting model (the
+        comparison without adaptation, same moves and noise).
     :returns: one :class:`AdaptedMove` per move.
     """
     spec = controller if isinstance(controller, ControllerSpec) else ControllerSpec.parse(
@@ -225,7 +228,7 @@ def run_adaptive(model: FrogLegModel, plant: PlantParameters,
             continue
         refusal = estimate_refusal(estimate, used, bounds)
         out.append(AdaptedMove(result, used, estimate, refusal))
-        if refusal is None:
+        if refusal is None and adapt:
             used = estimate.values
     return out
 

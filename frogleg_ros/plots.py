@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """The paper's figures as PNG files (matplotlib, headless): Fig. 4 and Fig. 5-style plots, and
-the studies beyond the paper (sensitivity, cycle time)."""
+the studies beyond the paper (sensitivity, cycle time, adaptation)."""
 
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ import numpy as np
 
 matplotlib.use('Agg')
 
-__all__ = ['plot_fig4', 'plot_fig5', 'plot_sensitivity', 'plot_cycle_time']
+__all__ = ['plot_fig4', 'plot_fig5', 'plot_sensitivity', 'plot_cycle_time', 'plot_adaptation']
 
 
 def plot_fig4(rows: Sequence[Mapping], path: str | Path) -> Path:
@@ -147,6 +147,55 @@ def plot_cycle_time(rows: Sequence[Mapping], path: str | Path,
                  fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, ncol=3)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def plot_adaptation(rows: Sequence[Mapping], path: str | Path,
+                    controllers: Sequence[str] = ('ltv', 'ltv_coriolis')) -> Path:
+    """Residual per move with (solid) and without (dotted) adaptation, one panel per
+    controller, and the estimates' errors per move (K_r [%], payload [g], of the first
+    controller's adapted run) with their standard deviations.
+
+    :param rows: :func:`frogleg_ros.adaptation.adaptation_study` rows.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig, axes = plt.subplots(2, 2, figsize=(11.0, 7.6), dpi=110)
+    colours = plt.rcParams['axes.prop_cycle'].by_key()['color']
+    for ax, key in zip(axes[0], controllers):
+        for c, row in zip(colours, rows):
+            x = np.arange(1, len(row['moves']) + 1)
+            ax.semilogy(x, row['with'][key], 'o-', color=c, ms=3, label=row['case'])
+            ax.semilogy(x, row['without'][key], ':', color=c)
+        ax.axvline(rows[0]['warmup'] + 0.5, color='k', lw=0.8)
+        ax.set_title(f'{key}: adapting (solid), not adapting (dotted)')
+        ax.set_xlabel('move (warm-up left of the line, then Table 2)')
+        ax.grid(True, which='both', alpha=0.3)
+    axes[0][0].set_ylabel('RMS residual at the goal [um]')
+    axes[0][0].legend(fontsize=8)
+    key = controllers[0]
+    for ax, name, std, scale, unit in ((axes[1][0], 'radial_stiffness', 'stiffness_std', None,
+                                        'K_r estimate - truth [%]'),
+                                       (axes[1][1], 'payload_mass', 'payload_std', 1e3,
+                                        'payload estimate - truth [g]')):
+        for c, row in zip(colours, rows):
+            est = row['estimates'][key]
+            x = np.array([i + 1 for i, e in enumerate(est) if e is not None])
+            v = np.array([e[name] for e in est if e is not None])
+            s = np.array([e[std] for e in est if e is not None])
+            truth = row['truth'][name]
+            k = 100.0 / truth if scale is None else scale
+            ax.errorbar(x, (v - truth) * k, yerr=s * k, fmt='o-', color=c, ms=3, capsize=2,
+                        label=row['case'])
+        ax.axhline(0.0, color='k', lw=0.8)
+        ax.set_xlabel(f'move ({key}, adapting)')
+        ax.set_ylabel(unit)
+        ax.grid(True, alpha=0.3)
+    axes[1][0].set_title('K_r estimate after each move (+- 1 std)')
+    axes[1][1].set_title('payload estimate after each move (+- 1 std)')
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

@@ -187,3 +187,26 @@ def test_cli_refuses_bad_input_with_status_2_and_a_message(identified, capsys, a
     assert code == 2
     assert match in captured.err
     assert captured.out == ''
+
+
+def test_cli_adapt_with_a_softer_plant_and_noise_learns_k_r_and_beats_the_fixed_model(
+        identified, capsys):
+    common = ['--moves', '0.25:0.53', '--controllers', 'ltv_coriolis', '--identification',
+              str(identified), '--plant-stiffness-error', '-0.1', '--angle-noise', '5e-6',
+              '--accel-noise', '0.05', '--json', '-q']
+    assert main(common) == 0
+    fixed = json.loads(capsys.readouterr().out)['average_rms_um']['ltv_coriolis']
+    assert main(common + ['--adapt', '--warmup', '2']) == 0
+    out = json.loads(capsys.readouterr().out)
+    rows = out['adaptation']['ltv_coriolis']
+    assert len(rows) == 3 and rows[0]['start_m'] == 0.22 and rows[0]['goal_m'] == 0.40
+    # the warm-up's estimate is in use for the scored move: K_r of the robot, 0.9 * 153
+    np.testing.assert_allclose(rows[2]['used']['radial_stiffness'], 0.9 * 153.0, rtol=0.005)
+    assert rows[2]['estimate']['separable'] and rows[2]['refusal'] is None
+    assert out['average_rms_um']['ltv_coriolis'] < 2.0 < 10.0 < fixed
+
+
+def test_cli_adapt_refuses_the_ideal_plant(identified, capsys):
+    assert main(['--adapt', '--plant', 'ideal', '--identification', str(identified),
+                 '-q']) == 2
+    assert 'default plant' in capsys.readouterr().err

@@ -17,10 +17,11 @@
 import numpy as np
 import pytest
 
+from frogleg_ros.adaptation import adaptation_study, summary
 from frogleg_ros.cycle_time import cycle_time_study, headline, motor_peaks, scaled_limits
 from frogleg_ros.experiment import run_experiment
 from frogleg_ros.model import FrogLegModel
-from frogleg_ros.plots import plot_cycle_time, plot_sensitivity
+from frogleg_ros.plots import plot_adaptation, plot_cycle_time, plot_sensitivity
 from frogleg_ros.sensitivity import payload_sweep, stiffness_sweep
 from frogleg_ros.simulated_robot import PlantParameters
 from frogleg_ros.trajectory import RADIAL_LIMITS
@@ -80,3 +81,30 @@ def test_cycle_time_headline_is_the_shortest_settled_mean(tmp_path):
     k_rows = [{'error': e, 'average_rms_um': {'ltv': 1.0 + abs(e)}} for e in (-0.1, 0, 0.1)]
     p_rows = [{'delta': d, 'average_rms_um': {'ltv': 1.0 + abs(d)}} for d in (-0.1, 0, 0.1)]
     assert plot_sensitivity(k_rows, p_rows, tmp_path / 's.png').stat().st_size > 1000
+
+
+def test_adaptation_study_recovers_the_residual_and_reports_the_estimates_against_the_truth():
+    rows = adaptation_study(MODEL, (('K_r +5 %', 0.05, 0.0),), ('ltv_coriolis',),
+                            moves=((0.40, 0.22),), warmup=((0.22, 0.40),))
+    (row,) = rows
+    assert row['truth']['radial_stiffness'] == pytest.approx(1.05 * MODEL.radial_stiffness)
+    assert len(row['with']['ltv_coriolis']) == len(row['without']['ltv_coriolis']) == 2
+    # the first move is the same both ways (same model, same noise); after it they part
+    assert row['with']['ltv_coriolis'][0] == pytest.approx(row['without']['ltv_coriolis'][0])
+    s = summary(row, 'ltv_coriolis')
+    assert s['with_um'] < 1.0 < 10.0 < s['without_um']
+    assert abs(s['stiffness_error_percent']) < 0.5 and abs(s['payload_error_g']) < 5.0
+    assert row['estimates']['ltv_coriolis'][0]['separable']
+
+
+def test_plot_adaptation_writes_a_png(tmp_path):
+    est = {'radial_stiffness': 150.0, 'stiffness_std': 0.1, 'radial_damping': 1.1,
+           'damping_std': 0.001, 'payload_mass': 0.001, 'payload_std': 0.001,
+           'separable': True, 'refusal': None}
+    row = {'case': 'K_r -2 %', 'moves': [(0.22, 0.58), (0.58, 0.22)], 'warmup': 1,
+           'truth': {'radial_stiffness': 150.1, 'radial_damping': 1.1, 'payload_mass': 0.0},
+           'with': {'ltv': [20.0, 1.0], 'ltv_coriolis': [20.0, 0.3]},
+           'without': {'ltv': [20.0, 20.0], 'ltv_coriolis': [20.0, 20.0]},
+           'estimates': {'ltv': [est, None], 'ltv_coriolis': [est, est]}}
+    path = plot_adaptation([row], tmp_path / 'a' / 'adaptation.png')
+    assert path.exists() and path.read_bytes()[:4] == b'\x89PNG'
