@@ -22,10 +22,10 @@ a sentence for the log or the node's status:
 * :func:`samples_refusal`: a move with too few samples, stamps that go backwards or leave a
   gap, NaN or infinite angles or accelerations, or a stuck accelerometer (constant readings)
   is not fitted;
-* :func:`estimate_refusal`: an estimate whose moves do not separate K_r from the payload, whose
-  relative standard deviation is above a bound, that steps further than a bound from the value
-  in use (a sensor fault looks like a huge change), or that leaves the robot's ranges is not
-  used;
+* :func:`estimate_refusal`: an estimate whose moves do not separate K_r from the payload, that
+  leaves the robot's ranges, that steps further than a bound from the value in use (a sensor
+  fault looks like a huge change), or whose standard deviation is above a bound is not used
+  (checked in that order, so a fault is named by its step rather than by its scatter);
 * :class:`PayloadWatch`: when the estimated payload departs from the declared payload_mass by
   more than a bound for two moves in a row, says so and by how much (the estimator node
   publishes it as an ERROR).
@@ -148,16 +148,6 @@ def estimate_refusal(estimate: Estimate, current: tuple[float, float, float],
         return f'estimate refused: {estimate.excitation}'
     names = ('K_r', 'B_r')
     units = ('N m/rad', 'N m s/rad')
-    for i in range(2):
-        rel = stds[i] / abs(values[i]) if values[i] else math.inf
-        if rel > b.max_relative_std[i]:
-            return (f'estimate refused: {names[i]} = {values[i]:.4g} {units[i]} has a std of '
-                    f'{rel * 100:.2f} %, above {b.max_relative_std[i] * 100:g} %; more moves '
-                    'over a longer range are needed')
-    if stds[2] > b.max_payload_std:
-        return (f'estimate refused: payload = {values[2] * 1e3:.1f} g has a std of '
-                f'{stds[2] * 1e3:.1f} g, above {b.max_payload_std * 1e3:g} g; more moves over '
-                'a longer range are needed')
     for i, rng in enumerate((b.stiffness_range, b.damping_range)):
         if not rng[0] <= values[i] <= rng[1]:
             return (f'estimate refused: {names[i]} = {values[i]:.4g} {units[i]} is outside the '
@@ -180,6 +170,17 @@ def estimate_refusal(estimate: Estimate, current: tuple[float, float, float],
                 f'{values[2]:.4g} kg ({step * 1e3:+.0f} g, more than '
                 f'{b.max_payload_step * 1e3:g} g per update): a sensor fault looks like this; '
                 'check blade_imu and the retainer angles')
+    for i in range(2):
+        rel = stds[i] / abs(values[i]) if values[i] else math.inf
+        if rel > b.max_relative_std[i]:
+            return (f'estimate refused: {names[i]} = {values[i]:.4g} {units[i]} has a std of '
+                    f'{rel * 100:.2f} %, above {b.max_relative_std[i] * 100:g} %; more moves '
+                    'over a longer range are needed, or the moves do not fit the model (a sensor '
+                    'fault)')
+    if stds[2] > b.max_payload_std:
+        return (f'estimate refused: payload = {values[2] * 1e3:.1f} g has a std of '
+                f'{stds[2] * 1e3:.1f} g, above {b.max_payload_std * 1e3:g} g; more moves over '
+                'a longer range are needed, or the moves do not fit the model (a sensor fault)')
     return None
 
 

@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 from frogleg_ros.estimation import MoveSamples, RadialEstimator
+from frogleg_ros.estimation_rules import estimate_refusal
 from frogleg_ros.experiment import run_adaptive, run_move_measured
 from frogleg_ros.feedforward import FeedforwardController
 from frogleg_ros.model import FrogLegModel
@@ -137,3 +138,20 @@ def test_adaptation_after_three_paper_moves_brings_ltv_coriolis_to_2_um_and_ltv_
         averages[controller] = np.mean([r.result.rms for r in rows[3:]]) * 1e6
     assert averages['ltv_coriolis'] <= 2.0
     assert averages['ltv'] <= 3.0
+
+
+@pytest.mark.parametrize('fault, words', [
+    (lambda r: r + [1e-3, 0.0], "outside the robot's range"),         # retainer_1 offset
+    (lambda r: np.vstack([r[:1], r[:1], r[:-2]]), "outside the robot's range"),   # 2 ms late
+])
+def test_a_retainer_sensor_fault_after_good_moves_is_refused_and_restarts_the_estimate(
+        fault, words):
+    plant = plant_for('K_r -10 %')
+    est = RadialEstimator(MODEL)
+    for i, (a, b) in enumerate(PAPER_MOVES[:2]):
+        good = est.update(move_samples(plant, a, b, seed=i))
+    s = move_samples(plant, 0.22, 0.58, seed=5)
+    bad = est.update(MoveSamples(s.t_ns, s.motor, fault(s.retainer), s.accel_radial, s.dt))
+    assert est.changes == 1                 # it does not fit the estimate so far at all
+    reason = estimate_refusal(bad, good.values)
+    assert reason is not None and words in reason, reason
