@@ -18,7 +18,7 @@ Run from the repository root with ``python -m benchmarks.study_adaptation [--plo
 [--json] [--per-move]``: the simulated robot with its couplings' K_r -10, -5, +5, +10 % off the
 identified model's, or with an undeclared 128 g wafer, sensor noise on (5 urad on the retainer
 angles, 0.05 m/s^2 on the blade accelerometer); ltv and ltv_coriolis make the first three of
-Table 2's moves, then all eight, with and without adaptation
+Table 2's moves, then all eight, with and without adaptation and with the exact model
 (:func:`frogleg_ros.adaptation.adaptation_study`). Simulation numbers: the machine's load does
 not change them.
 """
@@ -43,12 +43,12 @@ def _fmt(v, spec) -> str:
 def summary_table(rows, controllers) -> str:
     """The averages over Table 2's moves and the estimate after the warm-up, per case."""
     lines = [f'{"case":<14}{"controller":<15}{"without [um]":>13}{"with [um]":>11}'
-             f'{"K_r err [%]":>13}{"B_r err [%]":>13}{"payload err [g]":>17}']
+             f'{"exact [um]":>12}{"K_r err [%]":>13}{"B_r err [%]":>13}{"payload err [g]":>17}']
     for row in rows:
         for key in controllers:
             s = summary(row, key)
             lines.append(f'{row["case"]:<14}{key:<15}{s["without_um"]:>13.2f}'
-                         f'{s["with_um"]:>11.2f}'
+                         f'{s["with_um"]:>11.2f}{s["exact_um"]:>12.2f}'
                          f'{_fmt(s["stiffness_error_percent"], "+.3f"):>13}'
                          f'{_fmt(s["damping_error_percent"], "+.2f"):>13}'
                          f'{_fmt(s["payload_error_g"], "+.2f"):>17}')

@@ -20,8 +20,9 @@ model does not declare. Each controller makes the warm-up moves and then Table 2
 from the same wrong model: once adapting (:func:`frogleg_ros.experiment.run_adaptive`: the
 estimate of :mod:`frogleg_ros.estimation` replaces the model after each move when
 :mod:`frogleg_ros.estimation_rules` let it) and once without (the estimator runs alongside, its
-estimates unused). :func:`adaptation_study` returns per move the residual (the paper's figure of
-merit) both ways and the estimate after the move, with the truth.
+estimates unused), and once more with the exact model (the robot's own K_r, B_r and payload:
+the floor adaptation can reach). :func:`adaptation_study` returns per move the residuals (the
+paper's figure of merit) and the estimate after the move, with the truth.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from frogleg_ros.experiment import run_adaptive
-from frogleg_ros.model import FrogLegModel
+from frogleg_ros.model import FrogLegModel, payload_model
 from frogleg_ros.scoring import PAPER_MOVES
 from frogleg_ros.simulated_robot import PlantParameters
 
@@ -72,7 +73,7 @@ def adaptation_study(model: FrogLegModel, cases: Sequence[tuple[str, float, floa
     :param moves: the moves scored after ``warmup`` (both run in that order).
     :returns: per case ``{'case', 'stiffness_error', 'payload', 'truth': {radial_stiffness,
         radial_damping, payload_mass}, 'moves': [(start, goal)...], 'warmup': n,
-        'with': {controller: [um per move]}, 'without': {...},
+        'with': {controller: [um per move]}, 'without': {...}, 'exact': {...},
         'estimates': {controller: [estimate after each move (adapting) or None]}}``.
     """
     sequence = list(warmup) + list(moves)
@@ -88,14 +89,18 @@ def adaptation_study(model: FrogLegModel, cases: Sequence[tuple[str, float, floa
                          'radial_damping': plant.model.radial_damping,
                          'payload_mass': payload},
                'moves': sequence, 'warmup': len(warmup), 'with': {}, 'without': {},
-               'estimates': {}}
+               'exact': {}, 'estimates': {}}
+        exact = payload_model(model.with_coupling(plant.model.radial_stiffness,
+                                                  plant.model.radial_damping), payload)
         for key in controllers:
             if progress:
                 progress(f'{label} {key}')
             adapted = run_adaptive(model, plant, sequence, key)
             fixed = run_adaptive(model, plant, sequence, key, adapt=False)
+            floor = run_adaptive(exact, plant, sequence, key, adapt=False)
             row['with'][key] = [r.result.rms * 1e6 for r in adapted]
             row['without'][key] = [r.result.rms * 1e6 for r in fixed]
+            row['exact'][key] = [r.result.rms * 1e6 for r in floor]
             row['estimates'][key] = [_estimate_row(r) for r in adapted]
         rows.append(row)
     return rows
@@ -103,11 +108,13 @@ def adaptation_study(model: FrogLegModel, cases: Sequence[tuple[str, float, floa
 
 def summary(row: dict, controller: str) -> dict:
     """One case and controller in numbers: the averages over the scored moves [um] with and
-    without adaptation, and the estimate after the warm-up against the truth (K_r, B_r [%],
-    payload [g]; None if there was no warm-up or its estimate was refused)."""
+    without adaptation and with the exact model, and the estimate after the warm-up against
+    the truth (K_r, B_r [%], payload [g]; None if there was no warm-up or its estimate was
+    refused)."""
     n = row['warmup']
     out = {'without_um': float(np.mean(row['without'][controller][n:])),
            'with_um': float(np.mean(row['with'][controller][n:])),
+           'exact_um': float(np.mean(row['exact'][controller][n:])),
            'stiffness_error_percent': None, 'damping_error_percent': None,
            'payload_error_g': None}
     e = row['estimates'][controller][n - 1] if n else None

@@ -93,6 +93,7 @@ def test_adaptation_study_recovers_the_residual_and_reports_the_estimates_agains
     assert row['with']['ltv_coriolis'][0] == pytest.approx(row['without']['ltv_coriolis'][0])
     s = summary(row, 'ltv_coriolis')
     assert s['with_um'] < 1.0 < 10.0 < s['without_um']
+    assert s['exact_um'] < 1.0
     assert abs(s['stiffness_error_percent']) < 0.5 and abs(s['payload_error_g']) < 5.0
     assert row['estimates']['ltv_coriolis'][0]['separable']
 
@@ -105,6 +106,7 @@ def test_plot_adaptation_writes_a_png(tmp_path):
            'truth': {'radial_stiffness': 150.1, 'radial_damping': 1.1, 'payload_mass': 0.0},
            'with': {'ltv': [20.0, 1.0], 'ltv_coriolis': [20.0, 0.3]},
            'without': {'ltv': [20.0, 20.0], 'ltv_coriolis': [20.0, 20.0]},
+           'exact': {'ltv': [1.0, 1.0], 'ltv_coriolis': [0.3, 0.3]},
            'estimates': {'ltv': [est, None], 'ltv_coriolis': [est, est]}}
     path = plot_adaptation([row], tmp_path / 'a' / 'adaptation.png')
     assert path.exists() and path.read_bytes()[:4] == b'\x89PNG'
