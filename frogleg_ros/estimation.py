@@ -103,8 +103,8 @@ DEFAULT_FILTER_ORDER = 4
 #: Samples dropped at each end of a move (the filter's start-up) [samples].
 EDGE_SAMPLES = 20
 #: K_r and the payload count as separated when their estimates' correlation is below this
-#: (a 220-580 mm move: 0.994; 220-300 mm: 0.997; 300-500 mm, through the middle where the
-#: payload's share of M_r hardly changes: 0.99999; 390-410 mm: 1 to six digits).
+#: (single moves: 220-580 mm 0.998; 220-300 mm 0.996; 300-500 mm, through the middle where
+#: the payload's share of M_r hardly changes, 0.99997; 390-410 mm 1 to six digits).
 MAX_CORRELATION = 0.9995
 #: A move the estimate so far fits this many times worse than the move fits itself is a change
 #: of the arm (moves of an unchanged arm: 1.0-1.2; a 128 g wafer picked up: 260-1700; K_r
