@@ -155,3 +155,18 @@ def test_a_retainer_sensor_fault_after_good_moves_is_refused_and_restarts_the_es
     assert est.changes == 1                 # it does not fit the estimate so far at all
     reason = estimate_refusal(bad, good.values)
     assert reason is not None and words in reason, reason
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('case', ['K_r +10 %', '128 g wafer'])
+def test_the_stated_standard_deviations_are_the_scatter_over_noise_draws(case):
+    plant = plant_for(case)
+    z_k, z_m = [], []
+    for seed in range(12):
+        e = RadialEstimator(MODEL).update(move_samples(plant, 0.22, 0.58, seed=100 + seed))
+        z_k.append((e.radial_stiffness - plant.model.radial_stiffness) / e.stiffness_std)
+        z_m.append((e.payload_mass - plant.description.payload_mass) / e.payload_std)
+    # errors in units of their own std: about 1 if the std is honest (12 draws: 0.6-1.6)
+    assert 0.5 < np.sqrt(np.mean(np.square(z_k))) < 2.0
+    assert 0.5 < np.sqrt(np.mean(np.square(z_m))) < 2.0
+    assert abs(np.mean(z_k)) < 1.0          # no bias beyond the scatter
