@@ -52,8 +52,8 @@ When the move has the blade accelerometer's radial reading a (blade frame), the 
 instrumental variables: the instrument for g is g with phi'' from the accelerometer,
 ``a = r''(phi) phi'^2 + r'(phi) phi'' - r theta'^2`` (the blade reference point's radial
 acceleration, as :class:`~frogleg_ros.simulated_robot.SimulatedRobot` reports it), whose noise
-is independent of the angles'. Without it the fit is least squares (a bias of about 0.1 %
-on K_r at 5 urad of angle noise).
+is independent of the angles'. Without it the fit is least squares (at 5 urad of angle noise,
+K_r about 1 % low from one full-range move, 0.2 % from the first three of Table 2's moves).
 
 Across moves. Each move's normal equations ``Z^T A``, ``Z^T y`` (Z = A for least squares)
 are weighted by the inverse of its residual variance times the residual's correlation time
