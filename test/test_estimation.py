@@ -79,8 +79,10 @@ def test_a_short_move_near_one_pose_does_not_separate_k_r_from_the_payload_and_s
     assert not e.separable
     assert 'not separable' in e.excitation and 'natural frequency' in e.excitation
     assert abs(e.correlation) > 0.9995
-    # what it does know it does not pretend to know: the payload's std is huge
+    # what it does not know it does not pretend to know: the payload's std is huge
     assert e.payload_std > 0.05
+    # and the rules do not let it replace the model in use, saying why
+    assert 'not separable' in estimate_refusal(e, (153.0, 1.12, 0.0))
 
 
 def test_a_payload_picked_up_is_a_change_the_estimate_restarts_from():
