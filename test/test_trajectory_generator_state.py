@@ -206,8 +206,11 @@ def test_goals_are_all_executed_when_every_status_of_the_arm_is_lost(graph):
     goals = [0.40, 0.30, 0.45]
     for x in goals:
         probe.send(x)
-    graph.spin_until(lambda: len(probe.references) == len(goals), 'the references')
-    wait_for_end(graph, gen, probe)
+    # each reference is published again until its move runs (copies): count them by stamp
+    graph.spin_until(lambda: len({stamp(r) for r in probe.references}) == len(goals),
+                     'the references')
+    last = max(end(r) for r in probe.references)
+    graph.spin_until(lambda: gen.get_clock().now().nanoseconds > last, 'the last to end')
     t_after = gen.get_clock().now().nanoseconds + 700_000_000    # past delivery_timeout
     graph.spin_until(lambda: gen.get_clock().now().nanoseconds > t_after, 'the timeout')
     assert len(graph.arm.executed) == len(goals) == len({stamp(r) for r in probe.references})
