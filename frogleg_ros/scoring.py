@@ -128,6 +128,23 @@ class ExperimentResult:
         return {k: 100.0 * (1.0 - avg[reference] / v) for k, v in avg.items()
                 if k != reference and v > 0}
 
+    def best_lti(self) -> str | None:
+        """Key of the LTI FBS controller with the lowest average, or None if there is none."""
+        avg = self.averages_um()
+        keys = [c.key for c in self.controllers if c.kind == 'lti']
+        return min(keys, key=lambda k: avg[k]) if keys else None
+
+    def reductions_against(self, baseline: str) -> dict[str, float]:
+        """Each other controller's reduction of the average against ``baseline``'s [%].
+
+        A controller worse than the baseline has a negative reduction; the table prints it as
+        a factor instead (:meth:`table`).
+        """
+        avg = self.averages_um()
+        if baseline not in avg or avg[baseline] <= 0:
+            return {}
+        return {k: 100.0 * (1.0 - v / avg[baseline]) for k, v in avg.items() if k != baseline}
+
     def as_dict(self) -> dict:
         """JSON-ready."""
         return {
@@ -171,8 +188,22 @@ class ExperimentResult:
         delay = self.delays_s()
         lines.append(f'{"added delay [ms]":<22}'
                      + ''.join(f'{delay[k] * 1e3:>{w}.0f}' for k in keys))
-        red = self.reductions()
-        if red:
-            lines.append(f'{"LTV reduction [%]":<22}' + ''.join(
-                f'{"":>{w}}' if k == 'ltv' else f'{red[k]:>{w}.1f}' for k in keys))
+        for name, baseline in (('vs best LTI [%]', self.best_lti()),
+                               ('vs uncompensated [%]', 'none')):
+            red = self.reductions_against(baseline) if baseline else {}
+            if red:
+                lines.append(f'{name:<22}' + ''.join(
+                    f'{_reduction_cell(red.get(k), avg[k], avg[baseline]):>{w}}' for k in keys))
         return '\n'.join(lines)
+
+
+def _reduction_cell(reduction: float | None, average: float, baseline: float) -> str:
+    """A reduction [%] as a table cell: empty for the baseline itself, and for a controller
+    that is worse than the baseline the factor by which it is worse (never a negative
+    reduction)."""
+    if reduction is None:
+        return ''
+    if reduction >= 0.0:
+        return f'{reduction:.1f}'
+    factor = average / baseline
+    return f'{factor:.1f}x worse' if factor >= 10.0 else f'{factor:.2f}x worse'

@@ -103,7 +103,10 @@ def test_results_serialise_with_the_table_and_averages(table2):
                                rtol=1e-15)
     text = table2.table()
     assert 'extension 220-580' in text and 'retraction 580-400' in text
-    assert 'LTV reduction [%]' in text
+    # LTV's cell (the first) on the rows of reductions against the best LTI and none
+    rows = {line[:22].strip(): line[22:].split() for line in text.split('\n')}
+    assert float(rows['vs best LTI [%]'][0]) >= 65.0
+    assert float(rows['vs uncompensated [%]'][0]) >= 99.0
 
 
 def test_rms_residual_is_measured_over_the_half_second_after_the_reference_arrives(model):

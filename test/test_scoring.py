@@ -483,17 +483,42 @@ def test_table_2_as_text_names_each_move_and_gives_each_cell_in_its_unit(model):
         row('average', '0.40', '0.80', '300.00'),
         row('settle to 10 um [ms]', '600', '300', 'not settled'),
         row('added delay [ms]', '0', '65', '0'),
-        row('LTV reduction [%]', '', '50.0', '99.9')]
+        row('vs uncompensated [%]', '99.9', '99.7', '')]
 
 
-def test_table_2_columns_are_at_least_12_characters_and_without_ltv_there_is_no_reduction(
+def test_table_2_gives_each_controllers_reduction_against_the_best_lti_and_none(model):
+    cells = {'ltv': CELLS['ltv'], 'zv': CELLS['zv'], 'none': CELLS['none'],
+             # averages 8 and 4 um: lti400 is the best LTI, lti220 half as good
+             'lti220': [(6.0, 0.3, 0.0), (10.0, 0.3, 0.0)],
+             'lti400': [(3.0, 0.3, 0.0), (5.0, 0.3, 0.0)]}
+    result = table(['ltv', 'zv', 'lti220', 'lti400', 'none'], model, cells)
+    assert result.best_lti() == 'lti400'
+    assert result.reductions_against('lti400') == pytest.approx(
+        {'ltv': 90.0, 'zv': 80.0, 'lti220': -100.0, 'none': 100.0 * (1 - 300 / 4)},
+        rel=1e-12)
+    assert result.reductions_against('ltv_coriolis') == {}
+    lines = result.table().split('\n')
+    w = len('LTI FBS (220 mm)') + 2
+
+    def row(name, *values):
+        return f'{name:<22}' + ''.join(f'{v:>{w}}' for v in values)
+
+    # worse than the baseline reads as a factor, never as a negative reduction; the
+    # baseline's own cell is empty
+    assert lines[-2:] == [
+        row('vs best LTI [%]', '90.0', '80.0', '2.00x worse', '', '75.0x worse'),
+        row('vs uncompensated [%]', '99.9', '99.7', '97.3', '98.7', '')]
+
+
+def test_table_2_columns_are_at_least_12_characters_and_without_baselines_no_reduction(
         model):
     lines = table(['zv', 'none'], model).table().split('\n')
-    assert [len(line) for line in lines[1:]] == [22 + 2 * 15] * 6
-    assert not any(line.startswith('LTV reduction') for line in lines)
+    assert [len(line) for line in lines[1:]] == [22 + 2 * 15] * 7
+    assert not any(line.startswith('vs best LTI') for line in lines)
     short = table(['ltv', 'zv'], model).table().split('\n')
     assert short[1] == f'{"move [mm]":<22}' + f'{"LTV FBS":>12}{"ZV shaper":>12}'
-    assert short[-1] == f'{"LTV reduction [%]":<22}' + f'{"":>12}{"50.0":>12}'
+    assert short[-1].startswith('added delay [ms]')
+    assert not any(line.startswith('vs ') for line in short)
 
 
 def test_table_2_as_json_carries_every_cell_the_averages_and_the_papers_figures(model):

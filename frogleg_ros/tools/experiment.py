@@ -16,7 +16,8 @@
 
 Identifies K_r and B_r on the simulated robot (three sine sweeps, as ``identify`` does) unless
 ``--identification FILE`` is given, then runs the moves under each controller and prints the
-RMS residual vibration at the goal, the averages and LTV FBS's reduction against the others.
+RMS residual vibration at the goal, the averages, and each controller's reduction against
+the best LTI FBS and against no compensation.
 """
 
 from __future__ import annotations
@@ -151,10 +152,16 @@ def main(args: list[str] | None = None) -> int:
     return 0
 
 
+#: Controllers drawn in front in Fig. 5 (and setting its zoomed panel's scale).
+FOREGROUND_KINDS = ('ltv', 'ltv_coriolis')
+
+
 def write_plots(result, directory: Path) -> list[str]:
-    """One Fig. 5-style PNG per move."""
+    """One Fig. 5-style PNG per move: the LTV controllers in front, the baselines lighter."""
     from frogleg_ros.plots import plot_fig5
     paths = []
+    # the figure's point: the LTV controllers, drawn in front of the baselines
+    fbs = [c.label for c in result.controllers if c.kind in FOREGROUND_KINDS]
     for m in result.moves:
         cells = result.results[m]
         curves = {c.label: {'t': cells[c.key].t, 'error': cells[c.key].error,
@@ -162,7 +169,8 @@ def write_plots(result, directory: Path) -> list[str]:
         first = cells[result.controllers[0].key]
         name = f'fig5_{m[0] * 1e3:.0f}_{m[1] * 1e3:.0f}.png'
         paths.append(str(plot_fig5(f'{m[0] * 1e3:.0f} -> {m[1] * 1e3:.0f} mm', curves,
-                                   first.motion_end, first.window, directory / name)))
+                                   first.motion_end, first.window, directory / name,
+                                   foreground=fbs or None)))
     return paths
 
 
