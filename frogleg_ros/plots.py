@@ -18,7 +18,7 @@ the studies beyond the paper (sensitivity, cycle time)."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import Collection, Mapping, Sequence
 
 import matplotlib
 import matplotlib.pyplot as plt
@@ -26,7 +26,7 @@ import numpy as np
 
 matplotlib.use('Agg')
 
-__all__ = ['plot_fig4', 'plot_fig5', 'plot_sensitivity', 'plot_cycle_time']
+__all__ = ['plot_fig4', 'plot_fig5', 'fig5_figure', 'plot_sensitivity', 'plot_cycle_time']
 
 
 def plot_fig4(rows: Sequence[Mapping], path: str | Path) -> Path:
@@ -57,33 +57,72 @@ def plot_fig4(rows: Sequence[Mapping], path: str | Path) -> Path:
 
 
 def plot_fig5(title: str, curves: Mapping[str, Mapping[str, np.ndarray]], motion_end: float,
-              window: float, path: str | Path) -> Path:
-    """Blade position error and acceleration against time for each controller on one move.
+              window: float, path: str | Path,
+              foreground: Collection[str] | None = None) -> Path:
+    """Blade acceleration and position error against time for each controller on one move,
+    and the error again zoomed on the RMS window.
 
-    :param curves: controller -> {'t': s, 'error': m, 'accel': m/s^2}.
+    The error panel's scale is set by the largest excursion after the reference arrives (the
+    shapers' and the uncompensated arm's, up to millimetres); the third panel shows only the
+    RMS window at the scale of the ``foreground`` curves (the FBS controllers: a few um), with
+    the other curves drawn lighter behind them.
+
+    :param curves: controller label -> {'t': s, 'error': m, 'accel': m/s^2}.
     :param motion_end: time the reference reaches the goal [s]; :param window: RMS window [s].
+    :param foreground: labels drawn in full and used for the zoomed scale (default: all).
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7.5, 6.0), dpi=110, sharex=True)
-    for name, c in curves.items():
-        ax1.plot(c['t'], c['accel'], lw=0.9, label=name)
-        ax2.plot(c['t'], np.asarray(c['error']) * 1e6, lw=0.9, label=name)
+    fig = fig5_figure(title, curves, motion_end, window, foreground)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def fig5_figure(title: str, curves: Mapping[str, Mapping[str, np.ndarray]], motion_end: float,
+                window: float, foreground: Collection[str] | None = None) -> plt.Figure:
+    """The figure :func:`plot_fig5` saves (three axes: acceleration, error, error in the RMS
+    window), for the caller to save or inspect and close."""
+    front = set(curves) if foreground is None else set(foreground) & set(curves)
+    fig, (ax1, ax2, ax3) = plt.subplots(3, 1, figsize=(7.5, 8.6), dpi=110,
+                                        gridspec_kw={'height_ratios': [1.0, 1.0, 1.2]})
+    colours = plt.rcParams['axes.prop_cycle'].by_key()['color']
+    in_window = {}
+    for i, (name, c) in enumerate(curves.items()):
+        t = np.asarray(c['t'])
+        err_um = np.asarray(c['error']) * 1e6
+        style = {'color': colours[i % len(colours)], 'label': name}
+        style.update({'lw': 1.4, 'zorder': 3} if name in front else
+                     {'lw': 0.8, 'alpha': 0.35, 'zorder': 2})
+        ax1.plot(t, c['accel'], **style)
+        ax2.plot(t, err_um, **style)
+        ax3.plot(t, err_um, **style)
+        sel = (t >= motion_end) & (t <= motion_end + window)
+        in_window[name] = float(np.max(np.abs(err_um[sel]))) if np.any(sel) else 0.0
     for ax in (ax1, ax2):
         ax.axvspan(motion_end, motion_end + window, color='0.9', zorder=0)
+    for ax in (ax1, ax2, ax3):
         ax.grid(True, alpha=0.3)
+    ax2.sharex(ax1)
     ax1.set_ylabel('blade radial accel. [m/s^2]')
     ax2.set_ylabel('radial error r - r_d [um]')
     ax2.set_xlabel('time [s] (shaded: RMS window)')
     lim = max((np.max(np.abs(np.asarray(c['error'])[np.asarray(c['t']) >= motion_end]))
                for c in curves.values()), default=1e-6) * 1e6
     ax2.set_ylim(-1.2 * lim, 1.2 * lim)
+    zoom = max((in_window[name] for name in front), default=0.0)
+    zoom = 1.3 * zoom if zoom > 0 else 1.3 * max(in_window.values(), default=1.0)
+    zoom = max(zoom, 1e-3)  # a curve that is exactly zero still gets an axis
+    margin = 0.02 * window
+    ax3.set_xlim(motion_end - margin, motion_end + window + margin)
+    ax3.set_ylim(-zoom, zoom)
+    ax3.set_ylabel('radial error [um]')
+    ax3.set_xlabel('time [s]: the RMS window only, at the scale of '
+                   + (', '.join(n for n in curves if n in front) or 'the curves'))
     ax1.set_title(title)
     ax1.legend(fontsize=8, ncol=3)
     fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return fig
 
 
 def plot_sensitivity(stiffness_rows: Sequence[Mapping], payload_rows: Sequence[Mapping],
