@@ -33,6 +33,7 @@ Prints numbers only, next to the targets, and the load average at the start and 
 times are wall times of this process: other work on the machine inflates them); no asserts.
 """
 
+import argparse
 import os
 from pathlib import Path
 import statistics
@@ -121,8 +122,9 @@ def _load() -> str:
     return ' '.join(f'{v:.1f}' for v in os.getloadavg()) + f' on {os.cpu_count()} CPUs'
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     """Print the benchmark results."""
+    argparse.ArgumentParser(description=__doc__.split('\n\n')[0]).parse_args(argv)
     limiter, blas = _limit_blas_threads()
     print(blas)
     print(f'load average (1, 5, 15 min) at the start: {_load()} (other work inflates the times)')

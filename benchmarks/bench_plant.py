@@ -21,6 +21,7 @@ after every move. Prints the median wall time of 5 runs, the real-time factor, a
 difference in blade position r from the same command simulated with ``substeps=10``.
 """
 
+import argparse
 import statistics
 import time
 
@@ -49,8 +50,9 @@ def motor_command(model: FrogLegModel) -> np.ndarray:
     return np.stack([phi, -phi], axis=1)
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     """Print the benchmark results."""
+    argparse.ArgumentParser(description=__doc__.split('\n\n')[0]).parse_args(argv)
     model = FrogLegModel()
     motor = motor_command(model)
     begin = time.perf_counter()

@@ -19,6 +19,7 @@ of 50 repetitions of plan + 1 kHz sampling with a 0.5 s settle tail, and of the 
 back-and-forth chain.
 """
 
+import argparse
 import statistics
 import time
 
@@ -39,8 +40,9 @@ def _median_seconds(work) -> float:
     return statistics.median(times)
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     """Print the benchmark results."""
+    argparse.ArgumentParser(description=__doc__.split('\n\n')[0]).parse_args(argv)
     trajectory = sample(plan_move(0.22, 0.58))
     single = _median_seconds(lambda: sample(plan_move(0.22, 0.58), dt=0.001, settle_time=0.5))
     print(f'220 -> 580 mm: duration {trajectory.motion_end:.6f} s, {trajectory.t.size} samples '

@@ -22,6 +22,7 @@ reference through; ltv_coriolis also commands r against the centrifugal force
 (:mod:`frogleg_ros.coriolis_feedforward`). Simulation numbers.
 """
 
+import argparse
 from pathlib import Path
 
 import numpy as np
@@ -37,8 +38,9 @@ CONFIG = Path(__file__).resolve().parent.parent / 'config'
 DT = 0.001
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     """Print the table (um)."""
+    argparse.ArgumentParser(description=__doc__.split('\n\n')[0]).parse_args(argv)
     model = FrogLegModel.from_params_file(CONFIG / 'frogleg.yaml', CONFIG / 'identified.yaml')
     traj = sample(plan_move(0.0, 1.5, ANGULAR_LIMITS), DT, 0.5)
     print(f'theta 0 -> 1.5 rad in {traj.motion_end:.3f} s ({ANGULAR_LIMITS}); r held constant')
