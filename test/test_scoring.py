@@ -29,7 +29,7 @@ from frogleg_ros.messages import TrajectoryArrays
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.recording import cut_moves, Recording
 from frogleg_ros.report import ReportError, score
-from frogleg_ros.scoring import ExperimentResult, MoveResult, residual_rms
+from frogleg_ros.scoring import _reduction_cell, ExperimentResult, MoveResult, residual_rms
 
 DT = 0.001          # the recorded sample period [s]
 MOTION = 1.0        # the reference reaches the goal 1 s after its start
@@ -508,6 +508,27 @@ def test_table_2_gives_each_controllers_reduction_against_the_best_lti_and_none(
     assert lines[-2:] == [
         row('vs best LTI [%]', '90.0', '80.0', '2.00x worse', '', '75.0x worse'),
         row('vs uncompensated [%]', '99.9', '99.7', '97.3', '98.7', '')]
+
+
+@pytest.mark.parametrize('reduction, average, baseline, text', [
+    (None, 1.0, 1.0, ''),            # the baseline's own cell
+    (0.0, 4.0, 4.0, '0.0'),          # as good as the baseline: no reduction, not worse
+    (0.5, 3.98, 4.0, '0.5'),
+    (-100.0, 8.0, 4.0, '2.00x worse'),
+    (-900.0, 40.0, 4.0, '10.0x worse'),  # from 10x on, one decimal
+    (-950.0, 42.0, 4.0, '10.5x worse')])
+def test_a_reduction_cell_is_a_percentage_or_how_many_times_worse(
+        reduction, average, baseline, text):
+    assert _reduction_cell(reduction, average, baseline) == text
+
+
+def test_a_baseline_without_error_gives_no_reductions_and_one_under_1um_does(model):
+    cells = {'ltv': [(0.25, 0.1, 0.0)] * 2, 'zv': [(0.5, 0.1, 0.0)] * 2,
+             'none': [(0.0, 0.0, 0.0)] * 2}
+    result = table(['ltv', 'zv', 'none'], model, cells)
+    assert result.reductions_against('none') == {}
+    assert result.reductions_against('zv') == pytest.approx({'ltv': 50.0, 'none': 100.0},
+                                                            rel=1e-12)
 
 
 def test_table_2_columns_are_at_least_12_characters_and_without_baselines_no_reduction(
