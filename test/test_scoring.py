@@ -23,7 +23,7 @@ plant executed the move (the reference stamp plus the plant's shift of a late co
 import numpy as np
 import pytest
 
-from frogleg_ros.feedforward import ControllerSpec
+from frogleg_ros.feedforward import ControllerSpec, FeedforwardController
 from frogleg_ros.interpolation import interpolate
 from frogleg_ros.messages import TrajectoryArrays
 from frogleg_ros.model import FrogLegModel
@@ -149,6 +149,37 @@ def test_a_command_the_plant_shifted_is_scored_from_when_it_was_executed(model):
     unshifted = dict(plant_status(ref, shift), shift='0.0', start=f'{ref.start:.9f}')
     wrong = score(recording([ref], [status(ref, 'ltv'), unshifted], [res], [shift]), model)
     assert wrong.results[(0.58, 0.22)]['ltv'].rms > 1e-3
+
+
+def test_a_recorded_move_carries_its_settle_time_and_the_delay_its_controller_adds(model):
+    """20 um for the first 0.1 s after the goal, then none: settled 0.1 s after the reference
+    arrives; the ZV shaper adds its own duration at the goal pose, LTV FBS nothing."""
+    a = reference(2.0, 0.22, 0.40)
+    back = reference(5.0, 0.40, 0.22)     # no controller's status: not scored
+    c = reference(8.0, 0.22, 0.40)
+
+    def res(x):
+        return np.where(x < 0.1 - 1e-9, 20e-6, 0.0)
+
+    result = score(recording([a, back, c], [status(a, 'zv'), status(c, 'ltv')],
+                             [res, res, res]), model)
+    zv, ltv = result.results[(0.22, 0.40)]['zv'], result.results[(0.22, 0.40)]['ltv']
+    assert zv.settle == pytest.approx(0.1, abs=1e-9)
+    assert ltv.settle == pytest.approx(0.1, abs=1e-9)
+    assert zv.delay == FeedforwardController(model, 'zv').delay(0.40) > 0.05
+    assert ltv.delay == 0.0
+
+
+def test_the_settle_time_counts_the_samples_after_the_reference_reaches_the_goal(model):
+    """Outside the band only at the instant the reference arrives: settled at once."""
+    ref = reference(2.0, 0.22, 0.40)
+
+    def res(x):
+        return np.where(x < 1e-9, 20e-6, 0.0)
+
+    cell = score(recording([ref], [status(ref, 'ltv')], [res]), model).results[
+        (0.22, 0.40)]['ltv']
+    assert cell.settle == 0.0
 
 
 def test_moves_are_matched_to_the_controller_that_compensated_them(model):
