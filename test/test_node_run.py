@@ -23,7 +23,7 @@ import rclpy
 from rclpy.node import Node
 
 from frogleg_ros.robot_description import ConfigError
-from frogleg_ros.ros.node import run
+from frogleg_ros.ros.node import _asks_for_help, run, usage
 
 
 class _BuggyCallback(Node):
@@ -33,6 +33,25 @@ class _BuggyCallback(Node):
 
     def _tick(self) -> None:
         raise ValueError('a bug in a callback')
+
+
+@pytest.mark.parametrize('args', [['--help'], ['-h'], ['-h', '--ros-args', '-p', 'x:=1']])
+def test_help_prints_the_usage_and_what_the_node_does_without_starting_it(args, capsys):
+    def factory():
+        raise AssertionError('--help must not build the node')
+
+    run(factory, args=args, name='demo')
+    out = capsys.readouterr().out
+    assert out.startswith('usage: demo [--ros-args [--params-file FILE] [-p NAME:=VALUE] ')
+    # the first paragraph of the module's docstring, and where the rest is
+    assert 'Tests for frogleg_ros.ros.node.run' in out and 'doc/interfaces.md' in out
+    assert not rclpy.ok()
+
+
+def test_help_after_ros_args_is_not_the_nodes(capsys):
+    assert not _asks_for_help(['--ros-args', '-p', 'x:=1', '--help'])
+    assert _asks_for_help(['--help', '--ros-args'])
+    assert usage(Node, 'plant').startswith('usage: plant [--ros-args')
 
 
 def test_a_construction_error_exits_with_one_line_that_names_the_node():

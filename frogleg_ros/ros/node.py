@@ -17,6 +17,7 @@ and a Jazzy-correct ``main``."""
 
 from __future__ import annotations
 
+from pathlib import Path
 import signal
 import sys
 import threading
@@ -36,7 +37,7 @@ from frogleg_ros.parameters import Param
 from frogleg_ros.robot_description import ConfigError, PARAMETER_RANGES, RobotDescription
 
 __all__ = ['declare', 'declare_robot_description', 'declare_table', 'Diagnostics', 'run',
-           'ChoiceValidator', 'ConfiguredNode']
+           'usage', 'ChoiceValidator', 'ConfiguredNode']
 
 
 class ConfiguredNode(Node):
@@ -216,6 +217,30 @@ def spin_until_signal(node: Node, stop: threading.Event) -> None:
         executor.shutdown(timeout_sec=1.0)
 
 
+def _asks_for_help(argv: list[str]) -> bool:
+    """``-h`` or ``--help`` among the node's own arguments (those before ``--ros-args``)."""
+    own = argv[:argv.index('--ros-args')] if '--ros-args' in argv else argv
+    return '-h' in own or '--help' in own
+
+
+def usage(factory: Callable[[], Node], name: str | None = None) -> str:
+    """What ``<node> --help`` prints: how to pass ROS arguments, and what the node does (the
+    first paragraph of its module's docstring).
+
+    :param factory: the node class (or a callable defined in the node's module).
+    :param name: the executable's name (default: the program's, from ``sys.argv[0]``).
+    """
+    prog = name or Path(sys.argv[0]).stem or 'node'
+    module = sys.modules.get(getattr(factory, '__module__', ''))
+    doc = (getattr(module, '__doc__', None) or '').strip()
+    what = ' '.join(doc.split('\n\n')[0].split())
+    return (f'usage: {prog} [--ros-args [--params-file FILE] [-p NAME:=VALUE] '
+            '[-r __ns:=/NAMESPACE] ...]\n\n'
+            f'{what}\n\n'
+            'Topics, parameters and refusals: doc/interfaces.md; on a running node '
+            f'`ros2 param describe /{prog} NAME`.')
+
+
 def run(factory: Callable[[], Node], args: list[str] | None = None,
         spin: Callable[[Node], None] | None = None, *, name: str | None = None,
         errors: tuple[type[BaseException], ...] = (), graceful: bool = False) -> None:
@@ -231,6 +256,9 @@ def run(factory: Callable[[], Node], args: list[str] | None = None,
     are that short: anything else is a bug and keeps its traceback, unless the context is
     already shut down (a signal arrived in the middle of the executor's work).
     """
+    if _asks_for_help(sys.argv[1:] if args is None else list(args)):
+        print(usage(factory, name))
+        return
     main_thread = threading.current_thread() is threading.main_thread()
     graceful = graceful and main_thread and spin is None
     if graceful:
