@@ -26,7 +26,7 @@
 #
 # Each module runs in its own copy of the repo, .mutation/<module>/ (setup.cfg's [mutmut]
 # section plus the module's only_mutate and test files): a second run retests only what
-# changed. doc/mutation.md lists the scores measured and the equivalent mutants.
+# changed. doc/testing.md lists the scores measured and the equivalent mutants.
 set -euo pipefail
 
 root=$(cd -- "$(dirname -- "${BASH_SOURCE[0]}")/.." && pwd)

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """In-process ROS graphs for the node tests: a fresh context and executor per test, bounded
-spinning, and teardown of every node (README, Development)."""
+spinning, and teardown of every node (doc/testing.md)."""
 
 from contextlib import contextmanager
 import time

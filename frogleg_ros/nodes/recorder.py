@@ -33,8 +33,8 @@ work is per period, not per message. Queues hold at least
 thread (a chunk being compressed and fsynced, a busy CPU) is buffered rather than dropped. The
 node works with any executor (an executor that ignores callback groups, such as rclpy 7.1's
 ``EventsExecutor``, calls the subscriptions' callbacks, which take the rest of the queue too);
-:func:`main` spins a ``SingleThreadedExecutor``. Where the CPU goes is in README's recorder
-section (``benchmarks/bench_recorder.py`` prints it per message).
+:func:`main` spins a ``SingleThreadedExecutor``. Where the CPU goes: doc/performance.md
+(``benchmarks/bench_recorder.py`` prints it per message).
 
 Run::
 

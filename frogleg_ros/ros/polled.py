@@ -18,8 +18,7 @@ Each message a subscription in an executor's wait set receives wakes the executo
 wake-up costs rclpy's wait-set rebuild (a few hundred us of CPU on this project's machines,
 more than handling a small message). A topic that arrives at 1 kHz but is needed in batches
 (the recorder's topics) is subscribed in the :class:`NotByExecutor` callback group instead,
-and a timer calls :func:`take_raw` on it. (The trajectory_generator took its ``joint_states``
-so for a while; that was taken back, see the README's Scale section.)
+and a timer calls :func:`take_raw` on it.
 """
 
 from __future__ import annotations
