@@ -3,7 +3,7 @@
 <!-- Copyright 2026 The frogleg_ros Authors. SPDX-License-Identifier: Apache-2.0 -->
 <package format="3">
   <name>frogleg_ros</name>
-  <version>0.1.0</version>
+  <version>0.6.0</version>
   <description>
     Pose-dependent vibration compensation for frog-legged wafer-handling robots: the radial
     dynamics model (pose-dependent inertia, magnetic-coupling stiffness and damping), its

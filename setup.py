@@ -80,7 +80,7 @@ if not {'install', 'develop'} & set(sys.argv[1:]):
 setup(
     distclass=DataFilesDistribution,
     name=PACKAGE,
-    version='0.1.0',
+    version='0.6.0',
     packages=find_packages(include=[PACKAGE, PACKAGE + '.*']),
     package_data={PACKAGE: ['py.typed']},
     data_files=data_files,
