@@ -29,7 +29,6 @@ import subprocess
 import sys
 
 import pytest
-
 from test_ros2run import EXECUTABLES
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
