@@ -23,13 +23,13 @@ plant executed the move (the reference stamp plus the plant's shift of a late co
 import numpy as np
 import pytest
 
-from frogleg_ros.feedforward import ControllerSpec
+from frogleg_ros.feedforward import ControllerSpec, FeedforwardController
 from frogleg_ros.interpolation import interpolate
 from frogleg_ros.messages import TrajectoryArrays
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.recording import cut_moves, Recording
 from frogleg_ros.report import ReportError, score
-from frogleg_ros.scoring import ExperimentResult, MoveResult, residual_rms
+from frogleg_ros.scoring import _reduction_cell, ExperimentResult, MoveResult, residual_rms
 
 DT = 0.001          # the recorded sample period [s]
 MOTION = 1.0        # the reference reaches the goal 1 s after its start
@@ -149,6 +149,37 @@ def test_a_command_the_plant_shifted_is_scored_from_when_it_was_executed(model):
     unshifted = dict(plant_status(ref, shift), shift='0.0', start=f'{ref.start:.9f}')
     wrong = score(recording([ref], [status(ref, 'ltv'), unshifted], [res], [shift]), model)
     assert wrong.results[(0.58, 0.22)]['ltv'].rms > 1e-3
+
+
+def test_a_recorded_move_carries_its_settle_time_and_the_delay_its_controller_adds(model):
+    """20 um for the first 0.1 s after the goal, then none: settled 0.1 s after the reference
+    arrives; the ZV shaper adds its own duration at the goal pose, LTV FBS nothing."""
+    a = reference(2.0, 0.22, 0.40)
+    back = reference(5.0, 0.40, 0.22)     # no controller's status: not scored
+    c = reference(8.0, 0.22, 0.40)
+
+    def res(x):
+        return np.where(x < 0.1 - 1e-9, 20e-6, 0.0)
+
+    result = score(recording([a, back, c], [status(a, 'zv'), status(c, 'ltv')],
+                             [res, res, res]), model)
+    zv, ltv = result.results[(0.22, 0.40)]['zv'], result.results[(0.22, 0.40)]['ltv']
+    assert zv.settle == pytest.approx(0.1, abs=1e-9)
+    assert ltv.settle == pytest.approx(0.1, abs=1e-9)
+    assert zv.delay == FeedforwardController(model, 'zv').delay(0.40) > 0.05
+    assert ltv.delay == 0.0
+
+
+def test_the_settle_time_counts_the_samples_after_the_reference_reaches_the_goal(model):
+    """Outside the band only at the instant the reference arrives: settled at once."""
+    ref = reference(2.0, 0.22, 0.40)
+
+    def res(x):
+        return np.where(x < 1e-9, 20e-6, 0.0)
+
+    cell = score(recording([ref], [status(ref, 'ltv')], [res]), model).results[
+        (0.22, 0.40)]['ltv']
+    assert cell.settle == 0.0
 
 
 def test_moves_are_matched_to_the_controller_that_compensated_them(model):
@@ -483,17 +514,63 @@ def test_table_2_as_text_names_each_move_and_gives_each_cell_in_its_unit(model):
         row('average', '0.40', '0.80', '300.00'),
         row('settle to 10 um [ms]', '600', '300', 'not settled'),
         row('added delay [ms]', '0', '65', '0'),
-        row('LTV reduction [%]', '', '50.0', '99.9')]
+        row('vs uncompensated [%]', '99.9', '99.7', '')]
 
 
-def test_table_2_columns_are_at_least_12_characters_and_without_ltv_there_is_no_reduction(
+def test_table_2_gives_each_controllers_reduction_against_the_best_lti_and_none(model):
+    cells = {'ltv': CELLS['ltv'], 'zv': CELLS['zv'], 'none': CELLS['none'],
+             # averages 8 and 4 um: lti400 is the best LTI, lti220 half as good
+             'lti220': [(6.0, 0.3, 0.0), (10.0, 0.3, 0.0)],
+             'lti400': [(3.0, 0.3, 0.0), (5.0, 0.3, 0.0)]}
+    result = table(['ltv', 'zv', 'lti220', 'lti400', 'none'], model, cells)
+    assert result.best_lti() == 'lti400'
+    assert result.reductions_against('lti400') == pytest.approx(
+        {'ltv': 90.0, 'zv': 80.0, 'lti220': -100.0, 'none': 100.0 * (1 - 300 / 4)},
+        rel=1e-12)
+    assert result.reductions_against('ltv_coriolis') == {}
+    lines = result.table().split('\n')
+    w = len('LTI FBS (220 mm)') + 2
+
+    def row(name, *values):
+        return f'{name:<22}' + ''.join(f'{v:>{w}}' for v in values)
+
+    # worse than the baseline reads as a factor, never as a negative reduction; the
+    # baseline's own cell is empty
+    assert lines[-2:] == [
+        row('vs best LTI [%]', '90.0', '80.0', '2.00x worse', '', '75.0x worse'),
+        row('vs uncompensated [%]', '99.9', '99.7', '97.3', '98.7', '')]
+
+
+@pytest.mark.parametrize('reduction, average, baseline, text', [
+    (None, 1.0, 1.0, ''),            # the baseline's own cell
+    (0.0, 4.0, 4.0, '0.0'),          # as good as the baseline: no reduction, not worse
+    (0.5, 3.98, 4.0, '0.5'),
+    (-100.0, 8.0, 4.0, '2.00x worse'),
+    (-900.0, 40.0, 4.0, '10.0x worse'),  # from 10x on, one decimal
+    (-950.0, 42.0, 4.0, '10.5x worse')])
+def test_a_reduction_cell_is_a_percentage_or_how_many_times_worse(
+        reduction, average, baseline, text):
+    assert _reduction_cell(reduction, average, baseline) == text
+
+
+def test_a_baseline_without_error_gives_no_reductions_and_one_under_1um_does(model):
+    cells = {'ltv': [(0.25, 0.1, 0.0)] * 2, 'zv': [(0.5, 0.1, 0.0)] * 2,
+             'none': [(0.0, 0.0, 0.0)] * 2}
+    result = table(['ltv', 'zv', 'none'], model, cells)
+    assert result.reductions_against('none') == {}
+    assert result.reductions_against('zv') == pytest.approx({'ltv': 50.0, 'none': 100.0},
+                                                            rel=1e-12)
+
+
+def test_table_2_columns_are_at_least_12_characters_and_without_baselines_no_reduction(
         model):
     lines = table(['zv', 'none'], model).table().split('\n')
-    assert [len(line) for line in lines[1:]] == [22 + 2 * 15] * 6
-    assert not any(line.startswith('LTV reduction') for line in lines)
+    assert [len(line) for line in lines[1:]] == [22 + 2 * 15] * 7
+    assert not any(line.startswith('vs best LTI') for line in lines)
     short = table(['ltv', 'zv'], model).table().split('\n')
     assert short[1] == f'{"move [mm]":<22}' + f'{"LTV FBS":>12}{"ZV shaper":>12}'
-    assert short[-1] == f'{"LTV reduction [%]":<22}' + f'{"":>12}{"50.0":>12}'
+    assert short[-1].startswith('added delay [ms]')
+    assert not any(line.startswith('vs ') for line in short)
 
 
 def test_table_2_as_json_carries_every_cell_the_averages_and_the_papers_figures(model):
