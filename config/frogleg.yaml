@@ -91,7 +91,8 @@
     initial_r: 0.22                 # blade at rest here at start [m]
     initial_theta: 0.0              # [rad]
     # coupling_stiffness_1/2 and coupling_damping_1/2 default to robot.coupling_*; set them
-    # here for a true robot whose couplings differ from the description.
+    # here for a true robot whose couplings differ from the description, or at run time to
+    # simulate a drift (from the next sample).
     coriolis: true                  # simulate the Coriolis and centrifugal terms
     magnetic_law: false             # (k/p) sin(p delta) coupling torque instead of k delta
     position_noise: 0.0             # blade r noise std [m]

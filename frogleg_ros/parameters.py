@@ -201,11 +201,13 @@ PLANT: dict[str, Param] = {
     'initial_theta': Param(0.0, 'blade theta at start [rad]', -2.0 * math.pi, 2.0 * math.pi,
                            read_only=True),
     **{f'coupling_stiffness_{i}': Param('coupling_stiffness', f'true stiffness of coupling {i} '
-                                        '[N m/rad] (default: robot.coupling_stiffness)', _K[0],
-                                        _K[1], read_only=True) for i in (1, 2)},
+                                        '[N m/rad] (default: robot.coupling_stiffness); changes '
+                                        'at run time (a drift) take effect from the next sample',
+                                        _K[0], _K[1]) for i in (1, 2)},
     **{f'coupling_damping_{i}': Param('coupling_damping', f'true damping of coupling {i} '
-                                      '[N m s/rad] (default: robot.coupling_damping)', _B[0],
-                                      _B[1], read_only=True) for i in (1, 2)},
+                                      '[N m s/rad] (default: robot.coupling_damping); changes at '
+                                      'run time take effect from the next sample', _B[0], _B[1])
+       for i in (1, 2)},
     'coriolis': Param(True, 'simulate the Coriolis and centrifugal terms', read_only=True),
     'magnetic_law': Param(False, 'coupling torque (k/p) sin(p delta) (16 pole pairs) instead of '
                           'k delta', read_only=True),

@@ -41,6 +41,7 @@ like the paper's ADXL345), with optional seeded Gaussian noise.
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field, replace
 import math
 
@@ -268,6 +269,30 @@ class SimulatedRobot:
         self.params = replace(self.params, description=d)
         self.model = FrogLegModel(d)
         self._c = _Coefficients(self.params)
+
+    def set_couplings(self, stiffness: tuple[float, float] | None = None,
+                      damping: tuple[float, float] | None = None) -> None:
+        """Give the couplings new stiffness (k1, k2) [N m/rad] and/or damping (b1, b2)
+        [N m s/rad], e.g. a drift of the magnets; the state (angles, rates, motors) is kept, so
+        from the next sample the arm moves with the new couplings.
+
+        :param stiffness: the new (k1, k2); None: unchanged.
+        :param damping: the new (b1, b2); None: unchanged.
+        :raises ValueError: if a value is not finite or below its bound (nothing changes).
+        """
+        p = self.params
+        new = replace(p, stiffness=tuple(float(v) for v in stiffness) if stiffness is not None
+                      else p.stiffness,
+                      damping=tuple(float(v) for v in damping) if damping is not None
+                      else p.damping)     # validated
+        if (new.stiffness, new.damping) == (p.stiffness, p.damping):
+            return
+        # the inertia table does not depend on the couplings: a copy with the new ones, cheap
+        # enough to make under the realtime plant's lock
+        c = copy.copy(self._c)
+        c.k1, c.k2 = new.stiffness
+        c.b1, c.b2 = new.damping
+        self.params, self._c = new, c
 
     @property
     def state(self) -> np.ndarray:

@@ -568,6 +568,33 @@ def test_payload_mass_changes_the_true_arm_at_run_time():
             FrogLegModel(wafer).effective_inertia(0.4), rel=1e-12)
 
 
+def test_coupling_drift_set_at_run_time_changes_the_true_arm_and_keeps_its_state():
+    with ros_graph() as (context, executor):
+        plant = make_plant(context, 'fast')
+        executor.add_node(plant)
+        before = plant.robot.state
+        for name, value in (('coupling_stiffness_1', 0.0), ('coupling_damping_2', -0.1)):
+            assert not plant.set_parameters([Parameter(name, value=value)])[0].successful
+        assert plant.robot.params.stiffness == (153.0, 153.0)
+        assert plant.set_parameters([Parameter('coupling_stiffness_1', value=170.0),
+                                     Parameter('coupling_damping_2', value=1.5)])[0].successful
+        assert plant.robot.params.stiffness == (170.0, 153.0)
+        assert plant.robot.params.damping == (1.12, 1.5)
+        np.testing.assert_array_equal(plant.robot.state, before)
+
+
+def test_coupling_drift_reaches_a_running_realtime_plant_under_its_lock():
+    with ros_graph() as (context, executor):
+        plant = make_plant(context, 'realtime', realtime_priority=0)
+        executor.add_node(plant)
+        spin_until(executor, lambda: plant.samples > 20, 'samples')
+        assert plant.set_parameters([Parameter('coupling_stiffness_2', value=140.0)])[0].successful
+        n = plant.samples
+        spin_until(executor, lambda: plant.samples > n + 20, 'samples after the change')
+        assert plant.robot.params.stiffness == (153.0, 140.0)
+        assert plant.failure is None
+
+
 def test_use_sim_time_is_refused_because_the_plant_is_the_time_source():
     with ros_graph() as (context, executor):
         with pytest.raises(ConfigError, match='time source'):

@@ -82,6 +82,28 @@ DEFLECTIONS = [pytest.param(0.02, 0.0, id='radial'),
                pytest.param(0.0, 0.005, id='theta')]
 
 
+def test_couplings_changed_mid_run_keep_the_state_and_ring_at_the_new_stiffness():
+    # both couplings 20 % stiffer from the next sample: the arm rings sqrt(1.2) times faster
+    robot = deflected_robot(PlantParameters(damping=(0.0, 0.0)), 0.4, 1e-4)
+    robot.run(hold(robot, 37))
+    before = (list(robot.x), list(robot.motor), robot.time)
+    k = 1.2 * RobotDescription().coupling_stiffness
+    robot.set_couplings(stiffness=(k, k))
+    assert (list(robot.x), list(robot.motor), robot.time) == before
+    assert robot.params.stiffness == (k, k) and robot.params.damping == (0.0, 0.0)
+    f_stiffer = MODEL.natural_frequency(0.4) * math.sqrt(1.2)
+    np.testing.assert_allclose(ring_frequency(robot, 0.4, f_stiffer), f_stiffer, rtol=0.005)
+    # the same values change nothing; a value out of range is refused and changes nothing
+    params = robot.params
+    robot.set_couplings(stiffness=(k, k), damping=(0.0, 0.0))
+    assert robot.params is params
+    with pytest.raises(ValueError, match='stiffness'):
+        robot.set_couplings(stiffness=(k, float('nan')))
+    with pytest.raises(ValueError, match='damping'):
+        robot.set_couplings(damping=(-1.0, 0.0))
+    assert robot.params is params
+
+
 @pytest.mark.parametrize('magnetic_law', [False, True], ids=['linear coupling', 'magnetic law'])
 @pytest.mark.parametrize('dphi, dtheta', DEFLECTIONS)
 def test_undamped_arm_with_held_motors_conserves_energy(magnetic_law, dphi, dtheta):

@@ -94,6 +94,9 @@ from frogleg_ros.simulated_robot import PlantParameters, SimulatedRobot
 
 __all__ = ['Plant', 'main', 'FAST_BATCH']
 
+#: The parameters of the true couplings, changeable at run time (a drift of the magnets).
+_COUPLINGS = ('coupling_stiffness_1', 'coupling_stiffness_2', 'coupling_damping_1',
+              'coupling_damping_2')
 #: Most samples simulated per callback in fast mode before returning to the executor.
 FAST_BATCH = 20
 _NS = 1_000_000_000
@@ -102,9 +105,10 @@ _NS = 1_000_000_000
 class Plant(ConfiguredNode):
     """The simulated robot as a node.
 
-    Parameters (read-only unless noted): ``mode`` (realtime | fast), ``real_time_factor``
-    (changeable at run time), ``initial_r``, ``initial_theta``, ``coupling_stiffness_1/2``,
-    ``coupling_damping_1/2`` (default: the description's), ``coriolis``, ``magnetic_law``,
+    Parameters (read-only unless noted): ``mode`` (realtime | fast), ``real_time_factor``,
+    ``payload_mass``, ``coupling_stiffness_1/2`` and ``coupling_damping_1/2`` (default: the
+    description's; these four and the two before changeable at run time, from the next
+    sample), ``initial_r``, ``initial_theta``, ``coriolis``, ``magnetic_law``,
     ``position_noise``, ``accel_noise``, ``angle_noise``, ``seed``, ``max_points``,
     ``control_period`` and ``robot.*``. Keyword arguments go to :class:`rclpy.node.Node`.
 
@@ -201,6 +205,14 @@ class Plant(ConfiguredNode):
         return SetParametersResult(successful=True)
 
     def _apply(self, params) -> None:
+        couplings = [p for p in params if p.name in _COUPLINGS]
+        if couplings:
+            k = tuple(self.get_parameter(f'coupling_stiffness_{i}').value for i in (1, 2))
+            b = tuple(self.get_parameter(f'coupling_damping_{i}').value for i in (1, 2))
+            with self.lock:     # the sampling thread advances the robot under it
+                self.robot.set_couplings(k, b)
+            self.get_logger().info(f'couplings: stiffness {k[0]:g}, {k[1]:g} N m/rad, damping '
+                                   f'{b[0]:g}, {b[1]:g} N m s/rad')
         for p in params:
             if p.name == 'payload_mass':
                 with self.lock:     # the sampling thread advances the robot under it
