@@ -78,6 +78,8 @@
     payload_mass: 0.0               # wafer at the blade now [kg] (300 mm wafer: 0.128); set it
                                     # at run time when a wafer is picked or placed:
                                     # `ros2 param set /compensator payload_mass 0.128`
+    # radial_stiffness, radial_damping (K_r, B_r) not set: identification_file's; set at run
+    # time (model_estimator with apply: true), the next command uses them
     delivery_timeout: 5.0           # a command waits this long for `command` to match its
                                     # subscribers (the plant), then is refused [s]
     base_frame: frogleg_base        # references in another frame (not empty) are refused

@@ -21,7 +21,9 @@ A bound or default given as a string names an attribute of the robot description
 description decides it. A default given as a function is computed when the node declares it
 (the recorder's ``output`` is named for the time it starts). ``array_of=str`` makes a string
 array: the default is a tuple of strings, or None to declare the type with no value (as the
-replay's ``topics``: not set means every topic). ``robot.*`` is declared from
+replay's ``topics``: not set means every topic). ``value_type=float`` with a default of None
+declares a double with no value (the compensator's ``radial_stiffness``: not set means the
+identification file's). ``robot.*`` is declared from
 :data:`~frogleg_ros.robot_description.PARAMETER_RANGES`; the recorder and replay have no robot
 description.
 """
@@ -64,6 +66,8 @@ class Param:
     :ivar read_only: fixed once the node runs.
     :ivar array_of: ``str`` for a string array (default a tuple of strings, or None: the type
         with no value), else None.
+    :ivar value_type: ``float`` for a double whose default is None (the type with no value),
+        else None.
     """
 
     default: Any
@@ -73,6 +77,7 @@ class Param:
     choices: tuple[str, ...] | None = None
     read_only: bool = False
     array_of: type | None = None
+    value_type: type | None = None
 
     def resolve(self, description: RobotDescription | None) -> Param:
         """This parameter with its default computed (a function's value, or the
@@ -96,7 +101,7 @@ class Param:
               and hasattr(description, default)):
             default = value(default)
         return Param(default, self.description, value(self.low), value(self.high),
-                     self.choices, self.read_only, self.array_of)
+                     self.choices, self.read_only, self.array_of, self.value_type)
 
 
 TRAJECTORY_GENERATOR: dict[str, Param] = {
@@ -146,6 +151,9 @@ TRAJECTORY_GENERATOR: dict[str, Param] = {
 SYNC_RULES = ('rest_velocity', 'rest_time', 'state_timeout', 'position_tolerance',
               'angle_tolerance', 'lost_after')
 
+_K = PARAMETER_RANGES['coupling_stiffness']
+_B = PARAMETER_RANGES['coupling_damping']
+
 COMPENSATOR: dict[str, Param] = {
     'control_period': Param(0.001, 'period of the command samples the FBS fit uses (Eq. 10) '
                             '[s]', 1e-4, 0.1, read_only=True),
@@ -177,6 +185,13 @@ COMPENSATOR: dict[str, Param] = {
     'payload_mass': Param('payload_mass', 'payload (wafer) at the blade now [kg]; set it when a '
                           'wafer is picked or placed: the next command uses it',
                           *PARAMETER_RANGES['payload_mass'][:2]),
+    # K_r, B_r of Eq. 5: the identification file's at start; model_estimator may set them
+    'radial_stiffness': Param(None, 'K_r of Eq. 5 [N m/rad]; not set: identification_file\'s '
+                              '(model.radial_stiffness), set at start; the next command uses '
+                              'a new value', *_K[:2], value_type=float),
+    'radial_damping': Param(None, 'B_r of Eq. 5 [N m s/rad]; not set: identification_file\'s '
+                            '(model.radial_damping), set at start; the next command uses a new '
+                            'value', *_B[:2], value_type=float),
     'delivery_timeout': Param(5.0, 'a command is published only once the command publisher '
                               'has matched its subscribers (frogleg_ros.ros.delivery); it is '
                               'held this long for them, then refused and nothing moves [s]', 0.0,
@@ -184,9 +199,6 @@ COMPENSATOR: dict[str, Param] = {
     'base_frame': Param(BASE_FRAME, "the robot's base frame: references must be in it (or have "
                         'an empty frame_id); commands carry it', read_only=True),
 }
-
-_K = PARAMETER_RANGES['coupling_stiffness']
-_B = PARAMETER_RANGES['coupling_damping']
 
 PLANT: dict[str, Param] = {
     'control_period': Param(0.001, 'period of the simulated control loop and of the sensor '

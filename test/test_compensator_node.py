@@ -191,6 +191,17 @@ def test_identification_file_sets_k_r_and_b_r(graph, tmp_path):
     comp = graph.add(Compensator(context=graph.ctx, parameter_overrides=[
         Parameter('identification_file', value=str(path))]))
     assert (comp._model.radial_stiffness, comp._model.radial_damping) == (140.0, 1.0)
+    # not set, the parameters are set to the file's: what `ros2 param get` shows is in use
+    assert comp.get_parameter('radial_stiffness').value == 140.0
+    assert comp.get_parameter('radial_damping').value == 1.0
+
+
+def test_radial_parameters_given_at_start_override_the_identification_file(graph):
+    comp = graph.add(Compensator(context=graph.ctx, parameter_overrides=[
+        Parameter('radial_stiffness', value=160.0)]))
+    assert comp._model.radial_stiffness == 160.0
+    assert comp._model.radial_damping == MODEL.radial_damping
+    assert comp.get_parameter('radial_damping').value == MODEL.radial_damping
 
 
 def test_missing_identification_file_stops_the_node_saying_what_to_fix(graph, tmp_path):
@@ -316,6 +327,10 @@ def test_acceleration_beyond_the_motor_limits_is_refused(graph):
     ('motor_max_velocity', 50.0, 'read-only'),
     ('identification_file', '/tmp/x.yaml', 'read-only'),
     ('max_points', 10, 'read-only'),
+    ('radial_stiffness', 0.0, 'radial_stiffness'),
+    ('radial_stiffness', 2e6, 'radial_stiffness'),
+    ('radial_stiffness', math.nan, 'radial_stiffness|K_r'),
+    ('radial_damping', -0.5, 'radial_damping'),
 ])
 def test_unsafe_run_time_parameter_is_refused_with_a_reason(graph, name, value, reason):
     comp = graph.add(Compensator(context=graph.ctx))
@@ -345,6 +360,29 @@ def test_payload_mass_set_at_run_time_is_used_by_the_next_command(graph):
     got = replayed(probe.commands[0], t)
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9)
     assert np.max(np.abs(got - expected_samples(ref)[1])) > 1e-5   # not the bare arm's
+
+
+def test_radial_stiffness_and_damping_set_at_run_time_are_used_by_the_next_command(graph):
+    comp, probe = start(graph)
+    ref = reference()
+    probe.reference_pub.publish(ref)
+    graph.spin_until(lambda: probe.commands, 'the first command')
+    assert comp.set_parameters([Parameter('radial_stiffness', value=170.0),
+                                Parameter('radial_damping', value=1.3)])[0].successful
+    ref2 = reference(stamp=STAMP + 10.0)   # the same move: not the cached command
+    probe.reference_pub.publish(ref2)
+    graph.spin_until(lambda: len(probe.commands) == 2, 'the command after the change')
+    stiffer = MODEL.__class__(MODEL.description, radial_stiffness=170.0, radial_damping=1.3)
+    spec, settings = compensator_settings(stiffer, 'ltv', 0.40, 5, 0.02, 'zoh', DT)
+    t, r, theta = sample_reference(trajectory_to_arrays(ref2, REFERENCE_JOINTS), DT)
+    expected = FeedforwardController(stiffer, spec, settings, DT).command(r, theta)
+    np.testing.assert_allclose(replayed(probe.commands[1], t), expected, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(replayed(probe.commands[0], t), expected_samples(ref)[1],
+                               rtol=0, atol=1e-9)
+    assert np.max(np.abs(expected - expected_samples(ref)[1])) > 1e-5   # a different command
+    # with a payload set later, the new K_r, B_r stay
+    assert comp.set_parameters([Parameter('payload_mass', value=0.128)])[0].successful
+    assert (comp._model.radial_stiffness, comp._model.radial_damping) == (170.0, 1.3)
 
 
 def test_a_move_seen_before_is_commanded_from_the_cache_stamped_for_its_own_start(graph):

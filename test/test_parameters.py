@@ -30,6 +30,7 @@ from rclpy.parameter import Parameter
 import yaml
 
 from frogleg_ros.bag import BagWriter
+from frogleg_ros.feedforward import identified_model
 from frogleg_ros.nodes.compensator import Compensator
 from frogleg_ros.nodes.plant import Plant
 from frogleg_ros.nodes.recorder import Recorder
@@ -55,6 +56,10 @@ PER_RUN = {'recorder': {'output'}, 'replay': {'bag'}}
 COMMON = {'use_sim_time', 'start_type_description_service', 'control_period'}
 #: declared by rclpy itself
 RCLPY = {'use_sim_time', 'start_type_description_service'}
+#: declared with no value (the table's None), then set by the node from the identification file
+_IDENTIFIED = identified_model(RobotDescription())
+FROM_FILE = {'compensator': {'radial_stiffness': _IDENTIFIED.radial_stiffness,
+                             'radial_damping': _IDENTIFIED.radial_damping}}
 
 
 def _flatten(tree: dict, prefix: str = '') -> dict:
@@ -134,6 +139,10 @@ def test_every_node_declares_its_table_with_the_table_defaults(declared, node_na
     for name, param in table.items():
         if name in PER_RUN.get(node_name, set()):
             continue
+        if name in FROM_FILE.get(node_name, {}):
+            assert param.default is None
+            assert params[name] == FROM_FILE[node_name][name], f'{node_name}.{name}'
+            continue
         default = param.resolve(description).default
         if param.array_of is str and default is not None:
             default = list(default)
@@ -160,6 +169,9 @@ def test_the_interfaces_doc_table_lists_exactly_what_the_node_declares(declared,
         assert kind == kinds[type(value)], name
         if name in PER_RUN.get(node_name, set()):
             continue        # the fixture set it
+        if name in FROM_FILE.get(node_name, {}):
+            assert default.strip() == 'not set', name
+            continue        # the node set it from the identification file
         if isinstance(value, bool):
             shown = 'true' if value else 'false'
         elif isinstance(value, list):

@@ -18,8 +18,10 @@ Subscribes ``reference`` (joints ``blade_r``, ``blade_theta``) and publishes ``c
 (joints ``motor_1``, ``motor_2``), one message per reference with its ``header.stamp``, then an
 OK status on ``/diagnostics`` with ``controller``, ``reference_stamp``, ``compute_ms`` and
 ``points`` (doc/interfaces.md). The controller is LTV FBS (the paper's Section 3), LTI FBS at
-``lti_pose``, or ``none``; the maths is :mod:`frogleg_ros.reference`. K_r and B_r come from
-``identification_file``. A malformed reference, or a command beyond the motors' limits, is
+``lti_pose``, or ``none``; the maths is :mod:`frogleg_ros.reference`. K_r and B_r are the
+parameters ``radial_stiffness`` and ``radial_damping``, not set: ``identification_file``'s;
+set at run time (by hand, or by ``model_estimator``), the next command uses them, as it uses
+``payload_mass``. A malformed reference, or a command beyond the motors' limits, is
 refused with an ERROR status and nothing is published. A command is published only once
 ``command`` has matched its subscribers (:mod:`frogleg_ros.ros.delivery`: a restarted plant,
 or a restarted compensator, is still being discovered); it is held up to ``delivery_timeout``,
@@ -38,6 +40,7 @@ from typing import Any
 
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
+from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message
 from trajectory_msgs.msg import JointTrajectory
@@ -50,8 +53,9 @@ from frogleg_ros.feedforward import (command_points, compensator_settings, CONTR
 from frogleg_ros.frames import frame_refusal
 from frogleg_ros.messages import (COMMAND_JOINTS, REFERENCE_JOINTS, trajectory_bytes,
                                   trajectory_to_arrays, TrajectoryError)
-from frogleg_ros.model import payload_model
+from frogleg_ros.model import FrogLegModel, payload_model
 from frogleg_ros.parameters import COMPENSATOR
+from frogleg_ros.robot_description import ConfigError
 from frogleg_ros.ros.delivery import HeldMessages, unmatched
 from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare_robot_description,
                                   declare_table, Diagnostics, run)
@@ -70,8 +74,10 @@ _DYNAMIC = ('controller', 'lti_pose', 'degree', 'knot_spacing', 'discretization'
 class Compensator(ConfiguredNode):
     """Turns each reference into a motor command with the configured controller.
 
-    Parameters: ``controller``, ``lti_pose``, ``degree``, ``knot_spacing``, ``discretization``
-    and ``payload_mass`` (changeable at run time, validated); ``identification_file``,
+    Parameters: ``controller``, ``lti_pose``, ``degree``, ``knot_spacing``, ``discretization``,
+    ``payload_mass``, ``radial_stiffness`` and ``radial_damping`` (changeable at run time,
+    validated; the last two, not set, are set at start to the identification file's);
+    ``identification_file``,
     ``max_points``, ``command_cache_size``, ``motor_max_velocity``,
     ``motor_max_acceleration``, ``control_period``,
     ``delivery_timeout``,
@@ -98,7 +104,7 @@ class Compensator(ConfiguredNode):
         if not self._base_frame:
             raise ValueError("base_frame is empty; set it to the robot's base frame, e.g. "
                              'frogleg_base')
-        self._identified = identified_model(d, ident)
+        self._identified = self._radial_model(identified_model(d, ident), values)
         self._model = payload_model(self._identified, values['payload_mass'])
         self._choices = ChoiceValidator({'controller': CONTROLLERS,
                                          'discretization': DISCRETIZATIONS})
@@ -118,6 +124,47 @@ class Compensator(ConfiguredNode):
             f'controller {self._spec.key}, K_r = {self._model.radial_stiffness:g} N m/rad, '
             f'B_r = {self._model.radial_damping:g} N m s/rad')
 
+    def _radial_model(self, identified: FrogLegModel, values: dict[str, Any]) -> FrogLegModel:
+        """The model with ``radial_stiffness`` and ``radial_damping`` where they are set;
+        those not set are set here to the identification file's (``ros2 param get`` shows
+        what the commands use).
+
+        :raises ConfigError: if a set value does not make a model, or the file's is outside
+            the parameter's range.
+        """
+        k_r = values['radial_stiffness']
+        b_r = values['radial_damping']
+        unset = [Parameter(name, value=value) for name, value, given in (
+            ('radial_stiffness', identified.radial_stiffness, k_r),
+            ('radial_damping', identified.radial_damping, b_r)) if given is None]
+        for result in self.set_parameters(unset):
+            if not result.successful:
+                raise ConfigError(f'the identification file\'s {result.reason}; set '
+                                  'radial_stiffness and radial_damping, or identify again')
+        try:
+            return FrogLegModel(identified.description,
+                                radial_stiffness=identified.radial_stiffness if k_r is None
+                                else k_r,
+                                radial_damping=identified.radial_damping if b_r is None else b_r)
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(f'radial_stiffness, radial_damping: {exc}') from None
+
+    def _with_radial(self, params) -> FrogLegModel:
+        """The model (without payload) that ``params`` would make, or :attr:`_identified`.
+
+        :raises ValueError: if the values do not make a model.
+        """
+        k_r, b_r = self._identified.radial_stiffness, self._identified.radial_damping
+        for p in params:
+            if p.name == 'radial_stiffness':
+                k_r = p.value
+            elif p.name == 'radial_damping':
+                b_r = p.value
+        if (k_r, b_r) == (self._identified.radial_stiffness, self._identified.radial_damping):
+            return self._identified
+        return FrogLegModel(self._identified.description, radial_stiffness=k_r,
+                            radial_damping=b_r)
+
     def _configure(self, changes: dict[str, Any]):
         values = {name: self.get_parameter(name).value for name in _DYNAMIC}
         values.update(changes)
@@ -128,15 +175,22 @@ class Compensator(ConfiguredNode):
         if not result.successful:
             return result
         try:
+            identified = self._with_radial(params)
             for p in params:
                 if p.name == 'payload_mass':
-                    payload_model(self._identified, p.value)
+                    payload_model(identified, p.value)
             self._configure({p.name: p.value for p in params if p.name in _DYNAMIC})
         except ValueError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         return SetParametersResult(successful=True)
 
     def _apply(self, params) -> None:
+        identified = self._with_radial(params)
+        if identified is not self._identified:
+            self._identified = identified
+            self._model = payload_model(identified, self.get_parameter('payload_mass').value)
+            self.get_logger().info(f'K_r = {identified.radial_stiffness:g} N m/rad, B_r = '
+                                   f'{identified.radial_damping:g} N m s/rad')
         for p in params:
             if p.name == 'payload_mass':
                 self._model = payload_model(self._identified, p.value)

@@ -69,9 +69,10 @@ def declare(node: Node, name: str, default: Any, description: str, *,
     if choices:
         desc.additional_constraints = f'one of: {", ".join(choices)}'
     if low is not None and high is not None:
-        if isinstance(default, bool) or not isinstance(default, (int, float)):
-            raise TypeError(f'{name}: a range needs a numeric default')
-        if isinstance(default, int):
+        typed = isinstance(default, Parameter.Type)   # declared with no value
+        if not typed and (isinstance(default, bool) or not isinstance(default, (int, float))):
+            raise TypeError(f'{name}: a range needs a numeric default (or its type)')
+        if default is Parameter.Type.INTEGER or (not typed and isinstance(default, int)):
             desc.integer_range = [IntegerRange(from_value=int(low), to_value=int(high), step=0)]
         else:
             desc.floating_point_range = [FloatingPointRange(from_value=float(low),
@@ -114,6 +115,9 @@ def declare_table(node: Node, table: Mapping[str, Param],
         if p.array_of is str:
             # a string array: the type alone when there is no default (the value is not set)
             default = Parameter.Type.STRING_ARRAY if default is None else list(default)
+        elif p.value_type is float and default is None:
+            default = Parameter.Type.DOUBLE   # the type alone: not set
+
         values[name] = declare(node, name, default, p.description, low=p.low, high=p.high,
                                read_only=p.read_only, choices=p.choices)
     return values

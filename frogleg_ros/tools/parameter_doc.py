@@ -63,6 +63,8 @@ def _row(name: str, param: Param) -> str:
     default = param.default
     if param.array_of is str:
         kind = 'string[]'
+    elif param.value_type is not None:
+        kind = _TYPES[param.value_type]
     else:
         kind = 'string' if callable(default) else _TYPES[type(default)]
     shown = _shown(default, kind)
