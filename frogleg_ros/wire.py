@@ -15,8 +15,10 @@
 """The wire format in one place: CDR read in Python, and messages pre-serialized for writing.
 
 Reading: :func:`read_joint_trajectory`, a ``trajectory_msgs/msg/JointTrajectory`` from its
-serialized (CDR) bytes in Python, and :func:`read_joint_state` a
-``sensor_msgs/msg/JointState`` (the trajectory generator's 1 kHz input). Writing:
+serialized (CDR) bytes in Python, :func:`read_joint_state` a
+``sensor_msgs/msg/JointState`` (the trajectory generator's 1 kHz input) and
+:func:`read_imu_acceleration` the stamp and planar acceleration of a ``sensor_msgs/msg/Imu``
+(model_estimator's). Writing:
 :class:`RawLayout`, a message type serialized once whose fixed-size fields (stamps, values)
 are filled in per sample, for raw publishing; and
 :func:`write_joint_trajectory`, a JointTrajectory's CDR bytes straight from arrays (building
@@ -52,7 +54,8 @@ import numpy as np
 
 __all__ = ['CDR_LE', 'CdrError', 'HEADER_STAMP', 'HeaderView', 'JointStateView', 'PointColumns',
            'PointView', 'RawLayout', 'TimeView', 'TrajectoryView', 'header_stamp',
-           'read_joint_state', 'read_joint_trajectory', 'with_stamp', 'write_joint_trajectory']
+           'read_imu_acceleration', 'read_joint_state', 'read_joint_trajectory', 'with_stamp',
+           'write_joint_trajectory']
 
 #: encapsulation kind (second byte of the header) -> (little endian, largest alignment)
 _ENCAPSULATIONS = {0x00: (False, 8), 0x01: (True, 8)}     # CDR_BE, CDR_LE (XCDR1)
@@ -325,6 +328,32 @@ def read_joint_state(data: bytes) -> JointStateView:
         return JointStateView(header, names, r.float64s(), r.float64s(), r.float64s())
     except (struct.error, UnicodeDecodeError) as exc:
         raise CdrError(f'JointState data cut short or corrupt: {exc}') from None
+
+
+#: doubles of a sensor_msgs/Imu before linear_acceleration: orientation (4), its covariance
+#: (9), angular_velocity (3), its covariance (9)
+_IMU_SKIP = 25
+
+
+def read_imu_acceleration(data: bytes) -> tuple[int, int, float, float]:
+    """Read a serialized Imu's header.stamp and linear_acceleration x, y (the blade's radial
+    and tangential acceleration from the plant), the rest skipped.
+
+    :returns: (sec, nanosec, x [m/s^2], y [m/s^2]).
+    :raises CdrError: if the bytes are not an Imu in plain CDR.
+    """
+    r = _Reader(data)
+    try:
+        stamp = r.time_value()
+        r.string()     # frame_id
+        r.align(8)
+        r.pos += 8 * _IMU_SKIP
+        if r.pos + 16 > len(r.data):
+            raise CdrError(f'Imu data cut short: {len(data)} bytes')
+        x, y = struct.unpack_from(r.order + '2d', r.data, r.pos)
+    except (struct.error, UnicodeDecodeError) as exc:
+        raise CdrError(f'Imu data cut short or corrupt: {exc}') from None
+    return stamp.sec, stamp.nanosec, x, y
 
 
 class RawLayout:

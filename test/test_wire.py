@@ -302,6 +302,23 @@ def test_reads_a_joint_state_as_rclpy_serializes_it(velocities):
         read_joint_state(bytes(serialize_message(msg))[:30])
 
 
+@pytest.mark.parametrize('frame_id', ['blade', 'a_longer_frame'])
+def test_reads_an_imu_stamp_and_acceleration_as_rclpy_serializes_it(frame_id):
+    from sensor_msgs.msg import Imu
+
+    from frogleg_ros.wire import read_imu_acceleration
+    msg = Imu()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = 1797, 123_456_789
+    msg.header.frame_id = frame_id
+    msg.orientation_covariance[0] = -1.0
+    msg.linear_acceleration.x, msg.linear_acceleration.y = -2.5, 0.125
+    msg.linear_acceleration.z = 9.81
+    data = bytes(serialize_message(msg))
+    assert read_imu_acceleration(data) == (1797, 123_456_789, -2.5, 0.125)
+    with pytest.raises(CdrError, match='cut short'):
+        read_imu_acceleration(data[:100])
+
+
 # ---------------------------------------------------------------------- RawLayout
 def _joint_state_prototype():
     from sensor_msgs.msg import JointState
