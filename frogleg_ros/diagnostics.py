@@ -23,9 +23,10 @@ to the same integer (a float would lose the nanoseconds of a wall-clock stamp).
 
 from __future__ import annotations
 
-__all__ = ['COMMAND_STAMP', 'COMPUTE_MS', 'CONTROLLER', 'DURATION', 'KIND', 'KIND_SWEEP',
-           'POINTS', 'RADIUS', 'REFERENCE_STAMP', 'SAMPLES', 'SHIFT', 'START', 'format_stamp',
-           'parse_stamp', 'stamp_ns']
+__all__ = ['COMMAND_STAMP', 'COMPUTE_MS', 'CONTROLLER', 'DURATION', 'ESTIMATE_KEYS', 'KIND',
+           'KIND_APPLIED', 'KIND_ESTIMATE', 'KIND_SWEEP', 'MOVES', 'PAYLOAD_MASS', 'POINTS',
+           'RADIAL_DAMPING', 'RADIAL_STIFFNESS', 'RADIUS', 'REFERENCE_STAMP', 'SAMPLES', 'SHIFT',
+           'START', 'format_stamp', 'parse_stamp', 'stamp_ns']
 
 _NS = 1_000_000_000
 
@@ -52,6 +53,17 @@ KIND_SWEEP = 'sweep'
 RADIUS = 'r'
 #: identify: the sweep's samples.
 SAMPLES = 'samples'
+#: model_estimator: a status with an estimate (``kind``), and one that says it was applied.
+KIND_ESTIMATE = 'estimate'
+KIND_APPLIED = 'estimate_applied'
+#: model_estimator: K_r [N m/rad], B_r [N m s/rad], the payload [kg] and their standard
+#: deviations (the compensator's parameter names, and ``<name>_std``).
+RADIAL_STIFFNESS = 'radial_stiffness'
+RADIAL_DAMPING = 'radial_damping'
+PAYLOAD_MASS = 'payload_mass'
+ESTIMATE_KEYS = (RADIAL_STIFFNESS, RADIAL_DAMPING, PAYLOAD_MASS)
+#: model_estimator: moves the estimate comes from.
+MOVES = 'moves'
 
 
 def stamp_ns(stamp) -> int:

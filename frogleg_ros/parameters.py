@@ -37,6 +37,8 @@ from typing import Any
 
 from frogleg_ros.arm_state import SyncRules
 from frogleg_ros.command_cache import DEFAULT_SIZE as DEFAULT_CACHE_SIZE
+from frogleg_ros.estimation import DEFAULT_FORGETTING
+from frogleg_ros.estimation_rules import EstimationBounds
 from frogleg_ros.fbs import FBSSettings
 from frogleg_ros.feedforward import CONTROLLERS, DEGREES, DISCRETIZATIONS
 from frogleg_ros.frames import BASE_FRAME
@@ -44,7 +46,8 @@ from frogleg_ros.messages import MAX_POINTS
 from frogleg_ros.robot_description import PARAMETER_RANGES, RobotDescription
 
 __all__ = ['BASE_FRAME', 'BUSY_POLICIES', 'CLOCK_FREQUENCY', 'COMPENSATOR',
-           'DEFAULT_REALTIME_PRIORITY', 'FLUSH_PERIOD', 'MODES', 'PLANT', 'Param',
+           'DEFAULT_REALTIME_PRIORITY', 'FLUSH_PERIOD', 'MODEL_ESTIMATOR', 'MODES', 'PLANT',
+           'Param',
            'RECORDED_TOPICS', 'RECORDER', 'REPLAY', 'SYNC_RULES', 'TABLES',
            'TRAJECTORY_GENERATOR', 'bag_directory_name']
 
@@ -244,6 +247,42 @@ PLANT: dict[str, Param] = {
                         read_only=True),
 }
 
+_BOUNDS = EstimationBounds()
+
+MODEL_ESTIMATOR: dict[str, Param] = {
+    'control_period': Param(0.001, 'period of the plant\'s samples (joint_states, blade_imu) '
+                            '[s]', 1e-5, 0.1, read_only=True),
+    'apply': Param(False, 'set each estimate that passes the rules on the compensator '
+                   '(radial_stiffness, radial_damping, payload_mass), between moves'),
+    'compensator': Param('compensator', 'node name of the compensator whose model is estimated '
+                         '(relative: in this namespace); its set_parameters service is used',
+                         read_only=True),
+    'settle_tail': Param(0.2, 'samples this long after a command\'s end belong to its move '
+                         '(its settling) [s]', 0.0, 10.0, read_only=True),
+    'forgetting': Param(DEFAULT_FORGETTING, 'weight of the past per move, in (0, 1]; 1 never '
+                        'forgets, 0.9 follows a drift over about ten moves', 0.01, 1.0,
+                        read_only=True),
+    'max_stiffness_std': Param(_BOUNDS.max_relative_std[0], 'largest relative std of K_r '
+                               'applied', 1e-6, 10.0, read_only=True),
+    'max_damping_std': Param(_BOUNDS.max_relative_std[1], 'largest relative std of B_r '
+                             'applied', 1e-6, 10.0, read_only=True),
+    'max_payload_std': Param(_BOUNDS.max_payload_std, 'largest std of the payload applied '
+                             '[kg]', 1e-6, 10.0, read_only=True),
+    'max_stiffness_step': Param(_BOUNDS.max_relative_step[0], 'largest relative change of K_r '
+                                'per update (a sensor fault looks like a huge one)', 1e-6,
+                                10.0, read_only=True),
+    'max_damping_step': Param(_BOUNDS.max_relative_step[1], 'largest relative change of B_r '
+                              'per update', 1e-6, 10.0, read_only=True),
+    'max_payload_step': Param(_BOUNDS.max_payload_step, 'largest change of the payload per '
+                              'update [kg]', 1e-6, 100.0, read_only=True),
+    'payload_departure': Param(_BOUNDS.payload_departure, 'an estimated payload this far from '
+                               'the compensator\'s payload_mass two moves in a row is an ERROR '
+                               '(a wafer lost or left); it is not applied [kg]', 1e-6, 100.0,
+                               read_only=True),
+    'service_timeout': Param(2.0, 'the compensator\'s answer to a set is awaited this long, '
+                             'then the estimate is refused [s]', 0.01, 60.0),
+}
+
 #: recorder ``topics`` by default; relative names resolve under the node namespace.
 RECORDED_TOPICS = ('goal', 'reference', 'command', 'joint_states', 'blade_pose', 'blade_imu',
                    '/diagnostics')
@@ -296,4 +335,5 @@ REPLAY: dict[str, Param] = {
 
 #: node name -> its table.
 TABLES = {'trajectory_generator': TRAJECTORY_GENERATOR, 'compensator': COMPENSATOR,
-          'plant': PLANT, 'recorder': RECORDER, 'replay': REPLAY}
+          'plant': PLANT, 'model_estimator': MODEL_ESTIMATOR, 'recorder': RECORDER,
+          'replay': REPLAY}
