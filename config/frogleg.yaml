@@ -106,6 +106,25 @@
     max_points: 100000              # most points a command may have
     base_frame: frogleg_base        # blade_pose's frame_id
 
+/**/model_estimator:
+  ros__parameters:
+    apply: false                    # set each estimate the rules accept on the compensator
+                                    # (radial_stiffness, radial_damping, payload_mass)
+    compensator: compensator        # the compensator's node name (relative: this namespace)
+    settle_tail: 0.2                # samples this long after a command's end are its move's [s]
+    forgetting: 0.9                 # weight of the past per move (0.9: about ten moves)
+    # the rules (frogleg_ros/estimation_rules.py): relative std of K_r, B_r, std of the payload
+    max_stiffness_std: 0.01
+    max_damping_std: 0.1
+    max_payload_std: 0.01           # [kg]
+    # largest change per update: relative for K_r, B_r; the payload [kg]
+    max_stiffness_step: 0.3
+    max_damping_step: 1.0
+    max_payload_step: 0.5
+    payload_departure: 0.02         # estimated payload this far from payload_mass two moves
+                                    # in a row: ERROR (a wafer lost or left) [kg]
+    service_timeout: 2.0            # wait this long for the compensator's answer [s]
+
 /**/recorder:
   ros__parameters:
     # output (the bag directory) is per run: default bags/frogleg_<date>-<time>

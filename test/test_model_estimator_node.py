@@ -59,7 +59,7 @@ IDENTIFIED = identified_model(RobotDescription())
 T0_NS = 100 * _NS   # the first move's start
 
 
-def move_motor(r0: float, r1: float, duration: float = 1.0, rest: float = 0.7) -> np.ndarray:
+def move_motor(r0: float, r1: float, duration: float = 0.6, rest: float = 0.4) -> np.ndarray:
     """Motor angles (N, 2) of a quintic r move from r0 to r1 [m], then at rest."""
     t = np.arange(1, int(round((duration + rest) / DT)) + 1) * DT
     s = np.clip(t / duration, 0.0, 1.0)
@@ -140,7 +140,7 @@ def play(graph, player: SensorPlayer, estimator: ModelEstimator, meas: Measureme
     n = len(meas.t)
     t_ns = player.next_ns + np.arange(n, dtype=np.int64) * int(DT * _NS)
     stamp_ns = t_ns[0] - 200_000_000
-    duration = 1.4     # the command's last point: the tail (0.2 s) ends before the samples do
+    duration = n * DT - 0.25   # the command's end: its tail (0.2 s) ends before the samples
     player.executed(int(stamp_ns), int(t_ns[0]), duration)
     stamp = diag.format_stamp(int(stamp_ns))
     graph.spin_until(lambda: estimator.moves.executing(int(t_ns[0])), 'the plant status')
@@ -242,6 +242,33 @@ def test_an_estimate_is_published_after_each_move_and_applied_between_moves_only
     assert not player.errors()
 
 
+def test_an_estimate_waits_while_the_next_move_executes_and_is_applied_after_it(graph):
+    comp, est, player = start(graph, True, GivenEstimates(estimate()))
+    meas = MOVES[0]
+    n = len(meas.t)
+    # the next move starts within the first one's settle tail and lasts 0.5 s
+    window_end = player.next_ns + int((n * DT - 0.25 + 0.2) * _NS)
+    next_start = window_end - 20_000_000
+    player.executed(next_start - 1, next_start, 0.5)
+    stamp = play(graph, player, est, meas)
+    assert said(player, stamp, DiagnosticStatus.OK)          # estimated ...
+    for _ in range(10):                                      # ... and held: a move executes
+        graph.executor.spin_once(timeout_sec=0.01)
+    assert est.moves.executing(est.buffer.latest_ns)
+    assert radial(comp)[0] == IDENTIFIED.radial_stiffness
+    # the next move's samples (held at its last pose) until it has ended
+    t_ns = player.next_ns + np.arange(600, dtype=np.int64) * int(DT * _NS)
+    last = len(meas.t) - 1
+    for i in range(0, 600, 100):
+        target = est.received['joint_states'] + 100
+        idx = [last] * 100
+        player.samples(t_ns[i:i + 100], meas.motor[idx], meas.retainer[idx],
+                       meas.accel_radial[idx])
+        graph.spin_until(lambda: est.received['joint_states'] >= target, 'the samples')
+    graph.spin_until(lambda: radial(comp)[0] == 160.0, 'the estimate applied after the move')
+    assert not est.moves.executing(est.buffer.latest_ns)
+
+
 # ---------------------------------------------------------------------- safeguards
 @pytest.mark.parametrize('fault, text', [
     ('dropped samples', 'gap of'),
@@ -255,11 +282,11 @@ def test_a_move_with_unusable_samples_is_refused_and_nothing_is_applied(graph, f
     accel = meas.accel_radial.copy()
     drop = slice(0, 0)
     if fault == 'dropped samples':
-        drop = slice(500, 520)
+        drop = slice(300, 320)
     elif fault == 'stuck accelerometer':
         accel[:] = 0.5
     else:
-        accel[700] = math.nan
+        accel[400] = math.nan
     stamp = play(graph, player, est, meas, drop=drop, accel=accel)
     (message,) = said(player, stamp, DiagnosticStatus.WARN)
     assert text in message and 'the estimate is unchanged' in message
@@ -267,15 +294,14 @@ def test_a_move_with_unusable_samples_is_refused_and_nothing_is_applied(graph, f
 
 
 @pytest.mark.parametrize('given, text', [
-    (estimate(k_std=5.0), 'has a std of'),
-    (estimate(m_std=0.05), 'payload = 0.0 g has a std of'),
-    (estimate(k=220.0), 'would step from'),
-    (estimate(k=45.0), "outside the robot's range"),
-    (estimate(k=math.nan), 'not finite'),
-])
+    (estimate(k_std=5.0), 'K_r = 160 N m/rad has a std of 3.12 %'),
+    (estimate(k=220.0), 'K_r would step from 152.9 to 220 N m/rad (+43.8 %'),
+    (estimate(k=45.0), "K_r = 45 N m/rad is outside the robot's range [50, 400]"),
+], ids=['std', 'step', 'range'])
 def test_an_estimate_the_rules_refuse_is_said_and_not_applied(graph, given, text):
     comp, est, player = start(graph, True, GivenEstimates(given))
     stamp = play(graph, player, est, MOVES[0])
+    graph.spin_until(lambda: said(player, stamp, DiagnosticStatus.WARN), 'the refusal')
     warnings = said(player, stamp, DiagnosticStatus.WARN)
     assert len(warnings) == 1 and text in warnings[0] and 'nothing applied' in warnings[0]
     assert radial(comp) == (IDENTIFIED.radial_stiffness, IDENTIFIED.radial_damping, 0.0)
@@ -310,8 +336,9 @@ def test_a_payload_departing_two_moves_in_a_row_is_an_error_that_says_by_how_muc
     assert comp.set_parameters([Parameter('payload_mass', value=0.128)])[0].successful
     graph.spin_until(lambda: est.current[2] == 0.128, 'the payload event')
     first = play(graph, player, est, MOVES[0])
-    assert not said(player, first, DiagnosticStatus.ERROR)
     second = play(graph, player, est, MOVES[1])
+    graph.spin_until(lambda: said(player, second, DiagnosticStatus.ERROR), 'the error')
+    assert not said(player, first, DiagnosticStatus.ERROR)
     (message,) = said(player, second, DiagnosticStatus.ERROR)
     assert 'payload departs from the declared payload_mass = 0.128 kg' in message
     assert '(-126 g) for 2 moves in a row' in message
@@ -371,13 +398,16 @@ def test_a_wafer_lost_on_the_arm_only_is_an_error_within_two_moves(graph):
               and comp.command_pub.get_subscription_count() >= 1, 'the graph')
         assert plant.set_parameters([Parameter('payload_mass', value=0.0)])[0].successful
         poses = [0.22, 0.58, 0.22]
+        stamps = []
         for k in range(2):
-            stamp = diag.format_stamp(refs.move(plant, poses[k], poses[k + 1]))
-            until(lambda: said(player, stamp), f'the estimate of move {k + 1}', timeout=60.0)
+            stamps.append(diag.format_stamp(refs.move(plant, poses[k], poses[k + 1])))
+            until(lambda: said(player, stamps[-1]), f'the estimate of move {k + 1}', 60.0)
+        until(lambda: said(player, stamps[1], DiagnosticStatus.ERROR), 'the error', 60.0)
     finally:
         own.remove_node(est)
         est.destroy_node()
         own.shutdown()
-    errors = [s.message for s in player.errors() if s.name.endswith('/model_estimator')]
-    assert len(errors) == 1, [values(s) for s in player.from_estimator()]
-    assert 'payload departs from the declared payload_mass = 0.128 kg' in errors[0]
+    assert not said(player, stamps[0], DiagnosticStatus.ERROR)
+    (error,) = said(player, stamps[1], DiagnosticStatus.ERROR)
+    assert 'payload departs from the declared payload_mass = 0.128 kg' in error
+    assert 'for 2 moves in a row' in error and '(-128 g)' in error

@@ -32,6 +32,7 @@ import yaml
 from frogleg_ros.bag import BagWriter
 from frogleg_ros.feedforward import identified_model
 from frogleg_ros.nodes.compensator import Compensator
+from frogleg_ros.nodes.model_estimator import ModelEstimator
 from frogleg_ros.nodes.plant import Plant
 from frogleg_ros.nodes.recorder import Recorder
 from frogleg_ros.nodes.replay import Replay
@@ -46,9 +47,10 @@ ROOT = Path(__file__).resolve().parent.parent
 CONFIG = yaml.safe_load((ROOT / 'config' / 'frogleg.yaml').read_text())
 DOC = (ROOT / 'doc' / 'interfaces.md').read_text()
 NODES = {'trajectory_generator': TrajectoryGenerator, 'compensator': Compensator,
-         'plant': Plant, 'recorder': Recorder, 'replay': Replay}
+         'plant': Plant, 'model_estimator': ModelEstimator, 'recorder': Recorder,
+         'replay': Replay}
 #: the nodes that declare the robot description (robot.*)
-DESCRIBED = {'trajectory_generator', 'compensator', 'plant'}
+DESCRIBED = {'trajectory_generator', 'compensator', 'plant', 'model_estimator'}
 #: what each run sets on its command line (a bag to write or to play), never in the file: the
 #: fixture sets them, so they are not the defaults
 PER_RUN = {'recorder': {'output'}, 'replay': {'bag'}}

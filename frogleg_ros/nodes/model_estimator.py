@@ -153,34 +153,24 @@ class ModelEstimator(ConfiguredNode):
     # -- inputs ------------------------------------------------------------------------------
 
     def _on_joint_states(self, data: bytes) -> None:
-        try:
-            msg = read_joint_state(data)
-        except CdrError:   # an encoding frogleg_ros.wire does not read: rclpy's
-            try:
-                msg = deserialize_message(data, JointState)
-            except Exception:   # noqa: BLE001 (rclpy raises several kinds); a missing
-                return          # sample: the move is refused for its gap
+        msg = _read(data, read_joint_state, JointState)
         try:
             i = [msg.name.index(j) for j in ('motor_1', 'motor_2', 'retainer_1', 'retainer_2')]
             p = msg.position
             values = (p[i[0]], p[i[1]], p[i[2]], p[i[3]])
-        except (ValueError, IndexError):
-            return
+        except (AttributeError, ValueError, IndexError):
+            return   # unreadable, or not the plant's joints: a missing sample (a gap)
         self.received['joint_states'] += 1
         self.buffer.add_joint_state(diag.stamp_ns(msg.header.stamp), *values)
 
     def _on_imu(self, data: bytes) -> None:
-        try:
-            sec, nanosec, x, _ = read_imu_acceleration(data)
-        except CdrError:
-            try:
-                msg = deserialize_message(data, Imu)
-            except Exception:   # noqa: BLE001 (as above)
-                return
-            sec, nanosec, x = (msg.header.stamp.sec, msg.header.stamp.nanosec,
-                               msg.linear_acceleration.x)
+        got = _read(data, read_imu_acceleration, Imu)
+        if isinstance(got, Imu):
+            got = (got.header.stamp.sec, got.header.stamp.nanosec, got.linear_acceleration.x)
+        if got is None:
+            return
         self.received['blade_imu'] += 1
-        self.buffer.add_acceleration(sec * _NS + nanosec, x)
+        self.buffer.add_acceleration(got[0] * _NS + got[1], got[2])
 
     def _on_command(self, data: bytes) -> None:
         try:
@@ -358,6 +348,19 @@ class ModelEstimator(ConfiguredNode):
                                                              for n, x in values.items()),
                             kind=diag.KIND_APPLIED, command_stamp=stamp,
                             **{n: f'{x:.9g}' for n, x in values.items()})
+
+
+def _read(data: bytes, reader, msg_type):
+    """``reader(data)`` (:mod:`frogleg_ros.wire`); an encoding it does not read goes to rclpy's
+    deserializer; None if neither reads it."""
+    try:
+        return reader(data)
+    except CdrError:
+        pass
+    try:
+        return deserialize_message(data, msg_type)
+    except Exception:   # noqa: BLE001 (rclpy raises several kinds for bad data)
+        return None
 
 
 def _estimate_values(estimate: Estimate) -> dict[str, str]:
