@@ -128,7 +128,8 @@
 /**/recorder:
   ros__parameters:
     # output (the bag directory) is per run: default bags/frogleg_<date>-<time>
-    topics: [goal, reference, command, joint_states, blade_pose, blade_imu, /diagnostics]
+    topics: [goal, reference, command, joint_states, blade_pose, blade_imu, /diagnostics,
+             /parameter_events]
     max_bag_duration: 0.0           # split into a new file after this long [s]; 0: never
     max_bag_size: 0                 # split when a file reaches this size [bytes]; 0: never
     flush_period: 0.25              # longest time between flushes: what a crash can lose [s]

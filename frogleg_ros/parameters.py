@@ -284,8 +284,10 @@ MODEL_ESTIMATOR: dict[str, Param] = {
 }
 
 #: recorder ``topics`` by default; relative names resolve under the node namespace.
+#: ``/parameter_events``: when the compensator's model changed (report shows the estimates
+#: model_estimator applied).
 RECORDED_TOPICS = ('goal', 'reference', 'command', 'joint_states', 'blade_pose', 'blade_imu',
-                   '/diagnostics')
+                   '/diagnostics', '/parameter_events')
 #: recorder ``flush_period`` by default, s. A ``kill -9`` loses what was taken since the last
 #: flush plus what waits in the subscription queues: with 0.25 s the loss stays under 0.5 s
 #: at 4 topics x 1 kHz (benchmarks/bench_recorder_crash.py).

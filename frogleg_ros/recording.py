@@ -19,7 +19,9 @@
 starts at its header stamp, reaches the goal at its second-to-last point and ends its settle
 tail at the last one (doc/interfaces.md), each matched with the controller that compensated it
 (the compensator's per-command diagnostics) and shifted when the plant executed its command
-late. :func:`sweeps_from_recording` finds the ``identify`` tool's sweeps in it (Fig. 4).
+late. :func:`sweeps_from_recording` finds the ``identify`` tool's sweeps in it (Fig. 4), and
+:func:`estimates_from_recording` model_estimator's estimates and the compensator's model
+changes (``/parameter_events``).
 Times [s] (exact stamps [ns] in ``extras``), m, rad, m/s^2.
 """
 
@@ -31,8 +33,9 @@ from pathlib import Path
 import numpy as np
 
 from frogleg_ros.bag import BagReader
-from frogleg_ros.diagnostics import (COMMAND_STAMP, CONTROLLER, parse_stamp, REFERENCE_STAMP,
-                                     SHIFT, START)
+from frogleg_ros.diagnostics import (COMMAND_STAMP, CONTROLLER, ESTIMATE_KEYS, format_stamp,
+                                     KIND, KIND_APPLIED, KIND_ESTIMATE, MOVES, parse_stamp,
+                                     REFERENCE_STAMP, SHIFT, START)
 from frogleg_ros.identification import analyse_sweep, PoseIdentification, SweepSettings
 from frogleg_ros.messages import (COMMAND_JOINTS, REFERENCE_JOINTS, trajectory_to_arrays,
                                   TrajectoryArrays, TrajectoryError)
@@ -40,7 +43,7 @@ from frogleg_ros.model import FrogLegModel
 from frogleg_ros.wire import CdrError, read_joint_trajectory
 
 __all__ = ['MAX_MISSING_SWEEP_FRACTION', 'RecordedMove', 'Recording', 'cut_moves',
-           'missing_samples', 'read_recording', 'stamps_ns',
+           'estimates_from_recording', 'missing_samples', 'read_recording', 'stamps_ns',
            'sweeps_from_recording']
 
 
@@ -270,6 +273,58 @@ def _joint_trajectory(data: bytes):
         return deserialize_message(data, JointTrajectory)
 
 
+def _model_changes(datas: list[bytes], namespace: str) -> list[dict]:
+    """The changes of the compensator model's parameters (radial_stiffness, radial_damping,
+    payload_mass) in ``/parameter_events`` messages of nodes in ``namespace``: one dict per
+    event, ``stamp_ns`` (the event's), ``node`` and the new values by name."""
+    if not datas:
+        return []
+    from rcl_interfaces.msg import ParameterEvent, ParameterType
+    from rclpy.serialization import deserialize_message
+    out = []
+    for data in datas:
+        event = deserialize_message(data, ParameterEvent)
+        if event.node.rpartition('/')[0] != namespace:
+            continue
+        values = {p.name: p.value.double_value for p in event.changed_parameters
+                  if p.name in ESTIMATE_KEYS
+                  and p.value.type == ParameterType.PARAMETER_DOUBLE}
+        if values:
+            out.append({'stamp_ns': _ns(event.stamp), 'node': event.node, **values})
+    return out
+
+
+def estimates_from_recording(rec: Recording) -> tuple[list[dict], list[dict]]:
+    """model_estimator's estimates in a recording, and the compensator's model changes.
+
+    :returns: (estimates, changes): one dict per ``kind: estimate`` status, oldest first,
+        with ``command_stamp_ns`` (the move it followed), ``moves``, each of
+        :data:`~frogleg_ros.diagnostics.ESTIMATE_KEYS` and its ``_std`` (floats), and
+        ``applied`` (whether a change of the compensator's model to its values followed it);
+        and :func:`read_recording`'s ``model_changes`` (``/parameter_events``).
+    """
+    changes = rec.extras.get('model_changes', [])
+    ns = rec.extras.get('namespace', '')
+    ours = [st for st in rec.statuses if st.get('_name', '').rpartition('/')[0] == ns]
+    estimates = []
+    for st in ours:
+        if st.get(KIND) != KIND_ESTIMATE:
+            continue
+        try:
+            e = {'command_stamp_ns': parse_stamp(st[COMMAND_STAMP]), 'moves': int(st[MOVES])}
+            for name in ESTIMATE_KEYS:
+                e[name] = float(st[name])
+                e[f'{name}_std'] = float(st[f'{name}_std'])
+        except (KeyError, ValueError):
+            continue
+        estimates.append(e)
+    estimates.sort(key=lambda e: e['command_stamp_ns'])
+    applied = {st.get(COMMAND_STAMP) for st in ours if st.get(KIND) == KIND_APPLIED}
+    for e in estimates:
+        e['applied'] = format_stamp(e['command_stamp_ns']) in applied
+    return estimates, changes
+
+
 def read_recording(path: str | Path, namespace: str | None = None) -> Recording:
     """Decode the topics the report needs from a bag (the message packages, not rclpy's
     graph: with :func:`_joint_trajectory`, the only functions here that need ROS).
@@ -290,7 +345,8 @@ def read_recording(path: str | Path, namespace: str | None = None) -> Recording:
         namespace = refs[0][:-len('/reference')] if refs else ''
     ns = namespace.rstrip('/')
     wanted = {f'{ns}/reference': 'reference', f'{ns}/blade_pose': 'pose',
-              f'{ns}/blade_imu': 'imu', f'{ns}/command': 'command', '/diagnostics': 'diag'}
+              f'{ns}/blade_imu': 'imu', f'{ns}/command': 'command', '/diagnostics': 'diag',
+              '/parameter_events': 'params'}
     refs, ref_ns, statuses, commands = [], [], [], {}
     # each topic's messages at once, in log-time order (the bag's message indexes)
     found = reader.messages_by_topic(t for t in wanted if t in topics)
@@ -311,6 +367,7 @@ def read_recording(path: str | Path, namespace: str | None = None) -> Recording:
             d = {kv.key: kv.value for kv in st.values}
             d['_name'] = st.name
             statuses.append(d)
+    changes = _model_changes(data_of['params'], ns)
     pose_ns, (x, y) = _decode_stamped(raw['pose'], PoseStamped, _POSE_XY,
                                       lambda m: (m.pose.position.x, m.pose.position.y))
     imu_ns, (imu_a,) = _decode_stamped(raw['imu'], Imu, _IMU_AX,
@@ -321,6 +378,8 @@ def read_recording(path: str | Path, namespace: str | None = None) -> Recording:
     rec.extras['reference_ns'] = np.array(ref_ns, dtype=np.int64)
     rec.extras['commands'] = commands   # header stamp [ns] -> the command's arrays
     rec.extras['namespace'] = ns
+    if changes:
+        rec.extras['model_changes'] = changes
     salvaged: dict[str, int] = {}
     for salvage in reader.salvaged:
         for topic, n in salvage.kept_by_topic().items():

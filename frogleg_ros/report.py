@@ -17,7 +17,8 @@
 The moves of a :class:`~frogleg_ros.recording.Recording` (:func:`~frogleg_ros.recording.
 cut_moves`) are scored as :mod:`frogleg_ros.experiment` scores a simulated move
 (:func:`frogleg_ros.scoring.residual_rms`: RMS of r - r_goal over the 0.5 s after the reference
-reaches the goal).
+reaches the goal). :func:`estimate_timeline` lists every recorded move with the model the
+compensator used for it and model_estimator's estimate after it.
 """
 
 from __future__ import annotations
@@ -29,11 +30,12 @@ import numpy as np
 from frogleg_ros.feedforward import ControllerSpec, FeedforwardController
 from frogleg_ros.interpolation import interpolate
 from frogleg_ros.model import FrogLegModel
-from frogleg_ros.recording import cut_moves, RecordedMove, Recording, stamps_ns
+from frogleg_ros.recording import (cut_moves, estimates_from_recording, RecordedMove,
+                                   Recording, stamps_ns)
 from frogleg_ros.scoring import ExperimentResult, MoveResult, PAPER_MOVES, residual_rms
 from frogleg_ros.settling import settle_time
 
-__all__ = ['score', 'ReportError']
+__all__ = ['estimate_timeline', 'score', 'ReportError']
 
 
 class ReportError(ValueError):
@@ -108,3 +110,36 @@ def _score_move(rec: Recording, mv: RecordedMove, window: float,
     delay = FeedforwardController(model, spec).delay(goal)   # what it added (shapers)
     return MoveResult(start, goal, spec.key, spec.label, rms, peak, t, r - r_ref, acc,
                       motion_end, window, settle=settled, delay=delay)
+
+
+def estimate_timeline(rec: Recording, model: FrogLegModel, window: float = 0.5) -> list[dict]:
+    """Every radial move of a recording, in time order, with the compensator model in force
+    when it started (its ``/parameter_events``; before any: ``model``'s K_r, B_r), its
+    residual, and model_estimator's estimate after it. Empty when the recording has neither
+    estimates nor model changes.
+
+    :returns: one dict per move: ``stamp_ns``, ``r`` (start, goal) [m], ``controller``,
+        ``rms`` [m] (None: not enough samples), ``in_use`` (name -> value, what the
+        compensator's parameter events set so far), and ``estimate`` (or None):
+        :func:`~frogleg_ros.recording.estimates_from_recording`'s dict of the estimate that
+        followed the move.
+    """
+    estimates, changes = estimates_from_recording(rec)
+    if not estimates and not changes:
+        return []
+    by_move = {e['command_stamp_ns']: e for e in estimates}
+    in_use = {'radial_stiffness': model.radial_stiffness,
+              'radial_damping': model.radial_damping}
+    rows = []
+    pending = sorted(changes, key=lambda c: c['stamp_ns'])
+    for mv in sorted(cut_moves(rec), key=lambda m: m.start_ns):
+        if not mv.is_radial:
+            continue
+        while pending and pending[0]['stamp_ns'] <= mv.start_ns:
+            c = pending.pop(0)
+            in_use.update({k: v for k, v in c.items() if k not in ('stamp_ns', 'node')})
+        result = _score_move(rec, mv, window, model) if mv.controller else None
+        rows.append({'stamp_ns': mv.stamp_ns, 'r': mv.r, 'controller': mv.controller,
+                     'rms': None if result is None else result.rms, 'in_use': dict(in_use),
+                     'estimate': by_move.get(mv.stamp_ns)})
+    return rows

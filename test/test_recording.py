@@ -23,8 +23,9 @@ from frogleg_ros.identification import (chirp_command, identify_pose, simulated_
                                         SweepSettings)
 from frogleg_ros.messages import TrajectoryArrays
 from frogleg_ros.model import FrogLegModel
-from frogleg_ros.recording import cut_moves, missing_samples, Recording, sweeps_from_recording
-from frogleg_ros.report import ReportError, score
+from frogleg_ros.recording import (cut_moves, estimates_from_recording, missing_samples,
+                                   Recording, sweeps_from_recording)
+from frogleg_ros.report import estimate_timeline, ReportError, score
 from frogleg_ros.scoring import residual_rms
 from frogleg_ros.simulated_robot import PlantParameters
 
@@ -132,3 +133,61 @@ def test_missing_samples_counts_the_gaps_between_the_first_and_the_last_stamp():
                     extras={'pose_ns': kept, 'imu_ns': ns})
     assert missing_samples(rec, 'pose') == 1001
     assert missing_samples(rec, 'imu') == 0
+
+
+# ---------------------------------------------------------------------- model estimates
+def _estimate_status(stamp: str, k: float, name: str = '/model_estimator') -> dict:
+    return {'_name': name, 'kind': 'estimate', 'command_stamp': stamp, 'moves': '3',
+            'radial_stiffness': f'{k}', 'radial_stiffness_std': '0.05',
+            'radial_damping': '1.12', 'radial_damping_std': '0.001',
+            'payload_mass': '0.001', 'payload_mass_std': '0.0005'}
+
+
+def test_the_timeline_lists_each_move_with_the_model_in_use_and_the_estimate_after_it():
+    rec = recording()
+    rec.statuses += [_estimate_status('1.000000000', 170.0),
+                     {'_name': '/model_estimator', 'kind': 'estimate_applied',
+                      'command_stamp': '1.000000000'},
+                     _estimate_status('1.000000000', 999.0, name='/robot2/model_estimator')]
+    # radial_stiffness set before the move (0.5 s), then after it (3 s)
+    rec.extras['model_changes'] = [
+        {'stamp_ns': 500_000_000, 'node': '/compensator', 'radial_stiffness': 160.0},
+        {'stamp_ns': 3_000_000_000, 'node': '/compensator', 'radial_stiffness': 170.0}]
+    (row,) = estimate_timeline(rec, MODEL)
+    assert row['stamp_ns'] == 1_000_000_000 and row['r'] == (START, GOAL)
+    assert row['in_use']['radial_stiffness'] == 160.0
+    assert row['in_use']['radial_damping'] == MODEL.radial_damping
+    assert row['rms'] == score(rec, MODEL).results[(START, GOAL)]['ltv'].rms
+    e = row['estimate']
+    assert (e['radial_stiffness'], e['radial_stiffness_std'], e['moves']) == (170.0, 0.05, 3)
+    assert e['applied'] and e['command_stamp_ns'] == 1_000_000_000     # not /robot2's
+
+
+def test_a_recording_without_estimates_or_model_changes_has_no_timeline():
+    assert estimate_timeline(recording(), MODEL) == []
+    assert estimates_from_recording(recording()) == ([], [])
+
+
+def test_model_changes_are_read_from_the_recorded_parameter_events(tmp_path):
+    from rcl_interfaces.msg import Parameter, ParameterEvent, ParameterType, ParameterValue
+    from rclpy.serialization import serialize_message
+
+    from frogleg_ros.bag import BagWriter
+    from frogleg_ros.recording import read_recording
+
+    def event(node, stamp_s, **values):
+        e = ParameterEvent(node=node)
+        e.stamp.sec = stamp_s
+        e.changed_parameters = [Parameter(name=k, value=ParameterValue(
+            type=ParameterType.PARAMETER_DOUBLE, double_value=v)) for k, v in values.items()]
+        return serialize_message(e)
+
+    with BagWriter(tmp_path / 'bag') as bag:
+        bag.add_topic('/parameter_events', 'rcl_interfaces/msg/ParameterEvent')
+        bag.write('/parameter_events', 1, event('/compensator', 7, radial_stiffness=160.0,
+                                                payload_mass=0.0, lti_pose=0.3))
+        bag.write('/parameter_events', 2, event('/plant', 8, coupling_stiffness_1=170.0))
+        bag.write('/parameter_events', 3, event('/robot2/compensator', 9, radial_damping=1.0))
+    rec = read_recording(tmp_path / 'bag', namespace='')
+    assert rec.extras['model_changes'] == [{'stamp_ns': 7_000_000_000, 'node': '/compensator',
+                                            'radial_stiffness': 160.0, 'payload_mass': 0.0}]

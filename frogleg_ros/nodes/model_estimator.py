@@ -266,7 +266,7 @@ class ModelEstimator(ConfiguredNode):
                             f'{estimate.damping_std:.2g} N m s/rad, payload = '
                             f'{estimate.payload_mass:.4f} +- {estimate.payload_std:.4f} kg',
                             **_estimate_values(estimate), command_stamp=stamp,
-                            shift=f'{move.shift_s:.9f}', samples=len(samples))
+                            samples=len(samples))
         if self.current is None:
             if self.get_parameter('apply').value:
                 self._warn(f'estimate not applied: {self._compensator}\'s radial_stiffness, '

@@ -18,7 +18,9 @@ Reads a bag (rosbag2 directory or .mcap) recorded from the node suite: ``referen
 ``blade_pose``, ``blade_imu``, ``command`` and ``/diagnostics`` (any namespace), cuts it into
 moves, and prints the RMS residual vibration at the goal per move and controller, as the
 ``experiment`` tool does on the in-process simulation. Identification sweeps in the bag (the
-``identify`` tool's) give Fig. 4.
+``identify`` tool's) give Fig. 4. When the bag has model_estimator's estimates or the
+compensator's model changes (``/parameter_events``), every move is listed with the K_r in use,
+its residual and the estimate after it.
 """
 
 from __future__ import annotations
@@ -29,11 +31,11 @@ from pathlib import Path
 import sys
 
 from frogleg_ros.bag import BagError
-from frogleg_ros.diagnostics import KIND, KIND_SWEEP, RADIUS, START
+from frogleg_ros.diagnostics import format_stamp, KIND, KIND_SWEEP, RADIUS, START
 from frogleg_ros.identification import IDENTIFICATION_POSES, summarise
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.recording import missing_samples, read_recording, sweeps_from_recording
-from frogleg_ros.report import ReportError, score
+from frogleg_ros.report import estimate_timeline, ReportError, score
 from frogleg_ros.robot_description import ConfigError, default_params_file
 
 __all__ = ['main']
@@ -112,6 +114,13 @@ def main(args: list[str] | None = None) -> int:
         result = None
     if result is not None:
         out['table2'] = result.as_dict()
+    # model_estimator's estimates and the compensator's model changes: only when recorded,
+    # so the report of a bag without them is what it was
+    timeline = estimate_timeline(rec, model)
+    if timeline:
+        out['model_timeline'] = [_timeline_json(row) for row in timeline]
+        out['model_changes'] = [{**c, 'stamp': format_stamp(c['stamp_ns'])}
+                                for c in rec.extras.get('model_changes', [])]
     plots = []
     if opts.plot:
         from frogleg_ros.plots import plot_fig4
@@ -137,9 +146,40 @@ def main(args: list[str] | None = None) -> int:
         print(f'K_r, B_r {coupling}')
     if result is not None:
         print(result.table())
+    if timeline:
+        print(_timeline_table(timeline))
     for path in plots:
         print(f'plot: {path}')
     return 0
+
+
+def _timeline_json(row: dict) -> dict:
+    out = {k: v for k, v in row.items() if k not in ('stamp_ns', 'estimate')}
+    out['stamp'] = format_stamp(row['stamp_ns'])
+    e = row['estimate']
+    out['estimate'] = None if e is None else {
+        **{k: v for k, v in e.items() if k != 'command_stamp_ns'}}
+    return out
+
+
+def _timeline_table(rows: list[dict]) -> str:
+    """Per move: the K_r in use, the residual, and model_estimator's estimate after it."""
+    lines = ['Moves and model estimates (model_estimator; K_r in use from /parameter_events)',
+             f'{"move stamp [s]":>20} {"r [mm]":>11} {"ctrl":>8} {"K_r used":>9} '
+             f'{"RMS [um]":>9}  estimate after: K_r, B_r, payload [kg] (+- std), applied']
+    for row in rows:
+        r0, r1 = row['r']
+        rms = '-' if row['rms'] is None else f'{row["rms"] * 1e6:.2f}'
+        e = row['estimate']
+        est = '-' if e is None else (
+            f'{e["radial_stiffness"]:.2f} +- {e["radial_stiffness_std"]:.2f}, '
+            f'{e["radial_damping"]:.4f} +- {e["radial_damping_std"]:.4f}, '
+            f'{e["payload_mass"]:.4f} +- {e["payload_mass_std"]:.4f}, '
+            f'{"applied" if e["applied"] else "not applied"}')
+        lines.append(f'{format_stamp(row["stamp_ns"]):>20} {r0 * 1e3:4.0f}->{r1 * 1e3:4.0f} '
+                     f'{row["controller"] or "-":>8} '
+                     f'{row["in_use"]["radial_stiffness"]:9.2f} {rms:>9}  {est}')
+    return '\n'.join(lines)
 
 
 if __name__ == '__main__':
