@@ -302,6 +302,8 @@ class ModelEstimator(ConfiguredNode):
                                         'answer within service_timeout; nothing applied',
                                         command_stamp=stamp)
             return
+        if self._waiting is not None and not self.get_parameter('apply').value:
+            self._waiting = None   # apply was set false meanwhile
         if self._waiting is None or self.moves.executing(now_ns):
             return
         estimate, stamp = self._waiting
