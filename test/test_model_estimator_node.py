@@ -314,6 +314,7 @@ def test_a_compensator_that_refuses_the_set_is_an_error_and_nothing_changes(grap
     graph.spin_until(lambda: said(player, stamp, DiagnosticStatus.ERROR), 'the refusal')
     (message,) = said(player, stamp, DiagnosticStatus.ERROR)
     assert 'refused the estimate' in message and 'the arm is being calibrated' in message
+    assert message.endswith('nothing applied')
     assert radial(comp) == (152.94, 1.118, 0.0) and est.current == (152.94, 1.118, 0.0)
 
 

@@ -331,21 +331,30 @@ class ModelEstimator(ConfiguredNode):
         return values
 
     def _on_set(self, future, values: dict[str, float], stamp: str) -> None:
+        """The compensator's answer. SetParameters sets each parameter on its own: the ones
+        it took are in use even when it refused another, and the status says which."""
         self._in_flight = None
         if future.cancelled():
             return
         response = future.result()
-        results = response.results if response is not None else []
-        refused = [f'{name}: {r.reason or "refused"}' for name, r in zip(values, results)
-                   if not r.successful]
-        if len(results) != len(values) or refused:
-            self.diagnostics.refuse('the estimate', f'{self._compensator} refused it ('
-                                    f'{"; ".join(refused) or "no answer per parameter"}); '
-                                    'nothing applied', command_stamp=stamp)
+        results = list(response.results) if response is not None else []
+        if len(results) != len(values):
+            self.diagnostics.refuse('the estimate', f'{self._compensator} answered '
+                                    f'{len(results)} results for {len(values)} parameters; '
+                                    'check its parameters with ros2 param get',
+                                    command_stamp=stamp)
             return
+        taken = {n: x for (n, x), r in zip(values.items(), results) if r.successful}
+        refused = [f'{n}: {r.reason or "refused"}' for n, r in zip(values, results)
+                   if not r.successful]
         current = dict(zip(_PARAMETERS, self.current))
-        current.update(values)
+        current.update(taken)
         self.current = tuple(current[n] for n in _PARAMETERS)
+        if refused:
+            kept = (f'; it took {", ".join(taken)}' if taken else '; nothing applied')
+            self.diagnostics.refuse('the estimate', f'{self._compensator} refused it '
+                                    f'({"; ".join(refused)}){kept}', command_stamp=stamp)
+            return
         self.diagnostics.ok('estimate applied: ' + ', '.join(f'{n} = {x:.6g}'
                                                              for n, x in values.items()),
                             kind=diag.KIND_APPLIED, command_stamp=stamp,
