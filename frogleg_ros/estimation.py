@@ -52,8 +52,8 @@ When the move has the blade accelerometer's radial reading a (blade frame), the 
 instrumental variables: the instrument for g is g with phi'' from the accelerometer,
 ``a = r''(phi) phi'^2 + r'(phi) phi'' - r theta'^2`` (the blade reference point's radial
 acceleration, as :class:`~frogleg_ros.simulated_robot.SimulatedRobot` reports it), whose noise
-is independent of the angles'. Without it the fit is least squares (a bias of about 0.1 %
-on K_r at 5 urad of angle noise).
+is independent of the angles'. Without it the fit is least squares (at 5 urad of angle noise,
+K_r about 1 % low from one full-range move, 0.2 % from the first three of Table 2's moves).
 
 Across moves. Each move's normal equations ``Z^T A``, ``Z^T y`` (Z = A for least squares)
 are weighted by the inverse of its residual variance times the residual's correlation time
@@ -103,8 +103,8 @@ DEFAULT_FILTER_ORDER = 4
 #: Samples dropped at each end of a move (the filter's start-up) [samples].
 EDGE_SAMPLES = 20
 #: K_r and the payload count as separated when their estimates' correlation is below this
-#: (a 220-580 mm move: 0.994; 220-300 mm: 0.997; 300-500 mm, through the middle where the
-#: payload's share of M_r hardly changes: 0.99999; 390-410 mm: 1 to six digits).
+#: (single moves: 220-580 mm 0.998; 220-300 mm 0.996; 300-500 mm, through the middle where
+#: the payload's share of M_r hardly changes, 0.99997; 390-410 mm 1 to six digits).
 MAX_CORRELATION = 0.9995
 #: A move the estimate so far fits this many times worse than the move fits itself is a change
 #: of the arm (moves of an unchanged arm: 1.0-1.2; a 128 g wafer picked up: 260-1700; K_r

@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 from frogleg_ros.estimation import MoveSamples, RadialEstimator
+from frogleg_ros.estimation_rules import estimate_refusal
 from frogleg_ros.experiment import run_adaptive, run_move_measured
 from frogleg_ros.feedforward import FeedforwardController
 from frogleg_ros.model import FrogLegModel
@@ -78,8 +79,10 @@ def test_a_short_move_near_one_pose_does_not_separate_k_r_from_the_payload_and_s
     assert not e.separable
     assert 'not separable' in e.excitation and 'natural frequency' in e.excitation
     assert abs(e.correlation) > 0.9995
-    # what it does know it does not pretend to know: the payload's std is huge
+    # what it does not know it does not pretend to know: the payload's std is huge
     assert e.payload_std > 0.05
+    # and the rules do not let it replace the model in use, saying why
+    assert 'not separable' in estimate_refusal(e, (153.0, 1.12, 0.0))
 
 
 def test_a_payload_picked_up_is_a_change_the_estimate_restarts_from():
@@ -137,3 +140,35 @@ def test_adaptation_after_three_paper_moves_brings_ltv_coriolis_to_2_um_and_ltv_
         averages[controller] = np.mean([r.result.rms for r in rows[3:]]) * 1e6
     assert averages['ltv_coriolis'] <= 2.0
     assert averages['ltv'] <= 3.0
+
+
+@pytest.mark.parametrize('fault, words', [
+    (lambda r: r + [1e-3, 0.0], "outside the robot's range"),         # retainer_1 offset
+    (lambda r: np.vstack([r[:1], r[:1], r[:-2]]), "outside the robot's range"),   # 2 ms late
+])
+def test_a_retainer_sensor_fault_after_good_moves_is_refused_and_restarts_the_estimate(
+        fault, words):
+    plant = plant_for('K_r -10 %')
+    est = RadialEstimator(MODEL)
+    for i, (a, b) in enumerate(PAPER_MOVES[:2]):
+        good = est.update(move_samples(plant, a, b, seed=i))
+    s = move_samples(plant, 0.22, 0.58, seed=5)
+    bad = est.update(MoveSamples(s.t_ns, s.motor, fault(s.retainer), s.accel_radial, s.dt))
+    assert est.changes == 1                 # it does not fit the estimate so far at all
+    reason = estimate_refusal(bad, good.values)
+    assert reason is not None and words in reason, reason
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('case', ['K_r +10 %', '128 g wafer'])
+def test_the_stated_standard_deviations_are_the_scatter_over_noise_draws(case):
+    plant = plant_for(case)
+    z_k, z_m = [], []
+    for seed in range(12):
+        e = RadialEstimator(MODEL).update(move_samples(plant, 0.22, 0.58, seed=100 + seed))
+        z_k.append((e.radial_stiffness - plant.model.radial_stiffness) / e.stiffness_std)
+        z_m.append((e.payload_mass - plant.description.payload_mass) / e.payload_std)
+    # errors in units of their own std: about 1 if the std is honest (12 draws: 0.6-1.6)
+    assert 0.5 < np.sqrt(np.mean(np.square(z_k))) < 2.0
+    assert 0.5 < np.sqrt(np.mean(np.square(z_m))) < 2.0
+    assert abs(np.mean(z_k)) < 1.0          # no bias beyond the scatter
