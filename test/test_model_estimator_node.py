@@ -198,12 +198,15 @@ def graph():
         yield g
 
 
-def start(graph, apply=True, estimator=None, compensator=Compensator, **params):
+def start(graph, apply=True, estimator=None, compensator=Compensator, namespace=None,
+          **params):
     """A compensator, model_estimator (apply as given) and the sensor player, connected."""
-    comp = graph.add(compensator(context=graph.ctx))
+    ns = {} if namespace is None else {'namespace': namespace}
+    comp = graph.add(compensator(context=graph.ctx, **ns))
     est = graph.add(ModelEstimator(context=graph.ctx, estimator=estimator, parameter_overrides=[
-        Parameter('apply', value=apply), *(Parameter(k, value=v) for k, v in params.items())]))
-    player = graph.add(SensorPlayer(context=graph.ctx))
+        Parameter('apply', value=apply), *(Parameter(k, value=v) for k, v in params.items())],
+        **ns))
+    player = graph.add(SensorPlayer(context=graph.ctx, **ns))
     graph.spin_until(lambda: est.current is not None, "the compensator's values")
     graph.spin_until(lambda: player.js_pub.get_subscription_count() >= 1
                      and player.imu_pub.get_subscription_count() >= 1, 'the match')
@@ -267,6 +270,16 @@ def test_an_estimate_waits_while_the_next_move_executes_and_is_applied_after_it(
         graph.spin_until(lambda: est.received['joint_states'] >= target, 'the samples')
     graph.spin_until(lambda: radial(comp)[0] == 160.0, 'the estimate applied after the move')
     assert not est.moves.executing(est.buffer.latest_ns)
+
+
+def test_a_namespaced_estimator_hears_and_sets_only_its_own_namespace(graph):
+    outsider = graph.add(Compensator(context=graph.ctx))      # at the root: left alone
+    comp, est, player = start(graph, True, GivenEstimates(estimate()), namespace='/robot1')
+    assert est.set_service == '/robot1/compensator/set_parameters'
+    play(graph, player, est, MOVES[0])
+    graph.spin_until(lambda: radial(comp)[0] == 160.0, 'the estimate applied under /robot1')
+    assert radial(outsider)[0] == IDENTIFIED.radial_stiffness
+    assert {s.name for s in player.from_estimator()} == {'/robot1/model_estimator'}
 
 
 # ---------------------------------------------------------------------- safeguards

@@ -126,6 +126,9 @@ class ModelEstimator(ConfiguredNode):
         self._compensator = name if name.startswith('/') else f'{self._peers}/{name}'
         self._set_client = self.create_client(SetParameters, f'{name}/set_parameters')
         self._get_client = self.create_client(GetParameters, f'{name}/get_parameters')
+        #: the services' resolved names, for the statuses
+        self.set_service = self.resolve_service_name(f'{name}/set_parameters')
+        self._get_service = self.resolve_service_name(f'{name}/get_parameters')
         #: (K_r, B_r, payload) the compensator uses, None until it said
         self.current: tuple[float, float, float] | None = None
         self._asked = None
@@ -271,7 +274,7 @@ class ModelEstimator(ConfiguredNode):
             if self.get_parameter('apply').value:
                 self._warn(f'estimate not applied: {self._compensator}\'s radial_stiffness, '
                            'radial_damping and payload_mass are not known (no answer on '
-                           f'{self._get_client.srv_name}); is the compensator running in this '
+                           f'{self._get_service}); is the compensator running in this '
                            'namespace?', command_stamp=stamp)
             return
         lost = self.watch.update(estimate, self.current[2])
@@ -298,7 +301,7 @@ class ModelEstimator(ConfiguredNode):
             if not future.done() and self._steady.now().nanoseconds > deadline:
                 future.cancel()
                 self._in_flight = None
-                self.diagnostics.refuse('the estimate', f'{self._set_client.srv_name} did not '
+                self.diagnostics.refuse('the estimate', f'{self.set_service} did not '
                                         'answer within service_timeout; nothing applied',
                                         command_stamp=stamp)
             return
@@ -309,7 +312,7 @@ class ModelEstimator(ConfiguredNode):
         estimate, stamp = self._waiting
         self._waiting = None
         if not self._set_client.service_is_ready():
-            self.diagnostics.refuse('the estimate', f'{self._set_client.srv_name} is not '
+            self.diagnostics.refuse('the estimate', f'{self.set_service} is not '
                                     f'available: is {self._compensator} running? nothing '
                                     'applied', command_stamp=stamp)
             return
