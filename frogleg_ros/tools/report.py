@@ -164,7 +164,8 @@ def _timeline_json(row: dict) -> dict:
 
 def _timeline_table(rows: list[dict]) -> str:
     """Per move: the K_r in use, the residual, and model_estimator's estimate after it."""
-    lines = ['Moves and model estimates (model_estimator; K_r in use from /parameter_events)',
+    lines = ['Moves and model estimates (model_estimator; K_r used: the compensator\'s from '
+             '/parameter_events, before the first change the report\'s K_r)',
              f'{"move stamp [s]":>20} {"r [mm]":>11} {"ctrl":>8} {"K_r used":>9} '
              f'{"RMS [um]":>9}  estimate after: K_r, B_r, payload [kg] (+- std), applied']
     for row in rows:
