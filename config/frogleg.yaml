@@ -78,6 +78,8 @@
     payload_mass: 0.0               # wafer at the blade now [kg] (300 mm wafer: 0.128); set it
                                     # at run time when a wafer is picked or placed:
                                     # `ros2 param set /compensator payload_mass 0.128`
+    # radial_stiffness, radial_damping (K_r, B_r) not set: identification_file's; set at run
+    # time (model_estimator with apply: true), the next command uses them
     delivery_timeout: 5.0           # a command waits this long for `command` to match its
                                     # subscribers (the plant), then is refused [s]
     base_frame: frogleg_base        # references in another frame (not empty) are refused
@@ -91,7 +93,8 @@
     initial_r: 0.22                 # blade at rest here at start [m]
     initial_theta: 0.0              # [rad]
     # coupling_stiffness_1/2 and coupling_damping_1/2 default to robot.coupling_*; set them
-    # here for a true robot whose couplings differ from the description.
+    # here for a true robot whose couplings differ from the description, or at run time to
+    # simulate a drift (from the next sample).
     coriolis: true                  # simulate the Coriolis and centrifugal terms
     magnetic_law: false             # (k/p) sin(p delta) coupling torque instead of k delta
     position_noise: 0.0             # blade r noise std [m]
@@ -103,10 +106,30 @@
     max_points: 100000              # most points a command may have
     base_frame: frogleg_base        # blade_pose's frame_id
 
+/**/model_estimator:
+  ros__parameters:
+    apply: false                    # set each estimate the rules accept on the compensator
+                                    # (radial_stiffness, radial_damping, payload_mass)
+    compensator: compensator        # the compensator's node name (relative: this namespace)
+    settle_tail: 0.2                # samples this long after a command's end are its move's [s]
+    forgetting: 0.9                 # weight of the past per move (0.9: about ten moves)
+    # the rules (frogleg_ros/estimation_rules.py): relative std of K_r, B_r, std of the payload
+    max_stiffness_std: 0.01
+    max_damping_std: 0.1
+    max_payload_std: 0.01           # [kg]
+    # largest change per update: relative for K_r, B_r; the payload [kg]
+    max_stiffness_step: 0.3
+    max_damping_step: 1.0
+    max_payload_step: 0.5
+    payload_departure: 0.02         # estimated payload this far from payload_mass two moves
+                                    # in a row: ERROR (a wafer lost or left) [kg]
+    service_timeout: 2.0            # wait this long for the compensator's answer [s]
+
 /**/recorder:
   ros__parameters:
     # output (the bag directory) is per run: default bags/frogleg_<date>-<time>
-    topics: [goal, reference, command, joint_states, blade_pose, blade_imu, /diagnostics]
+    topics: [goal, reference, command, joint_states, blade_pose, blade_imu, /diagnostics,
+             /parameter_events]
     max_bag_duration: 0.0           # split into a new file after this long [s]; 0: never
     max_bag_size: 0                 # split when a file reaches this size [bytes]; 0: never
     flush_period: 0.25              # longest time between flushes: what a crash can lose [s]

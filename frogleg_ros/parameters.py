@@ -21,7 +21,9 @@ A bound or default given as a string names an attribute of the robot description
 description decides it. A default given as a function is computed when the node declares it
 (the recorder's ``output`` is named for the time it starts). ``array_of=str`` makes a string
 array: the default is a tuple of strings, or None to declare the type with no value (as the
-replay's ``topics``: not set means every topic). ``robot.*`` is declared from
+replay's ``topics``: not set means every topic). ``value_type=float`` with a default of None
+declares a double with no value (the compensator's ``radial_stiffness``: not set means the
+identification file's). ``robot.*`` is declared from
 :data:`~frogleg_ros.robot_description.PARAMETER_RANGES`; the recorder and replay have no robot
 description.
 """
@@ -35,6 +37,8 @@ from typing import Any
 
 from frogleg_ros.arm_state import SyncRules
 from frogleg_ros.command_cache import DEFAULT_SIZE as DEFAULT_CACHE_SIZE
+from frogleg_ros.estimation import DEFAULT_FORGETTING
+from frogleg_ros.estimation_rules import EstimationBounds
 from frogleg_ros.fbs import FBSSettings
 from frogleg_ros.feedforward import CONTROLLERS, DEGREES, DISCRETIZATIONS
 from frogleg_ros.frames import BASE_FRAME
@@ -42,7 +46,8 @@ from frogleg_ros.messages import MAX_POINTS
 from frogleg_ros.robot_description import PARAMETER_RANGES, RobotDescription
 
 __all__ = ['BASE_FRAME', 'BUSY_POLICIES', 'CLOCK_FREQUENCY', 'COMPENSATOR',
-           'DEFAULT_REALTIME_PRIORITY', 'FLUSH_PERIOD', 'MODES', 'PLANT', 'Param',
+           'DEFAULT_REALTIME_PRIORITY', 'FLUSH_PERIOD', 'MODEL_ESTIMATOR', 'MODES', 'PLANT',
+           'Param',
            'RECORDED_TOPICS', 'RECORDER', 'REPLAY', 'SYNC_RULES', 'TABLES',
            'TRAJECTORY_GENERATOR', 'bag_directory_name']
 
@@ -64,6 +69,8 @@ class Param:
     :ivar read_only: fixed once the node runs.
     :ivar array_of: ``str`` for a string array (default a tuple of strings, or None: the type
         with no value), else None.
+    :ivar value_type: ``float`` for a double whose default is None (the type with no value),
+        else None.
     """
 
     default: Any
@@ -73,6 +80,7 @@ class Param:
     choices: tuple[str, ...] | None = None
     read_only: bool = False
     array_of: type | None = None
+    value_type: type | None = None
 
     def resolve(self, description: RobotDescription | None) -> Param:
         """This parameter with its default computed (a function's value, or the
@@ -96,7 +104,7 @@ class Param:
               and hasattr(description, default)):
             default = value(default)
         return Param(default, self.description, value(self.low), value(self.high),
-                     self.choices, self.read_only, self.array_of)
+                     self.choices, self.read_only, self.array_of, self.value_type)
 
 
 TRAJECTORY_GENERATOR: dict[str, Param] = {
@@ -146,6 +154,9 @@ TRAJECTORY_GENERATOR: dict[str, Param] = {
 SYNC_RULES = ('rest_velocity', 'rest_time', 'state_timeout', 'position_tolerance',
               'angle_tolerance', 'lost_after')
 
+_K = PARAMETER_RANGES['coupling_stiffness']
+_B = PARAMETER_RANGES['coupling_damping']
+
 COMPENSATOR: dict[str, Param] = {
     'control_period': Param(0.001, 'period of the command samples the FBS fit uses (Eq. 10) '
                             '[s]', 1e-4, 0.1, read_only=True),
@@ -177,6 +188,13 @@ COMPENSATOR: dict[str, Param] = {
     'payload_mass': Param('payload_mass', 'payload (wafer) at the blade now [kg]; set it when a '
                           'wafer is picked or placed: the next command uses it',
                           *PARAMETER_RANGES['payload_mass'][:2]),
+    # K_r, B_r of Eq. 5: the identification file's at start; model_estimator may set them
+    'radial_stiffness': Param(None, 'K_r of Eq. 5 [N m/rad]; not set: identification_file\'s '
+                              '(model.radial_stiffness), set at start; the next command uses '
+                              'a new value', *_K[:2], value_type=float),
+    'radial_damping': Param(None, 'B_r of Eq. 5 [N m s/rad]; not set: identification_file\'s '
+                            '(model.radial_damping), set at start; the next command uses a new '
+                            'value', *_B[:2], value_type=float),
     'delivery_timeout': Param(5.0, 'a command is published only once the command publisher '
                               'has matched its subscribers (frogleg_ros.ros.delivery); it is '
                               'held this long for them, then refused and nothing moves [s]', 0.0,
@@ -184,9 +202,6 @@ COMPENSATOR: dict[str, Param] = {
     'base_frame': Param(BASE_FRAME, "the robot's base frame: references must be in it (or have "
                         'an empty frame_id); commands carry it', read_only=True),
 }
-
-_K = PARAMETER_RANGES['coupling_stiffness']
-_B = PARAMETER_RANGES['coupling_damping']
 
 PLANT: dict[str, Param] = {
     'control_period': Param(0.001, 'period of the simulated control loop and of the sensor '
@@ -201,11 +216,13 @@ PLANT: dict[str, Param] = {
     'initial_theta': Param(0.0, 'blade theta at start [rad]', -2.0 * math.pi, 2.0 * math.pi,
                            read_only=True),
     **{f'coupling_stiffness_{i}': Param('coupling_stiffness', f'true stiffness of coupling {i} '
-                                        '[N m/rad] (default: robot.coupling_stiffness)', _K[0],
-                                        _K[1], read_only=True) for i in (1, 2)},
+                                        '[N m/rad] (default: robot.coupling_stiffness); changes '
+                                        'at run time (a drift) take effect from the next sample',
+                                        _K[0], _K[1]) for i in (1, 2)},
     **{f'coupling_damping_{i}': Param('coupling_damping', f'true damping of coupling {i} '
-                                      '[N m s/rad] (default: robot.coupling_damping)', _B[0],
-                                      _B[1], read_only=True) for i in (1, 2)},
+                                      '[N m s/rad] (default: robot.coupling_damping); changes at '
+                                      'run time take effect from the next sample', _B[0], _B[1])
+       for i in (1, 2)},
     'coriolis': Param(True, 'simulate the Coriolis and centrifugal terms', read_only=True),
     'magnetic_law': Param(False, 'coupling torque (k/p) sin(p delta) (16 pole pairs) instead of '
                           'k delta', read_only=True),
@@ -230,9 +247,47 @@ PLANT: dict[str, Param] = {
                         read_only=True),
 }
 
+_BOUNDS = EstimationBounds()
+
+MODEL_ESTIMATOR: dict[str, Param] = {
+    'control_period': Param(0.001, 'period of the plant\'s samples (joint_states, blade_imu) '
+                            '[s]', 1e-5, 0.1, read_only=True),
+    'apply': Param(False, 'set each estimate that passes the rules on the compensator '
+                   '(radial_stiffness, radial_damping, payload_mass), between moves'),
+    'compensator': Param('compensator', 'node name of the compensator whose model is estimated '
+                         '(relative: in this namespace); its set_parameters service is used',
+                         read_only=True),
+    'settle_tail': Param(0.2, 'samples this long after a command\'s end belong to its move '
+                         '(its settling) [s]', 0.0, 10.0, read_only=True),
+    'forgetting': Param(DEFAULT_FORGETTING, 'weight of the past per move, in (0, 1]; 1 never '
+                        'forgets, 0.9 follows a drift over about ten moves', 0.01, 1.0,
+                        read_only=True),
+    'max_stiffness_std': Param(_BOUNDS.max_relative_std[0], 'largest relative std of K_r '
+                               'applied', 1e-6, 10.0, read_only=True),
+    'max_damping_std': Param(_BOUNDS.max_relative_std[1], 'largest relative std of B_r '
+                             'applied', 1e-6, 10.0, read_only=True),
+    'max_payload_std': Param(_BOUNDS.max_payload_std, 'largest std of the payload applied '
+                             '[kg]', 1e-6, 10.0, read_only=True),
+    'max_stiffness_step': Param(_BOUNDS.max_relative_step[0], 'largest relative change of K_r '
+                                'per update (a sensor fault looks like a huge one)', 1e-6,
+                                10.0, read_only=True),
+    'max_damping_step': Param(_BOUNDS.max_relative_step[1], 'largest relative change of B_r '
+                              'per update', 1e-6, 10.0, read_only=True),
+    'max_payload_step': Param(_BOUNDS.max_payload_step, 'largest change of the payload per '
+                              'update [kg]', 1e-6, 100.0, read_only=True),
+    'payload_departure': Param(_BOUNDS.payload_departure, 'an estimated payload this far from '
+                               'the compensator\'s payload_mass two moves in a row is an ERROR '
+                               '(a wafer lost or left); it is not applied [kg]', 1e-6, 100.0,
+                               read_only=True),
+    'service_timeout': Param(2.0, 'the compensator\'s answer to a set is awaited this long, '
+                             'then the estimate is refused [s]', 0.01, 60.0),
+}
+
 #: recorder ``topics`` by default; relative names resolve under the node namespace.
+#: ``/parameter_events``: when the compensator's model changed (report shows the estimates
+#: model_estimator applied).
 RECORDED_TOPICS = ('goal', 'reference', 'command', 'joint_states', 'blade_pose', 'blade_imu',
-                   '/diagnostics')
+                   '/diagnostics', '/parameter_events')
 #: recorder ``flush_period`` by default, s. A ``kill -9`` loses what was taken since the last
 #: flush plus what waits in the subscription queues: with 0.25 s the loss stays under 0.5 s
 #: at 4 topics x 1 kHz (benchmarks/bench_recorder_crash.py).
@@ -282,4 +337,5 @@ REPLAY: dict[str, Param] = {
 
 #: node name -> its table.
 TABLES = {'trajectory_generator': TRAJECTORY_GENERATOR, 'compensator': COMPENSATOR,
-          'plant': PLANT, 'recorder': RECORDER, 'replay': REPLAY}
+          'plant': PLANT, 'model_estimator': MODEL_ESTIMATOR, 'recorder': RECORDER,
+          'replay': REPLAY}
