@@ -48,6 +48,7 @@ __all__ = [
     'breakpoint_states',
     'chain',
     'plan_move',
+    'profile_from_ruckig',
     'sample',
 ]
 
@@ -234,18 +235,42 @@ def plan_move(start: float, goal: float, limits: MotionLimits = RADIAL_LIMITS) -
             f'ruckig could not plan {start!r} -> {goal!r} with {limits}: {result}; check that '
             'the limits are in SI units and of a sensible size')
 
-    (profile,), = trajectory.profiles
-    if profile.brake.duration != 0.0 or profile.accel.duration != 0.0:
-        raise RuntimeError('ruckig planned a brake pre-phase for a move from rest; '
+    profile = profile_from_ruckig(trajectory, start, goal, limits)
+    if profile.velocities[0] != 0.0 or profile.accelerations[0] != 0.0:
+        raise RuntimeError('ruckig planned a move from rest that does not start at rest; '
                            'this is a bug in plan_move, please report it')
-    ends = np.cumsum(profile.t)  # sequential, as ruckig's t_sum
+    return profile
+
+
+def profile_from_ruckig(trajectory: 'ruckig.Trajectory', start: float, goal: float,
+                        limits: MotionLimits) -> Profile1D:
+    """A one-DOF ruckig trajectory as a :class:`Profile1D`, from any initial state.
+
+    ruckig's brake pre-phases (planned when the initial state exceeds the limits) and its
+    seven phases are kept in order; zero-length phases are dropped and neighbouring phases of
+    equal jerk merged. The profile ends at rest at ``goal``.
+
+    :param trajectory: a calculated one-DOF ruckig trajectory that ends at rest.
+    :param start: its initial position; :param goal: its final position (m or rad).
+    :param limits: the limits it was planned with.
+    :returns: the trajectory as a :class:`Profile1D`.
+    """
+    (profile,), = trajectory.profiles
+    phases = []     # (duration, jerk, p, v, a at the start of the phase)
+    brake = profile.brake
+    for k in range(len(brake.t)):
+        if brake.t[k] > 0.0:
+            phases.append((brake.t[k], brake.j[k], brake.p[k], brake.v[k], brake.a[k]))
+    for k in range(len(profile.t)):
+        phases.append((profile.t[k], profile.j[k], profile.p[k], profile.v[k], profile.a[k]))
     duration = float(trajectory.duration)
     # Keep phase k if it has length and its jerk differs from the phase kept before it.
     keep: list[int] = []
+    ends = np.cumsum([ph[0] for ph in phases])      # sequential, as ruckig's t_sum
     previous_end = 0.0
-    for k in range(len(profile.t)):
+    for k, phase in enumerate(phases):
         if ends[k] > previous_end:
-            if not keep or profile.j[k] != profile.j[keep[-1]]:
+            if not keep or phase[1] != phases[keep[-1]][1]:
                 keep.append(k)
             previous_end = ends[k]
     starts = [0.0] + [float(ends[k - 1]) for k in keep[1:]]
@@ -254,10 +279,10 @@ def plan_move(start: float, goal: float, limits: MotionLimits = RADIAL_LIMITS) -
         goal=goal,
         duration=duration,
         breakpoints=np.array(starts + [duration] if keep else [0.0]),
-        positions=np.array([profile.p[k] for k in keep] + [goal]),
-        velocities=np.array([profile.v[k] for k in keep] + [0.0]),
-        accelerations=np.array([profile.a[k] for k in keep] + [0.0]),
-        jerks=np.array([profile.j[k] for k in keep]),
+        positions=np.array([phases[k][2] for k in keep] + [goal]),
+        velocities=np.array([phases[k][3] for k in keep] + [0.0]),
+        accelerations=np.array([phases[k][4] for k in keep] + [0.0]),
+        jerks=np.array([phases[k][1] for k in keep]),
         limits=limits,
     )
 

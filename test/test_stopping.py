@@ -1,0 +1,118 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Stops and preemptions planned from a moving state (frogleg_ros.stopping, stop_rules)."""
+
+import numpy as np
+import pytest
+
+from frogleg_ros.scoring import PAPER_MOVES
+from frogleg_ros.stop_rules import (goal_refusal, handoff_index, joint_jumps,
+                                    replacement_refusal, state_refusal)
+from frogleg_ros.stopping import minimum_stop_time, MovingState, plan_preempt, plan_stop
+from frogleg_ros.trajectory import MotionLimits, plan_move, RADIAL_LIMITS
+
+WORKSPACE = (0.22, 0.58)
+
+
+@pytest.mark.parametrize('move', PAPER_MOVES)
+@pytest.mark.parametrize('fraction', [0.03, 0.25, 0.5, 0.75, 0.97])
+def test_stop_starts_in_the_handoff_state_and_rests_in_the_closed_form_optimum_time(
+        move, fraction):
+    profile = plan_move(*move)
+    state = MovingState.of(profile, fraction * profile.duration)
+    stop = plan_stop(state, workspace=WORKSPACE)
+    p, v, a = stop.evaluate(np.array([0.0]))
+    np.testing.assert_allclose([p[0], v[0], a[0]],
+                               [state.position, state.velocity, state.acceleration], atol=1e-12)
+    assert stop.duration == pytest.approx(
+        minimum_stop_time(state.velocity, state.acceleration), abs=1e-9)
+    # jerk-limited, within the limits, monotone: it never turns back
+    t = np.linspace(0.0, stop.duration, 2001)
+    _, v, a = stop.evaluate(t)
+    assert np.all(np.abs(stop.jerks) <= RADIAL_LIMITS.max_jerk * (1 + 1e-9))
+    assert np.all(np.abs(a) <= RADIAL_LIMITS.max_acceleration * (1 + 1e-9))
+    assert np.all(v * np.sign(state.velocity) >= -1e-9)
+    # it stops short of where the move would have gone
+    assert (stop.goal - move[1]) * np.sign(move[1] - move[0]) <= 1e-12
+
+
+def test_minimum_stop_time_covers_the_acceleration_bound_and_a_state_that_overshoots():
+    limits = MotionLimits(1.0, 2.0, 10.0)
+    # v large: the deceleration saturates at -A
+    assert minimum_stop_time(1.0, 0.0, limits) == pytest.approx(
+        plan_stop(MovingState(0.0, 1.0, 0.0), limits).duration)
+    # decelerating hard at low speed: ramping a to zero overshoots, the mirror case
+    assert minimum_stop_time(0.05, -2.0, limits) == pytest.approx(
+        plan_stop(MovingState(0.0, 0.05, -2.0), limits).duration)
+    assert minimum_stop_time(-0.3, 1.5, limits) == pytest.approx(
+        plan_stop(MovingState(0.0, -0.3, 1.5), limits).duration)
+
+
+def test_stop_at_rest_is_a_profile_of_no_length_that_moves_nothing():
+    stop = plan_stop(MovingState(0.4), workspace=WORKSPACE)
+    assert stop.duration == 0.0 and stop.goal == 0.4
+    p, v, a = stop.evaluate(np.array([0.0, 1.0]))
+    np.testing.assert_array_equal(p, 0.4)
+
+
+@pytest.mark.parametrize('fraction', [0.25, 0.5, 0.75])
+def test_preempt_joins_the_running_reference_and_rests_at_the_new_goal(fraction):
+    profile = plan_move(0.22, 0.58)
+    state = MovingState.of(profile, fraction * profile.duration)
+    new = plan_preempt(state, 0.30, workspace=WORKSPACE)
+    p, v, a = new.evaluate(np.array([0.0, new.duration]))
+    np.testing.assert_allclose([p[0], v[0], a[0]],
+                               [state.position, state.velocity, state.acceleration], atol=1e-12)
+    assert p[1] == 0.30 and v[1] == 0.0 and a[1] == 0.0
+    t = np.linspace(0.0, new.duration, 4001)
+    pos, vel, _ = new.evaluate(t)
+    assert np.all(np.abs(vel) <= RADIAL_LIMITS.max_velocity * (1 + 1e-9))
+    assert WORKSPACE[0] - 1e-9 <= pos.min() and pos.max() <= WORKSPACE[1] + 1e-9
+
+
+def test_preempting_goal_outside_the_workspace_or_not_finite_is_refused_with_the_reason():
+    state = MovingState(0.4, 0.2, 0.0)
+    with pytest.raises(ValueError, match='outside the workspace'):
+        plan_preempt(state, 0.65, workspace=WORKSPACE)
+    with pytest.raises(ValueError, match='not finite'):
+        plan_preempt(state, float('nan'), workspace=WORKSPACE)
+    assert goal_refusal(0.4, *WORKSPACE) is None
+
+
+def test_stop_that_would_rest_outside_the_workspace_or_a_state_beyond_the_limits_is_refused():
+    with pytest.raises(ValueError, match='outside the workspace'):
+        plan_stop(MovingState(0.579, 0.2, 0.0), workspace=WORKSPACE)
+    with pytest.raises(ValueError, match='exceeds the limits'):
+        plan_stop(MovingState(0.4, 0.5, 0.0))
+    assert state_refusal(0.2, 3.0, 0.2, 3.0) is None
+
+
+def test_handoff_index_is_the_first_sample_a_lead_after_the_request_and_bounds_the_lead():
+    assert handoff_index(0.1, 0.001, 0.015) == 115
+    assert handoff_index(0.1003, 0.001, 0.015) == 116
+    for lead in (0.0, 0.5, float('nan')):
+        with pytest.raises(ValueError, match='handoff lead'):
+            handoff_index(0.1, 0.001, lead)
+
+
+def test_joint_jumps_see_a_step_in_velocity_and_pass_a_smooth_join():
+    dt = 0.001
+    t = np.arange(-1, 2) * dt
+    running = np.stack([0.1 + 2.0 * t + 3.0 * t ** 2] * 2, axis=1)
+    smooth = running + 1e-3 * (np.where(t > 0, t, 0.0) ** 3)[:, None]
+    assert replacement_refusal(joint_jumps(running, smooth, dt)) is None
+    kinked = running + np.where(t > 0, 0.01 * t, 0.0)[:, None]
+    reason = replacement_refusal(joint_jumps(running, kinked, dt))
+    assert reason is not None and 'velocity' in reason
