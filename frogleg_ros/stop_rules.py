@@ -37,8 +37,8 @@ import math
 
 import numpy as np
 
-__all__ = ['HANDOFF_LEAD', 'MAX_HANDOFF_LEAD', 'MIN_HANDOFF_LEAD', 'REPLACEMENT_TOLERANCE',
-           'STATE_SLACK', 'goal_refusal', 'handoff_index', 'joint_jumps',
+__all__ = ['HANDOFF_LEAD', 'JUMP_SAMPLES', 'MAX_HANDOFF_LEAD', 'MIN_HANDOFF_LEAD',
+           'REPLACEMENT_TOLERANCE', 'STATE_SLACK', 'goal_refusal', 'handoff_index', 'joint_jumps',
            'replacement_refusal', 'state_refusal']
 
 #: Default time from a stop or preempt request to the handoff instant [s]: the compensator's
@@ -109,26 +109,35 @@ def goal_refusal(goal: float, r_min: float, r_max: float, what: str = 'new goal'
     return None
 
 
+#: Samples from the start of a replacement that :func:`joint_jumps` reads.
+JUMP_SAMPLES = 6
+# The quintic through six samples at 0..5 (in periods): its value, slope and half curvature at
+# 0 are these rows applied to the samples.
+_QUINTIC_AT_START = np.linalg.inv(np.vander(np.arange(JUMP_SAMPLES, dtype=float),
+                                            JUMP_SAMPLES, increasing=True))[:3]
+
+
 def joint_jumps(running: np.ndarray, replacement: np.ndarray, dt: float) -> np.ndarray:
-    """The jump of position, velocity and acceleration of a command across a replacement.
+    """The jump of position, velocity and acceleration of a sampled command across the start
+    of a replacement.
 
-    Both sequences are sampled every ``dt`` on the same grid; ``running`` holds the samples
-    k - 1, k, k + 1 of the running command around the replacement's start k, ``replacement``
-    the samples k - 1 (the running command's), k, k + 1 of the spliced command. The states are
-    central differences at k, so a replacement that joins with continuous position, velocity
-    and acceleration jumps by O(dt^2) of its jerk change.
+    Both hold the :data:`JUMP_SAMPLES` samples k .. k + 5 on the same grid from the
+    replacement's start k: the running command's and the replacement's. Each state at k is the
+    quintic through those samples (the segment joint_trajectory_controller interpolates), which
+    is exact for a B-spline command of degree <= 5 between its knots, whatever its jerk and
+    snap do at the join.
 
-    :param running: (3, J) samples of the running command [rad].
-    :param replacement: (3, J) samples of the spliced command [rad].
+    :param running: (6, J) samples of the running command [rad].
+    :param replacement: (6, J) samples of the replacement [rad].
     :returns: (3, J) |jump| of position [rad], velocity [rad/s], acceleration [rad/s^2].
     """
     a = np.asarray(running, dtype=float)
     b = np.asarray(replacement, dtype=float)
-
-    def state(x):
-        return np.stack([x[1], (x[2] - x[0]) / (2.0 * dt), (x[2] - 2.0 * x[1] + x[0]) / dt ** 2])
-
-    return np.abs(state(b) - state(a))
+    if a.shape[0] != JUMP_SAMPLES or b.shape != a.shape:
+        raise ValueError(f'joint_jumps needs {JUMP_SAMPLES} samples of each command from the '
+                         f'replacement\'s start, got {a.shape} and {b.shape}')
+    c = _QUINTIC_AT_START @ (b - a)
+    return np.abs(c * np.array([1.0, 1.0 / dt, 2.0 / dt ** 2])[:, None])
 
 
 def replacement_refusal(jumps: np.ndarray, tolerance=REPLACEMENT_TOLERANCE) -> str | None:

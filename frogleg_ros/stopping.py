@@ -97,16 +97,20 @@ def _input(state: MovingState, limits: MotionLimits) -> ruckig.InputParameter:
 
 
 def plan_stop(state: MovingState, limits: MotionLimits = RADIAL_LIMITS,
-              workspace: tuple[float, float] | None = None) -> Profile1D:
+              workspace: tuple[float, float] | None = None, brake: bool = False) -> Profile1D:
     """The time-optimal jerk-limited stop from a moving state (ruckig's velocity interface).
 
     :param state: the reference's state at the handoff.
     :param limits: the limits of the running move (default Eq. 11).
     :param workspace: (r_min, r_max) [m]: a stop that would rest outside it is refused.
+    :param brake: accept a state beyond the limits, which ruckig first brakes into them (a
+        stop planned from a compensated command's state, not from a reference); default:
+        refuse it.
     :returns: the stop, from ``state`` to rest; of no length if ``state`` is at rest.
     :raises ValueError: if the state exceeds the limits or the stop would leave the workspace.
     """
-    _check(state, limits)
+    if not brake:
+        _check(state, limits)
     if state.at_rest:
         return Profile1D(state.position, state.position, 0.0, np.zeros(1),
                          np.full(1, state.position), np.zeros(1), np.zeros(1), np.zeros(0),

@@ -109,10 +109,10 @@ def test_handoff_index_is_the_first_sample_a_lead_after_the_request_and_bounds_t
 
 def test_joint_jumps_see_a_step_in_velocity_and_pass_a_smooth_join():
     dt = 0.001
-    t = np.arange(-1, 2) * dt
+    t = np.arange(0, 6) * dt
     running = np.stack([0.1 + 2.0 * t + 3.0 * t ** 2] * 2, axis=1)
-    smooth = running + 1e-3 * (np.where(t > 0, t, 0.0) ** 3)[:, None]
+    smooth = running + 1e-3 * (np.where(t > 0, t, 0.0) ** 3 + 0.0 * t)[:, None]
     assert replacement_refusal(joint_jumps(running, smooth, dt)) is None
-    kinked = running + np.where(t > 0, 0.01 * t, 0.0)[:, None]
+    kinked = running + (0.01 * t)[:, None]
     reason = replacement_refusal(joint_jumps(running, kinked, dt))
     assert reason is not None and 'velocity' in reason

@@ -78,7 +78,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--discretization', choices=('zoh', 'foh'), default='zoh',
                    help="Eq. 10 by zero-order hold (the paper's, default) or first-order hold")
     p.add_argument('--quiet', '-q', action='store_true', help='no progress display')
+    add_stop_options(p)
     return p
+
+
+def add_stop_options(p: argparse.ArgumentParser) -> None:
+    """Stop and preempt scenarios (:mod:`frogleg_ros.stop_study`): a stop or a new goal
+    requested mid-move instead of Table 2."""
+    g = p.add_argument_group('stop and preempt scenarios')
+    g.add_argument('--stop-at', default=None, metavar='FRACTIONS',
+                   help='stop each move at these fractions of its duration, e.g. 0.25,0.5,0.75, '
+                        "compensated by --controllers, beside the anchor's hold and constant "
+                        'deceleration stops and an uncompensated ruckig stop')
+    g.add_argument('--preempt-at', default=None, metavar='FRACTIONS',
+                   help='send each move to another of the paper\'s stations at these fractions '
+                        'of its duration')
+    g.add_argument('--handoff-lead', type=float, default=None, metavar='S',
+                   help='time from the request to the handoff [s] (default: 0.015)')
 
 
 def main(args: list[str] | None = None) -> int:
@@ -122,6 +138,9 @@ def main(args: list[str] | None = None) -> int:
     def progress(i, n, what):
         say(f'\rexperiment: {i + 1:3d}/{n} {what:<40}', end='')
 
+    if opts.stop_at or opts.preempt_at:
+        return run_stop_scenarios(opts, model, plant, moves, specs, limits, progress, say)
+
     try:
         result = run_experiment(model, plant, moves, specs, limits, settings,
                                 plant_name=opts.plant, progress=progress)
@@ -148,6 +167,33 @@ def main(args: list[str] | None = None) -> int:
               f'{PAPER_AVERAGES_UM["none"]} um on average; LTV 65-73 % below the LTI FBS.')
     for path in out.get('plots', []):
         print(f'plot: {path}')
+    return 0
+
+
+def run_stop_scenarios(opts, model, plant, moves, specs, limits, progress, say) -> int:
+    """``--stop-at`` / ``--preempt-at``: the scenarios' tables (or JSON)."""
+    from frogleg_ros.stop_rules import HANDOFF_LEAD
+    from frogleg_ros.stop_study import run_stop_study
+    studies = []
+    start = time.perf_counter()
+    try:
+        for kind, text in (('stop', opts.stop_at), ('preempt', opts.preempt_at)):
+            if not text:
+                continue
+            fractions = [float(x) for x in text.split(',') if x.strip()]
+            studies.append(run_stop_study(
+                model, plant, kind, moves, fractions, specs, limits=limits,
+                lead=HANDOFF_LEAD if opts.handoff_lead is None else opts.handoff_lead,
+                plant_name=opts.plant, progress=progress))
+    except ValueError as exc:
+        say('')
+        print(f'experiment: error: {exc}', file=sys.stderr)
+        return 2
+    say(f'\rexperiment: scenarios in {time.perf_counter() - start:.1f} s' + ' ' * 40)
+    if opts.json:
+        print(json.dumps({s.kind: s.as_dict() for s in studies}, indent=2))
+        return 0
+    print('\n\n'.join(s.table() for s in studies))
     return 0
 
 
