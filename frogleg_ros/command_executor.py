@@ -144,6 +144,14 @@ class CommandExecutor:
         i = bisect.bisect_right(self._starts, t)
         return self._trajectories[i] if i < len(self._trajectories) else None
 
+    def running_at(self, t: float) -> ScheduledTrajectory | None:
+        """The trajectory in force at ``t`` that has not reached its last point (a command
+        starting at ``t`` replaces it from there on), or None."""
+        i = bisect.bisect_right(self._starts, t) - 1
+        if i < 0 or t >= self._trajectories[i].end:
+            return None
+        return self._trajectories[i]
+
     def busy(self, t: float) -> bool:
         """Whether a trajectory is active (start <= t < end) or pending (start > t) at ``t``.
 

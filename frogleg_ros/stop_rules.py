@@ -24,9 +24,12 @@ Where a stop or a new goal takes over a running move, and what is refused:
   state beyond the limits, a stop that would come to rest outside the workspace, or a new goal
   outside it is refused with the reason (:func:`state_refusal`, :func:`goal_refusal`), and the
   running move is left alone;
-* a replacement command must join the running one at its start: motor position, velocity and
-  acceleration within :data:`REPLACEMENT_TOLERANCE` (:func:`joint_jumps`,
-  :func:`replacement_refusal`).
+* a replacement command (one that starts while another runs, from its first point) must join
+  the running one at its start: motor position, velocity and acceleration within
+  :data:`REPLACEMENT_TOLERANCE` (:func:`replacement_state_refusal` on the plant's states;
+  :func:`joint_jumps`, :func:`replacement_refusal` on sampled commands); one whose start has
+  passed when it arrives is refused (:func:`late_replacement_refusal`): the running command
+  continues.
 
 SI units: m, rad, s; stamps and durations on the control grid are whole samples.
 """
@@ -39,7 +42,8 @@ import numpy as np
 
 __all__ = ['HANDOFF_LEAD', 'JUMP_SAMPLES', 'MAX_HANDOFF_LEAD', 'MIN_HANDOFF_LEAD',
            'REPLACEMENT_TOLERANCE', 'STATE_SLACK', 'goal_refusal', 'handoff_index', 'joint_jumps',
-           'replacement_refusal', 'state_refusal']
+           'late_replacement_refusal', 'replacement_refusal', 'replacement_state_refusal',
+           'state_refusal']
 
 #: Default time from a stop or preempt request to the handoff instant [s]: the compensator's
 #: fit of the new command (a few ms) and its delivery to the plant fit well inside it.
@@ -154,3 +158,30 @@ def replacement_refusal(jumps: np.ndarray, tolerance=REPLACEMENT_TOLERANCE) -> s
                     f'(at most {bound:g}): plan it from the running command\'s state at that '
                     'instant; the running command continues')
     return None
+
+
+def replacement_state_refusal(first: tuple, running: tuple,
+                              tolerance=REPLACEMENT_TOLERANCE) -> str | None:
+    """Why a replacement command is refused at the plant, or None: its first point's state
+    against the running command's state at its start (joint_trajectory_controller's
+    trajectory replacement, with a continuity check it does not make).
+
+    :param first: (p, v, a) of its first point, each (J,) [rad, rad/s, rad/s^2]; v or a None
+        when the command does not give them (taken as 0).
+    :param running: (p, v, a) of the running command at that instant, each (J,).
+    :param tolerance: (position, velocity, acceleration) bounds.
+    """
+    p = np.asarray(first[0], dtype=float)
+    jumps = np.stack([np.abs((np.zeros_like(p) if f is None else np.asarray(f, float))
+                             - np.asarray(r, float)) for f, r in zip(first, running)])
+    return replacement_refusal(jumps[:, None, :].reshape(3, -1), tolerance)
+
+
+def late_replacement_refusal(late: float, stamp: str) -> str:
+    """The refusal of a replacement whose start is ``late`` [s] past on arrival.
+
+    :param stamp: its ``header.stamp`` as text.
+    """
+    return (f'command stamped {stamp} s would replace the running command from {late:.4f} s '
+            'ago: a replacement must arrive before its start (plan it a handoff lead ahead); '
+            'the running command continues')

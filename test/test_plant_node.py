@@ -52,7 +52,7 @@ from frogleg_ros.model import FrogLegModel
 from frogleg_ros.nodes.plant import Plant
 from frogleg_ros.robot_description import ConfigError
 from frogleg_ros.ros.plant_streams import JOINT_NAMES
-from frogleg_ros.trajectory import plan_move
+from frogleg_ros.trajectory import plan_move, Profile1D
 from frogleg_ros.wire import RawLayout
 
 TIMEOUT = 30.0   # s, upper bound of every wait; the waits end as soon as their condition holds
@@ -120,7 +120,11 @@ def motor_move(r_start: float, r_goal: float, settle: float = 0.5, spacing: floa
     theta +- phi, as points every ``spacing`` s and at the profile's breakpoints, then one
     point at rest ``settle`` s after the motion end.
     """
-    profile = plan_move(r_start, r_goal)
+    return profile_points(plan_move(r_start, r_goal), settle, spacing)
+
+
+def profile_points(profile: Profile1D, settle: float = 0.5, spacing: float = 0.01):
+    """:func:`motor_move` of any r profile, also one that starts in motion."""
     grid = np.arange(0.0, profile.duration, spacing)
     near = np.abs(grid[:, None] - profile.breakpoints[None, :]).min(axis=1) < 1e-3
     t = np.union1d(grid[~near], profile.breakpoints)

@@ -17,9 +17,12 @@
 import numpy as np
 import pytest
 
+from frogleg_ros.command_executor import CommandExecutor
+from frogleg_ros.messages import TrajectoryArrays
 from frogleg_ros.scoring import PAPER_MOVES
 from frogleg_ros.stop_rules import (goal_refusal, handoff_index, joint_jumps,
-                                    replacement_refusal, state_refusal)
+                                    late_replacement_refusal, replacement_refusal,
+                                    replacement_state_refusal, state_refusal)
 from frogleg_ros.stopping import minimum_stop_time, MovingState, plan_preempt, plan_stop
 from frogleg_ros.trajectory import MotionLimits, plan_move, RADIAL_LIMITS
 
@@ -116,3 +119,24 @@ def test_joint_jumps_see_a_step_in_velocity_and_pass_a_smooth_join():
     kinked = running + (0.01 * t)[:, None]
     reason = replacement_refusal(joint_jumps(running, kinked, dt))
     assert reason is not None and 'velocity' in reason
+
+
+def test_replacement_state_refusal_names_the_jump_and_takes_missing_derivatives_as_zero():
+    running = (np.array([0.5, -0.5]), np.array([0.4, -0.4]), np.array([2.0, -2.0]))
+    same = tuple(x.copy() for x in running)
+    assert replacement_state_refusal(same, running) is None
+    reason = replacement_state_refusal((running[0], None, None), running)
+    assert 'velocity by 0.4 rad/s' in reason
+    bumped = (running[0], running[1], running[2] + 1.0)
+    assert 'acceleration' in replacement_state_refusal(bumped, running)
+    assert 'before its start' in late_replacement_refusal(0.01, '12.000000000')
+
+
+def test_executor_tells_the_running_command_from_an_ended_one():
+    executor = CommandExecutor([0.0, 0.0])
+    arrays = TrajectoryArrays(1.0, np.array([0.0, 1.0]), np.array([[0.0, 0.0], [0.1, -0.1]]),
+                              None, None, 'base_link')
+    executor.add(arrays, 0.0)
+    assert executor.running_at(0.5) is None
+    assert executor.running_at(1.5) is executor.trajectories[0]
+    assert executor.running_at(2.0) is None

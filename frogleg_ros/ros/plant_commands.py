@@ -20,11 +20,12 @@ interpreter lock for ms while the sampling thread waits; an encoding it does not
 rclpy), drops a copy of a command already accepted (:mod:`frogleg_ros.command_identity`),
 refuses one in another frame (:mod:`frogleg_ros.frames`) or that breaks a rule of
 :mod:`frogleg_ros.execution_rules` (workspace, start time, start state, lead-in; and the start
-state of a command already pending after it) with an ERROR status, and schedules the rest on
-the plant's :class:`~frogleg_ros.command_executor.CommandExecutor` with an OK status (WARN
-when it is shifted or the motors jump). The costly
-parts (the spline, the workspace checks) run outside the lock the sampling thread waits on;
-only the short admission and scheduling hold it. Each callback's span goes to the sampling
+state of a command already pending after it) or of :mod:`frogleg_ros.stop_rules` (a replacement
+that jumps, or arrives after its start while a command runs) with an ERROR status, and
+schedules the rest on the plant's :class:`~frogleg_ros.command_executor.CommandExecutor` with
+an OK status (WARN when it is shifted or the motors jump). The costly parts (the spline, the
+workspace checks) run outside the lock the sampling thread waits on; only the short admission
+and scheduling hold it. Each callback's span goes to the sampling
 thread's trace (:mod:`frogleg_ros.lag_trace`), so a late sample can be matched with it.
 """
 
@@ -48,6 +49,7 @@ from frogleg_ros.execution_rules import (JUMP_WARNING, lead_in_violation,
 from frogleg_ros.frames import frame_refusal
 from frogleg_ros.interpolation import JointSpline
 from frogleg_ros.messages import COMMAND_JOINTS, trajectory_to_arrays, TrajectoryError
+from frogleg_ros.stop_rules import late_replacement_refusal, replacement_state_refusal
 from frogleg_ros.wire import CdrError, read_joint_trajectory
 
 __all__ = ['PlantCommands']
@@ -167,10 +169,18 @@ class PlantCommands:
         now = plant.sim_time
         start = now if stamp_ns == 0 else (stamp_ns - plant.start_time_ns) / _NS
         refusal = start_time_refusal(start, now, stamp, plant.stamp_ns / _NS)
+        if refusal is None and start < now and plant.commands.running_at(now) is not None:
+            refusal = late_replacement_refusal(now - start, stamp)
         state = None
         if refusal is None:
             state = [x[0] for x in plant.commands.state_at(np.array([max(start, now)]))]
-            refusal = start_state_refusal(traj.p[0], state[0], float(traj.t[0]))
+            if float(traj.t[0]) == 0.0 and plant.commands.running_at(start) is not None:
+                # a replacement from its first point: it must join what runs (stop_rules)
+                refusal = replacement_state_refusal(
+                    (traj.p[0], None if traj.v is None else traj.v[0],
+                     None if traj.a is None else traj.a[0]), state)
+            else:
+                refusal = start_state_refusal(traj.p[0], state[0], float(traj.t[0]))
         if refusal is None:
             refusal = self._pending_refusal(traj, max(start, now), spline)
         return refusal, start, state
