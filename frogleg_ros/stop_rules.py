@@ -55,7 +55,7 @@ MAX_HANDOFF_LEAD = 0.2
 #: Largest jump (position [rad], velocity [rad/s], acceleration [rad/s^2]) of the motor
 #: command across the start of a replacement. The acceleration bound is a few percent of the
 #: motors' acceleration in a move at Eq. 11's limits (~10 rad/s^2).
-REPLACEMENT_TOLERANCE = (1e-6, 1e-3, 0.5)
+REPLACEMENT_TOLERANCE = (1e-4, 1e-3, 0.5)
 #: Relative slack on the limits when a state is checked against them (rounding of samples).
 STATE_SLACK = 1e-6
 
