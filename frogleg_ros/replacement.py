@@ -34,7 +34,10 @@ commands ``u[h-1], u[h-2]``. In deviations from ``s = u[h]`` (Eq. 9 has unit gai
 
 Both are subtracted from the target of Eq. 8 as ``ltv_coriolis`` subtracts the velocity
 terms' forced response (:func:`frogleg_ros.fbs.fbs`'s ``known_response``), and Eq. 8 fits the
-remaining coefficients; the end is fixed at the new goal as for any move.
+remaining coefficients; the end is fixed at the new goal as for any move. For
+``ltv_coriolis`` the velocity forces along the new reference are applied from the handoff on
+(their response from rest); the running forces' last two samples, which the recursion would
+also carry over, are left out (an approximation of the same kind as Eq. 9's).
 
 Input shapers (``zv``, ``zvd``, ``ei``) are linear in the reference: the running command
 ``S_old * r_old`` continues and the change of reference from h on, ``r_new - r_old`` (zero

@@ -112,3 +112,13 @@ def test_junction_coefficients_give_the_clamped_spline_its_start_velocity_and_ac
     spline = BSpline(knots, c, s.degree)
     np.testing.assert_allclose([spline(0.0), spline(0.0, 1), spline(0.0, 2)], [0.0, 0.7, -3.0],
                                atol=1e-12)
+
+
+def test_first_order_hold_discretisation_compensates_a_stop_as_well(model):
+    c = FeedforwardController(model, 'ltv', FBSSettings(discretization='foh'))
+    profile = plan_move(0.58, 0.40)
+    run = running_command(c, sample(profile, c.dt, 0.6).position, 0.0)
+    h = handoff_index(0.5 * profile.duration, c.dt)
+    new = plan_stop(MovingState.of(profile, h * c.dt), workspace=WORKSPACE)
+    spliced = replace_command(c, run, h, sample(new, c.dt, 0.6).position, 0.0)
+    assert _residual(model, c, (0.58, 0.40), spliced, new, h) < 2e-6

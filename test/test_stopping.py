@@ -140,3 +140,12 @@ def test_executor_tells_the_running_command_from_an_ended_one():
     assert executor.running_at(0.5) is None
     assert executor.running_at(1.5) is executor.trajectories[0]
     assert executor.running_at(2.0) is None
+
+
+@pytest.mark.parametrize('after', [0.0, 0.02, 0.05])
+def test_a_second_stop_during_a_stop_rests_where_and_when_the_first_does(after):
+    profile = plan_move(0.22, 0.58)
+    first = plan_stop(MovingState.of(profile, 0.5 * profile.duration), workspace=WORKSPACE)
+    again = plan_stop(MovingState.of(first, after), workspace=WORKSPACE)
+    assert again.goal == pytest.approx(first.goal, abs=1e-12)
+    assert after + again.duration == pytest.approx(first.duration, abs=1e-9)
