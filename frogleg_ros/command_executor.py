@@ -145,12 +145,19 @@ class CommandExecutor:
         return self._trajectories[i] if i < len(self._trajectories) else None
 
     def running_at(self, t: float) -> ScheduledTrajectory | None:
-        """The trajectory in force at ``t`` that has not reached its last point (a command
-        starting at ``t`` replaces it from there on), or None."""
+        """The trajectory in force at ``t`` that has not reached its last point as its sender
+        planned it (a command starting at ``t`` replaces it from there on), or None.
+
+        A trajectory that was shifted keeps its planned end (requested start + duration): a
+        command stamped after that is the one that follows it, late, not a replacement.
+        """
         i = bisect.bisect_right(self._starts, t) - 1
-        if i < 0 or t >= self._trajectories[i].end:
+        if i < 0:
             return None
-        return self._trajectories[i]
+        traj = self._trajectories[i]
+        if t >= min(traj.end, traj.requested_start + traj.duration):
+            return None
+        return traj
 
     def busy(self, t: float) -> bool:
         """Whether a trajectory is active (start <= t < end) or pending (start > t) at ``t``.

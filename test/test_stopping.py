@@ -149,3 +149,12 @@ def test_a_second_stop_during_a_stop_rests_where_and_when_the_first_does(after):
     again = plan_stop(MovingState.of(first, after), workspace=WORKSPACE)
     assert again.goal == pytest.approx(first.goal, abs=1e-12)
     assert after + again.duration == pytest.approx(first.duration, abs=1e-9)
+
+
+def test_a_shifted_trajectory_keeps_its_planned_end_so_a_late_follow_on_is_no_replacement():
+    executor = CommandExecutor([0.0, 0.0])
+    arrays = TrajectoryArrays(1.0, np.array([0.0, 1.0]), np.array([[0.0, 0.0], [0.1, -0.1]]),
+                              None, None, 'base_link')
+    executor.add(arrays, 1.5)       # arrives 0.5 s late: runs 1.5 .. 2.5
+    assert executor.running_at(1.9) is executor.trajectories[0]
+    assert executor.running_at(2.1) is None     # after its planned end at 2.0
