@@ -351,7 +351,10 @@ def test_every_fault_is_followed_by_a_goal_that_settles(suite):
         stamp, _ = s.reference_for(before, r)
         s.spin_until(lambda: s.accepted(stamp) or (s.pose and s.pose[-1][0] > stamp + 2 * NS),
                      'the plant\'s word on the command')
-        s.spin_until(lambda: len(s.accepted(stamp)) == s.commands.count(stamp) or (
+        # both copies and the plant's word on each, or 2 s of plant time for the second (the
+        # word on the first alone, waited for before, would end this wait before the second
+        # copy came)
+        s.spin_until(lambda: (s.commands.count(stamp) == 2 and len(s.accepted(stamp)) == 2) or (
             s.pose and s.pose[-1][0] > stamp + 2 * NS), 'the plant\'s word on each copy')
         if s.commands.count(stamp) == 2 and len(s.accepted(stamp)) == 2:
             break
