@@ -46,7 +46,7 @@ if TYPE_CHECKING:       # estimation imports this module
     from frogleg_ros.estimation import Estimate, MoveSamples
 
 __all__ = ['EstimationBounds', 'MIN_SAMPLES', 'STUCK_ACCELERATION', 'PayloadWatch',
-           'estimate_refusal', 'samples_refusal']
+           'estimate_refusal', 'samples_refusal', 'values_to_apply']
 
 #: A move needs this many samples to be fitted (0.2 s at 1 kHz: two filter windows and more).
 MIN_SAMPLES = 200
@@ -221,3 +221,18 @@ class PayloadWatch:
                 f'({diff * 1e3:+.0f} g) for {self._departures} moves in a row (bound '
                 f'{self.bounds.payload_departure * 1e3:g} g); declare the payload that is on '
                 'the blade or check for a wafer left on it')
+
+
+def values_to_apply(estimate: Estimate, declared_payload: float, bounds: EstimationBounds
+                    ) -> dict[str, float]:
+    """What of an estimate the rules let through to be set: K_r and B_r always; the payload
+    only while it stays within ``payload_departure`` of the declared one (a departure is the
+    operator's to declare, :class:`PayloadWatch` reports it), and never below 0 kg.
+
+    :returns: ``{'radial_stiffness': ..., 'radial_damping': ..., ['payload_mass': ...]}``.
+    """
+    values = {'radial_stiffness': estimate.radial_stiffness,
+              'radial_damping': estimate.radial_damping}
+    if abs(estimate.payload_mass - declared_payload) <= bounds.payload_departure:
+        values['payload_mass'] = max(0.0, estimate.payload_mass)
+    return values

@@ -21,7 +21,7 @@ import pytest
 
 from frogleg_ros.estimation import Estimate, MoveSamples
 from frogleg_ros.estimation_rules import (estimate_refusal, EstimationBounds, PayloadWatch,
-                                          samples_refusal)
+                                          samples_refusal, values_to_apply)
 
 DT = 0.001
 N = 1000
@@ -146,3 +146,15 @@ def test_payload_watch_ignores_estimates_that_cannot_say_and_departures_not_in_a
     assert watch.update(replace(wafer, separable=False), 0.0) is None
     assert watch.update(wafer, 0.0) is not None
     assert watch.update(wafer, 0.128) is None                  # declared: no departure
+
+
+@pytest.mark.parametrize('payload, declared, applied', [
+    (0.01, 0.0, 0.01),       # within payload_departure: set
+    (-0.005, 0.0, 0.0),      # a little below 0: set as 0
+    (0.128, 0.0, None),      # departed: K_r and B_r only (the operator declares a wafer)
+    (0.0, 0.128, None),      # the declared wafer is gone: not followed either
+])
+def test_values_to_apply_leave_a_departed_payload_to_the_operator(payload, declared, applied):
+    got = values_to_apply(estimate(payload_mass=payload), declared, EstimationBounds())
+    assert got['radial_stiffness'] == 150.0 and got['radial_damping'] == 1.1
+    assert got.get('payload_mass') == applied

@@ -58,7 +58,7 @@ from trajectory_msgs.msg import JointTrajectory
 from frogleg_ros import diagnostics as diag
 from frogleg_ros.estimation import Estimate, RadialEstimator
 from frogleg_ros.estimation_rules import (estimate_refusal, EstimationBounds, PayloadWatch,
-                                          samples_refusal)
+                                          samples_refusal, values_to_apply)
 from frogleg_ros.messages import COMMAND_JOINTS, trajectory_to_arrays, TrajectoryError
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.move_windows import Move, MoveLog, SensorBuffer
@@ -316,22 +316,13 @@ class ModelEstimator(ConfiguredNode):
                                     f'available: is {self._compensator} running? nothing '
                                     'applied', command_stamp=stamp)
             return
-        values = self._values_to_set(estimate)
+        values = values_to_apply(estimate, self.current[2], self.bounds)
         request = SetParameters.Request(parameters=[
             Parameter(n, value=float(x)).to_parameter_msg() for n, x in values.items()])
         future = self._set_client.call_async(request)
         timeout = self.get_parameter('service_timeout').value
         self._in_flight = (future, self._steady.now().nanoseconds + int(timeout * _NS), stamp)
         future.add_done_callback(lambda f: self._on_set(f, values, stamp))
-
-    def _values_to_set(self, estimate: Estimate) -> dict[str, float]:
-        """K_r and B_r always; the payload only where it stays within payload_departure of
-        the declared one (a departure is the operator's to declare), and never below 0 kg."""
-        values = {diag.RADIAL_STIFFNESS: estimate.radial_stiffness,
-                  diag.RADIAL_DAMPING: estimate.radial_damping}
-        if abs(estimate.payload_mass - self.current[2]) <= self.bounds.payload_departure:
-            values[diag.PAYLOAD_MASS] = max(0.0, estimate.payload_mass)
-        return values
 
     def _on_set(self, future, values: dict[str, float], stamp: str) -> None:
         """The compensator's answer. SetParameters sets each parameter on its own: the ones
