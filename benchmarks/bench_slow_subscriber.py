@@ -32,7 +32,7 @@ import subprocess
 import sys
 import time
 
-from frogleg_ros.clients.fleet import summary_fields
+from frogleg_ros.clients.fleet import cpu_ticks, summary_fields
 
 __all__ = ['main']
 
@@ -60,12 +60,6 @@ except BaseException:
 '''
 
 
-def _cpu(pid: int) -> int:
-    stat = Path(f'/proc/{pid}/stat').read_text()
-    fields = stat[stat.rindex(')') + 2:].split()
-    return int(fields[11]) + int(fields[12])
-
-
 def measure(case: str, duration: float, delay: float) -> str:
     """One case: the plant's CPU and lag as a line."""
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
@@ -80,9 +74,9 @@ def measure(case: str, duration: float, delay: float) -> str:
                                stdin=subprocess.DEVNULL)
     try:
         time.sleep(8.0)    # start-up and discovery
-        c0, t0 = _cpu(plant.pid), time.monotonic()
+        c0, t0 = cpu_ticks(plant.pid), time.monotonic()
         time.sleep(duration)
-        share = (_cpu(plant.pid) - c0) / _TICK / (time.monotonic() - t0)
+        share = (cpu_ticks(plant.pid) - c0) / _TICK / (time.monotonic() - t0)
     finally:
         if sub is not None:
             sub.terminate()

@@ -54,8 +54,8 @@ from frogleg_ros.recording import decode_poses
 from frogleg_ros.ros.polled import NotByExecutor, take_raw
 
 __all__ = ['FleetRun', 'GOALS', 'GoalJudge', 'KINDS', 'REACHED_TOLERANCE', 'cpu_hogs',
-           'realtime_threads', 'run_fleet', 'start_suites', 'stop_suites', 'summary_fields',
-           'thread_policies']
+           'cpu_ticks', 'realtime_threads', 'run_fleet', 'start_suites', 'stop_suites',
+           'summary_fields', 'thread_policies']
 
 #: The node executables of one suite, in start order (plants last, so that their lag is not
 #: the others' start).
@@ -136,7 +136,7 @@ class FleetRun:
         return all(self.reached[k] == self.sent[k] for k in self.sent)
 
 
-def _cpu_ticks(pid: int) -> int:
+def cpu_ticks(pid: int) -> int:
     """utime + stime of a process [clock ticks] (0 if it is gone)."""
     try:
         stat = Path(f'/proc/{pid}/stat').read_text()
@@ -289,12 +289,12 @@ def run_fleet(n: int, duration: float = 30.0, goal_period: float = 3.0,
         while time.monotonic() < settle:
             spin()
         policies = {k: thread_policies(procs[(k, 'plant')].pid) for k in robots}
-        cpu0 = {key: _cpu_ticks(p.pid) for key, p in procs.items()}
+        cpu0 = {key: cpu_ticks(p.pid) for key, p in procs.items()}
         t0 = time.monotonic()
         while time.monotonic() - t0 < idle:
             spin()
         wall = time.monotonic() - t0
-        cpu1 = {key: _cpu_ticks(p.pid) for key, p in procs.items()}
+        cpu1 = {key: cpu_ticks(p.pid) for key, p in procs.items()}
         cpu_idle = {key: (cpu1[key] - cpu0[key]) / _TICK / wall for key in procs}
         t0 = time.monotonic()
         while True:
@@ -318,7 +318,7 @@ def run_fleet(n: int, duration: float = 30.0, goal_period: float = 3.0,
         while watch and time.monotonic() < end and not all(j.done for j in judges.values()):
             spin()
         wall = time.monotonic() - t0
-        cpu2 = {key: _cpu_ticks(p.pid) for key, p in procs.items()}
+        cpu2 = {key: cpu_ticks(p.pid) for key, p in procs.items()}
         cpu_moving = {key: (cpu2[key] - cpu1[key]) / _TICK / wall for key in procs}
         load = os.getloadavg()[0]
     finally:
