@@ -33,7 +33,7 @@ EXECUTABLES = {
     'run_suite': 'frogleg_ros.tools.run_suite:main',
     'compensator': 'frogleg_ros.nodes.compensator:main',
     'trajectory_generator': 'frogleg_ros.nodes.trajectory_generator:main',
-    'plant': 'frogleg_ros.nodes.plant:main',
+    'plant': 'frogleg_ros.nodes.plant.node:main',
     'model_estimator': 'frogleg_ros.nodes.model_estimator:main',
     'recorder': 'frogleg_ros.nodes.recorder:main',
     'replay': 'frogleg_ros.nodes.replay:main',

@@ -34,8 +34,8 @@ import os
 from pathlib import Path
 import time
 
+from frogleg_ros.analysis.recording import read_recording
 from frogleg_ros.bag import BagReader
-from frogleg_ros.recording import read_recording
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 

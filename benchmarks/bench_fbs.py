@@ -42,11 +42,11 @@ import tracemalloc
 
 import numpy as np
 
-from frogleg_ros import fbs as fbs_module
-from frogleg_ros.fbs import FBSSettings, knot_vector
-from frogleg_ros.feedforward import FeedforwardController
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.trajectory import chain, plan_move, sample
+from frogleg_ros.compensation import fbs as fbs_module
+from frogleg_ros.compensation.fbs import FBSSettings, knot_vector
+from frogleg_ros.compensation.feedforward import FeedforwardController
+from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.planning.trajectory import chain, plan_move, sample
 
 __all__ = ['main']
 

@@ -37,8 +37,7 @@ from __future__ import annotations
 import argparse
 import os
 
-from frogleg_ros.clients.fleet import (cpu_hogs, KINDS, realtime_threads, run_fleet,
-                                       summary_fields)
+from frogleg_ros.clients.fleet import cpu_hogs, KINDS, realtime_threads, run_fleet, summary_fields
 
 __all__ = ['main']
 

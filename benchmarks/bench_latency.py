@@ -24,7 +24,7 @@ These two station moves repeat, so after the first two the compensator's command
 (each 0.5 mm shorter), which times the FBS solve itself.
 
 The command is taken as the plant takes it, raw (its CDR bytes, read afterwards with
-:func:`frogleg_ros.wire.read_joint_trajectory`); ``--typed`` subscribes with the message type
+:func:`frogleg_ros.core.wire.read_joint_trajectory`); ``--typed`` subscribes with the message type
 instead, so the time also includes rclpy building this process's Python message of every
 point (~0.5-1 ms for 121 points). It prints the load average before and after (the machine's
 other work inflates wall times), the compensator's own ``compute_ms`` from /diagnostics, and
@@ -57,14 +57,15 @@ def _stage_cpu(runs: int = 60) -> list[tuple[str, float, float]]:
     from rclpy.serialization import deserialize_message, serialize_message
     from trajectory_msgs.msg import JointTrajectory
 
-    from frogleg_ros.execution_rules import check_motor_limits
-    from frogleg_ros.feedforward import (command_points, command_splines, compensator_settings,
-                                         identified_model, sample_reference)
-    from frogleg_ros.messages import (arrays_to_trajectory, COMMAND_JOINTS, REFERENCE_JOINTS,
-                                      trajectory_bytes, trajectory_to_arrays)
-    from frogleg_ros.reference import goal_to_polar, plan_goal, reference_points
-    from frogleg_ros.robot_description import RobotDescription
-    from frogleg_ros.wire import read_joint_trajectory
+    from frogleg_ros.execution.execution_rules import check_motor_limits
+    from frogleg_ros.compensation.feedforward import (command_points, command_splines,
+                                                      compensator_settings, identified_model,
+                                                      sample_reference)
+    from frogleg_ros.core.messages import (arrays_to_trajectory, COMMAND_JOINTS, REFERENCE_JOINTS,
+                                           trajectory_bytes, trajectory_to_arrays)
+    from frogleg_ros.planning.reference import goal_to_polar, plan_goal, reference_points
+    from frogleg_ros.core.robot_description import RobotDescription
+    from frogleg_ros.core.wire import read_joint_trajectory
     description = RobotDescription.from_params_file(ROOT / 'config' / 'frogleg.yaml')
     model = identified_model(description, ROOT / 'config' / 'identified.yaml')
     spec, settings = compensator_settings(model, 'ltv', 0.40, 5, 0.02, 'zoh', 0.001)
@@ -143,7 +144,7 @@ def main() -> None:
     from rclpy.executors import SingleThreadedExecutor
     from trajectory_msgs.msg import JointTrajectory
 
-    from frogleg_ros.wire import read_joint_trajectory
+    from frogleg_ros.core.wire import read_joint_trajectory
     rclpy.init()
     node = rclpy.create_node('bench_latency', namespace=ns)
     got = []

@@ -27,9 +27,9 @@ import time
 
 import numpy as np
 
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.simulated_robot import PlantParameters, SimulatedRobot
-from frogleg_ros.trajectory import chain, plan_move
+from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.execution.simulated_robot import PlantParameters, SimulatedRobot
+from frogleg_ros.planning.trajectory import chain, plan_move
 
 __all__ = ['main']
 

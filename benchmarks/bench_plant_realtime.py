@@ -60,9 +60,9 @@ from rclpy.qos import QoSProfile
 from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros.messages import arrays_to_trajectory, COMMAND_JOINTS
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.trajectory import plan_move
+from frogleg_ros.core.messages import arrays_to_trajectory, COMMAND_JOINTS
+from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.planning.trajectory import plan_move
 
 __all__ = ['main', 'motor_command']
 

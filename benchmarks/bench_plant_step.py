@@ -39,8 +39,8 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 from rclpy.serialization import serialize_message
 
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.nodes.plant import Plant
+from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.nodes.plant.node import Plant
 
 __all__ = ['main']
 

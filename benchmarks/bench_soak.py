@@ -130,7 +130,7 @@ def soak(goals: int, warmup: int = 10, namespace: str | None = None,
     from rclpy.qos import QoSProfile
     from trajectory_msgs.msg import JointTrajectory
 
-    from frogleg_ros.diagnostics import COMMAND_STAMP, parse_stamp, stamp_ns, START
+    from frogleg_ros.core.diagnostics import COMMAND_STAMP, parse_stamp, stamp_ns, START
 
     namespace = namespace or f'/soak{os.getpid()}'
     env = dict(os.environ)

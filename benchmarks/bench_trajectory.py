@@ -23,7 +23,7 @@ import argparse
 import statistics
 import time
 
-from frogleg_ros.trajectory import chain, plan_move, sample
+from frogleg_ros.planning.trajectory import chain, plan_move, sample
 
 __all__ = ['main']
 

@@ -19,8 +19,8 @@ Run from the repository root with ``python -m benchmarks.study_adaptation [--plo
 identified model's, or with an undeclared 128 g wafer, sensor noise on (5 urad on the retainer
 angles, 0.05 m/s^2 on the blade accelerometer); ltv and ltv_coriolis make the first three of
 Table 2's moves, then all eight, with and without adaptation and with the exact model
-(:func:`frogleg_ros.adaptation.adaptation_study`). Simulation numbers: the machine's load does
-not change them.
+(:func:`frogleg_ros.analysis.adaptation.adaptation_study`). Simulation numbers: the machine's load
+does not change them.
 """
 
 import argparse
@@ -28,8 +28,8 @@ import json
 from pathlib import Path
 import sys
 
-from frogleg_ros.adaptation import adaptation_study, summary
-from frogleg_ros.model import FrogLegModel
+from frogleg_ros.analysis.adaptation import adaptation_study, summary
+from frogleg_ros.core.model import FrogLegModel
 
 __all__ = ['main']
 
@@ -104,7 +104,7 @@ def main(args=None) -> int:
                 for key in controllers:
                     print('\n' + per_move_table(row, key))
     if opts.plot:
-        from frogleg_ros.plots import plot_adaptation
+        from frogleg_ros.analysis.plots import plot_adaptation
         print(f'plot: {plot_adaptation(rows, Path(opts.plot) / "adaptation.png")}',
               file=sys.stderr if opts.json else sys.stdout)
     return 0

@@ -17,7 +17,7 @@
 Run from the repository root with ``python -m benchmarks.study_cycle_time [--plot DIR]
 [--json] [--velocity-too]``: 220 -> 580 mm and back with Eq. 11's acceleration and jerk
 (``--velocity-too``: and velocity) scaled 1x, 1.5x, 2x and 3x, every controller, on the default
-simulated robot: move-and-settle time to 10 um (:mod:`frogleg_ros.cycle_time`) and each
+simulated robot: move-and-settle time to 10 um (:mod:`frogleg_ros.analysis.cycle_time`) and each
 controller's shortest one. Simulation numbers: the
 machine's load does not change them.
 """
@@ -27,9 +27,9 @@ import json
 from pathlib import Path
 import sys
 
-from frogleg_ros.cycle_time import cycle_time_study, headline
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.simulated_robot import PlantParameters
+from frogleg_ros.analysis.cycle_time import cycle_time_study, headline
+from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.execution.simulated_robot import PlantParameters
 
 __all__ = ['main']
 
@@ -78,7 +78,7 @@ def main(args=None) -> int:
             else f'{b["move_and_settle_s"]:>8.3f}@{b["scale"]:<3g}' + ' '
             for b in best.values()))
     if opts.plot:
-        from frogleg_ros.plots import plot_cycle_time
+        from frogleg_ros.analysis.plots import plot_cycle_time
         name = 'cycle_time_velocity.png' if opts.velocity_too else 'cycle_time.png'
         scaled = "Eq. 11's velocity, acceleration and jerk" if opts.velocity_too else None
         path = plot_cycle_time(rows, Path(opts.plot) / name, *([scaled] if scaled else []))

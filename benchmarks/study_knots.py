@@ -45,12 +45,12 @@ import time
 
 import numpy as np
 
-from frogleg_ros.experiment import make_plant, run_move
-from frogleg_ros.fbs import fbs, FBSSettings
-from frogleg_ros.feedforward import FeedforwardController
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.scoring import PAPER_MOVES
-from frogleg_ros.trajectory import plan_move, sample
+from frogleg_ros.analysis.experiment import make_plant, run_move
+from frogleg_ros.analysis.scoring import PAPER_MOVES
+from frogleg_ros.compensation.fbs import fbs, FBSSettings
+from frogleg_ros.compensation.feedforward import FeedforwardController
+from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.planning.trajectory import plan_move, sample
 
 __all__ = ['main', 'study']
 

@@ -17,8 +17,8 @@
 Run from the repository root with ``python -m benchmarks.study_sensitivity [--plot DIR]
 [--json]``: the average RMS residual on Table 2's moves (default simulated robot) of ltv,
 ltv_coriolis, zv and lti400 with the controllers' K_r off by -20 % to +20 %
-(:func:`frogleg_ros.sensitivity.stiffness_sweep`) and with a 0.128 kg wafer on the robot and
-0 to 0.256 kg in the model (:func:`frogleg_ros.sensitivity.payload_sweep`). Simulation
+(:func:`frogleg_ros.analysis.sensitivity.stiffness_sweep`) and with a 0.128 kg wafer on the robot
+and 0 to 0.256 kg in the model (:func:`frogleg_ros.analysis.sensitivity.payload_sweep`). Simulation
 numbers: the machine's load does not change them.
 """
 
@@ -27,8 +27,8 @@ import json
 from pathlib import Path
 import sys
 
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.sensitivity import payload_sweep, stiffness_sweep
+from frogleg_ros.analysis.sensitivity import payload_sweep, stiffness_sweep
+from frogleg_ros.core.model import FrogLegModel
 
 __all__ = ['main']
 
@@ -66,7 +66,7 @@ def main(args=None) -> int:
         print('\n0.128 kg wafer on the robot; the model assumes 0.128 kg + delta')
         print(_table(p_rows, 'delta', 'payload delta', lambda d: f'{d * 1e3:+.0f} g'))
     if opts.plot:
-        from frogleg_ros.plots import plot_sensitivity
+        from frogleg_ros.analysis.plots import plot_sensitivity
         print(f'plot: {plot_sensitivity(k_rows, p_rows, Path(opts.plot) / "sensitivity.png")}',
               file=sys.stderr if opts.json else sys.stdout)
     return 0

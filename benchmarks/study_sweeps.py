@@ -16,9 +16,9 @@
 
 Run from the repository root with ``python -m benchmarks.study_sweeps [--json]``: for each
 sweep setting (chirp length, settle after it, band) the whole identification timeline of the
-main job (:func:`frogleg_ros.sweep_timeline.timeline`: 3 identification poses, then the other
-16 Fig. 4 poses, the moves between them and the rest after each move) is played on the default
-simulated robot in-process, exactly as the plant node executes it, and analysed as
+main job (:func:`frogleg_ros.estimation.sweep_timeline.timeline`: 3 identification poses, then the
+other 16 Fig. 4 poses, the moves between them and the rest after each move) is played on the
+default simulated robot in-process, exactly as the plant node executes it, and analysed as
 ``identify`` does. It prints the simulated time of the timeline, K_r and B_r (fit of Eq. 9)
 with their errors against the truth (the couplings' 153 N m/rad and 1.12 N m s/rad, Table 1),
 and the largest Fig. 4 error (predicted against measured resonance, 19 poses). Simulation
@@ -29,12 +29,13 @@ import argparse
 import json
 import sys
 
-from frogleg_ros.identification import (analyse_sweep, FIG4_POSES, IDENTIFICATION_POSES,
-                                        summarise, SweepSettings)
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.robot_description import default_params_file, RobotDescription
-from frogleg_ros.simulated_robot import PlantParameters, SimulatedRobot
-from frogleg_ros.sweep_timeline import MOVE_SETTLE, simulate_timeline, sweep_poses, timeline
+from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.core.robot_description import default_params_file, RobotDescription
+from frogleg_ros.estimation.identification import (analyse_sweep, FIG4_POSES, IDENTIFICATION_POSES,
+                                                   summarise, SweepSettings)
+from frogleg_ros.estimation.sweep_timeline import (MOVE_SETTLE, simulate_timeline, sweep_poses,
+                                                   timeline)
+from frogleg_ros.execution.simulated_robot import PlantParameters, SimulatedRobot
 
 __all__ = ['main', 'CASES', 'run_case']
 

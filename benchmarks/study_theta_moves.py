@@ -19,7 +19,7 @@ moves (the trajectory generator's angular limits) at r = 0.30 and 0.58 m on the 
 simulated robot (Coriolis terms on); for ltv, ltv_coriolis and none, the largest |r - r_0|
 during the move and the RMS of r - r_0 over the 0.5 s after it. ltv passes the constant r
 reference through; ltv_coriolis also commands r against the centrifugal force
-(:mod:`frogleg_ros.coriolis_feedforward`). Simulation numbers.
+(:mod:`frogleg_ros.compensation.coriolis_feedforward`). Simulation numbers.
 """
 
 import argparse
@@ -27,10 +27,10 @@ from pathlib import Path
 
 import numpy as np
 
-from frogleg_ros.feedforward import FeedforwardController
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.simulated_robot import PlantParameters, SimulatedRobot
-from frogleg_ros.trajectory import ANGULAR_LIMITS, plan_move, sample
+from frogleg_ros.compensation.feedforward import FeedforwardController
+from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.execution.simulated_robot import PlantParameters, SimulatedRobot
+from frogleg_ros.planning.trajectory import ANGULAR_LIMITS, plan_move, sample
 
 __all__ = ['main']
 

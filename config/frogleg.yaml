@@ -50,7 +50,7 @@
                                     # time to compensate and deliver the command
     busy_policy: queue              # queue | refuse a goal while a reference executes
     base_frame: frogleg_base        # goals in another frame (not empty) are refused
-    # Planning from the arm's measured state (joint_states; frogleg_ros/arm_state.py):
+    # Planning from the arm's measured state (joint_states; frogleg_ros/planning/arm_state.py):
     state_wait: 5.0                 # a goal with no usable arm state waits this long [s]
     delivery_timeout: 5.0           # a goal waits this long for `reference` to match its
                                     # subscribers, then is refused (frogleg_ros/ros/delivery.py) [s]
@@ -113,7 +113,8 @@
     compensator: compensator        # the compensator's node name (relative: this namespace)
     settle_tail: 0.2                # samples this long after a command's end are its move's [s]
     forgetting: 0.9                 # weight of the past per move (0.9: about ten moves)
-    # the rules (frogleg_ros/estimation_rules.py): relative std of K_r, B_r, std of the payload
+    # the rules (frogleg_ros/estimation/estimation_rules.py): relative std of K_r, B_r, std of the
+    # payload
     max_stiffness_std: 0.01
     max_damping_std: 0.1
     max_payload_std: 0.01           # [kg]

@@ -18,9 +18,9 @@
 # module's tests once per mutant (minutes to an hour per module on 2 cores).
 #
 #   scripts/run_mutation.sh                 # list the modules and their test files
-#   scripts/run_mutation.sh fbs             # mutate frogleg_ros/fbs.py, print the score
-#   scripts/run_mutation.sh fbs --survivors # ... and show the diff of every survivor
-#   MUTATION_CHILDREN=1 scripts/run_mutation.sh model   # one test process at a time
+#   scripts/run_mutation.sh compensation/fbs  # mutate frogleg_ros/compensation/fbs.py
+#   scripts/run_mutation.sh compensation/fbs --survivors  # ... and show the diff of every survivor
+#   MUTATION_CHILDREN=1 scripts/run_mutation.sh core/model   # one test process at a time
 #   MUTATION_TIMEOUT_MULTIPLIER=60 ...      # mutmut's timeout (default 15 x the tests' time)
 #   (bag/writer and bag/reader: test_bag.py publishes its payloads over rclpy, loopback only)
 #
@@ -33,25 +33,25 @@ root=$(cd -- "$(dirname -- "${BASH_SOURCE[0]}")/.." && pwd)
 
 # module (frogleg_ros/<path>.py) -> its fast, ROS-free test files
 declare -A TESTS=(
-    [fbs]='test/test_fbs.py test/test_fast_paths.py'
-    [model]='test/test_model.py test/test_config.py'
-    [simulated_robot]='test/test_simulated_robot.py'
-    [command_executor]='test/test_command_executor.py test/test_executor_contract.py test/test_validators_property.py'
-    [execution_rules]='test/test_refusals.py test/test_command_executor.py test/test_validators_property.py'
-    [identification]='test/test_identification.py'
-    [sweep_timeline]='test/test_sweep_timeline.py'
-    [trajectory]='test/test_trajectory.py test/test_trajectory_contract.py'
-    [interpolation]='test/test_interpolation.py test/test_interpolation_refusals.py'
-    [reference]='test/test_command.py test/test_refusals.py test/test_validators_property.py'
-    [feedforward]='test/test_feedforward.py test/test_command.py test/test_refusals.py'
-    [messages]='test/test_messages.py test/test_command.py test/test_validators_property.py test/test_wire.py'
-    [scoring]='test/test_scoring.py test/test_experiment.py'
-    [recording]='test/test_scoring.py test/test_recording.py'
-    [report]='test/test_scoring.py'
+    [compensation/fbs]='test/test_fbs.py test/test_fast_paths.py'
+    [core/model]='test/test_model.py test/test_config.py'
+    [execution/simulated_robot]='test/test_simulated_robot.py'
+    [execution/command_executor]='test/test_command_executor.py test/test_executor_contract.py test/test_validators_property.py'
+    [execution/execution_rules]='test/test_refusals.py test/test_command_executor.py test/test_validators_property.py'
+    [estimation/identification]='test/test_identification.py'
+    [estimation/sweep_timeline]='test/test_sweep_timeline.py'
+    [planning/trajectory]='test/test_trajectory.py test/test_trajectory_contract.py'
+    [core/interpolation]='test/test_interpolation.py test/test_interpolation_refusals.py'
+    [planning/reference]='test/test_command.py test/test_refusals.py test/test_validators_property.py'
+    [compensation/feedforward]='test/test_feedforward.py test/test_command.py test/test_refusals.py'
+    [core/messages]='test/test_messages.py test/test_command.py test/test_validators_property.py test/test_wire.py'
+    [analysis/scoring]='test/test_scoring.py test/test_experiment.py'
+    [analysis/recording]='test/test_scoring.py test/test_recording.py'
+    [analysis/report]='test/test_scoring.py'
     [bag/writer]='test/test_bag.py test/test_bag_recovery.py'
     [bag/reader]='test/test_bag.py test/test_bag_recovery.py test/test_bag_indexed.py'
     [bag/indexed]='test/test_bag_indexed.py'
-    [wire]='test/test_wire.py test/test_fast_paths.py'
+    [core/wire]='test/test_wire.py test/test_fast_paths.py'
 )
 
 # modules whose tests start rclpy (test_bag.py publishes its payloads): mutmut forks each
@@ -68,7 +68,7 @@ usage() {
     echo "usage: $0 MODULE [--survivors] [mutmut run arguments]" >&2
     echo "modules and the test files each is checked against:" >&2
     for m in $(printf '%s\n' "${!TESTS[@]}" | sort); do
-        printf '  %-18s %s\n' "$m" "${TESTS[$m]}" >&2
+        printf '  %-28s %s\n' "$m" "${TESTS[$m]}" >&2
     done
 }
 

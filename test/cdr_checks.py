@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """A JointTrajectory serialized by rosbags, a CDR writer independent of rclpy and of
-frogleg_ros.wire, to hold the package's own reader and writer against."""
+frogleg_ros.core.wire, to hold the package's own reader and writer against."""
 
 from __future__ import annotations
 

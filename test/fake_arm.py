@@ -25,11 +25,10 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros.diagnostics import COMMAND_STAMP, format_stamp, stamp_ns
-from frogleg_ros.feedforward import motor_angles
-from frogleg_ros.interpolation import interpolate
-from frogleg_ros.messages import REFERENCE_JOINTS, trajectory_to_arrays
-from frogleg_ros.model import FrogLegModel
+from frogleg_ros.core.diagnostics import COMMAND_STAMP, format_stamp, stamp_ns
+from frogleg_ros.core.interpolation import interpolate
+from frogleg_ros.core.messages import REFERENCE_JOINTS, trajectory_to_arrays
+from frogleg_ros.core.model import FrogLegModel, motor_angles
 
 __all__ = ['FakeArm']
 

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The rules of frogleg_ros.arm_state: measured pose, rest, plan against the arm, re-sync."""
+"""The rules of frogleg_ros.planning.arm_state: measured pose, rest, plan against the arm,
+re-sync."""
 
 from __future__ import annotations
 
@@ -21,10 +22,9 @@ import math
 import numpy as np
 import pytest
 
-from frogleg_ros.arm_state import (arm_state, blade_pose, Goal, PlannedReference, Planner,
-                                   RestDetector, SyncRules)
-from frogleg_ros.feedforward import motor_angles
-from frogleg_ros.model import FrogLegModel
+from frogleg_ros.core.model import FrogLegModel, motor_angles
+from frogleg_ros.planning.arm_state import (arm_state, blade_pose, Goal, PlannedReference, Planner,
+                                            RestDetector, SyncRules)
 
 MODEL = FrogLegModel()
 MS = 1_000_000

@@ -12,12 +12,12 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests for frogleg_ros.reference and frogleg_ros.feedforward: goals to references, references
-to motor commands (no ROS).
+"""Tests for frogleg_ros.planning.reference and frogleg_ros.compensation.feedforward: goals to
+references, references to motor commands (no ROS).
 
-The command checks are against :class:`frogleg_ros.feedforward.FeedforwardController`, the
-samples the paper's controllers produce: joint_trajectory_controller's quintic interpolation of the
-published points, at the control period, must give them back.
+The command checks are against :class:`frogleg_ros.compensation.feedforward.FeedforwardController`,
+the samples the paper's controllers produce: joint_trajectory_controller's quintic interpolation of
+the published points, at the control period, must give them back.
 """
 
 import math
@@ -26,19 +26,22 @@ import numpy as np
 import pytest
 import yaml
 
-from frogleg_ros.execution_rules import check_motor_limits, MotorLimitError
-from frogleg_ros.fbs import knot_vector
-from frogleg_ros.feedforward import (command_points, command_splines, compensator_settings,
-                                     FeedforwardController, identified_model, motor_angles,
-                                     NONE_POINT_SPACING, sample_reference)
-from frogleg_ros.interpolation import interpolate
-from frogleg_ros.messages import (arrays_to_trajectory, REFERENCE_JOINTS, trajectory_to_arrays,
-                                  TrajectoryArrays)
-from frogleg_ros.reference import (goal_to_polar, Move, plan_goal, planned_reference_bytes,
-                                   planned_references, Points, reference_points, ZERO_MOVE)
-from frogleg_ros.robot_description import (ConfigError, default_identification_file,
-                                           RobotDescription)
-from frogleg_ros.trajectory import ANGULAR_LIMITS, MotionLimits, plan_move, RADIAL_LIMITS
+from frogleg_ros.compensation.fbs import knot_vector
+from frogleg_ros.compensation.feedforward import (command_points, command_splines,
+                                                  compensator_settings, FeedforwardController,
+                                                  identified_model, NONE_POINT_SPACING,
+                                                  sample_reference)
+from frogleg_ros.core.interpolation import interpolate
+from frogleg_ros.core.messages import (arrays_to_trajectory, REFERENCE_JOINTS,
+                                       trajectory_to_arrays, TrajectoryArrays)
+from frogleg_ros.core.model import motor_angles
+from frogleg_ros.core.robot_description import (ConfigError, default_identification_file,
+                                                RobotDescription)
+from frogleg_ros.execution.execution_rules import check_motor_limits, MotorLimitError
+from frogleg_ros.planning.reference import (goal_to_polar, Move, plan_goal,
+                                            planned_reference_bytes, planned_references, Points,
+                                            reference_points, ZERO_MOVE)
+from frogleg_ros.planning.trajectory import ANGULAR_LIMITS, MotionLimits, plan_move, RADIAL_LIMITS
 
 DT = 0.001
 SETTLE = 0.5
@@ -435,8 +438,8 @@ def test_a_goal_planned_again_with_the_same_state_and_limits_is_the_plan_kept():
 def test_a_plans_bytes_restamped_are_the_message_written_with_that_stamp():
     from builtin_interfaces.msg import Time
 
-    from frogleg_ros.messages import REFERENCE_JOINTS, trajectory_bytes
-    from frogleg_ros.wire import read_joint_trajectory, with_stamp
+    from frogleg_ros.core.messages import REFERENCE_JOINTS, trajectory_bytes
+    from frogleg_ros.core.wire import read_joint_trajectory, with_stamp
     args = ((0.22, 0.1), (0.58, 0.4), RADIAL_LIMITS, ANGULAR_LIMITS, 0.5)
     kept = planned_reference_bytes(*args, 'frogleg_base')
     assert planned_reference_bytes(*args, 'frogleg_base') is kept

@@ -12,9 +12,9 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The command cache (frogleg_ros.command_cache): a move seen before gets the command it got
-then, bit for bit; anything that would change the command (the reference's content, the model,
-the controller, its settings, the control period) computes it again. ROS-free."""
+"""The command cache (frogleg_ros.compensation.command_cache): a move seen before gets the command
+it got then, bit for bit; anything that would change the command (the reference's content, the
+model, the controller, its settings, the control period) computes it again. ROS-free."""
 
 from __future__ import annotations
 
@@ -23,12 +23,13 @@ import dataclasses
 import numpy as np
 import pytest
 
-from frogleg_ros.command_cache import CommandCache, reference_key
-from frogleg_ros.feedforward import command_points, compensator_settings, identified_model
-from frogleg_ros.messages import TrajectoryArrays
-from frogleg_ros.model import payload_model
-from frogleg_ros.reference import plan_goal, reference_points
-from frogleg_ros.robot_description import RobotDescription
+from frogleg_ros.compensation.command_cache import CommandCache, reference_key
+from frogleg_ros.compensation.feedforward import (command_points, compensator_settings,
+                                                  identified_model)
+from frogleg_ros.core.messages import TrajectoryArrays
+from frogleg_ros.core.model import payload_model
+from frogleg_ros.core.robot_description import RobotDescription
+from frogleg_ros.planning.reference import plan_goal, reference_points
 
 DT = 0.001
 MODEL = identified_model(RobotDescription())
@@ -165,7 +166,7 @@ def test_a_negative_size_is_refused_saying_what_to_use():
 
 # ---------------------------------------------------------------------- by the bytes
 def serialized(stamp_s: float, start=0.22, goal=0.58, frame='frogleg_base') -> bytes:
-    from frogleg_ros.messages import REFERENCE_JOINTS, to_time, trajectory_bytes
+    from frogleg_ros.core.messages import REFERENCE_JOINTS, to_time, trajectory_bytes
     (move,) = plan_goal((start, 0.0), (goal, 0.0))
     return trajectory_bytes(to_time(stamp_s), REFERENCE_JOINTS, *reference_points(move, 0.5),
                             frame_id=frame)
@@ -176,9 +177,9 @@ def command_for(reference: bytes) -> bytes:
     from rclpy.serialization import deserialize_message
     from trajectory_msgs.msg import JointTrajectory
 
-    from frogleg_ros.messages import (COMMAND_JOINTS, REFERENCE_JOINTS, trajectory_bytes,
-                                      trajectory_to_arrays)
-    from frogleg_ros.wire import read_joint_trajectory
+    from frogleg_ros.core.messages import (COMMAND_JOINTS, REFERENCE_JOINTS, trajectory_bytes,
+                                           trajectory_to_arrays)
+    from frogleg_ros.core.wire import read_joint_trajectory
     msg = deserialize_message(reference, JointTrajectory)
     points = command_points(MODEL, trajectory_to_arrays(msg, REFERENCE_JOINTS), SPEC, SETTINGS,
                             DT, 10_000)

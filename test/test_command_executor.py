@@ -12,16 +12,17 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests for frogleg_ros.command_executor: JTC semantics of the plant's motor commands."""
+"""Tests for frogleg_ros.execution.command_executor: JTC semantics of the plant's motor
+commands."""
 
 import numpy as np
 import pytest
 
-from frogleg_ros.command_executor import CommandExecutor
-from frogleg_ros.execution_rules import workspace_phi_limits, workspace_violation
-from frogleg_ros.interpolation import interpolate
-from frogleg_ros.messages import TrajectoryArrays
-from frogleg_ros.model import FrogLegModel
+from frogleg_ros.core.interpolation import interpolate
+from frogleg_ros.core.messages import TrajectoryArrays
+from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.execution.command_executor import CommandExecutor
+from frogleg_ros.execution.execution_rules import workspace_phi_limits, workspace_violation
 
 INITIAL = np.array([1.5, -1.5])
 

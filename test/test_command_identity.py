@@ -12,13 +12,14 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""frogleg_ros.command_identity: what the plant remembers so it executes each command once."""
+"""frogleg_ros.execution.command_identity: what the plant remembers so it executes each command
+once."""
 
 from __future__ import annotations
 
 import pytest
 
-from frogleg_ros.command_identity import ExecutedCommands
+from frogleg_ros.execution.command_identity import ExecutedCommands
 
 
 def test_executed_commands_remember_nonzero_stamps_up_to_capacity():

@@ -37,15 +37,15 @@ from ros_testing import graph_namespace
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 import yaml
 
-from frogleg_ros.feedforward import (compensator_settings, FeedforwardController,
-                                     identified_model, sample_reference)
-from frogleg_ros.interpolation import interpolate
-from frogleg_ros.messages import (arrays_to_trajectory, COMMAND_JOINTS, REFERENCE_JOINTS, to_time,
-                                  trajectory_to_arrays)
+from frogleg_ros.compensation.feedforward import (compensator_settings, FeedforwardController,
+                                                  identified_model, sample_reference)
+from frogleg_ros.core.interpolation import interpolate
+from frogleg_ros.core.messages import (arrays_to_trajectory, COMMAND_JOINTS, REFERENCE_JOINTS,
+                                       to_time, trajectory_to_arrays)
+from frogleg_ros.core.robot_description import ConfigError, RobotDescription
 from frogleg_ros.nodes.compensator import Compensator
 from frogleg_ros.nodes.trajectory_generator import TrajectoryGenerator
-from frogleg_ros.reference import plan_goal, reference_points
-from frogleg_ros.robot_description import ConfigError, RobotDescription
+from frogleg_ros.planning.reference import plan_goal, reference_points
 
 TIMEOUT = 10.0   # s, upper bound of every wait; each ends as soon as its condition holds
 DT = 0.001

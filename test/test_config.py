@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests for frogleg_ros.robot_description: the shipped params files and their validation.
+"""Tests for frogleg_ros.core.robot_description: the shipped params files and their validation.
 
 Every rejected configuration must say which key is wrong and what would be right.
 """
@@ -23,9 +23,9 @@ import numpy as np
 import pytest
 import yaml
 
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.robot_description import (ConfigError, load_params_file, PARAMETER_RANGES,
-                                           RobotDescription)
+from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.core.robot_description import (ConfigError, load_params_file, PARAMETER_RANGES,
+                                                RobotDescription)
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent / 'config'
 FROGLEG_YAML = CONFIG_DIR / 'frogleg.yaml'

@@ -33,17 +33,17 @@ from rclpy.qos import QoSProfile
 from ros_testing import graph_namespace
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros.experiment import run_move
-from frogleg_ros.feedforward import (command_points, compensator_settings,
-                                     FeedforwardController, identified_model)
-from frogleg_ros.interpolation import interpolate
-from frogleg_ros.messages import (arrays_to_trajectory, COMMAND_JOINTS, REFERENCE_JOINTS,
-                                  trajectory_to_arrays, TrajectoryArrays)
+from frogleg_ros.analysis.experiment import run_move
+from frogleg_ros.compensation.feedforward import (command_points, compensator_settings,
+                                                  FeedforwardController, identified_model)
+from frogleg_ros.core.interpolation import interpolate
+from frogleg_ros.core.messages import (arrays_to_trajectory, COMMAND_JOINTS, REFERENCE_JOINTS,
+                                       trajectory_to_arrays, TrajectoryArrays)
+from frogleg_ros.core.robot_description import RobotDescription
+from frogleg_ros.execution.simulated_robot import PlantParameters
 from frogleg_ros.nodes.compensator import Compensator
-from frogleg_ros.nodes.plant import Plant
-from frogleg_ros.reference import plan_goal, reference_points
-from frogleg_ros.robot_description import RobotDescription
-from frogleg_ros.simulated_robot import PlantParameters
+from frogleg_ros.nodes.plant.node import Plant
+from frogleg_ros.planning.reference import plan_goal, reference_points
 
 TIMEOUT = 60.0   # s, upper bound of every wait; each ends as soon as its condition holds
 DT = 0.002       # the control period under test (the default is 0.001)

@@ -20,13 +20,14 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from frogleg_ros.coriolis_feedforward import coriolis_channels, velocity_feedforward
-from frogleg_ros.experiment import ideal_plant_for, make_plant, run_move
-from frogleg_ros.fbs import fbs, FBSResult, filter_ltv, forced_response, zoh_coefficients
-from frogleg_ros.feedforward import ControllerSpec, FeedforwardController
-from frogleg_ros.model import FrogLegModel, T, T_INV
-from frogleg_ros.simulated_robot import SimulatedRobot
-from frogleg_ros.trajectory import ANGULAR_LIMITS, plan_move, sample
+from frogleg_ros.analysis.experiment import ideal_plant_for, make_plant, run_move
+from frogleg_ros.compensation.coriolis_feedforward import coriolis_channels, velocity_feedforward
+from frogleg_ros.compensation.fbs import (fbs, FBSResult, filter_ltv, forced_response,
+                                          zoh_coefficients)
+from frogleg_ros.compensation.feedforward import ControllerSpec, FeedforwardController
+from frogleg_ros.core.model import FrogLegModel, T, T_INV
+from frogleg_ros.execution.simulated_robot import SimulatedRobot
+from frogleg_ros.planning.trajectory import ANGULAR_LIMITS, plan_move, sample
 
 DT = 0.001
 MODEL = FrogLegModel(radial_stiffness=152.94, radial_damping=1.118)

@@ -36,7 +36,7 @@ from ros_testing import graph_namespace
 from test_compensator_node import reference
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros import diagnostics
+from frogleg_ros.core import diagnostics
 from frogleg_ros.nodes.compensator import Compensator
 from frogleg_ros.nodes.trajectory_generator import TrajectoryGenerator
 from frogleg_ros.ros.delivery import Redelivery, unmatched

@@ -12,11 +12,11 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests for frogleg_ros.diagnostics: stamps written and read back exactly."""
+"""Tests for frogleg_ros.core.diagnostics: stamps written and read back exactly."""
 
 import pytest
 
-from frogleg_ros.diagnostics import format_stamp, parse_stamp, stamp_ns
+from frogleg_ros.core.diagnostics import format_stamp, parse_stamp, stamp_ns
 
 
 class _Time:

@@ -40,8 +40,8 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros.clients.suite import probe_discovery
-from frogleg_ros.diagnostics import COMMAND_STAMP, parse_stamp, stamp_ns
-from frogleg_ros.messages import REFERENCE_JOINTS, to_seconds, trajectory_to_arrays
+from frogleg_ros.core.diagnostics import COMMAND_STAMP, parse_stamp, stamp_ns
+from frogleg_ros.core.messages import REFERENCE_JOINTS, to_seconds, trajectory_to_arrays
 from frogleg_ros.tools.report import main as report_main
 from frogleg_ros.tools.run_suite import write_overrides
 

@@ -19,13 +19,14 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from frogleg_ros.estimation import MoveSamples, RadialEstimator
-from frogleg_ros.estimation_rules import estimate_refusal
-from frogleg_ros.experiment import run_adaptive, run_move_measured
-from frogleg_ros.feedforward import FeedforwardController
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.scoring import PAPER_MOVES
-from frogleg_ros.simulated_robot import PlantParameters
+from frogleg_ros.analysis.experiment import run_adaptive, run_move_measured
+from frogleg_ros.analysis.scoring import PAPER_MOVES
+from frogleg_ros.compensation.feedforward import FeedforwardController
+from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.estimation.estimation_rules import estimate_refusal
+from frogleg_ros.estimation.radial_estimator import RadialEstimator
+from frogleg_ros.estimation.samples import MoveSamples
+from frogleg_ros.execution.simulated_robot import PlantParameters
 
 MODEL = FrogLegModel()          # the controller's model: K_r 153, B_r 1.12, no payload
 NOISE = {'angle_noise': 5e-6, 'accel_noise': 0.05}

@@ -19,9 +19,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from frogleg_ros.estimation import Estimate, MoveSamples
-from frogleg_ros.estimation_rules import (estimate_refusal, EstimationBounds, PayloadWatch,
-                                          samples_refusal, values_to_apply)
+from frogleg_ros.estimation.estimation_rules import (estimate_refusal, EstimationBounds,
+                                                     PayloadWatch, samples_refusal,
+                                                     values_to_apply)
+from frogleg_ros.estimation.samples import Estimate, MoveSamples
 
 DT = 0.001
 N = 1000

@@ -78,9 +78,9 @@ def test_replay_of_the_example_bag_is_recorded_again_message_for_message(tmp_pat
 
 
 def test_fig5_curves_from_the_example_bag_carry_the_accelerometer():
-    from frogleg_ros.model import FrogLegModel
-    from frogleg_ros.report import score
-    from frogleg_ros.recording import read_recording
+    from frogleg_ros.core.model import FrogLegModel
+    from frogleg_ros.analysis.report import score
+    from frogleg_ros.analysis.recording import read_recording
     result = score(read_recording(EXAMPLE), FrogLegModel())
     cell = result.results[(0.22, 0.58)]
     # the blade decelerates at up to ~3 m/s^2 (Eq. 11), so the accelerometer must show it
@@ -89,12 +89,12 @@ def test_fig5_curves_from_the_example_bag_carry_the_accelerometer():
 
 
 def test_recorded_trajectories_read_from_the_cdr_equal_rclpys(monkeypatch):
-    """read_recording reads references and commands with frogleg_ros.wire; where that reader
+    """read_recording reads references and commands with frogleg_ros.core.wire; where that reader
     refuses an encoding, rclpy's deserializer reads them, to the same arrays."""
     import numpy as np
 
-    from frogleg_ros import recording
-    from frogleg_ros.wire import CdrError
+    from frogleg_ros.analysis import recording
+    from frogleg_ros.core.wire import CdrError
     direct = recording.read_recording(EXAMPLE)
     calls = []
 
@@ -120,9 +120,9 @@ def test_recorded_trajectories_read_from_the_cdr_equal_rclpys(monkeypatch):
 
 
 def test_recorded_moves_report_settle_time_and_delay():
-    from frogleg_ros.model import FrogLegModel
-    from frogleg_ros.report import score
-    from frogleg_ros.settling import SETTLE_BAND
+    from frogleg_ros.core.model import FrogLegModel
+    from frogleg_ros.analysis.report import score
+    from frogleg_ros.analysis.settling import SETTLE_BAND
     from frogleg_ros.tools.report import read_recording
     result = score(read_recording(EXAMPLE), FrogLegModel())
     cell = result.results[(0.22, 0.58)]

@@ -21,9 +21,9 @@ import math
 import numpy as np
 import pytest
 
-from frogleg_ros.command_executor import CommandExecutor
-from frogleg_ros.interpolation import interpolate, JointSpline
-from frogleg_ros.messages import TrajectoryArrays
+from frogleg_ros.core.interpolation import interpolate, JointSpline
+from frogleg_ros.core.messages import TrajectoryArrays
+from frogleg_ros.execution.command_executor import CommandExecutor
 
 INITIAL = np.array([1.5, -1.5])
 

@@ -28,13 +28,13 @@ from rclpy.serialization import deserialize_message
 from scipy.interpolate import BSpline
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros import fbs as fbs_module
-from frogleg_ros.fbs import discretize, fbs, FBSSettings, filter_ltv
-from frogleg_ros.interpolation import JointSpline
-from frogleg_ros.messages import arrays_to_trajectory, trajectory_bytes
-from frogleg_ros.model import FrogLegModel, payload_model
-from frogleg_ros.trajectory import plan_move, sample
-from frogleg_ros.wire import read_joint_trajectory
+from frogleg_ros.compensation import fbs as fbs_module
+from frogleg_ros.compensation.fbs import discretize, fbs, FBSSettings, filter_ltv
+from frogleg_ros.core.interpolation import JointSpline
+from frogleg_ros.core.messages import arrays_to_trajectory, trajectory_bytes
+from frogleg_ros.core.model import FrogLegModel, payload_model
+from frogleg_ros.core.wire import read_joint_trajectory
+from frogleg_ros.planning.trajectory import plan_move, sample
 
 DT = 0.001
 

@@ -56,8 +56,8 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros import diagnostics
-from frogleg_ros.messages import REFERENCE_JOINTS, trajectory_to_arrays
+from frogleg_ros.core import diagnostics
+from frogleg_ros.core.messages import REFERENCE_JOINTS, trajectory_to_arrays
 from frogleg_ros.ros.delivery import unmatched
 from frogleg_ros.tools.run_suite import write_overrides
 

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests for frogleg_ros.fbs: Eq. 9 discretised to Eq. 10, the filtered basis and Eqs. 7-8.
+"""Tests for frogleg_ros.compensation.fbs: Eq. 9 discretised to Eq. 10, the filtered basis and Eqs.
+7-8.
 
 References are independent of the module: ``scipy.signal.cont2discrete`` for the
 discretisation, ``scipy.signal.lfilter`` and a plain Python loop over Eq. 10 for the filter,
@@ -26,11 +27,12 @@ import pytest
 from scipy import signal, sparse
 from scipy.integrate import solve_ivp
 
-from frogleg_ros.fbs import (basis_matrix, discretize, fbs, FBSSettings, filter_ltv,
-                             filtered_basis, FilteredBasis, foh_coefficients, force_coefficients,
-                             forced_response, knot_vector, predict, zoh_coefficients)
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.trajectory import chain, plan_move, sample
+from frogleg_ros.compensation.fbs import (basis_matrix, discretize, fbs, FBSSettings, filter_ltv,
+                                          filtered_basis, FilteredBasis, foh_coefficients,
+                                          force_coefficients, forced_response, knot_vector,
+                                          predict, zoh_coefficients)
+from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.planning.trajectory import chain, plan_move, sample
 
 DT = 0.001
 METHODS = ('zoh', 'foh')

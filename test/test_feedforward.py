@@ -12,16 +12,16 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests for frogleg_ros.feedforward: blade references to precompensated motor angles."""
+"""Tests for frogleg_ros.compensation.feedforward: blade references to precompensated motor
+angles."""
 
 import numpy as np
 import pytest
 
-from frogleg_ros.fbs import fbs, FBSSettings, predict
-from frogleg_ros.feedforward import (blade_coordinates, ControllerSpec, FeedforwardController,
-                                     motor_angles)
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.trajectory import ANGULAR_LIMITS, plan_move, sample
+from frogleg_ros.compensation.fbs import fbs, FBSSettings, predict
+from frogleg_ros.compensation.feedforward import ControllerSpec, FeedforwardController
+from frogleg_ros.core.model import blade_coordinates, FrogLegModel, motor_angles
+from frogleg_ros.planning.trajectory import ANGULAR_LIMITS, plan_move, sample
 
 DT = 0.001
 
@@ -85,17 +85,6 @@ def test_keys_and_table2_labels(spec, key, label):
 def test_lti_pose_outside_the_workspace_is_rejected(model):
     with pytest.raises(ValueError, match='outside the workspace'):
         FeedforwardController(model, 'lti:0.9')
-
-
-# ------------------------------------------------------------------ Eq. 3
-def test_motor_angles_invert_eq3():
-    phi = np.array([0.3, 0.9, 1.2])
-    theta = np.array([-1.0, 0.0, 2.5])
-    q = motor_angles(phi, theta)
-    np.testing.assert_allclose(q, np.stack([theta + phi, theta - phi], axis=1), rtol=1e-15)
-    back = blade_coordinates(q)
-    np.testing.assert_allclose(back[0], phi, rtol=1e-15)
-    np.testing.assert_allclose(back[1], theta, rtol=0, atol=1e-15)
 
 
 # ------------------------------------------------------------------ FeedforwardController

@@ -12,11 +12,11 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests for frogleg_ros.frames: the base frame or an empty frame_id, nothing else."""
+"""Tests for frogleg_ros.core.frames: the base frame or an empty frame_id, nothing else."""
 
 import pytest
 
-from frogleg_ros.frames import BASE_FRAME, frame_refusal
+from frogleg_ros.core.frames import BASE_FRAME, frame_refusal
 
 
 @pytest.mark.parametrize('frame', ['', BASE_FRAME])

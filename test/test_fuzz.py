@@ -42,7 +42,7 @@ from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from frogleg_ros.messages import COMMAND_JOINTS, MAX_POINTS, REFERENCE_JOINTS
+from frogleg_ros.core.messages import COMMAND_JOINTS, MAX_POINTS, REFERENCE_JOINTS
 
 ROOT = Path(__file__).resolve().parent.parent
 TIMEOUT = 30.0   # s, bound of every wait; each ends as soon as its condition holds

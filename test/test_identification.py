@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests for frogleg_ros.identification and the identify tool (Eq. 6, Eq. 9, Fig. 4).
+"""Tests for frogleg_ros.estimation.identification and the identify tool (Eq. 6, Eq. 9, Fig. 4).
 
 The simulated robot's couplings are Table 1's (153 N m/rad, 1.12 N m s/rad), so identification
 must give them back; the estimators are also checked on exact Eq. 9 responses.
@@ -25,14 +25,15 @@ import warnings
 import numpy as np
 import pytest
 
-from frogleg_ros.identification import (analyse_sweep, chirp_command, eq6, eq6_bias, eq9_response,
-                                        estimate_frf, FIG4_POSES, fit_frf, FrequencyResponse,
-                                        IDENTIFICATION_POSES, identify, identify_pose,
-                                        levy_estimate, peak, PoseIdentification,
-                                        predicted_resonance, simulated_sweep, summarise,
-                                        SweepSettings, write_params)
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.simulated_robot import PlantParameters
+from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.estimation.identification import (analyse_sweep, chirp_command, eq6, eq6_bias,
+                                                   eq9_response, estimate_frf, FIG4_POSES, fit_frf,
+                                                   FrequencyResponse, IDENTIFICATION_POSES,
+                                                   identify, identify_pose, levy_estimate, peak,
+                                                   PoseIdentification, predicted_resonance,
+                                                   simulated_sweep, summarise, SweepSettings,
+                                                   write_params)
+from frogleg_ros.execution.simulated_robot import PlantParameters
 from frogleg_ros.tools.identify import main as identify_main
 
 CONFIG = Path(__file__).resolve().parent.parent / 'config' / 'frogleg.yaml'

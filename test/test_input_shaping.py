@@ -20,12 +20,12 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from frogleg_ros.experiment import make_plant, run_move
-from frogleg_ros.feedforward import FeedforwardController
-from frogleg_ros.input_shaping import (design, EI_TOLERANCE, residual_vibration,
-                                       scheduled_shaper, shape_samples, SHAPERS)
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.settling import settle_time
+from frogleg_ros.analysis.experiment import make_plant, run_move
+from frogleg_ros.analysis.settling import settle_time
+from frogleg_ros.compensation.feedforward import FeedforwardController
+from frogleg_ros.compensation.input_shaping import (design, EI_TOLERANCE, residual_vibration,
+                                                    scheduled_shaper, shape_samples, SHAPERS)
+from frogleg_ros.core.model import FrogLegModel
 
 MODEL = FrogLegModel(radial_stiffness=152.94, radial_damping=1.118)
 F, ZETA = 8.0, 0.18
@@ -154,10 +154,11 @@ def test_zv_on_the_ideal_plant_settles_after_its_delay_and_beats_none():
 @pytest.mark.parametrize('start, goal', [((0.22, 0.0), (0.58, 0.0)), ((0.3, 0.0), (0.3, 1.0))])
 def test_command_points_reproduce_the_shaped_samples(kind, start, goal):
     # the compensator node's points (quintic interpolation) against Compensator.command
-    from frogleg_ros.feedforward import command_points, compensator_settings, sample_reference
-    from frogleg_ros.reference import plan_goal, reference_points
-    from frogleg_ros.interpolation import interpolate
-    from frogleg_ros.messages import TrajectoryArrays
+    from frogleg_ros.compensation.feedforward import (command_points, compensator_settings,
+                                                      sample_reference)
+    from frogleg_ros.planning.reference import plan_goal, reference_points
+    from frogleg_ros.core.interpolation import interpolate
+    from frogleg_ros.core.messages import TrajectoryArrays
     pts = reference_points(plan_goal(start, goal)[-1], 0.5)
     ref = TrajectoryArrays(0.0, pts.t, pts.p, pts.v, pts.a)
     spec, settings = compensator_settings(MODEL, kind, 0.4, 5, 0.02, 'zoh', 0.001)

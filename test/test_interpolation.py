@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests for frogleg_ros.interpolation: joint_trajectory_controller's spline interpolation."""
+"""Tests for frogleg_ros.core.interpolation: joint_trajectory_controller's spline interpolation."""
 
 import math
 
@@ -20,9 +20,10 @@ import numpy as np
 from numpy.polynomial import Polynomial
 import pytest
 
-from frogleg_ros.interpolation import (cubic_hermite, interpolate, JointSpline, linear,
-                                       quintic_hermite)
-from frogleg_ros.trajectory import ANGULAR_LIMITS, breakpoint_states, plan_move, RADIAL_LIMITS
+from frogleg_ros.core.interpolation import (cubic_hermite, interpolate, JointSpline, linear,
+                                            quintic_hermite)
+from frogleg_ros.planning.trajectory import (ANGULAR_LIMITS, breakpoint_states, plan_move,
+                                             RADIAL_LIMITS)
 
 KNOTS = np.array([0.0, 0.1, 0.35, 0.5, 0.9, 1.2])
 

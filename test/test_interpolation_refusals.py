@@ -21,7 +21,7 @@ import re
 import numpy as np
 import pytest
 
-from frogleg_ros.interpolation import interpolate, JointSpline
+from frogleg_ros.core.interpolation import interpolate, JointSpline
 
 
 def refusal(message: str):

@@ -14,7 +14,7 @@
 
 import gc
 
-from frogleg_ros.lag_trace import LagTrace, LATE_KEPT
+from frogleg_ros.execution.lag_trace import LagTrace, LATE_KEPT
 
 MS = 1_000_000
 

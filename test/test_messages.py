@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests for frogleg_ros.messages: stamps to and from seconds, JointTrajectory to and from
+"""Tests for frogleg_ros.core.messages: stamps to and from seconds, JointTrajectory to and from
 arrays with every refusal's exact text, and the pre-serialized bytes read back by an
 independent CDR reader (rosbags). Message classes only, no rclpy.
 """
@@ -24,9 +24,9 @@ import numpy as np
 import pytest
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from frogleg_ros.messages import (arrays_to_trajectory, COMMAND_JOINTS, to_duration, to_seconds,
-                                  to_time, trajectory_bytes, trajectory_to_arrays,
-                                  TrajectoryError)
+from frogleg_ros.core.messages import (arrays_to_trajectory, COMMAND_JOINTS, to_duration,
+                                       to_seconds, to_time, trajectory_bytes, trajectory_to_arrays,
+                                       TrajectoryError)
 
 # (seconds, sec, nanosec): rounded to the nearest ns, nanosec always in [0, 1e9) (a negative
 # time is whole seconds below and nanoseconds above, as builtin_interfaces defines it)

@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests for frogleg_ros.model: kinematics, Jacobians and the inertia matrix (Eqs. 2-5).
+"""Tests for frogleg_ros.core.model: kinematics, Jacobians and the inertia matrix (Eqs. 2-5).
 
 The references are independent of the module: body positions are rebuilt here from the geometry
 in the module docstring and differentiated numerically, and the kinetic energy is summed body by
@@ -24,8 +24,9 @@ import math
 import numpy as np
 import pytest
 
-from frogleg_ros.model import FrogLegModel, payload_model, T, T_INV
-from frogleg_ros.robot_description import ConfigError, RobotDescription
+from frogleg_ros.core.model import (blade_coordinates, FrogLegModel, motor_angles, payload_model,
+                                    T, T_INV)
+from frogleg_ros.core.robot_description import ConfigError, RobotDescription
 
 # Central differences: truncation ~h^2, rounding ~1e-16/h; both are far below the tolerances.
 FD_STEP = 1e-6
@@ -554,3 +555,14 @@ def test_effective_inertia_from_phi_is_the_one_from_r_to_the_last_bit(desc):
     assert model.effective_inertia_at_phi(phi[40]) == model.effective_inertia(r[40])
     assert isinstance(model.effective_inertia_at_phi(phi[40]), float)
     assert model.effective_inertia_at_phi(phi.reshape(1, -1, 1)).shape == (1, 101, 1)
+
+
+# ------------------------------------------------------------------ Eq. 3
+def test_motor_angles_invert_eq3():
+    phi = np.array([0.3, 0.9, 1.2])
+    theta = np.array([-1.0, 0.0, 2.5])
+    q = motor_angles(phi, theta)
+    np.testing.assert_allclose(q, np.stack([theta + phi, theta - phi], axis=1), rtol=1e-15)
+    back = blade_coordinates(q)
+    np.testing.assert_allclose(back[0], phi, rtol=1e-15)
+    np.testing.assert_allclose(back[1], theta, rtol=0, atol=1e-15)

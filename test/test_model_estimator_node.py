@@ -15,8 +15,8 @@
 """The model_estimator node against doc/interfaces.md, in-process.
 
 A stand-in plant (:class:`SensorPlayer`) publishes the samples of moves simulated beforehand
-by :class:`~frogleg_ros.simulated_robot.SimulatedRobot` on joint_states and blade_imu, with
-the plant's status per move on /diagnostics, so that a test can drop samples or break the
+by :class:`~frogleg_ros.execution.simulated_robot.SimulatedRobot` on joint_states and blade_imu,
+with the plant's status per move on /diagnostics, so that a test can drop samples or break the
 accelerometer; the compensator is the real node (or a stand-in that refuses every set). Where
 a test needs an estimate the rules accept or refuse for a stated reason, the estimator is
 given (:class:`GivenEstimates`), fed by the same samples. The last test runs the real plant,
@@ -39,17 +39,17 @@ from ros_testing import graph_namespace
 from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros import diagnostics as diag
-from frogleg_ros.estimation import Estimate
-from frogleg_ros.feedforward import identified_model
-from frogleg_ros.messages import arrays_to_trajectory, REFERENCE_JOINTS
-from frogleg_ros.model import FrogLegModel
+from frogleg_ros.compensation.feedforward import identified_model
+from frogleg_ros.core import diagnostics as diag
+from frogleg_ros.core.messages import arrays_to_trajectory, REFERENCE_JOINTS
+from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.core.robot_description import RobotDescription
+from frogleg_ros.estimation.samples import Estimate
+from frogleg_ros.execution.simulated_robot import Measurements, PlantParameters, SimulatedRobot
 from frogleg_ros.nodes.compensator import Compensator
 from frogleg_ros.nodes.model_estimator import ModelEstimator
-from frogleg_ros.nodes.plant import Plant
-from frogleg_ros.reference import plan_goal, reference_points
-from frogleg_ros.robot_description import RobotDescription
-from frogleg_ros.simulated_robot import Measurements, PlantParameters, SimulatedRobot
+from frogleg_ros.nodes.plant.node import Plant
+from frogleg_ros.planning.reference import plan_goal, reference_points
 
 TIMEOUT = 20.0   # s, upper bound of every wait; each ends as soon as its condition holds
 DT = 0.001

@@ -12,13 +12,13 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""model_estimator's bookkeeping (frogleg_ros.move_windows): which samples are a move's, and
-whether a move executes."""
+"""model_estimator's bookkeeping (frogleg_ros.estimation.move_windows): which samples are a move's,
+and whether a move executes."""
 
 import numpy as np
 import pytest
 
-from frogleg_ros.move_windows import Move, MoveLog, SensorBuffer
+from frogleg_ros.estimation.move_windows import Move, MoveLog, SensorBuffer
 
 MS = 1_000_000   # ns
 

@@ -29,7 +29,7 @@ from rclpy.executors import SingleThreadedExecutor
 from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros.nodes.compensator import Compensator
-from frogleg_ros.nodes.plant import Plant
+from frogleg_ros.nodes.plant.node import Plant
 from frogleg_ros.nodes.trajectory_generator import TrajectoryGenerator
 
 

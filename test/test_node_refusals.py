@@ -31,7 +31,7 @@ from ros_testing import ros_graph
 from test_plant_node import (command_msg, DT_NS, Listener, make_plant, MODEL, motor_move,
                              spin_until)
 
-from frogleg_ros.execution_rules import MAX_LEAD_IN_SPEED, MAX_START_JUMP
+from frogleg_ros.execution.execution_rules import MAX_LEAD_IN_SPEED, MAX_START_JUMP
 from frogleg_ros.nodes.recorder import Recorder
 
 PHI0 = MODEL.half_angle(0.22)

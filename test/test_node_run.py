@@ -22,7 +22,7 @@ import pytest
 import rclpy
 from rclpy.node import Node
 
-from frogleg_ros.robot_description import ConfigError
+from frogleg_ros.core.robot_description import ConfigError
 from frogleg_ros.ros.node import _asks_for_help, run, usage
 
 

@@ -12,13 +12,14 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests for frogleg_ros.pacing: the plant's lag statistics and fast-mode pacing (no ROS)."""
+"""Tests for frogleg_ros.execution.pacing: the plant's lag statistics and fast-mode pacing
+(no ROS)."""
 
 import math
 
 import pytest
 
-from frogleg_ros.pacing import FastPacer, LagStatistics
+from frogleg_ros.execution.pacing import FastPacer, LagStatistics
 
 MS = 1_000_000
 

@@ -17,7 +17,7 @@
 rclpy ignores a key in a params file that no node declares, so a misspelt key in
 config/frogleg.yaml would silently leave its default in force: every key of a node's section
 must be a parameter that node declares, with the node's default as its value; every node
-declares exactly its table of :mod:`frogleg_ros.parameters`, with the table's defaults; and the
+declares exactly its table of :mod:`frogleg_ros.ros.parameters`, with the table's defaults; and the
 tables of doc/interfaces.md ("Node parameters") are written from those tables and must be
 current and list exactly what each node declares.
 """
@@ -30,15 +30,15 @@ from rclpy.parameter import Parameter
 import yaml
 
 from frogleg_ros.bag import BagWriter
-from frogleg_ros.feedforward import identified_model
+from frogleg_ros.compensation.feedforward import identified_model
+from frogleg_ros.core.robot_description import RobotDescription
 from frogleg_ros.nodes.compensator import Compensator
 from frogleg_ros.nodes.model_estimator import ModelEstimator
-from frogleg_ros.nodes.plant import Plant
+from frogleg_ros.nodes.plant.node import Plant
 from frogleg_ros.nodes.recorder import Recorder
 from frogleg_ros.nodes.replay import Replay
 from frogleg_ros.nodes.trajectory_generator import TrajectoryGenerator
-from frogleg_ros.parameters import TABLES
-from frogleg_ros.robot_description import RobotDescription
+from frogleg_ros.ros.parameters import TABLES
 from frogleg_ros.tools import parameter_doc
 from frogleg_ros.tools.parameter_doc import render
 from ros_testing import ros_graph  # noqa: I100,I201 (the tests' own helper module)
@@ -218,7 +218,7 @@ def test_a_doc_block_for_an_unknown_node_or_a_missing_block_is_an_error():
 
 
 def test_a_table_entry_computes_its_default_when_resolved_and_needs_a_description_for_names():
-    from frogleg_ros.parameters import Param
+    from frogleg_ros.ros.parameters import Param
     calls = []
     param = Param(lambda: calls.append(1) or f'bags/run{len(calls)}', 'a computed default')
     first, second = param.resolve(None).default, param.resolve(None).default

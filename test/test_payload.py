@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from frogleg_ros.model import FrogLegModel, payload_model
-from frogleg_ros.robot_description import ConfigError
-from frogleg_ros.simulated_robot import PlantParameters, SimulatedRobot
+from frogleg_ros.core.model import FrogLegModel, payload_model
+from frogleg_ros.core.robot_description import ConfigError
+from frogleg_ros.execution.simulated_robot import PlantParameters, SimulatedRobot
 from frogleg_ros.tools import experiment
 
 MODEL = FrogLegModel(radial_stiffness=152.94, radial_damping=1.118)

@@ -45,15 +45,15 @@ from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import JointTrajectory
 import yaml
 
-from frogleg_ros.diagnostics import format_stamp
-from frogleg_ros.interpolation import interpolate
-from frogleg_ros.messages import arrays_to_trajectory, COMMAND_JOINTS
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.nodes.plant import Plant
-from frogleg_ros.robot_description import ConfigError
-from frogleg_ros.ros.plant_streams import JOINT_NAMES
-from frogleg_ros.trajectory import plan_move, Profile1D
-from frogleg_ros.wire import RawLayout
+from frogleg_ros.core.diagnostics import format_stamp
+from frogleg_ros.core.interpolation import interpolate
+from frogleg_ros.core.messages import arrays_to_trajectory, COMMAND_JOINTS
+from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.core.robot_description import ConfigError
+from frogleg_ros.core.wire import RawLayout
+from frogleg_ros.nodes.plant.node import Plant
+from frogleg_ros.nodes.plant.streams import JOINT_NAMES
+from frogleg_ros.planning.trajectory import plan_move, Profile1D
 
 TIMEOUT = 30.0   # s, upper bound of every wait; the waits end as soon as their condition holds
 DT = 0.001

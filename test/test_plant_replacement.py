@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """The plant executes a command that replaces the running one from its start stamp on, and
-refuses one that would jump or whose start has passed (frogleg_ros.stop_rules)."""
+refuses one that would jump or whose start has passed (frogleg_ros.planning.stop_rules)."""
 
 from diagnostic_msgs.msg import DiagnosticStatus
 import numpy as np
@@ -21,8 +21,8 @@ from ros_testing import ros_graph
 from test_plant_node import (command_msg, DT_NS, Listener, make_plant, profile_points,
                              spin_until, start)
 
-from frogleg_ros.stopping import MovingState, plan_stop
-from frogleg_ros.trajectory import plan_move
+from frogleg_ros.planning.stopping import MovingState, plan_stop
+from frogleg_ros.planning.trajectory import plan_move
 
 
 def test_replacement_joining_the_running_command_stops_the_arm_and_jumps_or_late_are_refused():

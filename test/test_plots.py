@@ -19,9 +19,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from frogleg_ros.experiment import make_plant, run_experiment
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.plots import fig5_figure
+from frogleg_ros.analysis.experiment import make_plant, run_experiment
+from frogleg_ros.analysis.plots import fig5_figure
+from frogleg_ros.core.model import FrogLegModel
 from frogleg_ros.tools.experiment import write_plots
 
 MOTION_END, WINDOW = 1.0, 0.5
@@ -72,7 +72,7 @@ def test_the_experiments_plots_put_the_ltv_controllers_in_front(tmp_path, monkey
         seen.update(title=title, labels=list(curves), foreground=foreground)
         return path
 
-    monkeypatch.setattr('frogleg_ros.plots.plot_fig5', record)
+    monkeypatch.setattr('frogleg_ros.analysis.plots.plot_fig5', record)
     assert write_plots(result, tmp_path) == [str(tmp_path / 'fig5_220_400.png')]
     assert seen == {'title': '220 -> 400 mm',
                     'labels': ['LTV FBS', 'LTI FBS (400 mm)', 'uncompensated'],

@@ -23,8 +23,8 @@ from rclpy.qos import QoSProfile
 from ros_testing import graph_namespace
 from sensor_msgs.msg import JointState
 
+from frogleg_ros.core.wire import read_joint_state
 from frogleg_ros.ros.polled import NotByExecutor, take_raw
-from frogleg_ros.wire import read_joint_state
 
 TIMEOUT = 10.0
 

@@ -12,22 +12,22 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests for frogleg_ros.recording and frogleg_ros.report on synthetic recordings (no bag, no ROS
-graph): moves cut from references, sweeps found at the recorded sample period, Table 2 scored
-with the same formula as the simulated experiment."""
+"""Tests for frogleg_ros.analysis.recording and frogleg_ros.analysis.report on synthetic recordings
+(no bag, no ROS graph): moves cut from references, sweeps found at the recorded sample period,
+Table 2 scored with the same formula as the simulated experiment."""
 
 import numpy as np
 import pytest
 
-from frogleg_ros.identification import (chirp_command, identify_pose, simulated_sweep,
-                                        SweepSettings)
-from frogleg_ros.messages import TrajectoryArrays
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.recording import (cut_moves, estimates_from_recording, missing_samples,
-                                   Recording, sweeps_from_recording)
-from frogleg_ros.report import estimate_timeline, ReportError, score
-from frogleg_ros.scoring import residual_rms
-from frogleg_ros.simulated_robot import PlantParameters
+from frogleg_ros.analysis.recording import (cut_moves, estimates_from_recording, missing_samples,
+                                            Recording, sweeps_from_recording)
+from frogleg_ros.analysis.report import estimate_timeline, ReportError, score
+from frogleg_ros.analysis.scoring import residual_rms
+from frogleg_ros.core.messages import TrajectoryArrays
+from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.estimation.identification import (chirp_command, identify_pose, simulated_sweep,
+                                                   SweepSettings)
+from frogleg_ros.execution.simulated_robot import PlantParameters
 
 MODEL = FrogLegModel()
 START, GOAL = 0.30, 0.50
@@ -173,7 +173,7 @@ def test_model_changes_are_read_from_the_recorded_parameter_events(tmp_path):
     from rclpy.serialization import serialize_message
 
     from frogleg_ros.bag import BagWriter
-    from frogleg_ros.recording import read_recording
+    from frogleg_ros.analysis.recording import read_recording
 
     def event(node, stamp_s, **values):
         e = ParameterEvent(node=node)

@@ -18,11 +18,11 @@ move's samples."""
 
 import numpy as np
 
-from frogleg_ros.diagnostics import format_stamp
-from frogleg_ros.messages import TrajectoryArrays
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.recording import cut_moves, Recording, sweeps_from_recording
-from frogleg_ros.report import score
+from frogleg_ros.analysis.recording import cut_moves, Recording, sweeps_from_recording
+from frogleg_ros.analysis.report import score
+from frogleg_ros.core.diagnostics import format_stamp
+from frogleg_ros.core.messages import TrajectoryArrays
+from frogleg_ros.core.model import FrogLegModel
 
 WALL = 1_800_000_000_123_456_789   # ns: a realtime stamp
 START, GOAL = 0.30, 0.50
@@ -85,8 +85,8 @@ def test_a_sweep_announced_twice_is_one_sweep_and_a_missing_command_is_said():
 
 
 def test_a_sweep_missing_a_few_samples_is_interpolated_and_noted_more_is_left_out():
-    from frogleg_ros.identification import chirp_command, simulated_sweep, SweepSettings
-    from frogleg_ros.simulated_robot import PlantParameters
+    from frogleg_ros.estimation.identification import chirp_command, simulated_sweep, SweepSettings
+    from frogleg_ros.execution.simulated_robot import PlantParameters
     settings = SweepSettings(duration=8.0, settle=1.5)
     dphi = chirp_command(settings)
     y, _ = simulated_sweep(PlantParameters(), settings)(0.40, dphi)

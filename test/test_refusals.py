@@ -26,17 +26,18 @@ import re
 import numpy as np
 import pytest
 
-from frogleg_ros.execution_rules import (check_motor_limits, lead_in_violation, MAX_LEAD_IN_SPEED,
-                                         MAX_START_AHEAD, MAX_START_JUMP, MotorLimitError,
-                                         pending_start_refusal, start_state_refusal,
-                                         start_time_refusal, WORKSPACE_MARGIN,
-                                         workspace_phi_limits, workspace_violation)
-from frogleg_ros.fbs import FBSSettings
-from frogleg_ros.feedforward import (command_points, compensator_settings, CONTROLLERS,
-                                     ControllerSpec)
-from frogleg_ros.messages import TrajectoryArrays
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.reference import goal_to_polar, Points
+from frogleg_ros.compensation.fbs import FBSSettings
+from frogleg_ros.compensation.feedforward import (command_points, compensator_settings,
+                                                  CONTROLLERS, ControllerSpec)
+from frogleg_ros.core.messages import TrajectoryArrays
+from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.execution.execution_rules import (check_motor_limits, lead_in_violation,
+                                                   MAX_LEAD_IN_SPEED, MAX_START_AHEAD,
+                                                   MAX_START_JUMP, MotorLimitError,
+                                                   pending_start_refusal, start_state_refusal,
+                                                   start_time_refusal, WORKSPACE_MARGIN,
+                                                   workspace_phi_limits, workspace_violation)
+from frogleg_ros.planning.reference import goal_to_polar, Points
 
 MODEL = FrogLegModel()
 D = MODEL.description
@@ -355,7 +356,7 @@ def test_a_command_that_dips_out_between_its_points_is_refused(scale, found):
 
 @pytest.mark.parametrize('gap, refused', [(0.0099, False), (0.0101, True)])
 def test_a_command_leaving_the_motors_away_from_a_pending_ones_first_point(gap, refused):
-    from frogleg_ros.interpolation import JointSpline
+    from frogleg_ros.core.interpolation import JointSpline
     # the new command holds 1.4 rad, then moves `gap` away over 0.2 s; the pending one takes
     # over 0.5 s after its start, from the first point (1.4, -1.4) with no lead-in
     t = np.array([0.0, 0.1, 0.3])

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""A command that replaces a running one from a moving state (frogleg_ros.replacement).
+"""A command that replaces a running one from a moving state
+(frogleg_ros.compensation.replacement).
 
 The physics checked: the replacement joins the running command with continuous motor
 position, velocity and acceleration, and the blade follows the new reference from the state
@@ -23,16 +24,17 @@ import numpy as np
 import pytest
 from scipy.interpolate import BSpline
 
-from frogleg_ros.experiment import ideal_plant_for, make_plant
-from frogleg_ros.fbs import FBSSettings, knot_vector
-from frogleg_ros.feedforward import FeedforwardController
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.replacement import junction_coefficients, replace_command, running_command
-from frogleg_ros.scoring import residual_rms
-from frogleg_ros.simulated_robot import SimulatedRobot
-from frogleg_ros.stop_rules import handoff_index, joint_jumps, replacement_refusal
-from frogleg_ros.stopping import MovingState, plan_preempt, plan_stop
-from frogleg_ros.trajectory import plan_move, sample
+from frogleg_ros.analysis.experiment import ideal_plant_for, make_plant
+from frogleg_ros.analysis.scoring import residual_rms
+from frogleg_ros.compensation.fbs import FBSSettings, knot_vector
+from frogleg_ros.compensation.feedforward import FeedforwardController
+from frogleg_ros.compensation.replacement import (junction_coefficients, replace_command,
+                                                  running_command)
+from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.execution.simulated_robot import SimulatedRobot
+from frogleg_ros.planning.stop_rules import handoff_index, joint_jumps, replacement_refusal
+from frogleg_ros.planning.stopping import MovingState, plan_preempt, plan_stop
+from frogleg_ros.planning.trajectory import plan_move, sample
 
 WORKSPACE = (0.22, 0.58)
 

@@ -31,11 +31,11 @@ from bag_checks import check_bag
 import numpy as np
 import pytest
 
+from frogleg_ros.analysis.experiment import make_plant, run_experiment
+from frogleg_ros.analysis.recording import read_recording, stamps_ns
+from frogleg_ros.analysis.report import score
 from frogleg_ros.clients.suite import REST
-from frogleg_ros.experiment import make_plant, run_experiment
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.recording import read_recording, stamps_ns
-from frogleg_ros.report import score
+from frogleg_ros.core.model import FrogLegModel
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / 'config' / 'frogleg.yaml'

@@ -17,7 +17,7 @@
 import numpy as np
 import pytest
 
-from frogleg_ros.settling import SETTLE_BAND, settle_time
+from frogleg_ros.analysis.settling import SETTLE_BAND, settle_time
 
 
 def test_settle_time_of_a_decaying_oscillation_is_when_it_last_leaves_the_band():

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests for frogleg_ros.simulated_robot: the plant of Eq. 1 with Coriolis terms, its sensors.
+"""Tests for frogleg_ros.execution.simulated_robot: the plant of Eq. 1 with Coriolis terms, its
+sensors.
 
 Free oscillations are started by deflecting the retainers with set_state while the motors hold
 still; the references are the model's natural frequency and damping ratio, conservation of
@@ -24,9 +25,10 @@ import math
 import numpy as np
 import pytest
 
-from frogleg_ros.model import FrogLegModel, payload_model
-from frogleg_ros.robot_description import ConfigError, RobotDescription
-from frogleg_ros.simulated_robot import dynamics, InertiaTable, PlantParameters, SimulatedRobot
+from frogleg_ros.core.model import FrogLegModel, payload_model
+from frogleg_ros.core.robot_description import ConfigError, RobotDescription
+from frogleg_ros.execution.simulated_robot import (dynamics, InertiaTable, PlantParameters,
+                                                   SimulatedRobot)
 
 MODEL = FrogLegModel()
 DT = 0.001

@@ -13,20 +13,20 @@
 # limitations under the License.
 
 """Stops and preemptions mid-move on the simulated robot, scored like Table 2
-(frogleg_ros.stop_study, the experiment tool's --stop-at / --preempt-at)."""
+(frogleg_ros.analysis.stop_study, the experiment tool's --stop-at / --preempt-at)."""
 
 import json
 
 import pytest
 
-from frogleg_ros.experiment import make_plant
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.scoring import PAPER_MOVES
-from frogleg_ros.stop_rules import REPLACEMENT_TOLERANCE
-from frogleg_ros.stop_study import ANCHORS, preempt_goal, run_stop_study, STOP_FRACTIONS
-from frogleg_ros.stopping import MovingState, plan_stop
+from frogleg_ros.analysis.experiment import make_plant
+from frogleg_ros.analysis.scoring import PAPER_MOVES
+from frogleg_ros.analysis.stop_study import ANCHORS, preempt_goal, run_stop_study, STOP_FRACTIONS
+from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.planning.stop_rules import REPLACEMENT_TOLERANCE
+from frogleg_ros.planning.stopping import MovingState, plan_stop
+from frogleg_ros.planning.trajectory import plan_move
 from frogleg_ros.tools.experiment import main
-from frogleg_ros.trajectory import plan_move
 
 
 @pytest.fixture(scope='module')

@@ -12,19 +12,20 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Stops and preemptions planned from a moving state (frogleg_ros.stopping, stop_rules)."""
+"""Stops and preemptions planned from a moving state (frogleg_ros.planning.stopping,
+stop_rules)."""
 
 import numpy as np
 import pytest
 
-from frogleg_ros.command_executor import CommandExecutor
-from frogleg_ros.messages import TrajectoryArrays
-from frogleg_ros.scoring import PAPER_MOVES
-from frogleg_ros.stop_rules import (goal_refusal, handoff_index, joint_jumps,
-                                    late_replacement_refusal, replacement_refusal,
-                                    replacement_state_refusal, state_refusal)
-from frogleg_ros.stopping import minimum_stop_time, MovingState, plan_preempt, plan_stop
-from frogleg_ros.trajectory import MotionLimits, plan_move, RADIAL_LIMITS
+from frogleg_ros.analysis.scoring import PAPER_MOVES
+from frogleg_ros.core.messages import TrajectoryArrays
+from frogleg_ros.execution.command_executor import CommandExecutor
+from frogleg_ros.planning.stop_rules import (goal_refusal, handoff_index, joint_jumps,
+                                             late_replacement_refusal, replacement_refusal,
+                                             replacement_state_refusal, state_refusal)
+from frogleg_ros.planning.stopping import minimum_stop_time, MovingState, plan_preempt, plan_stop
+from frogleg_ros.planning.trajectory import MotionLimits, plan_move, RADIAL_LIMITS
 
 WORKSPACE = (0.22, 0.58)
 

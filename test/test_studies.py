@@ -17,14 +17,14 @@
 import numpy as np
 import pytest
 
-from frogleg_ros.adaptation import adaptation_study, summary
-from frogleg_ros.cycle_time import cycle_time_study, headline, motor_peaks, scaled_limits
-from frogleg_ros.experiment import run_experiment
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.plots import plot_adaptation, plot_cycle_time, plot_sensitivity
-from frogleg_ros.sensitivity import payload_sweep, stiffness_sweep
-from frogleg_ros.simulated_robot import PlantParameters
-from frogleg_ros.trajectory import RADIAL_LIMITS
+from frogleg_ros.analysis.adaptation import adaptation_study, summary
+from frogleg_ros.analysis.cycle_time import cycle_time_study, headline, motor_peaks, scaled_limits
+from frogleg_ros.analysis.experiment import run_experiment
+from frogleg_ros.analysis.plots import plot_adaptation, plot_cycle_time, plot_sensitivity
+from frogleg_ros.analysis.sensitivity import payload_sweep, stiffness_sweep
+from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.execution.simulated_robot import PlantParameters
+from frogleg_ros.planning.trajectory import RADIAL_LIMITS
 
 MODEL = FrogLegModel(radial_stiffness=152.94, radial_damping=1.118)
 MOVE = ((0.22, 0.58),)

@@ -12,20 +12,21 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The identification timeline (frogleg_ros.sweep_timeline): moves and sweeps back to back,
-joining at rest, and identified in-process as the main job identifies over the topics."""
+"""The identification timeline (frogleg_ros.estimation.sweep_timeline): moves and sweeps back to
+back, joining at rest, and identified in-process as the main job identifies over the topics."""
 
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from frogleg_ros.feedforward import blade_coordinates
-from frogleg_ros.identification import analyse_sweep, chirp_command, summarise, SweepSettings
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.simulated_robot import PlantParameters, SimulatedRobot
-from frogleg_ros.sweep_timeline import MOVE_SETTLE, simulate_timeline, sweep_poses, timeline
-from frogleg_ros.trajectory import MotionLimits, plan_move, RADIAL_LIMITS
+from frogleg_ros.core.model import blade_coordinates, FrogLegModel
+from frogleg_ros.estimation.identification import (analyse_sweep, chirp_command, summarise,
+                                                   SweepSettings)
+from frogleg_ros.estimation.sweep_timeline import (MOVE_SETTLE, simulate_timeline, sweep_poses,
+                                                   timeline)
+from frogleg_ros.execution.simulated_robot import PlantParameters, SimulatedRobot
+from frogleg_ros.planning.trajectory import MotionLimits, plan_move, RADIAL_LIMITS
 
 CONFIG = Path(__file__).resolve().parent.parent / 'config' / 'frogleg.yaml'
 SETTINGS = SweepSettings(duration=2.0, settle=1.0, f_start=3.0, f_stop=15.0)

@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests for frogleg_ros.trajectory: jerk-limited rest-to-rest moves (Eq. 11)."""
+"""Tests for frogleg_ros.planning.trajectory: jerk-limited rest-to-rest moves (Eq. 11)."""
 
 import math
 
@@ -20,8 +20,8 @@ import numpy as np
 import pytest
 import ruckig
 
-from frogleg_ros.trajectory import (
-    ANGULAR_LIMITS, breakpoint_states, chain, MotionLimits, plan_move, RADIAL_LIMITS, sample)
+from frogleg_ros.planning.trajectory import (ANGULAR_LIMITS, breakpoint_states, chain,
+                                             MotionLimits, plan_move, RADIAL_LIMITS, sample)
 
 # Slack on the limits: ruckig meets them to rounding, not beyond.
 LIMIT_RTOL = 1e-9

@@ -22,7 +22,7 @@ import re
 import numpy as np
 import pytest
 
-from frogleg_ros.trajectory import chain, MotionLimits, plan_move, RADIAL_LIMITS, sample
+from frogleg_ros.planning.trajectory import chain, MotionLimits, plan_move, RADIAL_LIMITS, sample
 
 
 def refusal(message: str, kind=ValueError):

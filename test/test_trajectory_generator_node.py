@@ -36,10 +36,10 @@ from rclpy.parameter import Parameter
 from ros_testing import graph_namespace
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros.interpolation import interpolate
-from frogleg_ros.messages import REFERENCE_JOINTS, trajectory_to_arrays
+from frogleg_ros.core.interpolation import interpolate
+from frogleg_ros.core.messages import REFERENCE_JOINTS, trajectory_to_arrays
 from frogleg_ros.nodes.trajectory_generator import TrajectoryGenerator
-from frogleg_ros.trajectory import ANGULAR_LIMITS, plan_move, RADIAL_LIMITS
+from frogleg_ros.planning.trajectory import ANGULAR_LIMITS, plan_move, RADIAL_LIMITS
 
 TIMEOUT = 10.0   # s, upper bound of every wait; each ends as soon as its condition holds
 

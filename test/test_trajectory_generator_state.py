@@ -30,12 +30,11 @@ from ros_testing import graph_namespace
 from test_trajectory_generator_node import arrays, end, Probe, stamp, start, TIMEOUT
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros import diagnostics
-from frogleg_ros.feedforward import motor_angles
-from frogleg_ros.messages import arrays_to_trajectory, COMMAND_JOINTS
-from frogleg_ros.model import FrogLegModel
+from frogleg_ros.core import diagnostics
+from frogleg_ros.core.messages import arrays_to_trajectory, COMMAND_JOINTS
+from frogleg_ros.core.model import FrogLegModel, motor_angles
 from frogleg_ros.nodes.compensator import Compensator
-from frogleg_ros.nodes.plant import Plant
+from frogleg_ros.nodes.plant.node import Plant
 from frogleg_ros.nodes.trajectory_generator import TrajectoryGenerator
 
 

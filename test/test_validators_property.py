@@ -28,15 +28,16 @@ import numpy as np
 import pytest
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros.command_executor import CommandExecutor
-from frogleg_ros.execution_rules import (check_motor_limits, lead_in_violation, MotorLimitError,
-                                         workspace_phi_limits, workspace_violation)
-from frogleg_ros.fbs import FBSSettings
-from frogleg_ros.feedforward import command_points, ControllerSpec
-from frogleg_ros.messages import (arrays_to_trajectory, COMMAND_JOINTS, REFERENCE_JOINTS,
-                                  trajectory_to_arrays, TrajectoryError)
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.reference import goal_to_polar, plan_goal, reference_points
+from frogleg_ros.compensation.fbs import FBSSettings
+from frogleg_ros.compensation.feedforward import command_points, ControllerSpec
+from frogleg_ros.core.messages import (arrays_to_trajectory, COMMAND_JOINTS, REFERENCE_JOINTS,
+                                       trajectory_to_arrays, TrajectoryError)
+from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.execution.command_executor import CommandExecutor
+from frogleg_ros.execution.execution_rules import (check_motor_limits, lead_in_violation,
+                                                   MotorLimitError, workspace_phi_limits,
+                                                   workspace_violation)
+from frogleg_ros.planning.reference import goal_to_polar, plan_goal, reference_points
 
 MODEL = FrogLegModel()
 D = MODEL.description

@@ -23,10 +23,10 @@ import pytest
 from rclpy.serialization import serialize_message
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from frogleg_ros.messages import arrays_to_trajectory, COMMAND_JOINTS, trajectory_to_arrays
-from frogleg_ros.messages import TrajectoryError
-from frogleg_ros.wire import (CdrError, header_stamp, PointColumns, read_joint_trajectory,
-                              with_stamp)
+from frogleg_ros.core.messages import arrays_to_trajectory, COMMAND_JOINTS, trajectory_to_arrays
+from frogleg_ros.core.messages import TrajectoryError
+from frogleg_ros.core.wire import (CdrError, header_stamp, PointColumns, read_joint_trajectory,
+                                   with_stamp)
 
 
 def random_trajectory(rng: np.random.Generator, letters: str = 'ab_é') -> JointTrajectory:
@@ -288,7 +288,7 @@ def test_a_message_cut_anywhere_raises_cdr_error():
 def test_reads_a_joint_state_as_rclpy_serializes_it(velocities):
     from sensor_msgs.msg import JointState
 
-    from frogleg_ros.wire import read_joint_state
+    from frogleg_ros.core.wire import read_joint_state
     msg = JointState(name=['motor_1', 'motor_2', 'retainer_1', 'retainer_2'],
                      position=[1.25, -1.25, 1.2, -1.3], velocity=velocities)
     msg.header.stamp.sec, msg.header.stamp.nanosec = 1797, 123_456_789
@@ -306,7 +306,7 @@ def test_reads_a_joint_state_as_rclpy_serializes_it(velocities):
 def test_reads_an_imu_stamp_and_acceleration_as_rclpy_serializes_it(frame_id):
     from sensor_msgs.msg import Imu
 
-    from frogleg_ros.wire import read_imu_acceleration
+    from frogleg_ros.core.wire import read_imu_acceleration
     msg = Imu()
     msg.header.stamp.sec, msg.header.stamp.nanosec = 1797, 123_456_789
     msg.header.frame_id = frame_id
@@ -328,7 +328,7 @@ def _joint_state_prototype():
 
 
 def _layout():
-    from frogleg_ros.wire import RawLayout
+    from frogleg_ros.core.wire import RawLayout
     return RawLayout(_joint_state_prototype(), {'sec': ('header.stamp.sec', '<i4', 1),
                                                 'nanosec': ('header.stamp.nanosec', '<u4', 1),
                                                 'position': ('position', '<f8', 2)})
@@ -367,7 +367,7 @@ def test_raw_layout_messages_are_the_messages_as_a_publisher_sends_them():
     ({'sec': ('header.stamp.sec', '>i4', 1)}, 'header.stamp.sec not found once'),
 ])
 def test_raw_layout_refuses_fields_it_cannot_place(fields, match):
-    from frogleg_ros.wire import RawLayout
+    from frogleg_ros.core.wire import RawLayout
     with pytest.raises(ValueError,
                        match=f'^JointState.{match}.*only fixed-size fields can vary$'):
         RawLayout(_joint_state_prototype(), fields)
@@ -375,7 +375,7 @@ def test_raw_layout_refuses_fields_it_cannot_place(fields, match):
 
 def test_raw_layout_refuses_a_prototype_that_already_holds_a_sentinel():
     # a constant field equal to the value the layout plants would make the offset ambiguous
-    from frogleg_ros.wire import RawLayout
+    from frogleg_ros.core.wire import RawLayout
     prototype = _joint_state_prototype()
     prototype.velocity = [-12345.678, -12345.678 - 0.03125]
     with pytest.raises(ValueError, match='^JointState.position not found once'):
@@ -386,7 +386,7 @@ def test_raw_layout_refuses_a_prototype_that_already_holds_a_sentinel():
 def test_written_trajectory_carries_times_and_stamps_at_the_ends_of_their_ranges():
     # time_from_start split at whole seconds (1 ns either side), up to Duration's largest
     # second; a stamp before the epoch (Time.sec is signed); accelerations without velocities
-    from frogleg_ros.wire import write_joint_trajectory
+    from frogleg_ros.core.wire import write_joint_trajectory
     t_ns = np.array([0, 999_999_999, 1_000_000_000, 1_000_000_001, 2_000_000_000,
                      (2**31 - 1) * 1_000_000_000 + 999_999_999], dtype=np.int64)
     p = np.arange(12.0).reshape(6, 2)
@@ -414,7 +414,7 @@ def test_written_trajectory_carries_times_and_stamps_at_the_ends_of_their_ranges
      r'^velocities/accelerations \(2, 2\) must be shaped like the positions \(3, 2\)$'),
 ])
 def test_writing_arrays_that_disagree_is_refused(shapes, match):
-    from frogleg_ros.wire import write_joint_trajectory
+    from frogleg_ros.core.wire import write_joint_trajectory
     arrays = {name: np.zeros(shape) for name, shape in shapes.items()}
     t = arrays.pop('t').astype(np.int64)
     with pytest.raises(ValueError, match=match):
@@ -422,7 +422,7 @@ def test_writing_arrays_that_disagree_is_refused(shapes, match):
 
 
 def test_a_joint_state_whose_name_count_is_corrupt_raises_cdr_error():
-    from frogleg_ros.wire import read_joint_state
+    from frogleg_ros.core.wire import read_joint_state
     head = b'\x00\x01\x00\x00' + bytes(8) + b'\x01\x00\x00\x00\x00\x00\x00\x00'   # stamp, ''
     body = bytes(8)
     with pytest.raises(CdrError, match='^4294967295 names cannot fit in 32 bytes$'):

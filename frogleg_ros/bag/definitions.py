@@ -26,7 +26,7 @@ import re
 import sys
 
 from frogleg_ros.bag.format import BagError
-from frogleg_ros.robot_description import share_directory
+from frogleg_ros.core.robot_description import share_directory
 
 __all__ = ['message_definition', 'split_type_name', 'type_description_hash']
 
@@ -56,7 +56,7 @@ def split_type_name(type_name: str) -> tuple[str, str]:
 
 
 def _share_directory(package: str) -> Path:
-    """The share directory of an installed ROS package (:func:`frogleg_ros.robot_description.
+    """The share directory of an installed ROS package (:func:`frogleg_ros.core.robot_description.
     share_directory`).
 
     :raises BagError: if it is not installed.

@@ -46,8 +46,7 @@ from frogleg_ros.bag.format import BagError, dump_yaml, MAGIC
 from frogleg_ros.bag.qos import normalize_qos_profiles
 from frogleg_ros.bag.reader import BagReader, file_order
 from frogleg_ros.bag.salvage import Salvage, salvage_mcap
-from frogleg_ros.bag.writer import (_COMPRESSION, _LIBRARY, bag_metadata,
-                                    write_metadata_yaml)
+from frogleg_ros.bag.writer import _COMPRESSION, _LIBRARY, bag_metadata, write_metadata_yaml
 
 __all__ = ['FileRecovery', 'Recovery', 'recover_bag', 'UNFINISHED_SUFFIX']
 

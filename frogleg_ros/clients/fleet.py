@@ -49,8 +49,8 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile
 
-from frogleg_ros.frames import BASE_FRAME
-from frogleg_ros.recording import decode_poses
+from frogleg_ros.analysis.recording import decode_poses
+from frogleg_ros.core.frames import BASE_FRAME
 from frogleg_ros.ros.polled import NotByExecutor, take_raw
 
 __all__ = ['FleetRun', 'GOALS', 'GoalJudge', 'KINDS', 'REACHED_TOLERANCE', 'cpu_hogs',

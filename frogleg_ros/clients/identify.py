@@ -16,8 +16,8 @@
 ``joint_states`` and ``blade_imu``.
 
 So the same tool identifies the simulated plant node and a real robot whose driver speaks these
-topics. The maths (chirp, H1, Eq. 6, fit) is :mod:`frogleg_ros.identification`; this node only
-moves the arm, plays each sweep as a command with one point per control period (positions
+topics. The maths (chirp, H1, Eq. 6, fit) is :mod:`frogleg_ros.estimation.identification`; this
+node only moves the arm, plays each sweep as a command with one point per control period (positions
 only: the motors move linearly between samples) and collects the accelerometer samples whose
 stamps fall on the sweep's samples.
 """
@@ -37,13 +37,12 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros.diagnostics import COMMAND_STAMP, format_stamp, parse_stamp, START
-from frogleg_ros.feedforward import blade_coordinates, motor_angles
-from frogleg_ros.messages import arrays_to_trajectory, COMMAND_JOINTS
-from frogleg_ros.model import FrogLegModel
+from frogleg_ros.core.diagnostics import COMMAND_STAMP, format_stamp, parse_stamp, START
+from frogleg_ros.core.messages import arrays_to_trajectory, COMMAND_JOINTS
+from frogleg_ros.core.model import blade_coordinates, FrogLegModel, motor_angles
+from frogleg_ros.estimation.sweep_timeline import Segment
+from frogleg_ros.planning.trajectory import plan_move, RADIAL_LIMITS, sample
 from frogleg_ros.ros.node import Diagnostics
-from frogleg_ros.sweep_timeline import Segment
-from frogleg_ros.trajectory import plan_move, RADIAL_LIMITS, sample
 
 __all__ = ['IdentifyClient']
 
@@ -200,7 +199,7 @@ class IdentifyClient(Node):
                       progress: Callable[[int, int, float], None] | None = None,
                       on_sweep: Callable[[Segment, np.ndarray], None] | None = None
                       ) -> list[np.ndarray]:
-        """Play a :func:`frogleg_ros.sweep_timeline.timeline` back to back; returns each
+        """Play a :func:`frogleg_ros.estimation.sweep_timeline.timeline` back to back; returns each
         sweep's radial acceleration per sample.
 
         The first command starts ``lead`` after the last sample seen; the others follow it
@@ -312,7 +311,7 @@ class IdentifyClient(Node):
     def sweep(self, r: float, dphi: np.ndarray) -> tuple[np.ndarray, float]:
         """Play delta q_r,d = dphi about pose r; returns the radial acceleration per sample.
 
-        The runner signature of :func:`frogleg_ros.identification.identify`.
+        The runner signature of :func:`frogleg_ros.estimation.identification.identify`.
         """
         self.move_to(r)
         r_now, theta = self.wait_for_robot()

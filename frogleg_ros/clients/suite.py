@@ -42,9 +42,9 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros.diagnostics import COMMAND_STAMP, parse_stamp, stamp_ns, START
-from frogleg_ros.feedforward import ControllerSpec
-from frogleg_ros.messages import REFERENCE_JOINTS, trajectory_to_arrays
+from frogleg_ros.compensation.feedforward import ControllerSpec
+from frogleg_ros.core.diagnostics import COMMAND_STAMP, parse_stamp, stamp_ns, START
+from frogleg_ros.core.messages import REFERENCE_JOINTS, trajectory_to_arrays
 
 __all__ = ['AHEAD', 'GENERATOR_LOST_AFTER', 'REST', 'START_DELAY', 'SuiteClient',
            'probe_discovery', 'run_goals', 'wait_for_subscriptions']

@@ -12,4 +12,5 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""ROS 2 nodes: thin rclpy layers over the pure modules of frogleg_ros."""
+"""ROS 2 nodes: thin rclpy layers over the pure modules of frogleg_ros, one module per node; a
+node with private helpers is a package of its own (``plant/``)."""

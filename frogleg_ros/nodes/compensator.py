@@ -18,7 +18,7 @@ Subscribes ``reference`` (joints ``blade_r``, ``blade_theta``) and publishes ``c
 (joints ``motor_1``, ``motor_2``), one message per reference with its ``header.stamp``, then an
 OK status on ``/diagnostics`` with ``controller``, ``reference_stamp``, ``compute_ms`` and
 ``points`` (doc/interfaces.md). The controller is LTV FBS (the paper's Section 3), LTI FBS at
-``lti_pose``, or ``none``; the maths is :mod:`frogleg_ros.reference`. K_r and B_r are the
+``lti_pose``, or ``none``; the maths is :mod:`frogleg_ros.planning.reference`. K_r and B_r are the
 parameters ``radial_stiffness`` and ``radial_damping``, not set: ``identification_file``'s;
 set at run time (by hand, or by ``model_estimator``), the next command uses them, as it uses
 ``payload_mass``. A malformed reference, or a command beyond the motors' limits, is
@@ -45,22 +45,22 @@ from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros.command_cache import CommandCache
-from frogleg_ros.diagnostics import format_stamp, stamp_ns
-from frogleg_ros.execution_rules import check_motor_limits, MotorLimitError
-from frogleg_ros.feedforward import (command_points, compensator_settings, CONTROLLERS,
-                                     DISCRETIZATIONS, identified_model)
-from frogleg_ros.frames import frame_refusal
-from frogleg_ros.messages import (COMMAND_JOINTS, REFERENCE_JOINTS, trajectory_bytes,
-                                  trajectory_to_arrays, TrajectoryError)
-from frogleg_ros.model import FrogLegModel, payload_model
-from frogleg_ros.parameters import COMPENSATOR
-from frogleg_ros.robot_description import ConfigError
+from frogleg_ros.compensation.command_cache import CommandCache
+from frogleg_ros.compensation.feedforward import (command_points, compensator_settings,
+                                                  CONTROLLERS, DISCRETIZATIONS, identified_model)
+from frogleg_ros.core.diagnostics import format_stamp, stamp_ns
+from frogleg_ros.core.frames import frame_refusal
+from frogleg_ros.core.messages import (COMMAND_JOINTS, REFERENCE_JOINTS, trajectory_bytes,
+                                       trajectory_to_arrays, TrajectoryError)
+from frogleg_ros.core.model import FrogLegModel, payload_model
+from frogleg_ros.core.robot_description import ConfigError
+from frogleg_ros.core.wire import header_stamp
+from frogleg_ros.execution.execution_rules import check_motor_limits, MotorLimitError
 from frogleg_ros.ros.delivery import HeldMessages, unmatched
 from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare_robot_description,
                                   declare_table, Diagnostics, run)
+from frogleg_ros.ros.parameters import COMPENSATOR
 from frogleg_ros.ros.sampling import spin_process
-from frogleg_ros.wire import header_stamp
 
 __all__ = ['Compensator', 'main']
 
@@ -96,7 +96,7 @@ class Compensator(ConfiguredNode):
         self._dt = values['control_period']
         ident = values['identification_file']
         self._max_points = values['max_points']
-        #: the commands of recent references, by content (frogleg_ros.command_cache)
+        #: the commands of recent references, by content (frogleg_ros.compensation.command_cache)
         self.commands = CommandCache(values['command_cache_size'])
         self._max_velocity = values['motor_max_velocity']
         self._max_acceleration = values['motor_max_acceleration']

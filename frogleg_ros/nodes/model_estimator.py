@@ -15,21 +15,21 @@
 """model_estimator node: K_r, B_r and the payload from the moves the robot makes anyway.
 
 Subscribes ``joint_states`` and ``blade_imu`` (best effort, keep last 1000: it matches a
-reliable or a best-effort publisher; read raw with :mod:`frogleg_ros.wire`), ``command`` and
+reliable or a best-effort publisher; read raw with :mod:`frogleg_ros.core.wire`), ``command`` and
 ``/diagnostics`` (the plant's OK or WARN status per command says when it is executed:
 ``command_stamp``, ``start``, ``shift``, ``duration``) and ``/parameter_events`` (the
 compensator's radial_stiffness, radial_damping and payload_mass in use). After each executed
 move, its samples (from its start to its end plus ``settle_tail``,
-:mod:`frogleg_ros.move_windows`) update the estimate (:class:`frogleg_ros.estimation.
-RadialEstimator`), published on ``/diagnostics`` with its standard deviations and the moves
-it comes from (doc/interfaces.md, "model_estimator").
+:mod:`frogleg_ros.estimation.move_windows`) update the estimate
+(:class:`frogleg_ros.estimation.radial_estimator. RadialEstimator`), published on ``/diagnostics``
+with its standard deviations and the moves it comes from (doc/interfaces.md, "model_estimator").
 
-With ``apply: true`` an estimate that passes :func:`frogleg_ros.estimation_rules.
+With ``apply: true`` an estimate that passes :func:`frogleg_ros.estimation.estimation_rules.
 estimate_refusal` is set on the compensator (SetParameters on ``<compensator>/set_parameters``)
 between moves, never while a move executes; the next command uses it. A payload that departs
 from the compensator's ``payload_mass`` by more than ``payload_departure`` is not applied
 (a wafer lost or left is for the operator to declare): after two moves in a row it is an
-ERROR that says by how much (:class:`~frogleg_ros.estimation_rules.PayloadWatch`). Each
+ERROR that says by how much (:class:`~frogleg_ros.estimation.estimation_rules.PayloadWatch`). Each
 safeguard publishes its own text and applies nothing: a move with missing or unusable samples
 (WARN, the estimate unchanged), an estimate the rules refuse (WARN), a compensator that does
 not answer or refuses the values (ERROR).
@@ -55,19 +55,21 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros import diagnostics as diag
-from frogleg_ros.estimation import Estimate, RadialEstimator
-from frogleg_ros.estimation_rules import (estimate_refusal, EstimationBounds, PayloadWatch,
-                                          samples_refusal, values_to_apply)
-from frogleg_ros.messages import COMMAND_JOINTS, trajectory_to_arrays, TrajectoryError
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.move_windows import Move, MoveLog, SensorBuffer
-from frogleg_ros.parameters import MODEL_ESTIMATOR
+from frogleg_ros.core import diagnostics as diag
+from frogleg_ros.core.messages import COMMAND_JOINTS, trajectory_to_arrays, TrajectoryError
+from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.core.wire import (CdrError, read_imu_acceleration, read_joint_state,
+                                   read_joint_trajectory)
+from frogleg_ros.estimation.estimation_rules import (estimate_refusal, EstimationBounds,
+                                                     PayloadWatch, samples_refusal,
+                                                     values_to_apply)
+from frogleg_ros.estimation.move_windows import Move, MoveLog, SensorBuffer
+from frogleg_ros.estimation.radial_estimator import RadialEstimator
+from frogleg_ros.estimation.samples import Estimate
 from frogleg_ros.ros.node import (ConfiguredNode, declare_robot_description, declare_table,
                                   Diagnostics, run)
+from frogleg_ros.ros.parameters import MODEL_ESTIMATOR
 from frogleg_ros.ros.sampling import spin_process
-from frogleg_ros.wire import (CdrError, read_imu_acceleration, read_joint_state,
-                              read_joint_trajectory)
 
 __all__ = ['ModelEstimator', 'main', 'SENSOR_QOS']
 
@@ -356,8 +358,8 @@ class ModelEstimator(ConfiguredNode):
 
 
 def _read(data: bytes, reader, msg_type):
-    """``reader(data)`` (:mod:`frogleg_ros.wire`); an encoding it does not read goes to rclpy's
-    deserializer; None if neither reads it."""
+    """``reader(data)`` (:mod:`frogleg_ros.core.wire`); an encoding it does not read goes to
+    rclpy's deserializer; None if neither reads it."""
     try:
         return reader(data)
     except CdrError:

@@ -62,9 +62,9 @@ from rclpy.node import Node
 from rclpy.subscription import Subscription
 
 from frogleg_ros.bag import BagError, BagWriter
-from frogleg_ros.parameters import FLUSH_PERIOD, RECORDED_TOPICS, RECORDER
 from frogleg_ros.ros.bag_qos import import_message_type, qos_profile_to_dict, subscription_qos
 from frogleg_ros.ros.node import declare_table, run
+from frogleg_ros.ros.parameters import FLUSH_PERIOD, RECORDED_TOPICS, RECORDER
 from frogleg_ros.ros.polled import NotByExecutor, take_raw
 
 __all__ = ['DEFAULT_TOPICS', 'DRAIN_PERIOD', 'FLUSH_PERIOD', 'MAX_BATCH', 'Recorder',
@@ -182,7 +182,7 @@ class _TopicTap:
 class Recorder(Node):
     """Record topics into a rosbag2 MCAP bag.
 
-    Parameters (read-only, :data:`frogleg_ros.parameters.RECORDER`): ``topics`` (string array),
+    Parameters (read-only, :data:`frogleg_ros.ros.parameters.RECORDER`): ``topics`` (string array),
     ``output`` (bag directory), ``flush_period`` (s), ``max_bag_duration`` (s) and
     ``max_bag_size`` (bytes) to split the bag (0: never). Keyword arguments go to
     :class:`rclpy.node.Node`.

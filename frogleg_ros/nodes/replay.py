@@ -41,9 +41,9 @@ from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from frogleg_ros.bag import BagError, BagReader
-from frogleg_ros.parameters import CLOCK_FREQUENCY, REPLAY
 from frogleg_ros.ros.bag_qos import import_message_type, MIN_PUBLISHER_DEPTH, publisher_qos
 from frogleg_ros.ros.node import declare_table, run
+from frogleg_ros.ros.parameters import CLOCK_FREQUENCY, REPLAY
 
 __all__ = ['Replay', 'main']
 
@@ -59,7 +59,7 @@ ACK_TIMEOUT = 2.0
 class Replay(Node):
     """Play a rosbag2 MCAP bag back onto its topics.
 
-    Parameters (read-only, :data:`frogleg_ros.parameters.REPLAY`): ``bag`` (directory or
+    Parameters (read-only, :data:`frogleg_ros.ros.parameters.REPLAY`): ``bag`` (directory or
     ``.mcap``), ``rate`` (speed factor), ``topics`` (only these; empty for all), ``loop``,
     ``clock`` (publish ``/clock``),
     ``wait_for_subscribers`` (start once every topic has a subscriber). Keyword arguments go to

@@ -20,8 +20,8 @@ commands downstream), and publishes ``reference`` (trajectory_msgs/JointTrajecto
 ``blade_r``, ``blade_theta``, frame ``base_frame``), one message per move, as
 doc/interfaces.md specifies. Each goal is planned from
 the arm's measured state once it is at rest, or from the end of the pending references while
-a move runs; the rules (rest, disagreement, re-sync) are :mod:`frogleg_ros.arm_state`, the
-planning :mod:`frogleg_ros.reference`. A
+a move runs; the rules (rest, disagreement, re-sync) are :mod:`frogleg_ros.planning.arm_state`, the
+planning :mod:`frogleg_ros.planning.reference`. A
 re-sync is logged and published as a WARN on ``/diagnostics``, and the goals of the references
 it dropped are planned again from the measured state, each logged (a goal is dropped only with
 a refusal that names it). A goal in another frame, outside
@@ -58,21 +58,21 @@ from rclpy.time import Time
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros import diagnostics as diag
-from frogleg_ros.arm_state import arm_state, Goal, PlannedReference, Planner, SyncRules
-from frogleg_ros.diagnostics import format_stamp
-from frogleg_ros.frames import frame_refusal
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.parameters import BASE_FRAME, BUSY_POLICIES, SYNC_RULES, TRAJECTORY_GENERATOR
-from frogleg_ros.reference import goal_to_polar, planned_reference_bytes
+from frogleg_ros.core import diagnostics as diag
+from frogleg_ros.core.diagnostics import format_stamp
+from frogleg_ros.core.frames import frame_refusal
+from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.core.wire import CdrError, read_joint_state, with_stamp
+from frogleg_ros.planning.arm_state import arm_state, Goal, PlannedReference, Planner, SyncRules
+from frogleg_ros.planning.reference import goal_to_polar, planned_reference_bytes
+from frogleg_ros.planning.trajectory import MotionLimits
 from frogleg_ros.ros.delivery import Redelivery, RESEND_PERIOD, unmatched
 from frogleg_ros.ros.node import (ChoiceValidator, COMMAND_STATUS, command_status_qos,
                                   ConfiguredNode, declare_robot_description, declare_table,
                                   Diagnostics, run)
+from frogleg_ros.ros.parameters import BASE_FRAME, BUSY_POLICIES, SYNC_RULES, TRAJECTORY_GENERATOR
 from frogleg_ros.ros.polled import LatestSample
 from frogleg_ros.ros.sampling import spin_process
-from frogleg_ros.trajectory import MotionLimits
-from frogleg_ros.wire import CdrError, read_joint_state, with_stamp
 
 __all__ = ['TrajectoryGenerator', 'main']
 
@@ -91,11 +91,11 @@ class TrajectoryGenerator(ConfiguredNode):
     """Plans each goal from where the arm is (or where the pending references end) and
     publishes its moves.
 
-    Parameters (:data:`frogleg_ros.parameters.TRAJECTORY_GENERATOR`): the limits in
+    Parameters (:data:`frogleg_ros.ros.parameters.TRAJECTORY_GENERATOR`): the limits in
     ``_LIMITS``, ``settle_time``, ``start_delay``, ``busy_policy``, ``state_wait`` and
     ``delivery_timeout``
     (changeable at run time, validated); ``base_frame`` and the arm-state rules
-    (:data:`~frogleg_ros.parameters.SYNC_RULES`, read-only) and the shared ``robot.*``.
+    (:data:`~frogleg_ros.ros.parameters.SYNC_RULES`, read-only) and the shared ``robot.*``.
     Keyword arguments go to :class:`rclpy.node.Node`.
     """
 
@@ -121,7 +121,7 @@ class TrajectoryGenerator(ConfiguredNode):
                                                    QoSProfile(depth=10))
         self.create_subscription(PoseStamped, 'goal', self._on_goal, QoSProfile(depth=10))
         # the newest joint_states only, taken by the 20 ms timer (raw, read by
-        # frogleg_ros.wire): a callback per 1 kHz message was most of this node's CPU while
+        # frogleg_ros.core.wire): a callback per 1 kHz message was most of this node's CPU while
         # idle (frogleg_ros.ros.polled)
         self.joint_states = LatestSample(self, JointState, 'joint_states')
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics,
@@ -192,7 +192,7 @@ class TrajectoryGenerator(ConfiguredNode):
     def _on_joint_states(self, data: bytes) -> None:
         try:
             msg = read_joint_state(data)
-        except CdrError:   # an encoding frogleg_ros.wire does not read: rclpy's
+        except CdrError:   # an encoding frogleg_ros.core.wire does not read: rclpy's
             try:
                 msg = deserialize_message(data, JointState)
             except Exception as exc:   # noqa: BLE001 (rclpy raises several kinds)

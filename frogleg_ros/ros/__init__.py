@@ -12,4 +12,6 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""ROS-side helpers the nodes share (rclpy): parameters, /diagnostics publishing, bag QoS."""
+"""What several nodes share (rclpy): the node base with its typed parameters (their tables in
+:mod:`frogleg_ros.ros.parameters`), /diagnostics publishing, the delivery rule, sampling and
+polled subscriptions, and bag QoS for the recorder and replay."""

@@ -38,9 +38,9 @@ each reference's command (a status on ``/diagnostics`` carrying its ``command_st
 shifted, refused or dropped as a copy) and, without it, publishes the same reference again every
 :data:`RESEND_PERIOD` (:class:`Redelivery`), for up to ``delivery_timeout`` after the first
 time. A copy has the same stamp, which is the command's identity
-(:mod:`frogleg_ros.command_identity`): the plant executes the move once, however many copies
-arrive. After that the reference is taken as lost (an ERROR names its stamp) and dropped from
-the plan.
+(:mod:`frogleg_ros.execution.command_identity`): the plant executes the move once, however many
+copies arrive. After that the reference is taken as lost (an ERROR names its stamp) and dropped
+from the plan.
 
 Volatile durability is kept on purpose: a node that starts later never receives a move
 published before it was there, beyond those copies (a goal that was lost while the compensator

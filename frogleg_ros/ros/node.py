@@ -34,9 +34,9 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
-from frogleg_ros.diagnostics import COMMAND_STAMP, REFERENCE_STAMP
-from frogleg_ros.parameters import Param
-from frogleg_ros.robot_description import ConfigError, PARAMETER_RANGES, RobotDescription
+from frogleg_ros.core.diagnostics import COMMAND_STAMP, REFERENCE_STAMP
+from frogleg_ros.core.robot_description import ConfigError, PARAMETER_RANGES, RobotDescription
+from frogleg_ros.ros.parameters import Param
 
 __all__ = ['declare', 'declare_robot_description', 'declare_table', 'COMMAND_STATUS',
            'COMMAND_STATUS_DEPTH', 'command_status_qos', 'Diagnostics', 'run', 'usage',
@@ -105,7 +105,7 @@ class ChoiceValidator:
 
 def declare_table(node: Node, table: Mapping[str, Param],
                   description: RobotDescription | None = None) -> dict[str, Any]:
-    """Declare every parameter of a node's table (:mod:`frogleg_ros.parameters`), in order.
+    """Declare every parameter of a node's table (:mod:`frogleg_ros.ros.parameters`), in order.
 
     :param description: resolves bounds and defaults the table names by attribute; None for a
         node without a robot description (recorder, replay).

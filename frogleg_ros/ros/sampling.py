@@ -41,7 +41,7 @@ from typing import Callable
 import rclpy
 from rclpy.node import Node
 
-from frogleg_ros.lag_trace import LagTrace
+from frogleg_ros.execution.lag_trace import LagTrace
 
 __all__ = ['COLLECT_SLACK_NS', 'collect_young', 'lock_memory', 'MAX_BEHIND',
            'RealtimeSampler', 'SWITCH_INTERVAL', 'spin_process']

@@ -12,4 +12,5 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Command-line tools (identify, experiment, report)."""
+"""Command-line tools, thin verbs over the library: identify, experiment, report, recover,
+run_suite (the executables) and parameter_doc (``python -m``)."""

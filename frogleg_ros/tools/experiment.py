@@ -19,7 +19,7 @@ Identifies K_r and B_r on the simulated robot (three sine sweeps, as ``identify`
 RMS residual vibration at the goal, the averages, and each controller's reduction against
 the best LTI FBS and against no compensation. With ``--adapt`` each controller first makes the
 ``--warmup`` moves and keeps estimating K_r, B_r and the payload after every move
-(:func:`frogleg_ros.experiment.run_adaptive_experiment`); ``--plant-stiffness-error`` and
+(:func:`frogleg_ros.analysis.experiment.run_adaptive_experiment`); ``--plant-stiffness-error`` and
 ``--payload-mass`` make the model wrong at the start, ``--angle-noise`` and ``--accel-noise``
 switch the sensor noise on.
 """
@@ -33,16 +33,16 @@ from pathlib import Path
 import sys
 import time
 
-from frogleg_ros.experiment import (DEFAULT_CONTROLLERS, make_plant, parse_moves,
-                                    run_adaptive_experiment, run_experiment)
-from frogleg_ros.fbs import FBSSettings
-from frogleg_ros.feedforward import ControllerSpec
-from frogleg_ros.identification import identify, simulated_sweep, SweepSettings
-from frogleg_ros.model import FrogLegModel, payload_model
-from frogleg_ros.robot_description import ConfigError, default_params_file
-from frogleg_ros.scoring import PAPER_AVERAGES_UM, PAPER_MOVES
-from frogleg_ros.simulated_robot import PlantParameters
-from frogleg_ros.trajectory import MotionLimits
+from frogleg_ros.analysis.experiment import (DEFAULT_CONTROLLERS, make_plant, parse_moves,
+                                             run_adaptive_experiment, run_experiment)
+from frogleg_ros.analysis.scoring import PAPER_AVERAGES_UM, PAPER_MOVES
+from frogleg_ros.compensation.fbs import FBSSettings
+from frogleg_ros.compensation.feedforward import ControllerSpec
+from frogleg_ros.core.model import FrogLegModel, payload_model
+from frogleg_ros.core.robot_description import ConfigError, default_params_file
+from frogleg_ros.estimation.identification import identify, simulated_sweep, SweepSettings
+from frogleg_ros.execution.simulated_robot import PlantParameters
+from frogleg_ros.planning.trajectory import MotionLimits
 
 __all__ = ['main', 'build_parser']
 
@@ -102,7 +102,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def add_stop_options(p: argparse.ArgumentParser) -> None:
-    """Stop and preempt scenarios (:mod:`frogleg_ros.stop_study`): a stop or a new goal
+    """Stop and preempt scenarios (:mod:`frogleg_ros.analysis.stop_study`): a stop or a new goal
     requested mid-move instead of Table 2."""
     g = p.add_argument_group('stop and preempt scenarios')
     g.add_argument('--stop-at', default=None, metavar='FRACTIONS',
@@ -241,8 +241,8 @@ FOREGROUND_KINDS = ('ltv', 'ltv_coriolis')
 
 def run_stop_scenarios(opts, model, plant, moves, specs, limits, progress, say) -> int:
     """``--stop-at`` / ``--preempt-at``: the scenarios' tables (or JSON)."""
-    from frogleg_ros.stop_rules import HANDOFF_LEAD
-    from frogleg_ros.stop_study import run_stop_study
+    from frogleg_ros.planning.stop_rules import HANDOFF_LEAD
+    from frogleg_ros.analysis.stop_study import run_stop_study
     studies = []
     start = time.perf_counter()
     try:
@@ -268,7 +268,7 @@ def run_stop_scenarios(opts, model, plant, moves, specs, limits, progress, say) 
 
 def write_plots(result, directory: Path) -> list[str]:
     """One Fig. 5-style PNG per move: the LTV controllers in front, the baselines lighter."""
-    from frogleg_ros.plots import plot_fig5
+    from frogleg_ros.analysis.plots import plot_fig5
     paths = []
     # the figure's point: the LTV controllers, drawn in front of the baselines
     fbs = [c.label for c in result.controllers if c.kind in FOREGROUND_KINDS]

@@ -31,13 +31,13 @@ import time
 
 import numpy as np
 
-from frogleg_ros.identification import (analyse_sweep, eq6_bias, FIG4_POSES,
-                                        IDENTIFICATION_POSES, identify, simulated_sweep,
-                                        summarise, SweepSettings, write_params)
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.robot_description import ConfigError, default_params_file, RobotDescription
-from frogleg_ros.simulated_robot import PlantParameters
-from frogleg_ros.sweep_timeline import MOVE_SETTLE, sweep_poses, timeline
+from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.core.robot_description import ConfigError, default_params_file, RobotDescription
+from frogleg_ros.estimation.identification import (analyse_sweep, eq6_bias, FIG4_POSES,
+                                                   IDENTIFICATION_POSES, identify, simulated_sweep,
+                                                   summarise, SweepSettings, write_params)
+from frogleg_ros.estimation.sweep_timeline import MOVE_SETTLE, sweep_poses, timeline
+from frogleg_ros.execution.simulated_robot import PlantParameters
 
 __all__ = ['main', 'build_parser', 'SWEEP_RETRIES']
 
@@ -172,7 +172,7 @@ def main(args: list[str] | None = None) -> int:
     result['eq6_vs_fit_percent'] = {'stiffness': 100 * float(np.mean(k6_bias)),
                                     'damping': 100 * (ident.eq6_damping / ident.fit_damping - 1)}
     if opts.plot and ident.fig4:
-        from frogleg_ros.plots import plot_fig4
+        from frogleg_ros.analysis.plots import plot_fig4
         result['plot'] = str(plot_fig4(ident.fig4, opts.plot))
     if opts.json:
         print(json.dumps(result, indent=2))
@@ -182,7 +182,7 @@ def main(args: list[str] | None = None) -> int:
 
 
 def _identify_over_topics(model, settings, opts, fig4_poses, progress, ros_args):
-    """The sweeps over the topics as one timeline (:mod:`frogleg_ros.sweep_timeline`),
+    """The sweeps over the topics as one timeline (:mod:`frogleg_ros.estimation.sweep_timeline`),
     each analysed once it has run, while the next ones run."""
     import rclpy
     from rclpy.context import Context

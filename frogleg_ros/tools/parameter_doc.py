@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """``python -m frogleg_ros.tools.parameter_doc [--check] [DOC]``: the parameter tables of
-doc/interfaces.md, written from :mod:`frogleg_ros.parameters`.
+doc/interfaces.md, written from :mod:`frogleg_ros.ros.parameters`.
 
 Each node's table sits between ``<!-- parameters: NODE -->`` and ``<!-- end parameters -->``
 in the doc; this tool rewrites what is between them (``robot`` is the shared ``robot.*``
@@ -28,8 +28,8 @@ from pathlib import Path
 import re
 import sys
 
-from frogleg_ros.parameters import Param, TABLES
-from frogleg_ros.robot_description import PARAMETER_RANGES, RobotDescription
+from frogleg_ros.core.robot_description import PARAMETER_RANGES, RobotDescription
+from frogleg_ros.ros.parameters import Param, TABLES
 
 __all__ = ['main', 'markdown_table', 'render', 'robot_table']
 
@@ -115,7 +115,7 @@ def render(doc: str) -> str:
         name = match.group(2)
         if name != 'robot' and name not in TABLES:
             raise ValueError(f'the doc has a parameter block for {name!r}, which has no table '
-                             f'in frogleg_ros.parameters (known: robot, {", ".join(TABLES)})')
+                             f'in frogleg_ros.ros.parameters (known: robot, {", ".join(TABLES)})')
         seen.add(name)
         body = robot_table() if name == 'robot' else markdown_table(name)
         return match.group(1) + body + match.group(4)

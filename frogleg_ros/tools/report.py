@@ -30,13 +30,13 @@ import json
 from pathlib import Path
 import sys
 
+from frogleg_ros.analysis.recording import missing_samples, read_recording, sweeps_from_recording
+from frogleg_ros.analysis.report import estimate_timeline, ReportError, score
 from frogleg_ros.bag import BagError
-from frogleg_ros.diagnostics import format_stamp, KIND, KIND_SWEEP, RADIUS, START
-from frogleg_ros.identification import IDENTIFICATION_POSES, summarise
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.recording import missing_samples, read_recording, sweeps_from_recording
-from frogleg_ros.report import estimate_timeline, ReportError, score
-from frogleg_ros.robot_description import ConfigError, default_params_file
+from frogleg_ros.core.diagnostics import format_stamp, KIND, KIND_SWEEP, RADIUS, START
+from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.core.robot_description import ConfigError, default_params_file
+from frogleg_ros.estimation.identification import IDENTIFICATION_POSES, summarise
 
 __all__ = ['main']
 
@@ -123,7 +123,7 @@ def main(args: list[str] | None = None) -> int:
                                 for c in rec.extras.get('model_changes', [])]
     plots = []
     if opts.plot:
-        from frogleg_ros.plots import plot_fig4
+        from frogleg_ros.analysis.plots import plot_fig4
         from frogleg_ros.tools.experiment import write_plots
         if result is not None:
             plots += write_plots(result, Path(opts.plot))

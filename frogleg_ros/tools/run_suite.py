@@ -34,9 +34,9 @@ import subprocess
 import sys
 import time
 
+from frogleg_ros.analysis.experiment import DEFAULT_CONTROLLERS
 from frogleg_ros.clients.suite import GENERATOR_LOST_AFTER, START_DELAY
-from frogleg_ros.experiment import DEFAULT_CONTROLLERS
-from frogleg_ros.robot_description import default_params_file
+from frogleg_ros.core.robot_description import default_params_file
 
 __all__ = ['main', 'GOALS']
 
