@@ -48,7 +48,9 @@
     settle_time: 0.5                # rest after each move, the reference's last point [s]
     start_delay: 0.2                # a move starts this long after its goal arrives [s]:
                                     # time to compensate and deliver the command
-    busy_policy: queue              # queue | refuse a goal while a reference executes
+    busy_policy: queue              # queue | refuse | preempt a goal while a reference executes
+    handoff_lead: 0.015             # a stop or preempting goal takes over this long after it
+                                    # arrives (doc/stopping.md) [s]
     base_frame: frogleg_base        # goals in another frame (not empty) are refused
     # Planning from the arm's measured state (joint_states; frogleg_ros/arm_state.py):
     state_wait: 5.0                 # a goal with no usable arm state waits this long [s]

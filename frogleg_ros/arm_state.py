@@ -73,7 +73,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import math
-from typing import Container, NamedTuple, Sequence
+from typing import Any, Container, NamedTuple, Sequence
 
 import numpy as np
 
@@ -251,7 +251,13 @@ class PlannedReference(NamedTuple):
     :ivar shift_ns: how much later than its stamp the plant executes its command (a command
         that arrived late is started on arrival, :meth:`Planner.executed`); the two ends
         include it.
-    :ivar goal: the goal it was planned for (None: not known).
+    :ivar goal: the goal it was planned for (None: not known, or a stop's).
+    :ivar move: its :class:`~frogleg_ros.reference.Move` (what a stop or a preemption of it
+        is planned from), or None.
+    :ivar kind: ``move``, ``stop`` or ``preempt`` (the references of a stop or a preemption).
+    :ivar replaced: on the first reference of a stop or a preemption, the references it
+        replaced as they were (the running one uncut, then those queued after it): put back
+        if it is refused downstream, since the running command then continues.
     """
 
     stamp_ns: int
@@ -261,6 +267,9 @@ class PlannedReference(NamedTuple):
     end: tuple[float, float]
     shift_ns: int = 0
     goal: Goal | None = None
+    move: Any = None
+    kind: str = 'move'
+    replaced: tuple['PlannedReference', ...] = ()
 
     @property
     def start_ns(self) -> int:
@@ -367,14 +376,53 @@ class Planner:
 
     def refused(self, stamp_ns: int) -> str | None:
         """A reference of ours (or its command) was refused downstream: drop it and every
-        later one. Returns what was dropped, or None if the stamp is none of ours."""
+        later one. Returns what was dropped, or None if the stamp is none of ours.
+
+        The first reference of a stop or a preemption puts back what it replaced (its
+        :attr:`PlannedReference.replaced`): downstream the running command continues.
+        """
         for i, ref in enumerate(self.references):
             if ref.stamp_ns == stamp_ns:
                 n = len(self.references) - i
                 self._drop(i)
-                return (f'the reference stamped {format_stamp(stamp_ns)} s was refused '
+                text = (f'the reference stamped {format_stamp(stamp_ns)} s was refused '
                         f'downstream: dropped it and the {n - 1} after it from the plan')
+                if ref.replaced:
+                    self._restore(ref.replaced)
+                    text += (f'; the {ref.kind} did not happen: the running move and the '
+                             f'{len(ref.replaced) - 1} references queued after it go on')
+                return text
         return None
+
+    def _restore(self, replaced: tuple[PlannedReference, ...]) -> None:
+        """Put back the references a refused stop or preemption had replaced."""
+        stamps = {ref.stamp_ns for ref in replaced}
+        kept = [ref for ref in self.references if ref.stamp_ns not in stamps]
+        self.references = sorted(kept + list(replaced), key=lambda ref: ref.stamp_ns)
+        last = self.references[-1]
+        self.end_state, self.end_ns = last.end, last.end_ns
+
+    def replace(self, i: int, handoff_ns: int, pose: tuple[float, float]
+                ) -> tuple[tuple[PlannedReference, ...], list[Goal]]:
+        """A stop or a preemption takes over reference ``i`` at ``handoff_ns``, where its
+        reference is at ``pose``: it ends there, and the references after it are dropped (not
+        executed: the plant drops the commands pending after a replacement).
+
+        :returns: the references replaced as they were (reference i, then the later ones),
+            for :attr:`PlannedReference.replaced`; and the goals of the later references other
+            than reference i's, each once, in order (the node reports each as dropped).
+        """
+        replaced = tuple(self.references[i:])
+        running = replaced[0]
+        self.references[i] = running._replace(
+            motion_end_ns=min(running.motion_end_ns, handoff_ns), end_ns=handoff_ns, end=pose)
+        del self.references[i + 1:]
+        self.end_state, self.end_ns = pose, handoff_ns
+        goals: list[Goal] = []
+        for ref in replaced[1:]:
+            if ref.goal is not None and ref.goal != running.goal and ref.goal not in goals:
+                goals.append(ref.goal)
+        return replaced, goals
 
     def _drop(self, i: int) -> None:
         """Forget references i.. (not executed), keeping them in :attr:`dropped`; the plan

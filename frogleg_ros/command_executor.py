@@ -32,7 +32,9 @@ motors are commanded to:
 * before the first trajectory, and after a trajectory ends until the next one starts, the
   motors hold the last commanded position (initially the initial motor angles);
 * a trajectory whose start is already past on arrival is started at the arrival time instead,
-  shifted as a whole, and flagged (:attr:`ScheduledTrajectory.shifted`) so the caller can warn.
+  shifted as a whole, and flagged (:attr:`ScheduledTrajectory.shifted`) so the caller can warn;
+* a replacement (a trajectory that takes over from a running one, from its first point) drops
+  the trajectories pending after its start (:meth:`CommandExecutor.drop_after`).
 
 Times are seconds in the caller's time base (the plant uses seconds since its first sample
 time, so that float seconds keep sub-nanosecond resolution). No ROS here; the node maps
@@ -208,6 +210,15 @@ class CommandExecutor:
         for j in range(i, len(self._trajectories)):
             self._trajectories[j] = self._resolve(j)
         return self._trajectories[i]
+
+    def drop_after(self, t: float) -> list[ScheduledTrajectory]:
+        """Drop the trajectories pending after ``t`` (start > t), as a replacement starting
+        at ``t`` does (joint_trajectory_controller replaces the whole trajectory from the new
+        one's start on). Returns them, in order."""
+        i = bisect.bisect_right(self._starts, t)
+        dropped = self._trajectories[i:]
+        del self._trajectories[i:], self._starts[i:]
+        return dropped
 
     def clear(self, hold: ArrayLike | None = None) -> None:
         """Drop every trajectory and hold ``hold`` (default: the position held so far)."""

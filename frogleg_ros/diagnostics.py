@@ -23,10 +23,11 @@ to the same integer (a float would lose the nanoseconds of a wall-clock stamp).
 
 from __future__ import annotations
 
-__all__ = ['COMMAND_STAMP', 'COMPUTE_MS', 'CONTROLLER', 'DURATION', 'ESTIMATE_KEYS', 'KIND',
-           'KIND_APPLIED', 'KIND_ESTIMATE', 'KIND_SWEEP', 'MOVES', 'PAYLOAD_MASS', 'POINTS',
-           'RADIAL_DAMPING', 'RADIAL_STIFFNESS', 'RADIUS', 'REFERENCE_STAMP', 'SAMPLES', 'SHIFT',
-           'START', 'format_stamp', 'parse_stamp', 'stamp_ns']
+__all__ = ['COMMAND_STAMP', 'COMPUTE_MS', 'CONTROLLER', 'DURATION', 'ESTIMATE_KEYS', 'HANDOFF',
+           'KIND', 'KIND_APPLIED', 'KIND_ESTIMATE', 'KIND_PREEMPT', 'KIND_STOP', 'KIND_SWEEP',
+           'MOVES', 'PAYLOAD_MASS', 'POINTS', 'RADIAL_DAMPING', 'RADIAL_STIFFNESS', 'RADIUS',
+           'REFERENCE_STAMP', 'REPLACES', 'REQUEST', 'SAMPLES', 'SHIFT', 'START', 'format_stamp',
+           'parse_stamp', 'stamp_ns']
 
 _NS = 1_000_000_000
 
@@ -64,6 +65,14 @@ PAYLOAD_MASS = 'payload_mass'
 ESTIMATE_KEYS = (RADIAL_STIFFNESS, RADIAL_DAMPING, PAYLOAD_MASS)
 #: model_estimator: moves the estimate comes from.
 MOVES = 'moves'
+#: trajectory_generator: a stop (``kind`` :data:`KIND_STOP`) or a preemption
+#: (:data:`KIND_PREEMPT`), when it was requested and its handoff instant (stamps).
+KIND_STOP = 'stop'
+KIND_PREEMPT = 'preempt'
+REQUEST = 'request'
+HANDOFF = 'handoff'
+#: compensator, plant: the stamp of the command a replacement replaces.
+REPLACES = 'replaces'
 
 
 def stamp_ns(stamp) -> int:

@@ -44,6 +44,7 @@ from frogleg_ros.feedforward import CONTROLLERS, DEGREES, DISCRETIZATIONS
 from frogleg_ros.frames import BASE_FRAME
 from frogleg_ros.messages import MAX_POINTS
 from frogleg_ros.robot_description import PARAMETER_RANGES, RobotDescription
+from frogleg_ros.stop_rules import HANDOFF_LEAD, MAX_HANDOFF_LEAD, MIN_HANDOFF_LEAD
 
 __all__ = ['BASE_FRAME', 'BUSY_POLICIES', 'CLOCK_FREQUENCY', 'COMPENSATOR',
            'DEFAULT_REALTIME_PRIORITY', 'FLUSH_PERIOD', 'MODEL_ESTIMATOR', 'MODES', 'PLANT',
@@ -52,7 +53,7 @@ __all__ = ['BASE_FRAME', 'BUSY_POLICIES', 'CLOCK_FREQUENCY', 'COMPENSATOR',
            'TRAJECTORY_GENERATOR', 'bag_directory_name']
 
 #: trajectory_generator ``busy_policy``.
-BUSY_POLICIES = ('queue', 'refuse')
+BUSY_POLICIES = ('queue', 'refuse', 'preempt')
 #: the robot's base frame (``base_frame``): goals, references, commands and blade_pose are in it.
 #: plant ``mode``.
 MODES = ('realtime', 'fast')
@@ -122,8 +123,15 @@ TRAJECTORY_GENERATOR: dict[str, Param] = {
     'start_delay': Param(0.2, 'a move starts this long after its goal arrives (or when the '
                          'previous reference ends, if later) [s]', 0.0, 10.0),
     'busy_policy': Param('queue', 'a goal arriving while a reference executes is queued '
-                         '(planned from where the last reference ends) or refused',
+                         '(planned from where the last reference ends), refused, or preempts '
+                         'the running move from the handoff instant (doc/stopping.md)',
                          choices=BUSY_POLICIES),
+    'handoff_lead': Param(HANDOFF_LEAD, 'a stop or preempting goal takes over the running '
+                          'reference this long after it arrives (the first control sample at '
+                          'or after): time for the compensator to fit the new command and '
+                          'deliver it to the plant [s]', MIN_HANDOFF_LEAD, MAX_HANDOFF_LEAD),
+    'control_period': Param(0.001, 'the compensator\'s control period: the grid a stop or '
+                            'preemption takes over on [s]', 1e-4, 0.1, read_only=True),
     'state_wait': Param(5.0, 'a goal that arrives with no usable arm state (none yet, stale, '
                         'or the arm moving on another command) waits this long for one, then '
                         'is refused [s]', 0.0, 60.0),

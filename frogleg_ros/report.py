@@ -18,7 +18,10 @@ The moves of a :class:`~frogleg_ros.recording.Recording` (:func:`~frogleg_ros.re
 cut_moves`) are scored as :mod:`frogleg_ros.experiment` scores a simulated move
 (:func:`frogleg_ros.scoring.residual_rms`: RMS of r - r_goal over the 0.5 s after the reference
 reaches the goal). :func:`estimate_timeline` lists every recorded move with the model the
-compensator used for it and model_estimator's estimate after it.
+compensator used for it and model_estimator's estimate after it. A move replaced mid-way by a
+stop or a preemption (a reference stamped before its end) did not reach its goal: it is left
+out of Table 2, and :func:`replacements` scores what replaced it instead, against where the
+stop came to rest or the new goal.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ from typing import Sequence
 
 import numpy as np
 
+from frogleg_ros.diagnostics import HANDOFF, KIND, KIND_PREEMPT, KIND_STOP, parse_stamp, REQUEST
 from frogleg_ros.feedforward import ControllerSpec, FeedforwardController
 from frogleg_ros.interpolation import interpolate
 from frogleg_ros.model import FrogLegModel
@@ -35,7 +39,7 @@ from frogleg_ros.recording import (cut_moves, estimates_from_recording, Recorded
 from frogleg_ros.scoring import ExperimentResult, MoveResult, PAPER_MOVES, residual_rms
 from frogleg_ros.settling import settle_time
 
-__all__ = ['estimate_timeline', 'score', 'ReportError']
+__all__ = ['estimate_timeline', 'replacements', 'score', 'ReportError']
 
 
 class ReportError(ValueError):
@@ -57,8 +61,10 @@ def score(rec: Recording, model: FrogLegModel, window: float = 0.5,
                           'blade_pose topic')
     runs: dict[str, dict[tuple[float, float], MoveResult]] = {}
     order: list[str] = []
-    for mv in cut_moves(rec):
-        if not mv.is_radial or mv.controller is None:
+    moves_cut = cut_moves(rec)
+    replaced = {id(mv) for chain in _chains(moves_cut) for mv in chain}
+    for mv in moves_cut:
+        if not mv.is_radial or mv.controller is None or id(mv) in replaced:
             continue
         key = (round(mv.r[0], 4), round(mv.r[1], 4))
         cell = runs.setdefault(mv.controller, {})
@@ -84,6 +90,56 @@ def score(rec: Recording, model: FrogLegModel, window: float = 0.5,
     specs = [ControllerSpec.parse(k) for k in keys if k in runs]
     results = {m: {s.key: runs[s.key][m] for s in specs} for m in chosen}
     return ExperimentResult(chosen, specs, results, model, 'recorded')
+
+
+def _chains(moves: Sequence[RecordedMove]) -> list[list[RecordedMove]]:
+    """The moves that replaced others: each chain is a move and the references stamped
+    before its (then their) end, in order; the last one is where the arm was sent."""
+    ordered = sorted(moves, key=lambda mv: mv.start_ns)
+    chains: list[list[RecordedMove]] = []
+    for prev, mv in zip(ordered, ordered[1:]):
+        if mv.start_ns < prev.end_ns:
+            if chains and chains[-1][-1] is prev:
+                chains[-1].append(mv)
+            else:
+                chains.append([prev, mv])
+    return chains
+
+
+def replacements(rec: Recording, model: FrogLegModel, window: float = 0.5) -> list[dict]:
+    """Every move a stop or a preemption replaced, scored from what it was sent to.
+
+    :returns: one dict per replaced move: ``move`` (start, goal) [m] as planned, ``kind``
+        (``stop`` or ``preempt`` from trajectory_generator's status, else ``replaced``),
+        ``request`` and ``handoff`` [ns] (None if not recorded), ``rest`` [m] (where the last
+        replacement comes to rest), ``controller``, ``rms`` (RMS of r - rest over ``window``
+        after the reference rests [m], None without the samples), ``peak`` and
+        ``settle`` (as Table 2), ``blade_error`` (the blade's last recorded r - rest [m]).
+    """
+    requests: dict[int, tuple[str, int | None]] = {}
+    for st in rec.statuses:
+        if st.get(KIND) in (KIND_STOP, KIND_PREEMPT) and HANDOFF in st:
+            try:
+                requests[parse_stamp(st[HANDOFF])] = (
+                    st[KIND], parse_stamp(st[REQUEST]) if REQUEST in st else None)
+            except ValueError:
+                continue
+    pose_ns = stamps_ns(rec, 'pose')
+    rows = []
+    for chain in _chains(cut_moves(rec)):
+        first, last = chain[0], chain[-1]
+        kind, request = requests.get(chain[1].stamp_ns, ('replaced', None))
+        result = _score_move(rec, last, window, model) if last.controller else None
+        after = pose_ns >= last.start_ns
+        rest = float(last.reference.p[-1, 0])
+        rows.append({'move': first.r, 'kind': kind, 'request': request,
+                     'handoff': chain[1].stamp_ns, 'rest': rest, 'controller': last.controller,
+                     'rms': None if result is None else result.rms,
+                     'peak': None if result is None else result.peak,
+                     'settle': None if result is None else result.settle,
+                     'blade_error': float(rec.pose_r[after][-1] - rest) if after.any()
+                     else None})
+    return rows
 
 
 def _score_move(rec: Recording, mv: RecordedMove, window: float,

@@ -484,7 +484,7 @@ def test_namespaced_pair_talks_only_under_its_namespace(graph):
         assert {t for t in topics if t not in ('/diagnostics', '/rosout',
                                                '/parameter_events')} <= {
             '/robot1/goal', '/robot1/reference', '/robot1/command', '/robot1/joint_states',
-            '/robot1/command_status'}
+            '/robot1/command_status', '/robot1/trajectory_generator/stop'}
     assert outsider.goal_pub.get_subscription_count() == 0
     assert not outsider.references and not outsider.commands
 

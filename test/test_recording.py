@@ -25,7 +25,7 @@ from frogleg_ros.messages import TrajectoryArrays
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.recording import (cut_moves, estimates_from_recording, missing_samples,
                                    Recording, sweeps_from_recording)
-from frogleg_ros.report import estimate_timeline, ReportError, score
+from frogleg_ros.report import estimate_timeline, replacements, ReportError, score
 from frogleg_ros.scoring import residual_rms
 from frogleg_ros.simulated_robot import PlantParameters
 
@@ -191,3 +191,23 @@ def test_model_changes_are_read_from_the_recorded_parameter_events(tmp_path):
     rec = read_recording(tmp_path / 'bag', namespace='')
     assert rec.extras['model_changes'] == [{'stamp_ns': 7_000_000_000, 'node': '/compensator',
                                             'radial_stiffness': 160.0, 'payload_mass': 0.0}]
+
+
+def test_stopped_move_is_left_out_of_table2_and_scored_against_where_the_stop_rests():
+    # the 0.30 -> 0.50 move of 1 s, replaced at 1.4 s by a stop that rests at 0.40 m at 1.5 s
+    stop = TrajectoryArrays(1.4, np.array([0.0, 0.1, 0.6]),
+                            np.array([[0.38, 0.0], [0.40, 0.0], [0.40, 0.0]]), None, None)
+    t = 1.0 + np.arange(1501) * 1e-3
+    r = np.where(t < 1.4, START + (GOAL - START) * (t - 1.0),
+                 np.where(t < 1.5, 0.38 + 0.2 * (t - 1.4), 0.40 + 1e-6 * np.sin(40 * t)))
+    statuses = [{'controller': 'ltv', 'reference_stamp': '1.000000000'},
+                {'controller': 'ltv', 'reference_stamp': '1.400000000'},
+                {'kind': 'stop', 'request': '1.385000000', 'handoff': '1.400000000'}]
+    rec = Recording([radial_reference(1.0), stop], statuses, t, r, t.copy(), np.zeros_like(t))
+    (row,) = replacements(rec, MODEL)
+    assert row['move'] == (START, GOAL) and row['kind'] == 'stop' and row['rest'] == 0.40
+    assert row['handoff'] - row['request'] == 15_000_000
+    assert row['rms'] == pytest.approx(1e-6 / np.sqrt(2), rel=0.05)
+    assert abs(row['blade_error']) <= 1e-6
+    with pytest.raises(ReportError):     # the stopped move is not a Table 2 move
+        score(rec, MODEL)

@@ -174,13 +174,19 @@ def cpu_hogs(n: int) -> Iterator[list[subprocess.Popen]]:
 
 
 def start_suites(n: int, controller: str, env: dict, mode: str = 'realtime',
-                 params_file: str | Path | None = None
+                 params_file: str | Path | None = None, sections: dict | None = None
                  ) -> dict[tuple[int, str], subprocess.Popen]:
-    """The N suites' processes (``python -m frogleg_ros.nodes.<kind>``), plants last."""
+    """The N suites' processes (``python -m frogleg_ros.nodes.<kind>``), plants last.
+
+    :param sections: more parameters by node name (``{'plant': {'real_time_factor': 1.0}}``).
+    """
     from frogleg_ros.tools.run_suite import write_overrides
     cfg = str(params_file or _ROOT / 'config' / 'frogleg.yaml')
     sim = mode == 'fast'
-    sections = {'compensator': {'controller': controller}, 'plant': {'mode': mode}}
+    base = {'compensator': {'controller': controller}, 'plant': {'mode': mode}}
+    for name, values in (sections or {}).items():
+        base.setdefault(name, {}).update(values)
+    sections = {name: values for name, values in base.items() if values}
     overrides = write_overrides(Path(tempfile.mkdtemp()) / 'overrides.yaml', sections)
     procs = {}
     for kind in KINDS:

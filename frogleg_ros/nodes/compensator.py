@@ -27,6 +27,17 @@ refused with an ERROR status and nothing is published. A command is published on
 or a restarted compensator, is still being discovered); it is held up to ``delivery_timeout``,
 then refused with an ERROR naming ``reference_stamp`` and nothing moves.
 
+A reference that starts in motion, stamped while the command of an earlier one runs (a stop or
+a preemption), is commanded as a replacement (:mod:`frogleg_ros.running_commands`): the command
+published for the running reference is spliced from that stamp on, compensated from the state
+it leaves the blade in there (:func:`frogleg_ros.replacement.replace_command`, with the
+controller that computed it), and the rest is published with the reference's stamp, a point
+every control period; its status names the command it ``replaces``. A reference that starts in
+motion with no running command to join, or whose stamp is off the running command's control
+grid, is refused with the reason and the running command continues. Each command's running form
+(its samples and the model's prediction under them) is computed right after it is published, so
+a stop does not wait for it.
+
 Run::
 
     ros2 run frogleg_ros compensator --ros-args --params-file config/frogleg.yaml \\
@@ -35,6 +46,8 @@ Run::
 
 from __future__ import annotations
 
+from collections import OrderedDict
+import dataclasses
 import time
 from typing import Any
 
@@ -49,7 +62,8 @@ from frogleg_ros.command_cache import CommandCache
 from frogleg_ros.diagnostics import format_stamp, stamp_ns
 from frogleg_ros.execution_rules import check_motor_limits, MotorLimitError
 from frogleg_ros.feedforward import (command_points, compensator_settings, CONTROLLERS,
-                                     DISCRETIZATIONS, identified_model)
+                                     DISCRETIZATIONS, FeedforwardController, identified_model,
+                                     sample_reference)
 from frogleg_ros.frames import frame_refusal
 from frogleg_ros.messages import (COMMAND_JOINTS, REFERENCE_JOINTS, trajectory_bytes,
                                   trajectory_to_arrays, TrajectoryError)
@@ -60,7 +74,9 @@ from frogleg_ros.ros.delivery import HeldMessages, unmatched
 from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare_robot_description,
                                   declare_table, Diagnostics, run)
 from frogleg_ros.ros.sampling import spin_process
-from frogleg_ros.wire import header_stamp
+from frogleg_ros.running_commands import (orphan_refusal, PublishedCommand, PublishedCommands,
+                                          replacement_points, splice)
+from frogleg_ros.wire import CdrError, HEADER_STAMP, header_stamp
 
 __all__ = ['Compensator', 'main']
 
@@ -94,6 +110,13 @@ class Compensator(ConfiguredNode):
         d = declare_robot_description(self)
         values = declare_table(self, COMPENSATOR, d)
         self._dt = values['control_period']
+        self._dt_ns = int(round(self._dt * 1e9))
+        #: the commands published, for a stop or preemption to join (frogleg_ros.running_commands)
+        self.published = PublishedCommands()
+        #: the last references commanded, by content: their samples and running command
+        self._moves: OrderedDict[bytes, PublishedCommand] = OrderedDict()
+        self._controller_key: tuple = ()
+        self._controller: FeedforwardController | None = None
         ident = values['identification_file']
         self._max_points = values['max_points']
         #: the commands of recent references, by content (frogleg_ros.command_cache)
@@ -208,16 +231,32 @@ class Compensator(ConfiguredNode):
         """The running controller: ``ltv``, ``lti400``, ``none``."""
         return self._spec.key
 
+    def controller(self) -> FeedforwardController:
+        """The controller the next command is computed with (built again when the model,
+        the controller or its settings change)."""
+        key = (self._model, self._spec, self._settings)
+        if self._controller is None or any(a is not b for a, b in zip(key, self._controller_key)):
+            self._controller = FeedforwardController(self._model, self._spec, self._settings,
+                                                     self._dt)
+            self._controller_key = key
+            self._moves.clear()
+        return self._controller
+
     def _on_reference_data(self, data: bytes) -> None:
         t0 = time.perf_counter()
         spec = self._spec
-        kept = self.commands.stamped(data, self._model, spec, self._settings, self._dt,
-                                     self._max_points)
+        try:
+            sec, nanosec = header_stamp(data)
+            running = self.published.running_at(sec * 1_000_000_000 + nanosec)
+        except CdrError:
+            running = None
+        kept = None if running is not None else self.commands.stamped(
+            data, self._model, spec, self._settings, self._dt, self._max_points)
         if kept is not None:   # the same reference as one commanded before, another start
             cmd, n_points = kept
-            sec, nanosec = header_stamp(data)   # little-endian CDR: the cache checked
             stamp = format_stamp(sec * 1_000_000_000 + nanosec)
             self._send(cmd, stamp, spec, n_points, (time.perf_counter() - t0) * 1e3, True)
+            self._keep(data, sec * 1_000_000_000 + nanosec, None)
             return
         try:
             msg = deserialize_message(data, JointTrajectory)
@@ -225,7 +264,75 @@ class Compensator(ConfiguredNode):
             self._diagnostics.refuse('reference', f'its data could not be read ({exc}); send '
                                      'a trajectory_msgs/msg/JointTrajectory', controller=spec.key)
             return
+        if running is not None and _starts_in_motion(msg):
+            self._on_replacement(msg, running, t0)
+            return
         self._on_reference(msg, data, t0)
+
+    def _keep(self, data: bytes, stamp_ns: int, ref) -> None:
+        """Keep the command just published for a stop or preemption to join, and compute its
+        running command now (after the publish: a stop then need not wait for it).
+
+        :param ref: its reference's arrays, or None for one commanded before (by content).
+        """
+        key = bytes(data[:HEADER_STAMP.start]) + bytes(data[HEADER_STAMP.stop:])
+        controller = self.controller()
+        known = self._moves.get(key)
+        if known is None:
+            if ref is None:
+                return   # not kept: a cache of this size holds more than _moves (rare)
+            _, r, theta = sample_reference(ref, self._dt, self._max_points)
+            duration = int(round(float(ref.t[-1]) * 1e9))
+            known = PublishedCommand(0, 0, duration, controller, r, theta)
+            self._moves[key] = known
+            while len(self._moves) > max(self.commands.size, 1):
+                self._moves.popitem(last=False)
+        self._moves.move_to_end(key)
+        command = dataclasses.replace(known, origin_ns=stamp_ns, stamp_ns=stamp_ns,
+                                      end_ns=stamp_ns + known.end_ns)
+        self.published.add(command)
+        try:
+            known._running = command.running()
+        except ValueError as exc:   # the command was computed from this reference: a bug
+            self.get_logger().warning(f'the command stamped {format_stamp(stamp_ns)} s cannot '
+                                      f'be replaced (no stop or preemption joins it): {exc}')
+
+    def _on_replacement(self, msg: JointTrajectory, running: PublishedCommand,
+                        t0: float) -> None:
+        """A reference stamped while ``running`` runs: a stop or preemption. Its command is
+        the running command spliced from the reference's stamp on (frogleg_ros.
+        running_commands), stamped the same; refused, the running command continues."""
+        handoff_ns = stamp_ns(msg.header.stamp)
+        stamp = format_stamp(handoff_ns)
+        spec = running.controller.spec
+        refusal = frame_refusal(msg.header.frame_id, self._base_frame, 'reference')
+        values = dict(controller=spec.key, reference_stamp=stamp,
+                      replaces=format_stamp(running.stamp_ns))
+        if refusal:
+            self._diagnostics.refuse('reference', refusal, **values)
+            return
+        try:
+            ref = trajectory_to_arrays(msg, REFERENCE_JOINTS, self._max_points)
+            _, r, theta = sample_reference(ref, self._dt, self._max_points)
+            spliced, h = splice(running, handoff_ns, self._dt_ns, r, theta)
+            points = replacement_points(running.running(), spliced, h)
+            check_motor_limits(points, self._max_velocity, self._max_acceleration)
+        except MotorLimitError as exc:
+            self._diagnostics.refuse('command', f'{exc}; the running command continues',
+                                     **values)
+            return
+        except (TrajectoryError, ValueError) as exc:
+            self._diagnostics.refuse('reference', f'{exc} (a replacement of the command stamped '
+                                     f'{format_stamp(running.stamp_ns)} s); the running command '
+                                     'continues', **values)
+            return
+        cmd = trajectory_bytes(msg.header.stamp, COMMAND_JOINTS, *points,
+                               frame_id=self._base_frame)
+        self.published.add(PublishedCommand(
+            running.origin_ns, handoff_ns, handoff_ns + int(round(float(ref.t[-1]) * 1e9)),
+            running.controller, spliced.r, spliced.theta, spliced))
+        self._send(cmd, stamp, spec, len(points.t), (time.perf_counter() - t0) * 1e3, False,
+                   replaces=values['replaces'])
 
     def _on_reference(self, msg: JointTrajectory, data: bytes, t0: float) -> None:
         stamp = format_stamp(stamp_ns(msg.header.stamp))
@@ -237,6 +344,10 @@ class Compensator(ConfiguredNode):
             return
         try:
             ref = trajectory_to_arrays(msg, REFERENCE_JOINTS, self._max_points)
+            refusal = orphan_refusal(None if ref.v is None else ref.v[0],
+                                     None if ref.a is None else ref.a[0], stamp)
+            if refusal:
+                raise ValueError(refusal)
             hits = self.commands.hits
             points = self.commands.command(command_points, self._model, ref, spec,
                                            self._settings, self._dt, self._max_points)
@@ -256,17 +367,22 @@ class Compensator(ConfiguredNode):
         self.commands.keep_stamped(data, cmd, n_points)
         cached = self.commands.hits > hits
         self._send(cmd, stamp, spec, n_points, (time.perf_counter() - t0) * 1e3, cached)
+        self._keep(data, stamp_ns(msg.header.stamp), ref)
 
     def _send(self, cmd: bytes, stamp: str, spec, n_points: int, compute_ms: float,
-              cached: bool) -> None:
-        """Publish a command now, or hold it until ``command`` matches its subscribers."""
+              cached: bool, **extra: str) -> None:
+        """Publish a command now, or hold it until ``command`` matches its subscribers.
+
+        :param extra: more values of its status (``replaces``: the stamp of the command it
+            replaces).
+        """
 
         def published() -> None:
             self.get_logger().debug(f'command for reference {stamp}: {spec.key}, '
                                     f'{n_points} points in {compute_ms:.1f} ms')
             self._diagnostics.ok('command published', controller=spec.key,
                                  reference_stamp=stamp, compute_ms=f'{compute_ms:.3f}',
-                                 points=n_points, cached=str(cached).lower())
+                                 points=n_points, cached=str(cached).lower(), **extra)
 
         def expired(reason: str) -> None:
             topic = self.command_pub.topic_name
@@ -287,6 +403,15 @@ class Compensator(ConfiguredNode):
     def _serve_held(self) -> None:
         if len(self.held):
             self.held.serve()
+
+
+def _starts_in_motion(msg: JointTrajectory) -> bool:
+    """Whether a reference's first point has a velocity or an acceleration: a stop or a
+    preemption (frogleg_ros.handoff); a new move starts at rest."""
+    if not msg.points:
+        return False
+    first = msg.points[0]
+    return any(x != 0.0 for x in first.velocities) or any(x != 0.0 for x in first.accelerations)
 
 
 def main(args: list[str] | None = None) -> None:

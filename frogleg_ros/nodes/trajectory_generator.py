@@ -39,6 +39,18 @@ reference confirmed by neither (a subscriber not discovered yet) is published ag
 message, until it is or ``delivery_timeout`` has passed (then it is taken as lost, ERROR, and
 dropped from the plan, its goal planned again), or until a re-sync rebuilds the plan.
 
+A stop (the service ``~/stop``, std_srvs/srv/Trigger, or an std_msgs/msg/Empty on the topic
+``~/stop``, for scripts) and, with ``busy_policy: preempt``, a goal arriving while a reference
+executes take over the running reference at the handoff instant, ``handoff_lead`` after the
+request on the ``control_period`` grid (:mod:`frogleg_ros.handoff`): the stop brings the arm to
+rest jerk-limited as fast as the running move's limits allow, the preemption moves it on to the
+new goal, each as a new reference stamped at the handoff whose first point is the running
+reference's moving state there. Goals waiting or queued behind the running reference are
+dropped, each refused by name; the stopped or preempted goal gets a WARN. A stop at rest, or
+while a stop runs, publishes nothing and answers success with what the arm does. A preempting
+goal that cannot be planned is refused with the reason and the running move goes on; so is a
+stop or preemption of a reference refused downstream (its references are put back in the plan).
+
 Run::
 
     ros2 run frogleg_ros trajectory_generator --ros-args --params-file config/frogleg.yaml
@@ -50,21 +62,26 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
+import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message
 from rclpy.time import Time
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Empty
+from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros import diagnostics as diag
 from frogleg_ros.arm_state import arm_state, Goal, PlannedReference, Planner, SyncRules
 from frogleg_ros.diagnostics import format_stamp
 from frogleg_ros.frames import frame_refusal
+from frogleg_ros.handoff import handoff_sample, HandoffPlan, plan_handoff, shifted_refusal
+from frogleg_ros.messages import REFERENCE_JOINTS, to_time, trajectory_bytes
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.parameters import BASE_FRAME, BUSY_POLICIES, SYNC_RULES, TRAJECTORY_GENERATOR
-from frogleg_ros.reference import goal_to_polar, planned_reference_bytes
+from frogleg_ros.reference import goal_to_polar, planned_reference_bytes, reference_points
 from frogleg_ros.ros.delivery import Redelivery, RESEND_PERIOD, unmatched
 from frogleg_ros.ros.node import (ChoiceValidator, COMMAND_STATUS, command_status_qos,
                                   ConfiguredNode, declare_robot_description, declare_table,
@@ -92,9 +109,9 @@ class TrajectoryGenerator(ConfiguredNode):
     publishes its moves.
 
     Parameters (:data:`frogleg_ros.parameters.TRAJECTORY_GENERATOR`): the limits in
-    ``_LIMITS``, ``settle_time``, ``start_delay``, ``busy_policy``, ``state_wait`` and
-    ``delivery_timeout``
-    (changeable at run time, validated); ``base_frame`` and the arm-state rules
+    ``_LIMITS``, ``settle_time``, ``start_delay``, ``busy_policy``, ``handoff_lead``,
+    ``state_wait`` and ``delivery_timeout``
+    (changeable at run time, validated); ``base_frame``, ``control_period`` and the arm-state rules
     (:data:`~frogleg_ros.parameters.SYNC_RULES`, read-only) and the shared ``robot.*``.
     Keyword arguments go to :class:`rclpy.node.Node`.
     """
@@ -113,6 +130,8 @@ class TrajectoryGenerator(ConfiguredNode):
         self._choices = ChoiceValidator({'busy_policy': BUSY_POLICIES})
         self.add_on_set_parameters_callback(self._validate)
         self.planner = Planner(FrogLegModel(d), rules)
+        self._workspace = (d.r_min, d.r_max)
+        self._dt_ns = int(round(values['control_period'] * 1e9))
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         #: goals waiting for a usable arm state and for ``reference`` to match its subscribers
         self._waiting: list[Goal] = []
@@ -134,6 +153,9 @@ class TrajectoryGenerator(ConfiguredNode):
         self.redelivery = Redelivery(self.reference_pub.publish,
                                      lambda: self._steady.now().nanoseconds)
         self.create_timer(_RESEND_CHECK, self._redeliver, clock=self._steady)
+        # a stop: the service answers, the topic (for scripts) does the same without an answer
+        self.create_service(Trigger, '~/stop', self._on_stop_service)
+        self.create_subscription(Empty, '~/stop', lambda _: self.stop(), QoSProfile(depth=10))
         ns = self.get_namespace()
         self._peers = ns if ns != '/' else ''
         self._name = self.get_fully_qualified_name()
@@ -273,8 +295,177 @@ class TrajectoryGenerator(ConfiguredNode):
         except ValueError as exc:
             self._diagnostics.refuse('goal', str(exc), x=x, y=y)
             return
-        self._waiting.append(Goal(*goal, x, y, self._steady.now().nanoseconds))
+        target = Goal(*goal, x, y, self._steady.now().nanoseconds)
+        if self.get_parameter('busy_policy').value == 'preempt':
+            now = self.get_clock().now().nanoseconds
+            running = self._in_force(now) if now > 0 else None
+            # a move that runs at the handoff; the last one in its settle tail: queue after it
+            if running is not None \
+                    and running[1] < self.planner.references[running[0]].motion_end_ns:
+                self._preempt(target, *running, now)
+                return
+        self._waiting.append(target)
         self._serve_waiting()
+
+    # -- stop and preemption (frogleg_ros.handoff) -------------------------------------------
+
+    def _in_force(self, request_ns: int) -> tuple[int, int] | None:
+        """(index in the plan, handoff instant [ns]) of the reference a stop or preemption
+        requested at ``request_ns`` takes over, or None when none runs then (nor later: the
+        plan has ended).
+
+        A reference in its settle tail then is taken over only if it is the last one (the
+        arm is at rest: nothing moves); otherwise the one queued after it is, as it starts
+        (:mod:`frogleg_ros.handoff`): a replacement always starts in motion, which is how the
+        compensator knows it."""
+        lead = self.get_parameter('handoff_lead').value
+        refs = self.planner.references
+        for i, ref in enumerate(refs):
+            if ref.move is None:
+                continue
+            handoff = ref.start_ns + handoff_sample(ref.start_ns, request_ns, self._dt_ns,
+                                                    lead) * self._dt_ns
+            if handoff < ref.motion_end_ns or (handoff < ref.end_ns and i == len(refs) - 1):
+                return i, handoff
+        return None
+
+    def _on_stop_service(self, request: Trigger.Request, response: Trigger.Response
+                         ) -> Trigger.Response:
+        response.success, response.message = self.stop()
+        return response
+
+    def _drop_waiting(self, why: str) -> int:
+        """Refuse every goal still waiting to be planned, by name."""
+        waiting, self._waiting = self._waiting, []
+        self._wait_reason = None
+        for goal in waiting:
+            self._diagnostics.refuse(goal.describe(), why, x=goal.x, y=goal.y)
+        return len(waiting)
+
+    def stop(self) -> tuple[bool, str]:
+        """Bring the arm to rest as fast as the running move's limits allow, jerk-limited,
+        from the handoff instant (``~/stop``); goals queued or waiting are dropped, each
+        refused by name.
+
+        :returns: (success, what happened): a stop at rest, or a stop while one runs, is a
+            success that publishes nothing.
+        """
+        now = self.get_clock().now().nanoseconds
+        waiting = self._drop_waiting('dropped: a stop was requested before it was planned '
+                                     '(nothing of it moves)')
+        dropped = f'; {waiting} waiting goals dropped' if waiting else ''
+        running = self._in_force(now) if now > 0 else None
+        refs = self.planner.references
+        if running is not None and refs[running[0]].kind == 'stop' \
+                and running[0] == len(refs) - 1 and now < refs[running[0]].motion_end_ns:
+            ref = refs[running[0]]
+            text = (f'already stopping: the arm comes to rest at r = {ref.end[0]:.6f} m, theta '
+                    f'= {ref.end[1]:.6f} rad at {format_stamp(ref.motion_end_ns)} s (stop '
+                    f'reference stamped {format_stamp(ref.stamp_ns)} s){dropped}')
+            return self._stopped(text, now)
+        if running is None:
+            return self._stopped('the arm is at rest (no reference of this trajectory_generator '
+                                 f'executes): nothing to stop{dropped}', now)
+        i, _ = running
+        ref = refs[i]
+        why = shifted_refusal(ref.shift_ns, 'stop')
+        plan = None
+        if why is None:
+            try:
+                plan = plan_handoff(ref.move, ref.start_ns, now, self._dt_ns,
+                                    self.get_parameter('handoff_lead').value,
+                                    workspace=self._workspace)
+            except (ValueError, RuntimeError) as exc:
+                why = str(exc)
+        if plan is None:
+            self._diagnostics.refuse('stop', why, request=format_stamp(now))
+            return False, f'refused stop: {why}'
+        if not plan.moving:   # the last reference, in its settle tail
+            return self._stopped(f'the arm is at rest: its reference rests at r = '
+                                 f'{plan.pose[0]:.6f} m, theta = {plan.pose[1]:.6f} rad '
+                                 f'(its settle tail ends at {format_stamp(ref.end_ns)} s): '
+                                 f'nothing to stop{dropped}', now)
+        n = self._publish_handoff(i, plan, 'stop', None)
+        if ref.goal is not None:
+            self._diagnostics.report(DiagnosticStatus.WARN, f'{ref.goal.describe()} stopped '
+                                     'before it was reached', x=ref.goal.x, y=ref.goal.y)
+        end = self.planner.references[-1]
+        text = (f'stopping: handoff at {format_stamp(plan.handoff_ns)} s '
+                f'({(plan.handoff_ns - now) * 1e-6:.1f} ms after the request), at rest at r = '
+                f'{plan.rest[0]:.6f} m, theta = {plan.rest[1]:.6f} rad at '
+                f'{format_stamp(end.motion_end_ns)} s'
+                + (f'; {n} queued goals dropped' if n else '') + dropped)
+        self.get_logger().info(text)
+        self._diagnostics.ok(text, kind='stop', request=format_stamp(now),
+                             handoff=format_stamp(plan.handoff_ns),
+                             rest_at=format_stamp(end.motion_end_ns),
+                             rest_r=f'{plan.rest[0]:.9f}', rest_theta=f'{plan.rest[1]:.9f}')
+        return True, text
+
+    def _stopped(self, text: str, now: int) -> tuple[bool, str]:
+        """A stop that publishes nothing: logged and reported OK."""
+        self.get_logger().info(text)
+        self._diagnostics.ok(text, kind='stop', request=format_stamp(now))
+        return True, text
+
+    def _preempt(self, goal: Goal, i: int, handoff_ns: int, now: int) -> None:
+        """``busy_policy: preempt``: ``goal`` replaces reference ``i`` (and what is queued
+        after it) from the handoff; refused, the running move goes on."""
+        ref = self.planner.references[i]
+        why = shifted_refusal(ref.shift_ns, 'preemption')
+        plan = None
+        if why is None:
+            values = {name: self.get_parameter(name).value for name in _LIMITS}
+            try:
+                plan = plan_handoff(ref.move, ref.start_ns, now, self._dt_ns,
+                                    self.get_parameter('handoff_lead').value,
+                                    (goal.r, goal.theta), *self._limits(values),
+                                    workspace=self._workspace)
+            except (ValueError, RuntimeError) as exc:
+                why = f'{exc}; the running move continues'
+        if plan is None:
+            self._diagnostics.refuse(goal.describe(), why, x=goal.x, y=goal.y)
+            return
+        self._drop_waiting(f'dropped: {goal.describe()} preempted the running move before it '
+                           'was planned')
+        self._publish_handoff(i, plan, 'preempt', goal)
+        text = (f'{goal.describe()} preempts the running move: handoff at '
+                f'{format_stamp(plan.handoff_ns)} s '
+                f'({(plan.handoff_ns - now) * 1e-6:.1f} ms after it arrived)')
+        if ref.goal is not None and ref.goal != goal:
+            self._diagnostics.report(DiagnosticStatus.WARN, f'{ref.goal.describe()} preempted '
+                                     f'by {goal.describe()} before it was reached',
+                                     x=ref.goal.x, y=ref.goal.y)
+        self.get_logger().info(text)
+        self._diagnostics.ok(text, kind='preempt', request=format_stamp(now),
+                             handoff=format_stamp(plan.handoff_ns), x=goal.x, y=goal.y)
+
+    def _publish_handoff(self, i: int, plan: HandoffPlan, kind: str, goal: Goal | None) -> int:
+        """Cut the plan at the handoff and publish the new references; the goals queued
+        behind the replaced reference are refused by name. Returns how many."""
+        replaced, dropped = self.planner.replace(i, plan.handoff_ns, plan.pose)
+        for ref in replaced:   # no copy of a replaced reference may be published again
+            self.redelivery.acknowledged(ref.stamp_ns)
+        settle = self.get_parameter('settle_time').value
+        timeout = max(self.get_parameter('delivery_timeout').value, RESEND_PERIOD)
+        now = self.get_clock().now().nanoseconds
+        start_ns = plan.handoff_ns
+        for j, move in enumerate(plan.moves):
+            points = reference_points(move, settle)
+            motion_end, end = (int(x) for x in np.round(np.asarray(points.t[-2:]) * 1e9))
+            ref = trajectory_bytes(to_time(0.0), REFERENCE_JOINTS, *points,
+                                   frame_id=self.base_frame)
+            ref = with_stamp(ref, *divmod(start_ns, 1_000_000_000))
+            self.planner.published(PlannedReference(
+                start_ns, start_ns + motion_end, start_ns + end, move.start, move.end,
+                goal=goal, move=move, kind=kind, replaced=replaced if j == 0 else ()))
+            self.reference_pub.publish(ref)
+            self.redelivery.sent(start_ns, ref, timeout + max(start_ns - now, 0) * 1e-9)
+            start_ns += end
+        for lost in dropped:
+            self._diagnostics.refuse(lost.describe(), f'dropped by a {kind} before its move ran '
+                                     '(nothing of it moves)', x=lost.x, y=lost.y)
+        return len(dropped)
 
     # -- planning ----------------------------------------------------------------------------
 
@@ -427,7 +618,7 @@ class TrajectoryGenerator(ConfiguredNode):
             ref = with_stamp(planned.data, *divmod(start_ns, 1_000_000_000))
             self.planner.published(PlannedReference(
                 start_ns, start_ns + planned.motion_end_ns, start_ns + planned.end_ns,
-                planned.move.start, planned.move.end, goal=target))
+                planned.move.start, planned.move.end, goal=target, move=planned.move))
             self.reference_pub.publish(ref)
             # the plant's word comes on arrival; the arm's (joint_states) once the move runs:
             # a reference queued behind others is not lost before it could have started

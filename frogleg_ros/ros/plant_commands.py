@@ -124,7 +124,7 @@ class PlantCommands:
             plant.diagnostics.refuse('command', violation, command_stamp=stamp)
             return
         with plant.lock:   # the sampling thread reads the executor between these lines
-            refusal, start, state = self._admit(traj, command_ns, stamp, spline)
+            refusal, start, state, replacing = self._admit(traj, command_ns, stamp, spline)
         # the lead-in's check builds a spline too: outside the lock. Only this callback adds
         # commands (the executor runs one at a time), so the state at the start still holds.
         refusal = refusal or lead_in_violation(traj, state, self.phi_limits, plant.model,
@@ -134,6 +134,8 @@ class PlantCommands:
             return
         with plant.lock:
             now = plant.sim_time
+            # a replacement replaces what was to follow the running command too (JTC)
+            dropped = plant.commands.drop_after(start) if replacing else []
             scheduled = plant.commands.add(dataclasses.replace(traj, start=start), now, spline)
         self._executed.add(command_ns)
         start_ns = plant.start_time_ns + int(round(scheduled.start * _NS))
@@ -144,6 +146,12 @@ class PlantCommands:
                       start=format_stamp(start_ns),
                       shift=f'{scheduled.start - scheduled.requested_start:.9f}',
                       points=len(msg.points), duration=f'{scheduled.duration:.6f}')
+        if replacing:
+            values['replaces'] = format_stamp(plant.start_time_ns + int(round(
+                replacing.requested_start * _NS)))
+        if dropped:
+            values['dropped'] = ' '.join(format_stamp(plant.start_time_ns + int(round(
+                d.requested_start * _NS))) for d in dropped)
         if scheduled.shifted:
             text = (f'command stamped {stamp} s arrived {now - scheduled.requested_start:.4f} s '
                     'after its start: executing it from now, shifted')
@@ -163,7 +171,8 @@ class PlantCommands:
 
     def _admit(self, traj, stamp_ns: int, stamp: str, spline: JointSpline):
         """Check a validated command against the plant's clock and motor angles (with the lock
-        held): (refusal or None, its start [s], the motors' (p, v, a) at that start)."""
+        held): (refusal or None, its start [s], the motors' (p, v, a) at that start, the
+        running command it replaces or None)."""
         plant = self._plant
         plant.start_clock()
         now = plant.sim_time
@@ -171,19 +180,22 @@ class PlantCommands:
         refusal = start_time_refusal(start, now, stamp, plant.stamp_ns / _NS)
         if refusal is None and start < now and plant.commands.running_at(now) is not None:
             refusal = late_replacement_refusal(now - start, stamp)
-        state = None
+        state = replacing = None
         if refusal is None:
             state = [x[0] for x in plant.commands.state_at(np.array([max(start, now)]))]
-            if float(traj.t[0]) == 0.0 and plant.commands.running_at(start) is not None:
-                # a replacement from its first point: it must join what runs (stop_rules)
+            if float(traj.t[0]) == 0.0:
+                replacing = plant.commands.running_at(start)
+            if replacing is not None:
+                # a replacement from its first point: it must join what runs (stop_rules);
+                # what was pending after it is dropped, so it is not checked against that
                 refusal = replacement_state_refusal(
                     (traj.p[0], None if traj.v is None else traj.v[0],
                      None if traj.a is None else traj.a[0]), state)
             else:
                 refusal = start_state_refusal(traj.p[0], state[0], float(traj.t[0]))
-        if refusal is None:
+        if refusal is None and replacing is None:
             refusal = self._pending_refusal(traj, max(start, now), spline)
-        return refusal, start, state
+        return refusal, start, state, replacing
 
     def _pending_refusal(self, traj, begin: float, spline: JointSpline) -> str | None:
         """:func:`~frogleg_ros.execution_rules.pending_start_refusal` against the command

@@ -35,7 +35,7 @@ from frogleg_ros.diagnostics import format_stamp, KIND, KIND_SWEEP, RADIUS, STAR
 from frogleg_ros.identification import IDENTIFICATION_POSES, summarise
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.recording import missing_samples, read_recording, sweeps_from_recording
-from frogleg_ros.report import estimate_timeline, ReportError, score
+from frogleg_ros.report import estimate_timeline, replacements, ReportError, score
 from frogleg_ros.robot_description import ConfigError, default_params_file
 
 __all__ = ['main']
@@ -105,12 +105,17 @@ def main(args: list[str] | None = None) -> int:
                        'note': coupling}
     if ident is None and opts.json:
         print(f'report: note: K_r, B_r {coupling}', file=sys.stderr)
+    stops = replacements(rec, model)
+    if stops:
+        out['replacements'] = [_replacement_json(row) for row in stops]
     try:
         result = score(rec, model)
     except ReportError as exc:
-        if ident is None:
+        if ident is None and not stops:
             print(f'report: error: {exc}', file=sys.stderr)
             return 1
+        if stops:
+            print(f'report: note: no Table 2: {exc}', file=sys.stderr)
         result = None
     if result is not None:
         out['table2'] = result.as_dict()
@@ -146,11 +151,44 @@ def main(args: list[str] | None = None) -> int:
         print(f'K_r, B_r {coupling}')
     if result is not None:
         print(result.table())
+    if stops:
+        print(_replacement_table(stops))
     if timeline:
         print(_timeline_table(timeline))
     for path in plots:
         print(f'plot: {path}')
     return 0
+
+
+def _replacement_json(row: dict) -> dict:
+    out = dict(row)
+    for key in ('request', 'handoff'):
+        out[key] = None if row[key] is None else format_stamp(row[key])
+    out['lead_ms'] = (None if row['request'] is None
+                      else (row['handoff'] - row['request']) * 1e-6)
+    for key in ('rms', 'peak', 'blade_error'):
+        out[f'{key}_um'] = None if row[key] is None else row[key] * 1e6
+        del out[key]
+    out['settle_ms'] = None if row['settle'] is None else row['settle'] * 1e3
+    del out['settle']
+    return out
+
+
+def _replacement_table(rows: list[dict]) -> str:
+    """Per stopped or preempted move: where it was going, where it was sent, how it rested."""
+    lines = ['Stops and preemptions: RMS of r - rest over 0.5 s after the new reference rests, '
+             'and the blade\'s last r - rest',
+             f'{"move [mm]":>11} {"kind":>8} {"handoff [s]":>21} {"lead [ms]":>9} '
+             f'{"rest [mm]":>10} {"ctrl":>8} {"RMS [um]":>9} {"last [um]":>9}']
+    for row in rows:
+        r0, r1 = row['move']
+        lead = '-' if row['request'] is None else f'{(row["handoff"] - row["request"]) * 1e-6:.1f}'
+        rms = '-' if row['rms'] is None else f'{row["rms"] * 1e6:.2f}'
+        last = '-' if row['blade_error'] is None else f'{row["blade_error"] * 1e6:+.2f}'
+        lines.append(f'{r0 * 1e3:4.0f}->{r1 * 1e3:4.0f} {row["kind"]:>8} '
+                     f'{format_stamp(row["handoff"]):>21} {lead:>9} {row["rest"] * 1e3:10.3f} '
+                     f'{row["controller"] or "-":>8} {rms:>9} {last:>9}')
+    return '\n'.join(lines)
 
 
 def _timeline_json(row: dict) -> dict:

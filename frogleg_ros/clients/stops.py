@@ -1,0 +1,250 @@
+# Copyright 2026 The frogleg_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Stops at random instants of random moves over the node processes, each judged by the blade.
+
+:func:`run_stops` starts one suite (``/robot1``: trajectory_generator, compensator, plant, each
+its own process, :func:`frogleg_ros.clients.fleet.start_suites`), then repeats: a goal at a
+random radius (never the same move twice, so no command comes from the compensator's cache),
+a wait until a random fraction of its motion has run, a call of
+``trajectory_generator/stop`` (std_srvs/srv/Trigger). Each stop gives the delay from the call
+to the handoff instant (the stop reference's stamp), the compensator's time for the
+replacement (its ``compute_ms``), whether the plant took the replacement, the jerk-limited
+stopping time from the state at the handoff (:func:`frogleg_ros.stopping.minimum_stop_time`),
+and, from ``blade_pose``, the largest distance of the blade from where the stop rests from the
+call + delay + that time on: at rest there within :data:`REST_TOLERANCE`.
+
+The call's time is the client's ROS clock (the system clock; with a ``fast`` plant, simulated
+time from ``/clock``, the plant then run at ``real_time_factor`` 1 so that the 15 ms lead is
+15 ms of wall time). Used by ``benchmarks/bench_stop.py``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import os
+from pathlib import Path
+import random
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import PoseStamped
+import numpy as np
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile
+from std_srvs.srv import Trigger
+from trajectory_msgs.msg import JointTrajectory
+
+from frogleg_ros.clients.fleet import start_suites, stop_suites
+from frogleg_ros.diagnostics import COMMAND_STAMP, COMPUTE_MS, parse_stamp, REFERENCE_STAMP
+from frogleg_ros.diagnostics import stamp_ns
+from frogleg_ros.frames import BASE_FRAME
+from frogleg_ros.messages import REFERENCE_JOINTS, trajectory_to_arrays
+from frogleg_ros.recording import decode_poses
+from frogleg_ros.ros.polled import NotByExecutor, take_raw
+from frogleg_ros.stopping import minimum_stop_time
+from frogleg_ros.trajectory import RADIAL_LIMITS
+
+__all__ = ['REST_TOLERANCE', 'StopResult', 'run_stops']
+
+#: How close the blade must stay to where a stop rests, from its rest instant on [m].
+REST_TOLERANCE = 20e-6
+#: How long the blade is watched after a stop's rest instant [s].
+WATCH = 0.3
+_NS = 1_000_000_000
+_ROOT = Path(__file__).resolve().parent.parent.parent
+
+
+@dataclass
+class StopResult:
+    """One stop. Times [s] except where named; lengths [m].
+
+    :ivar goal: the move's goal; :ivar fraction: of its motion when the stop was called.
+    :ivar delay: from the call to the handoff instant.
+    :ivar stop_time: the jerk-limited optimum from the state at the handoff.
+    :ivar compute_ms: the compensator's time for the replacement [ms] (None: not heard).
+    :ivar accepted: the plant took the replacement command.
+    :ivar deviation: the blade's largest |r - rest| from call + delay + stop_time over
+        :data:`WATCH` (None: no samples).
+    :ivar answer: the service's message.
+    """
+
+    goal: float
+    fraction: float
+    delay: float
+    stop_time: float
+    compute_ms: float | None
+    accepted: bool
+    deviation: float | None
+    answer: str
+
+    @property
+    def at_rest(self) -> bool:
+        """The blade stayed within :data:`REST_TOLERANCE` of the rest from its instant on."""
+        return self.deviation is not None and self.deviation <= REST_TOLERANCE
+
+
+class _Client:
+    """The benchmark's node: goals, stops, and what comes back."""
+
+    def __init__(self, ns: str, fast: bool) -> None:
+        self.context = Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node('stop_bench', namespace=ns, context=self.context,
+                                      parameter_overrides=[Parameter('use_sim_time',
+                                                                     value=fast)])
+        n = self.node
+        self.references: list[JointTrajectory] = []
+        self.statuses: list[DiagnosticStatus] = []
+        self.poses: list[tuple[np.ndarray, np.ndarray]] = []
+        n.create_subscription(JointTrajectory, 'reference', self.references.append, 10)
+        n.create_subscription(DiagnosticArray, '/diagnostics',
+                              lambda m: self.statuses.extend(m.status), 100)
+        # taken raw in bulk, not a callback per 1 kHz message
+        self.pose_sub = n.create_subscription(PoseStamped, 'blade_pose', lambda m: None,
+                                              QoSProfile(depth=1000), raw=True,
+                                              callback_group=NotByExecutor())
+        self.goal_pub = n.create_publisher(PoseStamped, 'goal', 10)
+        self.stop = n.create_client(Trigger, 'trajectory_generator/stop')
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(n)
+
+    def spin(self, timeout: float = 0.01) -> None:
+        self.executor.spin_once(timeout_sec=timeout)
+        taken = take_raw(self.pose_sub, PoseStamped, 5000)
+        if taken:
+            t, (x, y) = decode_poses([data for data, _ in taken])
+            self.poses.append((np.asarray(t, dtype=np.int64), np.hypot(x, y)))
+            del self.poses[:-2000]
+
+    def until(self, condition, what: str, timeout: float) -> None:
+        deadline = time.monotonic() + timeout
+        while not condition():
+            if time.monotonic() > deadline:
+                raise RuntimeError(f'timed out after {timeout:g} s waiting for {what}')
+            self.spin()
+
+    def blade_ns(self) -> int:
+        return int(self.poses[-1][0][-1]) if self.poses else 0
+
+    def blade(self, since_ns: int) -> tuple[np.ndarray, np.ndarray]:
+        t = np.concatenate([p[0] for p in self.poses]) if self.poses else np.zeros(0, int)
+        r = np.concatenate([p[1] for p in self.poses]) if self.poses else np.zeros(0)
+        keep = t >= since_ns
+        return t[keep], r[keep]
+
+    def send(self, r: float) -> None:
+        msg = PoseStamped()
+        msg.header.frame_id = BASE_FRAME
+        msg.pose.position.x = float(r)
+        msg.pose.orientation.w = 1.0
+        self.goal_pub.publish(msg)
+
+    def status(self, key: str, stamp: int) -> list[DiagnosticStatus]:
+        out = []
+        for s in self.statuses:
+            values = {kv.key: kv.value for kv in s.values}
+            try:
+                if key in values and parse_stamp(values[key]) == stamp:
+                    out.append(s)
+            except ValueError:
+                continue
+        return out
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+def run_stops(stops: int = 50, mode: str = 'realtime', controller: str = 'ltv',
+              seed: int | None = None, lead: float | None = None,
+              progress=None) -> tuple[list[StopResult], float]:
+    """Start a suite, make ``stops`` random moves each stopped at a random instant.
+
+    :param mode: the plant's (``fast``: at ``real_time_factor`` 1).
+    :param lead: trajectory_generator's ``handoff_lead`` [s] (None: its default).
+    :param progress: called with each :class:`StopResult` as it comes.
+    :returns: the results and the 1-minute load average at the end.
+    :raises RuntimeError: if the suite does not come up or a stop is not answered.
+    """
+    rng = random.Random(seed)
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+               PYTHONPATH=os.pathsep.join(p for p in (str(_ROOT), os.environ.get('PYTHONPATH'))
+                                          if p))
+    generator = {} if lead is None else {'handoff_lead': lead}
+    procs = start_suites(1, controller, env, mode, sections={
+        'plant': {'mode': mode, 'real_time_factor': 1.0},
+        'trajectory_generator': generator})
+    client = _Client('/robot1', mode == 'fast')
+    results: list[StopResult] = []
+    try:
+        client.until(lambda: client.node.count_subscribers('goal') >= 1
+                     and client.node.count_publishers('command') >= 1
+                     and client.stop.service_is_ready() and client.blade_ns() > 0,
+                     'the suite to come up', 90.0)
+        settle = time.monotonic() + 3.0   # matched here is not yet matched among the nodes
+        while time.monotonic() < settle:
+            client.spin()
+        r_now = 0.22
+        while len(results) < stops:
+            goal = r_now
+            while abs(goal - r_now) < 0.08:
+                goal = rng.uniform(0.22, 0.58)
+            n = len(client.references)
+            client.send(goal)
+            client.until(lambda: len(client.references) > n, 'the reference', 10.0)
+            ref = client.references[n]
+            motion = float(trajectory_to_arrays(ref, REFERENCE_JOINTS).t[-2])
+            fraction = rng.uniform(0.1, 0.9)
+            at = stamp_ns(ref.header.stamp) + int(fraction * motion * _NS)
+            client.until(lambda: client.blade_ns() >= at, 'the stop instant', 10.0)
+            call_ns = client.node.get_clock().now().nanoseconds
+            future = client.stop.call_async(Trigger.Request())
+            client.until(future.done, 'the stop service to answer', 10.0)
+            answer = future.result().message
+            client.until(lambda: len(client.references) > n + 1, 'the stop reference', 5.0)
+            stop = client.references[n + 1]
+            handoff = stamp_ns(stop.header.stamp)
+            points = trajectory_to_arrays(stop, REFERENCE_JOINTS)
+            stop_time = minimum_stop_time(float(points.v[0, 0]), float(points.a[0, 0]),
+                                          RADIAL_LIMITS)
+            rest = float(points.p[-1, 0])
+            rest_ns = handoff + int(round(stop_time * _NS))
+            end = rest_ns + int(WATCH * _NS)
+            client.until(lambda: client.blade_ns() >= end, 'the stop to rest', 10.0)
+            _, r = client.blade(rest_ns)
+            comp = client.status(REFERENCE_STAMP, handoff)
+            compute = next((float(kv.value) for s in comp for kv in s.values
+                            if kv.key == COMPUTE_MS), None)
+            accepted = any(s.level == DiagnosticStatus.OK for s in
+                           client.status(COMMAND_STAMP, handoff))
+            result = StopResult(goal, fraction, (handoff - call_ns) / _NS, stop_time, compute,
+                                accepted, float(np.max(np.abs(r - rest))) if r.size else None,
+                                answer)
+            results.append(result)
+            if progress:
+                progress(result)
+            r_now = rest
+            # the stop reference's settle tail, so the next goal starts from rest
+            tail = stamp_ns(stop.header.stamp) + int(float(points.t[-1]) * _NS)
+            client.until(lambda: client.blade_ns() >= tail, 'the settle tail', 10.0)
+        load = os.getloadavg()[0]
+    finally:
+        client.close()
+        stop_suites(procs)
+    return results, load
