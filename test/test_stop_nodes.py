@@ -18,8 +18,9 @@ trajectory_generator, compensator and a realtime plant on one executor with a pr
 goals, calls ``~/stop`` (service and topic) and watches ``reference``, ``command``,
 ``blade_pose`` and ``/diagnostics``. Each stop or preemption is judged by the simulated blade:
 it must come to rest within 20 um of where the stop's plan (or the new goal) says. The handoff
-lead is 100 ms here (not the default 15 ms): the compensator's fit and the plant share one
-thread in this test, on a shared machine.
+lead is the longest allowed here, 200 ms (not the default 15 ms): the compensator's fit, the
+plant's command callback and every other node's share one thread in this test, on a shared
+machine (benchmarks/bench_stop.py measures the lead the node processes need).
 """
 
 from __future__ import annotations
@@ -43,11 +44,12 @@ from frogleg_ros.messages import REFERENCE_JOINTS, trajectory_to_arrays
 from frogleg_ros.nodes.compensator import Compensator
 from frogleg_ros.nodes.plant import Plant
 from frogleg_ros.nodes.trajectory_generator import TrajectoryGenerator
+from frogleg_ros.stop_rules import MAX_HANDOFF_LEAD
 from frogleg_ros.stopping import MovingState, plan_stop
 from frogleg_ros.trajectory import plan_move
 
 TIMEOUT = 20.0
-LEAD = 0.1
+LEAD = MAX_HANDOFF_LEAD
 #: how close the blade must come to rest to where the stop or the new goal says [m]
 BLADE_TOLERANCE = 20e-6
 NS = 1_000_000_000
