@@ -57,7 +57,7 @@ def _stage_cpu(runs: int = 60) -> list[tuple[str, float, float]]:
     from rclpy.serialization import deserialize_message, serialize_message
     from trajectory_msgs.msg import JointTrajectory
 
-    from frogleg_ros.execution.execution_rules import check_motor_limits
+    from frogleg_ros.compensation.motor_limits import check_motor_limits
     from frogleg_ros.compensation.feedforward import (command_points, command_splines,
                                                       compensator_settings, identified_model,
                                                       sample_reference)
@@ -128,7 +128,7 @@ def main() -> None:
     os.environ.update(env)
     ns = f'/bench{os.getpid()}'
     cfg = str(ROOT / 'config' / 'frogleg.yaml')
-    from frogleg_ros.tools.run_suite import write_overrides
+    from frogleg_ros.clients.processes import write_overrides
     import tempfile
     ov = write_overrides(Path(tempfile.mkdtemp()) / 'overrides.yaml',
                          {'compensator': {'controller': opts.controller},

@@ -59,14 +59,14 @@ def _sections(plant: Plant, samples: int) -> dict[str, list[float]]:
         k = plant.samples + 1
         t = k * dt_ns / 1e9
         a = clock()
-        p, v = plant.commands.motor_state_one(t)
+        p, v = plant.command_executor.motor_state_one(t)
         b = clock()
         sample = plant.robot.step(p[0], p[1])
         c = clock()
         plant.streams.publish_one(t0_ns + k * dt_ns, p, v, sample)
         d = clock()
         plant.samples = k
-        plant.commands.prune(t)
+        plant.command_executor.prune(t)
         for name, ns in (('state', b - a), ('simulate', c - b), ('publish', d - c)):
             out[name].append(ns / 1e3)
     return out

@@ -46,8 +46,9 @@ import numpy as np
 from frogleg_ros.clients.stops import REST_TOLERANCE, run_stops
 from frogleg_ros.compensation.feedforward import FeedforwardController, sample_reference
 from frogleg_ros.compensation.running_commands import PublishedCommand, replacement_points, splice
-from frogleg_ros.core.messages import COMMAND_JOINTS, to_time, trajectory_bytes, TrajectoryArrays
+from frogleg_ros.core.messages import COMMAND_JOINTS, to_time, trajectory_bytes
 from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.core.points import TrajectoryArrays
 from frogleg_ros.planning.handoff import plan_handoff
 from frogleg_ros.planning.reference import Move, reference_points
 from frogleg_ros.planning.trajectory import plan_move, sample

@@ -45,8 +45,8 @@ import time
 
 import numpy as np
 
-from frogleg_ros.analysis.experiment import make_plant, run_move
 from frogleg_ros.analysis.scoring import PAPER_MOVES
+from frogleg_ros.analysis.simulated_experiment import make_plant, run_move
 from frogleg_ros.compensation.fbs import fbs, FBSSettings
 from frogleg_ros.compensation.feedforward import FeedforwardController
 from frogleg_ros.core.model import FrogLegModel

@@ -38,7 +38,7 @@ from frogleg_ros.bag import (BagError, BagReader, BagWriter, message_definition,
 from frogleg_ros.bag import reader as bag_reader
 from frogleg_ros.bag.reader import file_order
 from frogleg_ros.bag.recovery import recover_bag, UNFINISHED_SUFFIX
-from frogleg_ros.bag.salvage import salvage_mcap
+from frogleg_ros.bag.unfinished import salvage_mcap
 from frogleg_ros.tools import recover as recover_tool
 from frogleg_ros.tools import report as report_tool
 

@@ -19,8 +19,8 @@ import numpy as np
 import pytest
 
 from frogleg_ros.core.interpolation import interpolate
-from frogleg_ros.core.messages import TrajectoryArrays
 from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.core.points import TrajectoryArrays
 from frogleg_ros.execution.command_executor import CommandExecutor
 from frogleg_ros.execution.execution_rules import workspace_phi_limits, workspace_violation
 

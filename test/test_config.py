@@ -25,7 +25,7 @@ import yaml
 
 from frogleg_ros.core.model import FrogLegModel
 from frogleg_ros.core.robot_description import (ConfigError, load_params_file, PARAMETER_RANGES,
-                                                RobotDescription)
+                                                RobotDescription, WORKSPACE_TOLERANCE)
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent / 'config'
 FROGLEG_YAML = CONFIG_DIR / 'frogleg.yaml'
@@ -208,3 +208,14 @@ def test_malformed_params_file_is_rejected(tmp_path, text, match):
     path.write_text(text)
     with pytest.raises(ConfigError, match=match):
         RobotDescription.from_params_file(path)
+
+
+@pytest.mark.parametrize('r_low, r_high, inside', [
+    (0.22, None, True), (0.58, None, True), (0.22 - 0.9e-9, None, True),
+    (0.22 - 1.1e-9, None, False), (0.58 + 0.9e-9, None, True), (0.58 + 1.1e-9, None, False),
+    (0.22, 0.58, True), (0.21, 0.58, False), (0.22, 0.59, False), (float('nan'), None, False),
+])
+def test_the_workspace_rule_is_r_min_to_r_max_give_or_take_rounding(r_low, r_high, inside):
+    d = RobotDescription()
+    assert (d.r_min, d.r_max) == (0.22, 0.58) and WORKSPACE_TOLERANCE == 1e-9
+    assert d.in_workspace(r_low, r_high) is inside

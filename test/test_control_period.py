@@ -33,12 +33,13 @@ from rclpy.qos import QoSProfile
 from ros_testing import graph_namespace
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros.analysis.experiment import run_move
+from frogleg_ros.analysis.simulated_experiment import run_move
 from frogleg_ros.compensation.feedforward import (command_points, compensator_settings,
                                                   FeedforwardController, identified_model)
 from frogleg_ros.core.interpolation import interpolate
 from frogleg_ros.core.messages import (arrays_to_trajectory, COMMAND_JOINTS, REFERENCE_JOINTS,
-                                       trajectory_to_arrays, TrajectoryArrays)
+                                       trajectory_to_arrays)
+from frogleg_ros.core.points import TrajectoryArrays
 from frogleg_ros.core.robot_description import RobotDescription
 from frogleg_ros.execution.simulated_robot import PlantParameters
 from frogleg_ros.nodes.compensator import Compensator

@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from frogleg_ros.analysis.experiment import ideal_plant_for, make_plant, run_move
+from frogleg_ros.analysis.simulated_experiment import ideal_plant_for, make_plant, run_move
 from frogleg_ros.compensation.coriolis_feedforward import coriolis_channels, velocity_feedforward
 from frogleg_ros.compensation.fbs import (fbs, FBSResult, filter_ltv, forced_response,
                                           zoh_coefficients)

@@ -39,11 +39,11 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
+from frogleg_ros.clients.processes import write_overrides
 from frogleg_ros.clients.suite import probe_discovery
 from frogleg_ros.core.diagnostics import COMMAND_STAMP, parse_stamp, stamp_ns
 from frogleg_ros.core.messages import REFERENCE_JOINTS, to_seconds, trajectory_to_arrays
 from frogleg_ros.tools.report import main as report_main
-from frogleg_ros.tools.run_suite import write_overrides
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / 'config' / 'frogleg.yaml'

@@ -79,7 +79,7 @@ def test_replay_of_the_example_bag_is_recorded_again_message_for_message(tmp_pat
 
 def test_fig5_curves_from_the_example_bag_carry_the_accelerometer():
     from frogleg_ros.core.model import FrogLegModel
-    from frogleg_ros.analysis.report import score
+    from frogleg_ros.analysis.bag_report import score
     from frogleg_ros.analysis.recording import read_recording
     result = score(read_recording(EXAMPLE), FrogLegModel())
     cell = result.results[(0.22, 0.58)]
@@ -120,10 +120,10 @@ def test_recorded_trajectories_read_from_the_cdr_equal_rclpys(monkeypatch):
 
 
 def test_recorded_moves_report_settle_time_and_delay():
-    from frogleg_ros.core.model import FrogLegModel
-    from frogleg_ros.analysis.report import score
+    from frogleg_ros.analysis.bag_report import score
+    from frogleg_ros.analysis.recording import read_recording
     from frogleg_ros.analysis.settling import SETTLE_BAND
-    from frogleg_ros.tools.report import read_recording
+    from frogleg_ros.core.model import FrogLegModel
     result = score(read_recording(EXAMPLE), FrogLegModel())
     cell = result.results[(0.22, 0.58)]
     assert cell['ltv'].delay == 0.0 and cell['none'].delay == 0.0

@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 from frogleg_ros.core.interpolation import interpolate, JointSpline
-from frogleg_ros.core.messages import TrajectoryArrays
+from frogleg_ros.core.points import TrajectoryArrays
 from frogleg_ros.execution.command_executor import CommandExecutor
 
 INITIAL = np.array([1.5, -1.5])

@@ -16,7 +16,7 @@
 
 import pytest
 
-from frogleg_ros.core.frames import BASE_FRAME, frame_refusal
+from frogleg_ros.core.frames import BASE_FRAME, base_frame_refusal, frame_refusal
 
 
 @pytest.mark.parametrize('frame', ['', BASE_FRAME])
@@ -36,3 +36,10 @@ def test_any_other_frame_is_refused_naming_both_frames_and_what_to_do(frame):
 def test_a_robot_with_another_base_frame_refuses_the_default_one():
     assert frame_refusal('robot1_base', 'robot1_base', 'command') is None
     assert 'is not the base frame' in frame_refusal(BASE_FRAME, 'robot1_base', 'command')
+
+
+def test_an_empty_base_frame_is_refused_with_the_default_to_set():
+    assert base_frame_refusal('frogleg_base') is None
+    assert base_frame_refusal('robot1/base') is None
+    assert base_frame_refusal('') == ("base_frame is empty; set it to the robot's base frame, "
+                                      'e.g. frogleg_base')

@@ -26,8 +26,8 @@ from frogleg_ros.compensation.feedforward import FeedforwardController
 from frogleg_ros.compensation.running_commands import (orphan_refusal, PublishedCommand,
                                                        PublishedCommands, replacement_points,
                                                        splice)
-from frogleg_ros.core.messages import TrajectoryArrays
 from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.core.points import TrajectoryArrays
 from frogleg_ros.execution.command_executor import CommandExecutor
 from frogleg_ros.planning.arm_state import Goal, PlannedReference, Planner, SyncRules
 from frogleg_ros.planning.handoff import MIN_HANDOFF_SAMPLES, plan_handoff, shifted_refusal

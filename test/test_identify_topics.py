@@ -24,12 +24,12 @@ import sys
 
 import pytest
 
+from frogleg_ros.clients.processes import write_overrides
 from frogleg_ros.core.model import FrogLegModel
 from frogleg_ros.estimation.identification import analyse_sweep, SweepSettings
 from frogleg_ros.estimation.sweep_timeline import simulate_timeline, timeline
 from frogleg_ros.execution.simulated_robot import PlantParameters, SimulatedRobot
 from frogleg_ros.tools.identify import main as identify_main
-from frogleg_ros.tools.run_suite import write_overrides
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / 'config' / 'frogleg.yaml'

@@ -20,8 +20,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from frogleg_ros.analysis.experiment import make_plant, run_move
 from frogleg_ros.analysis.settling import settle_time
+from frogleg_ros.analysis.simulated_experiment import make_plant, run_move
 from frogleg_ros.compensation.feedforward import FeedforwardController
 from frogleg_ros.compensation.input_shaping import (design, EI_TOLERANCE, residual_vibration,
                                                     scheduled_shaper, shape_samples, SHAPERS)
@@ -158,7 +158,7 @@ def test_command_points_reproduce_the_shaped_samples(kind, start, goal):
                                                       sample_reference)
     from frogleg_ros.planning.reference import plan_goal, reference_points
     from frogleg_ros.core.interpolation import interpolate
-    from frogleg_ros.core.messages import TrajectoryArrays
+    from frogleg_ros.core.points import TrajectoryArrays
     pts = reference_points(plan_goal(start, goal)[-1], 0.5)
     ref = TrajectoryArrays(0.0, pts.t, pts.p, pts.v, pts.a)
     spec, settings = compensator_settings(MODEL, kind, 0.4, 5, 0.02, 'zoh', 0.001)

@@ -18,9 +18,10 @@ The subpackages follow a goal's data: ``core`` (the ground floor) -> ``planning`
 reference) -> ``compensation`` (reference -> command) -> ``execution`` (command -> motion) ->
 ``estimation`` (motion -> model) -> ``analysis`` (runs scored); ``bag`` stands on ``core``
 alone; ``ros`` (what several nodes share), then ``nodes``, ``clients`` and ``tools`` on top.
-A module imports only from its own subpackage and the ones before it, no modules import each
-other in a loop, and rclpy (a ROS graph) is imported only in ``ros``, ``nodes``, ``clients``
-and ``tools``.
+A module imports only from its own subpackage and the ones before it (a tool imports no other
+tool, a node no other node), no modules import each other in a loop, and rclpy (a ROS graph)
+is imported only in ``ros``, ``nodes``, ``clients`` and ``tools``. A tool's module is named for
+its executable and no library module has its name.
 """
 
 import ast
@@ -40,14 +41,12 @@ LIBRARY = set(STAGES) | {'bag'}
 ALLOWED['ros'] = LIBRARY
 ALLOWED['nodes'] = LIBRARY | {'ros'}
 ALLOWED['clients'] = LIBRARY | {'ros'}
-ALLOWED['tools'] = LIBRARY | {'ros', 'clients', 'tools'}
+ALLOWED['tools'] = LIBRARY | {'ros', 'clients'}
 #: Where rclpy may be imported; elsewhere only its byte-level deserializer (no ROS graph).
 ROS_SIDE = {'ros', 'nodes', 'clients', 'tools'}
 RCLPY_ANYWHERE = {'rclpy.serialization'}
-#: Imports that break the rules today, each to be removed (none may be added).
-KNOWN = {
-    ('frogleg_ros.clients.fleet', 'frogleg_ros.tools.run_suite'),
-}
+#: Imports that break the rules, each to be removed (none may be added).
+KNOWN: set[tuple[str, str]] = set()
 
 
 def modules(root: Path) -> dict[str, Path]:
@@ -105,7 +104,12 @@ def violations(root: Path) -> list[str]:
             target = next((t for t in (target, target.rsplit('.', 1)[0]) if t in mods), target)
             graph[mod].add(target)
             there = subpackage(target)
-            if there == here or (mod, target) in KNOWN:
+            if (mod, target) in KNOWN:
+                continue
+            if here == 'tools' and there == 'tools' and mod != f'{name}.tools':
+                found.append(f'{where}: {mod} imports another tool, {target}')
+                continue
+            if there == here:
                 continue
             if here == 'nodes' and there == 'nodes':
                 continue
@@ -118,6 +122,11 @@ def violations(root: Path) -> list[str]:
                 if subpackage(target) == 'nodes' and not target.startswith(own):
                     found.append(f'{mod} imports another node, {target}')
     found += [' -> '.join(c) + ': an import cycle' for c in cycles(graph)]
+    tools = {m.rsplit('.', 1)[1] for m in mods if subpackage(m) == 'tools' and m.count('.') > 1}
+    for mod in (m for m in mods if m.count('.') > 1):
+        stem = mod.rsplit('.', 1)[1]
+        if subpackage(mod) != 'tools' and stem in tools:
+            found.append(f'{mod}: a library module named as the tool {name}.tools.{stem}')
     return found
 
 
@@ -171,6 +180,16 @@ def test_known_exceptions_still_exist():
     assert KNOWN <= edges
 
 
+def test_every_executable_is_a_tool_or_a_node():
+    # what setup.py runs is named for the executable, under tools/ or nodes/
+    setup = (PACKAGE.parent / 'setup.py').read_text()
+    table = ast.literal_eval(setup[setup.index('EXECUTABLES = {') + len('EXECUTABLES = '):
+                                   setup.index('}', setup.index('EXECUTABLES = {')) + 1])
+    for exe, target in table.items():
+        module = target.split(':')[0].split('.')
+        assert module[1] in ('tools', 'nodes') and exe in module, (exe, target)
+
+
 def _write(root: Path, files: dict[str, str]) -> Path:
     pkg = root / 'frogleg_ros'
     for rel, text in files.items():
@@ -205,6 +224,11 @@ def test_a_clean_layering_passes(tmp_path):
       'nodes/compensator.py': ''}, 'another node'),
     ({'bag/reader.py': 'from frogleg_ros.analysis import recording\n',
       'analysis/recording.py': ''}, 'a side it may not lean on'),
+    ({'tools/run_suite.py': 'from frogleg_ros.tools.report import main\n',
+      'tools/report.py': ''}, 'another tool'),
+    ({'tools/report.py': '', 'analysis/report.py': ''}, 'named as the tool'),
+    ({'clients/fleet.py': 'from frogleg_ros.tools.run_suite import x\n',
+      'tools/run_suite.py': ''}, 'a side it may not lean on'),
 ])
 def test_a_broken_rule_is_found(tmp_path, files, expected):
     pkg = _write(tmp_path, {'__init__.py': '', **files})

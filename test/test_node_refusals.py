@@ -76,13 +76,13 @@ def test_a_lead_in_faster_than_the_limit_is_refused_and_a_slower_one_executed(fa
             (error,) = errors
             assert 'planned for an arm that is elsewhere' in error.message
             assert f'lead-in slower than {MAX_LEAD_IN_SPEED:g} rad/s' in error.message
-            assert not plant.commands.trajectories
+            assert not plant.command_executor.trajectories
         else:
             assert not errors
             end = plant.start_time_ns + int(round(fields[0][-1] * 1e9)) + 30 * DT_NS
             spin_until(executor, lambda: plant.stamp_ns > end, 'the end of the move')
             # the motors went where the command ends (0.30 m): the lead-in was executed
-            motors = plant.commands.motor_at(np.array([plant.sim_time]))[0]
+            motors = plant.command_executor.motor_at(np.array([plant.sim_time]))[0]
             np.testing.assert_allclose(motors, fields[1][-1], rtol=0, atol=1e-12)
 
 
@@ -122,7 +122,7 @@ def test_a_command_leaving_the_motors_away_from_a_pending_one_is_refused_beyond_
         spin_until(executor, lambda: len(listener.diagnostics) >= 2, "the word on A")
         errors = listener.levels(DiagnosticStatus.ERROR)
         assert bool(errors) == refused
-        assert len(plant.commands.trajectories) == (1 if refused else 2)
+        assert len(plant.command_executor.trajectories) == (1 if refused else 2)
     if refused:
         assert f'leave the motors {gap:.4f} rad from the first point' in errors[0].message
 
@@ -148,7 +148,7 @@ def test_the_plant_refuses_a_lead_in_that_overshoots_the_workspace(v2, refused):
         send(executor, plant, listener, fields)
         errors = listener.levels(DiagnosticStatus.ERROR)
         assert bool(errors) == refused
-        assert bool(plant.commands.trajectories) != refused
+        assert bool(plant.command_executor.trajectories) != refused
     if refused:
         assert "lead-in from the motors' state to its first point leaves the workspace" in \
             errors[0].message

@@ -38,7 +38,7 @@ from frogleg_ros.nodes.plant.node import Plant
 from frogleg_ros.nodes.recorder import Recorder
 from frogleg_ros.nodes.replay import Replay
 from frogleg_ros.nodes.trajectory_generator import TrajectoryGenerator
-from frogleg_ros.ros.parameters import TABLES
+from frogleg_ros.ros.parameters import SHARED, TABLES
 from frogleg_ros.tools import parameter_doc
 from frogleg_ros.tools.parameter_doc import render
 from ros_testing import ros_graph  # noqa: I100,I201 (the tests' own helper module)
@@ -227,3 +227,16 @@ def test_a_table_entry_computes_its_default_when_resolved_and_needs_a_descriptio
         Param(0.3, 'a bound named by attribute', 'r_min', 1.0).resolve(None)
     resolved = Param(0.3, 'x', 'r_min', 1.0).resolve(RobotDescription())
     assert resolved.low == RobotDescription().r_min
+
+
+def test_a_parameter_several_nodes_declare_has_one_default_and_one_range():
+    for name, one in SHARED.items():
+        declared = {node: table[name] for node, table in TABLES.items() if name in table}
+        assert len(declared) >= 2, f'{name} is declared by {sorted(declared)} only'
+        for node, param in declared.items():
+            assert (param.default, param.low, param.high, param.read_only) == (
+                one.default, one.low, one.high, one.read_only), (node, name)
+    # and every parameter two tables share is in SHARED (but ``topics``: what the recorder
+    # records, and what replay replays of a bag, two things)
+    names = [n for table in TABLES.values() for n in table]
+    assert {n for n in names if names.count(n) > 1} - {'topics'} <= set(SHARED)

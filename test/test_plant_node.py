@@ -375,7 +375,7 @@ def test_command_stamped_in_the_past_starts_on_arrival_with_a_warning():
         assert sent_ns <= int(sec) * 1_000_000_000 + int(nanosec) <= heard_ns
         assert float(values['shift']) >= 0.2 and float(values['start']) > float(
             values['command_stamp'])
-        (scheduled,) = plant.commands.trajectories
+        (scheduled,) = plant.command_executor.trajectories
         assert scheduled.shifted and scheduled.start > scheduled.requested_start
         spin_until(executor, lambda: not plant.busy(), 'the end of the command')
         np.testing.assert_allclose(plant.robot.motor, p[-1], atol=1e-12)
@@ -403,7 +403,7 @@ def test_a_command_that_would_make_a_pending_one_jump_is_refused_and_the_pending
         c_ns = plant.stamp_ns + 100 * DT_NS
         listener.command.publish(command_msg(c_ns, [0.0, 0.2], hold))
         spin_until(executor, lambda: len(listener.levels(DiagnosticStatus.OK)) == 2, 'C taken')
-        assert len(plant.commands.trajectories) == 2
+        assert len(plant.command_executor.trajectories) == 2
         spin_until(executor, lambda: not plant.busy(), 'the end of B')
         np.testing.assert_allclose(plant.robot.motor, pb[-1], atol=1e-12)
     assert error.message.startswith('refused command: it would leave the motors 0.1740 rad')
@@ -452,7 +452,7 @@ def test_bad_command_is_refused_with_an_error_and_the_arm_does_not_move(case):
         spin_until(executor, lambda: listener.js[-1][0] > plant.start_time_ns
                    + (last + 200) * DT_NS, 'more samples')
         (error,) = listener.levels(DiagnosticStatus.ERROR)
-        assert not plant.commands.trajectories and not plant.busy()
+        assert not plant.command_executor.trajectories and not plant.busy()
         assert not listener.levels(DiagnosticStatus.OK)
     assert error.message.startswith('refused command') and REASONS[case] in error.message
     pos = np.array([m[1] for m in listener.js])
@@ -492,7 +492,7 @@ def test_arm_leaving_its_modelled_range_stops_it_with_an_error_and_publishing_go
         plant.robot.run = failing_run
         spin_until(executor, lambda: listener.levels(DiagnosticStatus.ERROR), 'the error')
         assert 'modelled range' in listener.levels(DiagnosticStatus.ERROR)[0].message
-        assert not plant.busy() and not plant.commands.trajectories
+        assert not plant.busy() and not plant.command_executor.trajectories
         n = plant.samples
         spin_until(executor, lambda: plant.samples > n + 50, 'more samples')
         js_t = [m[0] for m in listener.js]
@@ -615,7 +615,7 @@ def test_initial_pose_and_true_plant_parameters_are_applied():
         assert not plant.robot.params.coriolis and plant.robot.params.seed == 7
         phi = MODEL.half_angle(0.40)
         np.testing.assert_allclose(plant.robot.motor, [0.5 + phi, 0.5 - phi])
-        np.testing.assert_allclose(plant.commands.motor_at([0.0])[0], plant.robot.motor)
+        np.testing.assert_allclose(plant.command_executor.motor_at([0.0])[0], plant.robot.motor)
         assert math.isclose(MODEL.radial_position(0.5 * (plant.robot.motor[0]
                                                          - plant.robot.motor[1])), 0.40)
 
@@ -711,7 +711,7 @@ def test_command_data_that_cannot_be_read_is_refused():
         listener.command.publish(b'\x00\x01\x00\x00' + b'\xff' * 6)   # cut short
         spin_until(executor, lambda: listener.levels(DiagnosticStatus.ERROR), 'the refusal')
         (error,) = listener.levels(DiagnosticStatus.ERROR)
-        assert not plant.commands.trajectories
+        assert not plant.command_executor.trajectories
     assert 'could not be read' in error.message and 'JointTrajectory' in error.message
 
 

@@ -57,4 +57,4 @@ def test_replacement_joining_the_running_command_stops_the_arm_and_jumps_or_late
     assert 'the replacement jumps in motor velocity' in jump.message
     assert 'the running command continues' in jump.message
     assert 'a replacement must arrive before its start' in late.message
-    assert len(plant.commands.trajectories) <= 1
+    assert len(plant.command_executor.trajectories) <= 1

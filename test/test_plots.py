@@ -19,10 +19,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from frogleg_ros.analysis.experiment import make_plant, run_experiment
 from frogleg_ros.analysis.plots import fig5_figure
+from frogleg_ros.analysis.plots import write_plots
+from frogleg_ros.analysis.simulated_experiment import make_plant, run_experiment
 from frogleg_ros.core.model import FrogLegModel
-from frogleg_ros.tools.experiment import write_plots
 
 MOTION_END, WINDOW = 1.0, 0.5
 

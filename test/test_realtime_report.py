@@ -33,9 +33,9 @@ from benchmarks.bench_soak import stop_processes
 import pytest
 
 from frogleg_ros.analysis.recording import read_recording
+from frogleg_ros.clients.processes import write_overrides
 from frogleg_ros.tools.identify import main as identify_main
 from frogleg_ros.tools.report import main as report_main
-from frogleg_ros.tools.run_suite import write_overrides
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / 'config' / 'frogleg.yaml'

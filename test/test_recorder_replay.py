@@ -54,8 +54,9 @@ from std_msgs.msg import String
 from frogleg_ros.bag import BagError, BagReader, BagWriter
 from frogleg_ros.nodes.recorder import DEFAULT_TOPICS, FLUSH_PERIOD, Recorder
 from frogleg_ros.nodes.replay import Replay
-from frogleg_ros.ros.bag_qos import (MIN_PUBLISHER_DEPTH, MIN_SUBSCRIPTION_DEPTH, publisher_qos,
-                                     qos_profile_from_dict, qos_profile_to_dict, subscription_qos)
+from frogleg_ros.ros.bag_topics import (MIN_PUBLISHER_DEPTH, MIN_SUBSCRIPTION_DEPTH, publisher_qos,
+                                        qos_profile_from_dict, qos_profile_to_dict,
+                                        subscription_qos)
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 N_MESSAGES = 50

@@ -12,19 +12,19 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests for frogleg_ros.analysis.recording and frogleg_ros.analysis.report on synthetic recordings
-(no bag, no ROS graph): moves cut from references, sweeps found at the recorded sample period,
-Table 2 scored with the same formula as the simulated experiment."""
+"""Tests for frogleg_ros.analysis.recording and frogleg_ros.analysis.bag_report on synthetic
+recordings (no bag, no ROS graph): moves cut from references, sweeps found at the recorded sample
+period, Table 2 scored with the same formula as the simulated experiment."""
 
 import numpy as np
 import pytest
 
+from frogleg_ros.analysis.bag_report import estimate_timeline, replacements, ReportError, score
 from frogleg_ros.analysis.recording import (cut_moves, estimates_from_recording, missing_samples,
                                             Recording, sweeps_from_recording)
-from frogleg_ros.analysis.report import estimate_timeline, replacements, ReportError, score
 from frogleg_ros.analysis.scoring import residual_rms
-from frogleg_ros.core.messages import TrajectoryArrays
 from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.core.points import TrajectoryArrays
 from frogleg_ros.estimation.identification import (chirp_command, identify_pose, simulated_sweep,
                                                    SweepSettings)
 from frogleg_ros.execution.simulated_robot import PlantParameters

@@ -18,11 +18,11 @@ move's samples."""
 
 import numpy as np
 
+from frogleg_ros.analysis.bag_report import score
 from frogleg_ros.analysis.recording import cut_moves, Recording, sweeps_from_recording
-from frogleg_ros.analysis.report import score
 from frogleg_ros.core.diagnostics import format_stamp
-from frogleg_ros.core.messages import TrajectoryArrays
 from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.core.points import TrajectoryArrays
 
 WALL = 1_800_000_000_123_456_789   # ns: a realtime stamp
 START, GOAL = 0.30, 0.50

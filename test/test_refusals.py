@@ -29,15 +29,15 @@ import pytest
 from frogleg_ros.compensation.fbs import FBSSettings
 from frogleg_ros.compensation.feedforward import (command_points, compensator_settings,
                                                   CONTROLLERS, ControllerSpec)
-from frogleg_ros.core.messages import TrajectoryArrays
+from frogleg_ros.compensation.motor_limits import check_motor_limits, MotorLimitError
 from frogleg_ros.core.model import FrogLegModel
-from frogleg_ros.execution.execution_rules import (check_motor_limits, lead_in_violation,
-                                                   MAX_LEAD_IN_SPEED, MAX_START_AHEAD,
-                                                   MAX_START_JUMP, MotorLimitError,
+from frogleg_ros.core.points import Points, TrajectoryArrays
+from frogleg_ros.execution.execution_rules import (lead_in_violation, MAX_LEAD_IN_SPEED,
+                                                   MAX_START_AHEAD, MAX_START_JUMP,
                                                    pending_start_refusal, start_state_refusal,
                                                    start_time_refusal, WORKSPACE_MARGIN,
                                                    workspace_phi_limits, workspace_violation)
-from frogleg_ros.planning.reference import goal_to_polar, Points
+from frogleg_ros.planning.reference import goal_to_polar
 
 MODEL = FrogLegModel()
 D = MODEL.description

@@ -24,8 +24,8 @@ import numpy as np
 import pytest
 from scipy.interpolate import BSpline
 
-from frogleg_ros.analysis.experiment import ideal_plant_for, make_plant
 from frogleg_ros.analysis.scoring import residual_rms
+from frogleg_ros.analysis.simulated_experiment import ideal_plant_for, make_plant
 from frogleg_ros.compensation.fbs import FBSSettings, knot_vector
 from frogleg_ros.compensation.feedforward import FeedforwardController
 from frogleg_ros.compensation.replacement import (junction_coefficients, replace_command,

@@ -31,9 +31,9 @@ from bag_checks import check_bag
 import numpy as np
 import pytest
 
-from frogleg_ros.analysis.experiment import make_plant, run_experiment
+from frogleg_ros.analysis.bag_report import score
 from frogleg_ros.analysis.recording import read_recording, stamps_ns
-from frogleg_ros.analysis.report import score
+from frogleg_ros.analysis.simulated_experiment import make_plant, run_experiment
 from frogleg_ros.clients.suite import REST
 from frogleg_ros.core.model import FrogLegModel
 

@@ -23,14 +23,14 @@ plant executed the move (the reference stamp plus the plant's shift of a late co
 import numpy as np
 import pytest
 
+from frogleg_ros.analysis.bag_report import ReportError, score
 from frogleg_ros.analysis.recording import cut_moves, Recording
-from frogleg_ros.analysis.report import ReportError, score
 from frogleg_ros.analysis.scoring import (_reduction_cell, ExperimentResult, MoveResult,
                                           residual_rms)
 from frogleg_ros.compensation.feedforward import ControllerSpec, FeedforwardController
 from frogleg_ros.core.interpolation import interpolate
-from frogleg_ros.core.messages import TrajectoryArrays
 from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.core.points import TrajectoryArrays
 
 DT = 0.001          # the recorded sample period [s]
 MOTION = 1.0        # the reference reaches the goal 1 s after its start

@@ -19,8 +19,8 @@ import json
 
 import pytest
 
-from frogleg_ros.analysis.experiment import make_plant
 from frogleg_ros.analysis.scoring import PAPER_MOVES
+from frogleg_ros.analysis.simulated_experiment import make_plant
 from frogleg_ros.analysis.stop_study import ANCHORS, preempt_goal, run_stop_study, STOP_FRACTIONS
 from frogleg_ros.core.model import FrogLegModel
 from frogleg_ros.planning.stop_rules import REPLACEMENT_TOLERANCE

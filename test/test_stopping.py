@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from frogleg_ros.analysis.scoring import PAPER_MOVES
-from frogleg_ros.core.messages import TrajectoryArrays
+from frogleg_ros.core.points import TrajectoryArrays
 from frogleg_ros.execution.command_executor import CommandExecutor
 from frogleg_ros.planning.stop_rules import (goal_refusal, handoff_index, joint_jumps,
                                              late_replacement_refusal, replacement_refusal,

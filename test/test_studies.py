@@ -19,9 +19,9 @@ import pytest
 
 from frogleg_ros.analysis.adaptation import adaptation_study, summary
 from frogleg_ros.analysis.cycle_time import cycle_time_study, headline, motor_peaks, scaled_limits
-from frogleg_ros.analysis.experiment import run_experiment
 from frogleg_ros.analysis.plots import plot_adaptation, plot_cycle_time, plot_sensitivity
 from frogleg_ros.analysis.sensitivity import payload_sweep, stiffness_sweep
+from frogleg_ros.analysis.simulated_experiment import run_experiment
 from frogleg_ros.core.model import FrogLegModel
 from frogleg_ros.execution.simulated_robot import PlantParameters
 from frogleg_ros.planning.trajectory import RADIAL_LIMITS

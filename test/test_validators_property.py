@@ -30,12 +30,12 @@ from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros.compensation.fbs import FBSSettings
 from frogleg_ros.compensation.feedforward import command_points, ControllerSpec
+from frogleg_ros.compensation.motor_limits import check_motor_limits, MotorLimitError
 from frogleg_ros.core.messages import (arrays_to_trajectory, COMMAND_JOINTS, REFERENCE_JOINTS,
                                        trajectory_to_arrays, TrajectoryError)
 from frogleg_ros.core.model import FrogLegModel
 from frogleg_ros.execution.command_executor import CommandExecutor
-from frogleg_ros.execution.execution_rules import (check_motor_limits, lead_in_violation,
-                                                   MotorLimitError, workspace_phi_limits,
+from frogleg_ros.execution.execution_rules import (lead_in_violation, workspace_phi_limits,
                                                    workspace_violation)
 from frogleg_ros.planning.reference import goal_to_polar, plan_goal, reference_points
 

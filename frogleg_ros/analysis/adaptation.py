@@ -17,8 +17,9 @@
 For each case the simulated robot (Coriolis terms, sensor noise on) differs from the
 controllers' model: its couplings are ``(1 + e) K_r`` of the model's, or it carries a wafer the
 model does not declare. Each controller makes the warm-up moves and then Table 2's moves twice,
-from the same wrong model: once adapting (:func:`frogleg_ros.analysis.experiment.run_adaptive`: the
-estimate of :mod:`frogleg_ros.estimation.radial_estimator` replaces the model after each move when
+from the same wrong model: once adapting
+(:func:`frogleg_ros.analysis.simulated_experiment.run_adaptive`: the estimate of
+:mod:`frogleg_ros.estimation.radial_estimator` replaces the model after each move when
 :mod:`frogleg_ros.estimation.estimation_rules` let it) and once without (the estimator runs
 alongside, its estimates unused), and once more with the exact model (the robot's own K_r, B_r and
 payload: the floor adaptation can reach). :func:`adaptation_study` returns per move the residuals
@@ -32,8 +33,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from frogleg_ros.analysis.experiment import run_adaptive
 from frogleg_ros.analysis.scoring import PAPER_MOVES
+from frogleg_ros.analysis.simulated_experiment import run_adaptive
 from frogleg_ros.core.model import FrogLegModel, payload_model
 from frogleg_ros.execution.simulated_robot import PlantParameters
 

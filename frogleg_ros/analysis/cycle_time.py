@@ -31,7 +31,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from frogleg_ros.analysis.experiment import run_move
+from frogleg_ros.analysis.simulated_experiment import run_move
 from frogleg_ros.compensation.feedforward import FeedforwardController
 from frogleg_ros.core.model import FrogLegModel
 from frogleg_ros.execution.simulated_robot import PlantParameters

@@ -26,8 +26,11 @@ import numpy as np
 
 matplotlib.use('Agg')
 
-__all__ = ['plot_fig4', 'plot_fig5', 'fig5_figure', 'plot_sensitivity', 'plot_cycle_time',
-           'plot_adaptation']
+__all__ = ['FOREGROUND_KINDS', 'plot_fig4', 'plot_fig5', 'fig5_figure', 'plot_sensitivity',
+           'plot_cycle_time', 'plot_adaptation', 'write_plots']
+
+#: Controllers drawn in front in Fig. 5 (and setting its zoomed panel's scale).
+FOREGROUND_KINDS = ('ltv', 'ltv_coriolis')
 
 
 def plot_fig4(rows: Sequence[Mapping], path: str | Path) -> Path:
@@ -240,3 +243,20 @@ def plot_adaptation(rows: Sequence[Mapping], path: str | Path,
     fig.savefig(path)
     plt.close(fig)
     return path
+
+
+def write_plots(result, directory: Path) -> list[str]:
+    """One Fig. 5-style PNG per move: the LTV controllers in front, the baselines lighter."""
+    paths = []
+    # the figure's point: the LTV controllers, drawn in front of the baselines
+    fbs = [c.label for c in result.controllers if c.kind in FOREGROUND_KINDS]
+    for m in result.moves:
+        cells = result.results[m]
+        curves = {c.label: {'t': cells[c.key].t, 'error': cells[c.key].error,
+                            'accel': cells[c.key].accel} for c in result.controllers}
+        first = cells[result.controllers[0].key]
+        name = f'fig5_{m[0] * 1e3:.0f}_{m[1] * 1e3:.0f}.png'
+        paths.append(str(plot_fig5(f'{m[0] * 1e3:.0f} -> {m[1] * 1e3:.0f} mm', curves,
+                                   first.motion_end, first.window, directory / name,
+                                   foreground=fbs or None)))
+    return paths

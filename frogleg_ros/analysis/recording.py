@@ -37,8 +37,9 @@ from frogleg_ros.core.diagnostics import (COMMAND_STAMP, CONTROLLER, ESTIMATE_KE
                                           KIND, KIND_APPLIED, KIND_ESTIMATE, MOVES, parse_stamp,
                                           REFERENCE_STAMP, SHIFT, START)
 from frogleg_ros.core.messages import (COMMAND_JOINTS, REFERENCE_JOINTS, trajectory_to_arrays,
-                                       TrajectoryArrays, TrajectoryError)
+                                       TrajectoryError)
 from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.core.points import TrajectoryArrays
 from frogleg_ros.core.wire import CdrError, read_joint_trajectory
 from frogleg_ros.estimation.identification import analyse_sweep, PoseIdentification, SweepSettings
 

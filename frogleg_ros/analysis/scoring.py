@@ -17,8 +17,8 @@
 The paper's figure of merit (Section 4.3): the RMS vibration-induced radial error of the
 blade, r - r_goal, over the settle window from the instant the reference reaches the goal to
 0.5 s after (:func:`residual_rms`). :class:`MoveResult` is one move under one controller,
-:class:`ExperimentResult` the table; :mod:`frogleg_ros.analysis.experiment` fills it from the
-in-process simulation and :mod:`frogleg_ros.analysis.report` from a recorded bag.
+:class:`ExperimentResult` the table; :mod:`frogleg_ros.analysis.simulated_experiment` fills it from
+the in-process simulation and :mod:`frogleg_ros.analysis.bag_report` from a recorded bag.
 """
 
 from __future__ import annotations

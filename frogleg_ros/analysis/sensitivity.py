@@ -26,7 +26,7 @@ from __future__ import annotations
 
 from typing import Callable, Sequence
 
-from frogleg_ros.analysis.experiment import PAPER_MOVES, run_experiment
+from frogleg_ros.analysis.simulated_experiment import PAPER_MOVES, run_experiment
 from frogleg_ros.core.model import FrogLegModel, payload_model
 from frogleg_ros.execution.simulated_robot import PlantParameters
 

@@ -46,9 +46,9 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from frogleg_ros.analysis.experiment import ideal_plant_for, SETTLE_RECORD
 from frogleg_ros.analysis.scoring import PAPER_MOVES, residual_rms
 from frogleg_ros.analysis.settling import settle_time
+from frogleg_ros.analysis.simulated_experiment import ideal_plant_for, SETTLE_RECORD
 from frogleg_ros.compensation.feedforward import ControllerSpec, FeedforwardController
 from frogleg_ros.compensation.replacement import command_state, replace_command, running_command
 from frogleg_ros.core.model import FrogLegModel, motor_angles

@@ -17,9 +17,10 @@
 :mod:`.format` (the layout's constants, :class:`TopicInfo`, :class:`BagError`),
 :mod:`.definitions` (message definitions, type hashes), :mod:`.qos` (offered QoS profiles as
 rosbag2 stores them), :mod:`.writer` (:class:`BagWriter`, splitting by duration or size),
-:mod:`.reader` (:class:`BagReader`), :mod:`.salvage` (what an unfinished file still holds) and
-:mod:`.recovery` (a crashed bag made a finished one: the ``recover`` executable).
-The ROS side (rclpy QoS profiles, raw subscriptions) is :mod:`frogleg_ros.ros.bag_qos`.
+:mod:`.reader` (:class:`BagReader`), :mod:`.unfinished` (what a file its writer did not finish
+still holds, which the reader salvages) and :mod:`.recovery` (a crashed bag rewritten as a
+finished one from it: the work of ``tools/recover``, the ``recover`` executable).
+The ROS side (rclpy QoS profiles, raw subscriptions) is :mod:`frogleg_ros.ros.bag_topics`.
 """
 
 from frogleg_ros.bag.definitions import message_definition, type_description_hash

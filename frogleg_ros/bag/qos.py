@@ -147,7 +147,3 @@ def normalize_qos_profiles(profiles: str | Mapping | Sequence[Mapping] | None
         raise ValueError('offered_qos_profiles must be a YAML list of QoS mappings, got '
                          f'{type(profiles).__name__}')
     return [_normalize_qos(entry, i) for i, entry in enumerate(profiles)]
-
-
-def _dump_yaml(data: Any) -> str:
-    return yaml.safe_dump(data, sort_keys=False, default_flow_style=False)

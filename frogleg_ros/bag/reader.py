@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """Reading rosbag2 MCAP bags (no rclpy): :class:`BagReader`, over a bag directory or one
-``.mcap`` file, refusing (or with ``recover=True`` salvaging, :mod:`frogleg_ros.bag.salvage`) a
+``.mcap`` file, refusing (or with ``recover=True`` salvaging, :mod:`frogleg_ros.bag.unfinished`) a
 crashed recorder's bag: a file without its footer, or a file ``metadata.yaml`` does not list
 (the one a splitting recorder was writing). The refusal names ``ros2 run frogleg_ros recover``."""
 
@@ -32,7 +32,7 @@ import yaml
 from frogleg_ros.bag.format import BagError, MAGIC, TopicInfo
 from frogleg_ros.bag.indexed import indexed_messages
 from frogleg_ros.bag.qos import normalize_qos_profiles
-from frogleg_ros.bag.salvage import Salvage, salvage_mcap
+from frogleg_ros.bag.unfinished import Salvage, salvage_mcap
 
 __all__ = ['BagReader', 'file_order', 'recover_hint']
 

@@ -23,7 +23,7 @@ has no ``metadata.yaml`` at all); or the user has only the bare ``.mcap`` file.
 
 * keeps every finished file as it is (copied when writing elsewhere);
 * rewrites every unfinished file with every readable message
-  (:func:`frogleg_ros.bag.salvage.salvage_mcap`), its schemas and channels as they were, and a
+  (:func:`frogleg_ros.bag.unfinished.salvage_mcap`), its schemas and channels as they were, and a
   summary and ``rosbag2`` metadata record, so that any MCAP reader opens it; in place, the
   original is kept beside it as ``<name>.mcap.unfinished``;
 * writes ``metadata.yaml`` listing every file, with per-topic counts;
@@ -45,7 +45,7 @@ import yaml
 from frogleg_ros.bag.format import BagError, dump_yaml, MAGIC
 from frogleg_ros.bag.qos import normalize_qos_profiles
 from frogleg_ros.bag.reader import BagReader, file_order
-from frogleg_ros.bag.salvage import Salvage, salvage_mcap
+from frogleg_ros.bag.unfinished import Salvage, salvage_mcap
 from frogleg_ros.bag.writer import _COMPRESSION, _LIBRARY, bag_metadata, write_metadata_yaml
 
 __all__ = ['FileRecovery', 'Recovery', 'recover_bag', 'UNFINISHED_SUFFIX']

@@ -31,7 +31,7 @@ Foxglove open it:
 
 Messages are stored as the CDR bytes they travelled in; this module never (de)serializes them.
 The ROS side (turning rclpy QoS profiles into the mappings used here, raw subscriptions) lives in
-:mod:`frogleg_ros.ros.bag_qos`, used by the recorder and replay nodes.
+:mod:`frogleg_ros.ros.bag_topics`, used by the recorder and replay nodes.
 
 Durability: :meth:`BagWriter.flush` ends the MCAP chunk in progress and fsyncs the file, so a
 crash (power loss, ``kill -9``) loses only the messages written since the last flush. A split
@@ -39,7 +39,7 @@ bag's finished files are listed in ``metadata.yaml`` as each closes, so they ope
 the file being written when the recorder died lacks its summary and footer, and is not listed
 (a bag that never split has no ``metadata.yaml`` at all). :class:`~frogleg_ros.bag.BagReader`
 refuses such a bag unless asked to salvage it with ``recover=True``
-(:mod:`frogleg_ros.bag.salvage`); the ``recover`` executable makes it a finished bag
+(:mod:`frogleg_ros.bag.unfinished`); the ``recover`` executable makes it a finished bag
 (:mod:`frogleg_ros.bag.recovery`).
 """
 

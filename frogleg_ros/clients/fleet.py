@@ -180,7 +180,7 @@ def start_suites(n: int, controller: str, env: dict, mode: str = 'realtime',
 
     :param sections: more parameters by node name (``{'plant': {'real_time_factor': 1.0}}``).
     """
-    from frogleg_ros.tools.run_suite import write_overrides
+    from frogleg_ros.clients.processes import write_overrides
     cfg = str(params_file or _ROOT / 'config' / 'frogleg.yaml')
     sim = mode == 'fast'
     base = {'compensator': {'controller': controller}, 'plant': {'mode': mode}}

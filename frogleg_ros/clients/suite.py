@@ -26,6 +26,10 @@ Before switching controllers it waits until the plant accepted every command sen
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+import subprocess
+import sys
 import time
 from typing import Any, Callable, Sequence
 
@@ -42,12 +46,17 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
+from frogleg_ros.analysis.simulated_experiment import DEFAULT_CONTROLLERS
+from frogleg_ros.clients.processes import start_node, stop_nodes, write_overrides
 from frogleg_ros.compensation.feedforward import ControllerSpec
 from frogleg_ros.core.diagnostics import COMMAND_STAMP, parse_stamp, stamp_ns, START
+from frogleg_ros.core.frames import BASE_FRAME
 from frogleg_ros.core.messages import REFERENCE_JOINTS, trajectory_to_arrays
+from frogleg_ros.core.robot_description import default_params_file
+from frogleg_ros.estimation.identification import FIG4_POSES
 
-__all__ = ['AHEAD', 'GENERATOR_LOST_AFTER', 'REST', 'START_DELAY', 'SuiteClient',
-           'probe_discovery', 'run_goals', 'wait_for_subscriptions']
+__all__ = ['AHEAD', 'GENERATOR_LOST_AFTER', 'GOALS', 'NODES', 'REST', 'START_DELAY', 'SWEEP',
+           'SuiteClient', 'probe_discovery', 'run_goals', 'run_suite', 'wait_for_subscriptions']
 
 #: From a reference reaching its goal to the next move's start [s] (the previous run's 0.5 s
 #: settle tail, 1 s pause and 0.2 s start delay): the residual vibration decays by
@@ -67,6 +76,21 @@ GENERATOR_LOST_AFTER = 1.0
 #: The first command not accepted by this long after its reference should have started
 #: [s, simulated]: the reference was lost (the generator re-synchronises by then).
 LOST_AFTER = GENERATOR_LOST_AFTER + 0.5
+
+
+#: Goals from 220 mm covering the paper's eight moves (220-400, 220-580, 400-580, 300-500 and
+#: back): every consecutive pair is a move; two extra moves (220->400 again, 400->300) position
+#: the arm.
+GOALS = (0.40, 0.22, 0.58, 0.22, 0.40, 0.58, 0.40, 0.30, 0.50, 0.30)
+#: The suite's nodes.
+NODES = ('plant', 'recorder', 'trajectory_generator', 'compensator')
+#: The plant's topics the recorder must have subscribed before the sweeps start.
+SENSOR_TOPICS = ('joint_states', 'blade_pose', 'blade_imu')
+#: The identification sweeps (benchmarks/study_sweeps.py: a 2 s chirp of 3-15 Hz, 1 s of rest
+#: after it and after each move between poses identifies K_r within 0.06 % and B_r within
+#: 0.13 % of the truth and Fig. 4 within 0.07 % on the simulated robot, as well as the 6 s
+#: sweeps with 1.5 s of rest did; 0.5 s of rest after the moves leaves 0.47 % in Fig. 4).
+SWEEP = {'duration': 2.0, 'f_start': 3.0, 'f_stop': 15.0, 'settle': 1.0, 'move_settle': 1.0}
 
 
 class SuiteClient(Node):
@@ -151,7 +175,7 @@ class SuiteClient(Node):
             due = self.refs[-1][1] - AHEAD
             self.spin_until(lambda: self.now >= due, f'simulated time {due:.3f} s', timeout)
         msg = PoseStamped()
-        msg.header.frame_id = 'frogleg_base'
+        msg.header.frame_id = BASE_FRAME
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.pose.position.x = float(r)
         msg.pose.orientation.w = 1.0
@@ -330,3 +354,83 @@ def run_goals(goals: Sequence[float], controllers: Sequence[str], ros_args: list
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown(context=ctx)
+
+
+def run_suite(out: str | Path = 'bags', *, params_file: str | None = None,
+              controllers: Sequence[str] = DEFAULT_CONTROLLERS, real_time_factor: float = 4.0,
+              fig4: bool = True, namespace: str = '', identification: str | None = None,
+              goals: Sequence[float] | None = None) -> int:
+    """The ``run_suite`` tool's work: the paper's experiment through the node suite, each node
+    its own process (:data:`NODES`), recorded into ``<out>/run_<time>/bag`` and reported as
+    ``report`` reports a bag; progress on stderr, the tables on stdout.
+
+    :param controllers: controller keys, each set on the running compensator in turn.
+    :param real_time_factor: the plant's speed-up in fast mode.
+    :param fig4: also sweep the 19 poses of Fig. 4 (else the 3 identification poses only).
+    :param identification: K_r, B_r from this file instead of the sweeps.
+    :param goals: goal radii [m] from 0.22 (default: :data:`GOALS`).
+    :returns: the exit status.
+    """
+    params = str(params_file or default_params_file())
+    stamp = time.strftime('%Y_%m_%d-%H_%M_%S')
+    run_dir = Path(out) / f'run_{stamp}'
+    logs = run_dir / 'logs'
+    logs.mkdir(parents=True, exist_ok=True)
+    bag = run_dir / 'bag'
+    env = dict(os.environ)
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    ns = ['-r', f'__ns:={namespace}'] if namespace else []
+    sim = ['-p', 'use_sim_time:=true']
+    ident_file = run_dir / 'identified.yaml'
+    if identification:
+        ident_file = Path(identification).resolve()
+    goals = list(GOALS) if goals is None else list(goals)
+    overrides = write_overrides(run_dir / 'overrides.yaml', {
+        'plant': {'mode': 'fast', 'real_time_factor': float(real_time_factor)},
+        'trajectory_generator': {'start_delay': START_DELAY,
+                                 'lost_after': GENERATOR_LOST_AFTER},
+        'compensator': {'identification_file': str(ident_file)}})
+    common = ['--params-file', params, '--params-file', str(overrides)] + ns
+    say = lambda *a: print('run_suite:', *a, file=sys.stderr, flush=True)  # noqa: E731
+    procs: dict[str, subprocess.Popen] = {}
+    t0 = time.monotonic()
+    try:
+        procs['plant'] = start_node('plant', common, logs, env)
+        procs['recorder'] = start_node('recorder', common + sim + ['-p', f'output:={bag}'],
+                                       logs, env)
+        procs['trajectory_generator'] = start_node('trajectory_generator', common + sim, logs,
+                                                   env)
+        say(f'nodes started (logs in {logs})')
+        # every recorded sensor topic subscribed before the sweeps (the recorder subscribes a
+        # topic once it has discovered its publisher)
+        try:
+            wait_for_subscriptions('recorder', SENSOR_TOPICS, ns, 60.0)
+        except TimeoutError as exc:
+            say(f'error: {exc} (see the logs)')
+            return 1
+        if not identification:
+            from frogleg_ros.clients.sweeps import run_identification
+            say('identifying K_r, B_r by sine sweeps over the topics')
+            status = run_identification(
+                params, str(ident_file), settings=dict(
+                    duration=SWEEP['duration'], f_start=SWEEP['f_start'],
+                    f_stop=SWEEP['f_stop'], settle=SWEEP['settle']),
+                move_settle=SWEEP['move_settle'], command_subscribers=2,
+                plot=str(run_dir / 'plots' / 'fig4_identify.png'),
+                fig4_poses=FIG4_POSES if fig4 else [], ros_args=['--ros-args'] + sim + ns)
+            if status != 0:
+                say('identification failed; see the logs')
+                return 1
+            say(f'identification done at {time.monotonic() - t0:.1f} s')
+        # started after the sweeps: a process starting up (imports, discovery) while the plant
+        # streams takes the CPU that the recorder needs on a busy machine
+        procs['compensator'] = start_node('compensator', common + sim, logs, env)
+        status = run_goals(goals, list(controllers), sim + ns, say)
+        if status != 0:
+            return status
+    finally:
+        stop_nodes(procs)
+    say(f'experiment done in {time.monotonic() - t0:.1f} s; bag: {bag}')
+    from frogleg_ros.analysis.bag_report import report
+    return report(str(bag), params_file=params, plot=str(run_dir / 'plots'),
+                  namespace=namespace or None)

@@ -22,9 +22,10 @@ reference's content (its times from the start and its joint states, not its stam
 says when it starts), so a move seen before is commanded without solving Eq. 8 again: the same
 points, the same bytes.
 
-A cached command is only reused while the model, the controller and the settings are the very
-objects it was computed with (a parameter change builds new ones, so the cache starts over),
-and for the same control period and sample limit.
+A cached command is only reused while the controller
+(:class:`~frogleg_ros.compensation.controller.CompensatorController`: the model, the
+controller and its settings, the control period and the sample limit) is the very object it
+was computed with: a parameter change builds a new one, and the cache starts over.
 
 The compensator also keeps the command's bytes by the reference's bytes (:meth:`CommandCache.
 stamped`): a JointTrajectory in little-endian CDR starts with its encapsulation (4 bytes) and
@@ -36,13 +37,11 @@ in the same place: no message is read, no array built.
 from __future__ import annotations
 
 from collections import OrderedDict
-from typing import Callable
 
 import numpy as np
 
-from frogleg_ros.core.messages import TrajectoryArrays
+from frogleg_ros.core.points import Points, readonly_points, TrajectoryArrays
 from frogleg_ros.core.wire import CDR_LE, HEADER_STAMP
-from frogleg_ros.planning.reference import Points
 
 __all__ = ['CommandCache', 'DEFAULT_SIZE', 'reference_key']
 
@@ -68,15 +67,6 @@ def _without_stamp(data: bytes) -> bytes:
     return data[:HEADER_STAMP.start] + data[HEADER_STAMP.stop:]
 
 
-def _readonly(points: Points) -> Points:
-    out = []
-    for array in points:
-        array = np.array(array, dtype=np.float64)   # a copy the caller cannot change
-        array.setflags(write=False)
-        out.append(array)
-    return Points(*out)
-
-
 class CommandCache:
     """The last ``size`` commands computed, least recently used dropped first.
 
@@ -88,7 +78,7 @@ class CommandCache:
         if size < 0:
             raise ValueError(f'command cache size = {size!r}; use 0 (off) or more')
         self.size = size
-        self._context: tuple = ()
+        self._controller = None
         self._entries: OrderedDict[bytes, Points] = OrderedDict()
         #: reference bytes but the stamp -> (command bytes, its point count)
         self._stamped: OrderedDict[bytes, tuple[bytes, int]] = OrderedDict()
@@ -104,23 +94,19 @@ class CommandCache:
         self._entries.clear()
         self._stamped.clear()
 
-    def _use(self, model, spec, settings, dt: float, max_samples: int) -> None:
-        """Start over unless these are the objects (and values) the kept commands used."""
-        context = (model, spec, settings, float(dt), int(max_samples))
-        if len(context) != len(self._context) or any(
-                a is not b for a, b in zip(context[:3], self._context[:3])) or (
-                context[3:] != self._context[3:]):
+    def _use(self, controller) -> None:
+        """Start over unless ``controller`` is the one the kept commands were computed with."""
+        if controller is not self._controller:
             self.clear()
-            self._context = context
+            self._controller = controller
 
-    def stamped(self, reference: bytes, model, spec, settings, dt: float,
-                max_samples: int) -> tuple[bytes, int] | None:
+    def stamped(self, reference: bytes, controller) -> tuple[bytes, int] | None:
         """The command's bytes for a reference (its serialized JointTrajectory) whose bytes
-        but its stamp are those of one commanded before with these objects: that command
+        but its stamp are those of one commanded before with ``controller``: that command
         with this reference's stamp copied into its header, and its point count; None if
         none was (or the data is not little-endian plain CDR, or the cache is off).
         """
-        self._use(model, spec, settings, dt, max_samples)
+        self._use(controller)
         if self.size == 0 or len(reference) < HEADER_STAMP.stop or reference[:4] != CDR_LE:
             return None
         key = _without_stamp(reference)
@@ -136,9 +122,9 @@ class CommandCache:
 
     def keep_stamped(self, reference: bytes, command: bytes, points: int) -> None:
         """Keep ``command`` (bytes, ``points`` points), computed for ``reference`` (bytes)
-        with the objects of the last :meth:`stamped` or :meth:`command` call, whose stamp it
-        carries; not kept unless both are little-endian plain CDR."""
-        if (self.size == 0 or not self._context or len(reference) < HEADER_STAMP.stop
+        with the controller of the last :meth:`stamped` or :meth:`command` call, whose stamp
+        it carries; not kept unless both are little-endian plain CDR."""
+        if (self.size == 0 or self._controller is None or len(reference) < HEADER_STAMP.stop
                 or reference[:4] != CDR_LE
                 or command[:4] != CDR_LE or command[HEADER_STAMP] != reference[HEADER_STAMP]):
             return
@@ -146,24 +132,25 @@ class CommandCache:
         while len(self._stamped) > self.size:
             self._stamped.popitem(last=False)
 
-    def command(self, compute: Callable[..., Points], model, reference: TrajectoryArrays,
-                spec, settings, dt: float, max_samples: int) -> Points:
-        """``compute(model, reference, spec, settings, dt, max_samples)``, or the points it gave
-        for the same reference content with these same objects (read-only arrays).
+    def command(self, controller, reference: TrajectoryArrays) -> Points:
+        """``controller.command(reference)``, or the points it gave for the same reference
+        content (read-only arrays).
 
-        Whatever ``compute`` raises is raised and nothing is kept.
+        :param controller: a :class:`~frogleg_ros.compensation.controller.CompensatorController`
+            (anything with ``command(reference) -> Points``); a new one starts the cache over.
+        Whatever it raises is raised and nothing is kept.
         """
-        self._use(model, spec, settings, dt, max_samples)
+        self._use(controller)
         if self.size == 0:
             self.misses += 1
-            return compute(model, reference, spec, settings, dt, max_samples)
+            return controller.command(reference)
         key = reference_key(reference)
         points = self._entries.get(key)
         if points is not None:
             self._entries.move_to_end(key)
             self.hits += 1
             return points
-        points = _readonly(compute(model, reference, spec, settings, dt, max_samples))
+        points = readonly_points(controller.command(reference))
         self.misses += 1
         self._entries[key] = points
         while len(self._entries) > self.size:

@@ -72,11 +72,11 @@ from frogleg_ros.compensation.coriolis_feedforward import coriolis_channels
 from frogleg_ros.compensation.fbs import fbs, FBSResult, FBSSettings
 from frogleg_ros.compensation.input_shaping import scheduled_shaper, shaped_channels, SHAPERS
 from frogleg_ros.core.interpolation import interpolate, JointSpline
-from frogleg_ros.core.messages import MAX_POINTS, TrajectoryArrays
+from frogleg_ros.core.messages import MAX_POINTS
 from frogleg_ros.core.model import FrogLegModel, motor_angles
+from frogleg_ros.core.points import Points, STEP_ROUNDING, TrajectoryArrays
 from frogleg_ros.core.robot_description import (ConfigError, default_identification_file,
                                                 load_identification, RobotDescription)
-from frogleg_ros.planning.reference import Points, WORKSPACE_TOLERANCE
 
 __all__ = ['CONTROLLERS', 'ControllerSpec', 'DEGREES', 'DISCRETIZATIONS',
            'FeedforwardController', 'NONE_POINT_SPACING', 'command_points', 'command_splines',
@@ -91,8 +91,6 @@ DISCRETIZATIONS = ('zoh', 'foh')
 DEGREES = (3, 5)
 #: Spacing of the ``none`` command's points between the reference's own points [s].
 NONE_POINT_SPACING = 0.01
-# Relative slack on span / dt, so a span of a whole number of periods gains no sample.
-_STEP_ROUNDING = 1e-9
 # Grid points of the `none` command this close to a reference point are dropped [s].
 _MERGE = 1e-6
 
@@ -191,8 +189,7 @@ class FeedforwardController:
         if not (np.all(np.isfinite(r)) and np.all(np.isfinite(theta))):
             raise ValueError('reference has non-finite samples; nothing was commanded')
         d = self.model.description
-        tol = 1e-9
-        if r.min() < d.r_min - tol or r.max() > d.r_max + tol:
+        if not d.in_workspace(r.min(), r.max()):
             raise ValueError(f'reference r in [{r.min():.4f}, {r.max():.4f}] m leaves the '
                              f'workspace [{d.r_min:g}, {d.r_max:g}] m')
         phi_d = np.asarray(self.model.half_angle(r))
@@ -243,7 +240,7 @@ def _sample_count(t_end: float, dt: float, max_samples: int) -> int:
     """Samples at k dt covering [0, t_end]; refuses a span of more than ``max_samples``."""
     if not (math.isfinite(dt) and dt > 0.0):
         raise ValueError(f'control period {dt!r} s must be finite and > 0')
-    n = int(math.ceil(t_end / dt * (1.0 - _STEP_ROUNDING))) + 1
+    n = int(math.ceil(t_end / dt * (1.0 - STEP_ROUNDING))) + 1
     if n > max_samples:
         raise ValueError(f'reference spans {t_end:.6g} s, {n} samples at the {dt:g} s control '
                          f'period, more than max_points = {max_samples}; send shorter moves')
@@ -275,7 +272,7 @@ def _check_workspace(model: FrogLegModel, r: np.ndarray) -> None:
     d = model.description
     if not np.all(np.isfinite(r)):
         raise ValueError('reference has non-finite samples; nothing was commanded')
-    if r.min() < d.r_min - WORKSPACE_TOLERANCE or r.max() > d.r_max + WORKSPACE_TOLERANCE:
+    if not d.in_workspace(r.min(), r.max()):
         raise ValueError(f'reference r in [{r.min():.4f}, {r.max():.4f}] m leaves the '
                          f'workspace [{d.r_min:g}, {d.r_max:g}] m')
 
@@ -335,8 +332,8 @@ def _inverse_kinematics_points(model: FrogLegModel, reference: TrajectoryArrays,
                                spacing: float = NONE_POINT_SPACING) -> Points:
     """The reference mapped to the motors, at its points and every ``spacing`` in between."""
     t_ref = reference.t
-    grid = np.arange(math.ceil(t_ref[0] / spacing - _STEP_ROUNDING),
-                     math.floor(t_ref[-1] / spacing + _STEP_ROUNDING) + 1) * spacing
+    grid = np.arange(math.ceil(t_ref[0] / spacing - STEP_ROUNDING),
+                     math.floor(t_ref[-1] / spacing + STEP_ROUNDING) + 1) * spacing
     grid = grid[(grid > t_ref[0]) & (grid < t_ref[-1])]
     if grid.size:      # then the reference has >= 2 points
         i = np.clip(np.searchsorted(t_ref, grid), 1, t_ref.size - 1)

@@ -44,7 +44,7 @@ from frogleg_ros.compensation.feedforward import FeedforwardController
 from frogleg_ros.compensation.replacement import command_state, replace_command, running_command
 from frogleg_ros.compensation.replacement import RunningCommand
 from frogleg_ros.core.model import motor_angles
-from frogleg_ros.planning.reference import Points
+from frogleg_ros.core.points import Points
 
 __all__ = ['KEPT', 'PublishedCommand', 'PublishedCommands', 'orphan_refusal',
            'replacement_points', 'splice']

@@ -24,7 +24,7 @@ were in the base frame would send the blade somewhere else; the sender transform
 
 from __future__ import annotations
 
-__all__ = ['BASE_FRAME', 'frame_refusal']
+__all__ = ['BASE_FRAME', 'base_frame_refusal', 'frame_refusal']
 
 #: The default base frame.
 BASE_FRAME = 'frogleg_base'
@@ -42,3 +42,10 @@ def frame_refusal(frame_id: str, base_frame: str, what: str) -> str | None:
         return None
     return (f'its frame_id {frame_id!r} is not the base frame {base_frame!r}; send the {what} '
             f'in {base_frame} (or with an empty frame_id), transformed there by the sender')
+
+
+def base_frame_refusal(base_frame: str) -> str | None:
+    """Whether a node's ``base_frame`` parameter names a frame: None, or why not (empty)."""
+    if base_frame:
+        return None
+    return f"base_frame is empty; set it to the robot's base frame, e.g. {BASE_FRAME}"

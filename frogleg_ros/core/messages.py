@@ -24,7 +24,6 @@ positions and velocities, linear with positions only (:mod:`frogleg_ros.core.int
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 import math
 from typing import Sequence
 
@@ -32,11 +31,12 @@ from builtin_interfaces.msg import Duration, Time
 import numpy as np
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from frogleg_ros.core.points import TrajectoryArrays
 from frogleg_ros.core.wire import PointColumns, write_joint_trajectory
 
-__all__ = ['REFERENCE_JOINTS', 'COMMAND_JOINTS', 'TrajectoryError', 'TrajectoryArrays',
-           'trajectory_to_arrays', 'arrays_to_trajectory', 'trajectory_bytes', 'to_seconds',
-           'to_duration', 'to_time', 'MAX_POINTS']
+__all__ = ['REFERENCE_JOINTS', 'COMMAND_JOINTS', 'TrajectoryError', 'trajectory_to_arrays',
+           'arrays_to_trajectory', 'trajectory_bytes', 'to_seconds', 'to_duration', 'to_time',
+           'MAX_POINTS']
 
 REFERENCE_JOINTS = ('blade_r', 'blade_theta')
 COMMAND_JOINTS = ('motor_1', 'motor_2')
@@ -46,23 +46,6 @@ MAX_POINTS = 100_000
 
 class TrajectoryError(ValueError):
     """A trajectory message is malformed; nothing is executed."""
-
-
-@dataclass
-class TrajectoryArrays:
-    """A JointTrajectory as arrays, joints in the requested order.
-
-    :ivar start: header stamp [s] (0: start on arrival).
-    :ivar t: (K,) time_from_start [s], strictly increasing.
-    :ivar p: (K, J) positions; :ivar v, a: (K, J) or None.
-    """
-
-    start: float
-    t: np.ndarray
-    p: np.ndarray
-    v: np.ndarray | None
-    a: np.ndarray | None
-    frame_id: str = ''
 
 
 def to_seconds(stamp) -> float:

@@ -35,7 +35,11 @@ import yaml
 
 __all__ = ['RobotDescription', 'ConfigError', 'load_params_file', 'default_params_file',
            'default_identification_file', 'load_identification', 'share_directory',
-           'shipped_file', 'PARAMETER_RANGES']
+           'shipped_file', 'PARAMETER_RANGES', 'WORKSPACE_TOLERANCE']
+
+#: The workspace rule's slack: a radius this far outside [r_min, r_max] (m) is rounding, not a
+#: mistake (a goal sent as x = r cos(theta), ... comes back with r off by ~1e-16).
+WORKSPACE_TOLERANCE = 1e-9
 
 
 class ConfigError(ValueError):
@@ -182,6 +186,13 @@ class RobotDescription:
     def replace(self, **changes: float) -> RobotDescription:
         """A copy with some values changed (validated)."""
         return replace(self, **changes)
+
+    def in_workspace(self, r_low: float, r_high: float | None = None) -> bool:
+        """The workspace rule: whether radii from ``r_low`` to ``r_high`` (default: ``r_low``)
+        [m] lie in [r_min, r_max], give or take :data:`WORKSPACE_TOLERANCE` (NaN does not)."""
+        r_high = r_low if r_high is None else r_high
+        return (self.r_min - WORKSPACE_TOLERANCE <= r_low
+                and r_high <= self.r_max + WORKSPACE_TOLERANCE)
 
 
 def share_directory(package: str) -> Path | None:

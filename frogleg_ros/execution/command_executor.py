@@ -54,7 +54,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from frogleg_ros.core.interpolation import JointSpline
-from frogleg_ros.core.messages import TrajectoryArrays
+from frogleg_ros.core.points import TrajectoryArrays
 
 __all__ = ['CommandExecutor', 'ScheduledTrajectory']
 

@@ -25,8 +25,10 @@ through:
   plant's clock, or whose first point is more than :data:`MAX_START_JUMP` from the motors
   (and not reached by a lead-in slower than :data:`MAX_LEAD_IN_SPEED`), is refused
   (:func:`start_time_refusal`, :func:`start_state_refusal`; the plant); a smaller jump than
-  that but more than :data:`JUMP_WARNING` is executed with a warning;
-* motor limits: :func:`check_motor_limits` (the compensator, before it publishes).
+  that but more than :data:`JUMP_WARNING` is executed with a warning.
+
+The compensator's rule, that a command stays within the motors' limits before it is published,
+is :mod:`frogleg_ros.compensation.motor_limits`.
 
 SI units: m, rad, s.
 """
@@ -38,14 +40,13 @@ import math
 import numpy as np
 
 from frogleg_ros.core.interpolation import JointSpline
-from frogleg_ros.core.messages import COMMAND_JOINTS, TrajectoryArrays
 from frogleg_ros.core.model import FrogLegModel
-from frogleg_ros.planning.reference import Points
+from frogleg_ros.core.points import TrajectoryArrays
 
 __all__ = ['JUMP_WARNING', 'MAX_LEAD_IN_SPEED', 'MAX_START_AHEAD', 'MAX_START_JUMP',
-           'MotorLimitError', 'WORKSPACE_MARGIN', 'check_motor_limits', 'lead_in_violation',
-           'pending_start_refusal', 'start_state_refusal', 'start_time_refusal',
-           'workspace_phi_limits', 'workspace_violation']
+           'WORKSPACE_MARGIN', 'lead_in_violation', 'pending_start_refusal',
+           'start_state_refusal', 'start_time_refusal', 'workspace_phi_limits',
+           'workspace_violation']
 
 #: How far [m] beyond [r_min, r_max] a command may take the blade (vibration and overshoot of
 #: a compensated command stay well inside it; the simulated arm's model reaches ~0.08 rad of
@@ -240,29 +241,3 @@ def pending_start_refusal(trajectory: TrajectoryArrays, spline, begin: float,
             f'stamped {pending_stamp} s, which takes over {pending_start - begin:.3f} s after '
             f'its start (at most {MAX_START_JUMP:g} rad): that command would jump; end this '
             'one where the pending one starts, or stamp it after the pending one ends')
-
-
-# ---------------------------------------------------------------------- motor limits
-class MotorLimitError(ValueError):
-    """A command needs more velocity or acceleration than the motors have; nothing is sent."""
-
-
-def check_motor_limits(points: Points, max_velocity: float, max_acceleration: float,
-                       joints=COMMAND_JOINTS) -> None:
-    """Refuse a command whose points need more than the motors can do.
-
-    :param points: the command, from :func:`command_points`.
-    :param max_velocity: largest |velocity| [rad/s]; :param max_acceleration: [rad/s^2].
-    :raises MotorLimitError: naming the motor, the peak and the limit.
-    """
-    problems = []
-    for what, values, limit, unit in (('velocity', points.v, max_velocity, 'rad/s'),
-                                      ('acceleration', points.a, max_acceleration, 'rad/s^2')):
-        peak = np.max(np.abs(values), axis=0)
-        j = int(np.argmax(peak))
-        if not peak[j] <= limit:
-            problems.append(f'{joints[j]} {what} reaches {peak[j]:.4g} {unit}, beyond '
-                            f'motor_max_{what} = {limit:g} {unit}')
-    if problems:
-        raise MotorLimitError('; '.join(problems) + '; slow the move down (trajectory_generator '
-                              'limits) or use a coarser knot_spacing')

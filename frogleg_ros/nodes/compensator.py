@@ -17,12 +17,14 @@
 Subscribes ``reference`` (joints ``blade_r``, ``blade_theta``) and publishes ``command``
 (joints ``motor_1``, ``motor_2``), one message per reference with its ``header.stamp``, then an
 OK status on ``/diagnostics`` with ``controller``, ``reference_stamp``, ``compute_ms`` and
-``points`` (doc/interfaces.md). The controller is LTV FBS (the paper's Section 3), LTI FBS at
-``lti_pose``, or ``none``; the maths is :mod:`frogleg_ros.planning.reference`. K_r and B_r are the
-parameters ``radial_stiffness`` and ``radial_damping``, not set: ``identification_file``'s;
-set at run time (by hand, or by ``model_estimator``), the next command uses them, as it uses
-``payload_mass``. A malformed reference, or a command beyond the motors' limits, is
-refused with an ERROR status and nothing is published. A command is published only once
+``points`` (doc/interfaces.md). The controller (parameter ``controller``) is one of seven: LTV
+FBS (the paper's Section 3), ``ltv_coriolis``, LTI FBS at ``lti_pose``, the input shapers
+``zv``, ``zvd`` and ``ei``, or ``none``; the maths is :mod:`frogleg_ros.compensation.feedforward`
+(and, for a reference that starts in motion, :mod:`frogleg_ros.compensation.replacement`).
+K_r and B_r are the parameters ``radial_stiffness`` and ``radial_damping``, not set:
+``identification_file``'s; set at run time (by hand, or by ``model_estimator``), the next command
+uses them, as it uses ``payload_mass``. A malformed reference, or a command beyond the motors'
+limits, is refused with an ERROR status and nothing is published. A command is published only once
 ``command`` has matched its subscribers (:mod:`frogleg_ros.ros.delivery`: a restarted plant,
 or a restarted compensator, is still being discovered); it is held up to ``delivery_timeout``,
 then refused with an ERROR naming ``reference_stamp`` and nothing moves.
@@ -59,21 +61,21 @@ from rclpy.serialization import deserialize_message
 from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros.compensation.command_cache import CommandCache
-from frogleg_ros.compensation.feedforward import (command_points, compensator_settings,
-                                                  CONTROLLERS, DISCRETIZATIONS,
-                                                  FeedforwardController, identified_model,
+from frogleg_ros.compensation.controller import CompensatorController
+from frogleg_ros.compensation.feedforward import (compensator_settings, CONTROLLERS,
+                                                  DISCRETIZATIONS, identified_model,
                                                   sample_reference)
+from frogleg_ros.compensation.motor_limits import MotorLimitError
 from frogleg_ros.compensation.running_commands import (orphan_refusal, PublishedCommand,
                                                        PublishedCommands, replacement_points,
                                                        splice)
 from frogleg_ros.core.diagnostics import format_stamp, stamp_ns
-from frogleg_ros.core.frames import frame_refusal
+from frogleg_ros.core.frames import base_frame_refusal, frame_refusal
 from frogleg_ros.core.messages import (COMMAND_JOINTS, REFERENCE_JOINTS, trajectory_bytes,
                                        trajectory_to_arrays, TrajectoryError)
 from frogleg_ros.core.model import FrogLegModel, payload_model
 from frogleg_ros.core.robot_description import ConfigError
 from frogleg_ros.core.wire import CdrError, HEADER_STAMP, header_stamp
-from frogleg_ros.execution.execution_rules import check_motor_limits, MotorLimitError
 from frogleg_ros.ros.delivery import HeldMessages, unmatched
 from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare_robot_description,
                                   declare_table, Diagnostics, run)
@@ -119,17 +121,16 @@ class Compensator(ConfiguredNode):
         #: the last references commanded, by content: their samples and running command
         self._moves: OrderedDict[bytes, PublishedCommand] = OrderedDict()
         self._controller_key: tuple = ()
-        self._controller: FeedforwardController | None = None
+        self._controller: CompensatorController | None = None
         ident = values['identification_file']
         self._max_points = values['max_points']
         #: the commands of recent references, by content (frogleg_ros.compensation.command_cache)
-        self.commands = CommandCache(values['command_cache_size'])
+        self.command_cache = CommandCache(values['command_cache_size'])
         self._max_velocity = values['motor_max_velocity']
         self._max_acceleration = values['motor_max_acceleration']
         self._base_frame = values['base_frame']
-        if not self._base_frame:
-            raise ValueError("base_frame is empty; set it to the robot's base frame, e.g. "
-                             'frogleg_base')
+        if base_frame_refusal(self._base_frame):
+            raise ValueError(base_frame_refusal(self._base_frame))
         self._identified = self._radial_model(identified_model(d, ident), values)
         self._model = payload_model(self._identified, values['payload_mass'])
         self._choices = ChoiceValidator({'controller': CONTROLLERS,
@@ -234,13 +235,14 @@ class Compensator(ConfiguredNode):
         """The running controller: ``ltv``, ``lti400``, ``none``."""
         return self._spec.key
 
-    def controller(self) -> FeedforwardController:
+    def controller(self) -> CompensatorController:
         """The controller the next command is computed with (built again when the model,
-        the controller or its settings change)."""
+        the controller or its settings change: a parameter change builds a new one)."""
         key = (self._model, self._spec, self._settings)
         if self._controller is None or any(a is not b for a, b in zip(key, self._controller_key)):
-            self._controller = FeedforwardController(self._model, self._spec, self._settings,
-                                                     self._dt)
+            self._controller = CompensatorController(
+                self._model, self._spec, self._settings, self._dt, self._max_points,
+                self._max_velocity, self._max_acceleration)
             self._controller_key = key
             self._moves.clear()
         return self._controller
@@ -253,8 +255,7 @@ class Compensator(ConfiguredNode):
             running = self.published.running_at(sec * 1_000_000_000 + nanosec)
         except CdrError:
             running = None
-        kept = None if running is not None else self.commands.stamped(
-            data, self._model, spec, self._settings, self._dt, self._max_points)
+        kept = None if running is not None else self.command_cache.stamped(data, self.controller())
         if kept is not None:   # the same reference as one commanded before, another start
             cmd, n_points = kept
             stamp = format_stamp(sec * 1_000_000_000 + nanosec)
@@ -279,7 +280,7 @@ class Compensator(ConfiguredNode):
         :param ref: its reference's arrays, or None for one commanded before (by content).
         """
         key = bytes(data[:HEADER_STAMP.start]) + bytes(data[HEADER_STAMP.stop:])
-        controller = self.controller()
+        controller = self.controller().feedforward
         known = self._moves.get(key)
         if known is None:
             if ref is None:
@@ -288,7 +289,7 @@ class Compensator(ConfiguredNode):
             duration = int(round(float(ref.t[-1]) * 1e9))
             known = PublishedCommand(0, 0, duration, controller, r, theta)
             self._moves[key] = known
-            while len(self._moves) > max(self.commands.size, 1):
+            while len(self._moves) > max(self.command_cache.size, 1):
                 self._moves.popitem(last=False)
         self._moves.move_to_end(key)
         command = dataclasses.replace(known, origin_ns=stamp_ns, stamp_ns=stamp_ns,
@@ -319,7 +320,7 @@ class Compensator(ConfiguredNode):
             _, r, theta = sample_reference(ref, self._dt, self._max_points)
             spliced, h = splice(running, handoff_ns, self._dt_ns, r, theta)
             points = replacement_points(running.running(), spliced, h)
-            check_motor_limits(points, self._max_velocity, self._max_acceleration)
+            self.controller().check(points)
         except MotorLimitError as exc:
             self._diagnostics.refuse('command', f'{exc}; the running command continues',
                                      **values)
@@ -351,10 +352,8 @@ class Compensator(ConfiguredNode):
                                      None if ref.a is None else ref.a[0], stamp)
             if refusal:
                 raise ValueError(refusal)
-            hits = self.commands.hits
-            points = self.commands.command(command_points, self._model, ref, spec,
-                                           self._settings, self._dt, self._max_points)
-            check_motor_limits(points, self._max_velocity, self._max_acceleration)
+            hits = self.command_cache.hits
+            points = self.command_cache.command(self.controller(), ref)
         except MotorLimitError as exc:
             self._diagnostics.refuse('command', str(exc), controller=spec.key,
                                      reference_stamp=stamp)
@@ -367,8 +366,8 @@ class Compensator(ConfiguredNode):
         cmd = trajectory_bytes(msg.header.stamp, COMMAND_JOINTS, *points,
                                frame_id=self._base_frame)
         n_points = len(points.t)
-        self.commands.keep_stamped(data, cmd, n_points)
-        cached = self.commands.hits > hits
+        self.command_cache.keep_stamped(data, cmd, n_points)
+        cached = self.command_cache.hits > hits
         self._send(cmd, stamp, spec, n_points, (time.perf_counter() - t0) * 1e3, cached)
         self._keep(data, stamp_ns(msg.header.stamp), ref)
 

@@ -29,7 +29,7 @@ lets an executor run them), so a message costs no executor wake-up. A timer take
 raw, and writes it as one batch in log-time order (:meth:`frogleg_ros.bag.BagWriter.write_batch`;
 what was received while the topics were being taken waits for the next drain): the executor
 work is per period, not per message. Queues hold at least
-:data:`~frogleg_ros.ros.bag_qos.MIN_SUBSCRIPTION_DEPTH` messages, so a stall of the Python
+:data:`~frogleg_ros.ros.bag_topics.MIN_SUBSCRIPTION_DEPTH` messages, so a stall of the Python
 thread (a chunk being compressed and fsynced, a busy CPU) is buffered rather than dropped. The
 node works with any executor (an executor that ignores callback groups, such as rclpy 7.1's
 ``EventsExecutor``, calls the subscriptions' callbacks, which take the rest of the queue too);
@@ -62,7 +62,7 @@ from rclpy.node import Node
 from rclpy.subscription import Subscription
 
 from frogleg_ros.bag import BagError, BagWriter
-from frogleg_ros.ros.bag_qos import import_message_type, qos_profile_to_dict, subscription_qos
+from frogleg_ros.ros.bag_topics import import_message_type, qos_profile_to_dict, subscription_qos
 from frogleg_ros.ros.node import declare_table, run
 from frogleg_ros.ros.parameters import FLUSH_PERIOD, RECORDED_TOPICS, RECORDER
 from frogleg_ros.ros.polled import NotByExecutor, take_raw

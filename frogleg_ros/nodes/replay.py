@@ -41,7 +41,7 @@ from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from frogleg_ros.bag import BagError, BagReader
-from frogleg_ros.ros.bag_qos import import_message_type, MIN_PUBLISHER_DEPTH, publisher_qos
+from frogleg_ros.ros.bag_topics import import_message_type, MIN_PUBLISHER_DEPTH, publisher_qos
 from frogleg_ros.ros.node import declare_table, run
 from frogleg_ros.ros.parameters import CLOCK_FREQUENCY, REPLAY
 
@@ -50,7 +50,8 @@ __all__ = ['Replay', 'main']
 #: Scheduler tick, s: the timing resolution of the replay.
 TICK_PERIOD = 0.001
 #: Most messages published in one tick, so a late executor catches up without starving others;
-#: a publisher's history holds a full burst (:data:`~frogleg_ros.ros.bag_qos.MIN_PUBLISHER_DEPTH`).
+#: a publisher's history holds a full burst
+#: (:data:`~frogleg_ros.ros.bag_topics.MIN_PUBLISHER_DEPTH`).
 MAX_BURST = MIN_PUBLISHER_DEPTH
 #: How long main() waits for reliable subscribers to acknowledge the last messages, s.
 ACK_TIMEOUT = 2.0

@@ -75,7 +75,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros.core import diagnostics as diag
 from frogleg_ros.core.diagnostics import format_stamp
-from frogleg_ros.core.frames import frame_refusal
+from frogleg_ros.core.frames import base_frame_refusal, frame_refusal
 from frogleg_ros.core.messages import REFERENCE_JOINTS, to_time, trajectory_bytes
 from frogleg_ros.core.model import FrogLegModel
 from frogleg_ros.core.wire import CdrError, read_joint_state, with_stamp
@@ -87,7 +87,7 @@ from frogleg_ros.ros.delivery import Redelivery, RESEND_PERIOD, unmatched
 from frogleg_ros.ros.node import (ChoiceValidator, COMMAND_STATUS, command_status_qos,
                                   ConfiguredNode, declare_robot_description, declare_table,
                                   Diagnostics, run)
-from frogleg_ros.ros.parameters import BASE_FRAME, BUSY_POLICIES, SYNC_RULES, TRAJECTORY_GENERATOR
+from frogleg_ros.ros.parameters import BUSY_POLICIES, SYNC_RULES, TRAJECTORY_GENERATOR
 from frogleg_ros.ros.polled import LatestSample
 from frogleg_ros.ros.sampling import spin_process
 
@@ -123,9 +123,8 @@ class TrajectoryGenerator(ConfiguredNode):
         self._description = d = declare_robot_description(self)
         values = declare_table(self, TRAJECTORY_GENERATOR, d)
         self.base_frame = values['base_frame']
-        if not self.base_frame:
-            raise ValueError("base_frame is empty; set it to the robot's base frame, e.g. "
-                             f'{BASE_FRAME}')
+        if base_frame_refusal(self.base_frame):
+            raise ValueError(base_frame_refusal(self.base_frame))
         rules = SyncRules(**{name: values[name] for name in SYNC_RULES})
         self._choices = ChoiceValidator({'busy_policy': BUSY_POLICIES})
         self.add_on_set_parameters_callback(self._validate)

@@ -19,8 +19,7 @@ inside the workspace; :func:`plan_goal` plans it from where the last reference e
 move at the current radius, then an r move (zero-length parts skipped); :func:`reference_points`
 gives one move's ``JointTrajectory`` points: the states at the ruckig phase boundaries (quintic
 interpolation reproduces the jerk-limited profile exactly) and one point at rest
-``settle_time`` after the motion end. :class:`Points` is the array form of a trajectory's
-points, the reference's here and the command's in :mod:`frogleg_ros.compensation.feedforward`.
+``settle_time`` after the motion end, as :class:`~frogleg_ros.core.points.Points`.
 SI units: m, rad, s.
 """
 
@@ -33,36 +32,20 @@ from typing import NamedTuple
 import numpy as np
 
 from frogleg_ros.core.messages import REFERENCE_JOINTS, to_time, trajectory_bytes
+from frogleg_ros.core.points import Points
 from frogleg_ros.core.robot_description import RobotDescription
 from frogleg_ros.planning.trajectory import (ANGULAR_LIMITS, breakpoint_states, MotionLimits,
                                              plan_move, Profile1D, RADIAL_LIMITS)
 
-__all__ = ['Move', 'PLANS_KEPT', 'PlannedBytes', 'Points', 'WORKSPACE_TOLERANCE', 'ZERO_MOVE',
+__all__ = ['Move', 'PLANS_KEPT', 'PlannedBytes', 'ZERO_MOVE',
            'goal_to_polar', 'plan_goal', 'planned_reference_bytes', 'planned_references',
            'reference_points']
 
 #: Moves shorter than this (m or rad) are not made: a goal sent as x = r cos(theta), ...
 #: comes back with r off by ~1e-16, which must not become a move.
 ZERO_MOVE = 1e-9
-#: A goal this far outside [r_min, r_max] (m) is rounding, not a mistake: it is clamped.
-WORKSPACE_TOLERANCE = 1e-9
 #: Plans :func:`planned_references` keeps (a handful of stations, every pair, both ways).
 PLANS_KEPT = 64
-
-
-class Points(NamedTuple):
-    """Trajectory points as arrays: times from the start [s] and the joints' states.
-
-    :ivar t: (K,) strictly increasing times from the trajectory start [s].
-    :ivar p, v, a: (K, 2) positions, velocities, accelerations, joints in the order of
-        :data:`~frogleg_ros.core.messages.REFERENCE_JOINTS` (reference) or
-        :data:`~frogleg_ros.core.messages.COMMAND_JOINTS` (command).
-    """
-
-    t: np.ndarray
-    p: np.ndarray
-    v: np.ndarray
-    a: np.ndarray
 
 
 class Move(NamedTuple):
@@ -105,7 +88,7 @@ def goal_to_polar(x: float, y: float, description: RobotDescription) -> tuple[fl
                          'frogleg_base in metres')
     r = math.hypot(x, y)
     d = description
-    if not d.r_min - WORKSPACE_TOLERANCE <= r <= d.r_max + WORKSPACE_TOLERANCE:
+    if not d.in_workspace(r):   # just outside is rounding: clamped
         raise ValueError(f'goal r={r:.4g} m is outside the workspace [{d.r_min:g}, '
                          f'{d.r_max:g}] m; send a goal with hypot(x, y) in that range')
     return min(max(r, d.r_min), d.r_max), math.atan2(y, x)

@@ -38,6 +38,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 import ruckig
 
+from frogleg_ros.core.points import readonly, STEP_ROUNDING
+
 __all__ = [
     'ANGULAR_LIMITS',
     'BreakpointStates',
@@ -54,9 +56,6 @@ __all__ = [
 
 # More samples than this means dt is far too small for a reference of a few seconds.
 _MAX_SAMPLES = 100_000_000
-# Relative slack on duration / dt so a duration that is a whole number of steps, give or take
-# rounding, does not gain an extra motion sample.
-_STEP_ROUNDING = 1e-9
 # Largest mismatch (m or rad) accepted between one move's goal and the next move's start.
 _CHAIN_GAP = 1e-9
 
@@ -108,13 +107,6 @@ RADIAL_LIMITS = MotionLimits(max_velocity=0.2, max_acceleration=3.0, max_jerk=10
 ANGULAR_LIMITS = MotionLimits(max_velocity=1.0, max_acceleration=5.0, max_jerk=100.0)
 
 
-def _readonly(values: ArrayLike) -> NDArray[np.float64]:
-    """Return a float64 copy of ``values`` that cannot be written to."""
-    out = np.array(values, dtype=np.float64)
-    out.setflags(write=False)
-    return out
-
-
 @dataclass(frozen=True, eq=False)
 class Profile1D:
     """A rest-to-rest jerk-limited move of one coordinate, exactly a piecewise cubic.
@@ -154,7 +146,7 @@ class Profile1D:
     def __post_init__(self) -> None:
         """Freeze the arrays and check that they fit together."""
         for name in ('breakpoints', 'positions', 'velocities', 'accelerations', 'jerks'):
-            object.__setattr__(self, name, _readonly(getattr(self, name)))
+            object.__setattr__(self, name, readonly(getattr(self, name)))
         n = self.jerks.shape
         if self.jerks.ndim != 1 or any(
                 getattr(self, name).shape != (n[0] + 1,)
@@ -315,7 +307,7 @@ class SampledTrajectory:
     def __post_init__(self) -> None:
         """Freeze the arrays."""
         for name in ('t', 'position', 'velocity', 'acceleration', 'motion_ends', 'goals'):
-            object.__setattr__(self, name, _readonly(getattr(self, name)))
+            object.__setattr__(self, name, readonly(getattr(self, name)))
 
 
 def _check_grid(dt: float, settle_time: float, t0: float) -> int:
@@ -331,7 +323,7 @@ def _check_grid(dt: float, settle_time: float, t0: float) -> int:
 
 def _motion_steps(profile: Profile1D, dt: float) -> int:
     """Return ceil(duration / dt), the index of the first sample at the goal."""
-    return math.ceil(profile.duration / dt * (1.0 - _STEP_ROUNDING))
+    return math.ceil(profile.duration / dt * (1.0 - STEP_ROUNDING))
 
 
 def sample(

@@ -30,7 +30,7 @@ description.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import math
 import time
 from typing import Any
@@ -108,6 +108,28 @@ class Param:
                      self.choices, self.read_only, self.array_of, self.value_type)
 
 
+#: The parameters several nodes declare, each with its one default, range and read-only-ness;
+#: a node's table takes them with :func:`shared`, saying what the value means to that node.
+SHARED: dict[str, Param] = {
+    # one key for every node in config/frogleg.yaml; the compensator's FBS and the trajectory
+    # generator's handoff grid need >= 0.1 ms, so that bound holds for all
+    'control_period': Param(0.001, 'the control period [s]', 1e-4, 0.1, read_only=True),
+    'delivery_timeout': Param(5.0, 'how long a message waits for its publisher to match its '
+                              'subscribers [s]', 0.0, 60.0),
+    'base_frame': Param(BASE_FRAME, "the robot's base frame", read_only=True),
+    'payload_mass': Param('payload_mass', 'payload (wafer) at the blade [kg]',
+                          *PARAMETER_RANGES['payload_mass'][:2]),
+    'max_points': Param(MAX_POINTS, 'most points of a trajectory', 2, 10_000_000,
+                        read_only=True),
+}
+
+
+def shared(name: str, description: str) -> Param:
+    """The shared parameter ``name`` (:data:`SHARED`) as a node declares it: its default,
+    range and read-only-ness, with what it means to this node."""
+    return replace(SHARED[name], description=description)
+
+
 TRAJECTORY_GENERATOR: dict[str, Param] = {
     # r limits are Eq. 11
     'max_velocity': Param(0.2, 'largest blade r speed [m/s] (Eq. 11)', 0.001, 2.0),
@@ -130,17 +152,18 @@ TRAJECTORY_GENERATOR: dict[str, Param] = {
                           'reference this long after it arrives (the first control sample at '
                           'or after): time for the compensator to fit the new command and '
                           'deliver it to the plant [s]', MIN_HANDOFF_LEAD, MAX_HANDOFF_LEAD),
-    'control_period': Param(0.001, 'the compensator\'s control period: the grid a stop or '
-                            'preemption takes over on [s]', 1e-4, 0.1, read_only=True),
+    'control_period': shared('control_period', "the compensator's control period: the grid a "
+                                               'stop or preemption takes over on [s]'),
     'state_wait': Param(5.0, 'a goal that arrives with no usable arm state (none yet, stale, '
                         'or the arm moving on another command) waits this long for one, then '
                         'is refused [s]', 0.0, 60.0),
-    'delivery_timeout': Param(5.0, 'a goal is planned only once the reference publisher has '
-                              'matched its subscribers (frogleg_ros.ros.delivery); it waits '
-                              'this long for them, then is refused and nothing moves [s]', 0.0,
-                              60.0),
-    'base_frame': Param(BASE_FRAME, "the robot's base frame: goals must be in it (or have an "
-                        'empty frame_id); references carry it', read_only=True),
+    'delivery_timeout': shared('delivery_timeout', 'a goal is planned only once the reference '
+                                                   'publisher has matched its subscribers '
+                                                   '(frogleg_ros.ros.delivery); it waits this '
+                                                   'long for them, then is refused and nothing '
+                                                   'moves [s]'),
+    'base_frame': shared('base_frame', "the robot's base frame: goals must be in it (or have an "
+                                       'empty frame_id); references carry it'),
     # the rules of frogleg_ros.planning.arm_state (SyncRules), read-only
     'rest_velocity': Param(SyncRules.rest_velocity, 'the arm is at rest when both motor speeds '
                            '(joint_states) stay below this [rad/s] ...', 1e-9, 10.0,
@@ -166,8 +189,8 @@ _K = PARAMETER_RANGES['coupling_stiffness']
 _B = PARAMETER_RANGES['coupling_damping']
 
 COMPENSATOR: dict[str, Param] = {
-    'control_period': Param(0.001, 'period of the command samples the FBS fit uses (Eq. 10) '
-                            '[s]', 1e-4, 0.1, read_only=True),
+    'control_period': shared('control_period', 'period of the command samples the FBS fit uses '
+                                               '(Eq. 10) [s]'),
     'controller': Param('ltv', 'ltv: LTV FBS (M_r at the desired pose, every step); '
                         'ltv_coriolis: LTV FBS that also fits the velocity terms; lti: LTI FBS '
                         'at lti_pose; zv, zvd, ei: input shapers at the goal pose; none: the '
@@ -183,8 +206,8 @@ COMPENSATOR: dict[str, Param] = {
                           'the command points [s]; at least 2 control periods', 0.001, 0.2),
     'discretization': Param('zoh', 'hold of Eq. 10: zoh (the paper) or foh (exact for motors '
                             'that move linearly between samples)', choices=DISCRETIZATIONS),
-    'max_points': Param(MAX_POINTS, 'most points of a reference, and most control periods it '
-                        'may span', 2, 10_000_000, read_only=True),
+    'max_points': shared('max_points', 'most points of a reference, and most control periods it '
+                                       'may span'),
     'command_cache_size': Param(DEFAULT_CACHE_SIZE, 'commands of recent references kept by '
                                 'content, so a move seen before (a station to station move) is '
                                 'commanded without solving Eq. 8 again; 0: off', 0, 4096,
@@ -193,9 +216,8 @@ COMPENSATOR: dict[str, Param] = {
                                 1000.0, read_only=True),
     'motor_max_acceleration': Param(200.0, 'largest motor acceleration a command may need '
                                     '[rad/s^2]', 0.001, 1e6, read_only=True),
-    'payload_mass': Param('payload_mass', 'payload (wafer) at the blade now [kg]; set it when a '
-                          'wafer is picked or placed: the next command uses it',
-                          *PARAMETER_RANGES['payload_mass'][:2]),
+    'payload_mass': shared('payload_mass', 'payload (wafer) at the blade now [kg]; set it when a '
+                                           'wafer is picked or placed: the next command uses it'),
     # K_r, B_r of Eq. 5: the identification file's at start; model_estimator may set them
     'radial_stiffness': Param(None, 'K_r of Eq. 5 [N m/rad]; not set: identification_file\'s '
                               '(model.radial_stiffness), set at start; the next command uses '
@@ -203,17 +225,18 @@ COMPENSATOR: dict[str, Param] = {
     'radial_damping': Param(None, 'B_r of Eq. 5 [N m s/rad]; not set: identification_file\'s '
                             '(model.radial_damping), set at start; the next command uses a new '
                             'value', *_B[:2], value_type=float),
-    'delivery_timeout': Param(5.0, 'a command is published only once the command publisher '
-                              'has matched its subscribers (frogleg_ros.ros.delivery); it is '
-                              'held this long for them, then refused and nothing moves [s]', 0.0,
-                              60.0),
-    'base_frame': Param(BASE_FRAME, "the robot's base frame: references must be in it (or have "
-                        'an empty frame_id); commands carry it', read_only=True),
+    'delivery_timeout': shared('delivery_timeout', 'a command is published only once the command '
+                                                   'publisher has matched its subscribers '
+                                                   '(frogleg_ros.ros.delivery); it is held this '
+                                                   'long for them, then refused and nothing '
+                                                   'moves [s]'),
+    'base_frame': shared('base_frame', "the robot's base frame: references must be in it (or "
+                                       'have an empty frame_id); commands carry it'),
 }
 
 PLANT: dict[str, Param] = {
-    'control_period': Param(0.001, 'period of the simulated control loop and of the sensor '
-                            'samples [s]', 1e-5, 0.1, read_only=True),
+    'control_period': shared('control_period', 'period of the simulated control loop and of the '
+                                               'sensor samples [s]'),
     'mode': Param('realtime', 'realtime: samples paced by the wall clock, stamped with the ROS '
                   'clock; fast: simulated time from 0, published on /clock, faster than real '
                   'time while a command runs', choices=MODES, read_only=True),
@@ -241,25 +264,23 @@ PLANT: dict[str, Param] = {
     'angle_noise': Param(0.0, 'std of the noise on the retainer angles (joint_states) [rad]',
                          0.0, 0.1, read_only=True),
     'seed': Param(0, 'seed of the noise generator', 0, 2**31 - 1, read_only=True),
-    'payload_mass': Param('payload_mass', 'payload (wafer) at the blade of the true robot now '
-                          '[kg]; changes at run time (a wafer picked or placed) take effect from '
-                          'the next sample', *PARAMETER_RANGES['payload_mass'][:2]),
+    'payload_mass': shared('payload_mass', 'payload (wafer) at the blade of the true robot now '
+                                           '[kg]; changes at run time (a wafer picked or placed) '
+                                           'take effect from the next sample'),
     'realtime_priority': Param(DEFAULT_REALTIME_PRIORITY, 'realtime mode: SCHED_FIFO priority '
                                'of the sampling thread, 1-99 (0: normal scheduling); without '
                                'the permission for it (root, CAP_SYS_NICE or an rtprio limit) '
                                'the plant warns and runs at normal priority', 0, 99,
                                read_only=True),
-    'max_points': Param(MAX_POINTS, 'most points a command may have', 1, 10_000_000,
-                        read_only=True),
-    'base_frame': Param(BASE_FRAME, "the robot's base frame, blade_pose's frame_id",
-                        read_only=True),
+    'max_points': shared('max_points', 'most points a command may have'),
+    'base_frame': shared('base_frame', "the robot's base frame, blade_pose's frame_id"),
 }
 
 _BOUNDS = EstimationBounds()
 
 MODEL_ESTIMATOR: dict[str, Param] = {
-    'control_period': Param(0.001, 'period of the plant\'s samples (joint_states, blade_imu) '
-                            '[s]', 1e-5, 0.1, read_only=True),
+    'control_period': shared('control_period', "period of the plant's samples (joint_states, "
+                                               'blade_imu) [s]'),
     'apply': Param(False, 'set each estimate that passes the rules on the compensator '
                    '(radial_stiffness, radial_damping, payload_mass), between moves'),
     'compensator': Param('compensator', 'node name of the compensator whose model is estimated '

@@ -19,9 +19,9 @@ Identifies K_r and B_r on the simulated robot (three sine sweeps, as ``identify`
 RMS residual vibration at the goal, the averages, and each controller's reduction against
 the best LTI FBS and against no compensation. With ``--adapt`` each controller first makes the
 ``--warmup`` moves and keeps estimating K_r, B_r and the payload after every move
-(:func:`frogleg_ros.analysis.experiment.run_adaptive_experiment`); ``--plant-stiffness-error`` and
-``--payload-mass`` make the model wrong at the start, ``--angle-noise`` and ``--accel-noise``
-switch the sensor noise on.
+(:func:`frogleg_ros.analysis.simulated_experiment.run_adaptive_experiment`);
+``--plant-stiffness-error`` and ``--payload-mass`` make the model wrong at the start,
+``--angle-noise`` and ``--accel-noise`` switch the sensor noise on.
 """
 
 from __future__ import annotations
@@ -33,9 +33,10 @@ from pathlib import Path
 import sys
 import time
 
-from frogleg_ros.analysis.experiment import (DEFAULT_CONTROLLERS, make_plant, parse_moves,
-                                             run_adaptive_experiment, run_experiment)
 from frogleg_ros.analysis.scoring import PAPER_AVERAGES_UM, PAPER_MOVES
+from frogleg_ros.analysis.simulated_experiment import (DEFAULT_CONTROLLERS, make_plant,
+                                                       parse_moves, run_adaptive_experiment,
+                                                       run_experiment)
 from frogleg_ros.compensation.fbs import FBSSettings
 from frogleg_ros.compensation.feedforward import ControllerSpec
 from frogleg_ros.core.model import FrogLegModel, payload_model
@@ -188,6 +189,7 @@ def main(args: list[str] | None = None) -> int:
         out['adaptation'] = {key: [_adapted(row) for row in rows] for key, rows in
                              history.items()}
     if opts.plot:
+        from frogleg_ros.analysis.plots import write_plots
         out['plots'] = write_plots(result, Path(opts.plot))
     if opts.json:
         print(json.dumps(out, indent=2))
@@ -235,10 +237,6 @@ def _adapted(row) -> dict:
             'refusal': row.refusal}
 
 
-#: Controllers drawn in front in Fig. 5 (and setting its zoomed panel's scale).
-FOREGROUND_KINDS = ('ltv', 'ltv_coriolis')
-
-
 def run_stop_scenarios(opts, model, plant, moves, specs, limits, progress, say) -> int:
     """``--stop-at`` / ``--preempt-at``: the scenarios' tables (or JSON)."""
     from frogleg_ros.planning.stop_rules import HANDOFF_LEAD
@@ -264,24 +262,6 @@ def run_stop_scenarios(opts, model, plant, moves, specs, limits, progress, say) 
         return 0
     print('\n\n'.join(s.table() for s in studies))
     return 0
-
-
-def write_plots(result, directory: Path) -> list[str]:
-    """One Fig. 5-style PNG per move: the LTV controllers in front, the baselines lighter."""
-    from frogleg_ros.analysis.plots import plot_fig5
-    paths = []
-    # the figure's point: the LTV controllers, drawn in front of the baselines
-    fbs = [c.label for c in result.controllers if c.kind in FOREGROUND_KINDS]
-    for m in result.moves:
-        cells = result.results[m]
-        curves = {c.label: {'t': cells[c.key].t, 'error': cells[c.key].error,
-                            'accel': cells[c.key].accel} for c in result.controllers}
-        first = cells[result.controllers[0].key]
-        name = f'fig5_{m[0] * 1e3:.0f}_{m[1] * 1e3:.0f}.png'
-        paths.append(str(plot_fig5(f'{m[0] * 1e3:.0f} -> {m[1] * 1e3:.0f} mm', curves,
-                                   first.motion_end, first.window, directory / name,
-                                   foreground=fbs or None)))
-    return paths
 
 
 if __name__ == '__main__':

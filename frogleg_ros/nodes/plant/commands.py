@@ -60,7 +60,7 @@ _NS = 1_000_000_000
 class PlantCommands:
     """The ``command`` subscription of ``plant`` (a :class:`frogleg_ros.nodes.plant.node.Plant`).
 
-    :param plant: the node; its ``commands`` (executor), ``model``, ``_lock``, clock
+    :param plant: the node; its ``command_executor``, ``model``, ``lock``, clock
         (``sim_time``, ``stamp_ns``, ``start_time_ns``) and diagnostics are used.
     :param base_frame: the frame commands must be in.
     :param max_points: the most points a command may have.
@@ -135,8 +135,9 @@ class PlantCommands:
         with plant.lock:
             now = plant.sim_time
             # a replacement replaces what was to follow the running command too (JTC)
-            dropped = plant.commands.drop_after(start) if replacing else []
-            scheduled = plant.commands.add(dataclasses.replace(traj, start=start), now, spline)
+            dropped = plant.command_executor.drop_after(start) if replacing else []
+            scheduled = plant.command_executor.add(dataclasses.replace(traj, start=start), now,
+                                                   spline)
         self._executed.add(command_ns)
         start_ns = plant.start_time_ns + int(round(scheduled.start * _NS))
         # start: when it is executed (ROS time); shift: how much later than its stamp
@@ -178,13 +179,13 @@ class PlantCommands:
         now = plant.sim_time
         start = now if stamp_ns == 0 else (stamp_ns - plant.start_time_ns) / _NS
         refusal = start_time_refusal(start, now, stamp, plant.stamp_ns / _NS)
-        if refusal is None and start < now and plant.commands.running_at(now) is not None:
+        if refusal is None and start < now and plant.command_executor.running_at(now) is not None:
             refusal = late_replacement_refusal(now - start, stamp)
         state = replacing = None
         if refusal is None:
-            state = [x[0] for x in plant.commands.state_at(np.array([max(start, now)]))]
+            state = [x[0] for x in plant.command_executor.state_at(np.array([max(start, now)]))]
             if float(traj.t[0]) == 0.0:
-                replacing = plant.commands.running_at(start)
+                replacing = plant.command_executor.running_at(start)
             if replacing is not None:
                 # a replacement from its first point: it must join what runs (stop_rules);
                 # what was pending after it is dropped, so it is not checked against that
@@ -201,7 +202,7 @@ class PlantCommands:
         """:func:`~frogleg_ros.execution.execution_rules.pending_start_refusal` against the command
         pending next after ``begin``, if any."""
         plant = self._plant
-        pending = plant.commands.pending_after(begin)
+        pending = plant.command_executor.pending_after(begin)
         if pending is None:
             return None
         at = format_stamp(plant.start_time_ns + int(round(pending.requested_start * _NS)))

@@ -82,6 +82,7 @@ import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 
+from frogleg_ros.core.frames import base_frame_refusal
 from frogleg_ros.core.model import FrogLegModel
 from frogleg_ros.core.robot_description import ConfigError
 from frogleg_ros.execution.command_executor import CommandExecutor
@@ -147,16 +148,15 @@ class Plant(ConfiguredNode):
         self.robot = SimulatedRobot(params, r=r0, theta=theta0)
         self.robot.set_payload(v['payload_mass'])
         self.model = FrogLegModel(d)
-        self.commands = CommandExecutor(self.robot.motor)
+        self.command_executor = CommandExecutor(self.robot.motor)
         self._dt = dt
         self._dt_ns = int(round(dt * _NS))
         self._fast = self.mode == 'fast'
         #: the plant's /diagnostics status
         self.diagnostics = Diagnostics(self, command_status=True)
 
-        if not v['base_frame']:
-            raise ConfigError("base_frame is empty; set it to the robot's base frame, e.g. "
-                              'frogleg_base')
+        if base_frame_refusal(v['base_frame']):
+            raise ConfigError(base_frame_refusal(v['base_frame']))
         self.streams = SensorStreams(self, accel_noise, with_clock=self._fast,
                                      base_frame=v['base_frame'])
         self.sampler = None
@@ -249,7 +249,7 @@ class Plant(ConfiguredNode):
 
     def busy(self) -> bool:
         """Whether a command is active or pending at the last published sample."""
-        return self.commands.busy(self.sim_time)
+        return self.command_executor.busy(self.sim_time)
 
     @property
     def failure(self) -> BaseException | None:
@@ -348,10 +348,10 @@ class Plant(ConfiguredNode):
         if not self._started:
             self._start_clock()
             return
-        busy = self.commands.busy(self.sim_time)
+        busy = self.command_executor.busy(self.sim_time)
         n = self._pacer.due(time.monotonic_ns(), self.samples, busy, self._rtf)
         if busy:   # do not run past the end at the busy pace
-            end = self.commands.end_time
+            end = self.command_executor.end_time
             n = min(n, max(1, math.ceil(end * _NS / self._dt_ns - 1e-6) - self.samples))
         if n > 0:
             self._advance(n)
@@ -369,7 +369,7 @@ class Plant(ConfiguredNode):
         k0 = self.samples
         rel_ns = np.arange(k0 + 1, k0 + n + 1, dtype=np.int64) * self._dt_ns
         t = rel_ns / _NS
-        ex = self.commands
+        ex = self.command_executor
         p, v, _ = ex.state_at(t)
         try:
             m = self.robot.run(p)
@@ -391,7 +391,7 @@ class Plant(ConfiguredNode):
         k = self.samples + 1
         rel_ns = k * self._dt_ns
         t = rel_ns / _NS
-        p, v = self.commands.motor_state_one(t)
+        p, v = self.command_executor.motor_state_one(t)
         try:
             sample = self.robot.step(p[0], p[1])
         except FloatingPointError:   # the robot is unchanged: again, to _fault
@@ -404,7 +404,7 @@ class Plant(ConfiguredNode):
                 raise
             return   # SIGINT/SIGTERM shut the context down from the signal thread
         self.samples = k
-        self.commands.prune(t)
+        self.command_executor.prune(t)
 
     def _fault(self, exc: Exception, t: np.ndarray):
         """The simulated arm left its modelled range: drop the commands, hold, go on."""
@@ -414,10 +414,10 @@ class Plant(ConfiguredNode):
         d = self.model.description
         r = float(np.clip(self.model.radial_position(phi), d.r_min, d.r_max))
         self.robot.reset(r, 0.5 * float(q[0] + q[1]))
-        self.commands.clear(hold=self.robot.motor)
+        self.command_executor.clear(hold=self.robot.motor)
         self.diagnostics.refuse('the running command', f'{exc}; the arm was stopped at '
                                 f'r = {r:.4f} m and the commands dropped')
-        return self.robot.run(self.commands.motor_at(t))
+        return self.robot.run(self.command_executor.motor_at(t))
 
     def destroy_node(self) -> None:
         """Stop sampling, print the summary line, then destroy the node."""

@@ -31,15 +31,15 @@ from frogleg_ros.compensation.feedforward import (command_points, command_spline
                                                   compensator_settings, FeedforwardController,
                                                   identified_model, NONE_POINT_SPACING,
                                                   sample_reference)
+from frogleg_ros.compensation.motor_limits import check_motor_limits, MotorLimitError
 from frogleg_ros.core.interpolation import interpolate
-from frogleg_ros.core.messages import (arrays_to_trajectory, REFERENCE_JOINTS,
-                                       trajectory_to_arrays, TrajectoryArrays)
+from frogleg_ros.core.messages import arrays_to_trajectory, REFERENCE_JOINTS, trajectory_to_arrays
 from frogleg_ros.core.model import motor_angles
+from frogleg_ros.core.points import Points, TrajectoryArrays
 from frogleg_ros.core.robot_description import (ConfigError, default_identification_file,
                                                 RobotDescription)
-from frogleg_ros.execution.execution_rules import check_motor_limits, MotorLimitError
 from frogleg_ros.planning.reference import (goal_to_polar, Move, plan_goal,
-                                            planned_reference_bytes, planned_references, Points,
+                                            planned_reference_bytes, planned_references,
                                             reference_points, ZERO_MOVE)
 from frogleg_ros.planning.trajectory import ANGULAR_LIMITS, MotionLimits, plan_move, RADIAL_LIMITS
 

@@ -24,13 +24,17 @@ stamps fall on the sweep's samples.
 
 from __future__ import annotations
 
+import json
 import math
+import sys
 import time
 from typing import Any, Callable, Sequence
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
+import rclpy
+from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -40,11 +44,17 @@ from trajectory_msgs.msg import JointTrajectory
 from frogleg_ros.core.diagnostics import COMMAND_STAMP, format_stamp, parse_stamp, START
 from frogleg_ros.core.messages import arrays_to_trajectory, COMMAND_JOINTS
 from frogleg_ros.core.model import blade_coordinates, FrogLegModel, motor_angles
-from frogleg_ros.estimation.sweep_timeline import Segment
+from frogleg_ros.core.robot_description import ConfigError, default_params_file, RobotDescription
+from frogleg_ros.estimation.identification import (analyse_sweep, eq6_bias, FIG4_POSES,
+                                                   IDENTIFICATION_POSES, identify, simulated_sweep,
+                                                   summarise, SweepSettings, write_params)
+from frogleg_ros.estimation.sweep_timeline import MOVE_SETTLE, Segment, sweep_poses, timeline
+from frogleg_ros.execution.simulated_robot import PlantParameters
 from frogleg_ros.planning.trajectory import plan_move, RADIAL_LIMITS, sample
 from frogleg_ros.ros.node import Diagnostics
 
-__all__ = ['IdentifyClient']
+__all__ = ['IdentifyClient', 'SWEEP_RETRIES', 'identification_report', 'identify_over_topics',
+           'run_identification']
 
 #: blade_imu: deep enough for a second of fast mode at its highest speed-up (20 kHz)
 SENSOR_QOS = QoSProfile(depth=20000, reliability=ReliabilityPolicy.RELIABLE)
@@ -341,3 +351,184 @@ class IdentifyClient(Node):
         # report needs it to find the sweep (the same values: a reader keeps one)
         self._diag.ok('identification sweep done', **announce)
         return y, float(self.model.radial_jacobian(phi0))
+
+
+#: Over topics, a sweep whose blade_imu samples did not all arrive is done again this often.
+SWEEP_RETRIES = 2
+
+
+def _pair(vals, name):
+    if vals is None:
+        return None
+    if len(vals) == 1:
+        return (vals[0], vals[0])
+    if len(vals) != 2:
+        raise ConfigError(f'--{name} takes one or two values, got {len(vals)}')
+    return tuple(vals)
+
+
+def run_identification(params_file: str | None, output: str, *, source: str = 'topics',
+                       estimator: str = 'fit', poses: Sequence[float] = IDENTIFICATION_POSES,
+                       fig4_poses: Sequence[float] = FIG4_POSES, plot: str | None = None,
+                       as_json: bool = False, settings: dict | None = None,
+                       plant: dict | None = None, move_settle: float = MOVE_SETTLE,
+                       timeout: float = 60.0, command_subscribers: int = 1,
+                       ros_args: Sequence[str] = ()) -> int:
+    """The ``identify`` tool's work: sweep at ``poses`` and ``fig4_poses``, estimate K_r and
+    B_r (Eq. 6 and the fit of Eq. 9), write them to ``output`` and print the result (tables,
+    or JSON); progress and errors go to stderr.
+
+    :param params_file: the robot description (None: the installed config/frogleg.yaml).
+    :param source: ``topics`` (the robot over ``command``, ``joint_states`` and ``blade_imu``)
+        or ``simulate`` (the simulated robot in-process, built from ``plant``).
+    :param settings: :class:`~frogleg_ros.estimation.identification.SweepSettings` fields.
+    :param plant: :class:`~frogleg_ros.execution.simulated_robot.PlantParameters` fields
+        for ``simulate`` (``stiffness`` and ``damping`` as one or two values).
+    :param ros_args: ``--ros-args ...`` for rclpy (topics).
+    :returns: the exit status: 0, 1 (the sweeps failed), 2 (bad input).
+    """
+    try:
+        desc = RobotDescription.from_params_file(params_file or default_params_file())
+        for r in list(poses) + list(fig4_poses):
+            if not desc.in_workspace(r):
+                raise ConfigError(f'pose r = {r:g} m is outside the workspace '
+                                  f'[{desc.r_min:g}, {desc.r_max:g}] m; give poses in metres')
+        settings = SweepSettings(**(settings or {}))
+        if move_settle < 0:
+            raise ConfigError(f'--move-settle {move_settle:g} s is negative; give the rest '
+                              'after each move in seconds, e.g. 1.0')
+        if source == 'topics' and settings.response != 'accelerometer':
+            raise ConfigError('--response retainer needs --source simulate (over topics the '
+                              'response is the blade accelerometer)')
+        plant = dict(plant or {})
+        for key, name in (('stiffness', 'plant-stiffness'), ('damping', 'plant-damping')):
+            plant[key] = _pair(plant.get(key), name)
+        plant = PlantParameters(description=desc, **plant)
+    except (ConfigError, ValueError) as exc:
+        print(f'identify: error: {exc}', file=sys.stderr)
+        return 2
+    model = FrogLegModel(desc)
+    start = time.perf_counter()
+
+    def progress(i, n, r):
+        print(f'\ridentify: sweep {i + 1:2d}/{n} at r = {r * 1e3:5.1f} mm '
+              f'({time.perf_counter() - start:5.1f} s)', end='', file=sys.stderr, flush=True)
+
+    if source == 'simulate':
+        ident = identify(model, simulated_sweep(plant, settings), settings, poses=poses,
+                         fig4_poses=fig4_poses, estimator=estimator, progress=progress)
+    else:
+        try:
+            ident = identify_over_topics(model, settings, poses, fig4_poses, progress, ros_args,
+                                         estimator=estimator, timeout=timeout,
+                                         command_subscribers=command_subscribers,
+                                         move_settle=move_settle)
+        except (TimeoutError, RuntimeError) as exc:
+            print(f'\nidentify: error: {exc}', file=sys.stderr)
+            return 1
+    print(f'\ridentify: {len(ident.poses)} sweeps done in {time.perf_counter() - start:.1f} s'
+          + ' ' * 20, file=sys.stderr)
+    path = write_params(ident, output,
+                        source='simulated robot' if source == 'simulate' else 'topics')
+    result = ident.as_dict()
+    result['output'] = str(path)
+    k6_bias = [p.eq6_stiffness / p.fit_stiffness - 1 for p in ident.poses]
+    result['eq6_vs_fit_percent'] = {'stiffness': 100 * float(np.mean(k6_bias)),
+                                    'damping': 100 * (ident.eq6_damping / ident.fit_damping - 1)}
+    if plot and ident.fig4:
+        from frogleg_ros.analysis.plots import plot_fig4
+        result['plot'] = str(plot_fig4(ident.fig4, plot))
+    if as_json:
+        print(json.dumps(result, indent=2))
+        return 0
+    print(identification_report(ident, model, result))
+    return 0
+
+
+def identify_over_topics(model: FrogLegModel, settings: SweepSettings, poses: Sequence[float],
+                         fig4_poses: Sequence[float], progress, ros_args: Sequence[str], *,
+                         estimator: str = 'fit', timeout: float = 60.0,
+                         command_subscribers: int = 1, move_settle: float = MOVE_SETTLE):
+    """The sweeps over the topics as one timeline (:mod:`frogleg_ros.estimation.sweep_timeline`),
+    each analysed once it has run, while the next ones run.
+
+    :returns: the :class:`~frogleg_ros.estimation.identification.Identification`.
+    :raises TimeoutError: if the robot does not answer within ``timeout``.
+    :raises RuntimeError: if sweeps lose their responses :data:`SWEEP_RETRIES` + 1 times.
+    """
+    ctx = Context()
+    rclpy.init(args=['identify'] + list(ros_args), context=ctx)
+    node = None
+    results: dict = {}
+    wanted = [float(p) for p in poses]
+
+    def on_sweep(seg, y):
+        phi0 = float(model.half_angle(seg.r))
+        results[seg.r] = analyse_sweep(model, seg.r, seg.dphi, y,
+                                       float(model.radial_jacobian(phi0)), settings)
+
+    try:
+        node = IdentifyClient(model, dt=settings.dt, timeout=timeout,
+                              command_subscribers=command_subscribers, context=ctx)
+        r0, theta = node.wait_for_robot()
+        poses = sweep_poses(wanted, fig4_poses)
+        for attempt in range(1 + SWEEP_RETRIES):
+            todo = [r for r in poses if r not in results]
+            if not todo:
+                break
+            if attempt:
+                print(f'\nidentify: {"; ".join(node.lost)} (a busy machine?): sweeping '
+                      f'{len(todo)} pose(s) again', file=sys.stderr)
+                node.lost.clear()
+            segments = timeline(model, todo, settings, start_r=r0, theta=theta,
+                                move_settle=move_settle, return_to=r0)
+            node.play_timeline(segments, progress=progress, on_sweep=on_sweep)
+        if node.lost:
+            raise RuntimeError(f'identify: {"; ".join(node.lost)}, {SWEEP_RETRIES + 1} times: '
+                               'the responses cannot be estimated (is the machine too busy, '
+                               'or the plant too fast for it?)')
+        return summarise(results, wanted, fig4_poses, estimator)
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+
+
+def identification_report(ident, model: FrogLegModel, result: dict) -> str:
+    """The identification as the tables ``identify`` prints: per pose, the averages, Eq. 6
+    against the fit, the values used, and Fig. 4."""
+    lines = ['Identification poses (H1 FRF of the radial response over the command):',
+             f'{"r [mm]":>7} {"M_r [kg m^2]":>13} {"f_pk [Hz]":>10} {"M_pk":>7} '
+             f'{"K eq6":>8} {"B eq6":>7} {"K fit":>8} {"B fit":>7}']
+    idp = set(ident.identification_poses)
+    for p in ident.poses:
+        if p.r in idp:
+            lines.append(f'{p.r * 1e3:7.0f} {p.m_r:13.5f} {p.peak_frequency:10.3f} '
+                         f'{p.peak_magnitude:7.3f} {p.eq6_stiffness:8.2f} {p.eq6_damping:7.4f} '
+                         f'{p.fit_stiffness:8.2f} {p.fit_damping:7.4f}')
+    lines.append(f'Averages:  Eq. 6  K_r = {ident.eq6_stiffness:.2f} N m/rad, '
+                 f'B_r = {ident.eq6_damping:.4f} N m s/rad')
+    lines.append(f'           fit    K_r = {ident.fit_stiffness:.2f} N m/rad, '
+                 f'B_r = {ident.fit_damping:.4f} N m s/rad')
+    bias = result['eq6_vs_fit_percent']
+    m_mid = float(model.effective_inertia(0.4))
+    kb, bb = eq6_bias(m_mid, ident.fit_stiffness, ident.fit_damping)
+    lines.append(f'Eq. 6 is {-bias["stiffness"]:.1f} % low on K_r and {-bias["damping"]:.1f} % '
+                 f'low on B_r against the fit (on an exact Eq. 9 FRF at 400 mm it is '
+                 f'{-100 * kb:.1f} % and {-100 * bb:.1f} % low: the FRF peak lies above the '
+                 'natural frequency).')
+    lines.append(f'Using {ident.estimator}: K_r = {ident.radial_stiffness:.3f} N m/rad, '
+                 f'B_r = {ident.radial_damping:.4f} N m s/rad -> {result["output"]}')
+    if ident.fig4:
+        lines.append('\nFig. 4: resonance (peak of |FRF|) measured and predicted')
+        lines.append(f'{"r [mm]":>7} {"measured [Hz]":>14} {"predicted [Hz]":>15} '
+                     f'{"error [%]":>10}')
+        for row in ident.fig4:
+            mark = ' x' if row['identification_pose'] else ''
+            lines.append(f'{row["r"] * 1e3:7.0f} {row["measured_peak_hz"]:14.3f} '
+                         f'{row["predicted_peak_hz"]:15.3f} {row["error_percent"]:10.3f}{mark}')
+        worst = max(abs(row['error_percent']) for row in ident.fig4)
+        lines.append(f'largest |error|: {worst:.3f} %  (x: identification pose)')
+    if 'plot' in result:
+        lines.append(f'Fig. 4 plot: {result["plot"]}')
+    return '\n'.join(lines)

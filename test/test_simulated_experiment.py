@@ -12,8 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests for frogleg_ros.analysis.experiment and its CLI: the paper's Table 2 on the simulated
-robot.
+"""Tests for frogleg_ros.analysis.simulated_experiment and its CLI: the paper's Table 2 on the
+simulated robot.
 
 Two of the paper's moves keep the run short: the full-range extension 220 -> 580 mm, where
 the 220 and 580 mm dynamics are alike, and the retraction 580 -> 400 mm, which ends where M_r
@@ -25,8 +25,9 @@ import json
 import numpy as np
 import pytest
 
-from frogleg_ros.analysis.experiment import make_plant, parse_moves, run_experiment, run_move
 from frogleg_ros.analysis.scoring import PAPER_MOVES
+from frogleg_ros.analysis.simulated_experiment import (make_plant, parse_moves, run_experiment,
+                                                       run_move)
 from frogleg_ros.compensation.feedforward import FeedforwardController
 from frogleg_ros.core.model import FrogLegModel
 from frogleg_ros.tools.experiment import main

@@ -19,8 +19,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from frogleg_ros.analysis.experiment import run_adaptive, run_move_measured
 from frogleg_ros.analysis.scoring import PAPER_MOVES
+from frogleg_ros.analysis.simulated_experiment import run_adaptive, run_move_measured
 from frogleg_ros.compensation.feedforward import FeedforwardController
 from frogleg_ros.core.model import FrogLegModel
 from frogleg_ros.estimation.estimation_rules import estimate_refusal
