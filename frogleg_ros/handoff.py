@@ -48,13 +48,13 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from frogleg_ros.reference import Move, plan_goal, ZERO_MOVE
+from frogleg_ros.reference import Move, plan_goal, reference_points, ZERO_MOVE
 from frogleg_ros.stop_rules import goal_refusal, handoff_index
 from frogleg_ros.stopping import MovingState, plan_preempt, plan_stop
-from frogleg_ros.trajectory import ANGULAR_LIMITS, MotionLimits, RADIAL_LIMITS
+from frogleg_ros.trajectory import ANGULAR_LIMITS, MotionLimits, plan_move, RADIAL_LIMITS
 
 __all__ = ['HandoffPlan', 'MIN_HANDOFF_SAMPLES', 'handoff_sample', 'plan_handoff',
-           'shifted_refusal']
+           'shifted_refusal', 'warm_up']
 
 #: The earliest handoff, in control periods from the running reference's start: the
 #: compensator's fit of Eq. 10 from a moving state needs the two samples before it.
@@ -158,3 +158,14 @@ def plan_handoff(move: Move, start_ns: int, request_ns: int, dt_ns: int, lead: f
         first = Move('blade_theta', plan_preempt(state, goal[1], angular), pose[0])
         moves = (first, *plan_goal(first.end, goal, radial, angular))
     return HandoffPlan(handoff_ns, pose, moving, moves)
+
+
+def warm_up(settle_time: float = 0.5) -> None:
+    """Plan a stop and a preemption of a short move and write their references' points once,
+    so that the first stop of a process does not pay for the first calls of what they use (in
+    trajectory_generator a cold stop took 80 ms, a warm one 2 ms)."""
+    move = Move('blade_r', plan_move(0.30, 0.31), 0.0)
+    for goal in (None, (0.30, 0.0)):
+        plan = plan_handoff(move, 0, 10 * _NS // 1000, _NS // 1000, 0.002, goal)
+        for new in plan.moves:
+            reference_points(new, settle_time)

@@ -46,7 +46,7 @@ from frogleg_ros.replacement import command_state, replace_command, running_comm
 from frogleg_ros.replacement import RunningCommand
 
 __all__ = ['KEPT', 'PublishedCommand', 'PublishedCommands', 'orphan_refusal',
-           'replacement_points', 'splice']
+           'replacement_points', 'splice', 'warm_up']
 
 #: Commands kept: the running one and the few queued behind it.
 KEPT = 8
@@ -179,3 +179,17 @@ def replacement_points(running: RunningCommand, spliced: RunningCommand, h: int)
     a[0] = motor_angles(a0[0], a0[1])
     ns = np.arange(k.size, dtype=np.int64) * int(round(dt * _NS))
     return Points(ns / _NS, p, v, a)
+
+
+def warm_up(controller: FeedforwardController) -> None:
+    """Run one replacement of a short move through :func:`splice` and
+    :func:`replacement_points`, so that the first stop of a process does not pay for the first
+    calls of what they use (a cold stop took 80 ms, a warm one 2 ms, in trajectory_generator;
+    the compensator's fit is the same kind of code)."""
+    dt_ns = int(round(controller.dt * _NS))
+    n = int(round(0.2 / controller.dt))
+    r = 0.30 + 0.01 * np.sin(np.linspace(0.0, np.pi / 2.0, n)) ** 2
+    running = PublishedCommand(0, 0, n * dt_ns, controller, r, np.zeros(n))
+    h = n // 2
+    spliced, _ = splice(running, h * dt_ns, dt_ns, np.full(n - h, r[h]), np.zeros(n - h))
+    replacement_points(running.running(), spliced, h)

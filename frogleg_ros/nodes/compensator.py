@@ -75,7 +75,7 @@ from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare_robot
                                   declare_table, Diagnostics, run)
 from frogleg_ros.ros.sampling import spin_process
 from frogleg_ros.running_commands import (orphan_refusal, PublishedCommand, PublishedCommands,
-                                          replacement_points, splice)
+                                          replacement_points, splice, warm_up)
 from frogleg_ros.wire import CdrError, HEADER_STAMP, header_stamp
 
 __all__ = ['Compensator', 'main']
@@ -143,6 +143,7 @@ class Compensator(ConfiguredNode):
         # raw: a reference seen before (but for its stamp) is commanded from its bytes
         self.create_subscription(JointTrajectory, 'reference', self._on_reference_data,
                                  QoSProfile(depth=10), raw=True)
+        warm_up(self.controller())   # the first stop's fit as fast as the others'
         self.get_logger().info(
             f'controller {self._spec.key}, K_r = {self._model.radial_stiffness:g} N m/rad, '
             f'B_r = {self._model.radial_damping:g} N m s/rad')

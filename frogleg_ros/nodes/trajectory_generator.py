@@ -78,6 +78,7 @@ from frogleg_ros.arm_state import arm_state, Goal, PlannedReference, Planner, Sy
 from frogleg_ros.diagnostics import format_stamp
 from frogleg_ros.frames import frame_refusal
 from frogleg_ros.handoff import handoff_sample, HandoffPlan, plan_handoff, shifted_refusal
+from frogleg_ros.handoff import warm_up as handoff_warm_up
 from frogleg_ros.messages import REFERENCE_JOINTS, to_time, trajectory_bytes
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.parameters import BASE_FRAME, BUSY_POLICIES, SYNC_RULES, TRAJECTORY_GENERATOR
@@ -155,6 +156,7 @@ class TrajectoryGenerator(ConfiguredNode):
         self.create_timer(_RESEND_CHECK, self._redeliver, clock=self._steady)
         # a stop: the service answers, the topic (for scripts) does the same without an answer
         self.create_service(Trigger, '~/stop', self._on_stop_service)
+        handoff_warm_up(values['settle_time'])   # the first stop as fast as the others
         self.create_subscription(Empty, '~/stop', lambda _: self.stop(), QoSProfile(depth=10))
         ns = self.get_namespace()
         self._peers = ns if ns != '/' else ''
