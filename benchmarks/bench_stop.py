@@ -120,7 +120,8 @@ def main(argv=None) -> None:
     def progress(res) -> None:
         print(f'  goal {res.goal * 1e3:5.1f} mm, stop at {res.fraction:4.0%}: handoff '
               f'{res.delay * 1e3:5.1f} ms after the call, compute '
-              f'{res.compute_ms if res.compute_ms is not None else float("nan"):5.2f} ms, '
+              f'{res.compute_ms if res.compute_ms is not None else float("nan"):5.2f} ms (CPU '
+              f'{res.cpu_ms if res.cpu_ms is not None else float("nan"):5.2f}), '
               f'stop {res.stop_time * 1e3:5.1f} ms, '
               f'{"taken" if res.accepted else "NOT TAKEN"}, blade within '
               f'{res.deviation * 1e6 if res.deviation is not None else float("nan"):6.2f} um '
@@ -132,10 +133,13 @@ def main(argv=None) -> None:
                               progress)
     delays = [r.delay * 1e3 for r in results]
     computes = [r.compute_ms for r in results if r.compute_ms is not None]
+    cpus = [r.cpu_ms for r in results if r.cpu_ms is not None]
     print(f'delay from the stop call to the handoff instant: {_stats(delays)} (target p95 <= '
           '20 ms)')
     if computes:
         print(f'compensator compute_ms for the replacements: {_stats(computes)}')
+    if cpus:
+        print(f'... of which its own CPU time: {_stats(cpus)}')
     print(f'replacements taken by the plant: {sum(r.accepted for r in results)} of '
           f'{len(results)}')
     print(f'at rest (blade within {REST_TOLERANCE * 1e6:g} um of the stop\'s rest) from call + '

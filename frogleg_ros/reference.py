@@ -157,6 +157,13 @@ def reference_points(move: Move, settle_time: float) -> Points:
     col = REFERENCE_JOINTS.index(move.joint)
     p, v, a = ((np.column_stack([m, s]) if col == 0 else np.column_stack([s, m]))
                for m, s in zip(moving, still))
+    # a message carries whole ns: a phase shorter than that (ruckig plans some from a moving
+    # state, of 1e-17 s) would give two points at one time; the first is kept (the state at
+    # the other is the same to within the jerk times 1 ns)
+    ns = np.round(t * 1e9)
+    keep = np.insert(ns[1:] != ns[:-1], 0, True)
+    if not keep.all():
+        t, p, v, a = t[keep], p[keep], v[keep], a[keep]
     return Points(t, p, v, a)
 
 

@@ -71,6 +71,9 @@ class PublishedCommand:
     r: np.ndarray
     theta: np.ndarray
     _running: RunningCommand | None = field(default=None, repr=False)
+    #: the commands it dropped when it was added (stamped at or after it), put back if the
+    #: plant refuses it
+    replaced: tuple[PublishedCommand, ...] = field(default=(), repr=False)
 
     def running(self) -> RunningCommand:
         """Its command samples and the model's prediction under them (computed once: an FBS
@@ -90,9 +93,21 @@ class PublishedCommands:
     def add(self, command: PublishedCommand) -> None:
         """A command was published: it replaces those stamped at or after it (a replacement
         drops what was queued after its start, at the plant too)."""
+        command.replaced = tuple(c for c in self.commands if c.stamp_ns >= command.stamp_ns)
         self.commands = [c for c in self.commands if c.stamp_ns < command.stamp_ns]
         self.commands.append(command)
         del self.commands[:-self.size]
+
+    def refused(self, stamp_ns: int) -> bool:
+        """The plant refused the command stamped ``stamp_ns``: it never ran, so a later stop
+        must not join it; what it had replaced is put back. Returns whether it was kept."""
+        for command in self.commands:
+            if command.stamp_ns == stamp_ns:
+                self.commands.remove(command)
+                self.commands = sorted(self.commands + list(command.replaced),
+                                       key=lambda c: c.stamp_ns)[-self.size:]
+                return True
+        return False
 
     def running_at(self, t_ns: int) -> PublishedCommand | None:
         """The command in force at ``t_ns``: the latest stamped before it whose reference has

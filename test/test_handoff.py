@@ -27,7 +27,7 @@ from frogleg_ros.feedforward import FeedforwardController
 from frogleg_ros.handoff import MIN_HANDOFF_SAMPLES, plan_handoff, shifted_refusal
 from frogleg_ros.messages import TrajectoryArrays
 from frogleg_ros.model import FrogLegModel
-from frogleg_ros.reference import Move
+from frogleg_ros.reference import Move, reference_points
 from frogleg_ros.running_commands import (orphan_refusal, PublishedCommand, PublishedCommands,
                                           replacement_points, splice)
 from frogleg_ros.stop_rules import replacement_state_refusal
@@ -202,3 +202,29 @@ def test_reference_starting_in_motion_with_nothing_to_join_is_refused():
     assert orphan_refusal(None, None, '1.0') is None
     assert 'no command of this compensator runs' in orphan_refusal(np.array([0.1, 0.0]), None,
                                                                    '1.0')
+
+
+def test_stop_with_a_phase_shorter_than_a_nanosecond_gives_points_a_message_can_carry():
+    # ruckig plans this stop with a first phase of 9e-18 s: two points 0 ns apart
+    move = r_move(0.4673596655753166, 0.39441954014049785)
+    plan = plan_handoff(move, 0, 432281503, MS, 0.015, workspace=WORKSPACE)
+    profile = plan.moves[0].profile
+    assert np.any(np.diff(np.round(profile.breakpoints * 1e9)) == 0)
+    points = reference_points(plan.moves[0], 0.5)
+    assert np.all(np.diff(np.round(points.t * 1e9)) > 0)
+    assert points.v[0, 0] == profile.velocities[0] and points.p[-1, 0] == profile.goal
+
+
+def test_a_command_the_plant_refused_is_forgotten_and_what_it_replaced_put_back(running):
+    kept = PublishedCommands()
+    queued = PublishedCommand(running.end_ns, running.end_ns, running.end_ns + NS,
+                              running.controller, running.r, running.theta)
+    kept.add(running)
+    kept.add(queued)
+    stop = PublishedCommand(START, START + 700 * MS, START + 900 * MS, running.controller,
+                            running.r, running.theta)
+    kept.add(stop)
+    assert kept.running_at(START + 800 * MS) is stop
+    assert kept.refused(stop.stamp_ns) and not kept.refused(stop.stamp_ns)
+    assert kept.commands == [running, queued]
+    assert kept.running_at(START + 800 * MS) is running

@@ -250,3 +250,29 @@ def test_refused_preempting_goal_leaves_the_running_move_alone(suite, goal, fram
     r = rest_of(suite, first, 'the running move to end')
     assert len(probe.references) == 1
     assert abs(r - 0.58) < BLADE_TOLERANCE
+
+
+def test_stop_whose_replacement_arrives_late_is_planned_again_with_a_longer_lead(suite):
+    # 2 ms: the compensator's fit alone takes longer, so the first replacement comes late
+    probe = start(suite, handoff_lead=0.002)
+    first = move_to(suite, 0.58, 0.3)
+    answer = call_stop(suite)
+    assert answer.success, answer.message
+    suite.spin_until(lambda: len(probe.references) >= 3, 'the stop planned again')
+    late, again = probe.references[1:3]
+    assert stamp_ns(again.header.stamp) > stamp_ns(late.header.stamp)
+    suite.spin_until(lambda: any('a replacement must arrive before its start' in e
+                                 for e in probe.errors()), "the plant's refusal")
+    # then stopped (2, 4 or 8 ms of lead) or, refused three times, the move completes
+    suite.spin_until(lambda: probe.now_ns() >= stamp_ns(first.header.stamp) + int(2.5 * NS),
+                     'the move or the stop to end')
+    refs = probe.references[1:]
+    assert len(refs) <= 3
+    taken = [ref for ref in refs if accepted(probe, ref)]
+    r = probe.blade[-1][1]
+    if taken:
+        rest = trajectory_to_arrays(taken[-1], REFERENCE_JOINTS).p[-1, 0]
+        assert abs(r - rest) < BLADE_TOLERANCE
+    else:
+        assert len(refs) == 3 and any('refused 3 times' in e for e in probe.errors())
+        assert abs(r - 0.58) < BLADE_TOLERANCE

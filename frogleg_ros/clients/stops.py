@@ -77,6 +77,7 @@ class StopResult:
     :ivar delay: from the call to the handoff instant.
     :ivar stop_time: the jerk-limited optimum from the state at the handoff.
     :ivar compute_ms: the compensator's time for the replacement [ms] (None: not heard).
+    :ivar cpu_ms: its CPU time for it [ms] (the rest of compute_ms: other processes ran).
     :ivar accepted: the plant took the replacement command.
     :ivar deviation: the blade's largest |r - rest| from call + delay + stop_time over
         :data:`WATCH` (None: no samples).
@@ -88,6 +89,7 @@ class StopResult:
     delay: float
     stop_time: float
     compute_ms: float | None
+    cpu_ms: float | None
     accepted: bool
     deviation: float | None
     answer: str
@@ -231,11 +233,13 @@ def run_stops(stops: int = 50, mode: str = 'realtime', controller: str = 'ltv',
             comp = client.status(REFERENCE_STAMP, handoff)
             compute = next((float(kv.value) for s in comp for kv in s.values
                             if kv.key == COMPUTE_MS), None)
+            cpu = next((float(kv.value) for s in comp for kv in s.values
+                        if kv.key == 'cpu_ms'), None)
             accepted = any(s.level == DiagnosticStatus.OK for s in
                            client.status(COMMAND_STAMP, handoff))
             result = StopResult(goal, fraction, (handoff - call_ns) / _NS, stop_time, compute,
-                                accepted, float(np.max(np.abs(r - rest))) if r.size else None,
-                                answer)
+                                cpu, accepted,
+                                float(np.max(np.abs(r - rest))) if r.size else None, answer)
             results.append(result)
             if progress:
                 progress(result)

@@ -51,6 +51,7 @@ import dataclasses
 import time
 from typing import Any
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.parameter import Parameter
@@ -59,7 +60,7 @@ from rclpy.serialization import deserialize_message
 from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros.command_cache import CommandCache
-from frogleg_ros.diagnostics import format_stamp, stamp_ns
+from frogleg_ros.diagnostics import COMMAND_STAMP, format_stamp, parse_stamp, stamp_ns
 from frogleg_ros.execution_rules import check_motor_limits, MotorLimitError
 from frogleg_ros.feedforward import (command_points, compensator_settings, CONTROLLERS,
                                      DISCRETIZATIONS, FeedforwardController, identified_model,
@@ -71,8 +72,9 @@ from frogleg_ros.model import FrogLegModel, payload_model
 from frogleg_ros.parameters import COMPENSATOR
 from frogleg_ros.robot_description import ConfigError
 from frogleg_ros.ros.delivery import HeldMessages, unmatched
-from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare_robot_description,
-                                  declare_table, Diagnostics, run)
+from frogleg_ros.ros.node import (ChoiceValidator, COMMAND_STATUS, command_status_qos,
+                                  ConfiguredNode, declare_robot_description, declare_table,
+                                  Diagnostics, run)
 from frogleg_ros.ros.sampling import spin_process
 from frogleg_ros.running_commands import (orphan_refusal, PublishedCommand, PublishedCommands,
                                           replacement_points, splice, warm_up)
@@ -140,6 +142,9 @@ class Compensator(ConfiguredNode):
         #: commands waiting for ``command`` to match its subscribers (frogleg_ros.ros.delivery)
         self.held = HeldMessages(self, self.command_pub, lambda: steady.now().nanoseconds)
         self.create_timer(_HOLD_PERIOD, self._serve_held, clock=steady)
+        # the plant's word: a command it refused never ran, and no stop may join it
+        self.create_subscription(DiagnosticArray, COMMAND_STATUS, self._on_status,
+                                 command_status_qos())
         # raw: a reference seen before (but for its stamp) is commanded from its bytes
         self.create_subscription(JointTrajectory, 'reference', self._on_reference_data,
                                  QoSProfile(depth=10), raw=True)
@@ -232,6 +237,17 @@ class Compensator(ConfiguredNode):
         """The running controller: ``ltv``, ``lti400``, ``none``."""
         return self._spec.key
 
+    def _on_status(self, msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            if status.level != DiagnosticStatus.ERROR:
+                continue
+            for kv in status.values:
+                if kv.key == COMMAND_STAMP:
+                    try:
+                        self.published.refused(parse_stamp(kv.value))
+                    except ValueError:
+                        pass
+
     def controller(self) -> FeedforwardController:
         """The controller the next command is computed with (built again when the model,
         the controller or its settings change)."""
@@ -303,6 +319,7 @@ class Compensator(ConfiguredNode):
         """A reference stamped while ``running`` runs: a stop or preemption. Its command is
         the running command spliced from the reference's stamp on (frogleg_ros.
         running_commands), stamped the same; refused, the running command continues."""
+        cpu0 = time.thread_time()
         handoff_ns = stamp_ns(msg.header.stamp)
         stamp = format_stamp(handoff_ns)
         spec = running.controller.spec
@@ -332,8 +349,10 @@ class Compensator(ConfiguredNode):
         self.published.add(PublishedCommand(
             running.origin_ns, handoff_ns, handoff_ns + int(round(float(ref.t[-1]) * 1e9)),
             running.controller, spliced.r, spliced.theta, spliced))
+        # its CPU time beside the wall time: how much of compute_ms other processes took
         self._send(cmd, stamp, spec, len(points.t), (time.perf_counter() - t0) * 1e3, False,
-                   replaces=values['replaces'])
+                   replaces=values['replaces'],
+                   cpu_ms=f'{(time.thread_time() - cpu0) * 1e3:.3f}')
 
     def _on_reference(self, msg: JointTrajectory, data: bytes, t0: float) -> None:
         stamp = format_stamp(stamp_ns(msg.header.stamp))

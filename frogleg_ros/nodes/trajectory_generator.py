@@ -89,6 +89,7 @@ from frogleg_ros.ros.node import (ChoiceValidator, COMMAND_STATUS, command_statu
                                   Diagnostics, run)
 from frogleg_ros.ros.polled import LatestSample
 from frogleg_ros.ros.sampling import spin_process
+from frogleg_ros.stop_rules import MAX_HANDOFF_LEAD
 from frogleg_ros.trajectory import MotionLimits
 from frogleg_ros.wire import CdrError, read_joint_state, with_stamp
 
@@ -103,6 +104,8 @@ _WAIT_PERIOD = 0.02
 _RESEND_CHECK = 0.1
 #: How often a re-sync may queue the same goal again before it is refused.
 MAX_REPLANS = 3
+#: How often a stop is planned in all when its replacement is refused downstream.
+STOP_ATTEMPTS = 3
 
 
 class TrajectoryGenerator(ConfiguredNode):
@@ -163,6 +166,8 @@ class TrajectoryGenerator(ConfiguredNode):
         self._name = self.get_fully_qualified_name()
         self._bad_state: str | None = None
         self._wait_reason: str | None = None
+        #: the first references of the stops published, by stamp: which attempt each is
+        self._stop_attempts: dict[int, int] = {}
 
     @property
     def end_state(self) -> tuple[float, float] | None:
@@ -265,11 +270,14 @@ class TrajectoryGenerator(ConfiguredNode):
                 except (KeyError, ValueError):
                     continue
                 self.redelivery.acknowledged(stamp)
+                attempt = self._stop_attempts.pop(stamp, None)
                 dropped = self.planner.refused(stamp)
                 if dropped:
                     self._resync(f'{dropped} ({status.name}: {status.message})',
                                  refused=f'its reference stamped {format_stamp(stamp)} s was '
                                  f'refused downstream ({status.name}: {status.message})')
+                if dropped and attempt is not None:
+                    self._stop_again(attempt, f'{status.name}: {status.message}')
                 break
 
     def _executed(self, stamp: int, start: str | None) -> None:
@@ -311,7 +319,7 @@ class TrajectoryGenerator(ConfiguredNode):
 
     # -- stop and preemption (frogleg_ros.handoff) -------------------------------------------
 
-    def _in_force(self, request_ns: int) -> tuple[int, int] | None:
+    def _in_force(self, request_ns: int, lead: float | None = None) -> tuple[int, int] | None:
         """(index in the plan, handoff instant [ns]) of the reference a stop or preemption
         requested at ``request_ns`` takes over, or None when none runs then (nor later: the
         plan has ended).
@@ -320,7 +328,7 @@ class TrajectoryGenerator(ConfiguredNode):
         arm is at rest: nothing moves); otherwise the one queued after it is, as it starts
         (:mod:`frogleg_ros.handoff`): a replacement always starts in motion, which is how the
         compensator knows it."""
-        lead = self.get_parameter('handoff_lead').value
+        lead = self.get_parameter('handoff_lead').value if lead is None else lead
         refs = self.planner.references
         for i, ref in enumerate(refs):
             if ref.move is None:
@@ -344,19 +352,38 @@ class TrajectoryGenerator(ConfiguredNode):
             self._diagnostics.refuse(goal.describe(), why, x=goal.x, y=goal.y)
         return len(waiting)
 
-    def stop(self) -> tuple[bool, str]:
+    def _stop_again(self, attempt: int, why: str) -> None:
+        """A stop's replacement was refused downstream (it reached the plant after its
+        handoff: the machine was too busy for ``handoff_lead``): the running move goes on, so
+        the stop is planned again from now, up to :data:`STOP_ATTEMPTS` times in all."""
+        if attempt >= STOP_ATTEMPTS:
+            self._diagnostics.refuse('stop', f'its replacement was refused {attempt} times, the '
+                                     f'last: {why}; the running move completes (raise '
+                                     'handoff_lead if the replacement arrives late)')
+            return
+        self.get_logger().warning(f'the stop was refused downstream ({why}): planned again '
+                                  f'(attempt {attempt + 1} of {STOP_ATTEMPTS})')
+        self.stop(attempt + 1)
+
+    def stop(self, attempt: int = 1) -> tuple[bool, str]:
         """Bring the arm to rest as fast as the running move's limits allow, jerk-limited,
         from the handoff instant (``~/stop``); goals queued or waiting are dropped, each
-        refused by name.
+        refused by name. A stop whose replacement is refused downstream is planned again
+        (:meth:`_stop_again`).
 
+        :param attempt: which attempt this is: its handoff lead is ``handoff_lead`` doubled
+            for each attempt before it (at most :data:`~frogleg_ros.stop_rules.
+            MAX_HANDOFF_LEAD`).
         :returns: (success, what happened): a stop at rest, or a stop while one runs, is a
             success that publishes nothing.
         """
         now = self.get_clock().now().nanoseconds
+        lead = min(self.get_parameter('handoff_lead').value * 2 ** (attempt - 1),
+                   MAX_HANDOFF_LEAD)
         waiting = self._drop_waiting('dropped: a stop was requested before it was planned '
                                      '(nothing of it moves)')
         dropped = f'; {waiting} waiting goals dropped' if waiting else ''
-        running = self._in_force(now) if now > 0 else None
+        running = self._in_force(now, lead) if now > 0 else None
         refs = self.planner.references
         if running is not None and refs[running[0]].kind == 'stop' \
                 and running[0] == len(refs) - 1 and now < refs[running[0]].motion_end_ns:
@@ -374,8 +401,7 @@ class TrajectoryGenerator(ConfiguredNode):
         plan = None
         if why is None:
             try:
-                plan = plan_handoff(ref.move, ref.start_ns, now, self._dt_ns,
-                                    self.get_parameter('handoff_lead').value,
+                plan = plan_handoff(ref.move, ref.start_ns, now, self._dt_ns, lead,
                                     workspace=self._workspace)
             except (ValueError, RuntimeError) as exc:
                 why = str(exc)
@@ -388,6 +414,9 @@ class TrajectoryGenerator(ConfiguredNode):
                                  f'(its settle tail ends at {format_stamp(ref.end_ns)} s): '
                                  f'nothing to stop{dropped}', now)
         n = self._publish_handoff(i, plan, 'stop', None)
+        self._stop_attempts[plan.handoff_ns] = attempt
+        while len(self._stop_attempts) > STOP_ATTEMPTS * 4:   # forget the oldest
+            del self._stop_attempts[next(iter(self._stop_attempts))]
         if ref.goal is not None:
             self._diagnostics.report(DiagnosticStatus.WARN, f'{ref.goal.describe()} stopped '
                                      'before it was reached', x=ref.goal.x, y=ref.goal.y)
