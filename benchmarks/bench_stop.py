@@ -26,8 +26,10 @@ Run from the repository root with ``.venv/bin/python benchmarks/bench_stop.py [-
    compensator, plant, each its own process, plant realtime or ``--mode fast`` at
    ``real_time_factor`` 1), ``--stops`` goals at random radii each stopped by a call of
    ``trajectory_generator/stop`` at a random instant of its motion. Printed: the delay from the
-   call to the stop's handoff instant (median, p95, max; target p95 <= 20 ms), the
-   compensator's ``compute_ms`` for the replacements, how many the plant took, and how many
+   call to the stop's handoff instant (median, p95, max; target p95 <= 20 ms; of the attempt
+   the plant took: a replacement that reaches the plant after its handoff is refused and the
+   stop planned again with the lead doubled), the compensator's ``compute_ms`` (and its own
+   ``cpu_ms``) for the replacements, how many the plant took and at which attempt, and how many
    stops had the blade at rest (within 20 um of where the stop rests) from the call + delay +
    the jerk-limited stopping time (``stopping.minimum_stop_time``) on; and the load average.
 
@@ -123,7 +125,8 @@ def main(argv=None) -> None:
               f'{res.compute_ms if res.compute_ms is not None else float("nan"):5.2f} ms (CPU '
               f'{res.cpu_ms if res.cpu_ms is not None else float("nan"):5.2f}), '
               f'stop {res.stop_time * 1e3:5.1f} ms, '
-              f'{"taken" if res.accepted else "NOT TAKEN"}, blade within '
+              f'{"taken" if res.accepted else "NOT TAKEN"} (attempt {res.attempts}, the first '
+              f'{res.first_delay * 1e3:.1f} ms after the call), blade within '
               f'{res.deviation * 1e6 if res.deviation is not None else float("nan"):6.2f} um '
               'of rest', flush=True)
 
@@ -140,8 +143,10 @@ def main(argv=None) -> None:
         print(f'compensator compute_ms for the replacements: {_stats(computes)}')
     if cpus:
         print(f'... of which its own CPU time: {_stats(cpus)}')
-    print(f'replacements taken by the plant: {sum(r.accepted for r in results)} of '
-          f'{len(results)}')
+    first = [r for r in results if r.accepted and r.attempts == 1]
+    print(f'stops taken by the plant: {sum(r.accepted for r in results)} of {len(results)}, '
+          f'{len(first)} at the first attempt (handoff_lead), the others planned again with '
+          'the lead doubled')
     print(f'at rest (blade within {REST_TOLERANCE * 1e6:g} um of the stop\'s rest) from call + '
           f'delay + jerk-limited stopping time on: {sum(r.at_rest for r in results)} of '
           f'{len(results)}; worst {max(r.deviation or 0.0 for r in results) * 1e6:.2f} um')

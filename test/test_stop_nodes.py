@@ -43,7 +43,7 @@ from frogleg_ros.diagnostics import stamp_ns
 from frogleg_ros.messages import REFERENCE_JOINTS, trajectory_to_arrays
 from frogleg_ros.nodes.compensator import Compensator
 from frogleg_ros.nodes.plant import Plant
-from frogleg_ros.nodes.trajectory_generator import TrajectoryGenerator
+from frogleg_ros.nodes.trajectory_generator import STOP_ATTEMPTS, TrajectoryGenerator
 from frogleg_ros.stop_rules import MAX_HANDOFF_LEAD
 from frogleg_ros.stopping import MovingState, plan_stop
 from frogleg_ros.trajectory import plan_move
@@ -263,16 +263,17 @@ def test_stop_whose_replacement_arrives_late_is_planned_again_with_a_longer_lead
     assert stamp_ns(again.header.stamp) > stamp_ns(late.header.stamp)
     suite.spin_until(lambda: any('a replacement must arrive before its start' in e
                                  for e in probe.errors()), "the plant's refusal")
-    # then stopped (2, 4 or 8 ms of lead) or, refused three times, the move completes
+    # then stopped (2, 4, 8, 16 or 32 ms of lead) or, refused each time, the move completes
     suite.spin_until(lambda: probe.now_ns() >= stamp_ns(first.header.stamp) + int(2.5 * NS),
                      'the move or the stop to end')
     refs = probe.references[1:]
-    assert len(refs) <= 3
+    assert len(refs) <= STOP_ATTEMPTS
     taken = [ref for ref in refs if accepted(probe, ref)]
     r = probe.blade[-1][1]
     if taken:
         rest = trajectory_to_arrays(taken[-1], REFERENCE_JOINTS).p[-1, 0]
         assert abs(r - rest) < BLADE_TOLERANCE
     else:
-        assert len(refs) == 3 and any('refused 3 times' in e for e in probe.errors())
+        assert len(refs) == STOP_ATTEMPTS
+        assert any(f'refused {STOP_ATTEMPTS} times' in e for e in probe.errors())
         assert abs(r - 0.58) < BLADE_TOLERANCE

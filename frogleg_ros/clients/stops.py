@@ -19,8 +19,9 @@ its own process, :func:`frogleg_ros.clients.fleet.start_suites`), then repeats: 
 random radius (never the same move twice, so no command comes from the compensator's cache),
 a wait until a random fraction of its motion has run, a call of
 ``trajectory_generator/stop`` (std_srvs/srv/Trigger). Each stop gives the delay from the call
-to the handoff instant (the stop reference's stamp), the compensator's time for the
-replacement (its ``compute_ms``), whether the plant took the replacement, the jerk-limited
+to the handoff instant (the stop reference's stamp; of the attempt the plant took when a
+replacement that came late was planned again), the compensator's time for the replacement
+(its ``compute_ms`` and ``cpu_ms``), whether the plant took one, the jerk-limited
 stopping time from the state at the handoff (:func:`frogleg_ros.stopping.minimum_stop_time`),
 and, from ``blade_pose``, the largest distance of the blade from where the stop rests from the
 call + delay + that time on: at rest there within :data:`REST_TOLERANCE`.
@@ -54,6 +55,7 @@ from frogleg_ros.diagnostics import COMMAND_STAMP, COMPUTE_MS, parse_stamp, REFE
 from frogleg_ros.diagnostics import stamp_ns
 from frogleg_ros.frames import BASE_FRAME
 from frogleg_ros.messages import REFERENCE_JOINTS, trajectory_to_arrays
+from frogleg_ros.nodes.trajectory_generator import STOP_ATTEMPTS
 from frogleg_ros.recording import decode_poses
 from frogleg_ros.ros.polled import NotByExecutor, take_raw
 from frogleg_ros.stopping import minimum_stop_time
@@ -82,6 +84,9 @@ class StopResult:
     :ivar deviation: the blade's largest |r - rest| from call + delay + stop_time over
         :data:`WATCH` (None: no samples).
     :ivar answer: the service's message.
+    :ivar attempts: stop references published (a replacement that came late is planned
+        again with the lead doubled).
+    :ivar first_delay: from the call to the first attempt's handoff.
     """
 
     goal: float
@@ -93,6 +98,8 @@ class StopResult:
     accepted: bool
     deviation: float | None
     answer: str
+    attempts: int = 1
+    first_delay: float = 0.0
 
     @property
     def at_rest(self) -> bool:
@@ -167,6 +174,22 @@ class _Client:
                 continue
         return out
 
+    def word(self, stamp: int) -> str | None:
+        """``taken`` (the plant's OK), ``refused`` (an ERROR naming it) or None yet."""
+        if any(s.level == DiagnosticStatus.OK for s in self.status(COMMAND_STAMP, stamp)):
+            return 'taken'
+        if any(s.level == DiagnosticStatus.ERROR for key in (COMMAND_STAMP, REFERENCE_STAMP)
+               for s in self.status(key, stamp)):
+            return 'refused'
+        return None
+
+    def settled(self, first: int) -> bool:
+        """Whether the stop references from index ``first`` on are decided: one taken, or
+        :data:`~frogleg_ros.nodes.trajectory_generator.STOP_ATTEMPTS` refused."""
+        words = [self.word(stamp_ns(ref.header.stamp)) for ref in self.references[first:]]
+        return 'taken' in words or (len(words) >= STOP_ATTEMPTS
+                                    and all(w == 'refused' for w in words))
+
     def close(self) -> None:
         self.executor.shutdown()
         self.node.destroy_node()
@@ -220,7 +243,16 @@ def run_stops(stops: int = 50, mode: str = 'realtime', controller: str = 'ltv',
             client.until(future.done, 'the stop service to answer', 10.0)
             answer = future.result().message
             client.until(lambda: len(client.references) > n + 1, 'the stop reference', 5.0)
-            stop = client.references[n + 1]
+            # a stop whose replacement came late is planned again (STOP_ATTEMPTS in all)
+            # (or the move ended before an attempt: then nothing more is planned)
+            settle_by = time.monotonic() + 2.0
+            client.until(lambda: client.settled(n + 1) or time.monotonic() > settle_by,
+                         'the plant\'s word on the stop', 10.0)
+            stops_sent = client.references[n + 1:]
+            taken = [ref for ref in stops_sent
+                     if client.word(stamp_ns(ref.header.stamp)) == 'taken']
+            stop = taken[0] if taken else stops_sent[-1]
+            first_delay = (stamp_ns(stops_sent[0].header.stamp) - call_ns) / _NS
             handoff = stamp_ns(stop.header.stamp)
             points = trajectory_to_arrays(stop, REFERENCE_JOINTS)
             stop_time = minimum_stop_time(float(points.v[0, 0]), float(points.a[0, 0]),
@@ -235,17 +267,18 @@ def run_stops(stops: int = 50, mode: str = 'realtime', controller: str = 'ltv',
                             if kv.key == COMPUTE_MS), None)
             cpu = next((float(kv.value) for s in comp for kv in s.values
                         if kv.key == 'cpu_ms'), None)
-            accepted = any(s.level == DiagnosticStatus.OK for s in
-                           client.status(COMMAND_STAMP, handoff))
             result = StopResult(goal, fraction, (handoff - call_ns) / _NS, stop_time, compute,
-                                cpu, accepted,
-                                float(np.max(np.abs(r - rest))) if r.size else None, answer)
+                                cpu, bool(taken),
+                                float(np.max(np.abs(r - rest))) if r.size else None, answer,
+                                len(stops_sent), first_delay)
             results.append(result)
             if progress:
                 progress(result)
-            r_now = rest
-            # the stop reference's settle tail, so the next goal starts from rest
-            tail = stamp_ns(stop.header.stamp) + int(float(points.t[-1]) * _NS)
+            r_now = rest if taken else goal
+            # the stop reference's settle tail (or the move's), so the next goal starts at rest
+            tail = (stamp_ns(stop.header.stamp) + int(float(points.t[-1]) * _NS) if taken else
+                    stamp_ns(ref.header.stamp) + int(float(trajectory_to_arrays(
+                        ref, REFERENCE_JOINTS).t[-1]) * _NS))
             client.until(lambda: client.blade_ns() >= tail, 'the settle tail', 10.0)
         load = os.getloadavg()[0]
     finally:

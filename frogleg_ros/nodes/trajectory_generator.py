@@ -105,7 +105,7 @@ _RESEND_CHECK = 0.1
 #: How often a re-sync may queue the same goal again before it is refused.
 MAX_REPLANS = 3
 #: How often a stop is planned in all when its replacement is refused downstream.
-STOP_ATTEMPTS = 3
+STOP_ATTEMPTS = 5
 
 
 class TrajectoryGenerator(ConfiguredNode):
