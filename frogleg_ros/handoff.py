@@ -37,8 +37,9 @@ or a goal arrives with ``busy_policy: preempt``:
   moves, so a stop has nothing to do and a new goal is planned after it as any goal. The node
   takes over the reference queued after it instead, as it starts, if there is one: so every
   replacement starts in motion, which is how the compensator tells it from a new move.
-* A reference the plant executes late (shifted) is not replaced (:func:`shifted_refusal`):
-  the compensator's copy of its command runs on the stamp's grid, the plant's on another.
+* A reference whose command the plant executes late (shifted: it reached the plant after its
+  start) is taken over on the grid of when it runs (its stamp plus the shift, which the
+  plant's status gives to the generator and the compensator alike).
 
 Times: ROS time in integer nanoseconds; SI units (m, rad, s).
 """
@@ -54,7 +55,7 @@ from frogleg_ros.stopping import MovingState, plan_preempt, plan_stop
 from frogleg_ros.trajectory import ANGULAR_LIMITS, MotionLimits, plan_move, RADIAL_LIMITS
 
 __all__ = ['HandoffPlan', 'MIN_HANDOFF_SAMPLES', 'handoff_sample', 'plan_handoff',
-           'shifted_refusal', 'warm_up']
+           'warm_up']
 
 #: The earliest handoff, in control periods from the running reference's start: the
 #: compensator's fit of Eq. 10 from a moving state needs the two samples before it.
@@ -100,22 +101,14 @@ def handoff_sample(start_ns: int, request_ns: int, dt_ns: int, lead: float) -> i
     return max(k, MIN_HANDOFF_SAMPLES)
 
 
-def shifted_refusal(shift_ns: int, what: str) -> str | None:
-    """Why a reference the plant executes ``shift_ns`` late cannot be replaced, or None."""
-    if shift_ns == 0:
-        return None
-    return (f'the running move\'s command was executed {shift_ns / _NS:.3f} s late (it reached '
-            f'the plant after its start), so a {what} cannot be spliced into it on its grid; '
-            'the running move completes')
-
-
 def plan_handoff(move: Move, start_ns: int, request_ns: int, dt_ns: int, lead: float,
                  goal: tuple[float, float] | None = None,
                  radial: MotionLimits = RADIAL_LIMITS, angular: MotionLimits = ANGULAR_LIMITS,
                  workspace: tuple[float, float] | None = None) -> HandoffPlan:
     """Plan a stop (``goal`` None) or a preemption to ``goal`` of the running ``move``.
 
-    :param move: the running reference's move; :param start_ns: when it starts [ns].
+    :param move: the running reference's move; :param start_ns: when it starts [ns] (its
+        stamp plus the plant's shift).
     :param request_ns: when the stop or new goal arrived [ns, the same clock].
     :param dt_ns: the control period [ns]; :param lead: the handoff lead [s].
     :param goal: (r [m], theta [rad]) of a preemption, or None for a stop.

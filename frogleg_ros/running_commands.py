@@ -57,8 +57,8 @@ _NS = 1_000_000_000
 class PublishedCommand:
     """One published command.
 
-    :ivar origin_ns: the stamp its samples start at (that of the first reference of a command
-        spliced by replacements) [ns].
+    :ivar origin_ns: when its samples start [ns]: its stamp, or later when the plant
+        executes it late (shifted); that of the first command of one spliced by replacements.
     :ivar stamp_ns: its own stamp [ns]; :ivar end_ns: the end of its reference [ns].
     :ivar controller: the controller that computed it.
     :ivar r, theta: (N,) the reference's samples from ``origin_ns`` [m], [rad].
@@ -97,6 +97,14 @@ class PublishedCommands:
         self.commands = [c for c in self.commands if c.stamp_ns < command.stamp_ns]
         self.commands.append(command)
         del self.commands[:-self.size]
+
+    def executed(self, stamp_ns: int, start_ns: int) -> None:
+        """The plant executes the command stamped ``stamp_ns`` from ``start_ns``: later than
+        its stamp when it arrived late (shifted), and its samples run from there."""
+        for command in self.commands:
+            if command.stamp_ns == stamp_ns and command.origin_ns == stamp_ns != start_ns:
+                shift = start_ns - stamp_ns
+                command.origin_ns, command.end_ns = start_ns, command.end_ns + shift
 
     def refused(self, stamp_ns: int) -> bool:
         """The plant refused the command stamped ``stamp_ns``: it never ran, so a later stop

@@ -24,7 +24,7 @@ import pytest
 from frogleg_ros.arm_state import Goal, PlannedReference, Planner, SyncRules
 from frogleg_ros.command_executor import CommandExecutor
 from frogleg_ros.feedforward import FeedforwardController
-from frogleg_ros.handoff import MIN_HANDOFF_SAMPLES, plan_handoff, shifted_refusal
+from frogleg_ros.handoff import MIN_HANDOFF_SAMPLES, plan_handoff
 from frogleg_ros.messages import TrajectoryArrays
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.reference import Move, reference_points
@@ -105,11 +105,6 @@ def test_preempt_of_a_theta_move_goes_to_the_new_theta_then_extends():
 def test_refused_preemption_says_why(goal, lead, reason):
     with pytest.raises(ValueError, match=reason):
         plan_handoff(r_move(), START, START + 800 * MS, MS, lead, goal, workspace=WORKSPACE)
-
-
-def test_shifted_reference_is_not_replaced():
-    assert shifted_refusal(0, 'stop') is None
-    assert 'executed 0.120 s late' in shifted_refusal(120 * MS, 'stop')
 
 
 def _ref(stamp, move, goal=None):
@@ -228,3 +223,17 @@ def test_a_command_the_plant_refused_is_forgotten_and_what_it_replaced_put_back(
     assert kept.refused(stop.stamp_ns) and not kept.refused(stop.stamp_ns)
     assert kept.commands == [running, queued]
     assert kept.running_at(START + 800 * MS) is running
+
+
+def test_a_command_executed_late_is_joined_on_the_grid_of_when_it_runs(running):
+    kept = PublishedCommands()
+    late = PublishedCommand(START, START, START + 2 * NS, running.controller, running.r,
+                            running.theta)
+    kept.add(late)
+    kept.executed(START, START + 27_300_000)      # the plant's status: shifted by 27.3 ms
+    assert late.origin_ns == START + 27_300_000 and late.end_ns == START + 2 * NS + 27_300_000
+    new = sample(plan_move(0.30, 0.31), 0.001, 0.5)
+    with pytest.raises(ValueError, match='off the running command'):
+        splice(late, START + 700 * MS, MS, new.position, np.zeros_like(new.position))
+    _, h = splice(late, START + 27_300_000 + 700 * MS, MS, np.full(600, 0.4), np.zeros(600))
+    assert h == 700

@@ -60,7 +60,7 @@ from rclpy.serialization import deserialize_message
 from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros.command_cache import CommandCache
-from frogleg_ros.diagnostics import COMMAND_STAMP, format_stamp, parse_stamp, stamp_ns
+from frogleg_ros.diagnostics import COMMAND_STAMP, format_stamp, parse_stamp, stamp_ns, START
 from frogleg_ros.execution_rules import check_motor_limits, MotorLimitError
 from frogleg_ros.feedforward import (command_points, compensator_settings, CONTROLLERS,
                                      DISCRETIZATIONS, FeedforwardController, identified_model,
@@ -238,15 +238,18 @@ class Compensator(ConfiguredNode):
         return self._spec.key
 
     def _on_status(self, msg: DiagnosticArray) -> None:
+        """The plant's word on a command: refused (it never ran), or executed from
+        ``start`` (later than its stamp when it arrived late: a stop joins it on that grid)."""
         for status in msg.status:
-            if status.level != DiagnosticStatus.ERROR:
+            values = {kv.key: kv.value for kv in status.values}
+            try:
+                stamp = parse_stamp(values[COMMAND_STAMP])
+                if status.level == DiagnosticStatus.ERROR:
+                    self.published.refused(stamp)
+                elif START in values:
+                    self.published.executed(stamp, parse_stamp(values[START]))
+            except (KeyError, ValueError):
                 continue
-            for kv in status.values:
-                if kv.key == COMMAND_STAMP:
-                    try:
-                        self.published.refused(parse_stamp(kv.value))
-                    except ValueError:
-                        pass
 
     def controller(self) -> FeedforwardController:
         """The controller the next command is computed with (built again when the model,

@@ -77,7 +77,7 @@ from frogleg_ros import diagnostics as diag
 from frogleg_ros.arm_state import arm_state, Goal, PlannedReference, Planner, SyncRules
 from frogleg_ros.diagnostics import format_stamp
 from frogleg_ros.frames import frame_refusal
-from frogleg_ros.handoff import handoff_sample, HandoffPlan, plan_handoff, shifted_refusal
+from frogleg_ros.handoff import handoff_sample, HandoffPlan, plan_handoff
 from frogleg_ros.handoff import warm_up as handoff_warm_up
 from frogleg_ros.messages import REFERENCE_JOINTS, to_time, trajectory_bytes
 from frogleg_ros.model import FrogLegModel
@@ -397,14 +397,11 @@ class TrajectoryGenerator(ConfiguredNode):
                                  f'executes): nothing to stop{dropped}', now)
         i, _ = running
         ref = refs[i]
-        why = shifted_refusal(ref.shift_ns, 'stop')
-        plan = None
-        if why is None:
-            try:
-                plan = plan_handoff(ref.move, ref.start_ns, now, self._dt_ns, lead,
-                                    workspace=self._workspace)
-            except (ValueError, RuntimeError) as exc:
-                why = str(exc)
+        try:
+            plan = plan_handoff(ref.move, ref.start_ns, now, self._dt_ns, lead,
+                                workspace=self._workspace)
+        except (ValueError, RuntimeError) as exc:
+            plan, why = None, str(exc)
         if plan is None:
             self._diagnostics.refuse('stop', why, request=format_stamp(now))
             return False, f'refused stop: {why}'
@@ -443,17 +440,14 @@ class TrajectoryGenerator(ConfiguredNode):
         """``busy_policy: preempt``: ``goal`` replaces reference ``i`` (and what is queued
         after it) from the handoff; refused, the running move goes on."""
         ref = self.planner.references[i]
-        why = shifted_refusal(ref.shift_ns, 'preemption')
-        plan = None
-        if why is None:
-            values = {name: self.get_parameter(name).value for name in _LIMITS}
-            try:
-                plan = plan_handoff(ref.move, ref.start_ns, now, self._dt_ns,
-                                    self.get_parameter('handoff_lead').value,
-                                    (goal.r, goal.theta), *self._limits(values),
-                                    workspace=self._workspace)
-            except (ValueError, RuntimeError) as exc:
-                why = f'{exc}; the running move continues'
+        values = {name: self.get_parameter(name).value for name in _LIMITS}
+        try:
+            plan = plan_handoff(ref.move, ref.start_ns, now, self._dt_ns,
+                                self.get_parameter('handoff_lead').value,
+                                (goal.r, goal.theta), *self._limits(values),
+                                workspace=self._workspace)
+        except (ValueError, RuntimeError) as exc:
+            plan, why = None, f'{exc}; the running move continues'
         if plan is None:
             self._diagnostics.refuse(goal.describe(), why, x=goal.x, y=goal.y)
             return
