@@ -374,6 +374,7 @@ def read_recording(path: str | Path, namespace: str | None = None) -> Recording:
         for st in deserialize_message(data, DiagnosticArray).status:
             d = {kv.key: kv.value for kv in st.values}
             d['_name'] = st.name
+            d['_level'] = st.level[0] if isinstance(st.level, bytes) else int(st.level)
             statuses.append(d)
     changes = _model_changes(data_of['params'], ns)
     pose_ns, (x, y) = decode_poses(raw['pose'])

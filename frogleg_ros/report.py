@@ -30,7 +30,8 @@ from typing import Sequence
 
 import numpy as np
 
-from frogleg_ros.diagnostics import HANDOFF, KIND, KIND_PREEMPT, KIND_STOP, parse_stamp, REQUEST
+from frogleg_ros.diagnostics import (COMMAND_STAMP, HANDOFF, KIND, KIND_PREEMPT, KIND_STOP,
+                                     parse_stamp, REFERENCE_STAMP, REQUEST)
 from frogleg_ros.feedforward import ControllerSpec, FeedforwardController
 from frogleg_ros.interpolation import interpolate
 from frogleg_ros.model import FrogLegModel
@@ -62,7 +63,7 @@ def score(rec: Recording, model: FrogLegModel, window: float = 0.5,
     runs: dict[str, dict[tuple[float, float], MoveResult]] = {}
     order: list[str] = []
     moves_cut = cut_moves(rec)
-    replaced = {id(mv) for chain in _chains(moves_cut) for mv in chain}
+    replaced = {id(mv) for chain in _chains(moves_cut, _refused(rec)) for mv in chain}
     for mv in moves_cut:
         if not mv.is_radial or mv.controller is None or id(mv) in replaced:
             continue
@@ -92,10 +93,26 @@ def score(rec: Recording, model: FrogLegModel, window: float = 0.5,
     return ExperimentResult(chosen, specs, results, model, 'recorded')
 
 
-def _chains(moves: Sequence[RecordedMove]) -> list[list[RecordedMove]]:
+def _refused(rec: Recording) -> set[int]:
+    """The stamps of the references (or their commands) refused downstream: never run."""
+    out = set()
+    for st in rec.statuses:
+        if st.get('_level') == 2:   # DiagnosticStatus.ERROR
+            for key in (REFERENCE_STAMP, COMMAND_STAMP):
+                try:
+                    out.add(parse_stamp(st[key]))
+                except (KeyError, ValueError):
+                    continue
+    return out
+
+
+def _chains(moves: Sequence[RecordedMove], refused: set[int] = frozenset()
+            ) -> list[list[RecordedMove]]:
     """The moves that replaced others: each chain is a move and the references stamped
-    before its (then their) end, in order; the last one is where the arm was sent."""
-    ordered = sorted(moves, key=lambda mv: mv.start_ns)
+    before its (then their) end, in order; the last one is where the arm was sent. A
+    reference refused downstream (a stop that came late, planned again) never ran: left out."""
+    ordered = sorted((mv for mv in moves if mv.stamp_ns not in refused),
+                     key=lambda mv: mv.start_ns)
     chains: list[list[RecordedMove]] = []
     for prev, mv in zip(ordered, ordered[1:]):
         if mv.start_ns < prev.end_ns:
@@ -111,7 +128,8 @@ def replacements(rec: Recording, model: FrogLegModel, window: float = 0.5) -> li
 
     :returns: one dict per replaced move: ``move`` (start, goal) [m] as planned, ``kind``
         (``stop`` or ``preempt`` from trajectory_generator's status, else ``replaced``),
-        ``request`` and ``handoff`` [ns] (None if not recorded), ``rest`` [m] (where the last
+        ``request`` and ``handoff`` [ns] (None if not recorded; of the attempt that ran,
+        ``attempts`` counting those refused before it), ``rest`` [m] (where the last
         replacement comes to rest), ``controller``, ``rms`` (RMS of r - rest over ``window``
         after the reference rests [m], None without the samples), ``peak`` and
         ``settle`` (as Table 2), ``blade_error`` (the blade's last recorded r - rest [m]).
@@ -125,14 +143,18 @@ def replacements(rec: Recording, model: FrogLegModel, window: float = 0.5) -> li
             except ValueError:
                 continue
     pose_ns = stamps_ns(rec, 'pose')
+    refused = _refused(rec)
     rows = []
-    for chain in _chains(cut_moves(rec)):
+    for chain in _chains(cut_moves(rec), refused):
         first, last = chain[0], chain[-1]
         kind, request = requests.get(chain[1].stamp_ns, ('replaced', None))
+        # the attempts refused before it (a stop planned again with a longer lead)
+        tried = [ns for ns in refused if first.stamp_ns < ns < chain[1].stamp_ns]
         result = _score_move(rec, last, window, model) if last.controller else None
         after = pose_ns >= last.start_ns
         rest = float(last.reference.p[-1, 0])
         rows.append({'move': first.r, 'kind': kind, 'request': request,
+                     'attempts': len(tried) + 1,
                      'handoff': chain[1].stamp_ns, 'rest': rest, 'controller': last.controller,
                      'rms': None if result is None else result.rms,
                      'peak': None if result is None else result.peak,

@@ -178,14 +178,14 @@ def _replacement_table(rows: list[dict]) -> str:
     """Per stopped or preempted move: where it was going, where it was sent, how it rested."""
     lines = ['Stops and preemptions: RMS of r - rest over 0.5 s after the new reference rests, '
              'and the blade\'s last r - rest',
-             f'{"move [mm]":>11} {"kind":>8} {"handoff [s]":>21} {"lead [ms]":>9} '
+             f'{"move [mm]":>11} {"kind":>8} {"try":>3} {"handoff [s]":>21} {"lead [ms]":>9} '
              f'{"rest [mm]":>10} {"ctrl":>8} {"RMS [um]":>9} {"last [um]":>9}']
     for row in rows:
         r0, r1 = row['move']
         lead = '-' if row['request'] is None else f'{(row["handoff"] - row["request"]) * 1e-6:.1f}'
         rms = '-' if row['rms'] is None else f'{row["rms"] * 1e6:.2f}'
         last = '-' if row['blade_error'] is None else f'{row["blade_error"] * 1e6:+.2f}'
-        lines.append(f'{r0 * 1e3:4.0f}->{r1 * 1e3:4.0f} {row["kind"]:>8} '
+        lines.append(f'{r0 * 1e3:4.0f}->{r1 * 1e3:4.0f} {row["kind"]:>8} {row["attempts"]:>3} '
                      f'{format_stamp(row["handoff"]):>21} {lead:>9} {row["rest"] * 1e3:10.3f} '
                      f'{row["controller"] or "-":>8} {rms:>9} {last:>9}')
     return '\n'.join(lines)
