@@ -277,3 +277,19 @@ def test_stop_whose_replacement_arrives_late_is_planned_again_with_a_longer_lead
         assert len(refs) == STOP_ATTEMPTS
         assert any(f'refused {STOP_ATTEMPTS} times' in e for e in probe.errors())
         assert abs(r - 0.58) < BLADE_TOLERANCE
+
+
+def test_preemption_whose_replacement_arrives_late_is_planned_again(suite):
+    probe = start(suite, busy_policy='preempt', handoff_lead=0.002)
+    move_to(suite, 0.58, 0.3)
+    probe.send(0.30)
+    suite.spin_until(lambda: len(probe.references) >= 3, 'the preemption planned again')
+    suite.spin_until(lambda: any(accepted(probe, ref) for ref in probe.references[1:])
+                     or any('refused goal x=0.3000' in e for e in probe.errors()),
+                     'the plant to take one, or the goal refused')
+    taken = [ref for ref in probe.references[1:] if accepted(probe, ref)]
+    if taken:   # at 4, 8, 16 or 32 ms of lead
+        r = rest_of(suite, taken[-1], 'the new goal')
+        assert abs(r - 0.30) < BLADE_TOLERANCE, r
+    else:      # refused each time: the running move completes
+        assert len(probe.references) == 1 + STOP_ATTEMPTS

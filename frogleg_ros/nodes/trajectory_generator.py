@@ -104,7 +104,8 @@ _WAIT_PERIOD = 0.02
 _RESEND_CHECK = 0.1
 #: How often a re-sync may queue the same goal again before it is refused.
 MAX_REPLANS = 3
-#: How often a stop is planned in all when its replacement is refused downstream.
+#: How often a stop or a preemption is planned in all when its replacement is refused
+#: downstream (the lead doubled each time: 15, 30, 60, 120, 200 ms by default).
 STOP_ATTEMPTS = 5
 
 
@@ -166,8 +167,9 @@ class TrajectoryGenerator(ConfiguredNode):
         self._name = self.get_fully_qualified_name()
         self._bad_state: str | None = None
         self._wait_reason: str | None = None
-        #: the first references of the stops published, by stamp: which attempt each is
-        self._stop_attempts: dict[int, int] = {}
+        #: the first references of the stops and preemptions published, by stamp: which
+        #: attempt each is, and the preempting goal
+        self._attempts: dict[int, tuple[int, Goal | None]] = {}
 
     @property
     def end_state(self) -> tuple[float, float] | None:
@@ -270,14 +272,20 @@ class TrajectoryGenerator(ConfiguredNode):
                 except (KeyError, ValueError):
                     continue
                 self.redelivery.acknowledged(stamp)
-                attempt = self._stop_attempts.pop(stamp, None)
+                attempt = self._attempts.pop(stamp, None)
                 dropped = self.planner.refused(stamp)
-                if dropped:
-                    self._resync(f'{dropped} ({status.name}: {status.message})',
-                                 refused=f'its reference stamped {format_stamp(stamp)} s was '
-                                 f'refused downstream ({status.name}: {status.message})')
-                if dropped and attempt is not None:
-                    self._stop_again(attempt, f'{status.name}: {status.message}')
+                why = f'{status.name}: {status.message}'
+                if dropped and attempt is not None and attempt[0] < STOP_ATTEMPTS:
+                    self.planner.take_dropped()   # its own references: planned again
+                    self._again(*attempt, f'{dropped} ({why})')
+                elif dropped:
+                    self._resync(f'{dropped} ({why})', refused=f'its reference stamped '
+                                 f'{format_stamp(stamp)} s was refused downstream ({why})')
+                    if attempt is not None and attempt[1] is None:
+                        self._diagnostics.refuse('stop', f'its replacement was refused '
+                                                 f'{attempt[0]} times, the last: {why}; the '
+                                                 'running move completes (raise handoff_lead '
+                                                 'if the replacement arrives late)')
                 break
 
     def _executed(self, stamp: int, start: str | None) -> None:
@@ -352,24 +360,36 @@ class TrajectoryGenerator(ConfiguredNode):
             self._diagnostics.refuse(goal.describe(), why, x=goal.x, y=goal.y)
         return len(waiting)
 
-    def _stop_again(self, attempt: int, why: str) -> None:
-        """A stop's replacement was refused downstream (it reached the plant after its
-        handoff: the machine was too busy for ``handoff_lead``): the running move goes on, so
-        the stop is planned again from now, up to :data:`STOP_ATTEMPTS` times in all."""
-        if attempt >= STOP_ATTEMPTS:
-            self._diagnostics.refuse('stop', f'its replacement was refused {attempt} times, the '
-                                     f'last: {why}; the running move completes (raise '
-                                     'handoff_lead if the replacement arrives late)')
+    def _lead(self, attempt: int) -> float:
+        """The handoff lead of an attempt: ``handoff_lead``, doubled for each attempt before
+        it, at most :data:`~frogleg_ros.stop_rules.MAX_HANDOFF_LEAD`."""
+        return min(self.get_parameter('handoff_lead').value * 2 ** (attempt - 1),
+                   MAX_HANDOFF_LEAD)
+
+    def _again(self, attempt: int, goal: Goal | None, why: str) -> None:
+        """A stop's or preemption's replacement was refused downstream (it reached the plant
+        after its handoff: the machine was too busy for the lead), so the running move goes on:
+        the stop (``goal`` None) or the preemption is planned again from now with the lead
+        doubled, up to :data:`STOP_ATTEMPTS` attempts in all."""
+        kind = 'stop' if goal is None else 'preemption'
+        self.get_logger().warning(f'{why}: the {kind} is planned again (attempt {attempt + 1} '
+                                  f'of {STOP_ATTEMPTS})')
+        if goal is None:
+            self.stop(attempt + 1)
             return
-        self.get_logger().warning(f'the stop was refused downstream ({why}): planned again '
-                                  f'(attempt {attempt + 1} of {STOP_ATTEMPTS})')
-        self.stop(attempt + 1)
+        now = self.get_clock().now().nanoseconds
+        running = self._in_force(now, self._lead(attempt + 1))
+        if running is not None and running[1] < self.planner.references[running[0]].motion_end_ns:
+            self._preempt(goal, *running, now, attempt + 1)
+        else:   # the move has ended meanwhile: the goal is planned as any
+            self._waiting.append(goal)
+            self._serve_waiting()
 
     def stop(self, attempt: int = 1) -> tuple[bool, str]:
         """Bring the arm to rest as fast as the running move's limits allow, jerk-limited,
         from the handoff instant (``~/stop``); goals queued or waiting are dropped, each
         refused by name. A stop whose replacement is refused downstream is planned again
-        (:meth:`_stop_again`).
+        (:meth:`_again`).
 
         :param attempt: which attempt this is: its handoff lead is ``handoff_lead`` doubled
             for each attempt before it (at most :data:`~frogleg_ros.stop_rules.
@@ -378,8 +398,7 @@ class TrajectoryGenerator(ConfiguredNode):
             success that publishes nothing.
         """
         now = self.get_clock().now().nanoseconds
-        lead = min(self.get_parameter('handoff_lead').value * 2 ** (attempt - 1),
-                   MAX_HANDOFF_LEAD)
+        lead = self._lead(attempt)
         waiting = self._drop_waiting('dropped: a stop was requested before it was planned '
                                      '(nothing of it moves)')
         dropped = f'; {waiting} waiting goals dropped' if waiting else ''
@@ -411,9 +430,7 @@ class TrajectoryGenerator(ConfiguredNode):
                                  f'(its settle tail ends at {format_stamp(ref.end_ns)} s): '
                                  f'nothing to stop{dropped}', now)
         n = self._publish_handoff(i, plan, 'stop', None)
-        self._stop_attempts[plan.handoff_ns] = attempt
-        while len(self._stop_attempts) > STOP_ATTEMPTS * 4:   # forget the oldest
-            del self._stop_attempts[next(iter(self._stop_attempts))]
+        self._attempted(plan.handoff_ns, attempt, None)
         if ref.goal is not None:
             self._diagnostics.report(DiagnosticStatus.WARN, f'{ref.goal.describe()} stopped '
                                      'before it was reached', x=ref.goal.x, y=ref.goal.y)
@@ -436,14 +453,20 @@ class TrajectoryGenerator(ConfiguredNode):
         self._diagnostics.ok(text, kind='stop', request=format_stamp(now))
         return True, text
 
-    def _preempt(self, goal: Goal, i: int, handoff_ns: int, now: int) -> None:
+    def _attempted(self, stamp_ns: int, attempt: int, goal: Goal | None) -> None:
+        self._attempts[stamp_ns] = (attempt, goal)
+        while len(self._attempts) > STOP_ATTEMPTS * 4:   # forget the oldest
+            del self._attempts[next(iter(self._attempts))]
+
+    def _preempt(self, goal: Goal, i: int, handoff_ns: int, now: int, attempt: int = 1
+                 ) -> None:
         """``busy_policy: preempt``: ``goal`` replaces reference ``i`` (and what is queued
-        after it) from the handoff; refused, the running move goes on."""
+        after it) from the handoff; refused, the running move goes on (refused downstream:
+        planned again, :meth:`_again`)."""
         ref = self.planner.references[i]
         values = {name: self.get_parameter(name).value for name in _LIMITS}
         try:
-            plan = plan_handoff(ref.move, ref.start_ns, now, self._dt_ns,
-                                self.get_parameter('handoff_lead').value,
+            plan = plan_handoff(ref.move, ref.start_ns, now, self._dt_ns, self._lead(attempt),
                                 (goal.r, goal.theta), *self._limits(values),
                                 workspace=self._workspace)
         except (ValueError, RuntimeError) as exc:
@@ -454,6 +477,7 @@ class TrajectoryGenerator(ConfiguredNode):
         self._drop_waiting(f'dropped: {goal.describe()} preempted the running move before it '
                            'was planned')
         self._publish_handoff(i, plan, 'preempt', goal)
+        self._attempted(plan.handoff_ns, attempt, goal)
         text = (f'{goal.describe()} preempts the running move: handoff at '
                 f'{format_stamp(plan.handoff_ns)} s '
                 f'({(plan.handoff_ns - now) * 1e-6:.1f} ms after it arrived)')
