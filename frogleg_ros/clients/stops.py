@@ -22,9 +22,10 @@ a wait until a random fraction of its motion has run, a call of
 to the handoff instant (the stop reference's stamp; of the attempt the plant took when a
 replacement that came late was planned again), the compensator's time for the replacement
 (its ``compute_ms`` and ``cpu_ms``), whether the plant took one, the jerk-limited
-stopping time from the state at the handoff (:func:`frogleg_ros.stopping.minimum_stop_time`),
-and, from ``blade_pose``, the largest distance of the blade from where the stop rests from the
-call + delay + that time on: at rest there within :data:`REST_TOLERANCE`.
+stopping time from the state at the handoff
+(:func:`frogleg_ros.planning.stopping.minimum_stop_time`), and, from ``blade_pose``, the largest
+distance of the blade from where the stop rests from the call + delay + that time on: at rest
+there within :data:`REST_TOLERANCE`.
 
 The call's time is the client's ROS clock (the system clock; with a ``fast`` plant, simulated
 time from ``/clock``, the plant then run at ``real_time_factor`` 1 so that the 15 ms lead is
@@ -50,16 +51,16 @@ from rclpy.qos import QoSProfile
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
+from frogleg_ros.analysis.recording import decode_poses
 from frogleg_ros.clients.fleet import start_suites, stop_suites
-from frogleg_ros.diagnostics import COMMAND_STAMP, COMPUTE_MS, parse_stamp, REFERENCE_STAMP
-from frogleg_ros.diagnostics import stamp_ns
-from frogleg_ros.frames import BASE_FRAME
-from frogleg_ros.messages import REFERENCE_JOINTS, trajectory_to_arrays
+from frogleg_ros.core.diagnostics import COMMAND_STAMP, COMPUTE_MS, parse_stamp, REFERENCE_STAMP
+from frogleg_ros.core.diagnostics import stamp_ns
+from frogleg_ros.core.frames import BASE_FRAME
+from frogleg_ros.core.messages import REFERENCE_JOINTS, trajectory_to_arrays
 from frogleg_ros.nodes.trajectory_generator import STOP_ATTEMPTS
-from frogleg_ros.recording import decode_poses
+from frogleg_ros.planning.stopping import minimum_stop_time
+from frogleg_ros.planning.trajectory import RADIAL_LIMITS
 from frogleg_ros.ros.polled import NotByExecutor, take_raw
-from frogleg_ros.stopping import minimum_stop_time
-from frogleg_ros.trajectory import RADIAL_LIMITS
 
 __all__ = ['REST_TOLERANCE', 'StopResult', 'run_stops']
 

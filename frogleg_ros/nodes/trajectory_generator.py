@@ -20,8 +20,8 @@ commands downstream), and publishes ``reference`` (trajectory_msgs/JointTrajecto
 ``blade_r``, ``blade_theta``, frame ``base_frame``), one message per move, as
 doc/interfaces.md specifies. Each goal is planned from
 the arm's measured state once it is at rest, or from the end of the pending references while
-a move runs; the rules (rest, disagreement, re-sync) are :mod:`frogleg_ros.arm_state`, the
-planning :mod:`frogleg_ros.reference`. A
+a move runs; the rules (rest, disagreement, re-sync) are :mod:`frogleg_ros.planning.arm_state`, the
+planning :mod:`frogleg_ros.planning.reference`. A
 re-sync is logged and published as a WARN on ``/diagnostics``, and the goals of the references
 it dropped are planned again from the measured state, each logged (a goal is dropped only with
 a refusal that names it). A goal in another frame, outside
@@ -42,9 +42,9 @@ dropped from the plan, its goal planned again), or until a re-sync rebuilds the 
 A stop (the service ``~/stop``, std_srvs/srv/Trigger, or an std_msgs/msg/Empty on the topic
 ``~/stop``, for scripts) and, with ``busy_policy: preempt``, a goal arriving while a reference
 executes take over the running reference at the handoff instant, ``handoff_lead`` after the
-request on the ``control_period`` grid (:mod:`frogleg_ros.handoff`): the stop brings the arm to
-rest jerk-limited as fast as the running move's limits allow, the preemption moves it on to the
-new goal, each as a new reference stamped at the handoff whose first point is the running
+request on the ``control_period`` grid (:mod:`frogleg_ros.planning.handoff`): the stop brings the
+arm to rest jerk-limited as fast as the running move's limits allow, the preemption moves it on to
+the new goal, each as a new reference stamped at the handoff whose first point is the running
 reference's moving state there. Goals waiting or queued behind the running reference are
 dropped, each refused by name; the stopped or preempted goal gets a WARN. A stop at rest, or
 while a stop runs, publishes nothing and answers success with what the arm does. A preempting
@@ -73,25 +73,25 @@ from std_msgs.msg import Empty
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros import diagnostics as diag
-from frogleg_ros.arm_state import arm_state, Goal, PlannedReference, Planner, SyncRules
-from frogleg_ros.diagnostics import format_stamp
-from frogleg_ros.frames import frame_refusal
-from frogleg_ros.handoff import handoff_sample, HandoffPlan, plan_handoff
-from frogleg_ros.handoff import warm_up as handoff_warm_up
-from frogleg_ros.messages import REFERENCE_JOINTS, to_time, trajectory_bytes
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.parameters import BASE_FRAME, BUSY_POLICIES, SYNC_RULES, TRAJECTORY_GENERATOR
-from frogleg_ros.reference import goal_to_polar, planned_reference_bytes, reference_points
+from frogleg_ros.core import diagnostics as diag
+from frogleg_ros.core.diagnostics import format_stamp
+from frogleg_ros.core.frames import frame_refusal
+from frogleg_ros.core.messages import REFERENCE_JOINTS, to_time, trajectory_bytes
+from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.core.wire import CdrError, read_joint_state, with_stamp
+from frogleg_ros.planning.arm_state import arm_state, Goal, PlannedReference, Planner, SyncRules
+from frogleg_ros.planning.handoff import handoff_sample, HandoffPlan, plan_handoff
+from frogleg_ros.planning.handoff import warm_up as handoff_warm_up
+from frogleg_ros.planning.reference import goal_to_polar, planned_reference_bytes, reference_points
+from frogleg_ros.planning.stop_rules import MAX_HANDOFF_LEAD
+from frogleg_ros.planning.trajectory import MotionLimits
 from frogleg_ros.ros.delivery import Redelivery, RESEND_PERIOD, unmatched
 from frogleg_ros.ros.node import (ChoiceValidator, COMMAND_STATUS, command_status_qos,
                                   ConfiguredNode, declare_robot_description, declare_table,
                                   Diagnostics, run)
+from frogleg_ros.ros.parameters import BASE_FRAME, BUSY_POLICIES, SYNC_RULES, TRAJECTORY_GENERATOR
 from frogleg_ros.ros.polled import LatestSample
 from frogleg_ros.ros.sampling import spin_process
-from frogleg_ros.stop_rules import MAX_HANDOFF_LEAD
-from frogleg_ros.trajectory import MotionLimits
-from frogleg_ros.wire import CdrError, read_joint_state, with_stamp
 
 __all__ = ['TrajectoryGenerator', 'main']
 
@@ -113,11 +113,11 @@ class TrajectoryGenerator(ConfiguredNode):
     """Plans each goal from where the arm is (or where the pending references end) and
     publishes its moves.
 
-    Parameters (:data:`frogleg_ros.parameters.TRAJECTORY_GENERATOR`): the limits in
+    Parameters (:data:`frogleg_ros.ros.parameters.TRAJECTORY_GENERATOR`): the limits in
     ``_LIMITS``, ``settle_time``, ``start_delay``, ``busy_policy``, ``handoff_lead``,
     ``state_wait`` and ``delivery_timeout``
     (changeable at run time, validated); ``base_frame``, ``control_period`` and the arm-state rules
-    (:data:`~frogleg_ros.parameters.SYNC_RULES`, read-only) and the shared ``robot.*``.
+    (:data:`~frogleg_ros.ros.parameters.SYNC_RULES`, read-only) and the shared ``robot.*``.
     Keyword arguments go to :class:`rclpy.node.Node`.
     """
 
@@ -145,7 +145,7 @@ class TrajectoryGenerator(ConfiguredNode):
                                                    QoSProfile(depth=10))
         self.create_subscription(PoseStamped, 'goal', self._on_goal, QoSProfile(depth=10))
         # the newest joint_states only, taken by the 20 ms timer (raw, read by
-        # frogleg_ros.wire): a callback per 1 kHz message was most of this node's CPU while
+        # frogleg_ros.core.wire): a callback per 1 kHz message was most of this node's CPU while
         # idle (frogleg_ros.ros.polled)
         self.joint_states = LatestSample(self, JointState, 'joint_states')
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics,
@@ -223,7 +223,7 @@ class TrajectoryGenerator(ConfiguredNode):
     def _on_joint_states(self, data: bytes) -> None:
         try:
             msg = read_joint_state(data)
-        except CdrError:   # an encoding frogleg_ros.wire does not read: rclpy's
+        except CdrError:   # an encoding frogleg_ros.core.wire does not read: rclpy's
             try:
                 msg = deserialize_message(data, JointState)
             except Exception as exc:   # noqa: BLE001 (rclpy raises several kinds)
@@ -325,7 +325,8 @@ class TrajectoryGenerator(ConfiguredNode):
         self._waiting.append(target)
         self._serve_waiting()
 
-    # -- stop and preemption (frogleg_ros.handoff) -------------------------------------------
+    # -- stop and preemption (frogleg_ros.planning.handoff)
+    # -------------------------------------------
 
     def _in_force(self, request_ns: int, lead: float | None = None) -> tuple[int, int] | None:
         """(index in the plan, handoff instant [ns]) of the reference a stop or preemption
@@ -334,8 +335,8 @@ class TrajectoryGenerator(ConfiguredNode):
 
         A reference in its settle tail then is taken over only if it is the last one (the
         arm is at rest: nothing moves); otherwise the one queued after it is, as it starts
-        (:mod:`frogleg_ros.handoff`): a replacement always starts in motion, which is how the
-        compensator knows it."""
+        (:mod:`frogleg_ros.planning.handoff`): a replacement always starts in motion, which is
+        how the compensator knows it."""
         lead = self.get_parameter('handoff_lead').value if lead is None else lead
         refs = self.planner.references
         for i, ref in enumerate(refs):
@@ -362,7 +363,7 @@ class TrajectoryGenerator(ConfiguredNode):
 
     def _lead(self, attempt: int) -> float:
         """The handoff lead of an attempt: ``handoff_lead``, doubled for each attempt before
-        it, at most :data:`~frogleg_ros.stop_rules.MAX_HANDOFF_LEAD`."""
+        it, at most :data:`~frogleg_ros.planning.stop_rules.MAX_HANDOFF_LEAD`."""
         return min(self.get_parameter('handoff_lead').value * 2 ** (attempt - 1),
                    MAX_HANDOFF_LEAD)
 
@@ -392,7 +393,7 @@ class TrajectoryGenerator(ConfiguredNode):
         (:meth:`_again`).
 
         :param attempt: which attempt this is: its handoff lead is ``handoff_lead`` doubled
-            for each attempt before it (at most :data:`~frogleg_ros.stop_rules.
+            for each attempt before it (at most :data:`~frogleg_ros.planning.stop_rules.
             MAX_HANDOFF_LEAD`).
         :returns: (success, what happened): a stop at rest, or a stop while one runs, is a
             success that publishes nothing.
