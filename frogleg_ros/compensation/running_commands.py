@@ -211,9 +211,11 @@ def warm_up(controller: FeedforwardController) -> None:
     calls of what they use (a cold stop took 80 ms, a warm one 2 ms, in trajectory_generator;
     the compensator's fit is the same kind of code)."""
     dt_ns = int(round(controller.dt * _NS))
-    n = int(round(0.2 / controller.dt))
-    r = 0.30 + 0.01 * np.sin(np.linspace(0.0, np.pi / 2.0, n)) ** 2
+    ramp, n = int(round(0.2 / controller.dt)), int(round(0.8 / controller.dt))
+    # 10 mm in 0.2 s, then at rest (the shapers need the rest), replaced from mid-ramp by rest
+    r = np.full(n, 0.31)
+    r[:ramp] = 0.30 + 0.01 * np.sin(np.linspace(0.0, np.pi / 2.0, ramp)) ** 2
     running = PublishedCommand(0, 0, n * dt_ns, controller, r, np.zeros(n))
-    h = n // 2
+    h = ramp // 2
     spliced, _ = splice(running, h * dt_ns, dt_ns, np.full(n - h, r[h]), np.zeros(n - h))
     replacement_points(running.running(), spliced, h)
