@@ -64,9 +64,11 @@ def score(rec: Recording, model: FrogLegModel, window: float = 0.5,
     runs: dict[str, dict[tuple[float, float], MoveResult]] = {}
     order: list[str] = []
     moves_cut = cut_moves(rec)
-    replaced = {id(mv) for chain in _chains(moves_cut, _refused(rec)) for mv in chain}
+    refused = _refused(rec)
+    replaced = {id(mv) for chain in _chains(moves_cut, refused) for mv in chain}
     for mv in moves_cut:
-        if not mv.is_radial or mv.controller is None or id(mv) in replaced:
+        if (not mv.is_radial or mv.controller is None or id(mv) in replaced
+                or mv.stamp_ns in refused):   # refused downstream: it never ran
             continue
         key = (round(mv.r[0], 4), round(mv.r[1], 4))
         cell = runs.setdefault(mv.controller, {})
