@@ -43,8 +43,8 @@ from frogleg_ros.core.diagnostics import stamp_ns
 from frogleg_ros.core.messages import REFERENCE_JOINTS, trajectory_to_arrays
 from frogleg_ros.nodes.compensator import Compensator
 from frogleg_ros.nodes.plant.node import Plant
-from frogleg_ros.nodes.trajectory_generator import STOP_ATTEMPTS, TrajectoryGenerator
-from frogleg_ros.planning.stop_rules import MAX_HANDOFF_LEAD
+from frogleg_ros.nodes.trajectory_generator import TrajectoryGenerator
+from frogleg_ros.planning.stop_rules import MAX_HANDOFF_LEAD, STOP_ATTEMPTS
 from frogleg_ros.planning.stopping import MovingState, plan_stop
 from frogleg_ros.planning.trajectory import plan_move
 

@@ -57,7 +57,7 @@ from frogleg_ros.core.diagnostics import COMMAND_STAMP, COMPUTE_MS, parse_stamp,
 from frogleg_ros.core.diagnostics import stamp_ns
 from frogleg_ros.core.frames import BASE_FRAME
 from frogleg_ros.core.messages import REFERENCE_JOINTS, trajectory_to_arrays
-from frogleg_ros.nodes.trajectory_generator import STOP_ATTEMPTS
+from frogleg_ros.planning.stop_rules import STOP_ATTEMPTS
 from frogleg_ros.planning.stopping import minimum_stop_time
 from frogleg_ros.planning.trajectory import RADIAL_LIMITS
 from frogleg_ros.ros.polled import NotByExecutor, take_raw
@@ -186,7 +186,7 @@ class _Client:
 
     def settled(self, first: int) -> bool:
         """Whether the stop references from index ``first`` on are decided: one taken, or
-        :data:`~frogleg_ros.nodes.trajectory_generator.STOP_ATTEMPTS` refused."""
+        :data:`~frogleg_ros.planning.stop_rules.STOP_ATTEMPTS` refused."""
         words = [self.word(stamp_ns(ref.header.stamp)) for ref in self.references[first:]]
         return 'taken' in words or (len(words) >= STOP_ATTEMPTS
                                     and all(w == 'refused' for w in words))

@@ -83,7 +83,7 @@ from frogleg_ros.planning.arm_state import arm_state, Goal, PlannedReference, Pl
 from frogleg_ros.planning.handoff import handoff_sample, HandoffPlan, plan_handoff
 from frogleg_ros.planning.handoff import warm_up as handoff_warm_up
 from frogleg_ros.planning.reference import goal_to_polar, planned_reference_bytes, reference_points
-from frogleg_ros.planning.stop_rules import MAX_HANDOFF_LEAD
+from frogleg_ros.planning.stop_rules import MAX_HANDOFF_LEAD, STOP_ATTEMPTS
 from frogleg_ros.planning.trajectory import MotionLimits
 from frogleg_ros.ros.delivery import Redelivery, RESEND_PERIOD, unmatched
 from frogleg_ros.ros.node import (ChoiceValidator, COMMAND_STATUS, command_status_qos,
@@ -104,9 +104,6 @@ _WAIT_PERIOD = 0.02
 _RESEND_CHECK = 0.1
 #: How often a re-sync may queue the same goal again before it is refused.
 MAX_REPLANS = 3
-#: How often a stop or a preemption is planned in all when its replacement is refused
-#: downstream (the lead doubled each time: 15, 30, 60, 120, 200 ms by default).
-STOP_ATTEMPTS = 5
 
 
 class TrajectoryGenerator(ConfiguredNode):

@@ -41,9 +41,9 @@ import math
 import numpy as np
 
 __all__ = ['HANDOFF_LEAD', 'JUMP_SAMPLES', 'MAX_HANDOFF_LEAD', 'MIN_HANDOFF_LEAD',
-           'REPLACEMENT_TOLERANCE', 'STATE_SLACK', 'goal_refusal', 'handoff_index', 'joint_jumps',
-           'late_replacement_refusal', 'replacement_refusal', 'replacement_state_refusal',
-           'state_refusal']
+           'REPLACEMENT_TOLERANCE', 'STATE_SLACK', 'STOP_ATTEMPTS', 'goal_refusal',
+           'handoff_index', 'joint_jumps', 'late_replacement_refusal', 'replacement_refusal',
+           'replacement_state_refusal', 'state_refusal']
 
 #: Default time from a stop or preempt request to the handoff instant [s]: the compensator's
 #: fit of the new command (a few ms) and its delivery to the plant fit well inside it.
@@ -58,6 +58,10 @@ MAX_HANDOFF_LEAD = 0.2
 REPLACEMENT_TOLERANCE = (1e-4, 1e-3, 0.5)
 #: Relative slack on the limits when a state is checked against them (rounding of samples).
 STATE_SLACK = 1e-6
+#: How often a stop or a preemption is planned in all when its replacement is refused
+#: downstream (it reached the plant after its handoff), the lead doubled each time: 15, 30,
+#: 60, 120, 200 ms from the default lead.
+STOP_ATTEMPTS = 5
 
 
 def handoff_index(t_request: float, dt: float, lead: float = HANDOFF_LEAD) -> int:
