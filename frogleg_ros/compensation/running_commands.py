@@ -47,7 +47,7 @@ from frogleg_ros.core.model import motor_angles
 from frogleg_ros.core.points import Points
 
 __all__ = ['KEPT', 'PublishedCommand', 'PublishedCommands', 'orphan_refusal',
-           'replacement_points', 'splice']
+           'replacement_points', 'splice', 'warm_up']
 
 #: Commands kept: the running one and the few queued behind it.
 KEPT = 8
@@ -58,8 +58,8 @@ _NS = 1_000_000_000
 class PublishedCommand:
     """One published command.
 
-    :ivar origin_ns: the stamp its samples start at (that of the first reference of a command
-        spliced by replacements) [ns].
+    :ivar origin_ns: when its samples start [ns]: its stamp, or later when the plant
+        executes it late (shifted); that of the first command of one spliced by replacements.
     :ivar stamp_ns: its own stamp [ns]; :ivar end_ns: the end of its reference [ns].
     :ivar controller: the controller that computed it.
     :ivar r, theta: (N,) the reference's samples from ``origin_ns`` [m], [rad].
@@ -72,6 +72,9 @@ class PublishedCommand:
     r: np.ndarray
     theta: np.ndarray
     _running: RunningCommand | None = field(default=None, repr=False)
+    #: the commands it dropped when it was added (stamped at or after it), put back if the
+    #: plant refuses it
+    replaced: tuple[PublishedCommand, ...] = field(default=(), repr=False)
 
     def running(self) -> RunningCommand:
         """Its command samples and the model's prediction under them (computed once: an FBS
@@ -91,9 +94,29 @@ class PublishedCommands:
     def add(self, command: PublishedCommand) -> None:
         """A command was published: it replaces those stamped at or after it (a replacement
         drops what was queued after its start, at the plant too)."""
+        command.replaced = tuple(c for c in self.commands if c.stamp_ns >= command.stamp_ns)
         self.commands = [c for c in self.commands if c.stamp_ns < command.stamp_ns]
         self.commands.append(command)
         del self.commands[:-self.size]
+
+    def executed(self, stamp_ns: int, start_ns: int) -> None:
+        """The plant executes the command stamped ``stamp_ns`` from ``start_ns``: later than
+        its stamp when it arrived late (shifted), and its samples run from there."""
+        for command in self.commands:
+            if command.stamp_ns == stamp_ns and command.origin_ns == stamp_ns != start_ns:
+                shift = start_ns - stamp_ns
+                command.origin_ns, command.end_ns = start_ns, command.end_ns + shift
+
+    def refused(self, stamp_ns: int) -> bool:
+        """The plant refused the command stamped ``stamp_ns``: it never ran, so a later stop
+        must not join it; what it had replaced is put back. Returns whether it was kept."""
+        for command in self.commands:
+            if command.stamp_ns == stamp_ns:
+                self.commands.remove(command)
+                self.commands = sorted(self.commands + list(command.replaced),
+                                       key=lambda c: c.stamp_ns)[-self.size:]
+                return True
+        return False
 
     def running_at(self, t_ns: int) -> PublishedCommand | None:
         """The command in force at ``t_ns``: the latest stamped before it whose reference has
@@ -180,3 +203,19 @@ def replacement_points(running: RunningCommand, spliced: RunningCommand, h: int)
     a[0] = motor_angles(a0[0], a0[1])
     ns = np.arange(k.size, dtype=np.int64) * int(round(dt * _NS))
     return Points(ns / _NS, p, v, a)
+
+
+def warm_up(controller: FeedforwardController) -> None:
+    """Run one replacement of a short move through :func:`splice` and
+    :func:`replacement_points`, so that the first stop of a process does not pay for the first
+    calls of what they use (a cold stop took 80 ms, a warm one 2 ms, in trajectory_generator;
+    the compensator's fit is the same kind of code)."""
+    dt_ns = int(round(controller.dt * _NS))
+    ramp, n = int(round(0.2 / controller.dt)), int(round(0.8 / controller.dt))
+    # 10 mm in 0.2 s, then at rest (the shapers need the rest), replaced from mid-ramp by rest
+    r = np.full(n, 0.31)
+    r[:ramp] = 0.30 + 0.01 * np.sin(np.linspace(0.0, np.pi / 2.0, ramp)) ** 2
+    running = PublishedCommand(0, 0, n * dt_ns, controller, r, np.zeros(n))
+    h = ramp // 2
+    spliced, _ = splice(running, h * dt_ns, dt_ns, np.full(n - h, r[h]), np.zeros(n - h))
+    replacement_points(running.running(), spliced, h)
