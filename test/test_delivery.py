@@ -39,7 +39,7 @@ from trajectory_msgs.msg import JointTrajectory
 from frogleg_ros import diagnostics
 from frogleg_ros.nodes.compensator import Compensator
 from frogleg_ros.nodes.trajectory_generator import TrajectoryGenerator
-from frogleg_ros.ros.delivery import Redelivery, unmatched
+from frogleg_ros.ros.delivery import unmatched
 
 TIMEOUT = 10.0   # s, upper bound of every wait; each ends as soon as its condition holds
 
@@ -247,27 +247,6 @@ def test_a_command_that_never_matches_is_refused_naming_its_reference(graph):
 
 
 # ---------------------------------------------------------------------- copies until acknowledged
-def test_redelivery_republishes_the_same_message_until_acknowledged_or_out_of_time():
-    clock = [0]
-    sent = []
-    r = Redelivery(sent.append, lambda: clock[0], period=1.0)
-    r.sent(7, 'ref7', timeout=2.5)
-    r.sent(9, 'ref9', timeout=2.5)
-    clock[0] = 999_999_999
-    assert r.serve() == ([], []) and sent == []       # not due yet
-    clock[0] = 1_000_000_000
-    assert r.serve() == ([], [7, 9]) and sent == ['ref7', 'ref9']
-    assert r.acknowledged(9) and not r.acknowledged(9)   # the receiver spoke of 9
-    clock[0] = 2_000_000_000
-    assert r.serve() == ([], [7]) and sent == ['ref7', 'ref9', 'ref7'] and r.copies(7) == 3
-    clock[0] = 2_500_000_000
-    assert r.serve() == ([(7, 3, 2.5)], []) and 7 not in r and len(r) == 0
-    r.sent(11, 'ref11', timeout=2.5)
-    r.clear()                                         # a re-sync: no more copies of anything
-    clock[0] = 3_500_000_000
-    assert r.serve() == ([], []) and 11 not in r
-
-
 def test_an_unacknowledged_reference_is_published_again_then_reported_lost(graph):
     # nobody says anything of the reference's command (no plant): the generator sends copies
     gen, user = generator_without_compensator(graph, delivery_timeout=2.5)

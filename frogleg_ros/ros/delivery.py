@@ -12,87 +12,48 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The delivery rule: a move is published only to subscribers its publisher has matched.
+"""The delivery rule on a node's ROS graph (the rule itself: :mod:`frogleg_ros.delivery_rules`).
 
-A reliable, volatile DDS writer delivers a sample to every reader it had matched when the sample
-was written (it keeps the sample and resends it until that reader acknowledges it, also if the
-reader side matches the writer a moment later); a reader it had not matched yet never gets it.
-After a node restarts, its endpoints and its peers' take a moment to match, and what is
-published in that moment is lost: measured, the first reference or command after 0-4 of 7
-restarts. So trajectory_generator holds a goal (and plans it only then, so that its stamps are
-fresh) and the compensator holds a command until the publisher is matched:
-
-* to at least one subscription, and
-* to every subscription the ROS graph lists on its topic with a QoS it can serve (a subscriber
-  that is discovered but not matched yet, e.g. a compensator that just restarted while a
-  recorder or an observer is already matched, holds the message too).
-
-The wait is bounded by the node's ``delivery_timeout`` parameter; then the goal (the command) is
-refused with an ERROR on ``/diagnostics`` that names the topic and what to check, and nothing
-moves.
-
-That rule cannot see a subscriber its node has not discovered at all yet: a trajectory_generator
-restarted a moment ago can have matched an observer (or a recorder) and not know the
-compensator yet (seen: 1 of 7 restarts). So the generator also waits for the plant's word on
-each reference's command (a status on ``/diagnostics`` carrying its ``command_stamp``: accepted,
-shifted, refused or dropped as a copy) and, without it, publishes the same reference again every
-:data:`RESEND_PERIOD` (:class:`Redelivery`), for up to ``delivery_timeout`` after the first
-time. A copy has the same stamp, which is the command's identity
-(:mod:`frogleg_ros.command_identity`): the plant executes the move once, however many copies
-arrive. After that the reference is taken as lost (an ERROR names its stamp) and dropped from
-the plan.
-
-Volatile durability is kept on purpose: a node that starts later never receives a move
-published before it was there, beyond those copies (a goal that was lost while the compensator
-was down is not executed minutes later when it comes back, as it could be from a
-transient-local history), and a volatile subscription matches every publisher (a
-transient-local one would not match ``ros2 topic pub`` or a volatile recorder's replay).
+:func:`unmatched` reads the counts the rule needs from a publisher and its node's graph;
+:class:`HeldMessages` holds messages for one publisher until the rule lets them go.
 """
 
 from __future__ import annotations
 
-from collections import deque
 from typing import Callable
 
 from rclpy.node import Node
 from rclpy.publisher import Publisher
 from rclpy.qos import qos_check_compatible, QoSCompatibility
 
-__all__ = ['HeldMessages', 'RESEND_PERIOD', 'Redelivery', 'unmatched']
+from frogleg_ros import delivery_rules
+from frogleg_ros.delivery_rules import Redelivery, RESEND_PERIOD, unmatched_reason
 
-#: How long [s, steady clock] a reference waits for the plant's word on its command before it
-#: is published again: well above the compensator's compute time on a loaded machine (tens of
-#: ms), so that in steady operation nothing is sent twice.
-RESEND_PERIOD = 1.0
+__all__ = ['HeldMessages', 'RESEND_PERIOD', 'Redelivery', 'unmatched']
 
 
 def unmatched(node: Node, publisher: Publisher) -> str | None:
-    """Whether ``publisher`` may publish now (the rule above).
+    """Whether ``publisher`` may publish now (:func:`frogleg_ros.delivery_rules.unmatched_reason`
+    on ``node``'s graph).
 
     :returns: None when it is matched to at least one subscription and to every one the graph
         lists with a compatible QoS, else why not (for the log and the refusal).
     """
     topic = publisher.topic_name
-    matched = publisher.get_subscription_count()
-    if matched >= 1 and matched >= node.count_subscribers(topic):
-        # every subscription the graph lists is matched, so every compatible one is: the
-        # QoS of each (a Python object per endpoint, ~10x the cost) need not be read
-        return None
-    offered = publisher.qos_profile
-    known = 0
-    for info in node.get_subscriptions_info_by_topic(topic):
-        compatibility, _ = qos_check_compatible(offered, info.qos_profile)
-        if compatibility != QoSCompatibility.ERROR:
-            known += 1
-    if matched == 0:
-        return f'{topic} has no matched subscription'
-    if matched < known:
-        return f'{topic} has matched {matched} of the {known} subscriptions the graph lists'
-    return None
+
+    def compatible() -> int:
+        offered = publisher.qos_profile
+        return sum(qos_check_compatible(offered, info.qos_profile)[0]
+                   != QoSCompatibility.ERROR
+                   for info in node.get_subscriptions_info_by_topic(topic))
+
+    return unmatched_reason(topic, publisher.get_subscription_count(),
+                            node.count_subscribers(topic), compatible)
 
 
-class HeldMessages:
-    """Messages waiting, in order, for their publisher to match its subscribers.
+class HeldMessages(delivery_rules.HeldMessages):
+    """Messages waiting, in order, for ``publisher`` to match its subscribers on ``node``'s
+    graph (:class:`frogleg_ros.delivery_rules.HeldMessages`).
 
     :param node: the publishing node (its graph is asked).
     :param publisher: the publisher they are for.
@@ -100,105 +61,6 @@ class HeldMessages:
     """
 
     def __init__(self, node: Node, publisher: Publisher, now_ns: Callable[[], int]) -> None:
+        super().__init__(lambda: unmatched(node, publisher), publisher.publish, now_ns)
         self.node = node
         self.publisher = publisher
-        self.now_ns = now_ns
-        #: (message, deadline ns, called after publishing, called on timeout with the reason)
-        self._held: deque = deque()
-
-    def __len__(self) -> int:
-        return len(self._held)
-
-    def offer(self, msg, timeout: float, published: Callable[[], None],
-              expired: Callable[[str], None]) -> bool:
-        """Publish ``msg`` now if the rule allows and nothing is held before it, else hold it
-        for up to ``timeout`` s.
-
-        :param published: called once the message is published.
-        :param expired: called with the reason if the wait runs out (it is then dropped).
-        :returns: whether ``msg`` is held (not yet published).
-        """
-        entry = (msg, self.now_ns() + round(timeout * 1e9), published, expired)
-        self._held.append(entry)
-        self.serve()
-        return any(held is entry for held in self._held)
-
-    def serve(self) -> None:
-        """Publish the held messages while the rule allows; drop those whose wait ran out."""
-        while self._held:
-            msg, deadline, published, expired = self._held[0]
-            reason = unmatched(self.node, self.publisher)
-            if reason is None:
-                self._held.popleft()
-                self.publisher.publish(msg)
-                published()
-                continue
-            if self.now_ns() < deadline:
-                return
-            self._held.popleft()
-            expired(reason)
-
-
-class Redelivery:
-    """Messages published and not yet acknowledged, each republished (the same message) every
-    ``period`` until it is, or until ``timeout`` after its first publication.
-
-    :param publish: publishes a message.
-    :param now_ns: a steady clock in integer ns.
-    :param period: [s] between copies.
-    """
-
-    def __init__(self, publish: Callable[[object], None], now_ns: Callable[[], int],
-                 period: float = RESEND_PERIOD) -> None:
-        self.publish = publish
-        self.now_ns = now_ns
-        self.period_ns = round(period * 1e9)
-        #: key -> [message, first publication ns, last publication ns, copies, timeout ns]
-        self._pending: dict[int, list] = {}
-
-    def __contains__(self, key: int) -> bool:
-        return key in self._pending
-
-    def __len__(self) -> int:
-        return len(self._pending)
-
-    def keys(self) -> frozenset[int]:
-        """The keys of the messages awaiting acknowledgement."""
-        return frozenset(self._pending)
-
-    def sent(self, key: int, msg, timeout: float) -> None:
-        """``msg`` (identity ``key``) was just published: await its acknowledgement."""
-        now = self.now_ns()
-        self._pending[key] = [msg, now, now, 1, round(timeout * 1e9)]
-
-    def acknowledged(self, key: int) -> bool:
-        """The receiver spoke of ``key``: stop republishing it. Returns whether it was
-        pending."""
-        return self._pending.pop(key, None) is not None
-
-    def clear(self) -> None:
-        """Stop republishing every pending message."""
-        self._pending.clear()
-
-    def copies(self, key: int) -> int:
-        """How many times a pending message was published."""
-        return self._pending[key][3]
-
-    def serve(self) -> tuple[list[tuple[int, int, float]], list[int]]:
-        """Republish what is due; give up on what ran out of time.
-
-        :returns: (key, copies, seconds since the first) of each message given up on, and the
-            keys republished now.
-        """
-        now = self.now_ns()
-        expired, again = [], []
-        for key, entry in list(self._pending.items()):
-            msg, first, last, copies, timeout = entry
-            if now - first >= timeout:
-                del self._pending[key]
-                expired.append((key, copies, (now - first) * 1e-9))
-            elif now - last >= self.period_ns:
-                self.publish(msg)
-                entry[2], entry[3] = now, copies + 1
-                again.append(key)
-        return expired, again
