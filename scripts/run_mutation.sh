@@ -20,6 +20,8 @@
 #   scripts/run_mutation.sh                 # list the modules and their test files
 #   scripts/run_mutation.sh fbs             # mutate frogleg_ros/fbs.py, print the score
 #   scripts/run_mutation.sh fbs --survivors # ... and show the diff of every survivor
+#   scripts/run_mutation.sh --semantic      # every mutant of test/semantic_mutants.yaml
+#   scripts/run_mutation.sh --semantic --only NAME   # one of them
 #   MUTATION_CHILDREN=1 scripts/run_mutation.sh model   # one test process at a time
 #   MUTATION_TIMEOUT_MULTIPLIER=60 ...      # mutmut's timeout (default 15 x the tests' time)
 #   (bag/writer and bag/reader: test_bag.py publishes its payloads over rclpy, loopback only)
@@ -27,30 +29,54 @@
 # Each module runs in its own copy of the repo, .mutation/<module>/ (setup.cfg's [mutmut]
 # section plus the module's only_mutate and test files): a second run retests only what
 # changed. doc/testing.md lists the scores measured and the equivalent mutants.
+#
+# --semantic applies, one at a time in .mutation/semantic/, the bugs of
+# test/semantic_mutants.yaml that mutmut does not make (a call such as abs dropped, a tolerance
+# scaled by 10, a sign flipped in a physical term, <= as < on a stamp) and runs the mutated
+# module's test files below (not the slow ones) against each: every one must be killed.
 set -euo pipefail
 
 root=$(cd -- "$(dirname -- "${BASH_SOURCE[0]}")/.." && pwd)
 
-# module (frogleg_ros/<path>.py) -> its fast, ROS-free test files
+# module (frogleg_ros/<path>.py) -> its fast, ROS-free test files (or single tests of a file
+# whose other tests start rclpy)
 declare -A TESTS=(
-    [fbs]='test/test_fbs.py test/test_fast_paths.py'
-    [model]='test/test_model.py test/test_config.py'
-    [simulated_robot]='test/test_simulated_robot.py'
+    [adaptation]='test/test_adaptation.py test/test_studies.py'
+    [arm_state]='test/test_arm_state.py'
+    [bag/indexed]='test/test_bag_indexed.py'
+    [bag/reader]='test/test_bag.py test/test_bag_recovery.py test/test_bag_indexed.py'
+    [bag/recovery]='test/test_bag_recovery.py'
+    [bag/writer]='test/test_bag.py test/test_bag_recovery.py'
     [command_executor]='test/test_command_executor.py test/test_executor_contract.py test/test_validators_property.py'
+    [command_identity]='test/test_command_identity.py'
+    [coriolis_feedforward]='test/test_coriolis_feedforward.py'
+    [delivery_rules]='test/test_delivery_rules.py'
+    [estimation]='test/test_estimation.py test/test_estimation_rules.py'
+    [estimation_rules]='test/test_estimation_rules.py test/test_estimation.py'
     [execution_rules]='test/test_refusals.py test/test_command_executor.py test/test_validators_property.py'
+    [fbs]='test/test_fbs.py test/test_fast_paths.py'
+    [feedforward]='test/test_feedforward.py test/test_command.py test/test_refusals.py'
+    [frames]='test/test_frames.py'
     [identification]='test/test_identification.py'
+    [input_shaping]='test/test_input_shaping.py'
+    [interpolation]='test/test_interpolation.py test/test_interpolation_refusals.py'
+    [messages]='test/test_messages.py test/test_command.py test/test_validators_property.py test/test_wire.py'
+    [model]='test/test_model.py test/test_config.py'
+    [move_windows]='test/test_move_windows.py'
+    [recording]='test/test_scoring.py test/test_recording.py test/test_recording_stamps.py
+        test/test_example_bag.py::test_report_reads_table_2_from_the_example_bag
+        test/test_example_bag.py::test_fig5_curves_from_the_example_bag_carry_the_accelerometer
+        test/test_example_bag.py::test_recorded_trajectories_read_from_the_cdr_equal_rclpys
+        test/test_example_bag.py::test_recorded_moves_report_settle_time_and_delay'
+    [reference]='test/test_command.py test/test_refusals.py test/test_validators_property.py'
+    [replacement]='test/test_replacement.py'
+    [report]='test/test_scoring.py'
+    [scoring]='test/test_scoring.py test/test_experiment.py'
+    [simulated_robot]='test/test_simulated_robot.py'
+    [stop_rules]='test/test_stop_rules.py test/test_stopping.py test/test_replacement.py'
+    [stopping]='test/test_stopping.py test/test_replacement.py'
     [sweep_timeline]='test/test_sweep_timeline.py'
     [trajectory]='test/test_trajectory.py test/test_trajectory_contract.py'
-    [interpolation]='test/test_interpolation.py test/test_interpolation_refusals.py'
-    [reference]='test/test_command.py test/test_refusals.py test/test_validators_property.py'
-    [feedforward]='test/test_feedforward.py test/test_command.py test/test_refusals.py'
-    [messages]='test/test_messages.py test/test_command.py test/test_validators_property.py test/test_wire.py'
-    [scoring]='test/test_scoring.py test/test_experiment.py'
-    [recording]='test/test_scoring.py test/test_recording.py'
-    [report]='test/test_scoring.py'
-    [bag/writer]='test/test_bag.py test/test_bag_recovery.py'
-    [bag/reader]='test/test_bag.py test/test_bag_recovery.py test/test_bag_indexed.py'
-    [bag/indexed]='test/test_bag_indexed.py'
     [wire]='test/test_wire.py test/test_fast_paths.py'
 )
 
@@ -64,11 +90,22 @@ declare -A ISOLATION=(
     [bag/indexed]=forkserver
 )
 
+# a fresh copy of the repo's sources and tests in $1 (what mutmut wrote there is kept)
+copy_sources() {
+    local sources=(frogleg_ros test config bags package.xml setup.py setup.cfg resource wrappers)
+    mkdir -p "$1"
+    (cd "$1" && rm -rf "${sources[@]}")
+    tar -C "$root" --exclude=__pycache__ --exclude='bags/run_*' -cf - "${sources[@]}" \
+        | tar -C "$1" -xf -
+}
+
 usage() {
     echo "usage: $0 MODULE [--survivors] [mutmut run arguments]" >&2
+    echo "       $0 --semantic [--only NAME]... [--timeout S]" >&2
     echo "modules and the test files each is checked against:" >&2
     for m in $(printf '%s\n' "${!TESTS[@]}" | sort); do
-        printf '  %-18s %s\n' "$m" "${TESTS[$m]}" >&2
+        # shellcheck disable=SC2086  # one line: the words of the entry
+        printf '  %-20s %s\n' "$m" "$(echo ${TESTS[$m]})" >&2
     done
 }
 
@@ -78,6 +115,19 @@ if [ $# -eq 0 ] || [ "$1" = -h ] || [ "$1" = --help ]; then
 fi
 module=$1
 shift
+if [ "$module" = --semantic ]; then
+    "$root/scripts/bootstrap.sh"
+    # shellcheck source=scripts/env.sh
+    source "$root/scripts/env.sh"
+    work="$root/.mutation/semantic"
+    copy_sources "$work"
+    pairs=()
+    for m in "${!TESTS[@]}"; do
+        pairs+=("$m=${TESTS[$m]}")
+    done
+    exec "$root/.venv/bin/python" "$root/scripts/semantic_mutation.py" "$work" \
+        "$root/test/semantic_mutants.yaml" "${pairs[@]}" --nice "${MUTATION_NICE:-15}" "$@"
+fi
 if [ -z "${TESTS[$module]+x}" ]; then
     echo "run_mutation: unknown module '$module'" >&2
     usage
@@ -99,10 +149,7 @@ fi
 
 # A copy of the repo's sources and tests for this module; mutmut writes mutants/ inside it.
 work="$root/.mutation/$module"
-mkdir -p "$work"
-sources=(frogleg_ros test config bags package.xml setup.py setup.cfg resource wrappers)
-(cd "$work" && rm -rf "${sources[@]}")
-tar -C "$root" --exclude=__pycache__ --exclude='bags/run_*' -cf - "${sources[@]}" | tar -C "$work" -xf -
+copy_sources "$work"
 {
     echo "only_mutate = frogleg_ros/$module.py"
     # a test slower than its timeout counts as a kill: on a loaded machine raise it
