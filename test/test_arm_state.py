@@ -398,3 +398,57 @@ def test_before_the_clock_has_started_a_goal_waits_and_the_plan_stays():
     planner.published(ref(50 * S, 0.22, 0.40))
     assert planner.observe_time(0) is None and len(planner.references) == 1
     assert planner.decide(0, 100 * MS).start is None
+
+
+# ---------------------------------------------------------------------- tolerances, both ways
+@pytest.mark.parametrize('dr, dtheta', [(-11e-6, 0.0), (11e-6, 0.0), (0.0, 21e-6),
+                                        (0.0, -21e-6)])
+def test_at_rest_past_a_tolerance_either_way_after_the_plan_ended_is_a_resync(dr, dtheta):
+    planner = Planner(MODEL, SyncRules(position_tolerance=1e-5, angle_tolerance=2e-5))
+    planner.published(ref(0, 0.22, 0.40, theta=0.3))
+    feed(planner, 0.40 + dr, 0.3 + dtheta, t0=2 * S, t1=2 * S + 100 * MS)
+    d = planner.decide(2 * S + 100 * MS, 2 * S + 100 * MS)
+    assert d.resync is not None and 're-synchronised' in d.resync
+    np.testing.assert_allclose(d.start, (0.40 + dr, 0.3 + dtheta), atol=1e-12)
+
+
+@pytest.mark.parametrize('dr, dtheta', [(-9e-6, 19e-6), (9e-6, -19e-6)])
+def test_at_rest_within_both_tolerances_either_way_keeps_the_plan(dr, dtheta):
+    planner = Planner(MODEL, SyncRules(position_tolerance=1e-5, angle_tolerance=2e-5))
+    planner.published(ref(0, 0.22, 0.40, theta=0.3))
+    feed(planner, 0.40 + dr, 0.3 + dtheta, t0=2 * S, t1=2 * S + 100 * MS)
+    d = planner.decide(2 * S + 100 * MS, 2 * S + 100 * MS)
+    assert d.start == (0.40, 0.3) and d.resync is None
+
+
+@pytest.mark.parametrize('r, theta, running', [
+    (0.40 + 0.9e-5, 0.0, True), (0.40 + 2e-5, 0.0, False),       # past the end in r
+    (0.22 - 0.9e-5, 0.0, True), (0.22 - 2e-5, 0.0, False),       # short of the start in r
+    (0.30, 1.9e-5, True), (0.30, 4e-5, False),                   # off in theta, each way
+    (0.30, -1.9e-5, True), (0.30, -4e-5, False),
+])
+def test_a_running_move_is_confirmed_only_within_the_tolerances_of_its_span(r, theta, running):
+    planner = Planner(MODEL, SyncRules(position_tolerance=1e-5, angle_tolerance=2e-5))
+    a = ref(100 * MS, 0.22, 0.40)
+    planner.published(a)
+    got = planner.running(sample(r, theta, t_ns=200 * MS, speed=0.2), {a.stamp_ns})
+    assert got == (a.stamp_ns if running else None)
+
+
+def test_a_joint_state_stamped_at_the_references_start_confirms_it():
+    planner = Planner(MODEL, SyncRules())
+    a = ref(100 * MS, 0.22, 0.40)
+    planner.published(a)
+    assert planner.running(sample(0.221, t_ns=a.start_ns, speed=0.2), {a.stamp_ns}) == a.stamp_ns
+    assert planner.running(sample(0.221, t_ns=a.start_ns - 1, speed=0.2), {a.stamp_ns}) is None
+
+
+def test_a_reference_that_ends_exactly_now_has_ended():
+    planner = Planner(MODEL, SyncRules())
+    a = ref(0, 0.22, 0.40)
+    planner.published(a)
+    feed(planner, 0.40, t0=a.end_ns - 100 * MS, t1=a.end_ns)
+    d = planner.decide(a.end_ns - 1, a.end_ns)
+    assert d.start == (0.40, 0.0) and d.not_before_ns == a.end_ns    # still pending
+    d = planner.decide(a.end_ns, a.end_ns)
+    assert d.start == (0.40, 0.0) and d.not_before_ns is None and planner.references == []

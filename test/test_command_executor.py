@@ -271,3 +271,10 @@ def test_one_sample_motor_state_equals_state_at_before_during_between_and_after(
     for s in np.linspace(0.0, 4.0, 801):
         p, v, _ = ex.state_at(np.array([s]))
         assert ex.motor_state_one(float(s)) == (p[0].tolist(), v[0].tolist()), s
+
+
+@pytest.mark.parametrize('offset', [(-0.01, 0.0), (0.0, -0.01), (0.004, -0.01)])
+def test_the_jump_is_the_largest_distance_from_the_motors_either_way(offset):
+    ex = CommandExecutor(INITIAL)
+    scheduled = ex.add(smooth(1.0, origin=INITIAL + offset), now=0.0)
+    assert scheduled.jump == pytest.approx(0.01)

@@ -32,3 +32,20 @@ def test_executed_commands_remember_nonzero_stamps_up_to_capacity():
     assert not seen.seen(5) and seen.seen(6) and seen.seen(7)
     with pytest.raises(ValueError, match='capacity'):
         ExecutedCommands(0)
+
+
+def test_a_plant_remembering_one_command_forgets_it_at_the_next():
+    seen = ExecutedCommands(capacity=1)
+    seen.add(1)                          # the smallest nonzero stamp names a command
+    assert seen.seen(1)
+    seen.add(2)
+    assert not seen.seen(1) and seen.seen(2) and len(seen) == 1
+    with pytest.raises(ValueError, match=r'^capacity = 0 must be >= 1$'):
+        ExecutedCommands(0)
+
+
+def test_a_command_seen_again_is_remembered_as_the_latest():
+    seen = ExecutedCommands(capacity=2)
+    for stamp in (5, 6, 5, 7):           # 5 again: 6 is now the oldest and goes first
+        seen.add(stamp)
+    assert seen.seen(5) and seen.seen(7) and not seen.seen(6)

@@ -22,7 +22,8 @@ from scipy.integrate import solve_ivp
 
 from frogleg_ros.coriolis_feedforward import coriolis_channels, velocity_feedforward
 from frogleg_ros.experiment import ideal_plant_for, make_plant, run_move
-from frogleg_ros.fbs import fbs, FBSResult, filter_ltv, forced_response, zoh_coefficients
+from frogleg_ros.fbs import (fbs, FBSResult, FBSSettings, filter_ltv, forced_response,
+                             zoh_coefficients)
 from frogleg_ros.feedforward import ControllerSpec, FeedforwardController
 from frogleg_ros.model import FrogLegModel, T, T_INV
 from frogleg_ros.simulated_robot import SimulatedRobot
@@ -166,3 +167,60 @@ def test_theta_move_centrifugal_deflection_is_compensated():
         peaks[key] = np.max(np.abs(robot.run(motor[1:]).r - r0))
     assert peaks['ltv'] > 20e-6            # the blade swings out by tens of um
     assert peaks['ltv_coriolis'] < peaks['ltv'] / 100
+
+
+def test_each_channels_known_response_is_minus_the_forced_response_of_its_force():
+    # w = -H[f] (the module docstring): the r channel's and the theta channel's, each with its
+    # own inertia
+    model = FrogLegModel(WAFER)
+    t = np.arange(0.0, 0.3, DT)
+    s = 0.5 - 0.5 * np.cos(np.pi * t / 0.3)
+    lo, hi = model.phi_range()
+    v = velocity_feedforward(model, lo + (hi - lo) * s, 1.2 * s, DT)
+    k, b = model.radial_stiffness, model.radial_damping
+    for w, f, m in ((v.w_r, v.f_r, v.m_r), (v.w_t, v.f_t, v.m_t)):
+        assert np.max(np.abs(w)) > 1e-9
+        np.testing.assert_allclose(w, -forced_response(f, m, k, b, DT), rtol=0, atol=0)
+
+
+def test_the_fit_uses_the_settings_it_is_given():
+    r = sample(plan_move(0.22, 0.58), DT, 0.5).position
+    phi = np.asarray(MODEL.half_angle(r))
+    settings = FBSSettings(knot_spacing=0.05)
+    r_ch, _ = coriolis_channels(MODEL, phi, 0.1, DT, settings)
+    v = velocity_feedforward(MODEL, phi, 0.1, DT)
+    want = fbs(phi, v.m_r, MODEL.radial_stiffness, MODEL.radial_damping, DT, settings, v.w_r)
+    np.testing.assert_array_equal(r_ch.knots, want.knots)
+    np.testing.assert_allclose(r_ch.command, want.command, rtol=0, atol=1e-15)
+    default, _ = coriolis_channels(MODEL, phi, 0.1, DT)
+    assert default.knots.size != r_ch.knots.size
+
+
+def test_velocity_feedforward_takes_three_samples_and_refuses_fewer_or_2d_with_the_shape():
+    v = velocity_feedforward(MODEL, np.full(3, 0.8), np.zeros(3), DT)
+    assert v.f_r.shape == (3,)
+    for phi in (np.full(2, 0.8), np.full((3, 3), 0.8)):
+        with pytest.raises(ValueError, match=r'^desired trajectory must be 1-D with >= 3 '
+                           r'samples, got shape \(' + ', '.join(map(str, phi.shape))):
+            velocity_feedforward(MODEL, phi, 0.0, DT)
+
+
+@pytest.mark.parametrize('bad', ['phi', 'theta'])
+def test_a_non_finite_sample_in_either_channel_is_refused_and_nothing_is_commanded(bad):
+    phi, theta = np.full(10, 0.8), np.zeros(10)
+    (phi if bad == 'phi' else theta)[4] = np.nan
+    with pytest.raises(ValueError, match='^desired trajectory has non-finite samples; nothing '
+                       'was commanded$'):
+        velocity_feedforward(MODEL, phi, theta, DT)
+
+
+def test_a_still_channel_is_fitted_when_its_known_response_is_only_negative():
+    # overdamped (zeta >> 1): the centrifugal force of a theta move only pushes phi one way,
+    # so w_r = -H[f_r] <= 0 throughout; the r channel must still be fitted against it
+    model = FrogLegModel(radial_stiffness=152.94, radial_damping=50.0)
+    traj = sample(plan_move(0.0, 1.5, ANGULAR_LIMITS), DT, 0.3)
+    phi = np.full(traj.t.shape, float(model.half_angle(0.58)))
+    v = velocity_feedforward(model, phi, traj.position, DT)
+    assert np.max(v.w_r) <= 0.0 and np.min(v.w_r) < -1e-9
+    r_ch, _ = coriolis_channels(model, phi, traj.position, DT)
+    assert isinstance(r_ch, FBSResult)

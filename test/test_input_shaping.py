@@ -23,7 +23,8 @@ from scipy.integrate import solve_ivp
 from frogleg_ros.experiment import make_plant, run_move
 from frogleg_ros.feedforward import FeedforwardController
 from frogleg_ros.input_shaping import (design, EI_TOLERANCE, residual_vibration,
-                                       scheduled_shaper, shape_samples, SHAPERS)
+                                       scheduled_shaper, shape_samples, shaped_channels,
+                                       SHAPERS)
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.settling import settle_time
 
@@ -168,3 +169,62 @@ def test_command_points_reproduce_the_shaped_samples(kind, start, goal):
     assert np.max(np.abs(got - want)) < 1e-6       # rad; the samples interpolate linearly
     np.testing.assert_allclose(cmd.p[-1], want[-1], atol=1e-12)
     assert np.all(cmd.v[-1] == 0) and np.all(np.diff(cmd.t) > 0)
+
+
+def test_each_design_bound_is_refused_on_its_edge_with_what_to_do():
+    assert design('zv', 0.5, ZETA).frequency == 0.5           # any frequency above 0 Hz
+    with pytest.raises(ValueError, match=r'^shaper damping ratio = 1\.0 must be in \[0, 1\) '
+                       r'\(an over-damped mode does not ring\)$'):
+        design('zv', F, 1.0)
+    assert design('ei', F, ZETA, tolerance=0.99).kind == 'ei'
+    for tolerance in (0.0, 1.0, 1.5):
+        with pytest.raises(ValueError, match=r'^EI tolerance = .* must be in \(0, 1\), e\.g\. '
+                           r'0\.05$'):
+            design('ei', F, ZETA, tolerance=tolerance)
+
+
+@pytest.mark.parametrize('kind', SHAPERS)
+def test_a_design_keeps_its_kind(kind):
+    assert design(kind, F, ZETA).kind == kind
+
+
+def test_residual_vibration_over_frequencies_is_each_frequencys_own():
+    s = design('zv', F, ZETA)
+    f = np.array([0.7 * F, F, 1.3 * F])
+    np.testing.assert_allclose(residual_vibration(s, f),
+                               [float(residual_vibration(s, x)) for x in f], rtol=1e-12)
+
+
+def test_residual_vibration_on_a_mode_damped_unlike_the_design():
+    s = design('zv', F, 0.0)
+    assert float(residual_vibration(s, F)) < 1e-12
+    # the undamped design on a damped mode leaves what the integrated mode leaves
+    assert float(residual_vibration(s, F, ZETA)) == pytest.approx(_mode_residual(s, F, ZETA),
+                                                                  rel=1e-4)
+    assert float(residual_vibration(s, F, ZETA)) > 0.05
+
+
+def test_the_reference_must_rest_for_exactly_the_shapers_delay_at_its_end():
+    dt = 0.001
+    s = design('zv', 10.0, 0.0)                     # 0.05 s: exactly 50 samples
+    lag = 50
+    moving = np.linspace(0.0, 1.0, 20)
+    # x[n - 1 - lag:] at rest: the last moving sample is lag + 1 samples before the end
+    enough = np.concatenate([moving, np.ones(lag)])
+    assert shape_samples(enough, dt, s)[-1] == pytest.approx(1.0, abs=1e-15)
+    short = np.concatenate([moving, np.ones(lag - 1)])
+    with pytest.raises(ValueError, match='settle tail'):
+        shape_samples(short, dt, s)
+    with pytest.raises(ValueError, match='settle tail'):
+        shape_samples(np.ones(lag), dt, s)          # at rest but shorter than the delay
+
+
+def test_a_still_channel_is_not_shaped_even_when_shorter_than_its_shaper():
+    # at r = 0.58 the theta mode's ZVD (0.140 s) outlasts the r mode's (0.121 s)
+    dt, n = 0.001, 130
+    phi = np.concatenate([np.linspace(0.0, 0.01, 5), np.full(n - 5, 0.01)])
+    theta = np.full(n, 0.3)
+    shaped_phi, shaped_theta = shaped_channels(MODEL, 'zvd', phi, theta, 0.58, dt)
+    assert np.array_equal(shaped_theta, theta)
+    np.testing.assert_allclose(shaped_phi, shape_samples(
+        phi, dt, scheduled_shaper(MODEL, 'zvd', 0.58)), rtol=0, atol=0)

@@ -21,6 +21,7 @@ import pytest
 from frogleg_ros.move_windows import Move, MoveLog, SensorBuffer
 
 MS = 1_000_000   # ns
+S = 1_000 * MS   # ns
 
 
 def test_a_move_ends_once_its_settle_tail_is_over_and_is_returned_once():
@@ -66,3 +67,46 @@ def test_the_buffer_keeps_the_last_samples_it_can_hold():
     for k in range(25):
         buf.add_joint_state(k * MS, k, 0, 0, 0)
     np.testing.assert_array_equal(buf.samples(0, 100 * MS).t_ns, np.arange(15, 25) * MS)
+
+
+def test_moves_are_kept_in_start_order_and_the_oldest_beyond_64_forgotten():
+    log = MoveLog(tail_ns=0)
+    assert log.executed(Move(2, 300 * MS, 400 * MS))
+    assert log.executed(Move(1, 100 * MS, 200 * MS))        # its status came second
+    assert [m.command_stamp_ns for m in log.ended(500 * MS)] == [1, 2]
+    for k in range(3, 67):                                   # 64 more after those two
+        log.executed(Move(k, k * S, k * S + 1))
+    assert not log.executing(150 * MS) and not log.executing(350 * MS)
+    assert log.executed(Move(1, 100 * MS, 200 * MS))        # forgotten, so new again
+    log = MoveLog(tail_ns=0)
+    for k in range(1, 65):
+        log.executed(Move(k, k * S, k * S + 10))
+    assert log.executing(1 * S) and not log.executed(Move(1, 1 * S, 1 * S + 10))
+
+
+def test_a_move_of_no_duration_is_accepted_and_a_negative_tail_refused():
+    assert MoveLog(0).executed(Move(1, 100, 100))
+    with pytest.raises(ValueError, match='^settle tail -1 ns must be >= 0$'):
+        MoveLog(-1)
+
+
+def test_a_buffer_holds_60_s_at_1_khz_by_default_and_at_least_one_sample():
+    buf = SensorBuffer(dt=0.001)
+    for k in range(60_001):
+        buf.add_joint_state(k, 0.0, 0.0, 0.0, 0.0)
+    assert buf.samples(0, 60_001).t_ns[0] == 1
+    one = SensorBuffer(dt=0.001, capacity=1)
+    one.add_joint_state(7, 1.0, 2.0, 3.0, 4.0)
+    np.testing.assert_array_equal(one.samples(0, 10).t_ns, [7])
+    with pytest.raises(ValueError, match='^capacity = 0 samples must be >= 1$'):
+        SensorBuffer(dt=0.001, capacity=0)
+
+
+def test_a_window_from_stamp_0_holds_only_the_samples_given():
+    buf = SensorBuffer(dt=0.001, capacity=100)
+    buf.add_joint_state(1 * MS, 1.0, -1.0, 0.5, -0.5)
+    buf.add_acceleration(2 * MS, 3.0)
+    s = buf.samples(0, 10 * MS)
+    np.testing.assert_array_equal(s.t_ns, [1 * MS])
+    # the joint sample's stamp has no blade_imu sample: NaN, a float the rules can test
+    assert s.accel_radial.dtype == np.float64 and np.isnan(s.accel_radial[0])

@@ -106,6 +106,24 @@ def test_a_known_residual_is_scored_as_its_rms_over_the_half_second_window(model
     assert cell.motion_end == pytest.approx(MOTION, abs=1e-12)
 
 
+@pytest.mark.parametrize('sign', [1.0, -1.0])
+def test_the_peak_is_the_largest_excursion_from_the_goal_either_side(model, sign):
+    # a move whose residual is below the goal throughout (sign -1): the peak is still its
+    # largest distance from the goal, 200 um, not the excursion nearest above it
+    ref = reference(2.0, 0.22, 0.58)
+
+    def res(x):
+        return sign * 200e-6 * np.exp(-x / 0.1)
+
+    cell = score(recording([ref], [status(ref, 'none')], [res]), model).results[
+        (0.22, 0.58)]['none']
+    assert cell.peak == pytest.approx(200e-6, rel=1e-9)
+    rms, peak = residual_rms(np.arange(0, 600) * DT, 0.58 + res(np.arange(0, 600) * DT),
+                             0.58, 0.0, SETTLE)
+    assert peak == pytest.approx(200e-6, rel=1e-9) and rms == pytest.approx(
+        window_rms(res), rel=1e-9)
+
+
 def test_the_window_starts_when_the_reference_reaches_the_goal_not_later(model):
     """A residual only in the first 0.1 s of the window: a window starting late misses it."""
     ref = reference(2.0, 0.22, 0.40)

@@ -158,3 +158,53 @@ def test_a_shifted_trajectory_keeps_its_planned_end_so_a_late_follow_on_is_no_re
     executor.add(arrays, 1.5)       # arrives 0.5 s late: runs 1.5 .. 2.5
     assert executor.running_at(1.9) is executor.trajectories[0]
     assert executor.running_at(2.1) is None     # after its planned end at 2.0
+
+
+def test_stops_and_preemptions_carry_their_start_and_the_limits_they_were_planned_with():
+    limits = MotionLimits(0.1, 2.0, 40.0)
+    moving = MovingState(0.4, 0.05, -0.5)
+    for profile in (plan_stop(moving, limits), plan_preempt(moving, 0.3, limits),
+                    plan_stop(MovingState(0.35), limits)):
+        assert profile.start == profile.positions[0] and profile.limits is limits
+        assert profile.positions.dtype == np.float64
+    assert plan_stop(moving, limits).start == plan_preempt(moving, 0.3, limits).start == 0.4
+    rest = plan_stop(MovingState(0.35), limits)
+    assert (rest.start, rest.goal, rest.duration) == (0.35, 0.35, 0.0)
+    np.testing.assert_array_equal(rest.positions, [0.35])
+
+
+def test_without_a_workspace_any_finite_goal_is_planned_and_a_non_finite_one_refused():
+    state = MovingState(0.4, 0.1, 0.0)
+    assert plan_preempt(state, 0.7).goal == 0.7
+    with pytest.raises(ValueError, match='^the new goal nan is not finite$'):
+        plan_preempt(state, float('nan'))
+    with pytest.raises(ValueError, match='^the handoff position inf is not finite$'):
+        plan_stop(MovingState(float('inf'), 0.1, 0.0))
+
+
+def test_a_stop_resting_outside_the_workspace_is_refused_naming_its_resting_point():
+    with pytest.raises(ValueError, match=r"^the stop's resting point r = 0\.58\d\d m is "
+                       r'outside the workspace \[0\.22, 0\.58\] m; the running move '
+                       'continues$'):
+        plan_stop(MovingState(0.579, 0.2, 0.0), workspace=WORKSPACE)
+
+
+def test_a_deceleration_that_ramps_to_rest_by_itself_takes_its_ramp_time():
+    # v + a|a|/(2J) = 0: ramping the deceleration to zero at full jerk is the whole stop
+    jerk = RADIAL_LIMITS.max_jerk
+    a = -2.0
+    v = 4.0 / (2.0 * jerk)
+    assert minimum_stop_time(v, a) == 2.0 / jerk
+    assert minimum_stop_time(-v, -a) == 2.0 / jerk
+
+
+@pytest.mark.parametrize('fraction', [0.2, 0.5, 0.8])
+def test_a_deceleration_that_would_overshoot_rest_is_reversed_in_the_optimum_time(fraction):
+    # v + a|a|/(2J) < 0: ramping the deceleration out alone would reverse the arm, so the
+    # optimum pulls the acceleration positive first (ruckig's plan, independently)
+    jerk = RADIAL_LIMITS.max_jerk
+    a = -2.0
+    v = fraction * a * a / (2.0 * jerk)
+    assert minimum_stop_time(v, a) == pytest.approx(
+        plan_stop(MovingState(0.4, v, a)).duration, rel=1e-9)
+    assert minimum_stop_time(v, a) > 2.0 / jerk
