@@ -57,6 +57,7 @@ declare -A TESTS=(
     [fbs]='test/test_fbs.py test/test_fast_paths.py'
     [feedforward]='test/test_feedforward.py test/test_command.py test/test_refusals.py'
     [frames]='test/test_frames.py'
+    [handoff]='test/test_handoff.py'
     [identification]='test/test_identification.py'
     [input_shaping]='test/test_input_shaping.py'
     [interpolation]='test/test_interpolation.py test/test_interpolation_refusals.py'
@@ -64,12 +65,14 @@ declare -A TESTS=(
     [model]='test/test_model.py test/test_config.py'
     [move_windows]='test/test_move_windows.py'
     [recording]='test/test_scoring.py test/test_recording.py test/test_recording_stamps.py
+        test/test_recording_read.py
         test/test_example_bag.py::test_report_reads_table_2_from_the_example_bag
         test/test_example_bag.py::test_fig5_curves_from_the_example_bag_carry_the_accelerometer
         test/test_example_bag.py::test_recorded_trajectories_read_from_the_cdr_equal_rclpys
         test/test_example_bag.py::test_recorded_moves_report_settle_time_and_delay'
     [reference]='test/test_command.py test/test_refusals.py test/test_validators_property.py'
     [replacement]='test/test_replacement.py'
+    [running_commands]='test/test_running_commands.py'
     [report]='test/test_scoring.py'
     [scoring]='test/test_scoring.py test/test_experiment.py'
     [simulated_robot]='test/test_simulated_robot.py'

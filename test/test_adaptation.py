@@ -35,8 +35,8 @@ def _row(warmup=2):
             'truth': {'radial_stiffness': 160.0, 'radial_damping': 1.25, 'payload_mass': 0.1},
             'with': {'ltv': [9.0, 7.0, 2.0, 4.0]}, 'without': {'ltv': [9.0, 8.0, 10.0, 20.0]},
             'exact': {'ltv': [1.0, 1.0, 0.5, 1.5]},
-            'estimates': {'ltv': [None, _estimate(168.0, 1.0, 0.105), _estimate(1, 1, 1),
-                                  None]}}
+            'estimates': {'ltv': [None, _estimate(168.0, 1.0, 0.105), None,
+                                  _estimate(1, 1, 1)]}}
 
 
 def test_the_summary_averages_the_moves_after_the_warmup_and_compares_its_last_estimate():
@@ -63,17 +63,12 @@ def test_the_study_defaults_are_the_documented_cases_controllers_and_noise():
     assert (ANGLE_NOISE, ACCEL_NOISE) == (5e-6, 0.05)
 
 
-@pytest.fixture(scope='module')
-def wafer_row():
+def test_a_wafer_case_records_its_truth_and_estimates_the_wafer_adapting_beats_not():
     said = []
+    # the retainer-angle noise alone (no accelerometer noise): its spread shows in the estimate
     (row,) = adaptation_study(MODEL, (('wafer', 0.0, 0.128),), ('ltv',),
                               moves=((0.40, 0.22),), warmup=((0.22, 0.40),),
-                              progress=said.append)
-    return row, said
-
-
-def test_a_case_records_its_truth_moves_and_progress(wafer_row):
-    row, said = wafer_row
+                              accel_noise=0.0, progress=said.append)
     assert said == ['wafer ltv']
     assert (row['case'], row['stiffness_error'], row['payload']) == ('wafer', 0.0, 0.128)
     assert row['truth'] == {'radial_stiffness': pytest.approx(MODEL.radial_stiffness),
@@ -82,19 +77,18 @@ def test_a_case_records_its_truth_moves_and_progress(wafer_row):
     assert row['moves'] == [(0.22, 0.40), (0.40, 0.22)] and row['warmup'] == 1
     for key in ('with', 'without', 'exact', 'estimates'):
         assert list(row[key]) == ['ltv'] and len(row[key]['ltv']) == 2
-
-
-def test_an_undeclared_wafer_is_estimated_and_adapting_beats_not_adapting(wafer_row):
-    row, _ = wafer_row
     first = row['estimates']['ltv'][0]
     assert set(first) == {'radial_stiffness', 'stiffness_std', 'radial_damping', 'damping_std',
                           'payload_mass', 'payload_std', 'separable', 'refusal'}
     assert first['refusal'] is None and first['separable']
     assert first['payload_mass'] == pytest.approx(0.128, abs=0.005)
     assert first['radial_stiffness'] == pytest.approx(MODEL.radial_stiffness, rel=0.005)
-    # the sensor noise is on: the estimate has a spread
-    assert first['stiffness_std'] > 0 and first['payload_std'] > 0
+    # measured 0.22 N m/rad with 5 um of angle noise, 0.05 without
+    assert first['stiffness_std'] > 0.1 and first['payload_std'] > 0
     s = summary(row, 'ltv')
-    assert s['exact_um'] < s['with_um'] * 1.5 and s['with_um'] < s['without_um'] / 2
+    # the robot carries the wafer: the model without it leaves tens of um, the exact model a
+    # few (measured 57, 4.2 adapting, 4.4 exact)
+    assert s['with_um'] < s['without_um'] / 5 and 1.0 < s['exact_um'] < 10.0
+    assert s['exact_um'] < s['with_um'] * 1.5
     # the same first move both ways (same model, same noise draw)
     assert row['with']['ltv'][0] == pytest.approx(row['without']['ltv'][0])

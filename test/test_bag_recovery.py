@@ -36,6 +36,7 @@ import yaml
 from frogleg_ros.bag import (BagError, BagReader, BagWriter, message_definition,
                              normalize_qos_profiles, qos_profile_dict, type_description_hash)
 from frogleg_ros.bag import reader as bag_reader
+from frogleg_ros.bag import writer as bag_writer
 from frogleg_ros.bag.reader import file_order
 from frogleg_ros.bag.recovery import recover_bag, UNFINISHED_SUFFIX
 from frogleg_ros.bag.salvage import salvage_mcap
@@ -591,3 +592,149 @@ def test_a_bags_files_are_in_split_order_not_name_order(tmp_path):
     files = [f.name for f in BagReader(bag, recover=True).files]
     assert files == ['a.mcap'] + names
     assert file_order(Path('a.mcap')) < file_order(Path('test_run_0.mcap'))
+
+
+# ---------------------------------------------------------------------- what recovery writes
+def test_the_summary_names_each_file_then_each_topic_kept_and_dropped():
+    from frogleg_ros.bag.recovery import FileRecovery, Recovery
+    files = [FileRecovery(Path('in/b_0.mcap'), Path('out/b_0.mcap'), True, {'/a': 3}),
+             FileRecovery(Path('in/b_1.mcap'), Path('out/b_1.mcap'), False, {'/a': 2, '/b': 1},
+                          {'/b': 4}, tail_bytes=17, corrupt_chunks=2),
+             FileRecovery(Path('in/b_2.mcap'), Path('out/b_2.mcap'), False, {'/b': 5})]
+    assert Recovery(Path('out'), files, {}).summary_lines() == [
+        'b_0.mcap: finished, kept as it is, 3 messages',
+        'b_1.mcap: unfinished, rewritten, 3 messages (from b_1.mcap; 17 bytes cut off at its '
+        'end were unreadable; 2 corrupt chunk(s))',
+        'b_2.mcap: unfinished, rewritten, 5 messages (from b_2.mcap)',
+        'topic      kept   dropped',
+        '/a            5         0',
+        '/b            6         4',
+        'total        11         4',
+        'plus 17 unreadable bytes at the end of the unfinished file(s): the records the crash '
+        'cut off (their messages cannot be counted)']
+    lost = Recovery(Path('out'), [FileRecovery(Path('x.mcap'), Path('y.mcap'), False, {},
+                                               {'/long_topic': 2})], {})
+    assert lost.summary_lines()[1:] == ['topic            kept   dropped',
+                                        '/long_topic         0         2',
+                                        'total               0         2']
+
+
+def test_a_rewritten_file_is_a_zstd_ros2_file_with_the_bags_metadata_and_every_stamp(tmp_path):
+    crashed = crashed_bag(tmp_path, 40)
+    before = [(m.log_time, m.publish_time, m.sequence)
+              for m in salvage_mcap(crashed / 'bag_0.mcap').messages]
+    result = recover_bag(crashed)
+    path = crashed / 'bag_0.mcap'
+    with path.open('rb') as stream:
+        reader = make_reader(stream)
+        header = reader.get_header()
+        after = [(m.log_time, m.publish_time, m.sequence) for _, _, m in reader.iter_messages()]
+        (meta,) = list(reader.iter_metadata())
+    assert header.profile == 'ros2' and header.library == bag_writer._LIBRARY
+    assert after == before and len(after) == 40
+    assert meta.name == 'rosbag2'
+    assert yaml.safe_load(meta.metadata['serialized_metadata']) == result.metadata
+    with path.open('rb') as stream:
+        chunks = make_reader(stream).get_summary().chunk_indexes
+    assert chunks and {c.compression for c in chunks} == {'zstd'}
+
+
+def test_a_rewritten_channel_without_schema_keeps_schema_id_0(tmp_path):
+    bag = tmp_path / 'bag'
+    bag.mkdir()
+    schemaless_file(bag / 'bag_0.mcap', finish=False)
+    recover_bag(bag)
+    with (bag / 'bag_0.mcap').open('rb') as stream:
+        summary = make_reader(stream).get_summary()
+    assert [c.schema_id for c in summary.channels.values()] == [0] and not summary.schemas
+
+
+def test_recovery_keeps_the_custom_data_and_the_listed_order_of_metadata_yaml(tmp_path):
+    bag = tmp_path / 'bag'
+    with BagWriter(bag, max_bag_duration_ns=NS, custom_data={'robot': 'frog 7'}) as writer:
+        for topic in TOPICS:
+            writer.add_topic(topic, STRING, [qos_profile_dict()])
+        write(writer, 0, 1500)
+    (bag / 'bag_1.mcap').write_bytes((bag / 'bag_1.mcap').read_bytes()[:-8])   # unfinished
+    result = recover_bag(bag)
+    assert result.metadata['custom_data'] == {'robot': 'frog 7'}
+    assert BagReader(bag).metadata['custom_data'] == {'robot': 'frog 7'}
+    assert [f.was_finished for f in result.files] == [True, False]
+
+
+def test_recovery_without_metadata_yaml_takes_the_files_in_split_order(tmp_path):
+    bag = split_bag(tmp_path / 'test_run', 12)
+    (bag / 'metadata.yaml').unlink()
+    result = recover_bag(bag)
+    assert [f.path.name for f in result.files] == [f'test_run_{i}.mcap' for i in range(12)]
+    assert result.metadata['custom_data'] is None
+
+
+def test_a_file_ending_in_magic_that_is_no_mcap_is_salvaged_not_taken_as_finished(tmp_path):
+    bag = tmp_path / 'bag'
+    bag.mkdir()
+    magic = b'\x89MCAP0\r\n'
+    (bag / 'bag_0.mcap').write_bytes(magic + b'\x00' * 40 + magic)
+    result = recover_bag(bag)
+    assert [f.was_finished for f in result.files] == [False]
+    assert result.kept_by_topic() == {}
+
+
+def test_recovery_elsewhere_copies_the_finished_files_and_counts_each_topic_over_files(tmp_path):
+    crashed = crashed_bag(tmp_path, 2300, 100, max_bag_duration_ns=NS)
+    out = tmp_path / 'a' / 'b' / 'out'                     # its parents made too
+    result = recover_bag(crashed, out)
+    assert result.bag == out and [f.source for f in result.files] == [
+        crashed / 'bag_0.mcap', crashed / 'bag_1.mcap', crashed / 'bag_2.mcap']
+    assert (out / 'out_0.mcap').read_bytes() == (crashed / 'bag_0.mcap').read_bytes()
+    assert not list(crashed.glob(f'*{UNFINISHED_SUFFIX}'))   # the source is left as it was
+    counts = {t['topic_metadata']['name']: t['message_count']
+              for t in result.metadata['topics_with_message_count']}
+    assert counts == {'/a': 1150, '/b': 1150}
+    last = result.metadata['files'][2]
+    assert last['message_count'] == 300
+    assert last['starting_time']['nanoseconds_since_epoch'] == T0 + 2000 * 1_000_000
+    assert last['duration']['nanoseconds'] == 299 * 1_000_000
+    assert rosbags_payloads(out) == [f'm{i}' for i in range(2300)]
+    assert result.files[2].stop == salvage_mcap(crashed / 'bag_2.mcap').stop
+
+
+def test_recovery_into_the_bag_itself_or_an_empty_directory_and_never_over_anything(tmp_path):
+    crashed = crashed_bag(tmp_path, 40)
+    result = recover_bag(crashed, crashed)                 # the same as in place
+    assert result.bag == crashed and (crashed / f'bag_0.mcap{UNFINISHED_SUFFIX}').is_file()
+    (tmp_path / 'empty').mkdir()
+    assert recover_bag(crashed, tmp_path / 'empty').kept_by_topic() == {'/a': 20, '/b': 20}
+    (tmp_path / 'file').write_text('x')
+    for taken in (tmp_path / 'file', tmp_path / 'empty'):
+        with pytest.raises(BagError, match=f'^{taken} exists and is not an empty directory: '
+                           r'choose another output directory \(bags are never overwritten\)$'):
+            recover_bag(crashed, taken)
+    (tmp_path / 'nothing').mkdir()
+    with pytest.raises(BagError, match=f'^{tmp_path / "nothing"} holds no .mcap file: nothing '
+                       'to recover$'):
+        recover_bag(tmp_path / 'nothing')
+
+
+def test_an_empty_rewritten_file_is_listed_with_no_messages_from_time_0(tmp_path):
+    crashed = crashed_bag(tmp_path, 1500, max_bag_duration_ns=NS)
+    (crashed / 'bag_1.mcap').write_bytes(b'\x89MC')
+    result = recover_bag(crashed)
+    assert result.metadata['files'][1] == {
+        'path': 'bag_1.mcap', 'starting_time': {'nanoseconds_since_epoch': 0},
+        'duration': {'nanoseconds': 0}, 'message_count': 0}
+
+
+def test_a_finished_file_counts_a_channel_without_messages_as_none_kept(tmp_path):
+    bag = tmp_path / 'bag'
+    bag.mkdir()
+    with (bag / 'other.mcap').open('wb') as stream:
+        writer = Writer(stream)
+        writer.start(profile='ros2', library='another writer')
+        schema = writer.register_schema(STRING, 'ros2msg', message_definition(STRING).encode())
+        a, _ = (writer.register_channel(topic, 'cdr', schema) for topic in TOPICS)
+        writer.add_message(a, log_time=T0, data=cdr_string('x'), publish_time=T0)
+        writer.finish()
+    result = recover_bag(bag)
+    assert result.files[0].was_finished and result.files[0].source == bag / 'other.mcap'
+    assert result.kept_by_topic() == {'/a': 1, '/b': 0}

@@ -184,10 +184,11 @@ def test_model_changes_are_read_from_the_recorded_parameter_events(tmp_path):
 
     with BagWriter(tmp_path / 'bag') as bag:
         bag.add_topic('/parameter_events', 'rcl_interfaces/msg/ParameterEvent')
-        bag.write('/parameter_events', 1, event('/compensator', 7, radial_stiffness=160.0,
+        # another namespace's event first: skipped, and the events after it still read
+        bag.write('/parameter_events', 1, event('/robot2/compensator', 6, radial_damping=1.0))
+        bag.write('/parameter_events', 2, event('/compensator', 7, radial_stiffness=160.0,
                                                 payload_mass=0.0, lti_pose=0.3))
-        bag.write('/parameter_events', 2, event('/plant', 8, coupling_stiffness_1=170.0))
-        bag.write('/parameter_events', 3, event('/robot2/compensator', 9, radial_damping=1.0))
+        bag.write('/parameter_events', 3, event('/plant', 8, coupling_stiffness_1=170.0))
     rec = read_recording(tmp_path / 'bag', namespace='')
     assert rec.extras['model_changes'] == [{'stamp_ns': 7_000_000_000, 'node': '/compensator',
                                             'radial_stiffness': 160.0, 'payload_mass': 0.0}]
