@@ -24,10 +24,11 @@ import pytest
 from scipy.interpolate import BSpline
 
 from frogleg_ros.experiment import ideal_plant_for, make_plant
-from frogleg_ros.fbs import FBSSettings, knot_vector
+from frogleg_ros.fbs import FBSSettings, knot_vector, predict
 from frogleg_ros.feedforward import FeedforwardController
 from frogleg_ros.model import FrogLegModel
-from frogleg_ros.replacement import junction_coefficients, replace_command, running_command
+from frogleg_ros.replacement import (command_state, free_response, junction_coefficients,
+                                     replace_command, running_command)
 from frogleg_ros.scoring import residual_rms
 from frogleg_ros.simulated_robot import SimulatedRobot
 from frogleg_ros.stop_rules import handoff_index, joint_jumps, replacement_refusal
@@ -122,3 +123,122 @@ def test_first_order_hold_discretisation_compensates_a_stop_as_well(model):
     new = plan_stop(MovingState.of(profile, h * c.dt), workspace=WORKSPACE)
     spliced = replace_command(c, run, h, sample(new, c.dt, 0.6).position, 0.0)
     assert _residual(model, c, (0.58, 0.40), spliced, new, h) < 2e-6
+
+
+@pytest.mark.parametrize('degree', [3, 7])
+def test_junction_coefficients_for_other_degrees_set_what_their_fixed_coefficients_can(degree):
+    # degree 3 fixes 2 coefficients (value and velocity), degree 7 fixes 4 (up to the third
+    # derivative, which is zero)
+    s = FBSSettings(degree=degree)
+    knots = knot_vector(0.5, s)
+    lead = junction_coefficients(knots, degree, s.fixed, 0.7, -3.0)
+    assert lead.shape == (s.fixed,)
+    c = np.zeros(len(knots) - degree - 1)
+    c[:s.fixed] = lead
+    spline = BSpline(knots, c, degree)
+    got = [spline(0.0, k) for k in range(s.fixed)]
+    np.testing.assert_allclose(got, [0.0, 0.7, -3.0, 0.0][:s.fixed], atol=1e-9)
+
+
+def test_command_state_is_the_five_point_difference_and_at_rest_at_the_end():
+    dt = 0.001
+    t = np.arange(50) * dt
+    x = 0.2 + 0.5 * t - 1.5 * t ** 2 + 4.0 * t ** 3          # exact for a cubic
+    for k in (2, 30, x.size - 3):
+        v, a = command_state(x, k, dt)
+        assert v == pytest.approx(0.5 - 3.0 * t[k] + 12.0 * t[k] ** 2, rel=1e-9)
+        assert a == pytest.approx(-3.0 + 24.0 * t[k], rel=1e-6)
+    assert command_state(x, x.size - 2, dt) == (0.0, 0.0)
+
+
+def test_the_free_response_is_eq10_from_the_state_with_the_command_held():
+    # Eq. 10 run from its two samples of history (y, u at -2, -1), the command at 0 after
+    a1 = np.array([-1.9, -1.8, -1.7, -1.6, -1.5])
+    a2 = np.array([0.95, 0.9, 0.85, 0.8, 0.75])
+    b1 = np.array([0.03, 0.04, 0.05, 0.06, 0.07])
+    b2 = np.array([0.02, 0.025, 0.03, 0.035, 0.04])
+    y, u = [0.3, 0.5], [0.7, 1.1]                           # y[-2], y[-1]; u[-2], u[-1]
+    want = []
+    for k in range(5):
+        yk = -a1[k] * y[-1] - a2[k] * y[-2] + b1[k] * u[-1] + b2[k] * u[-2]
+        want.append(yk)
+        y.append(yk)
+        u.append(0.0)
+    np.testing.assert_allclose(free_response((0.3, 0.5), (0.7, 1.1), a1, a2, b1, b2), want,
+                               rtol=1e-12)
+    one = free_response((0.3, 0.5), (0.7, 1.1), a1[:1], a2[:1], b1[:1], b2[:1])
+    np.testing.assert_allclose(one, want[:1], rtol=1e-12)
+
+
+def test_a_running_command_held_longer_rests_at_its_last_sample(model):
+    c = FeedforwardController(model, 'ltv')
+    run = running_command(c, sample(plan_move(0.22, 0.40), c.dt, 0.3).position, 0.0)
+    assert run.extended(run.r.size) is run and run.extended(run.r.size - 5) is run
+    longer = run.extended(run.r.size + 1)
+    assert longer.r.size == run.r.size + 1 and longer.dt == run.dt
+    np.testing.assert_array_equal(longer.command[-1], run.command[-1])
+    np.testing.assert_array_equal(longer.prediction[-1], run.prediction[-1])
+
+
+@pytest.mark.parametrize('kind', ['zv', 'none'])
+def test_a_shaped_commands_prediction_is_the_models_output_with_its_discretisation(
+        model, kind):
+    c = FeedforwardController(model, kind, FBSSettings(discretization='foh'))
+    run = running_command(c, sample(plan_move(0.22, 0.40), c.dt, 0.3).position, 0.0)
+    r = run.r
+    want = predict(run.command[:, 0], model.effective_inertia(r), model.radial_stiffness,
+                   model.radial_damping, c.dt, 'foh')
+    np.testing.assert_allclose(run.prediction[:, 0], want, rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize('kind', ['lti:0.40', 'ltv'])
+def test_the_spliced_prediction_is_the_models_output_under_the_spliced_command(model, kind):
+    c, run, h, new, spliced = _scenario(model, kind, 0.5, goal=0.30)
+    pose = c.spec.lti_pose if c.spec.kind == 'lti' else None
+    inertia = model.effective_inertia(pose if pose is not None else spliced.r)
+    want = predict(spliced.command[:, 0], inertia, model.radial_stiffness,
+                   model.radial_damping, c.dt, c.settings.discretization)
+    np.testing.assert_allclose(spliced.prediction[h:, 0], want[h:], rtol=0, atol=1e-10)
+    np.testing.assert_allclose(spliced.command[-1, 0], model.half_angle(0.30), rtol=0,
+                               atol=1e-12)
+
+
+def test_the_splice_lasts_as_long_as_the_running_command_or_the_new_reference(model):
+    c, run, h, new, spliced = _scenario(model, 'ltv', 0.5, goal=0.30)
+    ref = sample(new, c.dt, 0.6).position
+    assert spliced.r.size == max(run.r.size, h + ref.size)
+    short = replace_command(c, run, h, ref[:3].copy(), 0.0)
+    assert short.r.size == run.r.size
+    np.testing.assert_array_equal(short.r[h + 3:], ref[2])
+
+
+def test_each_refusal_of_a_replacement_names_its_bound(model):
+    c, run, h, new, spliced = _scenario(model, 'ltv')
+    ref = sample(new, c.dt, 0.6).position
+    n = run.r.size
+    for bad in (1, n):
+        with pytest.raises(ValueError, match=rf'^handoff sample {bad} is outside the running '
+                           rf'command \(2 \.\. {n - 1}\); a replacement must start while it '
+                           'runs$'):
+            replace_command(c, run, bad, ref, 0.0)
+    for shape in ((2,), (3, 2)):
+        with pytest.raises(ValueError, match=r'^the new reference must be 1-D with >= 3 '
+                           r'samples, got shape \(' + ', '.join(map(str, shape))):
+            replace_command(c, run, h, np.full(shape, ref[0]), 0.0)
+    theta = np.zeros(ref.size)
+    theta[5] = np.nan
+    with pytest.raises(ValueError, match='^the new reference has non-finite samples; the '
+                       'running command continues$'):
+        replace_command(c, run, h, ref, theta)
+    d = model.description
+    with pytest.raises(ValueError, match=r'^the new reference r in \[0\.2200, 0\.2200\] m '
+                       r'leaves the workspace \[0\.22, 0\.58\] m; the running command '
+                       'continues$'):
+        replace_command(c, run, h, np.full(5, d.r_min - 1e-6), 0.0)
+    # the bounds themselves are inside: h = 2 and n - 1, three samples, r_max exactly
+    none = FeedforwardController(model, 'none')
+    still = running_command(none, run.r, 0.0)
+    assert replace_command(none, still, 2, np.full(3, run.r[2]), 0.0).r.size == n
+    assert replace_command(none, still, n - 1, np.full(3, run.r[-1]), 0.0).r.size == n + 2
+    top = replace_command(c, run, h, np.linspace(ref[0], d.r_max, 400), 0.0)
+    assert top.r.max() == d.r_max
