@@ -158,3 +158,60 @@ def test_values_to_apply_leave_a_departed_payload_to_the_operator(payload, decla
     got = values_to_apply(estimate(payload_mass=payload), declared, EstimationBounds())
     assert got['radial_stiffness'] == 150.0 and got['radial_damping'] == 1.1
     assert got.get('payload_mass') == applied
+
+
+def test_the_refusal_texts_are_whole_and_say_what_to_check():
+    b = EstimationBounds()
+    assert estimate_refusal(estimate(radial_stiffness=float('inf')), IN_USE) == (
+        'estimate refused: it is not finite; the moves gave no information')
+    assert estimate_refusal(estimate(payload_mass=2.5), IN_USE, b) == (
+        "estimate refused: payload = 2.5 kg is outside the robot's range [-0.02, 2] kg; check "
+        'the sensors and the model')
+    assert estimate_refusal(estimate(radial_stiffness=30.0, stiffness_std=0.01), IN_USE) == (
+        "estimate refused: K_r = 30 N m/rad is outside the robot's range [50, 400]; check the "
+        'sensors and the model')
+
+
+@pytest.mark.parametrize('field, edge, outside', [
+    ('radial_stiffness', 50.0, 49.99), ('radial_stiffness', 400.0, 400.01),
+    ('radial_damping', 0.5, 0.499), ('radial_damping', 10.0, 10.01),
+    ('payload_mass', -0.02, -0.0201), ('payload_mass', 2.0, 2.001)])
+def test_an_estimate_on_the_edge_of_a_range_is_inside_it(field, edge, outside):
+    # wide steps and stds, so that only the range decides
+    b = EstimationBounds(max_relative_step=(10.0, 10.0), max_payload_step=5.0,
+                         max_relative_std=(1.0, 1.0), max_payload_std=1.0,
+                         damping_range=(0.5, 10.0))
+    assert estimate_refusal(estimate(**{field: edge}), (150.0, 1.0, 0.0), b) is None
+    assert 'outside the robot' in estimate_refusal(estimate(**{field: outside}),
+                                                   (150.0, 1.0, 0.0), b)
+
+
+def test_a_step_of_exactly_the_bound_is_accepted_and_from_zero_is_taken_as_absolute():
+    b = EstimationBounds(max_relative_step=(0.25, 1.0), max_relative_std=(1.0, 1.0))
+    assert estimate_refusal(estimate(radial_stiffness=125.0), (100.0, 1.1, 0.01), b) is None
+    assert 'would step' in estimate_refusal(estimate(radial_stiffness=125.1),
+                                            (100.0, 1.1, 0.01), b)
+    # B_r in use 0: the step is taken against 1 N m s/rad
+    assert estimate_refusal(estimate(radial_damping=0.9), (150.0, 0.0, 0.01), b) is None
+    assert 'B_r would step from 0 to 1.1 N m s/rad (+110.0 %' in estimate_refusal(
+        estimate(radial_damping=1.1), (150.0, 0.0, 0.01), b)
+
+
+def test_the_payload_watch_text_is_whole_and_a_departure_of_exactly_the_bound_is_none():
+    edge = PayloadWatch(EstimationBounds(payload_departure=0.25))   # 0.75 - 0.5: exact
+    assert edge.update(estimate(payload_mass=0.75), 0.5) is None
+    assert edge.update(estimate(payload_mass=0.75), 0.5) is None
+    watch = PayloadWatch(EstimationBounds(payload_departure=0.02))
+    wafer = estimate(payload_mass=0.128, payload_std=0.0015)
+    watch.update(wafer, 0.0)
+    assert watch.update(wafer, 0.0) == (
+        'payload departs from the declared payload_mass = 0 kg: estimated 0.1280 +- 0.0015 kg '
+        '(+128 g) for 2 moves in a row (bound 20 g); declare the payload that is on the blade '
+        'or check for a wafer left on it')
+
+
+def test_values_to_apply_compare_the_estimate_with_the_declared_payload_on_its_edge():
+    b = EstimationBounds(payload_departure=0.25)
+    assert values_to_apply(estimate(payload_mass=0.75), 0.5, b)['payload_mass'] == 0.75
+    assert values_to_apply(estimate(payload_mass=0.1), 0.2, b)['payload_mass'] == 0.1
+    assert 'payload_mass' not in values_to_apply(estimate(payload_mass=0.1), 0.4, b)
