@@ -39,7 +39,8 @@ set -euo pipefail
 root=$(cd -- "$(dirname -- "${BASH_SOURCE[0]}")/.." && pwd)
 
 # module (frogleg_ros/<path>.py) -> its fast, ROS-free test files (or single tests of a file
-# whose other tests start rclpy)
+# whose other tests start rclpy; --deselect leaves out tests of seconds each that the others
+# cover: a mutant runs every selected test that calls the function it mutates)
 declare -A TESTS=(
     [adaptation]='test/test_adaptation.py test/test_studies.py'
     [arm_state]='test/test_arm_state.py'
@@ -51,8 +52,9 @@ declare -A TESTS=(
     [command_identity]='test/test_command_identity.py'
     [coriolis_feedforward]='test/test_coriolis_feedforward.py'
     [delivery_rules]='test/test_delivery_rules.py'
-    [estimation]='test/test_estimation.py test/test_estimation_rules.py'
-    [estimation_rules]='test/test_estimation_rules.py test/test_estimation.py'
+    [estimation]='test/test_estimation.py test/test_estimation_rules.py
+        --deselect test/test_estimation.py::test_adaptation_after_three_paper_moves'
+    [estimation_rules]='test/test_estimation_rules.py'
     [execution_rules]='test/test_refusals.py test/test_command_executor.py test/test_validators_property.py'
     [fbs]='test/test_fbs.py test/test_fast_paths.py'
     [feedforward]='test/test_feedforward.py test/test_command.py test/test_refusals.py'

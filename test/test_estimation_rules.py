@@ -215,3 +215,79 @@ def test_values_to_apply_compare_the_estimate_with_the_declared_payload_on_its_e
     assert values_to_apply(estimate(payload_mass=0.75), 0.5, b)['payload_mass'] == 0.75
     assert values_to_apply(estimate(payload_mass=0.1), 0.2, b)['payload_mass'] == 0.1
     assert 'payload_mass' not in values_to_apply(estimate(payload_mass=0.1), 0.4, b)
+
+
+@pytest.mark.parametrize('changes, current, text', [
+    (dict(radial_stiffness=300.0, stiffness_std=0.5), IN_USE,
+     'estimate refused: K_r would step from 153 to 300 N m/rad (+96.1 %, more than 30 % per '
+     'update): a sensor fault looks like this; check retainer and motor angles'),
+    (dict(payload_mass=1.0, payload_std=0.001), (153.0, 1.12, 0.3),
+     'estimate refused: the payload would step from 0.3 to 1 kg (+700 g, more than 500 g per '
+     'update): a sensor fault looks like this; check blade_imu and the retainer angles'),
+    (dict(stiffness_std=3.0), IN_USE,
+     'estimate refused: K_r = 150 N m/rad has a std of 2.00 %, above 1 %; more moves over a '
+     'longer range are needed, or the moves do not fit the model (a sensor fault)'),
+    (dict(payload_mass=1.0, payload_std=0.05), (153.0, 1.12, 0.9),
+     'estimate refused: payload = 1000.0 g has a std of 50.0 g, above 10 g; more moves over a '
+     'longer range are needed, or the moves do not fit the model (a sensor fault)'),
+    (dict(radial_damping=0.0), IN_USE,
+     'estimate refused: B_r = 0 N m s/rad has a std of inf %, above 10 %; more moves over a '
+     'longer range are needed, or the moves do not fit the model (a sensor fault)'),
+])
+def test_each_step_and_spread_refusal_in_full(changes, current, text):
+    assert estimate_refusal(estimate(**changes), current) == text
+
+
+def test_a_payload_step_is_the_difference_from_the_one_in_use_and_equal_bounds_pass():
+    assert estimate_refusal(estimate(payload_mass=0.4), (153.0, 1.12, 0.3)) is None
+    b = EstimationBounds(max_payload_step=0.5, max_relative_std=(0.5, 0.5),
+                         max_payload_std=0.25, max_relative_step=(1.0, 1.0))
+    assert estimate_refusal(estimate(payload_mass=0.75, payload_std=0.25, radial_stiffness=100.0,
+                                     stiffness_std=50.0), (100.0, 1.1, 0.25), b) is None
+
+
+def test_bounds_of_zero_and_empty_ranges_are_refused():
+    with pytest.raises(ValueError, match=r'^max_payload_std = 0\.0 kg must be finite and > 0$'):
+        EstimationBounds(max_payload_std=0.0)
+    with pytest.raises(ValueError, match=r'^damping_range = \(1\.0, 1\.0\) must be \(low, '
+                       r'high\) with low < high$'):
+        EstimationBounds(damping_range=(1.0, 1.0))
+
+
+def test_a_reset_watch_forgets_a_departure_and_its_text_gives_the_difference_in_grams():
+    watch = PayloadWatch(EstimationBounds(payload_departure=0.02))
+    heavy = estimate(payload_mass=1.0)
+    assert watch.update(heavy, 0.0) is None
+    watch.reset()
+    assert watch.update(heavy, 0.0) is None                   # the first again, after reset
+    assert '(+1000 g) for 2 moves in a row' in watch.update(heavy, 0.0)
+
+
+@pytest.mark.parametrize('edit, text', [
+    (lambda s: MoveSamples(s.t_ns[:199], s.motor[:199], s.retainer[:199], None, DT),
+     'move refused: 199 samples, fewer than 200; record the whole move and its settling'),
+    (lambda s: samples(t_ns=np.r_[s.t_ns[:500], s.t_ns[499], s.t_ns[501:]]),
+     'move refused: stamps do not increase at sample 500 (0 ns step); give the samples in '
+     'stamp order without repeats'),
+    (lambda s: samples(t_ns=np.r_[s.t_ns[:500], s.t_ns[500:] + 1_000_000]),
+     'move refused: a gap of 2.000 ms after sample 499 (about 1 missing at the 1 ms period); '
+     'the fit needs every sample'),
+    (lambda s: samples(accel_radial=np.r_[0.0, np.full(N - 1, 1e-9)]),   # ptp: the bound
+     'move refused: the accelerometer is stuck (accel_radial constant at 0 m/s^2 over 1000 '
+     'samples); check blade_imu'),
+    (lambda s: samples(motor=np.ones((N, 2))),
+     'move refused: the motors made no radial move (phi_d constant); nothing to fit'),
+])
+def test_each_samples_refusal_in_full(edit, text):
+    assert samples_refusal(edit(samples()), DT) == text
+
+
+def test_the_samples_bounds_themselves_pass():
+    s = samples()
+    assert samples_refusal(MoveSamples(s.t_ns[:200], s.motor[:200], s.retainer[:200], None,
+                                       DT), DT) is None                  # exactly 200
+    close = s.t_ns.copy()
+    close[500:] -= close[500] - close[499] - 1                # a 1 ns step: still increasing
+    assert samples_refusal(samples(t_ns=close), DT) is None
+    late = np.r_[s.t_ns[:500], s.t_ns[500:] + 500_000]        # 1.5 periods: not a gap
+    assert samples_refusal(samples(t_ns=late), DT) is None
