@@ -125,10 +125,10 @@ def test_first_order_hold_discretisation_compensates_a_stop_as_well(model):
     assert _residual(model, c, (0.58, 0.40), spliced, new, h) < 2e-6
 
 
-@pytest.mark.parametrize('degree', [3, 7])
+@pytest.mark.parametrize('degree', [2, 3, 7])
 def test_junction_coefficients_for_other_degrees_set_what_their_fixed_coefficients_can(degree):
-    # degree 3 fixes 2 coefficients (value and velocity), degree 7 fixes 4 (up to the third
-    # derivative, which is zero)
+    # three coefficients at least (value, velocity, acceleration; for degree 2 the
+    # acceleration is its highest derivative), degree 7 fixes 4 (the third derivative zero)
     s = FBSSettings(degree=degree)
     knots = knot_vector(0.5, s)
     lead = junction_coefficients(knots, degree, s.fixed, 0.7, -3.0)
@@ -166,8 +166,9 @@ def test_the_free_response_is_eq10_from_the_state_with_the_command_held():
         u.append(0.0)
     np.testing.assert_allclose(free_response((0.3, 0.5), (0.7, 1.1), a1, a2, b1, b2), want,
                                rtol=1e-12)
-    one = free_response((0.3, 0.5), (0.7, 1.1), a1[:1], a2[:1], b1[:1], b2[:1])
-    np.testing.assert_allclose(one, want[:1], rtol=1e-12)
+    for n in (1, 2):
+        short = free_response((0.3, 0.5), (0.7, 1.1), a1[:n], a2[:n], b1[:n], b2[:n])
+        np.testing.assert_allclose(short, want[:n], rtol=1e-12)
 
 
 def test_a_running_command_held_longer_rests_at_its_last_sample(model):
@@ -210,6 +211,14 @@ def test_the_splice_lasts_as_long_as_the_running_command_or_the_new_reference(mo
     short = replace_command(c, run, h, ref[:3].copy(), 0.0)
     assert short.r.size == run.r.size
     np.testing.assert_array_equal(short.r[h + 3:], ref[2])
+    # one sample short of the running command's end, and a theta that moves: held at its last
+    none = FeedforwardController(model, 'none')
+    still = running_command(none, run.r, 0.0)
+    m = run.r.size - h - 1
+    one = replace_command(none, still, h, np.full(m, ref[0]), np.linspace(0.0, 0.2, m))
+    assert one.r.size == run.r.size and one.theta[-1] == 0.2
+    three = replace_command(none, still, h, np.full(3, ref[0]), [0.0, 0.1, 0.2])
+    np.testing.assert_array_equal(three.theta[h + 2:], 0.2)
 
 
 def test_each_refusal_of_a_replacement_names_its_bound(model):
