@@ -291,3 +291,15 @@ def test_the_samples_bounds_themselves_pass():
     assert samples_refusal(samples(t_ns=close), DT) is None
     late = np.r_[s.t_ns[:500], s.t_ns[500:] + 500_000]        # 1.5 periods: not a gap
     assert samples_refusal(samples(t_ns=late), DT) is None
+
+
+def test_the_refusal_names_the_first_bad_step_after_good_close_ones():
+    t = samples().t_ns.copy()
+    t[100:] -= t[100] - t[99] - 1              # a 1 ns step at sample 100: in order
+    t[300] = t[299]                            # a repeat at 300
+    assert 'do not increase at sample 300 (0 ns step)' in samples_refusal(samples(t_ns=t), DT)
+    t = samples().t_ns.copy()
+    t[100:] += 500_000                         # 1.5 periods at sample 100: no gap
+    t[300:] += 2_000_000                       # a gap at 300
+    assert 'a gap of 3.000 ms after sample 299 (about 2 missing' in samples_refusal(
+        samples(t_ns=t), DT)
