@@ -15,6 +15,7 @@
 """The estimator of K_r, B_r and the payload on the noisy simulated robot, and adaptation."""
 
 from dataclasses import replace
+import functools
 
 import numpy as np
 import pytest
@@ -39,10 +40,17 @@ def plant_for(case: str) -> PlantParameters:
                            stiffness=(d.coupling_stiffness * scale,) * 2, **NOISE)
 
 
-def move_samples(plant, start, goal, controller='ltv', model=MODEL, seed=0):
-    comp = FeedforwardController(model, controller, None, plant.dt)
-    _, meas = run_move_measured(replace(plant, seed=seed), comp, start, goal)
-    return MoveSamples.from_measurements(meas, plant.dt)
+@functools.lru_cache(maxsize=None)
+def _measured(plant, start, goal, controller, seed):
+    """A simulated move's measurements (no estimation code runs here), each simulated once:
+    several tests estimate from the same moves."""
+    comp = FeedforwardController(MODEL, controller, None, plant.dt)
+    return run_move_measured(replace(plant, seed=seed), comp, start, goal)[1]
+
+
+def move_samples(plant, start, goal, controller='ltv', seed=0):
+    return MoveSamples.from_measurements(_measured(plant, start, goal, controller, seed),
+                                         plant.dt)
 
 
 @pytest.mark.parametrize('case', list(CASES))
