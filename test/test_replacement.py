@@ -26,6 +26,7 @@ from scipy.interpolate import BSpline
 from frogleg_ros.experiment import ideal_plant_for, make_plant
 from frogleg_ros.fbs import FBSSettings, knot_vector, predict
 from frogleg_ros.feedforward import FeedforwardController
+from frogleg_ros.input_shaping import scheduled_shaper, shape_samples
 from frogleg_ros.model import FrogLegModel
 from frogleg_ros.replacement import (command_state, free_response, junction_coefficients,
                                      replace_command, running_command)
@@ -33,7 +34,7 @@ from frogleg_ros.scoring import residual_rms
 from frogleg_ros.simulated_robot import SimulatedRobot
 from frogleg_ros.stop_rules import handoff_index, joint_jumps, replacement_refusal
 from frogleg_ros.stopping import MovingState, plan_preempt, plan_stop
-from frogleg_ros.trajectory import plan_move, sample
+from frogleg_ros.trajectory import ANGULAR_LIMITS, plan_move, sample
 
 WORKSPACE = (0.22, 0.58)
 
@@ -251,3 +252,66 @@ def test_each_refusal_of_a_replacement_names_its_bound(model):
     assert replace_command(none, still, n - 1, np.full(3, run.r[-1]), 0.0).r.size == n + 2
     top = replace_command(c, run, h, np.linspace(ref[0], d.r_max, 400), 0.0)
     assert top.r.max() == d.r_max
+
+
+def _theta_stop(model, kind):
+    """A theta move 0 -> 1.2 rad at r = 0.40 m, stopped halfway (r stays)."""
+    c = FeedforwardController(model, kind)
+    profile = plan_move(0.0, 1.2, ANGULAR_LIMITS)
+    theta = sample(profile, c.dt, 0.6).position
+    run = running_command(c, np.full(theta.size, 0.40), theta)
+    h = handoff_index(0.5 * profile.duration, c.dt)
+    stop = sample(plan_stop(MovingState.of(profile, h * c.dt), ANGULAR_LIMITS), c.dt,
+                  0.6).position
+    return c, run, h, replace_command(c, run, h, np.full(stop.size, 0.40), stop), stop
+
+
+@pytest.mark.parametrize('kind', ['ltv', 'zvd', 'none'])
+def test_a_theta_stop_keeps_the_still_r_channel_as_it_is_and_joins_the_theta_one(model, kind):
+    c, run, h, spliced, stop = _theta_stop(model, kind)
+    np.testing.assert_array_equal(spliced.theta[h:h + stop.size], stop)
+    np.testing.assert_array_equal(spliced.theta[:h], run.theta[:h])
+    assert spliced.dt == c.dt and run.dt == c.dt
+    # r neither moves nor did: its command is the reference's half angle, exactly
+    np.testing.assert_array_equal(spliced.command[h:, 0], run.command[h, 0])
+    before = run.extended(spliced.r.size).motor[h:h + 6]
+    assert replacement_refusal(joint_jumps(before, spliced.motor[h:h + 6], c.dt)) is None
+    if kind == 'none':
+        np.testing.assert_array_equal(spliced.command[h:h + stop.size, 1], stop)
+
+
+def test_a_shaped_replacement_is_the_running_command_plus_the_shaped_change(model):
+    # zv with the first-order hold: the change of reference from h on, shaped at the new
+    # goal's theta mode, added to the running command; the prediction with that hold
+    c = FeedforwardController(model, 'zv', FBSSettings(discretization='foh'))
+    profile = plan_move(0.0, 1.2, ANGULAR_LIMITS)
+    theta = sample(profile, c.dt, 0.6).position
+    run = running_command(c, np.full(theta.size, 0.40), theta)
+    h = handoff_index(0.5 * profile.duration, c.dt)
+    stop = sample(plan_stop(MovingState.of(profile, h * c.dt), ANGULAR_LIMITS), c.dt,
+                  0.6).position
+    spliced = replace_command(c, run, h, np.full(stop.size, 0.40), stop)
+    n = spliced.r.size
+    change = np.zeros(n)
+    change[h:] = spliced.theta[h:] - run.extended(n).theta[h:]
+    shaped = shape_samples(change, c.dt, scheduled_shaper(model, 'zv', 0.40, 'theta'))
+    np.testing.assert_allclose(spliced.command[h:, 1], run.extended(n).command[h:, 1]
+                               + shaped[h:], rtol=0, atol=1e-15)
+    want = predict(spliced.command[:, 1], model.theta_inertia(spliced.r),
+                   model.radial_stiffness, model.radial_damping, c.dt, 'foh')
+    np.testing.assert_allclose(spliced.prediction[h:, 1], want[h:], rtol=0, atol=1e-12)
+
+
+def test_a_preemption_in_the_settle_tail_is_compensated_like_a_move(model):
+    # the running command is at rest there: the new goal's channel moves all the same
+    c = FeedforwardController(model, 'ltv')
+    profile = plan_move(0.22, 0.40)
+    run = running_command(c, sample(profile, c.dt, 0.6).position, 0.0)
+    h = round((profile.duration + 0.3) / c.dt)
+    new = sample(plan_move(0.40, 0.30), c.dt, 0.6).position
+    spliced = replace_command(c, run, h, new, 0.0)
+    inertia = model.effective_inertia(spliced.r)
+    want = predict(spliced.command[:, 0], inertia, model.radial_stiffness,
+                   model.radial_damping, c.dt, c.settings.discretization)
+    np.testing.assert_allclose(spliced.prediction[h:, 0], want[h:], rtol=0, atol=1e-10)
+    assert np.max(np.abs(spliced.command[h:, 0] - model.half_angle(spliced.r[h:]))) > 1e-5
