@@ -18,11 +18,11 @@
 # module's tests once per mutant (minutes to an hour per module on 2 cores).
 #
 #   scripts/run_mutation.sh                 # list the modules and their test files
-#   scripts/run_mutation.sh fbs             # mutate frogleg_ros/fbs.py, print the score
-#   scripts/run_mutation.sh fbs --survivors # ... and show the diff of every survivor
+#   scripts/run_mutation.sh compensation/fbs  # mutate frogleg_ros/compensation/fbs.py
+#   scripts/run_mutation.sh compensation/fbs --survivors  # ... and show the diff of every survivor
 #   scripts/run_mutation.sh --semantic      # every mutant of test/semantic_mutants.yaml
 #   scripts/run_mutation.sh --semantic --only NAME   # one of them
-#   MUTATION_CHILDREN=1 scripts/run_mutation.sh model   # one test process at a time
+#   MUTATION_CHILDREN=1 scripts/run_mutation.sh core/model   # one test process at a time
 #   MUTATION_TIMEOUT_MULTIPLIER=60 ...      # mutmut's timeout (default 15 x the tests' time)
 #   (bag/writer and bag/reader: test_bag.py publishes its payloads over rclpy, loopback only)
 #
@@ -42,47 +42,50 @@ root=$(cd -- "$(dirname -- "${BASH_SOURCE[0]}")/.." && pwd)
 # whose other tests start rclpy; --deselect leaves out tests of seconds each that the others
 # cover: a mutant runs every selected test that calls the function it mutates)
 declare -A TESTS=(
-    [adaptation]='test/test_adaptation.py test/test_studies.py'
-    [arm_state]='test/test_arm_state.py'
-    [bag/indexed]='test/test_bag_indexed.py'
-    [bag/reader]='test/test_bag.py test/test_bag_recovery.py test/test_bag_indexed.py'
-    [bag/recovery]='test/test_bag_recovery.py'
-    [bag/writer]='test/test_bag.py test/test_bag_recovery.py'
-    [command_executor]='test/test_command_executor.py test/test_executor_contract.py test/test_validators_property.py'
-    [command_identity]='test/test_command_identity.py'
-    [coriolis_feedforward]='test/test_coriolis_feedforward.py'
-    [delivery_rules]='test/test_delivery_rules.py'
-    [estimation]='test/test_estimation.py test/test_estimation_rules.py
-        --deselect test/test_estimation.py::test_adaptation_after_three_paper_moves'
-    [estimation_rules]='test/test_estimation_rules.py'
-    [execution_rules]='test/test_refusals.py test/test_command_executor.py test/test_validators_property.py'
-    [fbs]='test/test_fbs.py test/test_fast_paths.py'
-    [feedforward]='test/test_feedforward.py test/test_command.py test/test_refusals.py'
-    [frames]='test/test_frames.py'
-    [handoff]='test/test_handoff.py'
-    [identification]='test/test_identification.py'
-    [input_shaping]='test/test_input_shaping.py'
-    [interpolation]='test/test_interpolation.py test/test_interpolation_refusals.py'
-    [messages]='test/test_messages.py test/test_command.py test/test_validators_property.py test/test_wire.py'
-    [model]='test/test_model.py test/test_config.py'
-    [move_windows]='test/test_move_windows.py'
-    [recording]='test/test_scoring.py test/test_recording.py test/test_recording_stamps.py
+    [analysis/adaptation]='test/test_adaptation.py test/test_studies.py'
+    [analysis/recording]='test/test_scoring.py test/test_recording.py test/test_recording_stamps.py
         test/test_recording_read.py
         test/test_example_bag.py::test_report_reads_table_2_from_the_example_bag
         test/test_example_bag.py::test_fig5_curves_from_the_example_bag_carry_the_accelerometer
         test/test_example_bag.py::test_recorded_trajectories_read_from_the_cdr_equal_rclpys
         test/test_example_bag.py::test_recorded_moves_report_settle_time_and_delay'
-    [reference]='test/test_command.py test/test_refusals.py test/test_validators_property.py'
-    [replacement]='test/test_replacement.py'
-    [running_commands]='test/test_running_commands.py'
-    [report]='test/test_scoring.py'
-    [scoring]='test/test_scoring.py test/test_experiment.py'
-    [simulated_robot]='test/test_simulated_robot.py'
-    [stop_rules]='test/test_stop_rules.py test/test_stopping.py test/test_replacement.py'
-    [stopping]='test/test_stopping.py test/test_replacement.py'
-    [sweep_timeline]='test/test_sweep_timeline.py'
-    [trajectory]='test/test_trajectory.py test/test_trajectory_contract.py'
-    [wire]='test/test_wire.py test/test_fast_paths.py'
+    [analysis/report]='test/test_scoring.py'
+    [analysis/scoring]='test/test_scoring.py test/test_experiment.py'
+    [bag/indexed]='test/test_bag_indexed.py'
+    [bag/reader]='test/test_bag.py test/test_bag_recovery.py test/test_bag_indexed.py'
+    [bag/recovery]='test/test_bag_recovery.py'
+    [bag/writer]='test/test_bag.py test/test_bag_recovery.py'
+    [compensation/coriolis_feedforward]='test/test_coriolis_feedforward.py'
+    [compensation/fbs]='test/test_fbs.py test/test_fast_paths.py'
+    [compensation/feedforward]='test/test_feedforward.py test/test_command.py test/test_refusals.py'
+    [compensation/input_shaping]='test/test_input_shaping.py'
+    [compensation/replacement]='test/test_replacement.py'
+    [compensation/running_commands]='test/test_running_commands.py'
+    [core/delivery_rules]='test/test_delivery_rules.py'
+    [core/frames]='test/test_frames.py'
+    [core/interpolation]='test/test_interpolation.py test/test_interpolation_refusals.py'
+    [core/messages]='test/test_messages.py test/test_command.py test/test_validators_property.py test/test_wire.py'
+    [core/model]='test/test_model.py test/test_config.py'
+    [core/wire]='test/test_wire.py test/test_fast_paths.py'
+    [estimation/estimation_rules]='test/test_estimation_rules.py'
+    [estimation/identification]='test/test_identification.py'
+    [estimation/move_windows]='test/test_move_windows.py'
+    [estimation/radial_estimator]='test/test_estimation.py test/test_estimation_rules.py
+        --deselect test/test_estimation.py::test_adaptation_after_three_paper_moves'
+    [estimation/samples]='test/test_estimation.py test/test_estimation_rules.py
+        test/test_move_windows.py
+        --deselect test/test_estimation.py::test_adaptation_after_three_paper_moves'
+    [estimation/sweep_timeline]='test/test_sweep_timeline.py'
+    [execution/command_executor]='test/test_command_executor.py test/test_executor_contract.py test/test_validators_property.py'
+    [execution/command_identity]='test/test_command_identity.py'
+    [execution/execution_rules]='test/test_refusals.py test/test_command_executor.py test/test_validators_property.py'
+    [execution/simulated_robot]='test/test_simulated_robot.py'
+    [planning/arm_state]='test/test_arm_state.py'
+    [planning/handoff]='test/test_handoff.py'
+    [planning/reference]='test/test_command.py test/test_refusals.py test/test_validators_property.py'
+    [planning/stop_rules]='test/test_stop_rules.py test/test_stopping.py test/test_replacement.py'
+    [planning/stopping]='test/test_stopping.py test/test_replacement.py'
+    [planning/trajectory]='test/test_trajectory.py test/test_trajectory_contract.py'
 )
 
 # modules whose tests start rclpy (test_bag.py publishes its payloads): mutmut forks each
@@ -110,7 +113,7 @@ usage() {
     echo "modules and the test files each is checked against:" >&2
     for m in $(printf '%s\n' "${!TESTS[@]}" | sort); do
         # shellcheck disable=SC2086  # one line: the words of the entry
-        printf '  %-20s %s\n' "$m" "$(echo ${TESTS[$m]})" >&2
+        printf '  %-34s %s\n' "$m" "$(echo ${TESTS[$m]})" >&2
     done
 }
 

@@ -17,9 +17,9 @@ summary in numbers (the small study against the residuals: test_studies.py)."""
 
 import pytest
 
-from frogleg_ros.adaptation import (ACCEL_NOISE, adaptation_study, ANGLE_NOISE, CASES,
-                                    CONTROLLERS, summary)
-from frogleg_ros.model import FrogLegModel
+from frogleg_ros.analysis.adaptation import (ACCEL_NOISE, adaptation_study, ANGLE_NOISE,
+                                             CASES, CONTROLLERS, summary)
+from frogleg_ros.core.model import FrogLegModel
 
 MODEL = FrogLegModel(radial_stiffness=152.94, radial_damping=1.118)
 

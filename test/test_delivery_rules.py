@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests for frogleg_ros.delivery_rules without a ROS graph: when a held message may go, the
+"""Tests for frogleg_ros.core.delivery_rules without a ROS graph: when a held message may go, the
 order and deadlines of held messages, and the republishing of unacknowledged ones (the nodes
 over a graph: test_delivery.py)."""
 
@@ -20,7 +20,8 @@ from __future__ import annotations
 
 import pytest
 
-from frogleg_ros.delivery_rules import HeldMessages, Redelivery, RESEND_PERIOD, unmatched_reason
+from frogleg_ros.core.delivery_rules import (HeldMessages, Redelivery, RESEND_PERIOD,
+                                             unmatched_reason)
 
 
 def _never() -> int:

@@ -13,26 +13,28 @@
 # limitations under the License.
 
 """How the trajectory generator plans a stop or a preemption of its running reference
-(frogleg_ros.handoff), what its plan keeps (arm_state.Planner.replace), and the compensator's
-splice of the new command into the running one (frogleg_ros.running_commands)."""
+(frogleg_ros.planning.handoff), what its plan keeps (arm_state.Planner.replace), and the
+compensator's splice of the new command into the running one
+(frogleg_ros.compensation.running_commands)."""
 
 import math
 
 import numpy as np
 import pytest
 
-from frogleg_ros.arm_state import Goal, PlannedReference, Planner, SyncRules
-from frogleg_ros.command_executor import CommandExecutor
-from frogleg_ros.feedforward import FeedforwardController
-from frogleg_ros.handoff import MIN_HANDOFF_SAMPLES, plan_handoff, shifted_refusal
-from frogleg_ros.messages import TrajectoryArrays
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.reference import Move
-from frogleg_ros.running_commands import (orphan_refusal, PublishedCommand, PublishedCommands,
-                                          replacement_points, splice)
-from frogleg_ros.stop_rules import replacement_state_refusal
-from frogleg_ros.stopping import minimum_stop_time, MovingState
-from frogleg_ros.trajectory import ANGULAR_LIMITS, plan_move, RADIAL_LIMITS, sample
+from frogleg_ros.compensation.feedforward import FeedforwardController
+from frogleg_ros.compensation.running_commands import (orphan_refusal, PublishedCommand,
+                                                       PublishedCommands, replacement_points,
+                                                       splice)
+from frogleg_ros.core.messages import TrajectoryArrays
+from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.execution.command_executor import CommandExecutor
+from frogleg_ros.planning.arm_state import Goal, PlannedReference, Planner, SyncRules
+from frogleg_ros.planning.handoff import MIN_HANDOFF_SAMPLES, plan_handoff, shifted_refusal
+from frogleg_ros.planning.reference import Move
+from frogleg_ros.planning.stop_rules import replacement_state_refusal
+from frogleg_ros.planning.stopping import minimum_stop_time, MovingState
+from frogleg_ros.planning.trajectory import ANGULAR_LIMITS, plan_move, RADIAL_LIMITS, sample
 
 NS = 1_000_000_000
 MS = 1_000_000

@@ -27,10 +27,10 @@ import pytest
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Imu
 
+from frogleg_ros.analysis.recording import (decode_poses, estimates_from_recording,
+                                            missing_samples, read_recording, Recording)
 from frogleg_ros.bag import BagWriter
-from frogleg_ros.messages import arrays_to_trajectory, COMMAND_JOINTS, REFERENCE_JOINTS
-from frogleg_ros.recording import (decode_poses, estimates_from_recording, missing_samples,
-                                   read_recording, Recording)
+from frogleg_ros.core.messages import arrays_to_trajectory, COMMAND_JOINTS, REFERENCE_JOINTS
 
 WALL = 1_800_000_000_123_456_789   # ns: a realtime stamp, beyond float64 seconds' ns
 

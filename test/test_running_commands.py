@@ -21,14 +21,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from frogleg_ros.feedforward import FeedforwardController, motor_angles
-from frogleg_ros.model import FrogLegModel
-from frogleg_ros.replacement import command_state, replace_command
-from frogleg_ros.running_commands import (KEPT, orphan_refusal, PublishedCommand,
-                                          PublishedCommands, replacement_points, splice)
-from frogleg_ros.stop_rules import handoff_index
-from frogleg_ros.stopping import MovingState, plan_stop
-from frogleg_ros.trajectory import plan_move, sample
+from frogleg_ros.compensation.feedforward import FeedforwardController, motor_angles
+from frogleg_ros.compensation.replacement import command_state, replace_command
+from frogleg_ros.compensation.running_commands import (KEPT, orphan_refusal,
+                                                       PublishedCommand, PublishedCommands,
+                                                       replacement_points, splice)
+from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.planning.stop_rules import handoff_index
+from frogleg_ros.planning.stopping import MovingState, plan_stop
+from frogleg_ros.planning.trajectory import plan_move, sample
 
 MODEL = FrogLegModel(radial_stiffness=152.94, radial_damping=1.118)
 S = 1_000_000_000

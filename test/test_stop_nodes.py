@@ -39,14 +39,14 @@ from std_msgs.msg import Empty
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros.diagnostics import stamp_ns
-from frogleg_ros.messages import REFERENCE_JOINTS, trajectory_to_arrays
+from frogleg_ros.core.diagnostics import stamp_ns
+from frogleg_ros.core.messages import REFERENCE_JOINTS, trajectory_to_arrays
 from frogleg_ros.nodes.compensator import Compensator
-from frogleg_ros.nodes.plant import Plant
+from frogleg_ros.nodes.plant.node import Plant
 from frogleg_ros.nodes.trajectory_generator import TrajectoryGenerator
-from frogleg_ros.stop_rules import MAX_HANDOFF_LEAD
-from frogleg_ros.stopping import MovingState, plan_stop
-from frogleg_ros.trajectory import plan_move
+from frogleg_ros.planning.stop_rules import MAX_HANDOFF_LEAD
+from frogleg_ros.planning.stopping import MovingState, plan_stop
+from frogleg_ros.planning.trajectory import plan_move
 
 TIMEOUT = 20.0
 LEAD = MAX_HANDOFF_LEAD

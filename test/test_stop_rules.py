@@ -22,11 +22,11 @@ import math
 import numpy as np
 import pytest
 
-from frogleg_ros.stop_rules import (goal_refusal, handoff_index, joint_jumps, JUMP_SAMPLES,
-                                    late_replacement_refusal, MAX_HANDOFF_LEAD,
-                                    MIN_HANDOFF_LEAD, replacement_refusal,
-                                    replacement_state_refusal, REPLACEMENT_TOLERANCE,
-                                    state_refusal, STATE_SLACK)
+from frogleg_ros.planning.stop_rules import (goal_refusal, handoff_index, joint_jumps,
+                                             JUMP_SAMPLES, late_replacement_refusal,
+                                             MAX_HANDOFF_LEAD, MIN_HANDOFF_LEAD,
+                                             replacement_refusal, replacement_state_refusal,
+                                             REPLACEMENT_TOLERANCE, state_refusal, STATE_SLACK)
 
 DT = 0.001
 

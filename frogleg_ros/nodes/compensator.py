@@ -18,7 +18,7 @@ Subscribes ``reference`` (joints ``blade_r``, ``blade_theta``) and publishes ``c
 (joints ``motor_1``, ``motor_2``), one message per reference with its ``header.stamp``, then an
 OK status on ``/diagnostics`` with ``controller``, ``reference_stamp``, ``compute_ms`` and
 ``points`` (doc/interfaces.md). The controller is LTV FBS (the paper's Section 3), LTI FBS at
-``lti_pose``, or ``none``; the maths is :mod:`frogleg_ros.reference`. K_r and B_r are the
+``lti_pose``, or ``none``; the maths is :mod:`frogleg_ros.planning.reference`. K_r and B_r are the
 parameters ``radial_stiffness`` and ``radial_damping``, not set: ``identification_file``'s;
 set at run time (by hand, or by ``model_estimator``), the next command uses them, as it uses
 ``payload_mass``. A malformed reference, or a command beyond the motors' limits, is
@@ -28,12 +28,12 @@ or a restarted compensator, is still being discovered); it is held up to ``deliv
 then refused with an ERROR naming ``reference_stamp`` and nothing moves.
 
 A reference that starts in motion, stamped while the command of an earlier one runs (a stop or
-a preemption), is commanded as a replacement (:mod:`frogleg_ros.running_commands`): the command
-published for the running reference is spliced from that stamp on, compensated from the state
-it leaves the blade in there (:func:`frogleg_ros.replacement.replace_command`, with the
-controller that computed it), and the rest is published with the reference's stamp, a point
-every control period; its status names the command it ``replaces``. A reference that starts in
-motion with no running command to join, or whose stamp is off the running command's control
+a preemption), is commanded as a replacement (:mod:`frogleg_ros.compensation.running_commands`):
+the command published for the running reference is spliced from that stamp on, compensated from the
+state it leaves the blade in there (:func:`frogleg_ros.compensation.replacement.replace_command`,
+with the controller that computed it), and the rest is published with the reference's stamp, a
+point every control period; its status names the command it ``replaces``. A reference that starts
+in motion with no running command to join, or whose stamp is off the running command's control
 grid, is refused with the reason and the running command continues. Each command's running form
 (its samples and the model's prediction under them) is computed right after it is published, so
 a stop does not wait for it.
@@ -58,25 +58,27 @@ from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message
 from trajectory_msgs.msg import JointTrajectory
 
-from frogleg_ros.command_cache import CommandCache
-from frogleg_ros.diagnostics import format_stamp, stamp_ns
-from frogleg_ros.execution_rules import check_motor_limits, MotorLimitError
-from frogleg_ros.feedforward import (command_points, compensator_settings, CONTROLLERS,
-                                     DISCRETIZATIONS, FeedforwardController, identified_model,
-                                     sample_reference)
-from frogleg_ros.frames import frame_refusal
-from frogleg_ros.messages import (COMMAND_JOINTS, REFERENCE_JOINTS, trajectory_bytes,
-                                  trajectory_to_arrays, TrajectoryError)
-from frogleg_ros.model import FrogLegModel, payload_model
-from frogleg_ros.parameters import COMPENSATOR
-from frogleg_ros.robot_description import ConfigError
+from frogleg_ros.compensation.command_cache import CommandCache
+from frogleg_ros.compensation.feedforward import (command_points, compensator_settings,
+                                                  CONTROLLERS, DISCRETIZATIONS,
+                                                  FeedforwardController, identified_model,
+                                                  sample_reference)
+from frogleg_ros.compensation.running_commands import (orphan_refusal, PublishedCommand,
+                                                       PublishedCommands, replacement_points,
+                                                       splice)
+from frogleg_ros.core.diagnostics import format_stamp, stamp_ns
+from frogleg_ros.core.frames import frame_refusal
+from frogleg_ros.core.messages import (COMMAND_JOINTS, REFERENCE_JOINTS, trajectory_bytes,
+                                       trajectory_to_arrays, TrajectoryError)
+from frogleg_ros.core.model import FrogLegModel, payload_model
+from frogleg_ros.core.robot_description import ConfigError
+from frogleg_ros.core.wire import CdrError, HEADER_STAMP, header_stamp
+from frogleg_ros.execution.execution_rules import check_motor_limits, MotorLimitError
 from frogleg_ros.ros.delivery import HeldMessages, unmatched
 from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare_robot_description,
                                   declare_table, Diagnostics, run)
+from frogleg_ros.ros.parameters import COMPENSATOR
 from frogleg_ros.ros.sampling import spin_process
-from frogleg_ros.running_commands import (orphan_refusal, PublishedCommand, PublishedCommands,
-                                          replacement_points, splice)
-from frogleg_ros.wire import CdrError, HEADER_STAMP, header_stamp
 
 __all__ = ['Compensator', 'main']
 
@@ -111,7 +113,8 @@ class Compensator(ConfiguredNode):
         values = declare_table(self, COMPENSATOR, d)
         self._dt = values['control_period']
         self._dt_ns = int(round(self._dt * 1e9))
-        #: the commands published, for a stop or preemption to join (frogleg_ros.running_commands)
+        #: the commands published, for a stop or preemption to join
+        # (frogleg_ros.compensation.running_commands)
         self.published = PublishedCommands()
         #: the last references commanded, by content: their samples and running command
         self._moves: OrderedDict[bytes, PublishedCommand] = OrderedDict()
@@ -119,7 +122,7 @@ class Compensator(ConfiguredNode):
         self._controller: FeedforwardController | None = None
         ident = values['identification_file']
         self._max_points = values['max_points']
-        #: the commands of recent references, by content (frogleg_ros.command_cache)
+        #: the commands of recent references, by content (frogleg_ros.compensation.command_cache)
         self.commands = CommandCache(values['command_cache_size'])
         self._max_velocity = values['motor_max_velocity']
         self._max_acceleration = values['motor_max_acceleration']
@@ -407,7 +410,7 @@ class Compensator(ConfiguredNode):
 
 def _starts_in_motion(msg: JointTrajectory) -> bool:
     """Whether a reference's first point has a velocity or an acceleration: a stop or a
-    preemption (frogleg_ros.handoff); a new move starts at rest."""
+    preemption (frogleg_ros.planning.handoff); a new move starts at rest."""
     if not msg.points:
         return False
     first = msg.points[0]

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The delivery rule on a node's ROS graph (the rule itself: :mod:`frogleg_ros.delivery_rules`).
+"""The delivery rule on a node's ROS graph (the rule itself:
+:mod:`frogleg_ros.core.delivery_rules`).
 
 :func:`unmatched` reads the counts the rule needs from a publisher and its node's graph;
 :class:`HeldMessages` holds messages for one publisher until the rule lets them go.
@@ -26,15 +27,15 @@ from rclpy.node import Node
 from rclpy.publisher import Publisher
 from rclpy.qos import qos_check_compatible, QoSCompatibility
 
-from frogleg_ros import delivery_rules
-from frogleg_ros.delivery_rules import Redelivery, RESEND_PERIOD, unmatched_reason
+from frogleg_ros.core import delivery_rules
+from frogleg_ros.core.delivery_rules import Redelivery, RESEND_PERIOD, unmatched_reason
 
 __all__ = ['HeldMessages', 'RESEND_PERIOD', 'Redelivery', 'unmatched']
 
 
 def unmatched(node: Node, publisher: Publisher) -> str | None:
-    """Whether ``publisher`` may publish now (:func:`frogleg_ros.delivery_rules.unmatched_reason`
-    on ``node``'s graph).
+    """Whether ``publisher`` may publish now
+    (:func:`frogleg_ros.core.delivery_rules.unmatched_reason` on ``node``'s graph).
 
     :returns: None when it is matched to at least one subscription and to every one the graph
         lists with a compatible QoS, else why not (for the log and the refusal).
@@ -53,7 +54,7 @@ def unmatched(node: Node, publisher: Publisher) -> str | None:
 
 class HeldMessages(delivery_rules.HeldMessages):
     """Messages waiting, in order, for ``publisher`` to match its subscribers on ``node``'s
-    graph (:class:`frogleg_ros.delivery_rules.HeldMessages`).
+    graph (:class:`frogleg_ros.core.delivery_rules.HeldMessages`).
 
     :param node: the publishing node (its graph is asked).
     :param publisher: the publisher they are for.
