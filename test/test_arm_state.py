@@ -452,3 +452,47 @@ def test_a_reference_that_ends_exactly_now_has_ended():
     assert d.start == (0.40, 0.0) and d.not_before_ns == a.end_ns    # still pending
     d = planner.decide(a.end_ns, a.end_ns)
     assert d.start == (0.40, 0.0) and d.not_before_ns is None and planner.references == []
+
+
+# ---------------------------------------------------------------------- stops and preemptions
+def test_a_replacement_cuts_the_running_reference_at_the_handoff_and_drops_the_later_ones():
+    planner = Planner(MODEL, SyncRules())
+    a, b, c = goal(0.40, 1), goal(0.30, 2), goal(0.50, 3)
+    first = ref(0, 0.22, 0.40, goal=a)
+    planner.published(first)
+    # queued: the rest of a's move (same goal), then b, b again (r then theta), then c
+    rest = [ref(first.end_ns, 0.40, 0.40, goal=a), ref(3 * S, 0.40, 0.30, goal=b),
+            ref(5 * S, 0.30, 0.30, goal=b), ref(7 * S, 0.30, 0.50, goal=c)]
+    for r in rest:
+        planner.published(r)
+    replaced, goals = planner.replace(0, 700 * MS, (0.35, 0.0))
+    assert replaced == (first, *rest)
+    assert goals == [b, c]                         # a is the running one's; b once
+    (cut,) = planner.references
+    assert (cut.stamp_ns, cut.motion_end_ns, cut.end_ns, cut.end, cut.start) == (
+        0, 700 * MS, 700 * MS, (0.35, 0.0), first.start)
+    assert (planner.end_state, planner.end_ns) == ((0.35, 0.0), 700 * MS)
+    # a handoff after the motion ended keeps the motion's end
+    planner = Planner(MODEL, SyncRules())
+    planner.published(first)
+    planner.replace(0, first.motion_end_ns + 100 * MS, (0.40, 0.0))
+    assert planner.references[0].motion_end_ns == first.motion_end_ns
+
+
+def test_a_refused_stop_puts_back_what_it_replaced_in_stamp_order():
+    planner = Planner(MODEL, SyncRules())
+    first, second = ref(0, 0.22, 0.40, goal=goal(0.40, 1)), ref(2 * S, 0.40, 0.30)
+    planner.published(first)
+    planner.published(second)
+    replaced, _ = planner.replace(0, 700 * MS, (0.35, 0.0))
+    stop = ref(700 * MS, 0.35, 0.36)._replace(kind='stop', replaced=replaced)
+    planner.published(stop)
+    text = planner.refused(stop.stamp_ns)
+    assert text == ('the reference stamped 0.700000000 s was refused downstream: dropped it '
+                    'and the 0 after it from the plan; the stop did not happen: the running '
+                    'move and the 1 references queued after it go on')
+    assert planner.references == [first, second]
+    assert (planner.end_state, planner.end_ns) == (second.end, second.end_ns)
+    # a refusal of a plain reference puts nothing back
+    assert 'did not happen' not in planner.refused(second.stamp_ns)
+    assert planner.references == [first]
