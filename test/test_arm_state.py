@@ -496,3 +496,120 @@ def test_a_refused_stop_puts_back_what_it_replaced_in_stamp_order():
     # a refusal of a plain reference puts nothing back
     assert 'did not happen' not in planner.refused(second.stamp_ns)
     assert planner.references == [first]
+
+
+# ---------------------------------------------------------------------- texts and edges
+def test_each_wait_says_what_to_check_in_full():
+    planner = Planner(MODEL, SyncRules(state_timeout=0.5))
+    assert planner.decide(0, 0).reason == (
+        'the ROS clock has not started (use_sim_time and no /clock message yet): is the plant '
+        '(the clock source) running?')
+    assert planner.decide(1, 0).reason == (
+        'no joint_states from the arm yet: is the plant (or the robot driver) running under '
+        'this namespace?')
+    feed(planner, 0.3)
+    assert planner.decide(100 * MS, 700 * MS).reason == (
+        'the last joint_states arrived 0.60 s ago (more than state_timeout 0.5 s): is the '
+        'plant (or the robot driver) running?')
+    planner.observe(sample(0.3, t_ns=110 * MS, speed=0.25))
+    assert planner.decide(110 * MS, 110 * MS).reason == (
+        'the arm is moving (motor speed 0.25 rad/s) and no reference of this '
+        'trajectory_generator is executing: waiting for it to come to rest')
+    planner.observe(arm_state(['motor_1', 'motor_2'], [-1.5708, 1.5708], [0.0, 0.0],
+                              120 * MS, 120 * MS))
+    d = planner.decide(120 * MS, 120 * MS)
+    assert d.start is None and d.reason.startswith("joint_states: ") and 'reach' in d.reason
+
+
+def test_a_resync_says_where_the_arm_is_and_where_the_plan_ends_in_full():
+    planner = Planner(MODEL, SyncRules())
+    planner.published(ref(0, 0.22, 0.40, theta=0.1))
+    feed(planner, 0.402, 0.13, t0=2 * S, t1=2 * S + 100 * MS)
+    d = planner.decide(2 * S + 100 * MS, 2 * S + 100 * MS)
+    assert d.resync == (
+        'the arm is at rest +2.000 mm in r and +0.03000 rad in theta (at r = 0.402000 m, '
+        'theta = 0.130000 rad, planned r = 0.400000 m, theta = 0.100000 rad) from where the '
+        'last reference ends: a reference or command was lost or refused, or a node '
+        'restarted; re-synchronised to the measured r = 0.402000 m, theta = 0.130000 rad')
+
+
+def test_the_pending_reference_is_judged_from_its_start_and_motion_end_to_the_ns():
+    planner = Planner(MODEL, SyncRules())
+    a = ref(500 * MS, 0.22, 0.40)
+    planner.published(a)
+    feed(planner, 0.30, t1=300 * MS)                    # elsewhere, at rest
+    # unconfirmed and started (now == its start): left to its command's word
+    assert planner._check_pending(a.start_ns, (0.30, 0.0), {a.stamp_ns}) is None
+    # not started yet (1 ns before): compared with where it starts
+    text = planner._check_pending(a.start_ns - 1, (0.30, 0.0), {a.stamp_ns})
+    assert text.startswith('the arm is at rest +80.000 mm in r') and 'next reference starts' \
+        in text
+    planner = Planner(MODEL, SyncRules())
+    planner.published(a)
+    feed(planner, 0.40, t1=300 * MS)
+    # at its motion's end exactly: compared with where it ends (the arm is there)
+    assert planner._check_pending(a.motion_end_ns, (0.40, 0.0)) is None
+    assert planner.references == [a]
+
+
+def test_lost_after_needs_both_the_time_since_the_start_and_the_rest_this_long():
+    rules = SyncRules(lost_after=0.2, rest_time=0.05)
+    planner = Planner(MODEL, rules)
+    a = ref(100 * MS, 0.22, 0.40)
+    planner.published(a)
+    feed(planner, 0.22, t0=0, t1=90 * MS, speed=0.1)         # moving until 90 ms
+    feed(planner, 0.22, t0=100 * MS, t1=290 * MS)            # at rest 190 ms
+    assert planner._check_pending(350 * MS, (0.22, 0.0)) is None   # 250 ms since its start
+    assert planner.references == [a]
+    feed(planner, 0.22, t0=300 * MS, t1=300 * MS)            # at rest 200 ms: now lost
+    assert 'at rest for 0.2 s while the reference stamped 0.100000000 s should be moving it' \
+        in planner._check_pending(300 * MS, (0.22, 0.0))
+    planner = Planner(MODEL, rules)
+    planner.published(a)
+    feed(planner, 0.22, t0=0, t1=300 * MS)                   # at rest 300 ms
+    assert planner._check_pending(299 * MS, (0.22, 0.0)) is None     # 199 ms since its start
+    assert planner._check_pending(300 * MS, (0.22, 0.0)) is not None
+
+
+def test_rest_for_is_zero_while_moving_or_before_any_state():
+    rest = RestDetector(SyncRules())
+    assert rest.rest_for_ns() == 0
+    rest.update(sample(0.3, t_ns=0, speed=0.1))
+    assert rest.rest_for_ns() == 0
+
+
+def test_a_motor_speed_of_exactly_rest_velocity_is_moving():
+    planner = Planner(MODEL, SyncRules(rest_velocity=1e-3))
+    a = ref(100 * MS, 0.22, 0.40)
+    planner.published(a)
+    assert planner.running(sample(0.30, t_ns=200 * MS, speed=1e-3), {a.stamp_ns}) == a.stamp_ns
+
+
+def test_the_clock_back_by_a_nanosecond_drops_the_plan_and_an_equal_one_does_not():
+    planner = Planner(MODEL, SyncRules())
+    planner.observe_time(5)
+    planner.published(ref(5, 0.22, 0.40))
+    assert planner.observe_time(5) is None and len(planner.references) == 1
+    assert planner.observe_time(1) == ('the clock went back 0.000 s (the time source '
+                                       'restarted?): dropped the plan (1 references)')
+
+
+def test_a_late_command_of_a_later_reference_moves_that_one_by_a_single_ns_too():
+    planner = Planner(MODEL, SyncRules())
+    a, b = ref(0, 0.22, 0.40), ref(2 * S, 0.40, 0.30)
+    planner.published(a)
+    planner.published(b)
+    assert planner.executed(b.stamp_ns, b.start_ns + 1) is not None
+    assert planner.references[1].end_ns == b.end_ns + 1 and planner.end_ns == b.end_ns + 1
+
+
+def test_ended_references_none_of_which_the_arm_reached_are_all_dropped():
+    planner = Planner(MODEL, SyncRules())
+    feed(planner, 0.22, t1=50 * MS)
+    gb, gc = goal(0.30, 2), goal(0.50, 3)
+    refs = [ref(100 * MS, 0.22, 0.30, goal=gb), ref(1600 * MS, 0.30, 0.50, goal=gc)]
+    for r in refs:
+        planner.published(r)
+    feed(planner, 0.45, t0=3200 * MS, t1=3300 * MS)          # at neither end
+    d = planner.decide(3300 * MS, 3300 * MS, {r.stamp_ns for r in refs})
+    assert d.resync is not None and planner.take_dropped() == [gb, gc]
