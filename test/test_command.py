@@ -469,3 +469,11 @@ def test_a_goal_that_cannot_be_planned_is_refused_each_time():
     for _ in range(2):
         with pytest.raises(ValueError):
             planned_references((math.inf, 0.0), (0.3, 0.0), RADIAL_LIMITS, ANGULAR_LIMITS, 0.5)
+
+
+def test_a_part_of_exactly_zero_move_is_skipped_and_a_goal_not_finite_asks_for_metres():
+    assert plan_goal((0.0, 0.0), (1e-9, 1e-9)) == []           # |difference| == ZERO_MOVE
+    assert [m.joint for m in plan_goal((0.0, 0.0), (2e-9, 2e-9))] == ['blade_theta', 'blade_r']
+    with pytest.raises(ValueError, match=r'^goal x=nan, y=0\.0 is not finite; send the blade '
+                       'centre in frogleg_base in metres$'):
+        goal_to_polar(math.nan, 0.0, DESCRIPTION)
