@@ -105,3 +105,59 @@ def test_a_sweep_missing_a_few_samples_is_interpolated_and_noted_more_is_left_ou
         found = sweeps_from_recording(rec, FrogLegModel())
         assert (0.4 in found) == kept
         assert len(rec.extras['sweep_notes' if kept else 'sweep_problems']) == 1
+
+
+def _sweep(n_lost: int = 0, shift_ns: int = 0):
+    """A chirp sweep at r = 0.40 m (4 s) commanded at WALL, executed shift_ns later, its
+    blade_imu samples on the executed grid, n_lost of them missing mid-way."""
+    from frogleg_ros.estimation.identification import (chirp_command, simulated_sweep,
+                                                       SweepSettings)
+    from frogleg_ros.execution.simulated_robot import PlantParameters
+    settings = SweepSettings(duration=4.0, settle=1.0)
+    dphi = chirp_command(settings)
+    y, _ = simulated_sweep(PlantParameters(), settings)(0.40, dphi)
+    n = dphi.size
+    phi0 = float(FrogLegModel().half_angle(0.40))
+    command = TrajectoryArrays(WALL * 1e-9, np.arange(n) * 1e-3,
+                               np.column_stack([phi0 + dphi, -(phi0 + dphi)]), None, None)
+    grid = WALL + shift_ns + 1_000_000 * np.arange(n, dtype=np.int64)
+    keep = np.ones(n, dtype=bool)
+    keep[n // 2:n // 2 + n_lost] = False
+    status = {'kind': 'sweep', 'r': '0.400000', 'start': format_stamp(WALL), 'samples': str(n)}
+    return command, grid[keep], y[keep], status
+
+
+def test_a_sweep_is_read_on_the_grid_the_plant_executed_it_on():
+    command, imu_ns, imu_a, status = _sweep(shift_ns=7_000_000)
+    rec = recording([], [{'command_stamp': 'garbage', 'start': '1.0'},   # skipped, not fatal
+                         {'command_stamp': format_stamp(WALL),
+                          'start': format_stamp(WALL + 7_000_000)}, status])
+    rec.extras.update(imu_ns=imu_ns, commands={WALL: command})
+    rec.imu_a = imu_a
+    assert set(sweeps_from_recording(rec, FrogLegModel())) == {0.4}
+    assert rec.extras['sweep_problems'] == [] and rec.extras['sweep_notes'] == []
+
+
+def test_every_sweep_is_analysed_or_its_problem_said_in_full():
+    command, imu_ns, imu_a, status = _sweep()
+    short = TrajectoryArrays(100.0, np.array([0.0]), np.zeros((1, 2)), None, None)
+    statuses = [{'kind': 'sweep', 'r': 'x', 'start': format_stamp(WALL), 'samples': '10'},
+                {'kind': 'sweep', 'r': '0.300000', 'start': '100.000000000', 'samples': '10'},
+                {'kind': 'sweep', 'r': '0.500000', 'start': '200.000000000', 'samples': '10'},
+                {'kind': 'sweep', 'r': '0.500000', 'start': '200.000000000', 'samples': '10'},
+                status]
+    rec = recording([], statuses)
+    rec.extras.update(imu_ns=imu_ns, commands={WALL: command, 100 * 10**9: short})
+    rec.imu_a = imu_a
+    assert set(sweeps_from_recording(rec, FrogLegModel())) == {0.4}
+    assert rec.extras['sweep_problems'] == [
+        "a sweep status is unreadable (ValueError(\"could not convert string to float: 'x'\"))",
+        'sweep at r = 0.3 m: its command has 1 point(s)',
+        'sweep at r = 0.5 m: no command stamped 200.000000000 was recorded']
+    two = TrajectoryArrays(100.0, np.array([0.0, 0.001]), np.zeros((2, 2)), None, None)
+    rec = recording([], [statuses[1]])
+    rec.extras.update(imu_ns=imu_ns, commands={100 * 10**9: two})
+    sweeps_from_recording(rec, FrogLegModel())
+    # two points are enough to read its period (the blade_imu samples are elsewhere)
+    assert rec.extras['sweep_problems'] == [
+        'sweep at r = 0.3 m: 10 of its 10 blade_imu samples are not in the bag']
