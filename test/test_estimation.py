@@ -25,7 +25,7 @@ from frogleg_ros.analysis.scoring import PAPER_MOVES
 from frogleg_ros.compensation.feedforward import FeedforwardController
 from frogleg_ros.core.model import FrogLegModel
 from frogleg_ros.estimation.estimation_rules import estimate_refusal
-from frogleg_ros.estimation.radial_estimator import RadialEstimator
+from frogleg_ros.estimation.radial_estimator import move_regression, RadialEstimator
 from frogleg_ros.estimation.samples import MoveSamples
 from frogleg_ros.execution.simulated_robot import PlantParameters
 
@@ -181,3 +181,49 @@ def test_the_stated_standard_deviations_are_the_scatter_over_noise_draws(case):
     assert 0.5 < np.sqrt(np.mean(np.square(z_k))) < 2.0
     assert 0.5 < np.sqrt(np.mean(np.square(z_m))) < 2.0
     assert abs(np.mean(z_k)) < 1.0          # no bias beyond the scatter
+
+
+@pytest.fixture(scope='module')
+def theta_move():
+    """A noiseless theta move 0 -> 1.5 rad at r = 0.5 m of a robot carrying 128 g, and that
+    robot (K_r and B_r its couplings')."""
+    from frogleg_ros.execution.simulated_robot import SimulatedRobot
+    from frogleg_ros.planning.trajectory import ANGULAR_LIMITS, plan_move, sample
+    d = MODEL.description.replace(payload_mass=0.128)
+    plant = PlantParameters(description=d)
+    traj = sample(plan_move(0.0, 1.5, ANGULAR_LIMITS), plant.dt, 0.3)
+    motor = FeedforwardController(MODEL, 'ltv', dt=plant.dt).command(
+        np.full(traj.t.size, 0.5), traj.position)
+    meas = SimulatedRobot(plant, r=0.5).run(motor[1:])
+    return plant, MoveSamples.from_measurements(meas, plant.dt)
+
+
+def test_the_regression_of_a_theta_move_holds_with_the_robots_own_values(theta_move):
+    # the radial row with the centrifugal term of theta' and the payload's mass: residual
+    # measured 2e-6 N m against a right-hand side of 0.03 N m
+    plant, s = theta_move
+    a, y, z, phi = move_regression(FrogLegModel(plant.description), s)
+    x = np.array([plant.model.radial_stiffness, plant.model.radial_damping, 0.128])
+    assert np.sqrt(np.mean((a @ x - y) ** 2)) < 1e-3 * np.sqrt(np.mean(y ** 2))
+    assert a.shape == z.shape == (len(s) - 40, 3) and phi.shape == y.shape
+    # the accelerometer is the payload column's instrument by default
+    assert not np.array_equal(z[:, 2], a[:, 2])
+    np.testing.assert_allclose(z[:, 2], a[:, 2], rtol=0, atol=0.05 * np.max(np.abs(a[:, 2])))
+    np.testing.assert_array_equal(move_regression(MODEL, s, accelerometer=False)[2],
+                                  move_regression(MODEL, s, accelerometer=False)[0])
+
+
+def test_the_regression_refuses_a_move_too_short_to_filter_and_a_cutoff_past_nyquist(
+        theta_move):
+    _, s = theta_move
+    cut = MoveSamples(s.t_ns[:80], s.motor[:80], s.retainer[:80], s.accel_radial[:80], s.dt)
+    assert move_regression(MODEL, cut)[0].shape == (40, 3)           # 4 x 20 edge samples
+    short = MoveSamples(s.t_ns[:79], s.motor[:79], s.retainer[:79], None, s.dt)
+    with pytest.raises(ValueError, match='^a move of 79 samples is too short to filter: give '
+                       'at least 80$'):
+        move_regression(MODEL, short)
+    assert move_regression(MODEL, s, cutoff=499.0)[0].shape[0] == len(s) - 40
+    for cutoff in (0.0, 500.0):
+        with pytest.raises(ValueError, match=rf'^cutoff = {cutoff!r} Hz must be in \(0, 500\) '
+                           r'Hz \(Nyquist at the 1 ms period\)$'):
+            move_regression(MODEL, s, cutoff=cutoff)
