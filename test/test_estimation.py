@@ -16,6 +16,7 @@
 
 from dataclasses import replace
 import functools
+import math
 
 import numpy as np
 import pytest
@@ -227,3 +228,36 @@ def test_the_regression_refuses_a_move_too_short_to_filter_and_a_cutoff_past_nyq
         with pytest.raises(ValueError, match=rf'^cutoff = {cutoff!r} Hz must be in \(0, 500\) '
                            r'Hz \(Nyquist at the 1 ms period\)$'):
             move_regression(MODEL, s, cutoff=cutoff)
+
+
+@pytest.mark.parametrize('kwargs, text', [
+    (dict(forgetting=1.5), r'^forgetting = 1\.5 must be in \(0, 1\] \(1: never forget, 0\.9: '
+     r'about ten moves of memory\)$'),
+    (dict(cutoff=0.0), r'^cutoff = 0\.0 Hz must be finite and > 0 \(25 Hz passes the '
+     r'vibration\)$'),
+    (dict(filter_order=2.5), r'^filter_order = 2\.5 must be an integer in \[1, 8\]$'),
+    (dict(filter_order=0), r'^filter_order = 0 must be an integer in \[1, 8\]$'),
+    (dict(filter_order=9), r'^filter_order = 9 must be an integer in \[1, 8\]$'),
+    (dict(max_correlation=0.0), r'^max_correlation = 0\.0 must be in \(0, 1\)$'),
+    (dict(max_correlation=1.0), r'^max_correlation = 1\.0 must be in \(0, 1\)$'),
+    (dict(change_ratio=1.0), r'^change_ratio = 1\.0 must be finite and > 1$'),
+    (dict(change_ratio=math.nan), r'^change_ratio = nan must be finite and > 1$'),
+])
+def test_each_estimator_setting_is_refused_outside_its_range_with_it(kwargs, text):
+    with pytest.raises(ValueError, match=text):
+        RadialEstimator(MODEL, **kwargs)
+
+
+def test_the_settings_edges_are_accepted():
+    est = RadialEstimator(MODEL, forgetting=1.0, filter_order=1, change_ratio=1.5)
+    assert (est.forgetting, est.filter_order, est.change_ratio) == (1.0, 1, 1.5)
+    assert RadialEstimator(MODEL, filter_order=8).filter_order == 8
+    assert RadialEstimator(MODEL).max_gap == 1.5
+
+
+def test_the_estimators_gap_bound_is_its_own_max_gap():
+    s = move_samples(plant_for('K_r -10 %'), 0.22, 0.40)
+    keep = np.r_[0:500, 502:len(s)]                # a gap of 3 periods
+    gap = MoveSamples(s.t_ns[keep], s.motor[keep], s.retainer[keep], s.accel_radial[keep],
+                      s.dt)
+    assert RadialEstimator(MODEL, max_gap=3.5).update(gap).moves == 1
