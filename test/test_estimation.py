@@ -261,3 +261,17 @@ def test_the_estimators_gap_bound_is_its_own_max_gap():
     gap = MoveSamples(s.t_ns[keep], s.motor[keep], s.retainer[keep], s.accel_radial[keep],
                       s.dt)
     assert RadialEstimator(MODEL, max_gap=3.5).update(gap).moves == 1
+
+
+def test_a_strong_correlation_of_either_sign_is_not_separable():
+    # the same short move with the payload's sign flipped in the normal equations (rho -> -rho)
+    est = RadialEstimator(MODEL)
+    e = est.update(move_samples(plant_for('128 g wafer'), 0.39, 0.41))
+    assert e.correlation > 0.9995 and not e.separable
+    flip = np.diag([1.0, 1.0, -1.0])
+    est._s_za = flip @ est._s_za @ flip
+    est._s_zy = flip @ est._s_zy
+    est._s_zz = flip @ est._s_zz @ flip
+    flipped = est._solve()
+    assert flipped.correlation == pytest.approx(-e.correlation, abs=1e-12)
+    assert not flipped.separable and 'not separable' in flipped.excitation

@@ -20,6 +20,8 @@ position, velocity and acceleration, and the blade follows the new reference fro
 the running command left it in, so it rests where the new reference does.
 """
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from scipy.interpolate import BSpline
@@ -317,3 +319,23 @@ def test_a_preemption_in_the_settle_tail_is_compensated_like_a_move(model):
                    model.radial_damping, c.dt, c.settings.discretization)
     np.testing.assert_allclose(spliced.prediction[h:, 0], want[h:], rtol=0, atol=1e-10)
     assert np.max(np.abs(spliced.command[h:, 0] - model.half_angle(spliced.r[h:]))) > 1e-5
+
+
+def test_a_theta_stop_of_an_overdamped_arm_keeps_compensating_the_centrifugal_deflection():
+    # overdamped (zeta >> 1): the centrifugal force pushes the blade out only, the velocity
+    # response w_r is <= 0 throughout, and ltv_coriolis must still fit the r channel against
+    # it after the handoff; measured 3.9 um peak (ltv, which has no such terms: 99 um)
+    model = FrogLegModel(radial_stiffness=152.94, radial_damping=50.0)
+    profile = plan_move(0.0, 1.5, ANGULAR_LIMITS)
+    peaks = {}
+    for kind in ('ltv_coriolis', 'ltv'):
+        c = FeedforwardController(model, kind)
+        theta = sample(profile, c.dt, 0.3).position
+        run = running_command(c, np.full(theta.size, 0.58), theta)
+        h = handoff_index(0.5 * profile.duration, c.dt)
+        stop = sample(plan_stop(MovingState.of(profile, h * c.dt), ANGULAR_LIMITS), c.dt,
+                      0.3).position
+        spliced = replace_command(c, run, h, np.full(stop.size, 0.58), stop)
+        robot = SimulatedRobot(replace(make_plant('ideal', model), coriolis=True), r=0.58)
+        peaks[kind] = np.max(np.abs(robot.run(spliced.motor[1:]).r - 0.58))
+    assert peaks['ltv'] > 50e-6 and peaks['ltv_coriolis'] < 10e-6
