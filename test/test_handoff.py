@@ -30,8 +30,8 @@ from frogleg_ros.core.messages import TrajectoryArrays
 from frogleg_ros.core.model import FrogLegModel
 from frogleg_ros.execution.command_executor import CommandExecutor
 from frogleg_ros.planning.arm_state import Goal, PlannedReference, Planner, SyncRules
-from frogleg_ros.planning.handoff import MIN_HANDOFF_SAMPLES, plan_handoff, shifted_refusal
-from frogleg_ros.planning.reference import Move
+from frogleg_ros.planning.handoff import MIN_HANDOFF_SAMPLES, plan_handoff
+from frogleg_ros.planning.reference import Move, reference_points
 from frogleg_ros.planning.stop_rules import replacement_state_refusal
 from frogleg_ros.planning.stopping import minimum_stop_time, MovingState
 from frogleg_ros.planning.trajectory import ANGULAR_LIMITS, plan_move, RADIAL_LIMITS, sample
@@ -107,11 +107,6 @@ def test_preempt_of_a_theta_move_goes_to_the_new_theta_then_extends():
 def test_refused_preemption_says_why(goal, lead, reason):
     with pytest.raises(ValueError, match=reason):
         plan_handoff(r_move(), START, START + 800 * MS, MS, lead, goal, workspace=WORKSPACE)
-
-
-def test_shifted_reference_is_not_replaced():
-    assert shifted_refusal(0, 'stop') is None
-    assert 'executed 0.120 s late' in shifted_refusal(120 * MS, 'stop')
 
 
 def _ref(stamp, move, goal=None):
@@ -204,3 +199,43 @@ def test_reference_starting_in_motion_with_nothing_to_join_is_refused():
     assert orphan_refusal(None, None, '1.0') is None
     assert 'no command of this compensator runs' in orphan_refusal(np.array([0.1, 0.0]), None,
                                                                    '1.0')
+
+
+def test_stop_with_a_phase_shorter_than_a_nanosecond_gives_points_a_message_can_carry():
+    # ruckig plans this stop with a first phase of 9e-18 s: two points 0 ns apart
+    move = r_move(0.4673596655753166, 0.39441954014049785)
+    plan = plan_handoff(move, 0, 432281503, MS, 0.015, workspace=WORKSPACE)
+    profile = plan.moves[0].profile
+    assert np.any(np.diff(np.round(profile.breakpoints * 1e9)) == 0)
+    points = reference_points(plan.moves[0], 0.5)
+    assert np.all(np.diff(np.round(points.t * 1e9)) > 0)
+    assert points.v[0, 0] == profile.velocities[0] and points.p[-1, 0] == profile.goal
+
+
+def test_a_command_the_plant_refused_is_forgotten_and_what_it_replaced_put_back(running):
+    kept = PublishedCommands()
+    queued = PublishedCommand(running.end_ns, running.end_ns, running.end_ns + NS,
+                              running.controller, running.r, running.theta)
+    kept.add(running)
+    kept.add(queued)
+    stop = PublishedCommand(START, START + 700 * MS, START + 900 * MS, running.controller,
+                            running.r, running.theta)
+    kept.add(stop)
+    assert kept.running_at(START + 800 * MS) is stop
+    assert kept.refused(stop.stamp_ns) and not kept.refused(stop.stamp_ns)
+    assert kept.commands == [running, queued]
+    assert kept.running_at(START + 800 * MS) is running
+
+
+def test_a_command_executed_late_is_joined_on_the_grid_of_when_it_runs(running):
+    kept = PublishedCommands()
+    late = PublishedCommand(START, START, START + 2 * NS, running.controller, running.r,
+                            running.theta)
+    kept.add(late)
+    kept.executed(START, START + 27_300_000)      # the plant's status: shifted by 27.3 ms
+    assert late.origin_ns == START + 27_300_000 and late.end_ns == START + 2 * NS + 27_300_000
+    new = sample(plan_move(0.30, 0.31), 0.001, 0.5)
+    with pytest.raises(ValueError, match='off the running command'):
+        splice(late, START + 700 * MS, MS, new.position, np.zeros_like(new.position))
+    _, h = splice(late, START + 27_300_000 + 700 * MS, MS, np.full(600, 0.4), np.zeros(600))
+    assert h == 700

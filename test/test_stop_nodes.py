@@ -44,7 +44,7 @@ from frogleg_ros.core.messages import REFERENCE_JOINTS, trajectory_to_arrays
 from frogleg_ros.nodes.compensator import Compensator
 from frogleg_ros.nodes.plant.node import Plant
 from frogleg_ros.nodes.trajectory_generator import TrajectoryGenerator
-from frogleg_ros.planning.stop_rules import MAX_HANDOFF_LEAD
+from frogleg_ros.planning.stop_rules import MAX_HANDOFF_LEAD, STOP_ATTEMPTS
 from frogleg_ros.planning.stopping import MovingState, plan_stop
 from frogleg_ros.planning.trajectory import plan_move
 
@@ -250,3 +250,46 @@ def test_refused_preempting_goal_leaves_the_running_move_alone(suite, goal, fram
     r = rest_of(suite, first, 'the running move to end')
     assert len(probe.references) == 1
     assert abs(r - 0.58) < BLADE_TOLERANCE
+
+
+def test_stop_whose_replacement_arrives_late_is_planned_again_with_a_longer_lead(suite):
+    # 2 ms: the compensator's fit alone takes longer, so the first replacement comes late
+    probe = start(suite, handoff_lead=0.002)
+    first = move_to(suite, 0.58, 0.3)
+    answer = call_stop(suite)
+    assert answer.success, answer.message
+    suite.spin_until(lambda: len(probe.references) >= 3, 'the stop planned again')
+    late, again = probe.references[1:3]
+    assert stamp_ns(again.header.stamp) > stamp_ns(late.header.stamp)
+    suite.spin_until(lambda: any('a replacement must arrive before its start' in e
+                                 for e in probe.errors()), "the plant's refusal")
+    # then stopped (2, 4, 8, 16 or 32 ms of lead) or, refused each time, the move completes
+    suite.spin_until(lambda: probe.now_ns() >= stamp_ns(first.header.stamp) + int(2.5 * NS),
+                     'the move or the stop to end')
+    refs = probe.references[1:]
+    assert len(refs) <= STOP_ATTEMPTS
+    taken = [ref for ref in refs if accepted(probe, ref)]
+    r = probe.blade[-1][1]
+    if taken:
+        rest = trajectory_to_arrays(taken[-1], REFERENCE_JOINTS).p[-1, 0]
+        assert abs(r - rest) < BLADE_TOLERANCE
+    else:
+        assert len(refs) == STOP_ATTEMPTS
+        assert any(f'refused {STOP_ATTEMPTS} times' in e for e in probe.errors())
+        assert abs(r - 0.58) < BLADE_TOLERANCE
+
+
+def test_preemption_whose_replacement_arrives_late_is_planned_again(suite):
+    probe = start(suite, busy_policy='preempt', handoff_lead=0.002)
+    move_to(suite, 0.58, 0.3)
+    probe.send(0.30)
+    suite.spin_until(lambda: len(probe.references) >= 3, 'the preemption planned again')
+    suite.spin_until(lambda: any(accepted(probe, ref) for ref in probe.references[1:])
+                     or any('refused goal x=0.3000' in e for e in probe.errors()),
+                     'the plant to take one, or the goal refused')
+    taken = [ref for ref in probe.references[1:] if accepted(probe, ref)]
+    if taken:   # at 4, 8, 16 or 32 ms of lead
+        r = rest_of(suite, taken[-1], 'the new goal')
+        assert abs(r - 0.30) < BLADE_TOLERANCE, r
+    else:      # refused each time: the running move completes
+        assert len(probe.references) == 1 + STOP_ATTEMPTS

@@ -51,6 +51,7 @@ import dataclasses
 import time
 from typing import Any
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.parameter import Parameter
@@ -65,8 +66,8 @@ from frogleg_ros.compensation.feedforward import (command_points, compensator_se
                                                   sample_reference)
 from frogleg_ros.compensation.running_commands import (orphan_refusal, PublishedCommand,
                                                        PublishedCommands, replacement_points,
-                                                       splice)
-from frogleg_ros.core.diagnostics import format_stamp, stamp_ns
+                                                       splice, warm_up)
+from frogleg_ros.core.diagnostics import COMMAND_STAMP, format_stamp, parse_stamp, stamp_ns, START
 from frogleg_ros.core.frames import frame_refusal
 from frogleg_ros.core.messages import (COMMAND_JOINTS, REFERENCE_JOINTS, trajectory_bytes,
                                        trajectory_to_arrays, TrajectoryError)
@@ -75,8 +76,9 @@ from frogleg_ros.core.robot_description import ConfigError
 from frogleg_ros.core.wire import CdrError, HEADER_STAMP, header_stamp
 from frogleg_ros.execution.execution_rules import check_motor_limits, MotorLimitError
 from frogleg_ros.ros.delivery import HeldMessages, unmatched
-from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare_robot_description,
-                                  declare_table, Diagnostics, run)
+from frogleg_ros.ros.node import (ChoiceValidator, COMMAND_STATUS, command_status_qos,
+                                  ConfiguredNode, declare_robot_description, declare_table,
+                                  Diagnostics, run)
 from frogleg_ros.ros.parameters import COMPENSATOR
 from frogleg_ros.ros.sampling import spin_process
 
@@ -143,9 +145,13 @@ class Compensator(ConfiguredNode):
         #: commands waiting for ``command`` to match its subscribers (frogleg_ros.ros.delivery)
         self.held = HeldMessages(self, self.command_pub, lambda: steady.now().nanoseconds)
         self.create_timer(_HOLD_PERIOD, self._serve_held, clock=steady)
+        # the plant's word: a command it refused never ran, and no stop may join it
+        self.create_subscription(DiagnosticArray, COMMAND_STATUS, self._on_status,
+                                 command_status_qos())
         # raw: a reference seen before (but for its stamp) is commanded from its bytes
         self.create_subscription(JointTrajectory, 'reference', self._on_reference_data,
                                  QoSProfile(depth=10), raw=True)
+        warm_up(self.controller())   # the first stop's fit as fast as the others'
         self.get_logger().info(
             f'controller {self._spec.key}, K_r = {self._model.radial_stiffness:g} N m/rad, '
             f'B_r = {self._model.radial_damping:g} N m s/rad')
@@ -234,6 +240,20 @@ class Compensator(ConfiguredNode):
         """The running controller: ``ltv``, ``lti400``, ``none``."""
         return self._spec.key
 
+    def _on_status(self, msg: DiagnosticArray) -> None:
+        """The plant's word on a command: refused (it never ran), or executed from
+        ``start`` (later than its stamp when it arrived late: a stop joins it on that grid)."""
+        for status in msg.status:
+            values = {kv.key: kv.value for kv in status.values}
+            try:
+                stamp = parse_stamp(values[COMMAND_STAMP])
+                if status.level == DiagnosticStatus.ERROR:
+                    self.published.refused(stamp)
+                elif START in values:
+                    self.published.executed(stamp, parse_stamp(values[START]))
+            except (KeyError, ValueError):
+                continue
+
     def controller(self) -> FeedforwardController:
         """The controller the next command is computed with (built again when the model,
         the controller or its settings change)."""
@@ -305,6 +325,7 @@ class Compensator(ConfiguredNode):
         """A reference stamped while ``running`` runs: a stop or preemption. Its command is
         the running command spliced from the reference's stamp on (frogleg_ros.
         running_commands), stamped the same; refused, the running command continues."""
+        cpu0 = time.thread_time()
         handoff_ns = stamp_ns(msg.header.stamp)
         stamp = format_stamp(handoff_ns)
         spec = running.controller.spec
@@ -334,8 +355,10 @@ class Compensator(ConfiguredNode):
         self.published.add(PublishedCommand(
             running.origin_ns, handoff_ns, handoff_ns + int(round(float(ref.t[-1]) * 1e9)),
             running.controller, spliced.r, spliced.theta, spliced))
+        # its CPU time beside the wall time: how much of compute_ms other processes took
         self._send(cmd, stamp, spec, len(points.t), (time.perf_counter() - t0) * 1e3, False,
-                   replaces=values['replaces'])
+                   replaces=values['replaces'],
+                   cpu_ms=f'{(time.thread_time() - cpu0) * 1e3:.3f}')
 
     def _on_reference(self, msg: JointTrajectory, data: bytes, t0: float) -> None:
         stamp = format_stamp(stamp_ns(msg.header.stamp))

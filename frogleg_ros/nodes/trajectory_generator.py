@@ -80,8 +80,10 @@ from frogleg_ros.core.messages import REFERENCE_JOINTS, to_time, trajectory_byte
 from frogleg_ros.core.model import FrogLegModel
 from frogleg_ros.core.wire import CdrError, read_joint_state, with_stamp
 from frogleg_ros.planning.arm_state import arm_state, Goal, PlannedReference, Planner, SyncRules
-from frogleg_ros.planning.handoff import handoff_sample, HandoffPlan, plan_handoff, shifted_refusal
+from frogleg_ros.planning.handoff import handoff_sample, HandoffPlan, plan_handoff
+from frogleg_ros.planning.handoff import warm_up as handoff_warm_up
 from frogleg_ros.planning.reference import goal_to_polar, planned_reference_bytes, reference_points
+from frogleg_ros.planning.stop_rules import MAX_HANDOFF_LEAD, STOP_ATTEMPTS
 from frogleg_ros.planning.trajectory import MotionLimits
 from frogleg_ros.ros.delivery import Redelivery, RESEND_PERIOD, unmatched
 from frogleg_ros.ros.node import (ChoiceValidator, COMMAND_STATUS, command_status_qos,
@@ -155,12 +157,16 @@ class TrajectoryGenerator(ConfiguredNode):
         self.create_timer(_RESEND_CHECK, self._redeliver, clock=self._steady)
         # a stop: the service answers, the topic (for scripts) does the same without an answer
         self.create_service(Trigger, '~/stop', self._on_stop_service)
+        handoff_warm_up(values['settle_time'])   # the first stop as fast as the others
         self.create_subscription(Empty, '~/stop', lambda _: self.stop(), QoSProfile(depth=10))
         ns = self.get_namespace()
         self._peers = ns if ns != '/' else ''
         self._name = self.get_fully_qualified_name()
         self._bad_state: str | None = None
         self._wait_reason: str | None = None
+        #: the first references of the stops and preemptions published, by stamp: which
+        #: attempt each is, and the preempting goal
+        self._attempts: dict[int, tuple[int, Goal | None]] = {}
 
     @property
     def end_state(self) -> tuple[float, float] | None:
@@ -263,11 +269,20 @@ class TrajectoryGenerator(ConfiguredNode):
                 except (KeyError, ValueError):
                     continue
                 self.redelivery.acknowledged(stamp)
+                attempt = self._attempts.pop(stamp, None)
                 dropped = self.planner.refused(stamp)
-                if dropped:
-                    self._resync(f'{dropped} ({status.name}: {status.message})',
-                                 refused=f'its reference stamped {format_stamp(stamp)} s was '
-                                 f'refused downstream ({status.name}: {status.message})')
+                why = f'{status.name}: {status.message}'
+                if dropped and attempt is not None and attempt[0] < STOP_ATTEMPTS:
+                    self.planner.take_dropped()   # its own references: planned again
+                    self._again(*attempt, f'{dropped} ({why})')
+                elif dropped:
+                    self._resync(f'{dropped} ({why})', refused=f'its reference stamped '
+                                 f'{format_stamp(stamp)} s was refused downstream ({why})')
+                    if attempt is not None and attempt[1] is None:
+                        self._diagnostics.refuse('stop', f'its replacement was refused '
+                                                 f'{attempt[0]} times, the last: {why}; the '
+                                                 'running move completes (raise handoff_lead '
+                                                 'if the replacement arrives late)')
                 break
 
     def _executed(self, stamp: int, start: str | None) -> None:
@@ -310,16 +325,16 @@ class TrajectoryGenerator(ConfiguredNode):
     # -- stop and preemption (frogleg_ros.planning.handoff)
     # -------------------------------------------
 
-    def _in_force(self, request_ns: int) -> tuple[int, int] | None:
+    def _in_force(self, request_ns: int, lead: float | None = None) -> tuple[int, int] | None:
         """(index in the plan, handoff instant [ns]) of the reference a stop or preemption
         requested at ``request_ns`` takes over, or None when none runs then (nor later: the
         plan has ended).
 
         A reference in its settle tail then is taken over only if it is the last one (the
         arm is at rest: nothing moves); otherwise the one queued after it is, as it starts
-        (:mod:`frogleg_ros.planning.handoff`): a replacement always starts in motion, which is how
-        the compensator knows it."""
-        lead = self.get_parameter('handoff_lead').value
+        (:mod:`frogleg_ros.planning.handoff`): a replacement always starts in motion, which is
+        how the compensator knows it."""
+        lead = self.get_parameter('handoff_lead').value if lead is None else lead
         refs = self.planner.references
         for i, ref in enumerate(refs):
             if ref.move is None:
@@ -343,19 +358,49 @@ class TrajectoryGenerator(ConfiguredNode):
             self._diagnostics.refuse(goal.describe(), why, x=goal.x, y=goal.y)
         return len(waiting)
 
-    def stop(self) -> tuple[bool, str]:
+    def _lead(self, attempt: int) -> float:
+        """The handoff lead of an attempt: ``handoff_lead``, doubled for each attempt before
+        it, at most :data:`~frogleg_ros.planning.stop_rules.MAX_HANDOFF_LEAD`."""
+        return min(self.get_parameter('handoff_lead').value * 2 ** (attempt - 1),
+                   MAX_HANDOFF_LEAD)
+
+    def _again(self, attempt: int, goal: Goal | None, why: str) -> None:
+        """A stop's or preemption's replacement was refused downstream (it reached the plant
+        after its handoff: the machine was too busy for the lead), so the running move goes on:
+        the stop (``goal`` None) or the preemption is planned again from now with the lead
+        doubled, up to :data:`STOP_ATTEMPTS` attempts in all."""
+        kind = 'stop' if goal is None else 'preemption'
+        self.get_logger().warning(f'{why}: the {kind} is planned again (attempt {attempt + 1} '
+                                  f'of {STOP_ATTEMPTS})')
+        if goal is None:
+            self.stop(attempt + 1)
+            return
+        now = self.get_clock().now().nanoseconds
+        running = self._in_force(now, self._lead(attempt + 1))
+        if running is not None and running[1] < self.planner.references[running[0]].motion_end_ns:
+            self._preempt(goal, *running, now, attempt + 1)
+        else:   # the move has ended meanwhile: the goal is planned as any
+            self._waiting.append(goal)
+            self._serve_waiting()
+
+    def stop(self, attempt: int = 1) -> tuple[bool, str]:
         """Bring the arm to rest as fast as the running move's limits allow, jerk-limited,
         from the handoff instant (``~/stop``); goals queued or waiting are dropped, each
-        refused by name.
+        refused by name. A stop whose replacement is refused downstream is planned again
+        (:meth:`_again`).
 
+        :param attempt: which attempt this is: its handoff lead is ``handoff_lead`` doubled
+            for each attempt before it (at most :data:`~frogleg_ros.planning.stop_rules.
+            MAX_HANDOFF_LEAD`).
         :returns: (success, what happened): a stop at rest, or a stop while one runs, is a
             success that publishes nothing.
         """
         now = self.get_clock().now().nanoseconds
+        lead = self._lead(attempt)
         waiting = self._drop_waiting('dropped: a stop was requested before it was planned '
                                      '(nothing of it moves)')
         dropped = f'; {waiting} waiting goals dropped' if waiting else ''
-        running = self._in_force(now) if now > 0 else None
+        running = self._in_force(now, lead) if now > 0 else None
         refs = self.planner.references
         if running is not None and refs[running[0]].kind == 'stop' \
                 and running[0] == len(refs) - 1 and now < refs[running[0]].motion_end_ns:
@@ -369,15 +414,11 @@ class TrajectoryGenerator(ConfiguredNode):
                                  f'executes): nothing to stop{dropped}', now)
         i, _ = running
         ref = refs[i]
-        why = shifted_refusal(ref.shift_ns, 'stop')
-        plan = None
-        if why is None:
-            try:
-                plan = plan_handoff(ref.move, ref.start_ns, now, self._dt_ns,
-                                    self.get_parameter('handoff_lead').value,
-                                    workspace=self._workspace)
-            except (ValueError, RuntimeError) as exc:
-                why = str(exc)
+        try:
+            plan = plan_handoff(ref.move, ref.start_ns, now, self._dt_ns, lead,
+                                workspace=self._workspace)
+        except (ValueError, RuntimeError) as exc:
+            plan, why = None, str(exc)
         if plan is None:
             self._diagnostics.refuse('stop', why, request=format_stamp(now))
             return False, f'refused stop: {why}'
@@ -387,6 +428,7 @@ class TrajectoryGenerator(ConfiguredNode):
                                  f'(its settle tail ends at {format_stamp(ref.end_ns)} s): '
                                  f'nothing to stop{dropped}', now)
         n = self._publish_handoff(i, plan, 'stop', None)
+        self._attempted(plan.handoff_ns, attempt, None)
         if ref.goal is not None:
             self._diagnostics.report(DiagnosticStatus.WARN, f'{ref.goal.describe()} stopped '
                                      'before it was reached', x=ref.goal.x, y=ref.goal.y)
@@ -409,27 +451,31 @@ class TrajectoryGenerator(ConfiguredNode):
         self._diagnostics.ok(text, kind='stop', request=format_stamp(now))
         return True, text
 
-    def _preempt(self, goal: Goal, i: int, handoff_ns: int, now: int) -> None:
+    def _attempted(self, stamp_ns: int, attempt: int, goal: Goal | None) -> None:
+        self._attempts[stamp_ns] = (attempt, goal)
+        while len(self._attempts) > STOP_ATTEMPTS * 4:   # forget the oldest
+            del self._attempts[next(iter(self._attempts))]
+
+    def _preempt(self, goal: Goal, i: int, handoff_ns: int, now: int, attempt: int = 1
+                 ) -> None:
         """``busy_policy: preempt``: ``goal`` replaces reference ``i`` (and what is queued
-        after it) from the handoff; refused, the running move goes on."""
+        after it) from the handoff; refused, the running move goes on (refused downstream:
+        planned again, :meth:`_again`)."""
         ref = self.planner.references[i]
-        why = shifted_refusal(ref.shift_ns, 'preemption')
-        plan = None
-        if why is None:
-            values = {name: self.get_parameter(name).value for name in _LIMITS}
-            try:
-                plan = plan_handoff(ref.move, ref.start_ns, now, self._dt_ns,
-                                    self.get_parameter('handoff_lead').value,
-                                    (goal.r, goal.theta), *self._limits(values),
-                                    workspace=self._workspace)
-            except (ValueError, RuntimeError) as exc:
-                why = f'{exc}; the running move continues'
+        values = {name: self.get_parameter(name).value for name in _LIMITS}
+        try:
+            plan = plan_handoff(ref.move, ref.start_ns, now, self._dt_ns, self._lead(attempt),
+                                (goal.r, goal.theta), *self._limits(values),
+                                workspace=self._workspace)
+        except (ValueError, RuntimeError) as exc:
+            plan, why = None, f'{exc}; the running move continues'
         if plan is None:
             self._diagnostics.refuse(goal.describe(), why, x=goal.x, y=goal.y)
             return
         self._drop_waiting(f'dropped: {goal.describe()} preempted the running move before it '
                            'was planned')
         self._publish_handoff(i, plan, 'preempt', goal)
+        self._attempted(plan.handoff_ns, attempt, goal)
         text = (f'{goal.describe()} preempts the running move: handoff at '
                 f'{format_stamp(plan.handoff_ns)} s '
                 f'({(plan.handoff_ns - now) * 1e-6:.1f} ms after it arrived)')
