@@ -128,7 +128,7 @@ def test_a_recording_holds_one_namespaces_streams_with_their_exact_stamps(tmp_pa
     np.testing.assert_array_equal(rec.imu_t, np.array(stamps) * 1e-9)
     np.testing.assert_allclose(rec.pose_r, 0.5, rtol=1e-15)                # hypot(0.3, 0.4)
     np.testing.assert_array_equal(rec.imu_a, [0.0, 0.5, 1.0, 1.5])
-    assert rec.statuses == [{'controller': 'ltv', '_name': '/r1/compensator'}]
+    assert rec.statuses == [{'controller': 'ltv', '_name': '/r1/compensator', '_level': 0}]
     assert 'salvaged' not in rec.extras and 'model_changes' not in rec.extras
 
 
