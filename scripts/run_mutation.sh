@@ -20,6 +20,8 @@
 #   scripts/run_mutation.sh                 # list the modules and their test files
 #   scripts/run_mutation.sh compensation/fbs  # mutate frogleg_ros/compensation/fbs.py
 #   scripts/run_mutation.sh compensation/fbs --survivors  # ... and show the diff of every survivor
+#   scripts/run_mutation.sh --semantic      # every mutant of test/semantic_mutants.yaml
+#   scripts/run_mutation.sh --semantic --only NAME   # one of them
 #   MUTATION_CHILDREN=1 scripts/run_mutation.sh core/model   # one test process at a time
 #   MUTATION_TIMEOUT_MULTIPLIER=60 ...      # mutmut's timeout (default 15 x the tests' time)
 #   (bag/writer and bag/reader: test_bag.py publishes its payloads over rclpy, loopback only)
@@ -27,32 +29,64 @@
 # Each module runs in its own copy of the repo, .mutation/<module>/ (setup.cfg's [mutmut]
 # section plus the module's only_mutate and test files): a second run retests only what
 # changed. doc/testing.md lists the scores measured and the equivalent mutants.
+#
+# --semantic applies, one at a time in .mutation/semantic/, the bugs of
+# test/semantic_mutants.yaml that mutmut does not make (a call such as abs dropped, a tolerance
+# scaled by 10, a sign flipped in a physical term, <= as < on a stamp) and runs the mutated
+# module's test files below (not the slow ones) against each: every one must be killed.
 set -euo pipefail
 
 root=$(cd -- "$(dirname -- "${BASH_SOURCE[0]}")/.." && pwd)
 
-# module (frogleg_ros/<path>.py) -> its fast, ROS-free test files
+# module (frogleg_ros/<path>.py) -> its fast, ROS-free test files (or single tests of a file
+# whose other tests start rclpy; --deselect leaves out tests of seconds each that the others
+# cover: a mutant runs every selected test that calls the function it mutates)
 declare -A TESTS=(
+    [analysis/adaptation]='test/test_adaptation.py test/test_studies.py'
+    [analysis/recording]='test/test_scoring.py test/test_recording.py test/test_recording_stamps.py
+        test/test_recording_read.py
+        test/test_example_bag.py::test_report_reads_table_2_from_the_example_bag
+        test/test_example_bag.py::test_fig5_curves_from_the_example_bag_carry_the_accelerometer
+        test/test_example_bag.py::test_recorded_trajectories_read_from_the_cdr_equal_rclpys
+        test/test_example_bag.py::test_recorded_moves_report_settle_time_and_delay'
+    [analysis/bag_report]='test/test_scoring.py test/test_recording.py test/test_bag_report.py'
+    [analysis/scoring]='test/test_scoring.py test/test_simulated_experiment.py'
+    [bag/indexed]='test/test_bag_indexed.py'
+    [bag/reader]='test/test_bag.py test/test_bag_recovery.py test/test_bag_indexed.py'
+    [bag/recovery]='test/test_bag_recovery.py'
+    [bag/writer]='test/test_bag.py test/test_bag_recovery.py'
+    [compensation/coriolis_feedforward]='test/test_coriolis_feedforward.py'
     [compensation/fbs]='test/test_fbs.py test/test_fast_paths.py'
-    [core/model]='test/test_model.py test/test_config.py'
-    [execution/simulated_robot]='test/test_simulated_robot.py'
-    [execution/command_executor]='test/test_command_executor.py test/test_executor_contract.py test/test_validators_property.py'
-    [execution/execution_rules]='test/test_refusals.py test/test_command_executor.py test/test_validators_property.py'
-    [estimation/identification]='test/test_identification.py'
-    [estimation/sweep_timeline]='test/test_sweep_timeline.py'
-    [planning/trajectory]='test/test_trajectory.py test/test_trajectory_contract.py'
-    [core/interpolation]='test/test_interpolation.py test/test_interpolation_refusals.py'
-    [planning/reference]='test/test_reference.py test/test_refusals.py test/test_validators_property.py'
     [compensation/motor_limits]='test/test_refusals.py test/test_reference.py test/test_validators_property.py test/test_controller.py'
     [compensation/feedforward]='test/test_feedforward.py test/test_reference.py test/test_refusals.py'
+    [compensation/input_shaping]='test/test_input_shaping.py'
+    [compensation/replacement]='test/test_replacement.py'
+    [compensation/running_commands]='test/test_running_commands.py'
+    [core/delivery_rules]='test/test_delivery_rules.py'
+    [core/frames]='test/test_frames.py'
+    [core/interpolation]='test/test_interpolation.py test/test_interpolation_refusals.py'
     [core/messages]='test/test_messages.py test/test_reference.py test/test_validators_property.py test/test_wire.py'
-    [analysis/scoring]='test/test_scoring.py test/test_simulated_experiment.py'
-    [analysis/recording]='test/test_scoring.py test/test_recording.py'
-    [analysis/bag_report]='test/test_scoring.py test/test_recording.py test/test_bag_report.py'
-    [bag/writer]='test/test_bag.py test/test_bag_recovery.py'
-    [bag/reader]='test/test_bag.py test/test_bag_recovery.py test/test_bag_indexed.py'
-    [bag/indexed]='test/test_bag_indexed.py'
+    [core/model]='test/test_model.py test/test_config.py'
     [core/wire]='test/test_wire.py test/test_fast_paths.py'
+    [estimation/estimation_rules]='test/test_estimation_rules.py'
+    [estimation/identification]='test/test_identification.py'
+    [estimation/move_windows]='test/test_move_windows.py'
+    [estimation/radial_estimator]='test/test_radial_estimator.py test/test_estimation_rules.py
+        --deselect test/test_radial_estimator.py::test_adaptation_after_three_paper_moves'
+    [estimation/samples]='test/test_radial_estimator.py test/test_estimation_rules.py
+        test/test_move_windows.py
+        --deselect test/test_radial_estimator.py::test_adaptation_after_three_paper_moves'
+    [estimation/sweep_timeline]='test/test_sweep_timeline.py'
+    [execution/command_executor]='test/test_command_executor.py test/test_executor_contract.py test/test_validators_property.py'
+    [execution/command_identity]='test/test_command_identity.py'
+    [execution/execution_rules]='test/test_refusals.py test/test_command_executor.py test/test_validators_property.py'
+    [execution/simulated_robot]='test/test_simulated_robot.py'
+    [planning/arm_state]='test/test_arm_state.py'
+    [planning/handoff]='test/test_handoff.py'
+    [planning/reference]='test/test_reference.py test/test_refusals.py test/test_validators_property.py'
+    [planning/stop_rules]='test/test_stop_rules.py test/test_stopping.py test/test_replacement.py'
+    [planning/stopping]='test/test_stopping.py test/test_replacement.py'
+    [planning/trajectory]='test/test_trajectory.py test/test_trajectory_contract.py'
 )
 
 # modules whose tests start rclpy (test_bag.py publishes its payloads): mutmut forks each
@@ -65,11 +99,22 @@ declare -A ISOLATION=(
     [bag/indexed]=forkserver
 )
 
+# a fresh copy of the repo's sources and tests in $1 (what mutmut wrote there is kept)
+copy_sources() {
+    local sources=(frogleg_ros test config bags package.xml setup.py setup.cfg resource wrappers)
+    mkdir -p "$1"
+    (cd "$1" && rm -rf "${sources[@]}")
+    tar -C "$root" --exclude=__pycache__ --exclude='bags/run_*' -cf - "${sources[@]}" \
+        | tar -C "$1" -xf -
+}
+
 usage() {
     echo "usage: $0 MODULE [--survivors] [mutmut run arguments]" >&2
+    echo "       $0 --semantic [--only NAME]... [--timeout S]" >&2
     echo "modules and the test files each is checked against:" >&2
     for m in $(printf '%s\n' "${!TESTS[@]}" | sort); do
-        printf '  %-28s %s\n' "$m" "${TESTS[$m]}" >&2
+        # shellcheck disable=SC2086  # one line: the words of the entry
+        printf '  %-34s %s\n' "$m" "$(echo ${TESTS[$m]})" >&2
     done
 }
 
@@ -79,6 +124,19 @@ if [ $# -eq 0 ] || [ "$1" = -h ] || [ "$1" = --help ]; then
 fi
 module=$1
 shift
+if [ "$module" = --semantic ]; then
+    "$root/scripts/bootstrap.sh"
+    # shellcheck source=scripts/env.sh
+    source "$root/scripts/env.sh"
+    work="$root/.mutation/semantic"
+    copy_sources "$work"
+    pairs=()
+    for m in "${!TESTS[@]}"; do
+        pairs+=("$m=${TESTS[$m]}")
+    done
+    exec "$root/.venv/bin/python" "$root/scripts/semantic_mutation.py" "$work" \
+        "$root/test/semantic_mutants.yaml" "${pairs[@]}" --nice "${MUTATION_NICE:-15}" "$@"
+fi
 if [ -z "${TESTS[$module]+x}" ]; then
     echo "run_mutation: unknown module '$module'" >&2
     usage
@@ -100,10 +158,7 @@ fi
 
 # A copy of the repo's sources and tests for this module; mutmut writes mutants/ inside it.
 work="$root/.mutation/$module"
-mkdir -p "$work"
-sources=(frogleg_ros test config bags package.xml setup.py setup.cfg resource wrappers)
-(cd "$work" && rm -rf "${sources[@]}")
-tar -C "$root" --exclude=__pycache__ --exclude='bags/run_*' -cf - "${sources[@]}" | tar -C "$work" -xf -
+copy_sources "$work"
 {
     echo "only_mutate = frogleg_ros/$module.py"
     # a test slower than its timeout counts as a kill: on a loaded machine raise it
