@@ -246,7 +246,7 @@ def run_stops(stops: int = 50, mode: str = 'realtime', controller: str = 'ltv',
             client.until(lambda: len(client.references) > n + 1, 'the stop reference', 5.0)
             # a stop whose replacement came late is planned again (STOP_ATTEMPTS in all)
             # (or the move ended before an attempt: then nothing more is planned)
-            settle_by = time.monotonic() + 2.0
+            settle_by = time.monotonic() + 6.0
             client.until(lambda: client.settled(n + 1) or time.monotonic() > settle_by,
                          'the plant\'s word on the stop', 10.0)
             stops_sent = client.references[n + 1:]
