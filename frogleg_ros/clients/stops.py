@@ -60,6 +60,7 @@ from frogleg_ros.core.messages import REFERENCE_JOINTS, trajectory_to_arrays
 from frogleg_ros.planning.stop_rules import STOP_ATTEMPTS
 from frogleg_ros.planning.stopping import minimum_stop_time
 from frogleg_ros.planning.trajectory import RADIAL_LIMITS
+from frogleg_ros.ros.node import COMMAND_STATUS, command_status_qos
 from frogleg_ros.ros.polled import NotByExecutor, take_raw
 
 __all__ = ['REST_TOLERANCE', 'StopResult', 'run_stops']
@@ -124,6 +125,10 @@ class _Client:
         n.create_subscription(JointTrajectory, 'reference', self.references.append, 10)
         n.create_subscription(DiagnosticArray, '/diagnostics',
                               lambda m: self.statuses.extend(m.status), 100)
+        # the plant's and the compensator's word also on their own path (transient local: a
+        # status this client missed while starved still arrives, as for the generator)
+        n.create_subscription(DiagnosticArray, COMMAND_STATUS,
+                              lambda m: self.statuses.extend(m.status), command_status_qos())
         # taken raw in bulk, not a callback per 1 kHz message
         self.pose_sub = n.create_subscription(PoseStamped, 'blade_pose', lambda m: None,
                                               QoSProfile(depth=1000), raw=True,
