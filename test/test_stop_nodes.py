@@ -266,8 +266,8 @@ def test_stop_whose_replacement_arrives_late_is_planned_again_with_a_longer_lead
     # then stopped (2, 4, 8, 16 or 32 ms of lead) or, refused each time, the move completes
     suite.spin_until(lambda: probe.now_ns() >= stamp_ns(first.header.stamp) + int(2.5 * NS),
                      'the move or the stop to end')
-    refs = probe.references[1:]
-    assert len(refs) <= STOP_ATTEMPTS
+    refs = list({stamp_ns(ref.header.stamp): ref for ref in probe.references[1:]}.values())
+    assert len(refs) <= STOP_ATTEMPTS   # distinct stamps: a copy published again is one
     taken = [ref for ref in refs if accepted(probe, ref)]
     r = probe.blade[-1][1]
     if taken:
@@ -291,5 +291,6 @@ def test_preemption_whose_replacement_arrives_late_is_planned_again(suite):
     if taken:   # at 4, 8, 16 or 32 ms of lead
         r = rest_of(suite, taken[-1], 'the new goal')
         assert abs(r - 0.30) < BLADE_TOLERANCE, r
-    else:      # refused each time: the running move completes
-        assert len(probe.references) == 1 + STOP_ATTEMPTS
+    else:      # refused each time: the running move completes (a copy published again, of
+        # a reference nobody had confirmed yet, has the same stamp)
+        assert len({stamp_ns(ref.header.stamp) for ref in probe.references}) == 1 + STOP_ATTEMPTS
