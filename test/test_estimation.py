@@ -15,6 +15,8 @@
 """The estimator of K_r, B_r and the payload on the noisy simulated robot, and adaptation."""
 
 from dataclasses import replace
+import functools
+import math
 
 import numpy as np
 import pytest
@@ -24,7 +26,7 @@ from frogleg_ros.analysis.scoring import PAPER_MOVES
 from frogleg_ros.compensation.feedforward import FeedforwardController
 from frogleg_ros.core.model import FrogLegModel
 from frogleg_ros.estimation.estimation_rules import estimate_refusal
-from frogleg_ros.estimation.radial_estimator import RadialEstimator
+from frogleg_ros.estimation.radial_estimator import move_regression, RadialEstimator
 from frogleg_ros.estimation.samples import MoveSamples
 from frogleg_ros.execution.simulated_robot import PlantParameters
 
@@ -40,10 +42,17 @@ def plant_for(case: str) -> PlantParameters:
                            stiffness=(d.coupling_stiffness * scale,) * 2, **NOISE)
 
 
-def move_samples(plant, start, goal, controller='ltv', model=MODEL, seed=0):
-    comp = FeedforwardController(model, controller, None, plant.dt)
-    _, meas = run_move_measured(replace(plant, seed=seed), comp, start, goal)
-    return MoveSamples.from_measurements(meas, plant.dt)
+@functools.lru_cache(maxsize=None)
+def _measured(plant, start, goal, controller, seed):
+    """A simulated move's measurements (no estimation code runs here), each simulated once:
+    several tests estimate from the same moves."""
+    comp = FeedforwardController(MODEL, controller, None, plant.dt)
+    return run_move_measured(replace(plant, seed=seed), comp, start, goal)[1]
+
+
+def move_samples(plant, start, goal, controller='ltv', seed=0):
+    return MoveSamples.from_measurements(_measured(plant, start, goal, controller, seed),
+                                         plant.dt)
 
 
 @pytest.mark.parametrize('case', list(CASES))
@@ -173,3 +182,96 @@ def test_the_stated_standard_deviations_are_the_scatter_over_noise_draws(case):
     assert 0.5 < np.sqrt(np.mean(np.square(z_k))) < 2.0
     assert 0.5 < np.sqrt(np.mean(np.square(z_m))) < 2.0
     assert abs(np.mean(z_k)) < 1.0          # no bias beyond the scatter
+
+
+@pytest.fixture(scope='module')
+def theta_move():
+    """A noiseless theta move 0 -> 1.5 rad at r = 0.5 m of a robot carrying 128 g, and that
+    robot (K_r and B_r its couplings')."""
+    from frogleg_ros.execution.simulated_robot import SimulatedRobot
+    from frogleg_ros.planning.trajectory import ANGULAR_LIMITS, plan_move, sample
+    d = MODEL.description.replace(payload_mass=0.128)
+    plant = PlantParameters(description=d)
+    traj = sample(plan_move(0.0, 1.5, ANGULAR_LIMITS), plant.dt, 0.3)
+    motor = FeedforwardController(MODEL, 'ltv', dt=plant.dt).command(
+        np.full(traj.t.size, 0.5), traj.position)
+    meas = SimulatedRobot(plant, r=0.5).run(motor[1:])
+    return plant, MoveSamples.from_measurements(meas, plant.dt)
+
+
+def test_the_regression_of_a_theta_move_holds_with_the_robots_own_values(theta_move):
+    # the radial row with the centrifugal term of theta' and the payload's mass: residual
+    # measured 2e-6 N m against a right-hand side of 0.03 N m
+    plant, s = theta_move
+    a, y, z, phi = move_regression(FrogLegModel(plant.description), s)
+    x = np.array([plant.model.radial_stiffness, plant.model.radial_damping, 0.128])
+    assert np.sqrt(np.mean((a @ x - y) ** 2)) < 1e-3 * np.sqrt(np.mean(y ** 2))
+    assert a.shape == z.shape == (len(s) - 40, 3) and phi.shape == y.shape
+    # the accelerometer is the payload column's instrument by default
+    assert not np.array_equal(z[:, 2], a[:, 2])
+    np.testing.assert_allclose(z[:, 2], a[:, 2], rtol=0, atol=0.05 * np.max(np.abs(a[:, 2])))
+    np.testing.assert_array_equal(move_regression(MODEL, s, accelerometer=False)[2],
+                                  move_regression(MODEL, s, accelerometer=False)[0])
+
+
+def test_the_regression_refuses_a_move_too_short_to_filter_and_a_cutoff_past_nyquist(
+        theta_move):
+    _, s = theta_move
+    cut = MoveSamples(s.t_ns[:80], s.motor[:80], s.retainer[:80], s.accel_radial[:80], s.dt)
+    assert move_regression(MODEL, cut)[0].shape == (40, 3)           # 4 x 20 edge samples
+    short = MoveSamples(s.t_ns[:79], s.motor[:79], s.retainer[:79], None, s.dt)
+    with pytest.raises(ValueError, match='^a move of 79 samples is too short to filter: give '
+                       'at least 80$'):
+        move_regression(MODEL, short)
+    assert move_regression(MODEL, s, cutoff=499.0)[0].shape[0] == len(s) - 40
+    for cutoff in (0.0, 500.0):
+        with pytest.raises(ValueError, match=rf'^cutoff = {cutoff!r} Hz must be in \(0, 500\) '
+                           r'Hz \(Nyquist at the 1 ms period\)$'):
+            move_regression(MODEL, s, cutoff=cutoff)
+
+
+@pytest.mark.parametrize('kwargs, text', [
+    (dict(forgetting=1.5), r'^forgetting = 1\.5 must be in \(0, 1\] \(1: never forget, 0\.9: '
+     r'about ten moves of memory\)$'),
+    (dict(cutoff=0.0), r'^cutoff = 0\.0 Hz must be finite and > 0 \(25 Hz passes the '
+     r'vibration\)$'),
+    (dict(filter_order=2.5), r'^filter_order = 2\.5 must be an integer in \[1, 8\]$'),
+    (dict(filter_order=0), r'^filter_order = 0 must be an integer in \[1, 8\]$'),
+    (dict(filter_order=9), r'^filter_order = 9 must be an integer in \[1, 8\]$'),
+    (dict(max_correlation=0.0), r'^max_correlation = 0\.0 must be in \(0, 1\)$'),
+    (dict(max_correlation=1.0), r'^max_correlation = 1\.0 must be in \(0, 1\)$'),
+    (dict(change_ratio=1.0), r'^change_ratio = 1\.0 must be finite and > 1$'),
+    (dict(change_ratio=math.nan), r'^change_ratio = nan must be finite and > 1$'),
+])
+def test_each_estimator_setting_is_refused_outside_its_range_with_it(kwargs, text):
+    with pytest.raises(ValueError, match=text):
+        RadialEstimator(MODEL, **kwargs)
+
+
+def test_the_settings_edges_are_accepted():
+    est = RadialEstimator(MODEL, forgetting=1.0, filter_order=1, change_ratio=1.5)
+    assert (est.forgetting, est.filter_order, est.change_ratio) == (1.0, 1, 1.5)
+    assert RadialEstimator(MODEL, filter_order=8).filter_order == 8
+    assert RadialEstimator(MODEL).max_gap == 1.5
+
+
+def test_the_estimators_gap_bound_is_its_own_max_gap():
+    s = move_samples(plant_for('K_r -10 %'), 0.22, 0.40)
+    keep = np.r_[0:500, 502:len(s)]                # a gap of 3 periods
+    gap = MoveSamples(s.t_ns[keep], s.motor[keep], s.retainer[keep], s.accel_radial[keep],
+                      s.dt)
+    assert RadialEstimator(MODEL, max_gap=3.5).update(gap).moves == 1
+
+
+def test_a_strong_correlation_of_either_sign_is_not_separable():
+    # the same short move with the payload's sign flipped in the normal equations (rho -> -rho)
+    est = RadialEstimator(MODEL)
+    e = est.update(move_samples(plant_for('128 g wafer'), 0.39, 0.41))
+    assert e.correlation > 0.9995 and not e.separable
+    flip = np.diag([1.0, 1.0, -1.0])
+    est._s_za = flip @ est._s_za @ flip
+    est._s_zy = flip @ est._s_zy
+    est._s_zz = flip @ est._s_zz @ flip
+    flipped = est._solve()
+    assert flipped.correlation == pytest.approx(-e.correlation, abs=1e-12)
+    assert not flipped.separable and 'not separable' in flipped.excitation
