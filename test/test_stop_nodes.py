@@ -222,13 +222,16 @@ def test_stop_drops_the_queued_goal_by_name(suite):
     suite.spin_until(lambda: probe.now_ns() >= at, 'mid-move')
     answer = call_stop(suite)
     assert answer.success and '1 queued goals dropped' in answer.message, answer.message
-    suite.spin_until(lambda: len(probe.references) == 3, 'the stop reference')
-    stop = probe.references[2]
+    # the attempt the plant takes (a stall of the shared process, e.g. a 200 ms gc pass, can
+    # make the first late: it is then planned again from the running move)
+    suite.spin_until(lambda: any(accepted(probe, ref) for ref in probe.references[2:]),
+                     'the plant to take the stop')
+    (stop,) = [ref for ref in probe.references[2:] if accepted(probe, ref)]
     r = rest_of(suite, stop, 'the stop to settle')
     rest = trajectory_to_arrays(stop, REFERENCE_JOINTS).p[-1, 0]
     assert abs(r - rest) < BLADE_TOLERANCE and abs(r - 0.40) > 1e-3
-    (dropped,) = probe.errors()
-    assert 'goal x=0.4000' in dropped and 'dropped by a stop' in dropped
+    dropped = [e for e in probe.errors() if 'goal x=0.4000' in e]
+    assert dropped and all('dropped by a stop' in e for e in dropped), probe.errors()
     # the queued goal's command was dropped at the plant too: the arm stays at the stop
     queued = stamp_ns(probe.references[1].header.stamp)
     end = queued + int(1.0 * NS)
