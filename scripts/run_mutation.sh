@@ -58,10 +58,11 @@ declare -A TESTS=(
     [compensation/coriolis_feedforward]='test/test_coriolis_feedforward.py'
     [compensation/fbs]='test/test_fbs.py test/test_fast_paths.py'
     [compensation/motor_limits]='test/test_refusals.py test/test_reference.py test/test_validators_property.py test/test_controller.py'
-    [compensation/feedforward]='test/test_feedforward.py test/test_reference.py test/test_refusals.py'
+    [compensation/feedforward]='test/test_feedforward.py test/test_reference.py test/test_refusals.py
+        test/test_input_shaping.py test/test_coriolis_feedforward.py'
     [compensation/input_shaping]='test/test_input_shaping.py'
     [compensation/replacement]='test/test_replacement.py'
-    [compensation/running_commands]='test/test_running_commands.py'
+    [compensation/running_commands]='test/test_running_commands.py test/test_handoff.py'
     [core/delivery_rules]='test/test_delivery_rules.py'
     [core/frames]='test/test_frames.py'
     [core/interpolation]='test/test_interpolation.py test/test_interpolation_refusals.py'

@@ -16,6 +16,7 @@
 
 import os
 from pathlib import Path
+import subprocess
 import sys
 import zlib
 
@@ -78,3 +79,33 @@ def pytest_collection_modifyitems(session, config, items):
     """Run :data:`FRESH_PROCESS_FIRST` before everything else (a stable sort)."""
     items.sort(key=lambda item: item.module.__name__.rsplit('.', 1)[-1]
                not in FRESH_PROCESS_FIRST)
+
+
+#: The flake8 run of test_copyright_flake8's test_flake8_is_clean, started when the tests are
+#: collected (:func:`pytest_collection_finish`): flake8 of the whole repository takes about
+#: ten seconds of one core, which it spends on the second core beside the tests that run
+#: before that one, instead of after them. None until started.
+FLAKE8: dict[str, subprocess.Popen] = {}
+
+
+def start_flake8() -> subprocess.Popen:
+    """flake8 of the repository (settings from setup.cfg), its report on stdout."""
+    return subprocess.Popen([sys.executable, '-m', 'flake8', '.'], cwd=REPO_ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            stdin=subprocess.DEVNULL)
+
+
+def pytest_collection_finish(session):
+    if any(item.name == 'test_flake8_is_clean' for item in session.items):
+        try:
+            import flake8  # noqa: F401
+        except ImportError:
+            return     # the test skips itself
+        FLAKE8['run'] = start_flake8()
+
+
+def pytest_sessionfinish(session, exitstatus):
+    run = FLAKE8.pop('run', None)
+    if run is not None and run.poll() is None:     # the test did not run (-x, a deselection)
+        run.terminate()
+        run.communicate()

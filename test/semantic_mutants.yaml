@@ -276,3 +276,57 @@
   original: 'if now - first >= timeout:'
   replacement: 'if now - first > timeout:'
   why: a reference republished once more at the exact end of its delivery timeout
+
+# ---------------------------------------------------------------- handoff and feedforward
+- name: handoff-before-start-lead-from-the-start
+  file: frogleg_ros/planning/handoff.py
+  kind: term dropped
+  original: 'k = math.ceil((t_request + lead) / (dt_ns / _NS) - 1e-9)'
+  replacement: 'k = math.ceil(lead / (dt_ns / _NS) - 1e-9)'
+  why: a stop requested during a reference's start delay taken over a lead after its start,
+    not a lead after the request (later than asked)
+- name: handoff-same-direction-strict
+  file: frogleg_ros/planning/handoff.py
+  kind: comparison tightened
+  original: 'abs(goal[1] - pose[1]) <= ZERO_MOVE'
+  replacement: 'abs(goal[1] - pose[1]) < ZERO_MOVE'
+  why: a goal at the running move's theta (to ZERO_MOVE, as plan_goal counts it) stops the arm
+    and extends again instead of going straight there
+- name: handoff-stop-ignores-the-workspace
+  file: frogleg_ros/planning/handoff.py
+  kind: term dropped
+  original: 'space = workspace if radial_move else None'
+  replacement: 'space = None'
+  why: a radial stop that would rest outside the workspace planned instead of refused
+- name: shaper-at-the-start-pose
+  file: frogleg_ros/compensation/feedforward.py
+  kind: argument swapped
+  original: 'phi_d, theta, float(r[-1]),'
+  replacement: 'phi_d, theta, float(r[0]),'
+  why: the input shaper designed for the start pose's mode, not the goal's where it must settle
+- name: sample-count-rounding-outward
+  file: frogleg_ros/compensation/feedforward.py
+  kind: sign flipped
+  original: '(1.0 - STEP_ROUNDING)'
+  replacement: '(1.0 + STEP_ROUNDING)'
+  why: a reference ending on the control grid sampled one period past its end
+- name: max-points-strict
+  file: frogleg_ros/compensation/feedforward.py
+  kind: comparison tightened
+  original: 'if n > max_samples:'
+  replacement: 'if n >= max_samples:'
+  why: a reference of exactly max_points samples refused
+- name: replacement-keeps-a-command-at-its-stamp
+  file: frogleg_ros/compensation/running_commands.py
+  kind: comparison tightened
+  original: 'if c.stamp_ns >= command.stamp_ns)'
+  replacement: 'if c.stamp_ns > command.stamp_ns)'
+  why: a replacement stamped where a queued command was stamped does not count that one as
+    replaced, so when the plant refuses the replacement that command is not put back and a
+    later stop finds nothing to join
+- name: command-in-force-at-its-end
+  file: frogleg_ros/compensation/running_commands.py
+  kind: comparison loosened
+  original: 'return command if t_ns < command.end_ns else None'
+  replacement: 'return command if t_ns <= command.end_ns else None'
+  why: a stop at the instant a command's reference ends joined to it instead of the next one

@@ -16,9 +16,8 @@
 
 import os
 from pathlib import Path
-import subprocess
-import sys
 
+from conftest import FLAKE8, start_flake8
 import pytest
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
@@ -56,7 +55,13 @@ def test_every_source_file_has_the_apache_header():
 
 def test_flake8_is_clean():
     pytest.importorskip('flake8')
-    # flake8 reads its settings (99 columns, google import order) from setup.cfg.
-    done = subprocess.run([sys.executable, '-m', 'flake8', '.'], cwd=REPO_ROOT,
-                          capture_output=True, text=True, timeout=300)
-    assert done.returncode == 0, done.stdout + done.stderr
+    # flake8 reads its settings (99 columns, google import order) from setup.cfg; the run
+    # started when the tests were collected (conftest), or one of its own
+    run = FLAKE8.pop('run', None) or start_flake8()
+    try:
+        out, _ = run.communicate(timeout=300)
+    finally:
+        if run.poll() is None:
+            run.kill()
+            run.communicate()
+    assert run.returncode == 0, out

@@ -18,10 +18,14 @@ The README's two commands (the main job and the tests), every ``python -m MODULE
 ``ros2 run frogleg_ros EXE`` in README.md and doc/*.md: a renamed module, executable or script
 fails here, so the docs cannot drift from the code. The venv has no ``ros2`` CLI, so
 ``ros2 run frogleg_ros EXE`` is checked as ros2 run resolves it: EXE is one of setup.py's
-EXECUTABLES and ``<prefix>/lib/frogleg_ros/EXE`` runs. The ``--help`` calls run side by side.
+EXECUTABLES and ``<prefix>/lib/frogleg_ros/EXE`` runs. The ``--help`` calls run side by side;
+the ``python -m`` modules all in one interpreter, each as ``python -m`` runs it
+(:func:`runpy.run_module` as ``__main__``): most of a module's ``--help`` is its imports
+(numpy, scipy, rclpy), which one interpreter pays once instead of once a module.
 """
 
 from concurrent.futures import ThreadPoolExecutor
+import json
 import os
 from pathlib import Path
 import re
@@ -56,7 +60,8 @@ def documented() -> dict[str, set[str]]:
 
 
 FOUND = documented()
-#: (kind, name) -> the command line that must answer --help, run from the repo root.
+#: (kind, name) -> the command line that must answer --help, run from the repo root (the
+#: modules' lines are what each stands for: they run together, :data:`_RUN_MODULES`).
 COMMANDS = {
     **{('module', m): [sys.executable, '-m', m, '--help'] for m in FOUND['module']},
     **{('ros2 run', e): [str(Path(sys.prefix) / 'lib' / 'frogleg_ros' / e), '--help']
@@ -64,10 +69,31 @@ COMMANDS = {
     **{('script', s): ['bash', s, '--help'] for s in README_COMMANDS},
 }
 
+#: Run in a fresh interpreter with the modules' names as arguments: each as ``python -m NAME
+#: --help`` runs it, its output and exit status as JSON on the last line.
+_RUN_MODULES = r"""
+import contextlib, io, json, runpy, sys, traceback
+done = {}
+for name in sys.argv[1:]:
+    out, err, code = io.StringIO(), io.StringIO(), 0
+    sys.argv = [name, '--help']
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            runpy.run_module(name, run_name='__main__', alter_sys=True)
+        except SystemExit as exc:
+            code = exc.code if isinstance(exc.code, int) else (exc.code is not None)
+        except BaseException:
+            traceback.print_exc()
+            code = 1
+    done[name] = [code, out.getvalue(), err.getvalue()]
+print(json.dumps(done))
+"""
+
 
 @pytest.fixture(scope='module')
 def answers() -> dict[tuple[str, str], subprocess.CompletedProcess | Exception]:
-    """Every command's ``--help``, run in parallel (each mostly waits on its imports)."""
+    """Every command's ``--help``: the executables and scripts in parallel, and beside them
+    the modules in one interpreter."""
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
         p for p in (str(REPO_ROOT), os.environ.get('PYTHONPATH')) if p))
 
@@ -78,8 +104,20 @@ def answers() -> dict[tuple[str, str], subprocess.CompletedProcess | Exception]:
         except (OSError, subprocess.TimeoutExpired) as exc:
             return exc     # not there, or it ran instead of answering --help
 
+    modules = sorted(m for kind, m in COMMANDS if kind == 'module')
+    others = [key for key in COMMANDS if key[0] != 'module']
     with ThreadPoolExecutor(max_workers=4) as pool:
-        return dict(zip(COMMANDS, pool.map(run, COMMANDS.values())))
+        together = pool.submit(run, [sys.executable, '-c', _RUN_MODULES, *modules])
+        found = dict(zip(others, pool.map(run, [COMMANDS[key] for key in others])))
+        done = together.result()
+    if isinstance(done, Exception) or done.returncode != 0:
+        found.update({('module', m): done if isinstance(done, Exception) else RuntimeError(
+            f'the modules\' run failed:\n{done.stderr}') for m in modules})
+        return found
+    for m, (code, out, err) in json.loads(done.stdout.splitlines()[-1]).items():
+        found[('module', m)] = subprocess.CompletedProcess(COMMANDS[('module', m)], code, out,
+                                                           err)
+    return found
 
 
 def test_the_readme_shows_the_main_job_and_the_tests_and_each_doc_page_is_linked():

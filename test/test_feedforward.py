@@ -15,12 +15,22 @@
 """Tests for frogleg_ros.compensation.feedforward: blade references to precompensated motor
 angles."""
 
+import math
+
 import numpy as np
 import pytest
 
+from frogleg_ros.compensation import feedforward
+from frogleg_ros.compensation.coriolis_feedforward import coriolis_channels
 from frogleg_ros.compensation.fbs import fbs, FBSSettings, predict
-from frogleg_ros.compensation.feedforward import ControllerSpec, FeedforwardController
+from frogleg_ros.compensation.feedforward import (command_points, command_splines,
+                                                  ControllerSpec, FeedforwardController,
+                                                  sample_reference)
+from frogleg_ros.compensation.input_shaping import scheduled_shaper, shaped_channels, SHAPERS
+from frogleg_ros.core.interpolation import interpolate
 from frogleg_ros.core.model import blade_coordinates, FrogLegModel, motor_angles
+from frogleg_ros.core.points import TrajectoryArrays
+from frogleg_ros.planning.reference import plan_goal, reference_points
 from frogleg_ros.planning.trajectory import ANGULAR_LIMITS, plan_move, sample
 
 DT = 0.001
@@ -181,3 +191,141 @@ def test_bad_reference_shape_and_period_are_rejected(model):
         FeedforwardController(model).command(np.array([0.3, 0.3]), 0.0)
     with pytest.raises(ValueError, match='dt'):
         FeedforwardController(model, dt=0.0)
+
+
+# ------------------------------------------------------------------ the spec's words
+def test_a_spec_other_than_lti_keeps_no_pose():
+    assert ControllerSpec('ltv', 0.4).lti_pose is None
+    assert ControllerSpec('zv', 0.4) == ControllerSpec('zv')
+    assert ControllerSpec('lti', 0.4).lti_pose == 0.4
+
+
+def test_the_spec_errors_say_exactly_what_to_write():
+    with pytest.raises(ValueError, match=r"^controller 'lti': give the LTI pose as lti:0\.40 "
+                       r'\(m\) or lti400 \(mm\)$'):
+        ControllerSpec.parse('lti')
+    with pytest.raises(ValueError, match=r'^an lti controller needs lti_pose, the blade '
+                       r'position \[m\] whose dynamics it uses \(e\.g\. lti:0\.40\)$'):
+        ControllerSpec('lti')
+    with pytest.raises(ValueError, match='^reference has non-finite samples; nothing was '
+                       'commanded$'):
+        FeedforwardController(FrogLegModel()).command(np.r_[0.3, np.nan, 0.3], 0.0)
+
+
+# ------------------------------------------------------------------ the other controllers
+def test_ltv_coriolis_is_the_coriolis_fit_with_the_controllers_settings_and_period(model):
+    dt = 0.002
+    r = sample(plan_move(0.22, 0.58), dt, 0.5).position
+    settings = FBSSettings(degree=3, knot_spacing=0.03)
+    got = FeedforwardController(model, 'ltv_coriolis', settings, dt).channels(r, 0.2)
+    expected = coriolis_channels(model, model.half_angle(r), np.full(r.size, 0.2), dt, settings)
+    np.testing.assert_array_equal(got[0].command, expected[0].command)
+    np.testing.assert_array_equal(got[1], expected[1])
+
+
+@pytest.mark.parametrize('kind', SHAPERS)
+def test_a_shapers_command_is_the_reference_shaped_by_the_goal_poses_modes(model, kind):
+    dt = 0.002
+    ref = sample(plan_move(0.22, 0.58), dt, 0.5).position
+    theta = sample(plan_move(0.0, 0.3, ANGULAR_LIMITS), dt, 2.0).position[:ref.size]
+    assert theta.size == ref.size and theta[-1] == 0.3
+    q = FeedforwardController(model, kind, dt=dt).command(ref, theta)
+    phi_s, theta_s = shaped_channels(model, kind, model.half_angle(ref), theta, 0.58, dt)
+    np.testing.assert_array_equal(q, motor_angles(phi_s, theta_s))
+
+
+def test_the_delay_a_controller_adds_is_its_shapers_duration_for_that_channel(model):
+    for kind in SHAPERS:
+        c = FeedforwardController(model, kind)
+        for channel in ('r', 'theta'):
+            assert c.delay(0.3, channel) == scheduled_shaper(model, kind, 0.3, channel).duration
+        assert c.delay(0.3) == c.delay(0.3, 'r') != c.delay(0.5)
+    for kind in ('ltv', 'ltv_coriolis', 'lti:0.4', 'none'):
+        assert FeedforwardController(model, kind).delay(0.3, 'theta') == 0.0
+
+
+# ------------------------------------------------------------------ reference -> command
+def _reference(t, r, theta=0.0):
+    t = np.asarray(t, dtype=float)
+    p = np.column_stack([np.broadcast_to(r, t.shape), np.broadcast_to(theta, t.shape)])
+    return TrajectoryArrays(0.0, t, p, None, None)
+
+
+def test_a_reference_is_sampled_to_its_last_point_and_max_points_samples_are_allowed():
+    ref = _reference([0.0, 0.6, 1.2], [0.3, 0.35, 0.35])
+    t, r, theta = sample_reference(ref, 0.001)
+    assert t.size == 1201 and t[-1] == pytest.approx(1.2, abs=1e-12)   # 1.2 s is on the grid
+    assert sample_reference(ref, 0.001, max_samples=1201)[0].size == 1201
+    with pytest.raises(ValueError, match=r'^reference spans 1\.2 s, 1201 samples at the 0\.001 s '
+                       r'control period, more than max_points = 1200; send shorter moves$'):
+        sample_reference(ref, 0.001, max_samples=1200)
+    # the uncompensated command counts to the last point too, beyond the one before it
+    with pytest.raises(ValueError, match='1201 samples'):
+        command_points(FrogLegModel(), ref, ControllerSpec('none'), FBSSettings(), 0.001,
+                       max_samples=1000)
+    for dt in (0.0, -0.001, math.inf, math.nan):
+        with pytest.raises(ValueError, match=rf'^control period {dt!r} s must be finite and > 0$'):
+            sample_reference(ref, dt)
+
+
+def test_a_reference_is_sampled_with_its_accelerations_quintic(model):
+    (move,) = plan_goal((0.22, 0.0), (0.58, 0.0))
+    points = reference_points(move, 0.5)
+    ref = TrajectoryArrays(0.0, points.t, points.p, points.v, points.a)
+    t, r, theta = sample_reference(ref, 0.001)
+    p, _, _ = interpolate(ref.t, ref.p, ref.v, ref.a, t_query=t)
+    np.testing.assert_array_equal(np.column_stack([r, theta]), p)
+
+
+def test_a_still_reference_is_two_points_at_rest_and_a_single_instant_one():
+    model = FrogLegModel()
+    rest = motor_angles(model.half_angle(0.3), 0.2)
+    for ref, times in ((_reference([0.0, 0.5, 1.0], 0.3, 0.2), [0.0, 1.0]),
+                       (_reference([0.0], 0.3, 0.2), [0.0])):
+        pts = command_points(model, ref, ControllerSpec('ltv'), FBSSettings(), 0.001)
+        assert pts.t.tolist() == times
+        np.testing.assert_array_equal(pts.p, np.tile(rest, (len(times), 1)))
+        np.testing.assert_array_equal(pts.v, np.zeros((len(times), 2)))
+        np.testing.assert_array_equal(pts.a, np.zeros((len(times), 2)))
+
+
+def test_command_splines_refusals_say_what_is_wrong(monkeypatch):
+    model, settings = FrogLegModel(), FBSSettings()
+    r = radial_reference(0.3, 0.4)
+    with pytest.raises(ValueError, match="^command_splines needs an FBS controller, not 'zv'$"):
+        command_splines(model, r, 0.0, ControllerSpec('zv'), settings, DT)
+    with pytest.raises(ValueError, match=r'^reference must be 1-D with >= 3 samples, got shape '
+                       r'\(2, 5\)$'):
+        command_splines(model, np.full((2, 5), 0.3), 0.0, ControllerSpec('ltv'), settings, DT)
+    with pytest.raises(ValueError, match='^reference has non-finite samples; nothing was '
+                       'commanded$'):
+        command_splines(model, np.r_[r, np.nan], 0.0, ControllerSpec('ltv'), settings, DT)
+
+    def singular(*args, **kwargs):
+        raise np.linalg.LinAlgError('Singular matrix')
+    monkeypatch.setattr(feedforward, 'fbs', singular)
+    with pytest.raises(ValueError, match=r'^the FBS fit \(Eq\. 8\) failed: Singular matrix; use '
+                       'a coarser knot_spacing$'):
+        command_splines(model, r, 0.0, ControllerSpec('ltv'), settings, DT)
+
+
+def test_command_splines_are_the_controllers_command_at_its_period(model):
+    dt = 0.002
+    r = sample(plan_move(0.30, 0.50), dt, 0.5).position
+    spec, settings = ControllerSpec('ltv'), FBSSettings(knot_spacing=0.02)
+    phi_c, theta_c = command_splines(model, r, 0.1, spec, settings, dt)
+    q = FeedforwardController(model, spec, settings, dt).command(r, 0.1)
+    np.testing.assert_allclose(phi_c(np.arange(r.size) * dt), blade_coordinates(q)[0], rtol=0,
+                               atol=1e-12)
+    assert theta_c == 0.1
+
+
+def test_command_points_of_a_move_whose_end_rounds_up_to_the_ns_are_finite():
+    # 105 ms at 1 ms: the last knot 0.105 s reads back from whole ns as 0.10500000000000001 s,
+    # past the spline's end (which the spline extrapolates to, not NaN)
+    model = FrogLegModel()
+    ref = _reference([0.0, 0.05, 0.105], [0.3, 0.3005, 0.301])
+    pts = command_points(model, ref, ControllerSpec('ltv'), FBSSettings(knot_spacing=0.01),
+                         0.001)
+    assert pts.t[-1] > 0.105
+    assert np.all(np.isfinite(pts.p)) and np.all(np.isfinite(pts.v)) and np.all(np.isfinite(pts.a))

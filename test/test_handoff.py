@@ -29,12 +29,14 @@ from frogleg_ros.compensation.running_commands import (orphan_refusal, Published
 from frogleg_ros.core.model import FrogLegModel
 from frogleg_ros.core.points import TrajectoryArrays
 from frogleg_ros.execution.command_executor import CommandExecutor
+from frogleg_ros.planning import handoff
 from frogleg_ros.planning.arm_state import Goal, PlannedReference, Planner, SyncRules
-from frogleg_ros.planning.handoff import MIN_HANDOFF_SAMPLES, plan_handoff
-from frogleg_ros.planning.reference import Move, reference_points
+from frogleg_ros.planning.handoff import handoff_sample, MIN_HANDOFF_SAMPLES, plan_handoff
+from frogleg_ros.planning.reference import Move, reference_points, ZERO_MOVE
 from frogleg_ros.planning.stop_rules import replacement_state_refusal
 from frogleg_ros.planning.stopping import minimum_stop_time, MovingState
-from frogleg_ros.planning.trajectory import ANGULAR_LIMITS, plan_move, RADIAL_LIMITS, sample
+from frogleg_ros.planning.trajectory import (ANGULAR_LIMITS, MotionLimits, plan_move,
+                                             RADIAL_LIMITS, sample)
 
 NS = 1_000_000_000
 MS = 1_000_000
@@ -71,7 +73,8 @@ def test_nothing_takes_over_a_reference_in_its_settle_tail():
     for goal in (None, (0.30, 0.0)):
         plan = plan_handoff(move, START, START + int((move.profile.duration + 0.1) * NS), MS,
                             0.015, goal, workspace=WORKSPACE)
-        assert not plan.moving and plan.moves == () and plan.rest == (0.58, 0.0)
+        assert plan.moving is False and plan.moves == () and plan.rest == (0.58, 0.0)
+        assert plan.handoff_ns == START + 2012 * MS     # the request at 1996.67 ms + 15 ms
 
 
 def test_preempt_of_an_r_move_goes_straight_to_the_new_r():
@@ -79,6 +82,8 @@ def test_preempt_of_an_r_move_goes_straight_to_the_new_r():
                         workspace=WORKSPACE)
     (move,) = plan.moves
     assert move.profile.velocities[0] > 0.0 and move.end == (0.30, 0.0)
+    assert plan.handoff_ns == START + 815 * MS and plan.moving is True
+    assert plan.pose == move.start == (MovingState.of(r_move().profile, 0.815).position, 0.0)
 
 
 def test_preempt_of_an_r_move_to_another_direction_stops_then_rotates_and_extends():
@@ -239,3 +244,86 @@ def test_a_command_executed_late_is_joined_on_the_grid_of_when_it_runs(running):
         splice(late, START + 700 * MS, MS, new.position, np.zeros_like(new.position))
     _, h = splice(late, START + 27_300_000 + 700 * MS, MS, np.full(600, 0.4), np.zeros(600))
     assert h == 700
+
+
+def test_request_before_the_reference_starts_counts_the_lead_from_the_request():
+    # 10 ms before the start with a 15 ms lead: 5 ms into the reference (its start delay)
+    assert handoff_sample(START, START - 10 * MS, MS, 0.015) == 5
+    assert handoff_sample(START, START - 10 * MS, 2 * MS, 0.015) == 3      # 2.5 periods
+    assert handoff_sample(START, START - 14 * MS, MS, 0.015) == MIN_HANDOFF_SAMPLES
+    plan = plan_handoff(r_move(), START, START - 10 * MS, MS, 0.015, workspace=WORKSPACE)
+    assert plan.handoff_ns == START + 5 * MS and plan.moving is True
+    # the lead's bounds hold before the start too
+    for lead in (0.5, 0.0):
+        with pytest.raises(ValueError, match='handoff lead'):
+            handoff_sample(START, START - 10 * MS, MS, lead)
+
+
+def test_a_stop_that_would_rest_outside_the_workspace_is_refused():
+    # at 700 ms the 0.22 -> 0.58 m move is at 0.3503 m at 0.2 m/s: it rests at 0.36 m
+    with pytest.raises(ValueError, match=r"^the stop's resting point r = 0\.3600 m is outside "
+                       r'the workspace \[0\.22, 0\.35\] m'):
+        plan_handoff(r_move(), START, START + 685 * MS, MS, 0.015, workspace=(0.22, 0.35))
+
+
+def test_a_theta_stop_is_not_judged_by_the_radial_workspace():
+    turn = Move('blade_theta', plan_move(0.0, 1.5, ANGULAR_LIMITS), 0.4)
+    plan = plan_handoff(turn, START, START + 800 * MS, MS, 0.015, workspace=WORKSPACE)
+    (stop,) = plan.moves
+    assert stop.joint == 'blade_theta' and plan.rest[0] == 0.4
+    assert plan.rest[1] == pytest.approx(0.815) and plan.rest[1] > WORKSPACE[1]
+
+
+def test_a_goal_outside_the_workspace_in_another_direction_is_refused_before_the_stop():
+    with pytest.raises(ValueError, match=r'^the new goal r = 0\.7000 m is outside the workspace'):
+        plan_handoff(r_move(), START, START + 800 * MS, MS, 0.015, (0.70, 1.0),
+                     workspace=WORKSPACE)
+
+
+def test_without_a_workspace_a_preemption_is_planned_unjudged():
+    plan = plan_handoff(r_move(), START, START + 800 * MS, MS, 0.015, (0.30, 1.0))
+    assert [m.joint for m in plan.moves] == ['blade_r', 'blade_theta', 'blade_r']
+    assert plan.rest == (0.30, 1.0)
+
+
+@pytest.mark.parametrize('theta, goal_theta', [(0.5, 0.5), (0.0, ZERO_MOVE)])
+def test_a_goal_in_the_running_moves_direction_is_reached_without_stopping(theta, goal_theta):
+    # the same theta (to ZERO_MOVE, as plan_goal counts a move) at any theta: straight there
+    plan = plan_handoff(r_move(theta=theta), START, START + 800 * MS, MS, 0.015,
+                        (0.30, goal_theta), workspace=WORKSPACE)
+    (move,) = plan.moves
+    assert move.joint == 'blade_r' and move.profile.velocities[0] > 0.0
+    assert move.end == (0.30, theta)
+
+
+def test_a_preemptions_new_moves_are_planned_with_the_limits_given():
+    slow_r, fast_theta = MotionLimits(0.1, 1.0, 50.0), MotionLimits(2.0, 8.0, 200.0)
+    stop, rotate, extend = plan_handoff(r_move(), START, START + 800 * MS, MS, 0.015,
+                                        (0.30, 1.0), slow_r, fast_theta, WORKSPACE).moves
+    assert stop.profile.limits == RADIAL_LIMITS       # the running move's own
+    assert (rotate.profile.limits, extend.profile.limits) == (fast_theta, slow_r)
+    fast_r = MotionLimits(0.4, 6.0, 200.0)
+    (straight,) = plan_handoff(r_move(), START, START + 800 * MS, MS, 0.015, (0.30, 0.0),
+                               fast_r, fast_theta, WORKSPACE).moves
+    assert straight.profile.limits == fast_r
+    turn = Move('blade_theta', plan_move(0.0, 1.0, ANGULAR_LIMITS), 0.22)
+    rotate, extend = plan_handoff(turn, START, START + 500 * MS, MS, 0.015, (0.40, -0.5),
+                                  slow_r, fast_theta, WORKSPACE).moves
+    assert (rotate.profile.limits, extend.profile.limits) == (fast_theta, slow_r)
+
+
+def test_warm_up_plans_a_stop_and_a_preemption_in_motion_and_writes_their_points(monkeypatch):
+    # what trajectory_generator's first stop would call first, each once
+    written = []
+
+    def points(move, settle_time):
+        written.append((move, settle_time))
+        return reference_points(move, settle_time)
+    monkeypatch.setattr(handoff, 'reference_points', points)
+    handoff.warm_up(0.25)
+    (stop, settle_stop), (preempt, settle_preempt) = written
+    assert settle_stop == settle_preempt == 0.25
+    assert stop.joint == preempt.joint == 'blade_r' and stop.start == preempt.start
+    assert stop.profile.velocities[0] > 0.0 and preempt.profile.velocities[0] > 0.0
+    assert stop.profile.velocities[-1] == 0.0 and stop.end[0] > stop.start[0]
+    assert preempt.end[0] < preempt.start[0]          # back to where the short move began

@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from frogleg_ros.compensation import running_commands
 from frogleg_ros.compensation.feedforward import FeedforwardController
 from frogleg_ros.compensation.replacement import command_state, replace_command
 from frogleg_ros.compensation.running_commands import (KEPT, orphan_refusal, PublishedCommand,
@@ -59,6 +60,8 @@ def test_a_command_replaces_those_stamped_at_or_after_it_and_only_the_last_8_are
     kept.add(command(2 * S, 9 * S))                           # a replacement from 2 s
     assert [c.stamp_ns for c in kept.commands] == [1 * S, 2 * S]
     assert kept.commands[-1].end_ns == 9 * S
+    replacement = kept.commands[-1]
+    assert [c.stamp_ns for c in replacement.replaced] == [2 * S, 3 * S]
     for k in range(10, 20):
         kept.add(command(k * S, (k + 1) * S))
     assert KEPT == 8 and len(kept.commands) == 8 and kept.commands[0].stamp_ns == 12 * S
@@ -144,3 +147,39 @@ def test_the_replacements_first_point_carries_the_running_state_the_rest_their_o
     # at rest within two samples of the end
     np.testing.assert_array_equal(points.v[-2:], 0.0)
     np.testing.assert_array_equal(points.a[-2:], 0.0)
+
+
+@pytest.mark.parametrize('kind', ['ltv', 'ltv_coriolis', 'lti:0.40', 'zv', 'none'])
+def test_warm_up_splices_a_moving_command_and_writes_the_replacements_points(monkeypatch, kind):
+    # what the compensator's first stop calls, for whichever controller it runs: a splice of a
+    # command in motion at the handoff, on its grid, and the points of the spliced command
+    calls = []
+    real_splice, real_points = running_commands.splice, running_commands.replacement_points
+
+    def spy_splice(running, handoff_ns, dt_ns, r_new, theta_new):
+        calls.append(('splice', running, handoff_ns, dt_ns, np.asarray(r_new)))
+        return real_splice(running, handoff_ns, dt_ns, r_new, theta_new)
+
+    def spy_points(running, spliced, h):
+        calls.append(('points', running, spliced, h))
+        return real_points(running, spliced, h)
+    monkeypatch.setattr(running_commands, 'splice', spy_splice)
+    monkeypatch.setattr(running_commands, 'replacement_points', spy_points)
+    controller = FeedforwardController(MODEL, kind, dt=0.002)
+    running_commands.warm_up(controller)
+    (_, running, handoff_ns, dt_ns, r_new), (_, run, spliced, h) = calls
+    assert dt_ns == 2_000_000 and handoff_ns == running.origin_ns + h * dt_ns
+    assert run is running.running() and spliced.r.size == h + r_new.size
+    assert 0.30 < running.r[h] < 0.31 and running.r[h + 1] != running.r[h]    # in motion
+    np.testing.assert_array_equal(r_new, running.r[h])            # replaced by rest there
+
+
+def test_a_refused_replacement_puts_back_what_it_replaced_from_its_own_stamp_on():
+    kept = PublishedCommands()
+    queued = [command(k * S, (k + 1) * S) for k in (1, 2, 3)]
+    for c in queued:
+        kept.add(c)
+    kept.add(command(2 * S, 9 * S))                           # refused by the plant
+    assert kept.refused(2 * S)
+    assert kept.commands == queued
+    assert not kept.refused(7 * S)                            # no command stamped there

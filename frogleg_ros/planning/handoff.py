@@ -146,7 +146,8 @@ def plan_handoff(move: Move, start_ns: int, request_ns: int, dt_ns: int, lead: f
     if reason:
         raise ValueError(reason)
     if radial_move and abs(goal[1] - pose[1]) <= ZERO_MOVE:
-        moves = (Move('blade_r', plan_preempt(state, goal[0], radial, workspace), pose[1]),)
+        # the goal was judged against the workspace above
+        moves = (Move('blade_r', plan_preempt(state, goal[0], radial), pose[1]),)
     elif radial_move:
         first = stop()
         moves = (first, *plan_goal(first.end, goal, radial, angular))
