@@ -129,7 +129,8 @@ def main(argv=None) -> None:
               f'{"taken" if res.accepted else "NOT TAKEN"} (attempt {res.attempts}, the first '
               f'{res.first_delay * 1e3:.1f} ms after the call), blade within '
               f'{res.deviation * 1e6 if res.deviation is not None else float("nan"):6.2f} um '
-              'of rest', flush=True)
+              'of rest; first attempt ' + ', '.join(f'{k} {v:.2f}' for k, v in res.chain.items()),
+              flush=True)
 
     print(f'{opts.stops} stops over the node processes ({opts.mode} plant, {opts.controller}):',
           flush=True)
@@ -144,6 +145,10 @@ def main(argv=None) -> None:
         print(f'compensator compute_ms for the replacements: {_stats(computes)}')
     if cpus:
         print(f'... of which its own CPU time: {_stats(cpus)}')
+    for part in ('service', 'plan', 'to_compensator', 'compute', 'to_plant', 'slack'):
+        values = [r.chain[part] for r in results if part in r.chain]
+        if values:
+            print(f'first attempt, {part}: {_stats(values)}')
     first = [r for r in results if r.accepted and r.attempts == 1]
     print(f'stops taken by the plant: {sum(r.accepted for r in results)} of {len(results)}, '
           f'{len(first)} at the first attempt (handoff_lead), the others planned again with '

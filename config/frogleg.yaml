@@ -51,6 +51,8 @@
     busy_policy: queue              # queue | refuse | preempt a goal while a reference executes
     handoff_lead: 0.015             # a stop or preempting goal takes over this long after it
                                     # arrives (doc/stopping.md) [s]
+    executor_priority: 40           # SCHED_FIFO priority of the executor's thread in its own
+                                    # process (0: normal scheduling; refused, the node warns)
     base_frame: frogleg_base        # goals in another frame (not empty) are refused
     # Planning from the arm's measured state (joint_states; frogleg_ros/planning/arm_state.py):
     state_wait: 5.0                 # a goal with no usable arm state waits this long [s]
@@ -85,6 +87,8 @@
     delivery_timeout: 5.0           # a command waits this long for `command` to match its
                                     # subscribers (the plant), then is refused [s]
     base_frame: frogleg_base        # references in another frame (not empty) are refused
+    executor_priority: 40           # SCHED_FIFO priority of the executor's thread in its own
+                                    # process (0: normal scheduling; refused, the node warns)
 
 /**/plant:
   ros__parameters:
@@ -92,6 +96,8 @@
     real_time_factor: 0.0           # fast mode: largest speed-up while executing; 0 = unlimited
     realtime_priority: 50           # realtime mode: SCHED_FIFO priority of the sampling thread
                                     # (0: normal scheduling; refused, the plant warns)
+    executor_priority: 40           # realtime mode: ... of the executor's, which takes the
+                                    # commands; below realtime_priority (0: normal)
     initial_r: 0.22                 # blade at rest here at start [m]
     initial_theta: 0.0              # [rad]
     # coupling_stiffness_1/2 and coupling_damping_1/2 default to robot.coupling_*; set them

@@ -34,6 +34,7 @@ time from ``/clock``, the plant then run at ``real_time_factor`` 1 so that the 1
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 import os
 from pathlib import Path
@@ -57,6 +58,7 @@ from frogleg_ros.core.diagnostics import COMMAND_STAMP, COMPUTE_MS, parse_stamp,
 from frogleg_ros.core.diagnostics import stamp_ns
 from frogleg_ros.core.frames import BASE_FRAME
 from frogleg_ros.core.messages import REFERENCE_JOINTS, trajectory_to_arrays
+from frogleg_ros.core.wire import header_stamp
 from frogleg_ros.planning.stop_rules import STOP_ATTEMPTS
 from frogleg_ros.planning.stopping import minimum_stop_time
 from frogleg_ros.planning.trajectory import RADIAL_LIMITS
@@ -89,6 +91,8 @@ class StopResult:
     :ivar attempts: stop references published (a replacement that came late is planned
         again with the lead doubled).
     :ivar first_delay: from the call to the first attempt's handoff.
+    :ivar chain: the first attempt's path from the call to the plant, in parts [ms]
+        (``_Client.chain``).
     """
 
     goal: float
@@ -102,6 +106,7 @@ class StopResult:
     answer: str
     attempts: int = 1
     first_delay: float = 0.0
+    chain: dict[str, float] = dataclasses.field(default_factory=dict)
 
     @property
     def at_rest(self) -> bool:
@@ -113,6 +118,7 @@ class _Client:
     """The benchmark's node: goals, stops, and what comes back."""
 
     def __init__(self, ns: str, fast: bool) -> None:
+        self.fast = fast
         self.context = Context()
         rclpy.init(context=self.context)
         self.node = rclpy.create_node('stop_bench', namespace=ns, context=self.context,
@@ -133,6 +139,13 @@ class _Client:
         self.pose_sub = n.create_subscription(PoseStamped, 'blade_pose', lambda m: None,
                                               QoSProfile(depth=1000), raw=True,
                                               callback_group=NotByExecutor())
+        #: when each reference and command was published (rmw's source timestamp, the system
+        #: clock), by header stamp [ns]: the chain from the call to the plant, in parts
+        self.published: dict[str, dict[int, int]] = {'reference': {}, 'command': {}}
+        self.raw = {topic: n.create_subscription(JointTrajectory, topic, lambda m: None,
+                                                 QoSProfile(depth=100), raw=True,
+                                                 callback_group=NotByExecutor())
+                    for topic in self.published}
         self.goal_pub = n.create_publisher(PoseStamped, 'goal', 10)
         self.stop = n.create_client(Trigger, 'trajectory_generator/stop')
         self.executor = SingleThreadedExecutor(context=self.context)
@@ -145,6 +158,10 @@ class _Client:
             t, (x, y) = decode_poses([data for data, _ in taken])
             self.poses.append((np.asarray(t, dtype=np.int64), np.hypot(x, y)))
             del self.poses[:-2000]
+        for topic, sub in self.raw.items():
+            for data, info in take_raw(sub, JointTrajectory, 100):
+                sec, nanosec = header_stamp(data)
+                self.published[topic].setdefault(sec * _NS + nanosec, info['source_timestamp'])
 
     def until(self, condition, what: str, timeout: float) -> None:
         deadline = time.monotonic() + timeout
@@ -195,6 +212,39 @@ class _Client:
         words = [self.word(stamp_ns(ref.header.stamp)) for ref in self.references[first:]]
         return 'taken' in words or (len(words) >= STOP_ATTEMPTS
                                     and all(w == 'refused' for w in words))
+
+    def chain(self, call_ns: int, handoff: int) -> dict[str, float]:
+        """The path of one attempt from the call to the plant, in parts [ms] (those heard):
+        ``service`` (the call to the generator's request instant), ``plan`` (to the reference's
+        publish), ``to_compensator`` (its publish to the compensator's callback), ``compute``
+        (the compensator's ``compute_ms``), ``to_plant`` (the command's publish to the plant's
+        callback) and ``slack`` (from there to the handoff: below 0 the plant refuses it as
+        late). All on the system clock: a ``fast`` plant's ROS time is simulated, so there
+        the parts the nodes stamp with their ROS clocks are left out."""
+        parts: dict[str, float] = {}
+        value = self.values
+        request = next((value(s, 'request') for s in self.status('handoff', handoff)), None)
+        reference = self.published['reference'].get(handoff)
+        command = self.published['command'].get(handoff)
+        compute = next((value(s, COMPUTE_MS) for s in self.status(REFERENCE_STAMP, handoff)
+                        if value(s, COMPUTE_MS) is not None), None)
+        received = next((value(s, 'received') for s in self.status(COMMAND_STAMP, handoff)
+                         if value(s, 'received') is not None), None)
+        if not self.fast and request is not None:
+            parts['service'] = (parse_stamp(request) - call_ns) / 1e6
+            if reference is not None:
+                parts['plan'] = (reference - parse_stamp(request)) / 1e6
+        if reference is not None and command is not None and compute is not None:
+            parts['to_compensator'] = (command - reference) / 1e6 - float(compute)
+            parts['compute'] = float(compute)
+        if not self.fast and command is not None and received is not None:
+            parts['to_plant'] = (parse_stamp(received) - command) / 1e6
+            parts['slack'] = (handoff - parse_stamp(received)) / 1e6
+        return parts
+
+    @staticmethod
+    def values(status: DiagnosticStatus, key: str) -> str | None:
+        return next((kv.value for kv in status.values if kv.key == key), None)
 
     def close(self) -> None:
         self.executor.shutdown()
@@ -276,7 +326,8 @@ def run_stops(stops: int = 50, mode: str = 'realtime', controller: str = 'ltv',
             result = StopResult(goal, fraction, (handoff - call_ns) / _NS, stop_time, compute,
                                 cpu, bool(taken),
                                 float(np.max(np.abs(r - rest))) if r.size else None, answer,
-                                len(stops_sent), first_delay)
+                                len(stops_sent), first_delay,
+                                client.chain(call_ns, stamp_ns(stops_sent[0].header.stamp)))
             results.append(result)
             if progress:
                 progress(result)

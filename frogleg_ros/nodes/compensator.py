@@ -115,6 +115,8 @@ class Compensator(ConfiguredNode):
     def _setup(self) -> None:
         d = declare_robot_description(self)
         values = declare_table(self, COMPENSATOR, d)
+        #: the SCHED_FIFO priority its executor's thread asks for in its own process
+        self.executor_priority = values['executor_priority']
         self._dt = values['control_period']
         self._dt_ns = int(round(self._dt * 1e9))
         #: the commands published, for a stop or preemption to join
@@ -439,9 +441,15 @@ def _starts_in_motion(msg: JointTrajectory) -> bool:
     return any(x != 0.0 for x in first.velocities) or any(x != 0.0 for x in first.accelerations)
 
 
+def _spin(node: Compensator) -> None:
+    """Spin in its own process, the executor's thread at ``executor_priority``
+    (:func:`frogleg_ros.ros.sampling.spin_process`)."""
+    spin_process(node, priority=node.executor_priority)
+
+
 def main(args: list[str] | None = None) -> None:
     """Run the compensator until SIGINT or SIGTERM."""
-    run(Compensator, args, spin=spin_process)
+    run(Compensator, args, spin=_spin)
 
 
 if __name__ == '__main__':

@@ -124,6 +124,8 @@ class TrajectoryGenerator(ConfiguredNode):
     def _setup(self) -> None:
         self._description = d = declare_robot_description(self)
         values = declare_table(self, TRAJECTORY_GENERATOR, d)
+        #: the SCHED_FIFO priority its executor's thread asks for in its own process
+        self.executor_priority = values['executor_priority']
         self.base_frame = values['base_frame']
         if base_frame_refusal(self.base_frame):
             raise ValueError(base_frame_refusal(self.base_frame))
@@ -685,9 +687,15 @@ class TrajectoryGenerator(ConfiguredNode):
                 f'{n_points} points, starts at {start_ns * 1e-9:.3f} s')
 
 
+def _spin(node: TrajectoryGenerator) -> None:
+    """Spin in its own process, the executor's thread at ``executor_priority``
+    (:func:`frogleg_ros.ros.sampling.spin_process`)."""
+    spin_process(node, priority=node.executor_priority)
+
+
 def main(args: list[str] | None = None) -> None:
     """Run the trajectory generator until SIGINT or SIGTERM."""
-    run(TrajectoryGenerator, args, spin=spin_process)
+    run(TrajectoryGenerator, args, spin=_spin)
 
 
 if __name__ == '__main__':

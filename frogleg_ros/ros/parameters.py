@@ -47,8 +47,8 @@ from frogleg_ros.planning.arm_state import SyncRules
 from frogleg_ros.planning.stop_rules import HANDOFF_LEAD, MAX_HANDOFF_LEAD, MIN_HANDOFF_LEAD
 
 __all__ = ['BASE_FRAME', 'BUSY_POLICIES', 'CLOCK_FREQUENCY', 'COMPENSATOR',
-           'DEFAULT_REALTIME_PRIORITY', 'FLUSH_PERIOD', 'MODEL_ESTIMATOR', 'MODES', 'PLANT',
-           'Param',
+           'DEFAULT_EXECUTOR_PRIORITY', 'DEFAULT_REALTIME_PRIORITY', 'FLUSH_PERIOD',
+           'MODEL_ESTIMATOR', 'MODES', 'PLANT', 'Param',
            'RECORDED_TOPICS', 'RECORDER', 'REPLAY', 'SYNC_RULES', 'TABLES',
            'TRAJECTORY_GENERATOR', 'bag_directory_name']
 
@@ -59,6 +59,8 @@ BUSY_POLICIES = ('queue', 'refuse', 'preempt')
 MODES = ('realtime', 'fast')
 #: plant ``realtime_priority`` (ros2_control's default thread priority).
 DEFAULT_REALTIME_PRIORITY = 50
+#: ``executor_priority`` of the nodes a stop passes through: below the plant's sampling thread.
+DEFAULT_EXECUTOR_PRIORITY = 40
 
 
 @dataclass(frozen=True)
@@ -121,6 +123,11 @@ SHARED: dict[str, Param] = {
                           *PARAMETER_RANGES['payload_mass'][:2]),
     'max_points': Param(MAX_POINTS, 'most points of a trajectory', 2, 10_000_000,
                         read_only=True),
+    'executor_priority': Param(DEFAULT_EXECUTOR_PRIORITY, 'SCHED_FIFO priority, 1-99, of the '
+                               'thread that spins the node when it runs as its own process '
+                               '(ros2 run; not in process); 0: normal scheduling. Without the '
+                               'permission for it (root, CAP_SYS_NICE or an rtprio limit) the '
+                               'node warns and runs at normal priority', 0, 99, read_only=True),
 }
 
 
@@ -154,6 +161,10 @@ TRAJECTORY_GENERATOR: dict[str, Param] = {
                           'deliver it to the plant [s]', MIN_HANDOFF_LEAD, MAX_HANDOFF_LEAD),
     'control_period': shared('control_period', "the compensator's control period: the grid a "
                                                'stop or preemption takes over on [s]'),
+    'executor_priority': shared('executor_priority', 'SCHED_FIFO priority of the thread that '
+                                'plans a stop or preemption (the service, goals, the plan), '
+                                'so the replacement keeps its handoff_lead on a loaded machine; '
+                                '1-99, 0: normal scheduling (doc/stopping.md)'),
     'state_wait': Param(5.0, 'a goal that arrives with no usable arm state (none yet, stale, '
                         'or the arm moving on another command) waits this long for one, then '
                         'is refused [s]', 0.0, 60.0),
@@ -232,6 +243,10 @@ COMPENSATOR: dict[str, Param] = {
                                                    'moves [s]'),
     'base_frame': shared('base_frame', "the robot's base frame: references must be in it (or "
                                        'have an empty frame_id); commands carry it'),
+    'executor_priority': shared('executor_priority', 'SCHED_FIFO priority of the thread that '
+                                'computes the commands, a stop\'s or preemption\'s replacement '
+                                'within its handoff_lead on a loaded machine; 1-99, 0: normal '
+                                'scheduling (doc/stopping.md)'),
 }
 
 PLANT: dict[str, Param] = {
@@ -274,6 +289,11 @@ PLANT: dict[str, Param] = {
                                read_only=True),
     'max_points': shared('max_points', 'most points a command may have'),
     'base_frame': shared('base_frame', "the robot's base frame, blade_pose's frame_id"),
+    'executor_priority': shared('executor_priority', 'realtime mode: SCHED_FIFO priority of '
+                                'the thread that takes the commands, so a replacement is '
+                                'taken before its handoff on a loaded machine; at most '
+                                'realtime_priority - 1 (with realtime_priority 0: normal '
+                                'scheduling); 0: normal scheduling (doc/stopping.md)'),
 }
 
 _BOUNDS = EstimationBounds()

@@ -22,16 +22,15 @@ all samples due at once. It asks for ``SCHED_FIFO`` at ``priority`` (ros2_contro
 machine too slow for the period makes it give the CPU back one period in every
 :data:`MAX_BEHIND` (a SCHED_FIFO thread that never sleeps starves the others) and warn once.
 An exception in ``step`` ends the thread and shuts the node's context down, kept in
-:attr:`RealtimeSampler.failure` for the executable to raise. Only the sampling thread asks
-for SCHED_FIFO; every other thread of the process (the executor, the middleware's) stays at
-normal priority. :func:`spin_process` spins a sampling process's node.
+:attr:`RealtimeSampler.failure` for the executable to raise. :func:`spin_process` spins a
+node's process; it raises the executor's thread to the node's ``executor_priority``, below the
+sampling thread's (:func:`raise_executor`). The middleware's threads stay at normal priority.
 """
 
 from __future__ import annotations
 
 import ctypes
 import gc
-import os
 import resource
 import sys
 import threading
@@ -42,9 +41,10 @@ import rclpy
 from rclpy.node import Node
 
 from frogleg_ros.execution.lag_trace import LagTrace
+from frogleg_ros.ros.priority import raise_thread, realtime_refusal
 
 __all__ = ['COLLECT_SLACK_NS', 'collect_young', 'lock_memory', 'MAX_BEHIND',
-           'RealtimeSampler', 'SWITCH_INTERVAL', 'spin_process']
+           'raise_executor', 'RealtimeSampler', 'SWITCH_INTERVAL', 'spin_process']
 
 _NS = 1_000_000_000
 _MCL_CURRENT, _MCL_FUTURE, _MCL_ONFAULT = 1, 2, 4   # <sys/mman.h>
@@ -176,17 +176,11 @@ class RealtimeSampler:
 
     def _set_priority(self) -> None:
         """SCHED_FIFO at ``priority`` for the calling thread, or a warning."""
-        if not self._priority:
-            return
-        try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self._priority))
-        except (OSError, AttributeError) as exc:
-            self.priority_warning = (
-                f'could not give the sampling thread SCHED_FIFO priority {self._priority} '
-                f'({exc}): samples may be published late while other processes load the '
-                'CPUs. Allow it (run as root, or add "<user> - rtprio 99" to '
-                '/etc/security/limits.conf and log in again), or set realtime_priority:=0 '
-                'to run at normal priority without this warning')
+        error = raise_thread(self._priority)
+        if error is not None:
+            self.priority_warning = realtime_refusal(
+                'the sampling thread', self._priority, error, 'realtime_priority',
+                'samples may be published late')
             self._node.get_logger().warning(self.priority_warning)
 
 
@@ -239,7 +233,24 @@ def lock_memory() -> bool:
         return False
 
 
-def spin_process(node: Node, realtime: bool = False) -> None:
+def raise_executor(node: Node, priority: int) -> str | None:
+    """Put the calling thread, the one that will spin ``node``'s executor, at SCHED_FIFO
+    ``priority`` (the node's ``executor_priority``; 0: leave it) (:mod:`frogleg_ros.ros.priority`).
+
+    :returns: None, or the warning logged when it was refused.
+    """
+    error = raise_thread(priority)
+    if error is None:
+        return None
+    warning = realtime_refusal(
+        f'the executor thread of {node.get_name()}', priority, error, 'executor_priority',
+        "a stop's or preemption's replacement may reach the plant after its handoff (then "
+        'planned again with a longer lead)')
+    node.get_logger().warning(warning)
+    return warning
+
+
+def spin_process(node: Node, realtime: bool = False, priority: int = 0) -> None:
     """Spin with the events executor where rclpy has it (Jazzy: experimental): in fast mode
     its 1 kHz timer wakes within ~0.2 ms, where the wait-set executor's overhead makes a
     steady 1 kHz timer miss periods. In realtime mode the executor serves only commands and
@@ -253,16 +264,19 @@ def spin_process(node: Node, realtime: bool = False) -> None:
 
     :param realtime: the process has a realtime sampling thread: the cyclic collector's
         passes are left to it (:func:`collect_young`, between samples) and the memory is
-        locked (:func:`lock_memory`). The executor, the middleware's threads and the main
-        thread stay at normal priority whatever the sampling thread's is: only the control
-        loop thread is raised, as ros2_control raises only its update loop, so that a
-        realtime plant never takes the CPU from the nodes it serves.
+        locked (:func:`lock_memory`). The middleware's threads stay at normal priority
+        whatever the sampling thread's is, so that a realtime plant never takes the CPU from
+        the nodes it serves.
+    :param priority: SCHED_FIFO priority for the thread that spins (this one), raised before
+        the executor is built so that the executor's own timer thread inherits it
+        (:func:`raise_executor`; 0: normal scheduling). The middleware's threads keep theirs.
     """
     # everything built so far lives as long as the process: keep it out of the cyclic
     # collector, whose full passes over it took ~10 ms (a late sample each time)
     gc.collect()
     gc.freeze()
     sys.setswitchinterval(SWITCH_INTERVAL)
+    raise_executor(node, priority)
     if realtime:
         # a pass runs on whichever thread allocates, holding the interpreter lock: the
         # sampling thread runs them itself, between samples (collect_young)

@@ -129,8 +129,9 @@ class PlantCommands:
         # commands (the executor runs one at a time), so the state at the start still holds.
         refusal = refusal or lead_in_violation(traj, state, self.phi_limits, plant.model,
                                                self._dt)
-        if refusal:
-            plant.diagnostics.refuse('command', refusal, command_stamp=stamp)
+        if refusal:   # received: as in the OK status (a sender can tell how late it came)
+            plant.diagnostics.refuse('command', refusal, command_stamp=stamp,
+                                     received=format_stamp(received_ns))
             return
         with plant.lock:
             now = plant.sim_time

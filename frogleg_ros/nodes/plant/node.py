@@ -93,6 +93,7 @@ from frogleg_ros.nodes.plant.streams import SensorStreams
 from frogleg_ros.ros.node import (ChoiceValidator, ConfiguredNode, declare_robot_description,
                                   declare_table, Diagnostics, run)
 from frogleg_ros.ros.parameters import MODES, PLANT
+from frogleg_ros.ros.priority import plant_executor_priority
 from frogleg_ros.ros.sampling import RealtimeSampler, spin_process
 
 __all__ = ['Plant', 'main', 'FAST_BATCH']
@@ -130,6 +131,8 @@ class Plant(ConfiguredNode):
         dt, self.mode, self._rtf = v['control_period'], v['mode'], v['real_time_factor']
         r0, theta0, accel_noise = v['initial_r'], v['initial_theta'], v['accel_noise']
         self._priority, self._max_points = v['realtime_priority'], v['max_points']
+        self._executor_priority = plant_executor_priority(
+            v['executor_priority'], self._priority, self.mode == 'realtime')
         if self.get_parameter('use_sim_time').value:
             raise ConfigError('use_sim_time is true, but the plant is the time source: run it '
                               'without use_sim_time (mode:=fast publishes /clock for the '
@@ -231,6 +234,12 @@ class Plant(ConfiguredNode):
     def realtime_priority(self) -> int:
         """The ``realtime_priority`` parameter (0: normal scheduling)."""
         return self._priority
+
+    @property
+    def executor_priority(self) -> int:
+        """The SCHED_FIFO priority its executor's thread asks for in its own process
+        (:func:`~frogleg_ros.ros.priority.plant_executor_priority`)."""
+        return self._executor_priority
 
     @property
     def sim_time(self) -> float:
@@ -432,7 +441,7 @@ class Plant(ConfiguredNode):
 def _spin(node: Plant) -> None:
     """Spin the plant (:func:`frogleg_ros.ros.sampling.spin_process`); a failure of the
     sampling thread is raised here."""
-    spin_process(node, realtime=node.mode == 'realtime')
+    spin_process(node, realtime=node.mode == 'realtime', priority=node.executor_priority)
     if node.failure is not None:
         raise node.failure
 
