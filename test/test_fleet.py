@@ -44,5 +44,10 @@ def test_four_realtime_suites_on_one_machine_reach_every_goal():
     assert run.sent == {k: 10 for k in range(1, 5)}
     assert run.reached == run.sent, (run.reached, run.executed, run.load, run.problems)
     for k, threads in run.policies.items():
-        # only the sampling thread is realtime (when the machine allows SCHED_FIFO at all)
-        assert len(realtime_threads(threads)) <= 1, (k, threads)
+        # realtime (when the machine allows SCHED_FIFO at all): the sampling thread and, below
+        # it, the executor's (executor_priority); never the middleware's
+        raised = {name: priority for name, policy, priority in threads
+                  if name in realtime_threads(threads)}
+        assert set(raised) <= {'plant_sampling', 'python'}, (k, threads)
+        assert 'python' not in raised or raised['python'] < raised['plant_sampling'], (k, threads)
+        assert len(realtime_threads(threads)) <= 2, (k, threads)
