@@ -77,9 +77,11 @@ declare -A TESTS=(
         test/test_move_windows.py
         --deselect test/test_radial_estimator.py::test_adaptation_after_three_paper_moves'
     [estimation/sweep_timeline]='test/test_sweep_timeline.py'
+    [execution/admission]='test/test_admission.py'
     [execution/command_executor]='test/test_command_executor.py test/test_executor_contract.py test/test_validators_property.py'
     [execution/command_identity]='test/test_command_identity.py'
     [execution/execution_rules]='test/test_refusals.py test/test_command_executor.py test/test_validators_property.py'
+    [execution/replacement_rules]='test/test_replacement_rules.py test/test_admission.py test/test_stopping.py test/test_replacement.py'
     [execution/simulated_robot]='test/test_simulated_robot.py'
     [planning/arm_state]='test/test_arm_state.py'
     [planning/handoff]='test/test_handoff.py'

@@ -201,7 +201,7 @@
   replacement: 'return c * np.array([1.0, 1.0 / dt, 2.0 / dt ** 2])[:, None]'
   why: a replacement whose command jumps downward at the handoff accepted
 - name: replacement-position-tolerance-tenfold
-  file: frogleg_ros/planning/stop_rules.py
+  file: frogleg_ros/execution/replacement_rules.py
   kind: bound scaled
   original: 'REPLACEMENT_TOLERANCE = (1e-4, 1e-3, 0.5)'
   replacement: 'REPLACEMENT_TOLERANCE = (1e-3, 1e-3, 0.5)'

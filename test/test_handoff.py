@@ -29,10 +29,10 @@ from frogleg_ros.compensation.running_commands import (orphan_refusal, Published
 from frogleg_ros.core.model import FrogLegModel
 from frogleg_ros.core.points import TrajectoryArrays
 from frogleg_ros.execution.command_executor import CommandExecutor
+from frogleg_ros.execution.replacement_rules import replacement_state_refusal
 from frogleg_ros.planning.arm_state import Goal, PlannedReference, Planner, SyncRules
 from frogleg_ros.planning.handoff import MIN_HANDOFF_SAMPLES, plan_handoff
 from frogleg_ros.planning.reference import Move, reference_points
-from frogleg_ros.planning.stop_rules import replacement_state_refusal
 from frogleg_ros.planning.stopping import minimum_stop_time, MovingState
 from frogleg_ros.planning.trajectory import ANGULAR_LIMITS, plan_move, RADIAL_LIMITS, sample
 

@@ -35,8 +35,9 @@ from frogleg_ros.compensation.replacement import (command_state, free_response,
                                                   junction_coefficients, replace_command,
                                                   running_command)
 from frogleg_ros.core.model import FrogLegModel
+from frogleg_ros.execution.replacement_rules import replacement_refusal
 from frogleg_ros.execution.simulated_robot import SimulatedRobot
-from frogleg_ros.planning.stop_rules import handoff_index, joint_jumps, replacement_refusal
+from frogleg_ros.planning.stop_rules import handoff_index, joint_jumps
 from frogleg_ros.planning.stopping import MovingState, plan_preempt, plan_stop
 from frogleg_ros.planning.trajectory import ANGULAR_LIMITS, plan_move, sample
 

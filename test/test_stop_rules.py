@@ -23,10 +23,8 @@ import numpy as np
 import pytest
 
 from frogleg_ros.planning.stop_rules import (goal_refusal, handoff_index, joint_jumps,
-                                             JUMP_SAMPLES, late_replacement_refusal,
-                                             MAX_HANDOFF_LEAD, MIN_HANDOFF_LEAD,
-                                             replacement_refusal, replacement_state_refusal,
-                                             REPLACEMENT_TOLERANCE, state_refusal, STATE_SLACK)
+                                             JUMP_SAMPLES, MAX_HANDOFF_LEAD, MIN_HANDOFF_LEAD,
+                                             state_refusal, STATE_SLACK)
 
 DT = 0.001
 
@@ -119,54 +117,3 @@ def test_joint_jumps_need_six_samples_of_each(shape):
         joint_jumps(np.zeros(shape), np.zeros(shape), DT)
     with pytest.raises(ValueError, match='joint_jumps needs 6 samples'):
         joint_jumps(np.zeros((JUMP_SAMPLES, 2)), np.zeros((JUMP_SAMPLES, 3)), DT)
-
-
-@pytest.mark.parametrize('row, name, unit', [(0, 'position', 'rad'), (1, 'velocity', 'rad/s'),
-                                             (2, 'acceleration', 'rad/s^2')])
-def test_each_jump_is_accepted_at_its_bound_and_refused_above_it(row, name, unit):
-    bound = REPLACEMENT_TOLERANCE[row]
-    jumps = np.zeros((3, 2))
-    jumps[row, 1] = bound
-    assert replacement_refusal(jumps) is None
-    jumps[row, 1] = bound * 1.01
-    assert replacement_refusal(jumps) == (
-        f'the replacement jumps in motor {name} by {bound * 1.01:.3g} {unit} at its start (at '
-        f"most {bound:g}): plan it from the running command's state at that instant; the "
-        'running command continues')
-
-
-@pytest.mark.parametrize('row, jump', [(0, 2e-4), (1, 2e-3), (2, 1.0)])
-def test_a_jump_of_twice_a_tenth_of_a_mrad_a_mrad_per_s_or_half_a_rad_per_s2_is_refused(
-        row, jump):
-    # the default bounds (1e-4 rad, 1e-3 rad/s, 0.5 rad/s^2), not only whatever they are set to
-    jumps = np.zeros((3, 2))
-    jumps[row, 0] = jump
-    assert replacement_refusal(jumps) is not None
-    jumps[row, 0] = jump / 2
-    assert replacement_refusal(jumps) is None
-    jumps[row, 0] = jump / 4
-    assert replacement_refusal(jumps, tolerance=tuple(0.1 * b for b in REPLACEMENT_TOLERANCE)
-                               ) is not None
-
-
-def test_the_replacement_state_is_checked_per_joint_in_both_directions():
-    running = (np.array([0.5, -0.5]), np.array([0.4, -0.4]), np.array([2.0, -2.0]))
-    below = (running[0] - np.array([0.0, 2e-4]), running[1], running[2])
-    assert 'motor position by 0.0002 rad' in replacement_state_refusal(below, running)
-    assert replacement_state_refusal((running[0], running[1], None),
-                                     (running[0], running[1], np.zeros(2))) is None
-
-
-def test_a_late_replacement_names_its_stamp_and_how_late():
-    assert late_replacement_refusal(0.01234, '12.000000000') == (
-        'command stamped 12.000000000 s would replace the running command from 0.0123 s ago: '
-        'a replacement must arrive before its start (plan it a handoff lead ahead); the running '
-        'command continues')
-
-
-def test_the_replacement_state_is_checked_against_the_tolerance_given():
-    running = (np.array([0.5, -0.5]), np.zeros(2), np.zeros(2))
-    first = (running[0] + 5e-5, np.zeros(2), np.zeros(2))
-    assert replacement_state_refusal(first, running) is None
-    assert 'motor position by 5e-05 rad' in replacement_state_refusal(
-        first, running, tolerance=(1e-5, 1e-3, 0.5))

@@ -23,7 +23,7 @@ from frogleg_ros.analysis.scoring import PAPER_MOVES
 from frogleg_ros.analysis.simulated_experiment import make_plant
 from frogleg_ros.analysis.stop_study import ANCHORS, preempt_goal, run_stop_study, STOP_FRACTIONS
 from frogleg_ros.core.model import FrogLegModel
-from frogleg_ros.planning.stop_rules import REPLACEMENT_TOLERANCE
+from frogleg_ros.execution.replacement_rules import REPLACEMENT_TOLERANCE
 from frogleg_ros.planning.stopping import MovingState, plan_stop
 from frogleg_ros.planning.trajectory import plan_move
 from frogleg_ros.tools.experiment import main

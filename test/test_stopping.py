@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """Stops and preemptions planned from a moving state (frogleg_ros.planning.stopping,
-stop_rules)."""
+stop_rules), and the plant's rules for their replacements (execution.replacement_rules)."""
 
 import numpy as np
 import pytest
@@ -21,9 +21,10 @@ import pytest
 from frogleg_ros.analysis.scoring import PAPER_MOVES
 from frogleg_ros.core.points import TrajectoryArrays
 from frogleg_ros.execution.command_executor import CommandExecutor
-from frogleg_ros.planning.stop_rules import (goal_refusal, handoff_index, joint_jumps,
-                                             late_replacement_refusal, replacement_refusal,
-                                             replacement_state_refusal, state_refusal)
+from frogleg_ros.execution.replacement_rules import (late_replacement_refusal,
+                                                     replacement_refusal,
+                                                     replacement_state_refusal)
+from frogleg_ros.planning.stop_rules import goal_refusal, handoff_index, joint_jumps, state_refusal
 from frogleg_ros.planning.stopping import minimum_stop_time, MovingState, plan_preempt, plan_stop
 from frogleg_ros.planning.trajectory import MotionLimits, plan_move, RADIAL_LIMITS
 

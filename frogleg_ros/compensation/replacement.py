@@ -16,10 +16,10 @@
 
 A stop or a new goal (:mod:`frogleg_ros.planning.stopping`) replaces the running reference from a
 handoff sample h on. The replacement command must join the running one there (motor position,
-velocity and acceleration continuous, :mod:`frogleg_ros.planning.stop_rules`) and bring the blade
-onto the new reference from the state the running command has put it in. That state comes from the
-model under the command already running (:attr:`RunningCommand.prediction`), not from
-measurements.
+velocity and acceleration continuous, :mod:`frogleg_ros.execution.replacement_rules`) and bring
+the blade onto the new reference from the state the running command has put it in. That state
+comes from the model under the command already running (:attr:`RunningCommand.prediction`), not
+from measurements.
 
 FBS controllers (``ltv``, ``ltv_coriolis``, ``lti``). Eq. 10 is a recursion of order two, so
 the blade's state at h is the model's last two outputs ``y[h-1], y[h-2]`` and the last two

@@ -21,7 +21,7 @@ splices the new command into the one it published
 (:func:`frogleg_ros.compensation.replacement.replace_command`), from the state that command leaves
 the blade in at the handoff (the model's prediction under it, not a measurement), and publishes
 the rest of the spliced command with the handoff as its stamp; the plant takes it as a
-replacement (:func:`frogleg_ros.planning.stop_rules.replacement_state_refusal`).
+replacement (:func:`frogleg_ros.execution.replacement_rules.replacement_state_refusal`).
 
 :class:`PublishedCommands` keeps the last few commands with what they were computed from (the
 controller and the reference's samples); each one's :class:`~frogleg_ros.compensation.replacement.

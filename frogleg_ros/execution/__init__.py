@@ -12,6 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Command -> motion (pure, no rclpy): the rules a command must pass, its identity, the
-executor that samples it as joint_trajectory_controller does, the simulated robot (Eq. 1
-in full), and the plant's pacing bookkeeping."""
+"""Command -> motion (pure, no rclpy): the rules a command must pass (a replacement's too) and
+the admission that applies them in one pass, its identity, the executor that samples it as
+joint_trajectory_controller does, the simulated robot (Eq. 1 in full), and the plant's pacing
+bookkeeping."""

@@ -24,12 +24,9 @@ Where a stop or a new goal takes over a running move, and what is refused:
   state beyond the limits, a stop that would come to rest outside the workspace, or a new goal
   outside it is refused with the reason (:func:`state_refusal`, :func:`goal_refusal`), and the
   running move is left alone;
-* a replacement command (one that starts while another runs, from its first point) must join
-  the running one at its start: motor position, velocity and acceleration within
-  :data:`REPLACEMENT_TOLERANCE` (:func:`replacement_state_refusal` on the plant's states;
-  :func:`joint_jumps`, :func:`replacement_refusal` on sampled commands); one whose start has
-  passed when it arrives is refused (:func:`late_replacement_refusal`): the running command
-  continues.
+* the jump of a sampled command across the start of its replacement (:func:`joint_jumps`),
+  what a stop study reports; the plant's rules for a replacement (it must join the running
+  command and arrive before its start) are :mod:`frogleg_ros.execution.replacement_rules`.
 
 SI units: m, rad, s; stamps and durations on the control grid are whole samples.
 """
@@ -41,9 +38,8 @@ import math
 import numpy as np
 
 __all__ = ['HANDOFF_LEAD', 'JUMP_SAMPLES', 'MAX_HANDOFF_LEAD', 'MIN_HANDOFF_LEAD',
-           'REPLACEMENT_TOLERANCE', 'STATE_SLACK', 'STOP_ATTEMPTS', 'goal_refusal',
-           'handoff_index', 'joint_jumps', 'late_replacement_refusal', 'replacement_refusal',
-           'replacement_state_refusal', 'state_refusal']
+           'STATE_SLACK', 'STOP_ATTEMPTS', 'goal_refusal', 'handoff_index', 'joint_jumps',
+           'state_refusal']
 
 #: Default time from a stop or preempt request to the handoff instant [s]: the compensator's
 #: fit of the new command (a few ms) and its delivery to the plant fit well inside it.
@@ -52,10 +48,6 @@ HANDOFF_LEAD = 0.015
 MIN_HANDOFF_LEAD = 0.002
 #: Longest lead accepted [s]: beyond it a stop is no longer prompt.
 MAX_HANDOFF_LEAD = 0.2
-#: Largest jump (position [rad], velocity [rad/s], acceleration [rad/s^2]) of the motor
-#: command across the start of a replacement. The acceleration bound is a few percent of the
-#: motors' acceleration in a move at Eq. 11's limits (~10 rad/s^2).
-REPLACEMENT_TOLERANCE = (1e-4, 1e-3, 0.5)
 #: Relative slack on the limits when a state is checked against them (rounding of samples).
 STATE_SLACK = 1e-6
 #: How often a stop or a preemption is planned in all when its replacement is refused
@@ -146,46 +138,3 @@ def joint_jumps(running: np.ndarray, replacement: np.ndarray, dt: float) -> np.n
                          f'replacement\'s start, got {a.shape} and {b.shape}')
     c = _QUINTIC_AT_START @ (b - a)
     return np.abs(c * np.array([1.0, 1.0 / dt, 2.0 / dt ** 2])[:, None])
-
-
-def replacement_refusal(jumps: np.ndarray, tolerance=REPLACEMENT_TOLERANCE) -> str | None:
-    """Why a replacement command is refused (it jumps), or None.
-
-    :param jumps: (3, J) from :func:`joint_jumps`; :param tolerance: (position, velocity,
-        acceleration) bounds.
-    """
-    names = (('position', 'rad'), ('velocity', 'rad/s'), ('acceleration', 'rad/s^2'))
-    for (name, unit), row, bound in zip(names, np.asarray(jumps), tolerance):
-        worst = float(np.max(row))
-        if not worst <= bound:
-            return (f'the replacement jumps in motor {name} by {worst:.3g} {unit} at its start '
-                    f'(at most {bound:g}): plan it from the running command\'s state at that '
-                    'instant; the running command continues')
-    return None
-
-
-def replacement_state_refusal(first: tuple, running: tuple,
-                              tolerance=REPLACEMENT_TOLERANCE) -> str | None:
-    """Why a replacement command is refused at the plant, or None: its first point's state
-    against the running command's state at its start (joint_trajectory_controller's
-    trajectory replacement, with a continuity check it does not make).
-
-    :param first: (p, v, a) of its first point, each (J,) [rad, rad/s, rad/s^2]; v or a None
-        when the command does not give them (taken as 0).
-    :param running: (p, v, a) of the running command at that instant, each (J,).
-    :param tolerance: (position, velocity, acceleration) bounds.
-    """
-    p = np.asarray(first[0], dtype=float)
-    jumps = np.stack([np.abs((np.zeros_like(p) if f is None else np.asarray(f, float))
-                             - np.asarray(r, float)) for f, r in zip(first, running)])
-    return replacement_refusal(jumps[:, None, :].reshape(3, -1), tolerance)
-
-
-def late_replacement_refusal(late: float, stamp: str) -> str:
-    """The refusal of a replacement whose start is ``late`` [s] past on arrival.
-
-    :param stamp: its ``header.stamp`` as text.
-    """
-    return (f'command stamped {stamp} s would replace the running command from {late:.4f} s '
-            'ago: a replacement must arrive before its start (plan it a handoff lead ahead); '
-            'the running command continues')
