@@ -89,6 +89,11 @@ declare -A TESTS=(
     [planning/stop_rules]='test/test_stop_rules.py test/test_stopping.py test/test_replacement.py'
     [planning/stopping]='test/test_stopping.py test/test_replacement.py'
     [planning/trajectory]='test/test_trajectory.py test/test_trajectory_contract.py'
+    [ros/priority]='test/test_priority.py::test_a_plants_executor_runs_below_its_sampling_thread_in_realtime_mode_only
+        test/test_priority.py::test_a_refusal_names_the_thread_the_error_and_both_ways_out
+        test/test_priority.py::test_a_refused_request_returns_its_error
+        test/test_priority.py::test_priority_0_leaves_the_thread_alone
+        test/test_priority.py::test_a_thread_is_raised_to_its_priority_or_told_why_not'
 )
 
 # modules whose tests start rclpy (test_bag.py publishes its payloads): mutmut forks each

@@ -33,7 +33,7 @@ from ros_testing import ros_graph
 from frogleg_ros.nodes.compensator import Compensator
 from frogleg_ros.nodes.plant.node import Plant
 from frogleg_ros.ros.parameters import DEFAULT_EXECUTOR_PRIORITY, DEFAULT_REALTIME_PRIORITY
-from frogleg_ros.ros.priority import plant_executor_priority, raise_thread
+from frogleg_ros.ros.priority import plant_executor_priority, raise_thread, realtime_refusal
 from frogleg_ros.ros.sampling import raise_executor
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -67,6 +67,32 @@ def test_a_plants_executor_runs_below_its_sampling_thread_in_realtime_mode_only(
     for (executor, sampling, realtime), raised in cases.items():
         assert plant_executor_priority(executor, sampling, realtime) == raised, \
             (executor, sampling, realtime)
+
+
+def test_a_refusal_names_the_thread_the_error_and_both_ways_out():
+    why = realtime_refusal('the executor thread of compensator', 40,
+                           PermissionError(1, 'Operation not permitted'), 'executor_priority',
+                           'a replacement may come late')
+    assert why.startswith('could not give the executor thread of compensator SCHED_FIFO '
+                          'priority 40 ([Errno 1] Operation not permitted): a replacement may '
+                          'come late while other processes load the CPUs')
+    assert '"<user> - rtprio 99" to /etc/security/limits.conf' in why
+    assert why.endswith('or set executor_priority:=0 to run at normal priority without this '
+                        'warning')
+
+
+def test_a_refused_request_returns_its_error(monkeypatch):
+    refusal = PermissionError(1, 'Operation not permitted')
+
+    def refuse(*args):
+        raise refusal
+
+    monkeypatch.setattr(os, 'sched_setscheduler', refuse)
+    assert raise_thread(7) is refusal
+    # an OS without it (os.sched_setscheduler is Linux's): an OSError that says so
+    monkeypatch.delattr(os, 'sched_setscheduler')
+    error = raise_thread(7)
+    assert type(error) is OSError and 'sched_setscheduler' in str(error)
 
 
 def test_priority_0_leaves_the_thread_alone():
