@@ -15,7 +15,8 @@
 """How fast a stop takes over, over the node processes: 50 stops of moves never seen before.
 
 Run from the repository root with ``.venv/bin/python benchmarks/bench_stop.py [--stops 50]
-[--mode realtime|fast] [--controller ltv] [--lead 0.015] [--seed 1] [--fits 50]``.
+[--mode realtime|fast] [--controller ltv] [--lead 0.015] [--executor-priority 40] [--seed 1]
+[--fits 50]``.
 
 1. In process (``--fits``, 0 to skip): the compensator's work for one replacement, as its
    ``_on_replacement`` does it, for stops at random instants of random moves (new lengths, so
@@ -70,6 +71,9 @@ def parse_args(argv):
     p.add_argument('--controller', default='ltv', help="the compensator's controller (ltv)")
     p.add_argument('--lead', type=float, default=None,
                    help="trajectory_generator's handoff_lead [s] (default: its own, 0.015)")
+    p.add_argument('--executor-priority', type=int, default=None,
+                   help="the nodes' executor_priority (default: theirs, 40; 0: normal "
+                   'scheduling)')
     p.add_argument('--seed', type=int, default=1, help='seed of the random goals and instants')
     p.add_argument('--fits', type=int, default=50,
                    help='in-process replacement fits to time first (default 50; 0: skip)')
@@ -134,8 +138,14 @@ def main(argv=None) -> None:
 
     print(f'{opts.stops} stops over the node processes ({opts.mode} plant, {opts.controller}):',
           flush=True)
+
+    def started(policies) -> None:
+        print('executor threads: ' + ', '.join(f'{kind} {policy} {priority}'
+                                               for kind, (policy, priority) in policies.items()),
+              flush=True)
+
     results, load = run_stops(opts.stops, opts.mode, opts.controller, opts.seed, opts.lead,
-                              progress)
+                              progress, opts.executor_priority, started)
     delays = [r.delay * 1e3 for r in results]
     computes = [r.compute_ms for r in results if r.compute_ms is not None]
     cpus = [r.cpu_ms for r in results if r.cpu_ms is not None]

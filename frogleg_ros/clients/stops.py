@@ -53,7 +53,7 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros.analysis.recording import decode_poses
-from frogleg_ros.clients.fleet import start_suites, stop_suites
+from frogleg_ros.clients.fleet import start_suites, stop_suites, thread_policies
 from frogleg_ros.core.diagnostics import COMMAND_STAMP, COMPUTE_MS, parse_stamp, REFERENCE_STAMP
 from frogleg_ros.core.diagnostics import stamp_ns
 from frogleg_ros.core.frames import BASE_FRAME
@@ -254,11 +254,15 @@ class _Client:
 
 def run_stops(stops: int = 50, mode: str = 'realtime', controller: str = 'ltv',
               seed: int | None = None, lead: float | None = None,
-              progress=None) -> tuple[list[StopResult], float]:
+              progress=None, executor_priority: int | None = None, started=None
+              ) -> tuple[list[StopResult], float]:
     """Start a suite, make ``stops`` random moves each stopped at a random instant.
 
     :param mode: the plant's (``fast``: at ``real_time_factor`` 1).
     :param lead: trajectory_generator's ``handoff_lead`` [s] (None: its default).
+    :param executor_priority: the three nodes' ``executor_priority`` (None: their default).
+    :param started: called once the suite is up with each node's executor thread's scheduling,
+        ``{'compensator': ('FIFO', 40), ...}`` (the process's main thread spins it).
     :param progress: called with each :class:`StopResult` as it comes.
     :returns: the results and the 1-minute load average at the end.
     :raises RuntimeError: if the suite does not come up or a stop is not answered.
@@ -268,9 +272,10 @@ def run_stops(stops: int = 50, mode: str = 'realtime', controller: str = 'ltv',
                PYTHONPATH=os.pathsep.join(p for p in (str(_ROOT), os.environ.get('PYTHONPATH'))
                                           if p))
     generator = {} if lead is None else {'handoff_lead': lead}
+    priority = {} if executor_priority is None else {'executor_priority': executor_priority}
     procs = start_suites(1, controller, env, mode, sections={
-        'plant': {'mode': mode, 'real_time_factor': 1.0},
-        'trajectory_generator': generator})
+        'plant': {'mode': mode, 'real_time_factor': 1.0, **priority},
+        'trajectory_generator': {**generator, **priority}, 'compensator': priority})
     client = _Client('/robot1', mode == 'fast')
     results: list[StopResult] = []
     try:
@@ -281,6 +286,9 @@ def run_stops(stops: int = 50, mode: str = 'realtime', controller: str = 'ltv',
         settle = time.monotonic() + 3.0   # matched here is not yet matched among the nodes
         while time.monotonic() < settle:
             client.spin()
+        if started:
+            started({kind: thread_policies(proc.pid)[0][1:]
+                     for (_, kind), proc in procs.items()})
         r_now = 0.22
         while len(results) < stops:
             goal = r_now
