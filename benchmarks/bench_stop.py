@@ -15,7 +15,8 @@
 """How fast a stop takes over, over the node processes: 50 stops of moves never seen before.
 
 Run from the repository root with ``.venv/bin/python benchmarks/bench_stop.py [--stops 50]
-[--mode realtime|fast] [--controller ltv] [--lead 0.015] [--seed 1] [--fits 50]``.
+[--mode realtime|fast] [--controller ltv] [--lead 0.015] [--executor-priority 40] [--seed 1]
+[--fits 50]``.
 
 1. In process (``--fits``, 0 to skip): the compensator's work for one replacement, as its
    ``_on_replacement`` does it, for stops at random instants of random moves (new lengths, so
@@ -70,6 +71,9 @@ def parse_args(argv):
     p.add_argument('--controller', default='ltv', help="the compensator's controller (ltv)")
     p.add_argument('--lead', type=float, default=None,
                    help="trajectory_generator's handoff_lead [s] (default: its own, 0.015)")
+    p.add_argument('--executor-priority', type=int, default=None,
+                   help="the nodes' executor_priority (default: theirs, 40; 0: normal "
+                   'scheduling)')
     p.add_argument('--seed', type=int, default=1, help='seed of the random goals and instants')
     p.add_argument('--fits', type=int, default=50,
                    help='in-process replacement fits to time first (default 50; 0: skip)')
@@ -129,12 +133,19 @@ def main(argv=None) -> None:
               f'{"taken" if res.accepted else "NOT TAKEN"} (attempt {res.attempts}, the first '
               f'{res.first_delay * 1e3:.1f} ms after the call), blade within '
               f'{res.deviation * 1e6 if res.deviation is not None else float("nan"):6.2f} um '
-              'of rest', flush=True)
+              'of rest; first attempt ' + ', '.join(f'{k} {v:.2f}' for k, v in res.chain.items()),
+              flush=True)
 
     print(f'{opts.stops} stops over the node processes ({opts.mode} plant, {opts.controller}):',
           flush=True)
+
+    def started(policies) -> None:
+        print('executor threads: ' + ', '.join(f'{kind} {policy} {priority}'
+                                               for kind, (policy, priority) in policies.items()),
+              flush=True)
+
     results, load = run_stops(opts.stops, opts.mode, opts.controller, opts.seed, opts.lead,
-                              progress)
+                              progress, opts.executor_priority, started)
     delays = [r.delay * 1e3 for r in results]
     computes = [r.compute_ms for r in results if r.compute_ms is not None]
     cpus = [r.cpu_ms for r in results if r.cpu_ms is not None]
@@ -144,6 +155,10 @@ def main(argv=None) -> None:
         print(f'compensator compute_ms for the replacements: {_stats(computes)}')
     if cpus:
         print(f'... of which its own CPU time: {_stats(cpus)}')
+    for part in ('service', 'plan', 'to_compensator', 'compute', 'to_plant', 'slack'):
+        values = [r.chain[part] for r in results if part in r.chain]
+        if values:
+            print(f'first attempt, {part}: {_stats(values)}')
     first = [r for r in results if r.accepted and r.attempts == 1]
     print(f'stops taken by the plant: {sum(r.accepted for r in results)} of {len(results)}, '
           f'{len(first)} at the first attempt (handoff_lead), the others planned again with '

@@ -78,9 +78,11 @@ declare -A TESTS=(
         test/test_move_windows.py
         --deselect test/test_radial_estimator.py::test_adaptation_after_three_paper_moves'
     [estimation/sweep_timeline]='test/test_sweep_timeline.py'
+    [execution/admission]='test/test_admission.py'
     [execution/command_executor]='test/test_command_executor.py test/test_executor_contract.py test/test_validators_property.py'
     [execution/command_identity]='test/test_command_identity.py'
     [execution/execution_rules]='test/test_refusals.py test/test_command_executor.py test/test_validators_property.py'
+    [execution/replacement_rules]='test/test_replacement_rules.py test/test_admission.py test/test_stopping.py test/test_replacement.py'
     [execution/simulated_robot]='test/test_simulated_robot.py'
     [planning/arm_state]='test/test_arm_state.py'
     [planning/handoff]='test/test_handoff.py'
@@ -88,6 +90,11 @@ declare -A TESTS=(
     [planning/stop_rules]='test/test_stop_rules.py test/test_stopping.py test/test_replacement.py'
     [planning/stopping]='test/test_stopping.py test/test_replacement.py'
     [planning/trajectory]='test/test_trajectory.py test/test_trajectory_contract.py'
+    [ros/priority]='test/test_priority.py::test_a_plants_executor_runs_below_its_sampling_thread_in_realtime_mode_only
+        test/test_priority.py::test_a_refusal_names_the_thread_the_error_and_both_ways_out
+        test/test_priority.py::test_a_refused_request_returns_its_error
+        test/test_priority.py::test_priority_0_leaves_the_thread_alone
+        test/test_priority.py::test_a_thread_is_raised_to_its_priority_or_told_why_not'
 )
 
 # modules whose tests start rclpy (test_bag.py publishes its payloads): mutmut forks each
