@@ -19,17 +19,20 @@ import math
 
 import numpy as np
 import pytest
+import yaml
 
 from frogleg_ros.compensation import feedforward
 from frogleg_ros.compensation.coriolis_feedforward import coriolis_channels
 from frogleg_ros.compensation.fbs import fbs, FBSSettings, predict
 from frogleg_ros.compensation.feedforward import (command_points, command_splines,
-                                                  ControllerSpec, FeedforwardController,
-                                                  sample_reference)
+                                                  compensator_settings, ControllerSpec,
+                                                  FeedforwardController, identified_model,
+                                                  NONE_POINT_SPACING, sample_reference)
 from frogleg_ros.compensation.input_shaping import scheduled_shaper, shaped_channels, SHAPERS
 from frogleg_ros.core.interpolation import interpolate
 from frogleg_ros.core.model import blade_coordinates, FrogLegModel, motor_angles
 from frogleg_ros.core.points import TrajectoryArrays
+from frogleg_ros.core.robot_description import RobotDescription
 from frogleg_ros.planning.reference import plan_goal, reference_points
 from frogleg_ros.planning.trajectory import ANGULAR_LIMITS, plan_move, sample
 
@@ -329,3 +332,112 @@ def test_command_points_of_a_move_whose_end_rounds_up_to_the_ns_are_finite():
                          0.001)
     assert pts.t[-1] > 0.105
     assert np.all(np.isfinite(pts.p)) and np.all(np.isfinite(pts.v)) and np.all(np.isfinite(pts.a))
+
+
+def _planned(start, goal, settle):
+    (move,) = plan_goal(start, goal)
+    points = reference_points(move, settle)
+    return move, TrajectoryArrays(0.0, points.t, points.p, points.v, points.a)
+
+
+def _chain_rule(model, p, v, a):
+    """Motor p, v, a of blade states (r, theta) by inverse kinematics and the chain rule."""
+    phi = model.half_angle(p[:, 0])
+    dr, d2r = model.radial_jacobian(phi), model.radial_hessian(phi)
+    phi_v = v[:, 0] / dr
+    phi_a = (a[:, 0] - d2r * phi_v ** 2) / dr
+    return (motor_angles(phi, p[:, 1]), motor_angles(phi_v, v[:, 1]),
+            motor_angles(phi_a, a[:, 1]))
+
+
+def test_the_none_command_carries_the_references_own_state_at_its_points_even_in_motion():
+    # the rest of a move from 0.3 s on, in motion at its start: each of its points, the first
+    # too, is the reference's state there (quintic, with its accelerations) mapped to the
+    # motors, and so is every point in between
+    model = FrogLegModel()
+    profile = plan_move(0.22, 0.58)
+    t = np.linspace(0.3, profile.duration, 10)
+    p, v, a = (np.column_stack([x, np.full(t.size, 0.2)]) for x in profile.evaluate(t))
+    v[:, 1] = a[:, 1] = 0.0
+    ref = TrajectoryArrays(0.0, t - 0.3, p, v, a)
+    pts = command_points(model, ref, ControllerSpec('none'), FBSSettings(), 0.001)
+    at = np.searchsorted(pts.t, ref.t - 1e-9)
+    np.testing.assert_allclose(pts.t[at], ref.t, rtol=0, atol=5e-10)
+    for got, want in zip((pts.p[at], pts.v[at], pts.a[at]), _chain_rule(model, p, v, a)):
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-8)    # at times rounded to ns
+    assert abs(pts.v[0, 0]) > 0.1
+    inside = (pts.t > 0.0) & (pts.t < ref.t[-1])
+    state = interpolate(ref.t, p, v, a, t_query=pts.t[inside])
+    for got, want in zip((pts.p[inside], pts.v[inside], pts.a[inside]),
+                         _chain_rule(model, *state)):
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-8)
+
+
+def test_grid_points_of_the_none_command_within_a_microsecond_of_a_reference_point_merge():
+    ref = _reference([0.0, 0.0500004, 0.1000004], [0.3, 0.305, 0.31])
+    pts = command_points(FrogLegModel(), ref, ControllerSpec('none'), FBSSettings(), 0.001)
+    np.testing.assert_allclose(pts.t, [0.0, 0.01, 0.02, 0.03, 0.04, 0.0500004, 0.06, 0.07, 0.08,
+                                       0.09, 0.1000004], rtol=0, atol=5e-10)
+    ref = _reference([0.0099996, 0.05, 0.08], [0.3, 0.305, 0.31])      # a first point at 9.9996 ms
+    pts = command_points(FrogLegModel(), ref, ControllerSpec('none'), FBSSettings(), 0.001)
+    np.testing.assert_allclose(pts.t, [0.0099996, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08],
+                               rtol=0, atol=5e-10)
+
+
+@pytest.mark.parametrize('kind', SHAPERS)
+def test_a_shaped_command_has_a_point_at_every_shifted_reference_point_and_ends_at_rest(kind):
+    # a settle tail (0.05 s) shorter than the shaper: the command ends when the last impulse's
+    # copy of the reference comes to rest, the goal's r shaper's duration after the motion
+    model = FrogLegModel()
+    move, ref = _planned((0.22, 0.3), (0.58, 0.3), 0.05)
+    shaper = scheduled_shaper(model, kind, 0.58, 'r')
+    assert shaper.duration > 0.05
+    pts = command_points(model, ref, ControllerSpec(kind), FBSSettings(), 0.001)
+    end = move.profile.duration + shaper.duration
+    assert pts.t[0] == 0.0 and pts.t[-1] == pytest.approx(end, abs=1e-9)
+    assert np.max(np.diff(pts.t)) <= NONE_POINT_SPACING + 1e-9
+    shifted = (ref.t[:, None] + np.asarray(shaper.times)[None, :]).ravel()
+    shifted = shifted[shifted <= end]
+    assert np.all(np.min(np.abs(shifted[:, None] - pts.t[None, :]), axis=1) <= 5e-10)
+    goal = motor_angles(model.half_angle(0.58), 0.3)
+    np.testing.assert_allclose(pts.p[-1], goal, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(pts.v[-1], 0.0, atol=1e-12)
+    # a reference whose last point is its goal without a settle tail: the shaper of that point
+    ref = _reference([0.0, 0.6, 1.2], [0.3, 0.32, 0.35])
+    pts = command_points(model, ref, ControllerSpec(kind), FBSSettings(), 0.001)
+    assert pts.t[-1] == pytest.approx(1.2 + scheduled_shaper(model, kind, 0.35, 'r').duration,
+                                      abs=1e-9)
+
+
+def test_a_still_reference_under_a_shaper_is_the_uncompensated_one():
+    model, ref = FrogLegModel(), _reference([0.0, 0.5, 1.0], 0.3, 0.2)
+    none = command_points(model, ref, ControllerSpec('none'), FBSSettings(), 0.001)
+    for kind in SHAPERS:
+        pts = command_points(model, ref, ControllerSpec(kind), FBSSettings(), 0.001)
+        for got, want in zip(pts, none):
+            np.testing.assert_array_equal(got, want)
+
+
+def test_command_splines_of_a_still_three_sample_reference_are_its_constants():
+    model = FrogLegModel()
+    phi_c, theta_c = command_splines(model, np.full(3, 0.3), 0.2, ControllerSpec('ltv'),
+                                     FBSSettings(), DT)
+    assert (phi_c, theta_c) == (model.half_angle(0.3), 0.2)
+
+
+def test_the_identified_model_is_the_description_with_the_shipped_identification(repo_root):
+    shipped = yaml.safe_load((repo_root / 'config' / 'identified.yaml').read_text())
+    model_params = shipped['/**']['ros__parameters']['model']
+    model = identified_model(RobotDescription(blade_mass=0.2))
+    assert model.description == RobotDescription(blade_mass=0.2)
+    assert (model.radial_stiffness, model.radial_damping) == (
+        model_params['radial_stiffness'], model_params['radial_damping'])
+
+
+def test_compensator_settings_refuse_a_period_the_controller_refuses():
+    with pytest.raises(ValueError, match=r'^dt = 0\.0 s must be > 0$'):
+        compensator_settings(FrogLegModel(), 'ltv', 0.4, 5, 0.02, 'zoh', 0.0)
+    with pytest.raises(ValueError, match=r'^knot_spacing = 0\.001 s is finer than two control '
+                       r'periods \(0\.002 s\): Eq\. 8 would have about as many coefficients as '
+                       'samples$'):
+        compensator_settings(FrogLegModel(), 'ltv', 0.4, 5, 0.001, 'zoh', 0.001)

@@ -183,3 +183,31 @@ def test_a_refused_replacement_puts_back_what_it_replaced_from_its_own_stamp_on(
     assert kept.refused(2 * S)
     assert kept.commands == queued
     assert not kept.refused(7 * S)                            # no command stamped there
+
+
+def test_a_late_command_is_shifted_once_however_often_the_plant_reports_it():
+    kept = PublishedCommands()
+    late = command(1 * S, 3 * S)
+    kept.add(late)
+    for _ in range(3):                                        # the plant's status, repeated
+        kept.executed(1 * S, 1 * S + 27_300_000)
+    assert (late.origin_ns, late.end_ns) == (1 * S + 27_300_000, 3 * S + 27_300_000)
+    kept.executed(2 * S, 2 * S + 5)                           # another stamp: not this one
+    assert late.origin_ns == 1 * S + 27_300_000
+
+
+def test_every_replacement_point_after_the_first_has_its_own_differences_the_last_two_rest(stop):
+    c, running, h, new = stop
+    dt_ns = round(c.dt * S)
+    spliced, h = splice(running, running.origin_ns + h * dt_ns, dt_ns, new, np.zeros(new.size))
+    points = replacement_points(running.running(), spliced, h)
+    x, n = spliced.command, spliced.command.shape[0]
+    k = np.arange(h + 1, n - 2)                                # up to n - 3: two after it
+    v = (x[k - 2] - 8 * x[k - 1] + 8 * x[k + 1] - x[k + 2]) / (12 * c.dt)
+    a = (-x[k - 2] + 16 * x[k - 1] - 30 * x[k] + 16 * x[k + 1] - x[k + 2]) / (12 * c.dt ** 2)
+    np.testing.assert_allclose(points.v[1:-2], motor_angles(v[:, 0], v[:, 1]), rtol=1e-12,
+                               atol=1e-15)
+    np.testing.assert_allclose(points.a[1:-2], motor_angles(a[:, 0], a[:, 1]), rtol=1e-12,
+                               atol=1e-12)
+    assert np.all(points.v[-2:] == 0.0) and np.all(points.a[-2:] == 0.0)
+    assert points.v[-3, 0] != 0.0                               # measured 4.7e-9 rad/s
