@@ -86,7 +86,8 @@ declare -A TESTS=(
     [execution/simulated_robot]='test/test_simulated_robot.py'
     [planning/arm_state]='test/test_arm_state.py'
     [planning/handoff]='test/test_handoff.py'
-    [planning/reference]='test/test_reference.py test/test_refusals.py test/test_validators_property.py'
+    [planning/reference]='test/test_reference.py test/test_refusals.py test/test_validators_property.py
+        test/test_handoff.py::test_stop_with_a_phase_shorter_than_a_nanosecond_gives_points_a_message_can_carry'
     [planning/stop_rules]='test/test_stop_rules.py test/test_stopping.py test/test_replacement.py'
     [planning/stopping]='test/test_stopping.py test/test_replacement.py'
     [planning/trajectory]='test/test_trajectory.py test/test_trajectory_contract.py'
