@@ -88,7 +88,7 @@ def _stage_cpu(runs: int = 60) -> list[tuple[str, float, float]]:
         got = timed('compensator: deserialize (take)',
                     lambda: deserialize_message(data, JointTrajectory))
         ref = timed('compensator: trajectory_to_arrays',
-                    lambda: trajectory_to_arrays(got, REFERENCE_JOINTS))
+                    lambda: trajectory_to_arrays(got, REFERENCE_JOINTS).points)
         _, r, theta = timed('compensator:   sample_reference',
                             lambda: sample_reference(ref, 0.001))
         timed('compensator:   FBS (command_splines)',

@@ -50,7 +50,6 @@ from frogleg_ros.compensation.feedforward import FeedforwardController, sample_r
 from frogleg_ros.compensation.running_commands import PublishedCommand, replacement_points, splice
 from frogleg_ros.core.messages import COMMAND_JOINTS, to_time, trajectory_bytes
 from frogleg_ros.core.model import FrogLegModel
-from frogleg_ros.core.points import TrajectoryArrays
 from frogleg_ros.planning.handoff import plan_handoff
 from frogleg_ros.planning.reference import Move, reference_points
 from frogleg_ros.planning.trajectory import plan_move, sample
@@ -99,9 +98,8 @@ def fit_times(n: int, controller: str, seed: int) -> list[float]:
         request = int(rng.uniform(0.1, 0.9) * move.profile.duration * _NS)
         plan = plan_handoff(move, 0, request, _MS, 0.015, workspace=(0.22, 0.58))
         points = reference_points(plan.moves[0], 0.5)
-        arrays = TrajectoryArrays(plan.handoff_ns / _NS, *points)
         t0 = time.perf_counter()
-        _, r, theta = sample_reference(arrays, 0.001)
+        _, r, theta = sample_reference(points, 0.001)
         spliced, h = splice(running, plan.handoff_ns, _MS, r, theta)
         cmd = replacement_points(running.running(), spliced, h)
         trajectory_bytes(to_time(0.0), COMMAND_JOINTS, *cmd)

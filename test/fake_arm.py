@@ -90,7 +90,7 @@ class FakeArm(Node):
             self.dropped.add(stamp)
             return
         self.executed.append(stamp)
-        self._refs.append((stamp, trajectory_to_arrays(msg, REFERENCE_JOINTS)))
+        self._refs.append((stamp, trajectory_to_arrays(msg, REFERENCE_JOINTS).points))
 
     def state(self, now_ns: int) -> tuple[float, float, float, float]:
         """(r, theta, dr/dt, dtheta/dt) at ``now_ns``."""

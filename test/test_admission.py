@@ -25,7 +25,7 @@ import pytest
 
 from frogleg_ros.core.messages import arrays_to_trajectory, COMMAND_JOINTS
 from frogleg_ros.core.model import FrogLegModel
-from frogleg_ros.core.points import TrajectoryArrays
+from frogleg_ros.core.points import StampedPoints
 from frogleg_ros.execution.admission import Accepted, CommandAdmission, Dropped, Refused
 from frogleg_ros.execution.command_executor import CommandExecutor
 from frogleg_ros.execution.execution_rules import WORKSPACE_MARGIN, workspace_phi_limits
@@ -103,7 +103,7 @@ def test_an_accepted_command_starts_at_its_stamp_in_the_plants_time_base():
     assert verdict.stamp == '1002.000000000'
     assert verdict.trajectory.start == pytest.approx(2.0, abs=1e-9)
     assert verdict.replacing is None
-    np.testing.assert_array_equal(verdict.trajectory.p, [HOLD, HOLD])
+    np.testing.assert_array_equal(verdict.trajectory.points.p, [HOLD, HOLD])
     np.testing.assert_allclose(verdict.spline.position(np.array([0.5]))[0], HOLD)
     assert plant.clock.started == 1
 
@@ -268,8 +268,9 @@ def test_the_accepted_trajectory_keeps_the_points_as_received():
     v = np.array([np.zeros(2), [0.01, 0.01], np.zeros(2)])
     verdict = plant.judge(command(1.0, t, p, v, frame_id='frogleg_base'))
     assert isinstance(verdict, Accepted)
-    got = verdict.trajectory
-    assert isinstance(got, TrajectoryArrays) and got.frame_id == 'frogleg_base'
+    assert isinstance(verdict.trajectory, StampedPoints)
+    assert verdict.trajectory.frame_id == 'frogleg_base'
+    got = verdict.trajectory.points
     np.testing.assert_array_equal(got.t, t)
     np.testing.assert_array_equal(got.p, p)
     np.testing.assert_array_equal(got.v, v)

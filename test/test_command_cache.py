@@ -18,7 +18,6 @@ model, the controller, its settings, the control period) computes it again. ROS-
 
 from __future__ import annotations
 
-import dataclasses
 
 import numpy as np
 import pytest
@@ -28,7 +27,7 @@ from frogleg_ros.compensation.controller import CompensatorController
 from frogleg_ros.compensation.feedforward import (command_points, compensator_settings,
                                                   identified_model)
 from frogleg_ros.core.model import payload_model
-from frogleg_ros.core.points import TrajectoryArrays
+from frogleg_ros.core.points import Points
 from frogleg_ros.core.robot_description import RobotDescription
 from frogleg_ros.planning.reference import plan_goal, reference_points
 
@@ -37,9 +36,9 @@ MODEL = identified_model(RobotDescription())
 SPEC, SETTINGS = compensator_settings(MODEL, 'ltv', 0.40, 5, 0.02, 'zoh', DT)
 
 
-def reference(start=0.22, goal=0.58, stamp=0.0) -> TrajectoryArrays:
+def reference(start=0.22, goal=0.58) -> Points:
     (move,) = plan_goal((start, 0.0), (goal, 0.0))
-    return TrajectoryArrays(stamp, *reference_points(move, 0.5))
+    return reference_points(move, 0.5)
 
 
 class Counting:
@@ -82,9 +81,9 @@ def controller(counter, model=MODEL, spec=SPEC, settings=SETTINGS, dt=DT, max_po
 
 def test_a_move_seen_before_gets_the_same_command_without_computing_it():
     cache, compute = CommandCache(), Counting()
-    first = cache.command(controller(compute), reference(stamp=3.0))
-    # the same move planned again, to start at another time: its stamp is not its content
-    again = cache.command(controller(compute), reference(stamp=17.5))
+    first = cache.command(controller(compute), reference())
+    # the same move planned again (new arrays, the same content; points carry no stamp)
+    again = cache.command(controller(compute), reference())
     assert compute.calls == 1 and (cache.hits, cache.misses) == (1, 1)
     fresh = command_points(MODEL, reference(), SPEC, SETTINGS, DT, 10_000)
     for got, want in zip(again, fresh):
@@ -100,18 +99,18 @@ def test_another_move_or_one_changed_bit_is_computed():
     back = cache.command(controller(compute), reference(0.58, 0.22))
     p = ref.p.copy()
     p[3, 0] = np.nextafter(p[3, 0], np.inf)        # one position one ulp further
-    nudged = cache.command(controller(compute), dataclasses.replace(ref, p=p))
+    nudged = cache.command(controller(compute), ref._replace(p=p))
     assert compute.calls == 3
     assert back.p[0, 0] != nudged.p[0, 0]
 
 
 def test_absent_velocities_are_not_zero_velocities():
     ref = reference()
-    assert reference_key(ref) != reference_key(dataclasses.replace(ref, v=None))
-    zeros = dataclasses.replace(ref, v=np.zeros_like(ref.v), a=None)
-    assert reference_key(zeros) != reference_key(dataclasses.replace(ref, v=None, a=None))
+    assert reference_key(ref) != reference_key(ref._replace(v=None))
+    zeros = ref._replace(v=np.zeros_like(ref.v), a=None)
+    assert reference_key(zeros) != reference_key(ref._replace(v=None, a=None))
     # the shape is part of it: the same numbers as one column or as two are different points
-    flat = dataclasses.replace(ref, p=ref.p.reshape(-1, 1))
+    flat = ref._replace(p=ref.p.reshape(-1, 1))
     assert reference_key(flat) != reference_key(ref)
 
 
@@ -176,7 +175,7 @@ def test_size_zero_computes_every_command():
 def test_a_refused_reference_is_not_kept():
     cache = CommandCache()
     ref = reference()
-    outside = dataclasses.replace(ref, p=ref.p + np.array([0.5, 0.0]))   # beyond r_max
+    outside = ref._replace(p=ref.p + np.array([0.5, 0.0]))   # beyond r_max
 
     compute = Counting()
     for _ in range(2):   # refused each time, with the module's own reason
@@ -207,8 +206,8 @@ def command_for(reference: bytes) -> bytes:
                                            trajectory_to_arrays)
     from frogleg_ros.core.wire import read_joint_trajectory
     msg = deserialize_message(reference, JointTrajectory)
-    points = command_points(MODEL, trajectory_to_arrays(msg, REFERENCE_JOINTS), SPEC, SETTINGS,
-                            DT, 10_000)
+    points = command_points(MODEL, trajectory_to_arrays(msg, REFERENCE_JOINTS).points, SPEC,
+                            SETTINGS, DT, 10_000)
     assert read_joint_trajectory(reference).header.stamp.sec == msg.header.stamp.sec
     return trajectory_bytes(msg.header.stamp, COMMAND_JOINTS, *points, frame_id='frogleg_base')
 

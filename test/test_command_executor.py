@@ -20,7 +20,7 @@ import pytest
 
 from frogleg_ros.core.interpolation import interpolate
 from frogleg_ros.core.model import FrogLegModel
-from frogleg_ros.core.points import TrajectoryArrays
+from frogleg_ros.core.points import Points, StampedPoints
 from frogleg_ros.execution.command_executor import CommandExecutor
 from frogleg_ros.execution.execution_rules import workspace_phi_limits, workspace_violation
 
@@ -28,7 +28,7 @@ INITIAL = np.array([1.5, -1.5])
 
 
 def smooth(start: float, t_end: float = 1.0, k: int = 11, goal=(1.2, -1.2),
-           origin=INITIAL, kind: str = 'quintic', t0: float = 0.0) -> TrajectoryArrays:
+           origin=INITIAL, kind: str = 'quintic', t0: float = 0.0) -> StampedPoints:
     """A rest-to-rest move of both motors, sampled as points (minimum-jerk profile)."""
     t = np.linspace(t0, t_end, k)
     s = (t - t0) / (t_end - t0)
@@ -39,12 +39,12 @@ def smooth(start: float, t_end: float = 1.0, k: int = 11, goal=(1.2, -1.2),
     p = np.asarray(origin) + shape[:, None] * delta
     v = dshape[:, None] * delta if kind in ('cubic', 'quintic') else None
     a = ddshape[:, None] * delta if kind == 'quintic' else None
-    return TrajectoryArrays(start, t, p, v, a)
+    return StampedPoints(start, Points(t, p, v, a))
 
 
-def expected(traj: TrajectoryArrays, start: float, times):
+def expected(traj: StampedPoints, start: float, times):
     """What the controller commands at ``times`` for ``traj`` started at ``start``."""
-    return interpolate(traj.t, traj.p, traj.v, traj.a, t_query=np.asarray(times) - start)[0]
+    return interpolate(*traj.points, t_query=np.asarray(times) - start)[0]
 
 
 def test_holds_initial_motor_angles_before_any_trajectory():
@@ -63,7 +63,7 @@ def test_trajectory_is_interpolated_like_joint_trajectory_controller(kind):
     np.testing.assert_allclose(ex.motor_at(times), expected(traj, 2.0, times), rtol=0,
                                atol=1e-15)
     p, v, a = ex.state_at(times)
-    _, v_ref, a_ref = interpolate(traj.t, traj.p, traj.v, traj.a, t_query=times - 2.0)
+    _, v_ref, a_ref = interpolate(*traj.points, t_query=times - 2.0)
     np.testing.assert_allclose(v, v_ref, atol=1e-12)
     np.testing.assert_allclose(a, a_ref, atol=1e-9)
 
@@ -74,7 +74,7 @@ def test_motors_hold_initial_until_start_and_last_position_after_end():
     ex.add(traj, now=0.0)
     p = ex.motor_at([0.0, 1.999, 3.0, 3.5, 100.0])
     np.testing.assert_array_equal(p[:2], np.tile(INITIAL, (2, 1)))
-    np.testing.assert_allclose(p[2:], np.tile(traj.p[-1], (3, 1)), atol=1e-15)
+    np.testing.assert_allclose(p[2:], np.tile(traj.points.p[-1], (3, 1)), atol=1e-15)
     _, v, a = ex.state_at([3.5])
     assert np.all(v == 0) and np.all(a == 0)
 
@@ -102,8 +102,8 @@ def test_pending_trajectories_run_in_order_of_start_time_whatever_the_arrival_or
     assert [tr.start for tr in ex.trajectories] == [1.0, 5.0]
     times = np.array([0.5, 1.5, 3.0, 5.5, 7.0])
     np.testing.assert_allclose(ex.motor_at(times), np.vstack([
-        INITIAL, expected(early, 1.0, [1.5])[0], early.p[-1], expected(late, 5.0, [5.5])[0],
-        late.p[-1]]), atol=1e-15)
+        INITIAL, expected(early, 1.0, [1.5])[0], early.points.p[-1],
+        expected(late, 5.0, [5.5])[0], late.points.p[-1]]), atol=1e-15)
     assert ex.busy(0.0) and ex.busy(3.0) and ex.busy(5.9) and not ex.busy(6.0)
 
 
@@ -145,11 +145,11 @@ def test_first_point_after_the_start_gets_a_lead_in_from_the_motor_state():
     scheduled = ex.add(second, now=0.0)
     assert scheduled.t[0] == 0.0 and scheduled.t[1] == 0.5
     p, v, a = ex.state_at([1.0, 1.5])
-    p1, v1, a1 = interpolate(first.t, first.p, first.v, first.a, t_query=[1.0])
+    p1, v1, a1 = interpolate(*first.points, t_query=[1.0])
     np.testing.assert_allclose(p[0], p1[0], atol=1e-15)   # continuous in p, v, a
     np.testing.assert_allclose(v[0], v1[0], atol=1e-12)
     np.testing.assert_allclose(a[0], a1[0], atol=1e-9)
-    np.testing.assert_allclose(p[1], second.p[0], atol=1e-15)
+    np.testing.assert_allclose(p[1], second.points.p[0], atol=1e-15)
     # inserting the first one after the second recomputes the second's lead-in
     ex2 = CommandExecutor(INITIAL)
     ex2.add(second, now=0.0)
@@ -185,9 +185,9 @@ def test_long_trajectory_evaluated_on_a_window_equals_interpolating_all_points()
     k = 5000
     t = np.cumsum(rng.uniform(0.001, 0.01, k))
     t -= t[0]
-    traj = TrajectoryArrays(0.0, t, rng.normal(size=(k, 2)), rng.normal(size=(k, 2)),
-                            rng.normal(size=(k, 2)))
-    ex = CommandExecutor(traj.p[0])
+    traj = StampedPoints(0.0, Points(t, rng.normal(size=(k, 2)), rng.normal(size=(k, 2)),
+                                     rng.normal(size=(k, 2))))
+    ex = CommandExecutor(traj.points.p[0])
     ex.add(traj, now=0.0)
     for lo, hi in ((0.0, 0.02), (3.0, 3.001), (t[-1] - 0.01, t[-1] + 1.0), (t[100], t[101])):
         times = np.linspace(lo, hi, 37)
@@ -210,7 +210,7 @@ def test_clear_drops_commands_and_holds():
 ])
 def test_malformed_arrays_are_refused_with_value_error(t, p):
     with pytest.raises(ValueError):
-        CommandExecutor(INITIAL).add(TrajectoryArrays(0.0, t, p, None, None), now=0.0)
+        CommandExecutor(INITIAL).add(StampedPoints(0.0, Points(t, p, None, None)), now=0.0)
 
 
 # ---------------------------------------------------------------------- workspace
@@ -231,13 +231,13 @@ def motor_points(r):
 
 def test_command_inside_the_workspace_passes():
     model = FrogLegModel()
-    traj = TrajectoryArrays(0.0, np.array([0.0, 1.0]), motor_points([0.22, 0.58]), None, None)
+    traj = Points(np.array([0.0, 1.0]), motor_points([0.22, 0.58]), None, None)
     assert workspace_violation(traj, workspace_phi_limits(model), model) is None
 
 
 def test_command_beyond_r_max_is_a_violation_that_names_r():
     model = FrogLegModel()
-    traj = TrajectoryArrays(0.0, np.array([0.0, 1.0]), motor_points([0.4, 0.605]), None, None)
+    traj = Points(np.array([0.0, 1.0]), motor_points([0.4, 0.605]), None, None)
     message = workspace_violation(traj, workspace_phi_limits(model), model)
     assert message is not None and 'leaves the workspace' in message and 'r = 0.605' in message
 
@@ -246,7 +246,7 @@ def test_spline_overshooting_between_points_in_range_is_a_violation():
     model = FrogLegModel()
     p = motor_points([0.56, 0.56])
     v = np.array([[-10.0, 10.0], [-10.0, 10.0]])   # phi dips between the points: r overshoots
-    traj = TrajectoryArrays(0.0, np.array([0.0, 0.2]), p, v, None)
+    traj = Points(np.array([0.0, 0.2]), p, v, None)
     assert workspace_violation(traj, workspace_phi_limits(model), model) is not None
 
 
@@ -255,10 +255,10 @@ def test_long_sparse_command_is_checked_per_segment_and_still_catches_overshoot(
     limits = workspace_phi_limits(model)
     p = motor_points([0.56, 0.56, 0.56])
     t = np.array([0.0, 50.0, 100.0])          # 100 s: 100,000 samples at 1 ms, 3 points
-    rest = TrajectoryArrays(0.0, t, p, np.zeros((3, 2)), np.zeros((3, 2)))
+    rest = Points(t, p, np.zeros((3, 2)), np.zeros((3, 2)))
     assert workspace_violation(rest, limits, model) is None
     v = np.array([[-0.01, 0.01], [0.0, 0.0], [0.0, 0.0]])   # phi dips 0.1 rad in segment 1
-    assert workspace_violation(TrajectoryArrays(0.0, t, p, v, np.zeros((3, 2))), limits,
+    assert workspace_violation(Points(t, p, v, np.zeros((3, 2))), limits,
                                model) is not None
 
 
@@ -268,7 +268,7 @@ def test_one_sample_motor_state_equals_state_at_before_during_between_and_after(
     for start in (0.5, 2.0):
         t = np.concatenate(([0.0], np.cumsum(rng.uniform(0.01, 0.05, 20))))
         p = INITIAL + 0.01 * rng.standard_normal((t.size, 2))
-        ex.add(TrajectoryArrays(start, t, p, np.zeros_like(p), None), now=0.0)
+        ex.add(StampedPoints(start, Points(t, p, np.zeros_like(p), None)), now=0.0)
     for s in np.linspace(0.0, 4.0, 801):
         p, v, _ = ex.state_at(np.array([s]))
         assert ex.motor_state_one(float(s)) == (p[0].tolist(), v[0].tolist()), s

@@ -107,13 +107,13 @@ def reference(start=(0.22, 0.0), goal=(0.58, 0.0), stamp=STAMP) -> JointTrajecto
 def expected_samples(msg: JointTrajectory, controller='ltv', lti_pose=0.40):
     """What the paper's compensator computes from the reference's 1 kHz samples."""
     spec, settings = compensator_settings(MODEL, controller, lti_pose, 5, 0.02, 'zoh', DT)
-    t, r, theta = sample_reference(trajectory_to_arrays(msg, REFERENCE_JOINTS), DT)
+    t, r, theta = sample_reference(trajectory_to_arrays(msg, REFERENCE_JOINTS).points, DT)
     return t, FeedforwardController(MODEL, spec, settings, DT).command(r, theta)
 
 
 def replayed(cmd: JointTrajectory, t: np.ndarray) -> np.ndarray:
     """joint_trajectory_controller's quintic interpolation of the command at times t."""
-    arr = trajectory_to_arrays(cmd, COMMAND_JOINTS)
+    arr = trajectory_to_arrays(cmd, COMMAND_JOINTS).points
     return interpolate(arr.t, arr.p, arr.v, arr.a, t_query=t)[0]
 
 
@@ -158,14 +158,14 @@ def test_ltv_command_points_are_at_the_knots_and_none_every_10_ms(graph):
     comp, probe = start(graph)
     probe.reference_pub.publish(reference())
     graph.spin_until(lambda: probe.commands, 'the ltv command')
-    ltv = trajectory_to_arrays(probe.commands[0], COMMAND_JOINTS).t
+    ltv = trajectory_to_arrays(probe.commands[0], COMMAND_JOINTS).points.t
     np.testing.assert_allclose(np.diff(ltv), np.diff(ltv)[0], atol=1e-9)   # uniform knots
     assert 0.019 < np.diff(ltv)[0] <= 0.02
     assert comp.set_parameters([Parameter('controller', value='none')])[0].successful
     probe.reference_pub.publish(reference())
     graph.spin_until(lambda: len(probe.commands) == 2, 'the none command')
-    none = trajectory_to_arrays(probe.commands[1], COMMAND_JOINTS).t
-    ref_t = trajectory_to_arrays(reference(), REFERENCE_JOINTS).t
+    none = trajectory_to_arrays(probe.commands[1], COMMAND_JOINTS).points.t
+    ref_t = trajectory_to_arrays(reference(), REFERENCE_JOINTS).points.t
     assert set(ref_t) <= set(none) and np.max(np.diff(none)) <= 0.01 + 1e-9
 
 
@@ -355,7 +355,7 @@ def test_payload_mass_set_at_run_time_is_used_by_the_next_command(graph):
                             radial_stiffness=MODEL.radial_stiffness,
                             radial_damping=MODEL.radial_damping)
     spec, settings = compensator_settings(wafer, 'ltv', 0.40, 5, 0.02, 'zoh', DT)
-    t, r, theta = sample_reference(trajectory_to_arrays(ref, REFERENCE_JOINTS), DT)
+    t, r, theta = sample_reference(trajectory_to_arrays(ref, REFERENCE_JOINTS).points, DT)
     expected = FeedforwardController(wafer, spec, settings, DT).command(r, theta)
     got = replayed(probe.commands[0], t)
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9)
@@ -374,7 +374,7 @@ def test_radial_stiffness_and_damping_set_at_run_time_are_used_by_the_next_comma
     graph.spin_until(lambda: len(probe.commands) == 2, 'the command after the change')
     stiffer = MODEL.__class__(MODEL.description, radial_stiffness=170.0, radial_damping=1.3)
     spec, settings = compensator_settings(stiffer, 'ltv', 0.40, 5, 0.02, 'zoh', DT)
-    t, r, theta = sample_reference(trajectory_to_arrays(ref2, REFERENCE_JOINTS), DT)
+    t, r, theta = sample_reference(trajectory_to_arrays(ref2, REFERENCE_JOINTS).points, DT)
     expected = FeedforwardController(stiffer, spec, settings, DT).command(r, theta)
     np.testing.assert_allclose(replayed(probe.commands[1], t), expected, rtol=0, atol=1e-9)
     np.testing.assert_allclose(replayed(probe.commands[0], t), expected_samples(ref)[1],
@@ -394,7 +394,7 @@ def test_a_move_seen_before_is_commanded_from_the_cache_stamped_for_its_own_star
     first, again = probe.commands
     assert [s['cached'] for s in probe.oks()] == ['false', 'true']
     assert again.header.stamp == to_time(40.0) and first.header.stamp == to_time(STAMP)
-    a, b = (trajectory_to_arrays(c, COMMAND_JOINTS) for c in (first, again))
+    a, b = (trajectory_to_arrays(c, COMMAND_JOINTS).points for c in (first, again))
     for x, y in zip((a.t, a.p, a.v, a.a), (b.t, b.p, b.v, b.a)):
         np.testing.assert_array_equal(x, y)
     # a wafer picked: the next command of that move is computed for the new payload
@@ -402,7 +402,7 @@ def test_a_move_seen_before_is_commanded_from_the_cache_stamped_for_its_own_star
     probe.reference_pub.publish(reference(stamp=60.0))
     graph.spin_until(lambda: len(probe.oks()) == 3, 'the third status')
     assert probe.oks()[2]['cached'] == 'false'
-    c = trajectory_to_arrays(probe.commands[2], COMMAND_JOINTS)
+    c = trajectory_to_arrays(probe.commands[2], COMMAND_JOINTS).points
     assert np.max(np.abs(c.p - a.p)) > 1e-5
 
 
@@ -437,7 +437,7 @@ def test_controller_switched_at_run_time_runs_the_next_reference(graph):
     graph.spin_until(lambda: probe.commands and probe.oks(), 'the command')
     assert probe.oks()[0]['controller'] == 'lti580'
     spec, settings = compensator_settings(MODEL, 'lti', 0.58, 4, 0.03, 'foh', DT)
-    t, r, theta = sample_reference(trajectory_to_arrays(reference(), REFERENCE_JOINTS), DT)
+    t, r, theta = sample_reference(trajectory_to_arrays(reference(), REFERENCE_JOINTS).points, DT)
     expected = FeedforwardController(MODEL, spec, settings, DT).command(r, theta)
     np.testing.assert_allclose(replayed(probe.commands[0], t), expected, rtol=0, atol=1e-9)
 

@@ -39,7 +39,7 @@ from frogleg_ros.compensation.feedforward import (command_points, compensator_se
 from frogleg_ros.core.interpolation import interpolate
 from frogleg_ros.core.messages import (arrays_to_trajectory, COMMAND_JOINTS, REFERENCE_JOINTS,
                                        trajectory_to_arrays)
-from frogleg_ros.core.points import TrajectoryArrays
+from frogleg_ros.core.points import Points
 from frogleg_ros.core.robot_description import RobotDescription
 from frogleg_ros.execution.simulated_robot import PlantParameters
 from frogleg_ros.nodes.compensator import Compensator
@@ -78,9 +78,9 @@ class Probe(Node):
         return None
 
 
-def reference_arrays(stamp: float = 0.0) -> TrajectoryArrays:
+def reference_arrays() -> Points:
     (move,) = plan_goal((0.22, 0.0), (0.58, 0.0))
-    return TrajectoryArrays(stamp, *reference_points(move, SETTLE))
+    return reference_points(move, SETTLE)
 
 
 def in_process_points(dt: float):
@@ -104,7 +104,7 @@ def test_the_compensator_fits_the_command_at_its_control_period(graph):
                                                      *reference_points(plan_goal(
                                                          (0.22, 0.0), (0.58, 0.0))[0], SETTLE)))
     graph.spin_until(lambda: probe.commands, 'the command')
-    got = trajectory_to_arrays(probe.commands[0], COMMAND_JOINTS)
+    got = trajectory_to_arrays(probe.commands[0], COMMAND_JOINTS).points
     t = np.arange(0.0, got.t[-1], DT)
     replay = interpolate(got.t, got.p, got.v, got.a, t_query=t)[0]
     want = in_process_points(DT)

@@ -22,7 +22,7 @@ from frogleg_ros.compensation.controller import CompensatorController
 from frogleg_ros.compensation.feedforward import (command_points, compensator_settings,
                                                   identified_model)
 from frogleg_ros.compensation.motor_limits import MotorLimitError
-from frogleg_ros.core.points import TrajectoryArrays
+from frogleg_ros.core.points import Points
 from frogleg_ros.core.robot_description import RobotDescription
 from frogleg_ros.planning.reference import plan_goal, reference_points
 
@@ -30,9 +30,9 @@ DT = 0.001
 MODEL = identified_model(RobotDescription())
 
 
-def reference(start=0.22, goal=0.58) -> TrajectoryArrays:
+def reference(start=0.22, goal=0.58) -> Points:
     (move,) = plan_goal((start, 0.0), (goal, 0.0))
-    return TrajectoryArrays(0.0, *reference_points(move, 0.5))
+    return reference_points(move, 0.5)
 
 
 @pytest.mark.parametrize('kind', ['ltv', 'ltv_coriolis', 'lti', 'zv', 'none'])

@@ -136,7 +136,7 @@ def test_goals_through_the_node_processes_are_recorded_and_reported(tmp_path, ca
             spin_until(lambda: len(refs) > n and len(cmds) > n, f'reference+command for {r}')
             stamp = stamp_ns(cmds[-1].header.stamp)
             spin_until(lambda: stamp in taken, f'the plant to report the command for {r}')
-            end = refs[-1].start + refs[-1].t[-1] + 0.3
+            end = refs[-1].start + refs[-1].points.t[-1] + 0.3
             spin_until(lambda: now[-1] >= end, f'the move to {r} to end')
     finally:
         node.destroy_node()

@@ -115,7 +115,7 @@ def test_recorded_trajectories_read_from_the_cdr_equal_rclpys(monkeypatch):
     for a, b in pairs:
         assert a.start == b.start and a.frame_id == b.frame_id
         for name in ('t', 'p', 'v', 'a'):
-            x, y = getattr(a, name), getattr(b, name)
+            x, y = getattr(a.points, name), getattr(b.points, name)
             assert (x is None) == (y is None) and (x is None or np.array_equal(x, y)), name
 
 

@@ -22,16 +22,16 @@ import numpy as np
 import pytest
 
 from frogleg_ros.core.interpolation import interpolate, JointSpline
-from frogleg_ros.core.points import TrajectoryArrays
+from frogleg_ros.core.points import Points, StampedPoints
 from frogleg_ros.execution.command_executor import CommandExecutor
 
 INITIAL = np.array([1.5, -1.5])
 
 
-def traj(t, p, v=None, a=None, start=0.0) -> TrajectoryArrays:
-    return TrajectoryArrays(start, np.asarray(t, dtype=float), np.asarray(p, dtype=float),
-                            None if v is None else np.asarray(v, dtype=float),
-                            None if a is None else np.asarray(a, dtype=float))
+def traj(t, p, v=None, a=None, start=0.0) -> StampedPoints:
+    return StampedPoints(start, Points(np.asarray(t, dtype=float), np.asarray(p, dtype=float),
+                                       None if v is None else np.asarray(v, dtype=float),
+                                       None if a is None else np.asarray(a, dtype=float)))
 
 
 # ---------------------------------------------------------------------- refusals
@@ -112,13 +112,14 @@ def test_a_lead_in_starts_from_the_state_of_the_trajectory_it_interrupts():
 def test_a_spline_the_caller_built_is_used_as_it_is():
     p = np.array([INITIAL, INITIAL + [0.1, -0.1]])
     arrays = traj([0.0, 1.0], p)
-    spline = JointSpline(arrays.t, arrays.p, None, None)
+    spline = JointSpline(arrays.points.t, arrays.points.p, None, None)
     scheduled = CommandExecutor(INITIAL).add(arrays, now=0.0, spline=spline)
     assert scheduled.spline is spline
     fresh = CommandExecutor(INITIAL).add(arrays, now=0.0)
     assert fresh.spline is not spline
     np.testing.assert_allclose(fresh.state(np.array([0.5]))[0],
-                               interpolate(arrays.t, arrays.p, t_query=[0.5])[0], atol=1e-15)
+                               interpolate(arrays.points.t, arrays.points.p, t_query=[0.5])[0],
+                               atol=1e-15)
 
 
 # ---------------------------------------------------------------------- clear, prune, busy

@@ -87,7 +87,7 @@ class Suite:
         extra = [Parameter('use_sim_time', value=True)] if self.fast else []
         self.node = rclpy.create_node('faults', namespace=self.ns, context=self.ctx,
                                       parameter_overrides=extra)
-        self.refs: list = []          # (stamp ns, TrajectoryArrays)
+        self.refs: list = []          # (stamp ns, Points)
         self.commands: list[int] = []  # stamps
         self.pose: deque = deque(maxlen=5000)   # (stamp ns, x, y), the latest
         self.samples = 0
@@ -114,7 +114,7 @@ class Suite:
 
     def _on_ref(self, msg: JointTrajectory) -> None:
         self.refs.append((diagnostics.stamp_ns(msg.header.stamp),
-                          trajectory_to_arrays(msg, REFERENCE_JOINTS)))
+                          trajectory_to_arrays(msg, REFERENCE_JOINTS).points))
 
     def _on_cmd(self, msg: JointTrajectory) -> None:
         self.commands.append(diagnostics.stamp_ns(msg.header.stamp))

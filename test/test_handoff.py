@@ -27,7 +27,7 @@ from frogleg_ros.compensation.running_commands import (orphan_refusal, Published
                                                        PublishedCommands, replacement_points,
                                                        splice)
 from frogleg_ros.core.model import FrogLegModel
-from frogleg_ros.core.points import TrajectoryArrays
+from frogleg_ros.core.points import Points, StampedPoints
 from frogleg_ros.execution.command_executor import CommandExecutor
 from frogleg_ros.execution.replacement_rules import replacement_state_refusal
 from frogleg_ros.planning.arm_state import Goal, PlannedReference, Planner, SyncRules
@@ -137,7 +137,7 @@ def test_planner_cuts_the_running_reference_and_puts_it_back_if_the_stop_is_refu
 def test_executor_drops_what_was_pending_after_a_replacement():
     ex = CommandExecutor([0.0, 0.0])
     for start in (0.0, 1.0, 2.0):
-        ex.add(TrajectoryArrays(start, np.array([0.0, 1.0]), np.zeros((2, 2)), None, None),
+        ex.add(StampedPoints(start, Points(np.array([0.0, 1.0]), np.zeros((2, 2)), None, None)),
                0.0)
     dropped = ex.drop_after(0.5)
     assert [d.start for d in dropped] == [1.0, 2.0]

@@ -159,9 +159,7 @@ def test_command_points_reproduce_the_shaped_samples(kind, start, goal):
                                                       sample_reference)
     from frogleg_ros.planning.reference import plan_goal, reference_points
     from frogleg_ros.core.interpolation import interpolate
-    from frogleg_ros.core.points import TrajectoryArrays
-    pts = reference_points(plan_goal(start, goal)[-1], 0.5)
-    ref = TrajectoryArrays(0.0, pts.t, pts.p, pts.v, pts.a)
+    ref = reference_points(plan_goal(start, goal)[-1], 0.5)
     spec, settings = compensator_settings(MODEL, kind, 0.4, 5, 0.02, 'zoh', 0.001)
     cmd = command_points(MODEL, ref, spec, settings, 0.001)
     t, r, theta = sample_reference(ref, 0.001)

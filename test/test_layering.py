@@ -21,7 +21,8 @@ alone; ``ros`` (what several nodes share), then ``nodes``, ``clients`` and ``too
 A module imports only from its own subpackage and the ones before it (a tool imports no other
 tool, a node no other node), no modules import each other in a loop, and rclpy (a ROS graph)
 is imported only in ``ros``, ``nodes``, ``clients`` and ``tools``. A tool's module is named for
-its executable and no library module has its name.
+its executable and no library module has its name. The parameter tables (``ros.parameters``)
+import ``core`` only.
 """
 
 import ast
@@ -171,6 +172,15 @@ def test_every_subpackage_says_what_it_owns():
     missing = [str(p.relative_to(PACKAGE.parent)) for p in sorted(PACKAGE.rglob('__init__.py'))
                if not ast.get_docstring(ast.parse(p.read_text()))]
     assert missing == []
+
+
+def test_the_parameter_tables_read_their_defaults_from_the_ground_floor():
+    # the tables every node declares from: defaults shared with a stage are in core
+    # (frogleg_ros.core.defaults), so declaring parameters pulls in no stage's code
+    mods = modules(PACKAGE)
+    path = mods['frogleg_ros.ros.parameters']
+    ours = [t for t, _ in imports(path, set(mods)) if t.split('.')[0] == 'frogleg_ros']
+    assert ours and all(subpackage(t) == 'core' for t in ours), ours
 
 
 def test_known_exceptions_still_exist():

@@ -70,8 +70,8 @@ def test_a_trajectory_built_from_arrays_reads_back_as_those_arrays():
         assert type(pt.time_from_start.sec) is int and type(pt.time_from_start.nanosec) is int
     back = trajectory_to_arrays(msg, COMMAND_JOINTS)
     assert back.start == 20.5 and back.frame_id == 'frogleg_base'
-    np.testing.assert_array_equal(back.t, t)
-    for got, sent in ((back.p, p), (back.v, v), (back.a, a)):
+    np.testing.assert_array_equal(back.points.t, t)
+    for got, sent in ((back.points.p, p), (back.points.v, v), (back.points.a, a)):
         np.testing.assert_array_equal(got, sent)
 
 
@@ -81,14 +81,14 @@ def test_a_trajectory_without_a_frame_or_derivatives_has_none():
     assert msg.header.frame_id == ''
     assert all(len(pt.velocities) == 0 and len(pt.accelerations) == 0 for pt in msg.points)
     back = trajectory_to_arrays(msg, COMMAND_JOINTS)
-    assert back.v is None and back.a is None and back.frame_id == ''
-    np.testing.assert_array_equal(back.p, p)
+    assert back.points.v is None and back.points.a is None and back.frame_id == ''
+    np.testing.assert_array_equal(back.points.p, p)
 
 
 def test_joints_are_returned_in_the_order_asked_for_not_the_messages():
     t, p, v, _ = _arrays(n=2)
     msg = arrays_to_trajectory(0.0, COMMAND_JOINTS[::-1], t, p, v)
-    back = trajectory_to_arrays(msg, COMMAND_JOINTS)
+    back = trajectory_to_arrays(msg, COMMAND_JOINTS).points
     np.testing.assert_array_equal(back.p, p[:, ::-1])
     np.testing.assert_array_equal(back.v, v[:, ::-1])
 
@@ -96,12 +96,13 @@ def test_joints_are_returned_in_the_order_asked_for_not_the_messages():
 def test_exactly_max_points_is_accepted():
     t, p, _, _ = _arrays(n=3)
     assert trajectory_to_arrays(arrays_to_trajectory(0.0, COMMAND_JOINTS, t, p),
-                                COMMAND_JOINTS, max_points=3).t.size == 3
+                                COMMAND_JOINTS, max_points=3).points.t.size == 3
 
 
 def test_a_single_point_at_time_zero_is_accepted():
     msg = arrays_to_trajectory(0.0, COMMAND_JOINTS, [0.0], [[1.0, -1.0]])
-    np.testing.assert_array_equal(trajectory_to_arrays(msg, COMMAND_JOINTS).p, [[1.0, -1.0]])
+    np.testing.assert_array_equal(trajectory_to_arrays(msg, COMMAND_JOINTS).points.p,
+                                  [[1.0, -1.0]])
 
 
 def _malformed(change):

@@ -24,7 +24,7 @@ from frogleg_ros.analysis.recording import (cut_moves, estimates_from_recording,
                                             Recording, sweeps_from_recording)
 from frogleg_ros.analysis.scoring import residual_rms
 from frogleg_ros.core.model import FrogLegModel
-from frogleg_ros.core.points import TrajectoryArrays
+from frogleg_ros.core.points import Points, StampedPoints
 from frogleg_ros.estimation.identification import (chirp_command, identify_pose, simulated_sweep,
                                                    SweepSettings)
 from frogleg_ros.execution.simulated_robot import PlantParameters
@@ -33,11 +33,11 @@ MODEL = FrogLegModel()
 START, GOAL = 0.30, 0.50
 
 
-def radial_reference(start_s: float) -> TrajectoryArrays:
+def radial_reference(start_s: float) -> StampedPoints:
     """A 1 s linear r move 0.30 -> 0.50 m at theta = 0, then a 0.5 s tail at rest."""
     t = np.array([0.0, 1.0, 1.5])
     p = np.array([[START, 0.0], [GOAL, 0.0], [GOAL, 0.0]])
-    return TrajectoryArrays(start_s, t, p, None, None)
+    return StampedPoints(start_s, Points(t, p, None, None))
 
 
 def recording(controller_stamp: str = '1.000000000', shift: str | None = None) -> Recording:
@@ -101,7 +101,7 @@ def test_sweeps_are_analysed_at_the_recorded_sample_period(dt):
     dt_ns = int(round(dt * 1e9))
     n = dphi.size
     motors = np.column_stack([phi0 + dphi, -(phi0 + dphi)])
-    command = TrajectoryArrays(start_ns * 1e-9, np.arange(n) * dt, motors, None, None)
+    command = StampedPoints(start_ns * 1e-9, Points(np.arange(n) * dt, motors, None, None))
     rec = Recording([], [{'kind': 'sweep', 'r': f'{r:.6f}', 'start': '10.000000000',
                           'samples': str(n)}],
                     np.array([]), np.array([]), (start_ns + dt_ns * np.arange(n)) * 1e-9, y)
@@ -117,7 +117,7 @@ def test_sweeps_are_analysed_at_the_recorded_sample_period(dt):
 def test_sweep_whose_samples_were_not_all_recorded_is_left_out():
     settings = SweepSettings(duration=4.0, settle=1.0)
     n = chirp_command(settings).size
-    command = TrajectoryArrays(10.0, np.arange(n) * 1e-3, np.zeros((n, 2)), None, None)
+    command = StampedPoints(10.0, Points(np.arange(n) * 1e-3, np.zeros((n, 2)), None, None))
     imu_ns = 10_000_000_000 + 1_000_000 * np.arange(n // 2, dtype=np.int64)
     rec = Recording([], [{'kind': 'sweep', 'r': '0.400000', 'start': '10.000000000',
                           'samples': str(n)}], np.array([]), np.array([]), imu_ns * 1e-9,
@@ -196,8 +196,9 @@ def test_model_changes_are_read_from_the_recorded_parameter_events(tmp_path):
 
 def test_stopped_move_is_left_out_of_table2_and_scored_against_where_the_stop_rests():
     # the 0.30 -> 0.50 move of 1 s, replaced at 1.4 s by a stop that rests at 0.40 m at 1.5 s
-    stop = TrajectoryArrays(1.4, np.array([0.0, 0.1, 0.6]),
-                            np.array([[0.38, 0.0], [0.40, 0.0], [0.40, 0.0]]), None, None)
+    stop = StampedPoints(1.4, Points(np.array([0.0, 0.1, 0.6]),
+                                     np.array([[0.38, 0.0], [0.40, 0.0], [0.40, 0.0]]), None,
+                                     None))
     t = 1.0 + np.arange(1501) * 1e-3
     r = np.where(t < 1.4, START + (GOAL - START) * (t - 1.0),
                  np.where(t < 1.5, 0.38 + 0.2 * (t - 1.4), 0.40 + 1e-6 * np.sin(40 * t)))

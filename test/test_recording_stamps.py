@@ -22,16 +22,16 @@ from frogleg_ros.analysis.bag_report import score
 from frogleg_ros.analysis.recording import cut_moves, Recording, sweeps_from_recording
 from frogleg_ros.core.diagnostics import format_stamp
 from frogleg_ros.core.model import FrogLegModel
-from frogleg_ros.core.points import TrajectoryArrays
+from frogleg_ros.core.points import Points, StampedPoints
 
 WALL = 1_800_000_000_123_456_789   # ns: a realtime stamp
 START, GOAL = 0.30, 0.50
 
 
-def reference(start_ns: int) -> TrajectoryArrays:
+def reference(start_ns: int) -> StampedPoints:
     t = np.array([0.0, 1.0, 1.5])
     p = np.array([[START, 0.0], [GOAL, 0.0], [GOAL, 0.0]])
-    return TrajectoryArrays(start_ns * 1e-9, t, p, None, None)
+    return StampedPoints(start_ns * 1e-9, Points(t, p, None, None))
 
 
 def recording(stamps: list[int], statuses: list[dict], pose_ns=None, pose_r=None) -> Recording:
@@ -93,8 +93,8 @@ def test_a_sweep_missing_a_few_samples_is_interpolated_and_noted_more_is_left_ou
     n = dphi.size
     phi0 = float(FrogLegModel().half_angle(0.40))
     grid = WALL + 1_000_000 * np.arange(n, dtype=np.int64)
-    command = TrajectoryArrays(WALL * 1e-9, np.arange(n) * 1e-3,
-                               np.column_stack([phi0 + dphi, -(phi0 + dphi)]), None, None)
+    motors = np.column_stack([phi0 + dphi, -(phi0 + dphi)])
+    command = StampedPoints(WALL * 1e-9, Points(np.arange(n) * 1e-3, motors, None, None))
     status = {'kind': 'sweep', 'r': '0.400000', 'start': format_stamp(WALL), 'samples': str(n)}
     for lost, kept in ((2, True), (n // 100, False)):
         keep = np.ones(n, dtype=bool)
@@ -118,8 +118,8 @@ def _sweep(n_lost: int = 0, shift_ns: int = 0):
     y, _ = simulated_sweep(PlantParameters(), settings)(0.40, dphi)
     n = dphi.size
     phi0 = float(FrogLegModel().half_angle(0.40))
-    command = TrajectoryArrays(WALL * 1e-9, np.arange(n) * 1e-3,
-                               np.column_stack([phi0 + dphi, -(phi0 + dphi)]), None, None)
+    motors = np.column_stack([phi0 + dphi, -(phi0 + dphi)])
+    command = StampedPoints(WALL * 1e-9, Points(np.arange(n) * 1e-3, motors, None, None))
     grid = WALL + shift_ns + 1_000_000 * np.arange(n, dtype=np.int64)
     keep = np.ones(n, dtype=bool)
     keep[n // 2:n // 2 + n_lost] = False
@@ -140,7 +140,7 @@ def test_a_sweep_is_read_on_the_grid_the_plant_executed_it_on():
 
 def test_every_sweep_is_analysed_or_its_problem_said_in_full():
     command, imu_ns, imu_a, status = _sweep()
-    short = TrajectoryArrays(100.0, np.array([0.0]), np.zeros((1, 2)), None, None)
+    short = StampedPoints(100.0, Points(np.array([0.0]), np.zeros((1, 2)), None, None))
     statuses = [{'kind': 'sweep', 'r': 'x', 'start': format_stamp(WALL), 'samples': '10'},
                 {'kind': 'sweep', 'r': '0.300000', 'start': '100.000000000', 'samples': '10'},
                 {'kind': 'sweep', 'r': '0.500000', 'start': '200.000000000', 'samples': '10'},
@@ -154,7 +154,7 @@ def test_every_sweep_is_analysed_or_its_problem_said_in_full():
         "a sweep status is unreadable (ValueError(\"could not convert string to float: 'x'\"))",
         'sweep at r = 0.3 m: its command has 1 point(s)',
         'sweep at r = 0.5 m: no command stamped 200.000000000 was recorded']
-    two = TrajectoryArrays(100.0, np.array([0.0, 0.001]), np.zeros((2, 2)), None, None)
+    two = StampedPoints(100.0, Points(np.array([0.0, 0.001]), np.zeros((2, 2)), None, None))
     rec = recording([], [statuses[1]])
     rec.extras.update(imu_ns=imu_ns, commands={100 * 10**9: two})
     sweeps_from_recording(rec, FrogLegModel())

@@ -35,7 +35,7 @@ from frogleg_ros.compensation.motor_limits import check_motor_limits, MotorLimit
 from frogleg_ros.core.interpolation import interpolate
 from frogleg_ros.core.messages import arrays_to_trajectory, REFERENCE_JOINTS, trajectory_to_arrays
 from frogleg_ros.core.model import motor_angles
-from frogleg_ros.core.points import Points, TrajectoryArrays
+from frogleg_ros.core.points import Points
 from frogleg_ros.core.robot_description import (ConfigError, default_identification_file,
                                                 RobotDescription)
 from frogleg_ros.planning.reference import (goal_to_polar, Move, plan_goal,
@@ -53,23 +53,19 @@ SPLINE_ATOL = 1e-9
 NONE_ATOL = 1e-8
 
 
-def as_reference(points: Points) -> TrajectoryArrays:
-    return TrajectoryArrays(0.0, points.t, points.p, points.v, points.a)
-
-
-def one_move(start, goal) -> TrajectoryArrays:
+def one_move(start, goal) -> Points:
     (move,) = plan_goal(start, goal)
-    return as_reference(reference_points(move, SETTLE))
+    return reference_points(move, SETTLE)
 
 
-def both_moving() -> TrajectoryArrays:
+def both_moving() -> Points:
     """r 0.25 -> 0.5 m and theta 0 -> 0.6 rad at once: points at both profiles' breakpoints."""
     pr, pt = plan_move(0.25, 0.5, RADIAL_LIMITS), plan_move(0.0, 0.6, ANGULAR_LIMITS)
     t = np.union1d(pr.breakpoints, pt.breakpoints)
     t = np.append(t, t[-1] + SETTLE)
     (r, rv, ra), (th, tv, ta) = pr.evaluate(t), pt.evaluate(t)
-    return TrajectoryArrays(0.0, t, np.column_stack([r, th]), np.column_stack([rv, tv]),
-                            np.column_stack([ra, ta]))
+    return Points(t, np.column_stack([r, th]), np.column_stack([rv, tv]),
+                  np.column_stack([ra, ta]))
 
 
 def settings(controller='ltv', lti_pose=0.40, degree=5, knot_spacing=0.02,
@@ -253,7 +249,7 @@ def test_command_points_survive_the_message_round_trip(make):
     spec, fbs_settings = settings('ltv')
     pts = command_points(MODEL, ref, spec, fbs_settings, DT)
     msg = arrays_to_trajectory(0.0, ('motor_1', 'motor_2'), *pts)
-    back = trajectory_to_arrays(msg, ('motor_1', 'motor_2'))
+    back = trajectory_to_arrays(msg, ('motor_1', 'motor_2')).points
     np.testing.assert_array_equal(back.t, pts.t)
     t, expected = expected_samples(ref, spec, fbs_settings)
     got, _, _ = interpolate(back.t, back.p, back.v, back.a, t_query=t)
@@ -312,8 +308,8 @@ def test_command_starts_where_the_arm_is_and_ends_at_the_goal_at_rest(controller
 
 def test_a_reference_standing_still_is_commanded_as_rest():
     t = np.array([0.0, 0.5, 1.0])
-    ref = TrajectoryArrays(0.0, t, np.tile([0.3, 0.2], (3, 1)), np.zeros((3, 2)),
-                           np.zeros((3, 2)))
+    ref = Points(t, np.tile([0.3, 0.2], (3, 1)), np.zeros((3, 2)),
+                 np.zeros((3, 2)))
     for controller in ('ltv', 'lti', 'none'):
         pts = command_points(MODEL, ref, *settings(controller), DT)
         np.testing.assert_allclose(pts.p, np.tile(motor_angles(MODEL.half_angle(0.3), 0.2),
@@ -324,15 +320,15 @@ def test_a_reference_standing_still_is_commanded_as_rest():
 @pytest.mark.parametrize('controller', ['ltv', 'none'])
 def test_a_reference_leaving_the_workspace_is_refused(controller):
     t = np.array([0.0, 1.0, 1.5])
-    ref = TrajectoryArrays(0.0, t, np.array([[0.3, 0.0], [0.65, 0.0], [0.65, 0.0]]), None,
-                           None)
+    ref = Points(t, np.array([[0.3, 0.0], [0.65, 0.0], [0.65, 0.0]]), None,
+                 None)
     with pytest.raises(ValueError, match='leaves the workspace'):
         command_points(MODEL, ref, *settings(controller), DT)
 
 
 def test_a_reference_too_short_for_the_knots_is_refused_saying_what_to_change():
     t = np.array([0.0, 0.004])
-    ref = TrajectoryArrays(0.0, t, np.array([[0.3, 0.0], [0.3001, 0.0]]), None, None)
+    ref = Points(t, np.array([[0.3, 0.0], [0.3001, 0.0]]), None, None)
     with pytest.raises(ValueError, match='knot spacing'):
         command_points(MODEL, ref, *settings('ltv'), DT)
 

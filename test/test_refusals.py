@@ -31,7 +31,7 @@ from frogleg_ros.compensation.feedforward import (command_points, compensator_se
                                                   CONTROLLERS, ControllerSpec)
 from frogleg_ros.compensation.motor_limits import check_motor_limits, MotorLimitError
 from frogleg_ros.core.model import FrogLegModel
-from frogleg_ros.core.points import Points, TrajectoryArrays
+from frogleg_ros.core.points import Points
 from frogleg_ros.execution.execution_rules import (lead_in_violation, MAX_LEAD_IN_SPEED,
                                                    MAX_START_AHEAD, MAX_START_JUMP,
                                                    pending_start_refusal, start_state_refusal,
@@ -46,27 +46,27 @@ INSIDE = 1e-3       # 1 mm inside a limit
 OUTSIDE = 2e-3      # 2 mm beyond it
 
 
-def motor_rest(r: float, duration: float = 0.5) -> TrajectoryArrays:
+def motor_rest(r: float, duration: float = 0.5) -> Points:
     """A motor command that holds the blade at radius ``r`` (theta = 0)."""
     phi = MODEL.half_angle(r)
     p = np.array([[phi, -phi], [phi, -phi]])
-    return TrajectoryArrays(0.0, np.array([0.0, duration]), p, np.zeros((2, 2)),
-                            np.zeros((2, 2)))
+    return Points(np.array([0.0, duration]), p, np.zeros((2, 2)),
+                  np.zeros((2, 2)))
 
 
-def motor_ramp(r0: float, r1: float) -> TrajectoryArrays:
+def motor_ramp(r0: float, r1: float) -> Points:
     """Motor points along r0 -> r1, linear in r (positions only, linear interpolation)."""
     r = np.linspace(r0, r1, 11)
     phi = MODEL.half_angle(r)
-    return TrajectoryArrays(0.0, np.linspace(0.0, 1.0, 11), np.stack([phi, -phi], 1), None, None)
+    return Points(np.linspace(0.0, 1.0, 11), np.stack([phi, -phi], 1), None, None)
 
 
 # ---------------------------------------------------------------------- plant: workspace
-def _one_point_arriving_moving(v2: float) -> TrajectoryArrays:
+def _one_point_arriving_moving(v2: float) -> Points:
     """From rest at r = 0.22 m (phi near its upper limit) to one point at phi = 1.25 rad after
     1 s, arriving with motor_2 at ``v2`` rad/s (found by the property test)."""
-    return TrajectoryArrays(0.0, np.array([1.0]), np.array([[1.0, -1.5]]),
-                            np.array([[0.0, v2]]), None)
+    return Points(np.array([1.0]), np.array([[1.0, -1.5]]),
+                  np.array([[0.0, v2]]), None)
 
 
 @pytest.mark.parametrize('v2, refused', [(3.0, True), (0.0, False)])
@@ -96,8 +96,8 @@ def test_a_lead_in_is_a_quintic_to_the_first_point_s_acceleration():
     state = (np.array([phi0, -phi0]), np.zeros(2), np.zeros(2))
 
     def arriving(a2):
-        return TrajectoryArrays(0.0, np.array([1.0, 1.5]), np.array([[1.0, -1.5], [1.0, -1.5]]),
-                                np.zeros((2, 2)), np.array([[0.0, a2], [0.0, 0.0]]))
+        return Points(np.array([1.0, 1.5]), np.array([[1.0, -1.5], [1.0, -1.5]]),
+                      np.zeros((2, 2)), np.array([[0.0, a2], [0.0, 0.0]]))
 
     assert lead_in_violation(arriving(50.0), state, limits, MODEL) is None
     violation = lead_in_violation(arriving(100.0), state, limits, MODEL)
@@ -130,16 +130,16 @@ def test_an_overshoot_in_a_later_segment_of_a_late_starting_command_is_caught(t,
     # both find it (measured: where ``found`` says)
     low, high = limits = workspace_phi_limits(MODEL)
     phi = high - 0.005
-    traj = TrajectoryArrays(0.0, np.array(t), np.array([[phi, -phi]] * 3),
-                            np.array([[0.0, 0.0], [0.0, 0.0], [v2, -v2]]), None)
+    traj = Points(np.array(t), np.array([[phi, -phi]] * 3),
+                  np.array([[0.0, 0.0], [0.0, 0.0], [v2, -v2]]), None)
     assert all(low < (p[0] - p[1]) / 2 < high for p in traj.p)
     message = workspace_violation(traj, limits, MODEL)
     assert message is not None and found in message
 
 
 def test_a_command_starting_at_its_first_point_has_no_lead_in_to_check():
-    traj = TrajectoryArrays(0.0, np.array([0.0, 1.0]), np.array([[3.0, -3.0], [1.0, -1.0]]),
-                            None, None)
+    traj = Points(np.array([0.0, 1.0]), np.array([[3.0, -3.0], [1.0, -1.0]]),
+                  None, None)
     assert lead_in_violation(traj, (np.zeros(2), np.zeros(2), np.zeros(2)),
                              workspace_phi_limits(MODEL)) is None
 
@@ -192,10 +192,10 @@ def test_a_goal_inside_the_workspace_at_either_end_is_accepted(r):
 
 
 # ---------------------------------------------------------------------- references
-def reference(r0: float, r1: float) -> TrajectoryArrays:
+def reference(r0: float, r1: float) -> Points:
     """A reference from r0 to r1 in 0.5 s (quintic, at rest at both ends), theta = 0."""
     p = np.array([[r0, 0.0], [r1, 0.0]])
-    return TrajectoryArrays(0.0, np.array([0.0, 0.5]), p, np.zeros((2, 2)), np.zeros((2, 2)))
+    return Points(np.array([0.0, 0.5]), p, np.zeros((2, 2)), np.zeros((2, 2)))
 
 
 @pytest.mark.parametrize('controller', ['ltv', 'none'])
@@ -347,7 +347,7 @@ def test_a_command_that_dips_out_between_its_points_is_refused(scale, found):
     p = np.array([[1.0, -1.0], [0.708984375, -0.73046875], [1.0, -1.5]] + [[1.0, -1.0]] * 5)
     v = np.zeros_like(p)
     v[1] = [0.0, 0.25 / scale]
-    traj = TrajectoryArrays(0.0, t, p, v, None)
+    traj = Points(t, p, v, None)
     assert 0.5 * (p[1, 0] - p[1, 1]) - low == pytest.approx(1.79e-4, abs=1e-6)  # points inside
     reason = workspace_violation(traj, (low, high), MODEL)
     assert reason is not None and 'leaves the workspace' in reason
@@ -361,7 +361,7 @@ def test_a_command_leaving_the_motors_away_from_a_pending_ones_first_point(gap, 
     # over 0.5 s after its start, from the first point (1.4, -1.4) with no lead-in
     t = np.array([0.0, 0.1, 0.3])
     p = np.array([[1.4, -1.4], [1.4, -1.4], [1.4 - gap, -1.4 + gap]])
-    traj = TrajectoryArrays(10.0, t, p, None, None, 'frogleg_base')
+    traj = Points(t, p, None, None)
     spline = JointSpline(t, p)
     text = pending_start_refusal(traj, spline, 10.0, 10.5, np.array([1.4, -1.4]), 0.0,
                                  '12.000000000')
@@ -375,13 +375,13 @@ def test_a_command_leaving_the_motors_away_from_a_pending_ones_first_point(gap, 
     # taking over during the hold (0.05 s in), or during its lead-in: where the motors are then
     assert pending_start_refusal(traj, spline, 10.0, 10.05, np.array([1.4, -1.4]), 0.0,
                                  '12.0') is None
-    late = TrajectoryArrays(10.0, t + 0.2, p, None, None, 'frogleg_base')
+    late = Points(t + 0.2, p, None, None)
     assert pending_start_refusal(late, JointSpline(t + 0.2, p), 10.0, 10.1,
                                  np.array([1.4, -1.4]), 0.0, '12.0') is None
     # during a lead-in the motors head for the first point, not past it: a command whose next
     # point is elsewhere still leaves them at the first one then
-    ahead = TrajectoryArrays(10.0, np.array([0.2, 0.5]), np.array([[1.4, -1.4], [1.3, -1.3]]),
-                             None, None, 'frogleg_base')
+    ahead = Points(np.array([0.2, 0.5]), np.array([[1.4, -1.4], [1.3, -1.3]]),
+                   None, None)
     assert pending_start_refusal(ahead, JointSpline(ahead.t, ahead.p), 10.0, 10.1,
                                  np.array([1.4, -1.4]), 0.0, '12.0') is None
     # a pending first point reached by a slow lead-in is no jump

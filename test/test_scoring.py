@@ -30,7 +30,7 @@ from frogleg_ros.analysis.scoring import (_reduction_cell, ExperimentResult, Mov
 from frogleg_ros.compensation.feedforward import ControllerSpec, FeedforwardController
 from frogleg_ros.core.interpolation import interpolate
 from frogleg_ros.core.model import FrogLegModel
-from frogleg_ros.core.points import TrajectoryArrays
+from frogleg_ros.core.points import Points, StampedPoints
 
 DT = 0.001          # the recorded sample period [s]
 MOTION = 1.0        # the reference reaches the goal 1 s after its start
@@ -42,19 +42,19 @@ def model() -> FrogLegModel:
     return FrogLegModel()
 
 
-def reference(start: float, r0: float, r1: float, theta: float = 0.0) -> TrajectoryArrays:
+def reference(start: float, r0: float, r1: float, theta: float = 0.0) -> StampedPoints:
     """A rest-to-rest r move: quintic from r0 to r1 in MOTION s, then SETTLE s at rest."""
     t = np.array([0.0, MOTION, MOTION + SETTLE])
     p = np.array([[r0, theta], [r1, theta], [r1, theta]])
-    return TrajectoryArrays(start, t, p, np.zeros_like(p), np.zeros_like(p))
+    return StampedPoints(start, Points(t, p, np.zeros_like(p), np.zeros_like(p)))
 
 
-def status(ref: TrajectoryArrays, controller: str) -> dict:
+def status(ref: StampedPoints, controller: str) -> dict:
     """The compensator's OK status for the command of ``ref``."""
     return {'controller': controller, 'reference_stamp': f'{ref.start:.9f}', '_name': 'c'}
 
 
-def plant_status(ref: TrajectoryArrays, shift: float) -> dict:
+def plant_status(ref: StampedPoints, shift: float) -> dict:
     """The plant's status for a command executed ``shift`` s after its stamp."""
     return {'command_stamp': f'{ref.start:.9f}', 'start': f'{ref.start + shift:.9f}',
             'shift': f'{shift:.9f}', '_name': 'p'}
@@ -64,17 +64,18 @@ def blade(refs, residuals, shifts=None, until=None):
     """Sampled blade radius: each reference, executed ``shift`` later, plus ``residual(tau)``
     (tau: time since the move reached the goal, the residual vanishes before it)."""
     shifts = shifts or [0.0] * len(refs)
-    end = until or max(r.start + s + r.t[-1] for r, s in zip(refs, shifts)) + 0.1
+    end = until or max(r.start + s + r.points.t[-1] for r, s in zip(refs, shifts)) + 0.1
     # samples every DT from 1 s before the first move, on its grid (stamps in whole periods)
     t = refs[0].start - 1.0 + np.arange(int(np.floor((end - refs[0].start + 1.0) / DT))) * DT
-    r = np.full_like(t, refs[0].p[0, 0])
+    r = np.full_like(t, refs[0].points.p[0, 0])
     for ref, res, shift in zip(refs, residuals, shifts):
         begin = ref.start + shift
         sel = t >= begin - 1e-9
         tau = t[sel] - begin
-        inside = np.clip(tau, 0.0, ref.t[-1])
-        r[sel] = interpolate(ref.t, ref.p[:, 0], ref.v[:, 0], ref.a[:, 0], t_query=inside)[0]
-        after = tau - ref.t[-2]
+        pts = ref.points
+        inside = np.clip(tau, 0.0, pts.t[-1])
+        r[sel] = interpolate(pts.t, pts.p[:, 0], pts.v[:, 0], pts.a[:, 0], t_query=inside)[0]
+        after = tau - pts.t[-2]
         r[sel] += np.where(after >= -1e-9, res(np.maximum(after, 0.0)), 0.0)
     return t, r
 
@@ -236,7 +237,7 @@ def test_the_first_run_of_a_move_under_a_controller_is_the_one_reported(model):
 
 def test_theta_moves_and_moves_without_a_controller_are_not_scored(model):
     turn = reference(2.0, 0.22, 0.22, theta=0.0)
-    turn.p[1:, 1] = 0.5                                  # a theta move at r = 220 mm
+    turn.points.p[1:, 1] = 0.5                                  # a theta move at r = 220 mm
     unknown = reference(5.0, 0.22, 0.40)                 # its controller was not recorded
     known = reference(8.0, 0.40, 0.58)
     rec = recording([turn, unknown, known], [status(turn, 'ltv'), status(known, 'ltv')],
@@ -434,15 +435,16 @@ def test_the_tracking_error_follows_the_reference_as_its_points_are_interpolated
     p = np.array([[0.22, 0.0], [0.40, 0.0], [0.58, 0.0], [0.58, 0.0]])
     v = np.array([[0.0, 0.0], [0.6, 0.0], [0.0, 0.0], [0.0, 0.0]])
     a = np.array([[0.0, 0.0], [-1.0, 0.0], [0.0, 0.0], [0.0, 0.0]])
-    ref = (TrajectoryArrays(STAMP, t, p, v, a) if kind == 'pva'
-           else TrajectoryArrays(STAMP, t, p, None, None))
+    ref = (StampedPoints(STAMP, Points(t, p, v, a)) if kind == 'pva'
+           else StampedPoints(STAMP, Points(t, p, None, None)))
     times = np.round(np.arange(0.0, STAMP + 2.0, DT), 9)
     tau = times - STAMP
     sel = tau >= -1e-9
     r = np.full_like(times, 0.22)
-    r[sel] = interpolate(ref.t, ref.p[:, 0], None if ref.v is None else ref.v[:, 0],
-                         None if ref.a is None else ref.a[:, 0],
-                         t_query=np.clip(tau[sel], 0, ref.t[-1]))[0]
+    pts = ref.points
+    r[sel] = interpolate(pts.t, pts.p[:, 0], None if pts.v is None else pts.v[:, 0],
+                         None if pts.a is None else pts.a[:, 0],
+                         t_query=np.clip(tau[sel], 0, pts.t[-1]))[0]
     r[sel] += 1e-6 * np.sin(2 * np.pi * 7.5 * tau[sel])     # a known tracking error
     rec = Recording([ref], [status(ref, 'ltv')], times, r, times.copy(), np.zeros_like(times))
     cell = score(rec, model).results[(0.22, 0.58)]['ltv']

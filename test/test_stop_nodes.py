@@ -39,12 +39,13 @@ from std_msgs.msg import Empty
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
+from frogleg_ros.core.defaults import MAX_HANDOFF_LEAD
 from frogleg_ros.core.diagnostics import stamp_ns
 from frogleg_ros.core.messages import REFERENCE_JOINTS, trajectory_to_arrays
 from frogleg_ros.nodes.compensator import Compensator
 from frogleg_ros.nodes.plant.node import Plant
 from frogleg_ros.nodes.trajectory_generator import TrajectoryGenerator
-from frogleg_ros.planning.stop_rules import MAX_HANDOFF_LEAD, STOP_ATTEMPTS
+from frogleg_ros.planning.stop_rules import STOP_ATTEMPTS
 from frogleg_ros.planning.stopping import MovingState, plan_stop
 from frogleg_ros.planning.trajectory import plan_move
 
@@ -131,7 +132,7 @@ def move_to(g, r: float, fraction: float) -> JointTrajectory:
     probe.send(r)
     g.spin_until(lambda: len(probe.references) > n, 'the reference')
     ref = probe.references[n]
-    motion = trajectory_to_arrays(ref, REFERENCE_JOINTS).t[-2]
+    motion = trajectory_to_arrays(ref, REFERENCE_JOINTS).points.t[-2]
     at = stamp_ns(ref.header.stamp) + int(fraction * motion * NS)
     g.spin_until(lambda: probe.now_ns() >= at, f'{fraction:.0%} of the move')
     return ref
@@ -139,7 +140,7 @@ def move_to(g, r: float, fraction: float) -> JointTrajectory:
 
 def rest_of(g, ref: JointTrajectory, what: str) -> float:
     """Spin until the blade has had 0.3 s after ``ref``'s motion end; its last radius [m]."""
-    arrays = trajectory_to_arrays(ref, REFERENCE_JOINTS)
+    arrays = trajectory_to_arrays(ref, REFERENCE_JOINTS).points
     end = stamp_ns(ref.header.stamp) + int(arrays.t[-2] * NS) + int(0.3 * NS)
     g.spin_until(lambda: g.probe.now_ns() >= end, what)
     return g.probe.blade[-1][1]
@@ -165,7 +166,7 @@ def test_stop_mid_move_rests_where_the_jerk_limited_stop_from_the_handoff_says(s
     assert handoff % 1_000_000 == 0
     move = plan_move(0.22, 0.58)
     expected = plan_stop(MovingState.of(move, handoff / NS), workspace=(0.22, 0.58))
-    points = trajectory_to_arrays(stop, REFERENCE_JOINTS)
+    points = trajectory_to_arrays(stop, REFERENCE_JOINTS).points
     assert points.v[0, 0] > 0.05        # it starts in motion
     np.testing.assert_allclose(points.p[-1, 0], expected.goal, rtol=0, atol=1e-12)
     np.testing.assert_allclose(points.t[-2], expected.duration, rtol=0, atol=1e-9)
@@ -185,7 +186,7 @@ def test_preempting_goal_mid_move_ends_at_the_new_goal(suite):
     probe.send(0.30)
     suite.spin_until(lambda: len(probe.references) == 2, 'the preempting reference')
     new = probe.references[1]
-    points = trajectory_to_arrays(new, REFERENCE_JOINTS)
+    points = trajectory_to_arrays(new, REFERENCE_JOINTS).points
     assert points.v[0, 0] > 0.05 and points.p[-1, 0] == pytest.approx(0.30, abs=1e-12)
     suite.spin_until(lambda: accepted(probe, new), 'the plant to take the replacement')
     r = rest_of(suite, new, 'the new goal')
@@ -207,7 +208,7 @@ def test_stop_at_rest_moves_nothing_and_a_second_stop_is_answered(suite):
     r = rest_of(suite, stop, 'the stop to settle')
     assert len(probe.references) == 2      # the stops at rest and while stopping: none more
     assert stamp_ns(stop.header.stamp) > stamp_ns(first.header.stamp)
-    rest = trajectory_to_arrays(stop, REFERENCE_JOINTS).p[-1, 0]
+    rest = trajectory_to_arrays(stop, REFERENCE_JOINTS).points.p[-1, 0]
     assert abs(r - rest) < BLADE_TOLERANCE
     answer = call_stop(suite)
     assert answer.success and 'nothing to stop' in answer.message, answer.message
@@ -228,7 +229,7 @@ def test_stop_drops_the_queued_goal_by_name(suite):
                      'the plant to take the stop')
     (stop,) = [ref for ref in probe.references[2:] if accepted(probe, ref)]
     r = rest_of(suite, stop, 'the stop to settle')
-    rest = trajectory_to_arrays(stop, REFERENCE_JOINTS).p[-1, 0]
+    rest = trajectory_to_arrays(stop, REFERENCE_JOINTS).points.p[-1, 0]
     assert abs(r - rest) < BLADE_TOLERANCE and abs(r - 0.40) > 1e-3
     dropped = [e for e in probe.errors() if 'goal x=0.4000' in e]
     assert dropped and all('dropped by a stop' in e for e in dropped), probe.errors()
@@ -274,7 +275,7 @@ def test_stop_whose_replacement_arrives_late_is_planned_again_with_a_longer_lead
     taken = [ref for ref in refs if accepted(probe, ref)]
     r = probe.blade[-1][1]
     if taken:
-        rest = trajectory_to_arrays(taken[-1], REFERENCE_JOINTS).p[-1, 0]
+        rest = trajectory_to_arrays(taken[-1], REFERENCE_JOINTS).points.p[-1, 0]
         assert abs(r - rest) < BLADE_TOLERANCE
     else:
         assert len(refs) == STOP_ATTEMPTS

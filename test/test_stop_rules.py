@@ -22,9 +22,9 @@ import math
 import numpy as np
 import pytest
 
+from frogleg_ros.core.defaults import MAX_HANDOFF_LEAD, MIN_HANDOFF_LEAD
 from frogleg_ros.planning.stop_rules import (goal_refusal, handoff_index, joint_jumps,
-                                             JUMP_SAMPLES, MAX_HANDOFF_LEAD, MIN_HANDOFF_LEAD,
-                                             state_refusal, STATE_SLACK)
+                                             JUMP_SAMPLES, state_refusal, STATE_SLACK)
 
 DT = 0.001
 

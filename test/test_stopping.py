@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from frogleg_ros.analysis.scoring import PAPER_MOVES
-from frogleg_ros.core.points import TrajectoryArrays
+from frogleg_ros.core.points import Points, StampedPoints
 from frogleg_ros.execution.command_executor import CommandExecutor
 from frogleg_ros.execution.replacement_rules import (late_replacement_refusal,
                                                      replacement_refusal,
@@ -136,8 +136,8 @@ def test_replacement_state_refusal_names_the_jump_and_takes_missing_derivatives_
 
 def test_executor_tells_the_running_command_from_an_ended_one():
     executor = CommandExecutor([0.0, 0.0])
-    arrays = TrajectoryArrays(1.0, np.array([0.0, 1.0]), np.array([[0.0, 0.0], [0.1, -0.1]]),
-                              None, None, 'base_link')
+    arrays = StampedPoints(1.0, Points(np.array([0.0, 1.0]), np.array([[0.0, 0.0], [0.1, -0.1]]),
+                                       None, None), 'base_link')
     executor.add(arrays, 0.0)
     assert executor.running_at(0.5) is None
     assert executor.running_at(1.5) is executor.trajectories[0]
@@ -155,8 +155,8 @@ def test_a_second_stop_during_a_stop_rests_where_and_when_the_first_does(after):
 
 def test_a_shifted_trajectory_keeps_its_planned_end_so_a_late_follow_on_is_no_replacement():
     executor = CommandExecutor([0.0, 0.0])
-    arrays = TrajectoryArrays(1.0, np.array([0.0, 1.0]), np.array([[0.0, 0.0], [0.1, -0.1]]),
-                              None, None, 'base_link')
+    arrays = StampedPoints(1.0, Points(np.array([0.0, 1.0]), np.array([[0.0, 0.0], [0.1, -0.1]]),
+                                       None, None), 'base_link')
     executor.add(arrays, 1.5)       # arrives 0.5 s late: runs 1.5 .. 2.5
     assert executor.running_at(1.9) is executor.trajectories[0]
     assert executor.running_at(2.1) is None     # after its planned end at 2.0

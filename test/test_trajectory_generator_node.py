@@ -88,7 +88,7 @@ def start(graph, pose=(0.22, 0.0), **params):
 
 
 def arrays(msg: JointTrajectory):
-    return trajectory_to_arrays(msg, REFERENCE_JOINTS)
+    return trajectory_to_arrays(msg, REFERENCE_JOINTS).points
 
 
 def stamp(msg: JointTrajectory) -> int:

@@ -104,7 +104,7 @@ def test_a_planned_reference_is_compensated_and_executed_or_refused_with_a_reaso
     (compensator) -> the plant's workspace check and executor."""
     for move in plan_goal(start, goal):
         msg = arrays_to_trajectory(0.0, REFERENCE_JOINTS, *reference_points(move, 0.3))
-        ref = trajectory_to_arrays(msg, REFERENCE_JOINTS)
+        ref = trajectory_to_arrays(msg, REFERENCE_JOINTS).points
         r = ref.p[:, 0]
         inside = D.r_min - 1e-9 <= r.min() and r.max() <= D.r_max + 1e-9
         try:
@@ -120,10 +120,10 @@ def test_a_planned_reference_is_compensated_and_executed_or_refused_with_a_reaso
         assert inside, 'a reference outside the workspace was compensated'
         cmd = trajectory_to_arrays(arrays_to_trajectory(0.0, COMMAND_JOINTS, *points),
                                    COMMAND_JOINTS)
-        assert workspace_violation(cmd, LIMITS, MODEL) is None
-        executor = CommandExecutor(cmd.p[0])
+        assert workspace_violation(cmd.points, LIMITS, MODEL) is None
+        executor = CommandExecutor(cmd.points.p[0])
         executor.add(cmd, now=0.0)
-        motors = executor.motor_at(np.arange(0.0, cmd.t[-1], 0.001))
+        motors = executor.motor_at(np.arange(0.0, cmd.points.t[-1], 0.001))
         assert np.all(np.isfinite(motors))
         event('executed')
 
@@ -189,6 +189,7 @@ def test_a_reference_is_compensated_within_the_motor_limits_or_refused_with_a_re
     ref = validated(msg, REFERENCE_JOINTS)
     if ref is None:
         return
+    ref = ref.points
     assert np.all(np.isfinite(ref.p)) and np.all(np.diff(ref.t) > 0) and ref.t[0] >= 0
     try:
         points = command_points(MODEL, ref, ControllerSpec(controller), FBSSettings(), 0.001,
@@ -217,8 +218,9 @@ def test_a_command_is_executed_inside_the_workspace_or_refused_with_a_reason(msg
         return
     executor = CommandExecutor(np.array([PHI0, -PHI0]))
     # the plant's two workspace checks: the command's points, then its lead-in from the motors
-    violation = (workspace_violation(traj, LIMITS, MODEL)
-                 or lead_in_violation(traj, [x[0] for x in executor.state_at(np.zeros(1))],
+    violation = (workspace_violation(traj.points, LIMITS, MODEL)
+                 or lead_in_violation(traj.points,
+                                      [x[0] for x in executor.state_at(np.zeros(1))],
                                       LIMITS, MODEL))
     if violation is not None:
         assert 'leaves the workspace' in violation

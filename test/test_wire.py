@@ -176,10 +176,11 @@ def test_arrays_of_points_read_at_once_are_those_of_the_message():
             want = trajectory_to_arrays(msg, expected)
             assert got.start == want.start and got.frame_id == want.frame_id
             for name in 'tpva':
-                if getattr(want, name) is None:
-                    assert getattr(got, name) is None
+                if getattr(want.points, name) is None:
+                    assert getattr(got.points, name) is None
                 else:
-                    np.testing.assert_array_equal(getattr(got, name), getattr(want, name))
+                    np.testing.assert_array_equal(getattr(got.points, name),
+                                                  getattr(want.points, name))
 
 
 @pytest.mark.parametrize('lengths, match', [
@@ -237,7 +238,7 @@ def test_the_view_gives_the_same_arrays_as_the_message():
     want = trajectory_to_arrays(msg, COMMAND_JOINTS)
     assert got.start == want.start and got.frame_id == want.frame_id == 'frame'
     for name in 'tpva':
-        np.testing.assert_array_equal(getattr(got, name), getattr(want, name))
+        np.testing.assert_array_equal(getattr(got.points, name), getattr(want.points, name))
 
 
 @pytest.mark.parametrize('data, match', [

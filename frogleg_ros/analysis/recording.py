@@ -39,7 +39,7 @@ from frogleg_ros.core.diagnostics import (COMMAND_STAMP, CONTROLLER, ESTIMATE_KE
 from frogleg_ros.core.messages import (COMMAND_JOINTS, REFERENCE_JOINTS, trajectory_to_arrays,
                                        TrajectoryError)
 from frogleg_ros.core.model import FrogLegModel
-from frogleg_ros.core.points import TrajectoryArrays
+from frogleg_ros.core.points import Points, StampedPoints
 from frogleg_ros.core.wire import CdrError, read_joint_trajectory
 from frogleg_ros.estimation.identification import analyse_sweep, PoseIdentification, SweepSettings
 
@@ -57,7 +57,7 @@ class RecordedMove:
     :ivar shift_ns: how much later the plant executed it than stamped [ns].
     """
 
-    reference: TrajectoryArrays
+    reference: Points
     controller: str | None = None
     stamp_ns: int = 0
     shift_ns: int = 0
@@ -116,7 +116,7 @@ class Recording:
     """Decoded streams [s, m, rad, m/s^2]; the exact stamps [ns] are in ``extras``
     (``reference_ns``, ``pose_ns``, ``imu_ns``; see :func:`stamps_ns`)."""
 
-    references: list[TrajectoryArrays]
+    references: list[StampedPoints]
     statuses: list[dict]
     pose_t: np.ndarray
     pose_r: np.ndarray
@@ -195,7 +195,8 @@ def cut_moves(rec: Recording) -> list[RecordedMove]:
         if int(ns) in seen:
             continue   # a copy trajectory_generator published again (one move: its stamp)
         seen.add(int(ns))
-        moves.append(RecordedMove(ref, by_stamp.get(int(ns)), int(ns), shifts.get(int(ns), 0)))
+        moves.append(RecordedMove(ref.points, by_stamp.get(int(ns)), int(ns),
+                                  shifts.get(int(ns), 0)))
     return moves
 
 
@@ -385,7 +386,7 @@ def read_recording(path: str | Path, namespace: str | None = None) -> Recording:
     rec.extras['imu_ns'] = imu_ns       # exact stamps: joins and selections use these
     rec.extras['pose_ns'] = pose_ns
     rec.extras['reference_ns'] = np.array(ref_ns, dtype=np.int64)
-    rec.extras['commands'] = commands   # header stamp [ns] -> the command's arrays
+    rec.extras['commands'] = commands   # header stamp [ns] -> the command as received
     rec.extras['namespace'] = ns
     if changes:
         rec.extras['model_changes'] = changes
@@ -437,12 +438,13 @@ def sweeps_from_recording(rec: Recording, model: FrogLegModel,
         except (KeyError, ValueError) as exc:
             problems.append(f'a sweep status is unreadable ({exc!r})')
             continue
-        arr = rec.extras['commands'].get(start_ns)
-        if arr is None:
+        command = rec.extras['commands'].get(start_ns)
+        if command is None:
             problems.append(f'sweep at r = {r:g} m: no command stamped {st["start"]} was '
                             'recorded')
             continue
         start_ns = executed.get(start_ns, start_ns)
+        arr = command.points
         if arr.t.size < 2:
             problems.append(f'sweep at r = {r:g} m: its command has {arr.t.size} point(s)')
             continue

@@ -15,7 +15,7 @@
 """Stops and changes of goal mid-move on the simulated robot, scored like Table 2.
 
 A move of the paper runs, compensated; at a fraction of its duration a stop or a new goal is
-requested. The handoff is :data:`~frogleg_ros.planning.stop_rules.HANDOFF_LEAD` later
+requested. The handoff is :data:`~frogleg_ros.core.defaults.HANDOFF_LEAD` later
 (:func:`~frogleg_ros.planning.stop_rules.handoff_index`); from there the new reference
 (:mod:`frogleg_ros.planning.stopping`) is compensated from the running command's state
 (:mod:`frogleg_ros.compensation.replacement`) and replaces the command.
@@ -51,9 +51,10 @@ from frogleg_ros.analysis.settling import settle_time
 from frogleg_ros.analysis.simulated_experiment import ideal_plant_for, SETTLE_RECORD
 from frogleg_ros.compensation.feedforward import ControllerSpec, FeedforwardController
 from frogleg_ros.compensation.replacement import command_state, replace_command, running_command
+from frogleg_ros.core.defaults import HANDOFF_LEAD
 from frogleg_ros.core.model import FrogLegModel, motor_angles
 from frogleg_ros.execution.simulated_robot import PlantParameters, SimulatedRobot
-from frogleg_ros.planning.stop_rules import handoff_index, HANDOFF_LEAD, joint_jumps, JUMP_SAMPLES
+from frogleg_ros.planning.stop_rules import handoff_index, joint_jumps, JUMP_SAMPLES
 from frogleg_ros.planning.stopping import minimum_stop_time, MovingState, plan_preempt, plan_stop
 from frogleg_ros.planning.trajectory import MotionLimits, plan_move, RADIAL_LIMITS, sample
 

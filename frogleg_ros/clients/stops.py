@@ -240,7 +240,7 @@ def run_stops(stops: int = 50, mode: str = 'realtime', controller: str = 'ltv',
             client.send(goal)
             client.until(lambda: len(client.references) > n, 'the reference', 10.0)
             ref = client.references[n]
-            motion = float(trajectory_to_arrays(ref, REFERENCE_JOINTS).t[-2])
+            motion = float(trajectory_to_arrays(ref, REFERENCE_JOINTS).points.t[-2])
             fraction = rng.uniform(0.1, 0.9)
             at = stamp_ns(ref.header.stamp) + int(fraction * motion * _NS)
             client.until(lambda: client.blade_ns() >= at, 'the stop instant', 10.0)
@@ -260,7 +260,7 @@ def run_stops(stops: int = 50, mode: str = 'realtime', controller: str = 'ltv',
             stop = taken[0] if taken else stops_sent[-1]
             first_delay = (stamp_ns(stops_sent[0].header.stamp) - call_ns) / _NS
             handoff = stamp_ns(stop.header.stamp)
-            points = trajectory_to_arrays(stop, REFERENCE_JOINTS)
+            points = trajectory_to_arrays(stop, REFERENCE_JOINTS).points
             stop_time = minimum_stop_time(float(points.v[0, 0]), float(points.a[0, 0]),
                                           RADIAL_LIMITS)
             rest = float(points.p[-1, 0])
@@ -284,7 +284,7 @@ def run_stops(stops: int = 50, mode: str = 'realtime', controller: str = 'ltv',
             # the stop reference's settle tail (or the move's), so the next goal starts at rest
             tail = (stamp_ns(stop.header.stamp) + int(float(points.t[-1]) * _NS) if taken else
                     stamp_ns(ref.header.stamp) + int(float(trajectory_to_arrays(
-                        ref, REFERENCE_JOINTS).t[-1]) * _NS))
+                        ref, REFERENCE_JOINTS).points.t[-1]) * _NS))
             client.until(lambda: client.blade_ns() >= tail, 'the settle tail', 10.0)
         load = os.getloadavg()[0]
     finally:

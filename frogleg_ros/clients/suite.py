@@ -115,9 +115,9 @@ class SuiteClient(Node):
         self.executor_.add_node(self)
 
     def _on_ref(self, msg: JointTrajectory) -> None:
-        arr = trajectory_to_arrays(msg, REFERENCE_JOINTS)
-        self.refs.append((arr.start, arr.start + arr.t[-2], arr.start + arr.t[-1],
-                          float(arr.p[-1, 0])))
+        ref = trajectory_to_arrays(msg, REFERENCE_JOINTS)
+        t, p = ref.points.t, ref.points.p
+        self.refs.append((ref.start, ref.start + t[-2], ref.start + t[-1], float(p[-1, 0])))
         self.ref_stamps.append(stamp_ns(msg.header.stamp))
 
     def _on_cmd(self, msg: JointTrajectory) -> None:

@@ -40,16 +40,14 @@ from collections import OrderedDict
 
 import numpy as np
 
-from frogleg_ros.core.points import Points, readonly_points, TrajectoryArrays
+from frogleg_ros.core.defaults import COMMAND_CACHE_SIZE
+from frogleg_ros.core.points import Points, readonly_points
 from frogleg_ros.core.wire import CDR_LE, HEADER_STAMP
 
-__all__ = ['CommandCache', 'DEFAULT_SIZE', 'reference_key']
-
-#: Commands kept by default: the moves between a handful of stations, both ways.
-DEFAULT_SIZE = 32
+__all__ = ['CommandCache', 'reference_key']
 
 
-def reference_key(reference: TrajectoryArrays) -> bytes:
+def reference_key(reference: Points) -> bytes:
     """What a reference is, as bytes: its times from the start and its joint states (shape and
     values; absent velocities or accelerations differ from zeros), not its stamp or frame."""
     parts = []
@@ -74,7 +72,7 @@ class CommandCache:
     :raises ValueError: if ``size`` is negative.
     """
 
-    def __init__(self, size: int = DEFAULT_SIZE) -> None:
+    def __init__(self, size: int = COMMAND_CACHE_SIZE) -> None:
         if size < 0:
             raise ValueError(f'command cache size = {size!r}; use 0 (off) or more')
         self.size = size
@@ -132,7 +130,7 @@ class CommandCache:
         while len(self._stamped) > self.size:
             self._stamped.popitem(last=False)
 
-    def command(self, controller, reference: TrajectoryArrays) -> Points:
+    def command(self, controller, reference: Points) -> Points:
         """``controller.command(reference)``, or the points it gave for the same reference
         content (read-only arrays).
 

@@ -31,7 +31,7 @@ from frogleg_ros.compensation.feedforward import (command_points, ControllerSpec
                                                   FeedforwardController)
 from frogleg_ros.compensation.motor_limits import check_motor_limits
 from frogleg_ros.core.model import FrogLegModel
-from frogleg_ros.core.points import Points, TrajectoryArrays
+from frogleg_ros.core.points import Points
 
 __all__ = ['CompensatorController']
 
@@ -69,7 +69,7 @@ class CompensatorController:
         """The controller's key: ``ltv``, ``lti400``, ``none``."""
         return self.spec.key
 
-    def command(self, reference: TrajectoryArrays) -> Points:
+    def command(self, reference: Points) -> Points:
         """The command's points for ``reference`` (times from its start, motor angles).
 
         :raises ValueError: if the reference cannot be commanded (it leaves the workspace,

@@ -51,6 +51,8 @@ import numpy as np
 from scipy import linalg
 from scipy.interpolate import BSpline
 
+from frogleg_ros.core.defaults import DEGREE, DISCRETIZATION, KNOT_SPACING
+
 __all__ = ['FBSSettings', 'FBSResult', 'zoh_coefficients', 'foh_coefficients', 'discretize',
            'force_coefficients', 'forced_response', 'knot_vector', 'basis_matrix',
            'filter_ltv', 'BasisSupports', 'FilteredBasis', 'filtered_basis', 'fbs', 'predict']
@@ -71,11 +73,11 @@ class FBSSettings:
         b0 to Eq. 10.
     """
 
-    degree: int = 5
-    knot_spacing: float = 0.02
+    degree: int = DEGREE
+    knot_spacing: float = KNOT_SPACING
     window: float = 6.0
     overlap: float = 1.5
-    discretization: str = 'zoh'
+    discretization: str = DISCRETIZATION
 
     def __post_init__(self) -> None:
         if int(self.degree) != self.degree or not 2 <= self.degree <= 9:

@@ -71,24 +71,17 @@ from scipy.interpolate import BSpline
 from frogleg_ros.compensation.coriolis_feedforward import coriolis_channels
 from frogleg_ros.compensation.fbs import fbs, FBSResult, FBSSettings
 from frogleg_ros.compensation.input_shaping import scheduled_shaper, shaped_channels, SHAPERS
+from frogleg_ros.core.defaults import CONTROLLERS, DEGREES
 from frogleg_ros.core.interpolation import interpolate, JointSpline
 from frogleg_ros.core.messages import MAX_POINTS
 from frogleg_ros.core.model import FrogLegModel, motor_angles
-from frogleg_ros.core.points import Points, STEP_ROUNDING, TrajectoryArrays
+from frogleg_ros.core.points import Points, STEP_ROUNDING
 from frogleg_ros.core.robot_description import (ConfigError, default_identification_file,
                                                 load_identification, RobotDescription)
 
-__all__ = ['CONTROLLERS', 'ControllerSpec', 'DEGREES', 'DISCRETIZATIONS',
-           'FeedforwardController', 'NONE_POINT_SPACING', 'command_points', 'command_splines',
-           'compensator_settings', 'identified_model', 'sample_reference']
+__all__ = ['ControllerSpec', 'FeedforwardController', 'NONE_POINT_SPACING', 'command_points',
+           'command_splines', 'compensator_settings', 'identified_model', 'sample_reference']
 
-#: Controllers the compensator runs (``controller`` parameter).
-CONTROLLERS = ('ltv', 'ltv_coriolis', 'lti', 'zv', 'zvd', 'ei', 'none')
-#: Discretizations of Eq. 7 (``discretization`` parameter;
-# :func:`frogleg_ros.compensation.fbs.discretize`).
-DISCRETIZATIONS = ('zoh', 'foh')
-#: B-spline degrees whose command points reproduce the spline exactly (C2, degree <= 5).
-DEGREES = (3, 5)
 #: Spacing of the ``none`` command's points between the reference's own points [s].
 NONE_POINT_SPACING = 0.01
 # Grid points of the `none` command this close to a reference point are dropped [s].
@@ -97,7 +90,8 @@ _MERGE = 1e-6
 
 @dataclass(frozen=True)
 class ControllerSpec:
-    """Which feedforward controller: ``kind`` in :data:`CONTROLLERS`; ``lti_pose`` [m]."""
+    """Which feedforward controller: ``kind`` in
+    :data:`~frogleg_ros.core.defaults.CONTROLLERS`; ``lti_pose`` [m]."""
 
     kind: str = 'ltv'
     lti_pose: float | None = None
@@ -247,7 +241,7 @@ def _sample_count(t_end: float, dt: float, max_samples: int) -> int:
     return n
 
 
-def sample_reference(reference: TrajectoryArrays, dt: float, max_samples: int = MAX_POINTS,
+def sample_reference(reference: Points, dt: float, max_samples: int = MAX_POINTS,
                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Sample a reference every ``dt`` from its start as joint_trajectory_controller would.
 
@@ -328,7 +322,7 @@ def _ns(t: np.ndarray) -> np.ndarray:
     return (ns // 1_000_000_000) + (ns % 1_000_000_000) * 1e-9
 
 
-def _inverse_kinematics_points(model: FrogLegModel, reference: TrajectoryArrays,
+def _inverse_kinematics_points(model: FrogLegModel, reference: Points,
                                spacing: float = NONE_POINT_SPACING) -> Points:
     """The reference mapped to the motors, at its points and every ``spacing`` in between."""
     t_ref = reference.t
@@ -344,7 +338,7 @@ def _inverse_kinematics_points(model: FrogLegModel, reference: TrajectoryArrays,
     return Points(t, *(motor_angles(x, y) for x, y in zip(phi, theta)))
 
 
-def _ik_states(model: FrogLegModel, reference: TrajectoryArrays, t: np.ndarray):
+def _ik_states(model: FrogLegModel, reference: Points, t: np.ndarray):
     """((phi, dphi/dt, d2phi/dt2), (theta, ...)) of the reference at times t, held at rest
     outside its span; dphi/dt = rdot / r'(phi), d2phi/dt2 = (rddot - r''(phi) phidot^2) / r'."""
     t_ref = reference.t
@@ -363,7 +357,7 @@ def _ik_states(model: FrogLegModel, reference: TrajectoryArrays, t: np.ndarray):
     return (phi, phi_dot, phi_ddot), (p[:, 1], v[:, 1], a[:, 1])
 
 
-def _shaped_points(model: FrogLegModel, reference: TrajectoryArrays, kind: str,
+def _shaped_points(model: FrogLegModel, reference: Points, kind: str,
                    spacing: float = NONE_POINT_SPACING) -> Points:
     """The reference shaped in (phi, theta) (:mod:`frogleg_ros.compensation.input_shaping`), at
     every shifted reference point and every ``spacing`` in between; it ends at rest when the last
@@ -397,7 +391,7 @@ def _shaped_points(model: FrogLegModel, reference: TrajectoryArrays, kind: str,
     return Points(t, *(motor_angles(x, y) for x, y in zip(*states)))
 
 
-def command_points(model: FrogLegModel, reference: TrajectoryArrays, spec: ControllerSpec,
+def command_points(model: FrogLegModel, reference: Points, spec: ControllerSpec,
                    settings: FBSSettings, dt: float, max_samples: int = MAX_POINTS) -> Points:
     """The command for a reference, as points quintic interpolation reproduces.
 
@@ -445,7 +439,7 @@ def compensator_settings(model: FrogLegModel, controller: str, lti_pose: float, 
 
     :param controller: ``ltv``, ``lti`` or ``none``; :param lti_pose: the LTI pose [m], inside
         the workspace whatever the controller (so switching to ``lti`` later is safe).
-    :param degree: B-spline degree, 3 to 5 (:data:`DEGREES`).
+    :param degree: B-spline degree, 3 to 5 (:data:`~frogleg_ros.core.defaults.DEGREES`).
     :param knot_spacing: interior knot spacing [s], at least two control periods.
     :param discretization: ``zoh`` or ``foh``; :param dt: control period [s].
     :raises ValueError: saying which value is unsafe and what would be accepted.

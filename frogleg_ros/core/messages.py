@@ -31,7 +31,7 @@ from builtin_interfaces.msg import Duration, Time
 import numpy as np
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from frogleg_ros.core.points import TrajectoryArrays
+from frogleg_ros.core.points import Points, StampedPoints
 from frogleg_ros.core.wire import PointColumns, write_joint_trajectory
 
 __all__ = ['REFERENCE_JOINTS', 'COMMAND_JOINTS', 'TrajectoryError', 'trajectory_to_arrays',
@@ -77,8 +77,8 @@ _ACCELERATIONS_WITHOUT_VELOCITIES = ('trajectory has accelerations but no veloci
 
 
 def trajectory_to_arrays(msg: JointTrajectory, joints: Sequence[str],
-                         max_points: int = MAX_POINTS) -> TrajectoryArrays:
-    """Validate a JointTrajectory and return its points as arrays.
+                         max_points: int = MAX_POINTS) -> StampedPoints:
+    """Validate a JointTrajectory and return its points as arrays, with its stamp and frame.
 
     :param joints: the expected joint names (any order in the message).
     :raises TrajectoryError: wrong joints, no points, too many points, times not strictly
@@ -107,7 +107,7 @@ def trajectory_to_arrays(msg: JointTrajectory, joints: Sequence[str],
     start = to_seconds(msg.header.stamp)
     if not math.isfinite(start):
         raise TrajectoryError('header.stamp is not finite')
-    return TrajectoryArrays(start, t, p, v, a, msg.header.frame_id)
+    return StampedPoints(start, Points(t, p, v, a), msg.header.frame_id)
 
 
 def _column_arrays(points: PointColumns, order: list[int]):

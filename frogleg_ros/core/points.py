@@ -16,12 +16,12 @@
 
 :class:`Points` are a trajectory's points from its start: the reference's (joints
 :data:`~frogleg_ros.core.messages.REFERENCE_JOINTS`) as planning makes them, the command's
-(:data:`~frogleg_ros.core.messages.COMMAND_JOINTS`) as compensation makes them.
-:class:`TrajectoryArrays` are the points of a received ``JointTrajectory``
-(:func:`~frogleg_ros.core.messages.trajectory_to_arrays`): the same arrays with the message's
-start stamp and frame. :func:`readonly` and :func:`readonly_points` freeze arrays that are
-kept and shared; :data:`STEP_ROUNDING` is the slack every count of control periods in a span
-takes.
+(:data:`~frogleg_ros.core.messages.COMMAND_JOINTS`) as compensation makes them, a received
+``JointTrajectory``'s. :class:`StampedPoints` are a received trajectory
+(:func:`~frogleg_ros.core.messages.trajectory_to_arrays`): its :class:`Points` with the
+message's start stamp and frame. :func:`readonly` and :func:`readonly_points` freeze arrays
+that are kept and shared; :data:`STEP_ROUNDING` is the slack every count of control periods
+in a span takes.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ['Points', 'STEP_ROUNDING', 'TrajectoryArrays', 'readonly', 'readonly_points']
+__all__ = ['Points', 'STEP_ROUNDING', 'StampedPoints', 'readonly', 'readonly_points']
 
 #: Relative slack on span / dt, so a span that is a whole number of control periods, give or
 #: take rounding, gains no extra sample.
@@ -40,34 +40,35 @@ STEP_ROUNDING = 1e-9
 
 
 class Points(NamedTuple):
-    """Trajectory points as arrays: times from the start [s] and the joints' states.
+    """Trajectory points as arrays: times from the trajectory's start [s] and the joints'
+    states.
 
     :ivar t: (K,) strictly increasing times from the trajectory start [s].
-    :ivar p, v, a: (K, 2) positions, velocities, accelerations, joints in the order of
+    :ivar p: (K, J) positions, joints in the order of
         :data:`~frogleg_ros.core.messages.REFERENCE_JOINTS` (reference) or
         :data:`~frogleg_ros.core.messages.COMMAND_JOINTS` (command).
+    :ivar v, a: (K, J) velocities and accelerations; None where a received trajectory gives
+        none (planning and compensation always give both).
     """
 
-    t: np.ndarray
-    p: np.ndarray
-    v: np.ndarray
-    a: np.ndarray
-
-
-@dataclass
-class TrajectoryArrays:
-    """A JointTrajectory as arrays, joints in the requested order.
-
-    :ivar start: header stamp [s] (0: start on arrival).
-    :ivar t: (K,) time_from_start [s], strictly increasing.
-    :ivar p: (K, J) positions; :ivar v, a: (K, J) or None.
-    """
-
-    start: float
     t: np.ndarray
     p: np.ndarray
     v: np.ndarray | None
     a: np.ndarray | None
+
+
+@dataclass(frozen=True)
+class StampedPoints:
+    """A received trajectory: its points and its message's envelope.
+
+    :ivar start: header stamp [s] (0: start on arrival); the plant's executor takes it in its
+        own time base.
+    :ivar points: the points, joints in the requested order.
+    :ivar frame_id: header frame_id.
+    """
+
+    start: float
+    points: Points
     frame_id: str = ''
 
 
@@ -79,5 +80,5 @@ def readonly(values: ArrayLike) -> NDArray[np.float64]:
 
 
 def readonly_points(points: Points) -> Points:
-    """``points`` as float64 copies the caller cannot change."""
-    return Points(*(readonly(array) for array in points))
+    """``points`` as float64 copies the caller cannot change (a missing v or a stays None)."""
+    return Points(*(None if array is None else readonly(array) for array in points))

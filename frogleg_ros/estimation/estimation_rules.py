@@ -41,6 +41,9 @@ import math
 
 import numpy as np
 
+from frogleg_ros.core.defaults import (MAX_DAMPING_STD, MAX_DAMPING_STEP, MAX_PAYLOAD_STD,
+                                       MAX_PAYLOAD_STEP, MAX_STIFFNESS_STD, MAX_STIFFNESS_STEP,
+                                       PAYLOAD_DEPARTURE)
 from frogleg_ros.estimation.samples import Estimate, MoveSamples
 
 __all__ = ['EstimationBounds', 'MIN_SAMPLES', 'STUCK_ACCELERATION', 'PayloadWatch',
@@ -68,14 +71,14 @@ class EstimationBounds:
     :raises ValueError: if a bound is not positive or a range is empty.
     """
 
-    max_relative_std: tuple[float, float] = (0.01, 0.1)
-    max_payload_std: float = 0.01
-    max_relative_step: tuple[float, float] = (0.3, 1.0)
-    max_payload_step: float = 0.5
+    max_relative_std: tuple[float, float] = (MAX_STIFFNESS_STD, MAX_DAMPING_STD)
+    max_payload_std: float = MAX_PAYLOAD_STD
+    max_relative_step: tuple[float, float] = (MAX_STIFFNESS_STEP, MAX_DAMPING_STEP)
+    max_payload_step: float = MAX_PAYLOAD_STEP
     stiffness_range: tuple[float, float] = (50.0, 400.0)
     damping_range: tuple[float, float] = (0.0, 10.0)
     payload_range: tuple[float, float] = (-0.02, 2.0)
-    payload_departure: float = 0.02
+    payload_departure: float = PAYLOAD_DEPARTURE
 
     def __post_init__(self) -> None:
         for name in ('max_relative_std', 'max_relative_step'):

@@ -86,15 +86,14 @@ import math
 import numpy as np
 from scipy import linalg, signal
 
+from frogleg_ros.core.defaults import FORGETTING
 from frogleg_ros.core.model import FrogLegModel
 from frogleg_ros.estimation.estimation_rules import samples_refusal
 from frogleg_ros.estimation.samples import Estimate, MoveSamples
 
-__all__ = ['CHANGE_RATIO', 'DEFAULT_CUTOFF', 'DEFAULT_FILTER_ORDER', 'DEFAULT_FORGETTING',
+__all__ = ['CHANGE_RATIO', 'DEFAULT_CUTOFF', 'DEFAULT_FILTER_ORDER',
            'EDGE_SAMPLES', 'MAX_CORRELATION', 'RadialEstimator', 'move_regression']
 
-#: Weight of the past per move: 0.9 forgets a move's information in about ten moves.
-DEFAULT_FORGETTING = 0.9
 #: Cutoff [Hz] and order of the Butterworth filter every signal passes (zero-phase, so the
 #: order doubles): 25 Hz passes the 7-9 Hz vibration and the moves' jerk corners.
 DEFAULT_CUTOFF = 25.0
@@ -208,7 +207,7 @@ class RadialEstimator:
     :raises ValueError: on a forgetting factor or filter outside its range.
     """
 
-    def __init__(self, model: FrogLegModel, *, forgetting: float = DEFAULT_FORGETTING,
+    def __init__(self, model: FrogLegModel, *, forgetting: float = FORGETTING,
                  cutoff: float = DEFAULT_CUTOFF, filter_order: int = DEFAULT_FILTER_ORDER,
                  accelerometer: bool = True, max_correlation: float = MAX_CORRELATION,
                  max_gap: float = 1.5, change_ratio: float = CHANGE_RATIO) -> None:

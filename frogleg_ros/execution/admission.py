@@ -49,7 +49,7 @@ from frogleg_ros.core.frames import frame_refusal
 from frogleg_ros.core.interpolation import JointSpline
 from frogleg_ros.core.messages import COMMAND_JOINTS, trajectory_to_arrays, TrajectoryError
 from frogleg_ros.core.model import FrogLegModel
-from frogleg_ros.core.points import TrajectoryArrays
+from frogleg_ros.core.points import Points, StampedPoints
 from frogleg_ros.execution.command_executor import CommandExecutor, ScheduledTrajectory
 from frogleg_ros.execution.command_identity import ExecutedCommands
 from frogleg_ros.execution.execution_rules import (lead_in_violation, pending_start_refusal,
@@ -113,14 +113,14 @@ class Accepted:
     """A command to schedule.
 
     :ivar stamp: its ``header.stamp`` as text.
-    :ivar trajectory: its arrays, ``start`` in the executor's time base [s].
+    :ivar trajectory: its points, ``start`` in the executor's time base [s].
     :ivar spline: ``JointSpline`` of its own points, for the executor.
     :ivar replacing: the running command it replaces from its start (what was pending after
         that start is to be dropped), or None.
     """
 
     stamp: str
-    trajectory: TrajectoryArrays
+    trajectory: StampedPoints
     spline: JointSpline
     replacing: ScheduledTrajectory | None
 
@@ -164,9 +164,10 @@ class CommandAdmission:
         if refusal:
             return Refused(stamp, refusal)
         try:
-            traj = trajectory_to_arrays(msg, COMMAND_JOINTS, self._max_points)
+            received = trajectory_to_arrays(msg, COMMAND_JOINTS, self._max_points)
         except TrajectoryError as exc:
             return Refused(stamp, str(exc))
+        traj = received.points
         # the costly part, built once for the check and the executor, before the lock
         spline = JointSpline(traj.t, traj.p, traj.v, traj.a)
         violation = workspace_violation(traj, self.phi_limits, self._model, self._dt, spline)
@@ -183,9 +184,9 @@ class CommandAdmission:
         if refusal:
             return Refused(stamp, refusal)
         self._executed.add(command_ns)
-        return Accepted(stamp, dataclasses.replace(traj, start=start), spline, replacing)
+        return Accepted(stamp, dataclasses.replace(received, start=start), spline, replacing)
 
-    def _admit(self, traj: TrajectoryArrays, command_ns: int, stamp: str, spline: JointSpline,
+    def _admit(self, traj: Points, command_ns: int, stamp: str, spline: JointSpline,
                executor: CommandExecutor, clock: PlantClock):
         """Check a validated command against the plant's clock and motor angles (with the lock
         held): (refusal or None, its start [s], the motors' (p, v, a) at that start, the
@@ -215,7 +216,7 @@ class CommandAdmission:
         return refusal, start, state, replacing
 
     @staticmethod
-    def _pending_refusal(traj: TrajectoryArrays, begin: float, spline: JointSpline,
+    def _pending_refusal(traj: Points, begin: float, spline: JointSpline,
                          executor: CommandExecutor, clock: PlantClock) -> str | None:
         """:func:`~frogleg_ros.execution.execution_rules.pending_start_refusal` against the
         command pending next after ``begin``, if any."""

@@ -54,7 +54,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from frogleg_ros.core.interpolation import JointSpline
-from frogleg_ros.core.points import TrajectoryArrays
+from frogleg_ros.core.points import Points, StampedPoints
 
 __all__ = ['CommandExecutor', 'ScheduledTrajectory']
 
@@ -72,7 +72,7 @@ class ScheduledTrajectory:
     :ivar t: (K,) knot times from ``start`` [s]; ``t[0] == 0`` (a lead-in knot is prepended
         when the sender's first point is later than the start).
     :ivar p: (K, J) positions; :ivar v, a: (K, J) or None, as the sender gave them.
-    :ivar source: the trajectory as received (its ``t`` without the lead-in).
+    :ivar source: the trajectory's points as received (its ``t`` without the lead-in).
     :ivar jump: largest |first point - motor state at start| [rad] of a trajectory without a
         lead-in: the step the motors take when it begins (0 for one planned from where the
         motors are).
@@ -85,7 +85,7 @@ class ScheduledTrajectory:
     p: NDArray[np.float64]
     v: NDArray[np.float64] | None
     a: NDArray[np.float64] | None
-    source: TrajectoryArrays
+    source: Points
     jump: float = 0.0
     #: the interpolation of (t, p, v, a), built on construction unless given
     spline: JointSpline | None = field(default=None, repr=False)
@@ -171,7 +171,7 @@ class CommandExecutor:
 
     # -- commands ----------------------------------------------------------------------------
 
-    def add(self, trajectory: TrajectoryArrays, now: float,
+    def add(self, trajectory: StampedPoints, now: float,
             spline: JointSpline | None = None) -> ScheduledTrajectory:
         """Schedule a validated trajectory.
 
@@ -186,8 +186,9 @@ class CommandExecutor:
         :raises ValueError: if the arrays do not fit this executor's joints or are not a
             valid trajectory.
         """
-        t = np.asarray(trajectory.t, dtype=np.float64)
-        p = np.asarray(trajectory.p, dtype=np.float64)
+        points = trajectory.points
+        t = np.asarray(points.t, dtype=np.float64)
+        p = np.asarray(points.p, dtype=np.float64)
         if p.ndim != 2 or p.shape[1] != self._joints or t.shape != (p.shape[0],) or t.size == 0:
             raise ValueError(f'trajectory has t {t.shape} and p {p.shape}; expected (K,) and '
                              f'(K, {self._joints}) with K >= 1')
@@ -198,9 +199,9 @@ class CommandExecutor:
         shifted = trajectory.start < now
         start = float(now if shifted else trajectory.start)
         if spline is None:
-            spline = JointSpline(t, p, trajectory.v, trajectory.a)
+            spline = JointSpline(t, p, points.v, points.a)
         placeholder = ScheduledTrajectory(start, float(trajectory.start), shifted, t, p,
-                                          trajectory.v, trajectory.a, trajectory, spline=spline)
+                                          points.v, points.a, points, spline=spline)
         i = bisect.bisect_left(self._starts, start)
         if i < len(self._starts) and self._starts[i] == start:
             del self._trajectories[i], self._starts[i]   # same start: the newer one wins

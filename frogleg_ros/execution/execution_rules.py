@@ -41,7 +41,7 @@ import numpy as np
 
 from frogleg_ros.core.interpolation import JointSpline
 from frogleg_ros.core.model import FrogLegModel
-from frogleg_ros.core.points import TrajectoryArrays
+from frogleg_ros.core.points import Points
 
 __all__ = ['JUMP_WARNING', 'MAX_LEAD_IN_SPEED', 'MAX_START_AHEAD', 'MAX_START_JUMP',
            'WORKSPACE_MARGIN', 'lead_in_violation', 'pending_start_refusal',
@@ -93,7 +93,7 @@ def workspace_phi_limits(model: FrogLegModel, margin: float = WORKSPACE_MARGIN,
     return phi(d.r_max, d.r_max + margin), phi(d.r_min, d.r_min - margin)
 
 
-def workspace_violation(trajectory: TrajectoryArrays, phi_limits: tuple[float, float],
+def workspace_violation(trajectory: Points, phi_limits: tuple[float, float],
                         model: FrogLegModel | None = None, dt: float = 0.001,
                         spline: JointSpline | None = None) -> str | None:
     """Check that a motor command keeps phi = (m1 - m2)/2 within ``phi_limits``.
@@ -149,8 +149,7 @@ def workspace_violation(trajectory: TrajectoryArrays, phi_limits: tuple[float, f
             f'(phi = (motor_1 - motor_2)/2){span_r}')
 
 
-def lead_in_violation(trajectory: TrajectoryArrays, state: tuple[np.ndarray, np.ndarray,
-                                                                 np.ndarray],
+def lead_in_violation(trajectory: Points, state: tuple[np.ndarray, np.ndarray, np.ndarray],
                       phi_limits: tuple[float, float], model: FrogLegModel | None = None,
                       dt: float = 0.001) -> str | None:
     """Check the lead-in the executor adds before a command whose first point is later than
@@ -172,8 +171,7 @@ def lead_in_violation(trajectory: TrajectoryArrays, state: tuple[np.ndarray, np.
     p0, v0, a0 = (np.asarray(x, dtype=np.float64).reshape(1, -1) for x in state)
     v = None if trajectory.v is None else np.vstack((v0, trajectory.v[:1]))
     a = None if trajectory.a is None or v is None else np.vstack((a0, trajectory.a[:1]))
-    lead_in = TrajectoryArrays(trajectory.start, np.array([0.0, t0]),
-                               np.vstack((p0, trajectory.p[:1])), v, a, trajectory.frame_id)
+    lead_in = Points(np.array([0.0, t0]), np.vstack((p0, trajectory.p[:1])), v, a)
     violation = workspace_violation(lead_in, phi_limits, model, dt)
     if violation is None:
         return None
@@ -214,7 +212,7 @@ def start_state_refusal(first_point: np.ndarray, held: np.ndarray,
     return None
 
 
-def pending_start_refusal(trajectory: TrajectoryArrays, spline, begin: float,
+def pending_start_refusal(trajectory: Points, spline, begin: float,
                           pending_start: float, pending_first: np.ndarray,
                           pending_lead_in: float, pending_stamp: str) -> str | None:
     """Refuse a command that would leave the motors away from where a command already pending

@@ -63,13 +63,13 @@ from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros.compensation.command_cache import CommandCache
 from frogleg_ros.compensation.controller import CompensatorController
-from frogleg_ros.compensation.feedforward import (compensator_settings, CONTROLLERS,
-                                                  DISCRETIZATIONS, identified_model,
+from frogleg_ros.compensation.feedforward import (compensator_settings, identified_model,
                                                   sample_reference)
 from frogleg_ros.compensation.motor_limits import MotorLimitError
 from frogleg_ros.compensation.running_commands import (orphan_refusal, PublishedCommand,
                                                        PublishedCommands, replacement_points,
                                                        splice, warm_up)
+from frogleg_ros.core.defaults import CONTROLLERS, DISCRETIZATIONS
 from frogleg_ros.core.diagnostics import COMMAND_STAMP, format_stamp, parse_stamp, stamp_ns, START
 from frogleg_ros.core.frames import base_frame_refusal, frame_refusal
 from frogleg_ros.core.messages import (COMMAND_JOINTS, REFERENCE_JOINTS, trajectory_bytes,
@@ -297,7 +297,7 @@ class Compensator(ConfiguredNode):
         """Keep the command just published for a stop or preemption to join, and compute its
         running command now (after the publish: a stop then need not wait for it).
 
-        :param ref: its reference's arrays, or None for one commanded before (by content).
+        :param ref: its reference's points, or None for one commanded before (by content).
         """
         key = bytes(data[:HEADER_STAMP.start]) + bytes(data[HEADER_STAMP.stop:])
         controller = self.controller().feedforward
@@ -337,7 +337,7 @@ class Compensator(ConfiguredNode):
             self._diagnostics.refuse('reference', refusal, **values)
             return
         try:
-            ref = trajectory_to_arrays(msg, REFERENCE_JOINTS, self._max_points)
+            ref = trajectory_to_arrays(msg, REFERENCE_JOINTS, self._max_points).points
             _, r, theta = sample_reference(ref, self._dt, self._max_points)
             spliced, h = splice(running, handoff_ns, self._dt_ns, r, theta)
             points = replacement_points(running.running(), spliced, h)
@@ -370,7 +370,7 @@ class Compensator(ConfiguredNode):
                                      reference_stamp=stamp)
             return
         try:
-            ref = trajectory_to_arrays(msg, REFERENCE_JOINTS, self._max_points)
+            ref = trajectory_to_arrays(msg, REFERENCE_JOINTS, self._max_points).points
             refusal = orphan_refusal(None if ref.v is None else ref.v[0],
                                      None if ref.a is None else ref.a[0], stamp)
             if refusal:

@@ -180,10 +180,10 @@ class ModelEstimator(ConfiguredNode):
     def _on_command(self, data: bytes) -> None:
         try:
             msg = read_joint_trajectory(data)
-            traj = trajectory_to_arrays(msg, COMMAND_JOINTS, 10_000_000)
+            points = trajectory_to_arrays(msg, COMMAND_JOINTS, 10_000_000).points
         except (CdrError, TrajectoryError, ValueError):
             return   # the plant refuses it too: no move
-        self._durations[diag.stamp_ns(msg.header.stamp)] = int(round(float(traj.t[-1]) * _NS))
+        self._durations[diag.stamp_ns(msg.header.stamp)] = int(round(float(points.t[-1]) * _NS))
         while len(self._durations) > 256:
             self._durations.pop(next(iter(self._durations)))
 

@@ -74,6 +74,7 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros.core import diagnostics as diag
+from frogleg_ros.core.defaults import MAX_HANDOFF_LEAD
 from frogleg_ros.core.diagnostics import format_stamp
 from frogleg_ros.core.frames import base_frame_refusal, frame_refusal
 from frogleg_ros.core.messages import REFERENCE_JOINTS, to_time, trajectory_bytes
@@ -83,7 +84,7 @@ from frogleg_ros.planning.arm_state import arm_state, Goal, PlannedReference, Pl
 from frogleg_ros.planning.handoff import handoff_sample, HandoffPlan, plan_handoff
 from frogleg_ros.planning.handoff import warm_up as handoff_warm_up
 from frogleg_ros.planning.reference import goal_to_polar, planned_reference_bytes, reference_points
-from frogleg_ros.planning.stop_rules import MAX_HANDOFF_LEAD, STOP_ATTEMPTS
+from frogleg_ros.planning.stop_rules import STOP_ATTEMPTS
 from frogleg_ros.planning.trajectory import MotionLimits
 from frogleg_ros.ros.delivery import Redelivery, RESEND_PERIOD, unmatched
 from frogleg_ros.ros.node import (ChoiceValidator, COMMAND_STATUS, command_status_qos,
@@ -359,7 +360,7 @@ class TrajectoryGenerator(ConfiguredNode):
 
     def _lead(self, attempt: int) -> float:
         """The handoff lead of an attempt: ``handoff_lead``, doubled for each attempt before
-        it, at most :data:`~frogleg_ros.planning.stop_rules.MAX_HANDOFF_LEAD`."""
+        it, at most :data:`~frogleg_ros.core.defaults.MAX_HANDOFF_LEAD`."""
         return min(self.get_parameter('handoff_lead').value * 2 ** (attempt - 1),
                    MAX_HANDOFF_LEAD)
 
@@ -389,7 +390,7 @@ class TrajectoryGenerator(ConfiguredNode):
         (:meth:`_again`).
 
         :param attempt: which attempt this is: its handoff lead is ``handoff_lead`` doubled
-            for each attempt before it (at most :data:`~frogleg_ros.planning.stop_rules.
+            for each attempt before it (at most :data:`~frogleg_ros.core.defaults.
             MAX_HANDOFF_LEAD`).
         :returns: (success, what happened): a stop at rest, or a stop while one runs, is a
             success that publishes nothing.

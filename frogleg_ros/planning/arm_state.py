@@ -77,6 +77,8 @@ from typing import Any, Container, NamedTuple, Sequence
 
 import numpy as np
 
+from frogleg_ros.core.defaults import (ANGLE_TOLERANCE, LOST_AFTER, POSITION_TOLERANCE,
+                                       REST_TIME, REST_VELOCITY, STATE_TIMEOUT)
 from frogleg_ros.core.diagnostics import format_stamp
 from frogleg_ros.core.model import blade_coordinates, FrogLegModel
 
@@ -92,7 +94,8 @@ _NS = 1_000_000_000
 
 @dataclass(frozen=True)
 class SyncRules:
-    """The thresholds of the rules above (the node's parameters of the same names).
+    """The thresholds of the rules above (the node's parameters of the same names; their
+    defaults in :mod:`frogleg_ros.core.defaults`).
 
     :ivar rest_velocity: largest motor speed at rest [rad/s].
     :ivar rest_time: how long the speeds must stay below it [s].
@@ -104,12 +107,12 @@ class SyncRules:
         executed [s].
     """
 
-    rest_velocity: float = 1e-3
-    rest_time: float = 0.05
-    state_timeout: float = 0.5
-    position_tolerance: float = 1e-5
-    angle_tolerance: float = 2e-5
-    lost_after: float = 0.2
+    rest_velocity: float = REST_VELOCITY
+    rest_time: float = REST_TIME
+    state_timeout: float = STATE_TIMEOUT
+    position_tolerance: float = POSITION_TOLERANCE
+    angle_tolerance: float = ANGLE_TOLERANCE
+    lost_after: float = LOST_AFTER
 
     def __post_init__(self) -> None:
         for name in ('rest_velocity', 'rest_time', 'state_timeout', 'position_tolerance',

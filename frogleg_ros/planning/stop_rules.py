@@ -16,8 +16,9 @@
 
 Where a stop or a new goal takes over a running move, and what is refused:
 
-* the handoff instant is :data:`HANDOFF_LEAD` (a bound in [:data:`MIN_HANDOFF_LEAD`,
-  :data:`MAX_HANDOFF_LEAD`]) after the request, on the control grid
+* the handoff instant is :data:`~frogleg_ros.core.defaults.HANDOFF_LEAD` (a bound in
+  [:data:`~frogleg_ros.core.defaults.MIN_HANDOFF_LEAD`,
+  :data:`~frogleg_ros.core.defaults.MAX_HANDOFF_LEAD`]) after the request, on the control grid
   (:func:`handoff_index`): time for the compensator to fit the new command and for the
   delivery to the plant before the running command reaches that instant;
 * a stop or a preemption is planned from the running *reference's* state at the handoff; a
@@ -37,17 +38,11 @@ import math
 
 import numpy as np
 
-__all__ = ['HANDOFF_LEAD', 'JUMP_SAMPLES', 'MAX_HANDOFF_LEAD', 'MIN_HANDOFF_LEAD',
-           'STATE_SLACK', 'STOP_ATTEMPTS', 'goal_refusal', 'handoff_index', 'joint_jumps',
-           'state_refusal']
+from frogleg_ros.core.defaults import HANDOFF_LEAD, MAX_HANDOFF_LEAD, MIN_HANDOFF_LEAD
 
-#: Default time from a stop or preempt request to the handoff instant [s]: the compensator's
-#: fit of the new command (a few ms) and its delivery to the plant fit well inside it.
-HANDOFF_LEAD = 0.015
-#: Shortest lead accepted [s]: two control periods at 1 kHz.
-MIN_HANDOFF_LEAD = 0.002
-#: Longest lead accepted [s]: beyond it a stop is no longer prompt.
-MAX_HANDOFF_LEAD = 0.2
+__all__ = ['JUMP_SAMPLES', 'STATE_SLACK', 'STOP_ATTEMPTS', 'goal_refusal', 'handoff_index',
+           'joint_jumps', 'state_refusal']
+
 #: Relative slack on the limits when a state is checked against them (rounding of samples).
 STATE_SLACK = 1e-6
 #: How often a stop or a preemption is planned in all when its replacement is refused

@@ -35,16 +35,10 @@ import math
 import time
 from typing import Any
 
-from frogleg_ros.compensation.command_cache import DEFAULT_SIZE as DEFAULT_CACHE_SIZE
-from frogleg_ros.compensation.fbs import FBSSettings
-from frogleg_ros.compensation.feedforward import CONTROLLERS, DEGREES, DISCRETIZATIONS
+from frogleg_ros.core import defaults as d
 from frogleg_ros.core.frames import BASE_FRAME
 from frogleg_ros.core.messages import MAX_POINTS
 from frogleg_ros.core.robot_description import PARAMETER_RANGES, RobotDescription
-from frogleg_ros.estimation.estimation_rules import EstimationBounds
-from frogleg_ros.estimation.radial_estimator import DEFAULT_FORGETTING
-from frogleg_ros.planning.arm_state import SyncRules
-from frogleg_ros.planning.stop_rules import HANDOFF_LEAD, MAX_HANDOFF_LEAD, MIN_HANDOFF_LEAD
 
 __all__ = ['BASE_FRAME', 'BUSY_POLICIES', 'CLOCK_FREQUENCY', 'COMPENSATOR',
            'DEFAULT_REALTIME_PRIORITY', 'FLUSH_PERIOD', 'MODEL_ESTIMATOR', 'MODES', 'PLANT',
@@ -148,10 +142,11 @@ TRAJECTORY_GENERATOR: dict[str, Param] = {
                          '(planned from where the last reference ends), refused, or preempts '
                          'the running move from the handoff instant (doc/stopping.md)',
                          choices=BUSY_POLICIES),
-    'handoff_lead': Param(HANDOFF_LEAD, 'a stop or preempting goal takes over the running '
+    'handoff_lead': Param(d.HANDOFF_LEAD, 'a stop or preempting goal takes over the running '
                           'reference this long after it arrives (the first control sample at '
                           'or after): time for the compensator to fit the new command and '
-                          'deliver it to the plant [s]', MIN_HANDOFF_LEAD, MAX_HANDOFF_LEAD),
+                          'deliver it to the plant [s]', d.MIN_HANDOFF_LEAD,
+                          d.MAX_HANDOFF_LEAD),
     'control_period': shared('control_period', "the compensator's control period: the grid a "
                                                'stop or preemption takes over on [s]'),
     'state_wait': Param(5.0, 'a goal that arrives with no usable arm state (none yet, stale, '
@@ -165,19 +160,19 @@ TRAJECTORY_GENERATOR: dict[str, Param] = {
     'base_frame': shared('base_frame', "the robot's base frame: goals must be in it (or have an "
                                        'empty frame_id); references carry it'),
     # the rules of frogleg_ros.planning.arm_state (SyncRules), read-only
-    'rest_velocity': Param(SyncRules.rest_velocity, 'the arm is at rest when both motor speeds '
+    'rest_velocity': Param(d.REST_VELOCITY, 'the arm is at rest when both motor speeds '
                            '(joint_states) stay below this [rad/s] ...', 1e-9, 10.0,
                            read_only=True),
-    'rest_time': Param(SyncRules.rest_time, '... for this long [s]', 0.001, 10.0,
+    'rest_time': Param(d.REST_TIME, '... for this long [s]', 0.001, 10.0,
                        read_only=True),
-    'state_timeout': Param(SyncRules.state_timeout, "joint_states older than this are not used: "
+    'state_timeout': Param(d.STATE_TIMEOUT, "joint_states older than this are not used: "
                            "the arm's driver is taken as gone [s]", 0.01, 60.0, read_only=True),
-    'position_tolerance': Param(SyncRules.position_tolerance, 'at rest, a measured blade r this '
+    'position_tolerance': Param(d.POSITION_TOLERANCE, 'at rest, a measured blade r this '
                                 'far from the plan is a disagreement: re-sync [m]', 1e-9, 0.01,
                                 read_only=True),
-    'angle_tolerance': Param(SyncRules.angle_tolerance, 'the same for blade theta [rad]', 1e-9,
+    'angle_tolerance': Param(d.ANGLE_TOLERANCE, 'the same for blade theta [rad]', 1e-9,
                              0.1, read_only=True),
-    'lost_after': Param(SyncRules.lost_after, 'at rest this long while a reference should be '
+    'lost_after': Param(d.LOST_AFTER, 'at rest this long while a reference should be '
                         'moving the arm: it was not executed, re-sync [s]', 0.01, 10.0,
                         read_only=True),
 }
@@ -194,21 +189,22 @@ COMPENSATOR: dict[str, Param] = {
     'controller': Param('ltv', 'ltv: LTV FBS (M_r at the desired pose, every step); '
                         'ltv_coriolis: LTV FBS that also fits the velocity terms; lti: LTI FBS '
                         'at lti_pose; zv, zvd, ei: input shapers at the goal pose; none: the '
-                        'reference itself', choices=CONTROLLERS),
+                        'reference itself', choices=d.CONTROLLERS),
     'lti_pose': Param(0.40, 'blade r whose dynamics the lti controller uses [m]', 'r_min',
                       'r_max'),
     'identification_file': Param('', 'params file with the identified K_r, B_r '
                                  '(model.radial_stiffness, model.radial_damping); empty: the '
                                  'installed config/identified.yaml', read_only=True),
-    'degree': Param(FBSSettings.degree, 'B-spline degree of the command (Eq. 7); its points '
-                    'reproduce it exactly for 3 to 5', DEGREES[0], DEGREES[1]),
-    'knot_spacing': Param(FBSSettings.knot_spacing, 'spacing of the B-spline knots, also of '
+    'degree': Param(d.DEGREE, 'B-spline degree of the command (Eq. 7); its points '
+                    'reproduce it exactly for 3 to 5', d.DEGREES[0], d.DEGREES[1]),
+    'knot_spacing': Param(d.KNOT_SPACING, 'spacing of the B-spline knots, also of '
                           'the command points [s]; at least 2 control periods', 0.001, 0.2),
-    'discretization': Param('zoh', 'hold of Eq. 10: zoh (the paper) or foh (exact for motors '
-                            'that move linearly between samples)', choices=DISCRETIZATIONS),
+    'discretization': Param(d.DISCRETIZATION, 'hold of Eq. 10: zoh (the paper) or foh (exact '
+                            'for motors that move linearly between samples)',
+                            choices=d.DISCRETIZATIONS),
     'max_points': shared('max_points', 'most points of a reference, and most control periods it '
                                        'may span'),
-    'command_cache_size': Param(DEFAULT_CACHE_SIZE, 'commands of recent references kept by '
+    'command_cache_size': Param(d.COMMAND_CACHE_SIZE, 'commands of recent references kept by '
                                 'content, so a move seen before (a station to station move) is '
                                 'commanded without solving Eq. 8 again; 0: off', 0, 4096,
                                 read_only=True),
@@ -276,8 +272,6 @@ PLANT: dict[str, Param] = {
     'base_frame': shared('base_frame', "the robot's base frame, blade_pose's frame_id"),
 }
 
-_BOUNDS = EstimationBounds()
-
 MODEL_ESTIMATOR: dict[str, Param] = {
     'control_period': shared('control_period', "period of the plant's samples (joint_states, "
                                                'blade_imu) [s]'),
@@ -288,23 +282,23 @@ MODEL_ESTIMATOR: dict[str, Param] = {
                          read_only=True),
     'settle_tail': Param(0.2, 'samples this long after a command\'s end belong to its move '
                          '(its settling) [s]', 0.0, 10.0, read_only=True),
-    'forgetting': Param(DEFAULT_FORGETTING, 'weight of the past per move, in (0, 1]; 1 never '
+    'forgetting': Param(d.FORGETTING, 'weight of the past per move, in (0, 1]; 1 never '
                         'forgets, 0.9 follows a drift over about ten moves', 0.01, 1.0,
                         read_only=True),
-    'max_stiffness_std': Param(_BOUNDS.max_relative_std[0], 'largest relative std of K_r '
+    'max_stiffness_std': Param(d.MAX_STIFFNESS_STD, 'largest relative std of K_r '
                                'applied', 1e-6, 10.0, read_only=True),
-    'max_damping_std': Param(_BOUNDS.max_relative_std[1], 'largest relative std of B_r '
+    'max_damping_std': Param(d.MAX_DAMPING_STD, 'largest relative std of B_r '
                              'applied', 1e-6, 10.0, read_only=True),
-    'max_payload_std': Param(_BOUNDS.max_payload_std, 'largest std of the payload applied '
+    'max_payload_std': Param(d.MAX_PAYLOAD_STD, 'largest std of the payload applied '
                              '[kg]', 1e-6, 10.0, read_only=True),
-    'max_stiffness_step': Param(_BOUNDS.max_relative_step[0], 'largest relative change of K_r '
+    'max_stiffness_step': Param(d.MAX_STIFFNESS_STEP, 'largest relative change of K_r '
                                 'per update (a sensor fault looks like a huge one)', 1e-6,
                                 10.0, read_only=True),
-    'max_damping_step': Param(_BOUNDS.max_relative_step[1], 'largest relative change of B_r '
+    'max_damping_step': Param(d.MAX_DAMPING_STEP, 'largest relative change of B_r '
                               'per update', 1e-6, 10.0, read_only=True),
-    'max_payload_step': Param(_BOUNDS.max_payload_step, 'largest change of the payload per '
+    'max_payload_step': Param(d.MAX_PAYLOAD_STEP, 'largest change of the payload per '
                               'update [kg]', 1e-6, 100.0, read_only=True),
-    'payload_departure': Param(_BOUNDS.payload_departure, 'an estimated payload this far from '
+    'payload_departure': Param(d.PAYLOAD_DEPARTURE, 'an estimated payload this far from '
                                'the compensator\'s payload_mass two moves in a row is an ERROR '
                                '(a wafer lost or left); it is not applied [kg]', 1e-6, 100.0,
                                read_only=True),

@@ -239,7 +239,7 @@ def _adapted(row) -> dict:
 
 def run_stop_scenarios(opts, model, plant, moves, specs, limits, progress, say) -> int:
     """``--stop-at`` / ``--preempt-at``: the scenarios' tables (or JSON)."""
-    from frogleg_ros.planning.stop_rules import HANDOFF_LEAD
+    from frogleg_ros.core.defaults import HANDOFF_LEAD
     from frogleg_ros.analysis.stop_study import run_stop_study
     studies = []
     start = time.perf_counter()
