@@ -121,7 +121,7 @@ def test_a_recording_holds_one_namespaces_streams_with_their_exact_stamps(tmp_pa
     assert rec.extras['reference_ns'].tolist() == [WALL]
     assert rec.extras['reference_ns'].dtype == np.int64
     assert list(rec.extras['commands']) == [WALL]
-    assert rec.extras['commands'][WALL].p.shape == (3, 2)
+    assert rec.extras['commands'][WALL].points.p.shape == (3, 2)
     stamps = [WALL + k * 1_000_000 for k in range(4)]
     assert rec.extras['pose_ns'].tolist() == stamps and rec.extras['imu_ns'].tolist() == stamps
     np.testing.assert_array_equal(rec.pose_t, np.array(stamps) * 1e-9)

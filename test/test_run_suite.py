@@ -125,7 +125,7 @@ def test_run_suite_starts_each_move_rest_after_the_previous_one_reached_its_goal
     refs = [rec.references[i] for i in first]
     assert len(refs) == 2 * len(CONTROLLERS)
     for prev, ref, start, start_prev in zip(refs, refs[1:], starts[1:], starts):
-        motion_end_ns = start_prev + round(prev.t[-2] * 1e9)
+        motion_end_ns = start_prev + round(prev.points.t[-2] * 1e9)
         # less only by how far the generator's simulated clock was behind the client's when
         # the goal arrived (a few fast-mode batches; 0.1 s leaves the cells unchanged)
         assert start - motion_end_ns >= round((REST - 0.1) * 1e9)
