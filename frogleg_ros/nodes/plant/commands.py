@@ -91,8 +91,9 @@ class PlantCommands:
             plant.get_logger().warning(verdict.reason)
             plant.diagnostics.report(DiagnosticStatus.WARN, verdict.reason, command_stamp=stamp)
             return
-        if isinstance(verdict, Refused):
-            plant.diagnostics.refuse('command', verdict.reason, command_stamp=stamp)
+        if isinstance(verdict, Refused):   # received, as in the OK status: how late it came
+            plant.diagnostics.refuse('command', verdict.reason, command_stamp=stamp,
+                                     received=format_stamp(received_ns))
             return
         replacing = verdict.replacing
         with plant.lock:
