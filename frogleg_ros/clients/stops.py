@@ -219,8 +219,11 @@ class _Client:
         publish), ``to_compensator`` (its publish to the compensator's callback), ``compute``
         (the compensator's ``compute_ms``), ``to_plant`` (the command's publish to the plant's
         callback) and ``slack`` (from there to the handoff: below 0 the plant refuses it as
-        late). All on the system clock: a ``fast`` plant's ROS time is simulated, so there
-        the parts the nodes stamp with their ROS clocks are left out."""
+        late). ``service`` is on the ROS clock (with a ``fast`` plant simulated time), the
+        others on the system clock (rmw's source timestamps, the compensator's own time, the
+        plant's clock: it is the time source), and ``slack`` compares the stamp (ROS time) with
+        it: with a ``fast`` plant ``plan`` and ``slack``, which would mix the two, are left
+        out."""
         parts: dict[str, float] = {}
         value = self.values
         request = next((value(s, 'request') for s in self.status('handoff', handoff)), None)
@@ -230,16 +233,18 @@ class _Client:
                         if value(s, COMPUTE_MS) is not None), None)
         received = next((value(s, 'received') for s in self.status(COMMAND_STAMP, handoff)
                          if value(s, 'received') is not None), None)
-        if not self.fast and request is not None:
+        if request is not None:   # both the ROS clock (simulated time with a fast plant)
             parts['service'] = (parse_stamp(request) - call_ns) / 1e6
-            if reference is not None:
+            if reference is not None and not self.fast:
                 parts['plan'] = (reference - parse_stamp(request)) / 1e6
         if reference is not None and command is not None and compute is not None:
             parts['to_compensator'] = (command - reference) / 1e6 - float(compute)
             parts['compute'] = float(compute)
-        if not self.fast and command is not None and received is not None:
-            parts['to_plant'] = (parse_stamp(received) - command) / 1e6
-            parts['slack'] = (handoff - parse_stamp(received)) / 1e6
+        if received is not None:   # the plant's clock: the system's (it is the time source)
+            if command is not None:
+                parts['to_plant'] = (parse_stamp(received) - command) / 1e6
+            if not self.fast:
+                parts['slack'] = (handoff - parse_stamp(received)) / 1e6
         return parts
 
     @staticmethod
