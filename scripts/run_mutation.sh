@@ -92,6 +92,8 @@ declare -A TESTS=(
     [ros/priority]='test/test_priority.py::test_a_plants_executor_runs_below_its_sampling_thread_in_realtime_mode_only
         test/test_priority.py::test_a_refusal_names_the_thread_the_error_and_both_ways_out
         test/test_priority.py::test_a_refused_request_returns_its_error
+        test/test_priority.py::test_long_work_runs_at_normal_priority_and_the_thread_gets_its_own_back
+        test/test_priority.py::test_normal_priority_leaves_a_normal_thread_alone
         test/test_priority.py::test_priority_0_leaves_the_thread_alone
         test/test_priority.py::test_a_thread_is_raised_to_its_priority_or_told_why_not'
 )

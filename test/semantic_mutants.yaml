@@ -276,3 +276,17 @@
   original: 'if now - first >= timeout:'
   replacement: 'if now - first > timeout:'
   why: a reference republished once more at the exact end of its delivery timeout
+
+# ---------------------------------------------------------------- realtime scheduling
+- name: normal-priority-never-restored
+  file: frogleg_ros/ros/priority.py
+  kind: call dropped
+  original: "    finally:\n        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))"
+  replacement: "    finally:\n        pass"
+  why: after its first new move the compensator's executor stays at normal priority, and a stop's replacement comes late on a loaded machine
+- name: plant-executor-at-the-sampling-priority
+  file: frogleg_ros/ros/priority.py
+  kind: term dropped
+  original: 'min(executor, sampling - 1)'
+  replacement: 'min(executor, sampling)'
+  why: the plant's executor at the sampling thread's priority checks a long command while a sample is due

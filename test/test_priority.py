@@ -33,7 +33,8 @@ from ros_testing import ros_graph
 from frogleg_ros.nodes.compensator import Compensator
 from frogleg_ros.nodes.plant.node import Plant
 from frogleg_ros.ros.parameters import DEFAULT_EXECUTOR_PRIORITY, DEFAULT_REALTIME_PRIORITY
-from frogleg_ros.ros.priority import plant_executor_priority, raise_thread, realtime_refusal
+from frogleg_ros.ros.priority import (normal_priority, plant_executor_priority, raise_thread,
+                                      realtime_refusal)
 from frogleg_ros.ros.sampling import raise_executor
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -93,6 +94,43 @@ def test_a_refused_request_returns_its_error(monkeypatch):
     monkeypatch.delattr(os, 'sched_setscheduler')
     error = raise_thread(7)
     assert type(error) is OSError and 'sched_setscheduler' in str(error)
+
+
+def _policy():
+    return os.sched_getscheduler(0), os.sched_getparam(0).sched_priority
+
+
+def test_long_work_runs_at_normal_priority_and_the_thread_gets_its_own_back():
+    if not _fifo_allowed(7):
+        pytest.skip('this process may not use SCHED_FIFO')
+
+    def work():
+        seen = []
+        raise_thread(7)
+        with normal_priority():
+            seen.append(_policy())
+        seen.append(_policy())
+        try:
+            with normal_priority():
+                raise ValueError('a fit that fails')
+        except ValueError:
+            seen.append(_policy())
+        return seen
+
+    seen, _ = _in_thread(work)
+    assert seen == [(os.SCHED_OTHER, 0), (os.SCHED_FIFO, 7), (os.SCHED_FIFO, 7)]
+
+
+def test_normal_priority_leaves_a_normal_thread_alone(monkeypatch):
+    def work():
+        with normal_priority():
+            return _policy()
+
+    assert _in_thread(work)[0] == (os.SCHED_OTHER, 0)
+    calls = []
+    monkeypatch.setattr(os, 'sched_setscheduler', lambda *a: calls.append(a))
+    _in_thread(work)
+    assert calls == []    # nothing asked of the kernel
 
 
 def test_priority_0_leaves_the_thread_alone():

@@ -82,6 +82,7 @@ from frogleg_ros.ros.node import (ChoiceValidator, COMMAND_STATUS, command_statu
                                   ConfiguredNode, declare_robot_description, declare_table,
                                   Diagnostics, run)
 from frogleg_ros.ros.parameters import COMPENSATOR
+from frogleg_ros.ros.priority import normal_priority
 from frogleg_ros.ros.sampling import spin_process
 
 __all__ = ['Compensator', 'main']
@@ -318,7 +319,8 @@ class Compensator(ConfiguredNode):
                                       end_ns=stamp_ns + known.end_ns)
         self.published.add(command)
         try:
-            known._running = command.running()
+            with normal_priority():   # as long as the move: not at executor_priority
+                known._running = command.running()
         except ValueError as exc:   # the command was computed from this reference: a bug
             self.get_logger().warning(f'the command stamped {format_stamp(stamp_ns)} s cannot '
                                       f'be replaced (no stop or preemption joins it): {exc}')
@@ -378,7 +380,10 @@ class Compensator(ConfiguredNode):
             if refusal:
                 raise ValueError(refusal)
             hits = self.command_cache.hits
-            points = self.command_cache.command(self.controller(), ref)
+            # the FBS fit of a new move takes as long as the move is long: at normal priority
+            # (executor_priority is for the stop's replacement, bounded by handoff_lead)
+            with normal_priority():
+                points = self.command_cache.command(self.controller(), ref)
         except MotorLimitError as exc:
             self._diagnostics.refuse('command', str(exc), controller=spec.key,
                                      reference_stamp=stamp)

@@ -21,16 +21,19 @@ thread that runs a node's executor in its own process (``executor_priority``:
 :func:`frogleg_ros.ros.sampling.spin_process`), the path a stop's replacement takes from the
 service call to the plant. Every other thread (the middleware's) stays at normal
 priority. A SCHED_FIFO thread runs until it blocks, before every normal thread: these
-threads only handle messages and sleep between them. Without the permission for it (root,
+threads only handle messages and sleep between them, and work whose length grows with a
+message (the compensator's fit of a new move) runs in :func:`normal_priority`. Without the permission for it (root,
 ``CAP_SYS_NICE`` or an ``rtprio`` limit) the request is refused and the thread runs at normal
 priority; :func:`realtime_refusal` says why and what to do.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
+from typing import Iterator
 
-__all__ = ['plant_executor_priority', 'raise_thread', 'realtime_refusal']
+__all__ = ['normal_priority', 'plant_executor_priority', 'raise_thread', 'realtime_refusal']
 
 
 def raise_thread(priority: int) -> OSError | None:
@@ -69,3 +72,23 @@ def plant_executor_priority(executor: int, sampling: int, realtime: bool) -> int
     if not realtime or not sampling:
         return 0
     return max(0, min(executor, sampling - 1))
+
+
+@contextlib.contextmanager
+def normal_priority() -> Iterator[None]:
+    """Run the block at normal scheduling when the calling thread is at SCHED_FIFO, then put
+    it back: work whose length grows with a message (the compensator's FBS fit of a new move,
+    its running form) must not hold a CPU from every normal thread for as long as it takes."""
+    try:
+        policy = os.sched_getscheduler(0)
+    except (OSError, AttributeError):
+        policy = None
+    if policy != getattr(os, 'SCHED_FIFO', None):
+        yield
+        return
+    priority = os.sched_getparam(0).sched_priority
+    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    try:
+        yield
+    finally:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
