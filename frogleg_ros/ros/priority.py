@@ -33,7 +33,8 @@ import contextlib
 import os
 from typing import Iterator
 
-__all__ = ['normal_priority', 'plant_executor_priority', 'raise_thread', 'realtime_refusal']
+__all__ = ['normal_priority', 'plant_executor_priority', 'raise_thread',
+           'realtime_refusal']
 
 
 def raise_thread(priority: int) -> OSError | None:
