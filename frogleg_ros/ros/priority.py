@@ -22,9 +22,9 @@ thread that runs a node's executor in its own process (``executor_priority``:
 service call to the plant. Every other thread (the middleware's) stays at normal
 priority. A SCHED_FIFO thread runs until it blocks, before every normal thread: these
 threads only handle messages and sleep between them, and work whose length grows with a
-message (the compensator's fit of a new move) runs in :func:`normal_priority`. Without the permission for it (root,
-``CAP_SYS_NICE`` or an ``rtprio`` limit) the request is refused and the thread runs at normal
-priority; :func:`realtime_refusal` says why and what to do.
+message (the compensator's fit of a new move) runs in :func:`normal_priority`. Without the
+permission for it (root, ``CAP_SYS_NICE`` or an ``rtprio`` limit) the request is refused and
+the thread runs at normal priority; :func:`realtime_refusal` says why and what to do.
 """
 
 from __future__ import annotations
