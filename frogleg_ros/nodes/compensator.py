@@ -63,13 +63,13 @@ from trajectory_msgs.msg import JointTrajectory
 
 from frogleg_ros.compensation.command_cache import CommandCache
 from frogleg_ros.compensation.controller import CompensatorController
-from frogleg_ros.compensation.feedforward import (compensator_settings, CONTROLLERS,
-                                                  DISCRETIZATIONS, identified_model,
+from frogleg_ros.compensation.feedforward import (compensator_settings, identified_model,
                                                   sample_reference)
 from frogleg_ros.compensation.motor_limits import MotorLimitError
 from frogleg_ros.compensation.running_commands import (orphan_refusal, PublishedCommand,
                                                        PublishedCommands, replacement_points,
                                                        splice, warm_up)
+from frogleg_ros.core.defaults import CONTROLLERS, DISCRETIZATIONS
 from frogleg_ros.core.diagnostics import COMMAND_STAMP, format_stamp, parse_stamp, stamp_ns, START
 from frogleg_ros.core.frames import base_frame_refusal, frame_refusal
 from frogleg_ros.core.messages import (COMMAND_JOINTS, REFERENCE_JOINTS, trajectory_bytes,
@@ -82,6 +82,7 @@ from frogleg_ros.ros.node import (ChoiceValidator, COMMAND_STATUS, command_statu
                                   ConfiguredNode, declare_robot_description, declare_table,
                                   Diagnostics, run)
 from frogleg_ros.ros.parameters import COMPENSATOR
+from frogleg_ros.ros.priority import normal_priority
 from frogleg_ros.ros.sampling import spin_process
 
 __all__ = ['Compensator', 'main']
@@ -299,7 +300,7 @@ class Compensator(ConfiguredNode):
         """Keep the command just published for a stop or preemption to join, and compute its
         running command now (after the publish: a stop then need not wait for it).
 
-        :param ref: its reference's arrays, or None for one commanded before (by content).
+        :param ref: its reference's points, or None for one commanded before (by content).
         """
         key = bytes(data[:HEADER_STAMP.start]) + bytes(data[HEADER_STAMP.stop:])
         controller = self.controller().feedforward
@@ -318,7 +319,8 @@ class Compensator(ConfiguredNode):
                                       end_ns=stamp_ns + known.end_ns)
         self.published.add(command)
         try:
-            known._running = command.running()
+            with normal_priority():   # as long as the move: not at executor_priority
+                known._running = command.running()
         except ValueError as exc:   # the command was computed from this reference: a bug
             self.get_logger().warning(f'the command stamped {format_stamp(stamp_ns)} s cannot '
                                       f'be replaced (no stop or preemption joins it): {exc}')
@@ -339,7 +341,7 @@ class Compensator(ConfiguredNode):
             self._diagnostics.refuse('reference', refusal, **values)
             return
         try:
-            ref = trajectory_to_arrays(msg, REFERENCE_JOINTS, self._max_points)
+            ref = trajectory_to_arrays(msg, REFERENCE_JOINTS, self._max_points).points
             _, r, theta = sample_reference(ref, self._dt, self._max_points)
             spliced, h = splice(running, handoff_ns, self._dt_ns, r, theta)
             points = replacement_points(running.running(), spliced, h)
@@ -372,13 +374,16 @@ class Compensator(ConfiguredNode):
                                      reference_stamp=stamp)
             return
         try:
-            ref = trajectory_to_arrays(msg, REFERENCE_JOINTS, self._max_points)
+            ref = trajectory_to_arrays(msg, REFERENCE_JOINTS, self._max_points).points
             refusal = orphan_refusal(None if ref.v is None else ref.v[0],
                                      None if ref.a is None else ref.a[0], stamp)
             if refusal:
                 raise ValueError(refusal)
             hits = self.command_cache.hits
-            points = self.command_cache.command(self.controller(), ref)
+            # the FBS fit of a new move takes as long as the move is long: at normal priority
+            # (executor_priority is for the stop's replacement, bounded by handoff_lead)
+            with normal_priority():
+                points = self.command_cache.command(self.controller(), ref)
         except MotorLimitError as exc:
             self._diagnostics.refuse('command', str(exc), controller=spec.key,
                                      reference_stamp=stamp)
