@@ -31,7 +31,7 @@ from frogleg_ros.compensation.feedforward import (command_points, command_spline
 from frogleg_ros.compensation.input_shaping import scheduled_shaper, shaped_channels, SHAPERS
 from frogleg_ros.core.interpolation import interpolate
 from frogleg_ros.core.model import blade_coordinates, FrogLegModel, motor_angles
-from frogleg_ros.core.points import TrajectoryArrays
+from frogleg_ros.core.points import Points
 from frogleg_ros.core.robot_description import RobotDescription
 from frogleg_ros.planning.reference import plan_goal, reference_points
 from frogleg_ros.planning.trajectory import ANGULAR_LIMITS, plan_move, sample
@@ -251,7 +251,7 @@ def test_the_delay_a_controller_adds_is_its_shapers_duration_for_that_channel(mo
 def _reference(t, r, theta=0.0):
     t = np.asarray(t, dtype=float)
     p = np.column_stack([np.broadcast_to(r, t.shape), np.broadcast_to(theta, t.shape)])
-    return TrajectoryArrays(0.0, t, p, None, None)
+    return Points(t, p, None, None)
 
 
 def test_a_reference_is_sampled_to_its_last_point_and_max_points_samples_are_allowed():
@@ -274,7 +274,7 @@ def test_a_reference_is_sampled_to_its_last_point_and_max_points_samples_are_all
 def test_a_reference_is_sampled_with_its_accelerations_quintic(model):
     (move,) = plan_goal((0.22, 0.0), (0.58, 0.0))
     points = reference_points(move, 0.5)
-    ref = TrajectoryArrays(0.0, points.t, points.p, points.v, points.a)
+    ref = points
     t, r, theta = sample_reference(ref, 0.001)
     p, _, _ = interpolate(ref.t, ref.p, ref.v, ref.a, t_query=t)
     np.testing.assert_array_equal(np.column_stack([r, theta]), p)
@@ -337,7 +337,7 @@ def test_command_points_of_a_move_whose_end_rounds_up_to_the_ns_are_finite():
 def _planned(start, goal, settle):
     (move,) = plan_goal(start, goal)
     points = reference_points(move, settle)
-    return move, TrajectoryArrays(0.0, points.t, points.p, points.v, points.a)
+    return move, points
 
 
 def _chain_rule(model, p, v, a):
@@ -359,7 +359,7 @@ def test_the_none_command_carries_the_references_own_state_at_its_points_even_in
     t = np.linspace(0.3, profile.duration, 10)
     p, v, a = (np.column_stack([x, np.full(t.size, 0.2)]) for x in profile.evaluate(t))
     v[:, 1] = a[:, 1] = 0.0
-    ref = TrajectoryArrays(0.0, t - 0.3, p, v, a)
+    ref = Points(t - 0.3, p, v, a)
     pts = command_points(model, ref, ControllerSpec('none'), FBSSettings(), 0.001)
     at = np.searchsorted(pts.t, ref.t - 1e-9)
     np.testing.assert_allclose(pts.t[at], ref.t, rtol=0, atol=5e-10)
