@@ -39,6 +39,8 @@ import tempfile
 import time
 from typing import Callable
 
+from frogleg_ros.clients.processes import stop_nodes
+
 REPO_ROOT = Path(__file__).resolve().parent.parent
 CONFIG = REPO_ROOT / 'config' / 'frogleg.yaml'
 NODES = ('plant', 'trajectory_generator', 'compensator')
@@ -46,8 +48,7 @@ NODES = ('plant', 'trajectory_generator', 'compensator')
 #: that a thousand goals take minutes of simulated time, not hours).
 RADII = (0.30, 0.26, 0.34, 0.28, 0.36, 0.32, 0.22, 0.58)
 
-__all__ = ['RADII', 'SoakResult', 'main', 'rss_kib', 'soak', 'start_nodes',
-           'stop_processes']
+__all__ = ['RADII', 'SoakResult', 'main', 'rss_kib', 'soak', 'start_nodes']
 
 
 def rss_kib(pid: int) -> int:
@@ -234,22 +235,9 @@ def soak(goals: int, warmup: int = 10, namespace: str | None = None,
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=context)
-        stop_processes(procs)
+        # SIGTERM: run in the background of a non-interactive shell, the nodes ignore SIGINT
+        stop_nodes(procs, timeout=20.0, signum=signal.SIGTERM)
     return result
-
-
-def stop_processes(procs: dict[str, subprocess.Popen], timeout: float = 20.0) -> None:
-    """SIGTERM every process still running, wait (bounded), SIGKILL what is left."""
-    for p in procs.values():
-        if p.poll() is None:
-            p.send_signal(signal.SIGTERM)
-    deadline = time.monotonic() + timeout
-    for p in procs.values():
-        try:
-            p.wait(max(deadline - time.monotonic(), 0.1))
-        except subprocess.TimeoutExpired:
-            p.kill()
-            p.wait()
 
 
 def main(argv: list[str] | None = None) -> None:

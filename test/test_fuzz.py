@@ -28,9 +28,10 @@ from __future__ import annotations
 import math
 import os
 from pathlib import Path
+import signal
 import time
 
-from benchmarks.bench_soak import soak, start_nodes, stop_processes
+from benchmarks.bench_soak import soak, start_nodes
 from builtin_interfaces.msg import Duration
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
@@ -42,6 +43,7 @@ from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from frogleg_ros.clients.processes import stop_nodes
 from frogleg_ros.core.messages import COMMAND_JOINTS, MAX_POINTS, REFERENCE_JOINTS
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -235,7 +237,7 @@ def test_malformed_goals_references_and_commands_are_refused_and_nothing_moves(t
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=context)
-        stop_processes(procs)
+        stop_nodes(procs, timeout=20.0, signum=signal.SIGTERM)   # SIGINT may be ignored
 
 
 @pytest.mark.slow

@@ -26,14 +26,14 @@ the recorded messages exactly.
 import json
 import os
 from pathlib import Path
+import signal
 import subprocess
 import sys
 
-from benchmarks.bench_soak import stop_processes
 import pytest
 
 from frogleg_ros.analysis.recording import read_recording
-from frogleg_ros.clients.processes import write_overrides
+from frogleg_ros.clients.processes import stop_nodes, write_overrides
 from frogleg_ros.tools.identify import main as identify_main
 from frogleg_ros.tools.report import main as report_main
 
@@ -81,7 +81,7 @@ def test_report_identifies_from_the_sweeps_of_a_realtime_bag(tmp_path, capsys):
         assert run_goals([0.40, 0.22], ['ltv'], ['-r', f'__ns:={ns}'],
                          lambda *a: said.append(' '.join(map(str, a))), pause=3.0) == 0, said
     finally:
-        stop_processes(procs)
+        stop_nodes(procs, timeout=20.0, signum=signal.SIGTERM)   # SIGINT may be ignored
     capsys.readouterr()
     assert report_main([str(bag), '--json']) == 0
     out = json.loads(capsys.readouterr().out)

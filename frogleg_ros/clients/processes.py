@@ -48,11 +48,17 @@ def write_overrides(path: Path, sections: dict[str, dict]) -> Path:
     return path
 
 
-def stop_nodes(procs: dict[str, subprocess.Popen], timeout: float = 15.0) -> None:
-    """SIGINT to every process still running, SIGKILL to those not gone after ``timeout``."""
+def stop_nodes(procs: dict[str, subprocess.Popen], timeout: float = 15.0,
+               signum: int = signal.SIGINT) -> None:
+    """``signum`` to every process still running, SIGKILL to those not gone after ``timeout``
+    [s].
+
+    :param signum: SIGINT, as Ctrl-C stops a node; SIGTERM for nodes that a program run in the
+        background of a non-interactive shell started (they inherit its ignored SIGINT).
+    """
     for p in procs.values():
         if p.poll() is None:
-            p.send_signal(signal.SIGINT)
+            p.send_signal(signum)
     deadline = time.monotonic() + timeout
     for name, p in procs.items():
         try:
