@@ -23,12 +23,14 @@ import threading
 import numpy as np
 import pytest
 
+from frogleg_ros.core.interpolation import JointSpline
 from frogleg_ros.core.messages import arrays_to_trajectory, COMMAND_JOINTS
 from frogleg_ros.core.model import FrogLegModel
-from frogleg_ros.core.points import StampedPoints
+from frogleg_ros.core.points import Points, StampedPoints
 from frogleg_ros.execution.admission import Accepted, CommandAdmission, Dropped, Refused
 from frogleg_ros.execution.command_executor import CommandExecutor
-from frogleg_ros.execution.execution_rules import WORKSPACE_MARGIN, workspace_phi_limits
+from frogleg_ros.execution.execution_rules import (lead_in_violation, WORKSPACE_MARGIN,
+                                                   workspace_phi_limits, workspace_violation)
 
 MODEL = FrogLegModel()
 DT = 0.001
@@ -275,3 +277,70 @@ def test_the_accepted_trajectory_keeps_the_points_as_received():
     np.testing.assert_array_equal(got.p, p)
     np.testing.assert_array_equal(got.v, v)
     assert got.a is None
+
+
+def test_a_workspace_refusal_is_the_rules_text_with_the_radius_and_the_commands_stamp():
+    plant = Plant()
+    phi = float(MODEL.half_angle(MODEL.description.r_min - WORKSPACE_MARGIN - 0.005))
+    t, p = [0.0, 1.0, 2.0], [HOLD, [phi, -phi], HOLD]
+    verdict = plant.judge(command(1.0, t, p))
+    want = workspace_violation(Points(np.array(t), np.array(p), None, None),
+                               workspace_phi_limits(MODEL), MODEL, DT)
+    assert verdict == Refused('1001.000000000', want)
+    assert '(r = 0.1950 m)' in want and want.endswith('; keep r in [0.22, 0.58] m')
+    malformed = plant.judge(command(1.0, t, p, joints=('motor_2', 'motor_3')))
+    assert isinstance(malformed, Refused) and malformed.stamp == '1001.000000000'
+
+
+def test_the_lead_in_is_checked_at_the_admissions_control_period_with_the_radius():
+    held = [float(MODEL.half_angle(0.22)), -float(MODEL.half_angle(0.22))]
+    t, p, v = np.array([1.0]), np.array([[1.0, -1.5]]), np.array([[0.0, 3.0]])
+    texts = []
+    for dt in (0.007, 0.001):
+        admission = CommandAdmission(MODEL, 'frogleg_base', 1000, dt)
+        lock = threading.Lock()
+        verdict = admission.judge(command(1.0, t, p, v), CommandExecutor(held), Clock(lock),
+                                  lock)
+        want = lead_in_violation(Points(t, p, v, None), (np.array(held), np.zeros(2),
+                                                         np.zeros(2)),
+                                 admission.phi_limits, MODEL, dt)
+        assert verdict == Refused('1001.000000000', want) and '(r = ' in want
+        texts.append(want)
+    assert texts[0] != texts[1]   # the first sample outside differs with the period
+
+
+def test_a_replacement_joins_with_its_first_point_not_its_second():
+    # the running command turns theta (both motors +0.5 rad in 1 s, a cubic): at 0.25 s its
+    # motor acceleration is 1.5 rad/s^2, beyond the 0.5 rad/s^2 a missing one could hide
+    plant = Plant()
+    plant.take(command(0.0, [0.0, 1.0], [HOLD, HOLD + 0.5], [np.zeros(2)] * 2))
+    plant.clock.now = 0.1
+    p, v, a = (x[0] for x in plant.executor.state_at(np.array([0.25])))
+    assert np.all(np.abs(a) > 1.0)
+    verdict = plant.judge(command(0.25, [0.0, 0.4], [p, p + 0.1], [v, np.zeros(2)],
+                                  [a, np.zeros(2)]))
+    assert isinstance(verdict, Accepted) and verdict.replacing is not None
+    plant = Plant()
+    plant.take(command(0.0, [0.0, 1.0], [HOLD, HOLD + 0.5], [np.zeros(2)] * 2))
+    plant.clock.now = 0.1
+    verdict = plant.judge(command(0.25, [0.0, 0.4], [p, p + 0.1], [v, np.zeros(2)]))
+    assert isinstance(verdict, Refused) and 'motor acceleration by 1.5' in verdict.reason
+
+
+def test_a_command_must_leave_the_motors_at_the_first_point_of_the_pending_one():
+    plant = Plant()
+    plant.take(command(2.0, [0.0, 1.0], [HOLD, HOLD + 0.1]))   # its second point elsewhere
+    assert isinstance(plant.judge(command(1.0, [0.0, 0.5], [HOLD, HOLD])), Accepted)
+
+
+def test_the_spline_handed_on_is_the_commands_own_with_its_accelerations():
+    plant = Plant()
+    t = np.array([0.0, 0.5, 1.0])
+    p = np.array([HOLD, HOLD + 0.05, HOLD])
+    v = np.array([np.zeros(2), [0.2, 0.2], np.zeros(2)])
+    a = np.array([np.zeros(2), [1.0, -1.0], np.zeros(2)])
+    verdict = plant.judge(command(1.0, t, p, v, a))
+    assert isinstance(verdict, Accepted)
+    s = np.linspace(0.0, 1.0, 21)
+    np.testing.assert_array_equal(verdict.spline.position(s), JointSpline(t, p, v, a).position(s))
+    assert not np.allclose(JointSpline(t, p, v).position(s), JointSpline(t, p, v, a).position(s))

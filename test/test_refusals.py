@@ -320,6 +320,14 @@ def test_the_start_state_rule_on_both_sides_of_each_limit(gap, lead_in, refused)
                            'is')
 
 
+def test_a_jump_of_exactly_001_rad_or_a_lead_in_of_exactly_5_rad_per_s_is_accepted():
+    # the bounds belong to what is accepted ("at most"); exact in binary floating point
+    held = np.zeros(2)
+    assert start_state_refusal(np.array([0.0, MAX_START_JUMP]), held, 0.0) is None
+    assert start_state_refusal(np.array([0.0, 0.625]), held, 0.125) is None   # 5.0 rad/s
+    assert start_state_refusal(np.array([0.0, 0.625]), held, 0.1249) is not None
+
+
 @pytest.mark.parametrize('ahead, refused', [(MAX_START_AHEAD, False),
                                             (MAX_START_AHEAD + 1.0, True)])
 def test_a_command_starting_over_an_hour_ahead_of_the_plant_clock_is_refused(ahead, refused):

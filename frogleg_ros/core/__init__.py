@@ -14,4 +14,5 @@
 
 """The ground floor every stage stands on (pure numpy, no rclpy): the robot description and
 the pose-dependent model (Eq. 1-5), the frame rule, trajectory points as arrays and as
-messages, how points are interpolated, the wire format and the /diagnostics protocol."""
+messages, how points are interpolated, the wire format, the /diagnostics protocol, and the
+defaults a stage shares with the node parameters."""
