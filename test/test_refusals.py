@@ -320,6 +320,19 @@ def test_the_start_state_rule_on_both_sides_of_each_limit(gap, lead_in, refused)
                            'is')
 
 
+@pytest.mark.parametrize('short, fraction', [(0.012, 0.5), (0.007, 0.25), (0.004, 0.0)])
+def test_the_workspace_margin_shrinks_to_what_an_arm_with_little_spare_reach_reaches(
+        short, fraction):
+    # this arm reaches 0.7494 m (straight): with r_max `short` below that, the 20 mm margin
+    # beyond r_max is shrunk to the first of 20, 10, 5 and 0 mm it reaches
+    from frogleg_ros.core.robot_description import RobotDescription
+    model = FrogLegModel(RobotDescription(r_max=round(0.74936 - short, 4)))
+    low, high = workspace_phi_limits(model)
+    r_max = model.description.r_max
+    assert low == float(model.half_angle(r_max + fraction * WORKSPACE_MARGIN))
+    assert high == workspace_phi_limits(MODEL)[1]
+
+
 def test_a_jump_of_exactly_001_rad_or_a_lead_in_of_exactly_5_rad_per_s_is_accepted():
     # the bounds belong to what is accepted ("at most"); exact in binary floating point
     held = np.zeros(2)
