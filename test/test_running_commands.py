@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from frogleg_ros.compensation import running_commands
 from frogleg_ros.compensation.feedforward import FeedforwardController
 from frogleg_ros.compensation.replacement import command_state, replace_command
 from frogleg_ros.compensation.running_commands import (KEPT, orphan_refusal, PublishedCommand,
@@ -59,6 +60,8 @@ def test_a_command_replaces_those_stamped_at_or_after_it_and_only_the_last_8_are
     kept.add(command(2 * S, 9 * S))                           # a replacement from 2 s
     assert [c.stamp_ns for c in kept.commands] == [1 * S, 2 * S]
     assert kept.commands[-1].end_ns == 9 * S
+    replacement = kept.commands[-1]
+    assert [c.stamp_ns for c in replacement.replaced] == [2 * S, 3 * S]
     for k in range(10, 20):
         kept.add(command(k * S, (k + 1) * S))
     assert KEPT == 8 and len(kept.commands) == 8 and kept.commands[0].stamp_ns == 12 * S
@@ -144,3 +147,67 @@ def test_the_replacements_first_point_carries_the_running_state_the_rest_their_o
     # at rest within two samples of the end
     np.testing.assert_array_equal(points.v[-2:], 0.0)
     np.testing.assert_array_equal(points.a[-2:], 0.0)
+
+
+@pytest.mark.parametrize('kind', ['ltv', 'ltv_coriolis', 'lti:0.40', 'zv', 'none'])
+def test_warm_up_splices_a_moving_command_and_writes_the_replacements_points(monkeypatch, kind):
+    # what the compensator's first stop calls, for whichever controller it runs: a splice of a
+    # command in motion at the handoff, on its grid, and the points of the spliced command
+    calls = []
+    real_splice, real_points = running_commands.splice, running_commands.replacement_points
+
+    def spy_splice(running, handoff_ns, dt_ns, r_new, theta_new):
+        calls.append(('splice', running, handoff_ns, dt_ns, np.asarray(r_new)))
+        return real_splice(running, handoff_ns, dt_ns, r_new, theta_new)
+
+    def spy_points(running, spliced, h):
+        calls.append(('points', running, spliced, h))
+        return real_points(running, spliced, h)
+    monkeypatch.setattr(running_commands, 'splice', spy_splice)
+    monkeypatch.setattr(running_commands, 'replacement_points', spy_points)
+    controller = FeedforwardController(MODEL, kind, dt=0.002)
+    running_commands.warm_up(controller)
+    (_, running, handoff_ns, dt_ns, r_new), (_, run, spliced, h) = calls
+    assert dt_ns == 2_000_000 and handoff_ns == running.origin_ns + h * dt_ns
+    assert run is running.running() and spliced.r.size == h + r_new.size
+    assert 0.30 < running.r[h] < 0.31 and running.r[h + 1] != running.r[h]    # in motion
+    np.testing.assert_array_equal(r_new, running.r[h])            # replaced by rest there
+
+
+def test_a_refused_replacement_puts_back_what_it_replaced_from_its_own_stamp_on():
+    kept = PublishedCommands()
+    queued = [command(k * S, (k + 1) * S) for k in (1, 2, 3)]
+    for c in queued:
+        kept.add(c)
+    kept.add(command(2 * S, 9 * S))                           # refused by the plant
+    assert kept.refused(2 * S)
+    assert kept.commands == queued
+    assert not kept.refused(7 * S)                            # no command stamped there
+
+
+def test_a_late_command_is_shifted_once_however_often_the_plant_reports_it():
+    kept = PublishedCommands()
+    late = command(1 * S, 3 * S)
+    kept.add(late)
+    for _ in range(3):                                        # the plant's status, repeated
+        kept.executed(1 * S, 1 * S + 27_300_000)
+    assert (late.origin_ns, late.end_ns) == (1 * S + 27_300_000, 3 * S + 27_300_000)
+    kept.executed(2 * S, 2 * S + 5)                           # another stamp: not this one
+    assert late.origin_ns == 1 * S + 27_300_000
+
+
+def test_every_replacement_point_after_the_first_has_its_own_differences_the_last_two_rest(stop):
+    c, running, h, new = stop
+    dt_ns = round(c.dt * S)
+    spliced, h = splice(running, running.origin_ns + h * dt_ns, dt_ns, new, np.zeros(new.size))
+    points = replacement_points(running.running(), spliced, h)
+    x, n = spliced.command, spliced.command.shape[0]
+    k = np.arange(h + 1, n - 2)                                # up to n - 3: two after it
+    v = (x[k - 2] - 8 * x[k - 1] + 8 * x[k + 1] - x[k + 2]) / (12 * c.dt)
+    a = (-x[k - 2] + 16 * x[k - 1] - 30 * x[k] + 16 * x[k + 1] - x[k + 2]) / (12 * c.dt ** 2)
+    np.testing.assert_allclose(points.v[1:-2], motor_angles(v[:, 0], v[:, 1]), rtol=1e-12,
+                               atol=1e-15)
+    np.testing.assert_allclose(points.a[1:-2], motor_angles(a[:, 0], a[:, 1]), rtol=1e-12,
+                               atol=1e-12)
+    assert np.all(points.v[-2:] == 0.0) and np.all(points.a[-2:] == 0.0)
+    assert points.v[-3, 0] != 0.0                               # measured 4.7e-9 rad/s
