@@ -87,11 +87,12 @@ def test_plots_are_written_and_listed(tmp_path, example):
 
 
 # ---------------------------------------------------------------------- the two extra tables
-STOP = {'move': (0.30, 0.50), 'kind': 'stop', 'attempts': 2, 'request': 1_385_000_000,
-        'handoff': 1_400_000_000, 'rest': 0.40, 'controller': 'ltv', 'rms': 1.25e-6,
-        'peak': 2.5e-6, 'blade_error': -0.5e-6, 'settle': 0.0125}
-UNSCORED = {**STOP, 'kind': 'preempt', 'attempts': 1, 'request': None, 'controller': None,
-            'rms': None, 'peak': None, 'blade_error': None, 'settle': None}
+# values a hair below a printed digit's rounding: a unit factor off by 1e-6 shows
+STOP = {'move': (0.58, 0.30), 'kind': 'stop', 'attempts': 2, 'request': 1_385_000_000,
+        'handoff': 1_400_000_000, 'rest': 0.40, 'controller': 'ltv', 'rms': 1.2349995e-6,
+        'peak': 2.5e-6, 'blade_error': -0.4949997e-6, 'settle': 0.0125}
+UNSCORED = {**STOP, 'move': (0.30, 0.58), 'kind': 'preempt', 'attempts': 1, 'request': None,
+            'controller': None, 'rms': None, 'peak': None, 'blade_error': None, 'settle': None}
 
 
 def test_a_stop_row_is_told_in_um_ms_and_stamps_and_a_missing_value_as_none_or_a_dash():
@@ -103,8 +104,8 @@ def test_a_stop_row_is_told_in_um_ms_and_stamps_and_a_missing_value_as_none_or_a
     assert (got['request'], got['handoff']) == ('1.385000000', '1.400000000')
     assert got['lead_ms'] == pytest.approx(15.0, abs=1e-9)
     assert (got['rms_um'], got['peak_um'], got['blade_error_um'], got['settle_ms']) == \
-        pytest.approx((1.25, 2.5, -0.5, 12.5), abs=1e-9)
-    assert STOP['rms'] == 1.25e-6   # the row itself is left as it was
+        pytest.approx((1.2349995, 2.5, -0.4949997, 12.5), abs=1e-9)
+    assert STOP['rms'] == 1.2349995e-6   # the row itself is left as it was
     none = _replacement_json(UNSCORED)
     assert [none[k] for k in ('request', 'lead_ms', 'rms_um', 'peak_um', 'blade_error_um',
                               'settle_ms')] == [None] * 6
@@ -114,25 +115,25 @@ def test_a_stop_row_is_told_in_um_ms_and_stamps_and_a_missing_value_as_none_or_a
         "the blade's last r - rest",
         '  move [mm]     kind try           handoff [s] lead [ms]  rest [mm]     ctrl  RMS [um] '
         'last [um]',
-        ' 300-> 500     stop   2           1.400000000      15.0    400.000      ltv      1.25 '
-        '    -0.50',
-        ' 300-> 500  preempt   1           1.400000000         -    400.000        -         - '
+        ' 580-> 300     stop   2           1.400000000      15.0    400.000      ltv      1.23 '
+        '    -0.49',
+        ' 300-> 580  preempt   1           1.400000000         -    400.000        -         - '
         '        -']
 
 
 ESTIMATE = {'radial_stiffness': 150.125, 'radial_stiffness_std': 1.5, 'radial_damping': 1.12345,
             'radial_damping_std': 0.0125, 'payload_mass': 0.1, 'payload_mass_std': 0.002,
             'applied': True, 'command_stamp_ns': 7}
-MOVE = {'stamp_ns': 2_500_000_000, 'r': (0.22, 0.58), 'controller': 'ltv',
-        'in_use': {'radial_stiffness': 152.94}, 'rms': 1.1e-6, 'estimate': ESTIMATE}
+MOVE = {'stamp_ns': 2_500_000_000, 'r': (0.58, 0.22), 'controller': 'ltv',
+        'in_use': {'radial_stiffness': 152.94}, 'rms': 1.2349995e-6, 'estimate': ESTIMATE}
 BARE = {**MOVE, 'controller': None, 'rms': None, 'estimate': None}
 
 
 def test_a_timeline_row_is_told_with_its_stamp_and_estimate_and_a_missing_one_as_a_dash():
     from frogleg_ros.analysis.bag_report import _timeline_json, _timeline_table
     got = _timeline_json(MOVE)
-    assert got == {'r': (0.22, 0.58), 'controller': 'ltv',
-                   'in_use': {'radial_stiffness': 152.94}, 'rms': 1.1e-6,
+    assert got == {'r': (0.58, 0.22), 'controller': 'ltv',
+                   'in_use': {'radial_stiffness': 152.94}, 'rms': 1.2349995e-6,
                    'stamp': '2.500000000',
                    'estimate': {k: v for k, v in ESTIMATE.items() if k != 'command_stamp_ns'}}
     assert _timeline_json(BARE)['estimate'] is None
@@ -142,8 +143,8 @@ def test_a_timeline_row_is_told_with_its_stamp_and_estimate_and_a_missing_one_as
         "/parameter_events, before the first change the report's K_r)",
         '      move stamp [s]      r [mm]     ctrl  K_r used  RMS [um]  estimate after: K_r, '
         'B_r, payload [kg] (+- std), applied',
-        '         2.500000000  220-> 580      ltv    152.94      1.10  150.12 +- 1.50, 1.1235 '
+        '         2.500000000  580-> 220      ltv    152.94      1.23  150.12 +- 1.50, 1.1235 '
         '+- 0.0125, 0.1000 +- 0.0020, applied',
-        '         2.500000000  220-> 580        -    152.94         -  -',
-        '         2.500000000  220-> 580      ltv    152.94      1.10  150.12 +- 1.50, 1.1235 '
+        '         2.500000000  580-> 220        -    152.94         -  -',
+        '         2.500000000  580-> 220      ltv    152.94      1.23  150.12 +- 1.50, 1.1235 '
         '+- 0.0125, 0.1000 +- 0.0020, not applied']
