@@ -51,7 +51,7 @@ import numpy as np
 from scipy import linalg
 from scipy.interpolate import BSpline
 
-from frogleg_ros.core.defaults import DEGREE, DISCRETIZATION, KNOT_SPACING
+from frogleg_ros.core.defaults import DEGREE, DISCRETIZATION, DISCRETIZATIONS, KNOT_SPACING
 
 __all__ = ['FBSSettings', 'FBSResult', 'zoh_coefficients', 'foh_coefficients', 'discretize',
            'force_coefficients', 'forced_response', 'knot_vector', 'basis_matrix',
@@ -89,7 +89,7 @@ class FBSSettings:
                 < self.window):
             raise ValueError(f'FBS window = {self.window!r} s and overlap = {self.overlap!r} s '
                              'must satisfy 0 < overlap < window')
-        if self.discretization not in ('zoh', 'foh'):
+        if self.discretization not in DISCRETIZATIONS:
             raise ValueError(f"FBS discretization = {self.discretization!r}; use 'zoh' (Eq. 10) "
                              "or 'foh'")
 

@@ -71,7 +71,7 @@ from scipy.interpolate import BSpline
 from frogleg_ros.compensation.coriolis_feedforward import coriolis_channels
 from frogleg_ros.compensation.fbs import fbs, FBSResult, FBSSettings
 from frogleg_ros.compensation.input_shaping import scheduled_shaper, shaped_channels, SHAPERS
-from frogleg_ros.core.defaults import CONTROLLERS, DEGREES
+from frogleg_ros.core.defaults import CONTROLLER, CONTROLLERS, DEGREES
 from frogleg_ros.core.interpolation import interpolate, JointSpline
 from frogleg_ros.core.messages import MAX_POINTS
 from frogleg_ros.core.model import FrogLegModel, motor_angles
@@ -93,7 +93,7 @@ class ControllerSpec:
     """Which feedforward controller: ``kind`` in
     :data:`~frogleg_ros.core.defaults.CONTROLLERS`; ``lti_pose`` [m]."""
 
-    kind: str = 'ltv'
+    kind: str = CONTROLLER
     lti_pose: float | None = None
 
     def __post_init__(self) -> None:
@@ -153,7 +153,7 @@ class FeedforwardController:
     :param dt: control period [s].
     """
 
-    def __init__(self, model: FrogLegModel, spec: ControllerSpec | str = 'ltv',
+    def __init__(self, model: FrogLegModel, spec: ControllerSpec | str = CONTROLLER,
                  settings: FBSSettings | None = None, dt: float = 0.001) -> None:
         self.model = model
         self.spec = ControllerSpec.parse(spec) if isinstance(spec, str) else spec

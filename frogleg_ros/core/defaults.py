@@ -23,8 +23,9 @@ table need not import the stages for their defaults. SI units: m, rad, s, kg.
 
 from __future__ import annotations
 
-__all__ = ['ANGLE_TOLERANCE', 'COMMAND_CACHE_SIZE', 'CONTROLLERS', 'DEGREE', 'DEGREES',
-           'DISCRETIZATION', 'DISCRETIZATIONS', 'FORGETTING', 'HANDOFF_LEAD', 'KNOT_SPACING',
+__all__ = ['ANGLE_TOLERANCE', 'COMMAND_CACHE_SIZE', 'CONTROLLER', 'CONTROLLERS', 'DEGREE',
+           'DEGREES', 'DISCRETIZATION', 'DISCRETIZATIONS', 'FORGETTING', 'HANDOFF_LEAD',
+           'KNOT_SPACING',
            'LOST_AFTER', 'MAX_DAMPING_STD', 'MAX_DAMPING_STEP', 'MAX_HANDOFF_LEAD',
            'MAX_PAYLOAD_STD', 'MAX_PAYLOAD_STEP', 'MAX_STIFFNESS_STD', 'MAX_STIFFNESS_STEP',
            'MIN_HANDOFF_LEAD', 'PAYLOAD_DEPARTURE', 'POSITION_TOLERANCE', 'REST_TIME',
@@ -58,6 +59,8 @@ MAX_HANDOFF_LEAD = 0.2
 # (frogleg_ros.compensation.feedforward, fbs, command_cache; compensator)
 #: Controllers the compensator runs (``controller``).
 CONTROLLERS = ('ltv', 'ltv_coriolis', 'lti', 'zv', 'zvd', 'ei', 'none')
+#: The default controller (``controller``): LTV FBS, the paper's.
+CONTROLLER = 'ltv'
 #: Discretizations of Eq. 7 (``discretization``; :func:`frogleg_ros.compensation.fbs.discretize`).
 DISCRETIZATIONS = ('zoh', 'foh')
 #: The default discretization: Eq. 10 as the paper writes it (zero-order hold).

@@ -197,7 +197,7 @@ _B = PARAMETER_RANGES['coupling_damping']
 COMPENSATOR: dict[str, Param] = {
     'control_period': shared('control_period', 'period of the command samples the FBS fit uses '
                                                '(Eq. 10) [s]'),
-    'controller': Param('ltv', 'ltv: LTV FBS (M_r at the desired pose, every step); '
+    'controller': Param(d.CONTROLLER, 'ltv: LTV FBS (M_r at the desired pose, every step); '
                         'ltv_coriolis: LTV FBS that also fits the velocity terms; lti: LTI FBS '
                         'at lti_pose; zv, zvd, ei: input shapers at the goal pose; none: the '
                         'reference itself', choices=d.CONTROLLERS),
