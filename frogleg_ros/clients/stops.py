@@ -225,14 +225,13 @@ class _Client:
         it: with a ``fast`` plant ``plan`` and ``slack``, which would mix the two, are left
         out."""
         parts: dict[str, float] = {}
-        value = self.values
-        request = next((value(s, 'request') for s in self.status('handoff', handoff)), None)
+        request = next((_value(s, 'request') for s in self.status('handoff', handoff)), None)
         reference = self.published['reference'].get(handoff)
         command = self.published['command'].get(handoff)
-        compute = next((value(s, COMPUTE_MS) for s in self.status(REFERENCE_STAMP, handoff)
-                        if value(s, COMPUTE_MS) is not None), None)
-        received = next((value(s, 'received') for s in self.status(COMMAND_STAMP, handoff)
-                         if value(s, 'received') is not None), None)
+        compute = next((_value(s, COMPUTE_MS) for s in self.status(REFERENCE_STAMP, handoff)
+                        if _value(s, COMPUTE_MS) is not None), None)
+        received = next((_value(s, 'received') for s in self.status(COMMAND_STAMP, handoff)
+                         if _value(s, 'received') is not None), None)
         if request is not None:   # both the ROS clock (simulated time with a fast plant)
             parts['service'] = (parse_stamp(request) - call_ns) / 1e6
             if reference is not None and not self.fast:
@@ -247,14 +246,15 @@ class _Client:
                 parts['slack'] = (handoff - parse_stamp(received)) / 1e6
         return parts
 
-    @staticmethod
-    def values(status: DiagnosticStatus, key: str) -> str | None:
-        return next((kv.value for kv in status.values if kv.key == key), None)
-
     def close(self) -> None:
         self.executor.shutdown()
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
+
+
+def _value(status: DiagnosticStatus, key: str) -> str | None:
+    """A status's value of ``key``, or None."""
+    return next((kv.value for kv in status.values if kv.key == key), None)
 
 
 def run_stops(stops: int = 50, mode: str = 'realtime', controller: str = 'ltv',
@@ -332,10 +332,9 @@ def run_stops(stops: int = 50, mode: str = 'realtime', controller: str = 'ltv',
             client.until(lambda: client.blade_ns() >= end, 'the stop to rest', 10.0)
             _, r = client.blade(rest_ns)
             comp = client.status(REFERENCE_STAMP, handoff)
-            compute = next((float(kv.value) for s in comp for kv in s.values
-                            if kv.key == COMPUTE_MS), None)
-            cpu = next((float(kv.value) for s in comp for kv in s.values
-                        if kv.key == 'cpu_ms'), None)
+            compute, cpu = (next((float(_value(s, key)) for s in comp
+                                  if _value(s, key) is not None), None)
+                            for key in (COMPUTE_MS, 'cpu_ms'))
             result = StopResult(goal, fraction, (handoff - call_ns) / _NS, stop_time, compute,
                                 cpu, bool(taken),
                                 float(np.max(np.abs(r - rest))) if r.size else None, answer,
